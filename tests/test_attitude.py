@@ -81,6 +81,17 @@ def test_inertial_to_body_equals_dcm_product():
     np.testing.assert_allclose(att.inertial_to_body(q, v), Rotation.from_quat(q).inv().apply(v), atol=1e-12)
 
 
+def test_rotating_a_vector_shared_by_all_runs_matches_scipy():
+    # the environment hands sensors zero-stride (B, 3) views; that path folds v into the table
+    q = Rotation.random(50, random_state=3).as_quat()
+    v = np.array([0.3, -2.0, 5.0])
+    shared = np.broadcast_to(v, (50, 3))
+    assert shared.strides[0] == 0
+    expected = Rotation.from_quat(q).inv().apply(v)
+    np.testing.assert_allclose(att._rotate(q, shared), expected, atol=1e-12)
+    np.testing.assert_allclose(att._rotate(q, np.ascontiguousarray(shared)), expected, atol=1e-12)
+
+
 def test_quat_error_is_relative_attitude_and_shortest():
     q_cmd = att.euler321_to_quat(np.deg2rad([5, 0, 0]))
     q = att.euler321_to_quat(np.deg2rad([10, 5, 10]))

@@ -117,16 +117,18 @@ def _dcm(q: np.ndarray) -> np.ndarray:
     return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
 
 
+_PAIR_A, _PAIR_B = np.triu_indices(4)  # the 10 distinct products q_a q_b, a <= b
+
+
 def _dcm_table() -> np.ndarray:
-    """``T`` with ``C(q).ravel() = (q ⊗ q).ravel() @ T``: Eq. 5 is quadratic in q."""
-    table = np.zeros((16, 9))
+    """``T`` (10, 9) with ``C(q).ravel() = (q_a q_b for a <= b) @ T``: Eq. 5 is quadratic in q."""
     basis = np.eye(4)
-    for a in range(4):
-        for b in range(4):
-            # C is quadratic: C(q) = sum_ab q_a q_b T_ab; recover T_ab by polarisation
-            both = _dcm_poly(basis[a] + basis[b]) - _dcm_poly(basis[a]) - _dcm_poly(basis[b])
-            table[a * 4 + b] = (0.5 * both if a != b else _dcm_poly(basis[a])).ravel()
-    return table
+    rows = []
+    for a, b in zip(_PAIR_A, _PAIR_B):
+        # C(q) = sum_{a<=b} q_a q_b T_ab; polarisation recovers the cross terms
+        both = _dcm_poly(basis[a] + basis[b]) - _dcm_poly(basis[a]) - _dcm_poly(basis[b])
+        rows.append((both if a != b else _dcm_poly(basis[a])).ravel())
+    return np.array(rows)
 
 
 def _dcm_poly(q: np.ndarray) -> np.ndarray:
@@ -140,20 +142,30 @@ def _dcm_poly(q: np.ndarray) -> np.ndarray:
 
 
 _DCM_TABLE = _dcm_table()
+_DCM_TABLE_3X3 = _DCM_TABLE.reshape(10, 3, 3)
+
+
+def _pair_products(q: np.ndarray) -> np.ndarray:
+    """The 10 products ``q_a q_b`` (a <= b) of ``(N, 4)`` quaternions, ``(N, 10)``."""
+    return q[:, _PAIR_A] * q[:, _PAIR_B]
 
 
 def _rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """``C(q) v``: inertial components to body components (no checks).
 
-    ``C`` comes from one matmul of the 16 products ``q_a q_b`` with a constant table,
-    then one einsum; measured faster than cross products at B = 1 and B = 200.
+    ``C`` comes from one matmul of the 10 distinct products ``q_a q_b`` with a constant
+    table, then one einsum; measured faster than cross products at B = 1 and B = 200. A
+    vector common to all runs (a broadcast ``(B, 3)`` view, zero stride along the batch,
+    as the environment's outputs are) folds into the table first: one ``(B, 10) @ (10, 3)``.
     """
     if q.ndim == 2 and v.ndim == 2 and q.shape[0] == v.shape[0]:  # the engine's (B, 4), (B, 3)
-        c = ((q[:, :, None] * q[:, None, :]).reshape(-1, 16) @ _DCM_TABLE).reshape(-1, 3, 3)
+        if v.strides[0] == 0:
+            return _pair_products(q) @ (_DCM_TABLE_3X3 @ v[0])
+        c = (_pair_products(q) @ _DCM_TABLE).reshape(-1, 3, 3)
         return np.einsum("bij,bj->bi", c, v)
     lead = np.broadcast_shapes(q.shape[:-1], v.shape[:-1])
     q = np.broadcast_to(q, (*lead, 4)).reshape(-1, 4)
-    c = ((q[:, :, None] * q[:, None, :]).reshape(-1, 16) @ _DCM_TABLE).reshape(-1, 3, 3)
+    c = (_pair_products(q) @ _DCM_TABLE).reshape(-1, 3, 3)
     return np.einsum("bij,bj->bi", c, np.broadcast_to(v, (*lead, 3)).reshape(-1, 3)).reshape(*lead, 3)
 
 

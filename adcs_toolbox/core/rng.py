@@ -52,32 +52,39 @@ class BatchGenerator:
         runs = [int(r) for r in runs]
         if not runs:
             raise ValidationError("Expected `runs` to hold at least one run index, got none.")
-        key = stream_key(stream)
-        self._gens = [
-            np.random.Generator(np.random.PCG64(np.random.SeedSequence(int(seed), spawn_key=(key, r))))
-            for r in runs
-        ]
+        self._seed, self._key, self._runs = int(seed), stream_key(stream), runs
+        self._gens: list | None = None  # made at the first draw: blocks that never draw pay nothing
         self._buffers: dict[tuple, list] = {}
 
     @property
     def batch(self) -> int:
         """Number of runs B."""
-        return len(self._gens)
+        return len(self._runs)
+
+    def _generators(self) -> list:
+        if self._gens is None:
+            self._gens = [
+                np.random.Generator(np.random.PCG64(np.random.SeedSequence(self._seed, spawn_key=(self._key, r))))
+                for r in self._runs
+            ]
+        return self._gens
 
     def _draw(self, kind: str, tail: tuple) -> np.ndarray:
         key = (kind, tail)
         slot = self._buffers.get(key)
         if slot is None or slot[1] >= _BUFFER:
             # a fresh buffer each time: earlier draws are views that blocks may still hold
-            buffer = np.empty((len(self._gens), _BUFFER, *tail))
-            for row, g in zip(buffer, self._gens):  # each run's stream fills its own row
+            runs_first = np.empty((self.batch, _BUFFER, *tail))
+            for row, g in zip(runs_first, self._generators()):  # each run's stream fills its own row
                 if kind == "normal":
                     g.standard_normal(out=row)
                 else:
                     g.random(out=row)
-            slot = [buffer, 0]
+            # stored draw-major, so that every draw is one contiguous (B, *tail) block:
+            # arithmetic on the strided run-major views cost more than this one copy
+            slot = [np.ascontiguousarray(np.swapaxes(runs_first, 0, 1)), 0]
             self._buffers[key] = slot
-        out = slot[0][:, slot[1]]  # a view: no copy per draw
+        out = slot[0][slot[1]]  # a view: no copy per draw
         slot[1] += 1
         return out
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import datetime as _dt
+import math
 
 import numpy as np
 
@@ -59,20 +60,26 @@ class EnvironmentTable:
         self.sun_eci = sun_direction_jd(self.jd)
         middle = self.epoch + _dt.timedelta(seconds=float(self.time[-1]) / 2)
         self.mag_eci_nT = field_eci(self.r_eci_km, self.jd, middle, model=model)
-        self._stacked = np.concatenate((self.r_eci_km, self.sun_eci, self.mag_eci_nT), axis=1)
+        # columns r (3), sun (3), field (3) and a free slot the block fills with the shadow flag
+        self._stacked = np.concatenate((self.r_eci_km, self.sun_eci, self.mag_eci_nT, np.zeros((n, 1))), axis=1)
+        self._slope = np.diff(self._stacked, axis=0)  # per table step: row(k + w) = row(k) + w slope(k)
 
     def at(self, t: float) -> tuple:
         """``(r_eci_km, sun_eci, mag_eci_nT)`` at ``t`` seconds after epoch, each ``(3,)``."""
+        row = self._row(t)
+        return row[:3], row[3:6], row[6:9]
+
+    def _row(self, t: float) -> np.ndarray:
+        """The interpolated row ``(r, unit sun, field, 0)`` at ``t``, ``(10,)``, a fresh array."""
         x = t / self.step_s
         if x < 0 or x > self.time.size - 1 + 1e-9:
             raise ValidationError(
                 f"Time {t} s is outside the environment table (0 to {self.time[-1]} s); raise `duration_s`."
             )
         k = min(int(x), self.time.size - 2)
-        w = x - k
-        row = (1 - w) * self._stacked[k] + w * self._stacked[k + 1]
-        sun = row[3:6]
-        return row[:3], sun / np.sqrt(sun @ sun), row[6:]
+        row = self._stacked[k] + (x - k) * self._slope[k]
+        row[3:6] /= math.sqrt(row[3:6] @ row[3:6])
+        return row
 
 
 class OrbitEnvironment(Block):
@@ -122,13 +129,11 @@ class OrbitEnvironment(Block):
 
     def output(self, t, x, u):
         """Interpolated environment at ``t``, broadcast to the batch (no copies)."""
-        batch = x.shape[0]
-        r, sun, mag = self.table.at(t)
-        along = r @ sun
-        shadow = 1.0 if along < 0.0 and r @ r - along * along < R_EARTH_KM**2 else 0.0
-        return {
-            "r_eci": np.broadcast_to(r, (batch, 3)),
-            "sun_eci": np.broadcast_to(sun, (batch, 3)),
-            "mag_eci": np.broadcast_to(mag, (batch, 3)),
-            "eclipse": np.broadcast_to(shadow, (batch, 1)),
-        }
+        row = self.table._row(t)
+        r, sun = row[:3], row[3:6]
+        along = float(r @ sun)
+        row[9] = 1.0 if along < 0.0 and float(r @ r) - along * along < R_EARTH_KM**2 else 0.0
+        # one zero-stride view over the batch, sliced per port: consumers see (B, n) arrays
+        # common to all runs (strides[0] == 0), which the rotations and checks exploit
+        shared = np.broadcast_to(row, (x.shape[0], 10))
+        return {"r_eci": shared[:, 0:3], "sun_eci": shared[:, 3:6], "mag_eci": shared[:, 6:9], "eclipse": shared[:, 9:]}

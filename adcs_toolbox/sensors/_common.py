@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from adcs_toolbox.core.validation import as_array, nonnegative_float
@@ -25,10 +27,16 @@ def probability(value, name: str) -> float:
     return p
 
 
-def unit_rows(v: np.ndarray) -> np.ndarray:
-    """Rows scaled to unit norm; zero rows stay zero."""
+def unit_rows(v: np.ndarray, may_be_zero: bool = True) -> np.ndarray:
+    """Rows scaled to unit norm; zero rows stay zero (checked only if ``may_be_zero``)."""
     norm = np.sqrt(np.einsum("bi,bi->b", v, v))[:, None]
-    return v / np.where(norm > 0.0, norm, 1.0)
+    return v / (np.where(norm > 0.0, norm, 1.0) if may_be_zero else norm)
+
+
+@lru_cache(maxsize=64)
+def constant_column(value: float, batch: int) -> np.ndarray:
+    """A read-only ``(batch, 1)`` column of ``value`` (validity flags of a sample taken by every run)."""
+    return np.broadcast_to(float(value), (batch, 1))
 
 
 def perturb_direction(s: np.ndarray, sigma: float, gauss: np.ndarray) -> np.ndarray:

@@ -6,7 +6,7 @@ import numpy as np
 
 from adcs_toolbox.core.attitude import _rotate
 from adcs_toolbox.core.validation import nonnegative_float, positive_float
-from adcs_toolbox.sensors._common import check_fault, probability, unit_rows, vector3
+from adcs_toolbox.sensors._common import check_fault, constant_column, probability, unit_rows, vector3
 from adcs_toolbox.sim.block import Block, Port
 
 __all__ = ["Magnetometer"]
@@ -80,16 +80,17 @@ class Magnetometer(Block):
             b += self.bias_nT
         if self.noise_std_nT:
             b += self.noise_std_nT * rng.standard_normal((3,))
-        valid = np.ones((b.shape[0], 1))
+        valid = constant_column(1.0, b.shape[0])
         if self.dropout_probability:
             valid = (rng.uniform((1,)) >= self.dropout_probability).astype(float)
             b = b * valid
         if self.fault is not None and t >= self.fault_start_s:
             if self.fault == "dropout":
-                b, valid = np.zeros_like(b), np.zeros_like(valid)
+                b, valid = np.zeros_like(b), constant_column(0.0, b.shape[0])
             elif np.any(x):
                 b = x.copy()  # stuck at the last reading before the fault (state only exists if stuck)
-        return {"mag_body": b, "mag_dir": unit_rows(b), "mag_valid": valid}
+        may_be_zero = bool(self.dropout_probability) or self.fault == "dropout"
+        return {"mag_body": b, "mag_dir": unit_rows(b, may_be_zero), "mag_valid": valid}
 
     def update(self, t, x, u, dt, rng=None, y=None):
         """Remember the last reading (only with a stuck fault)."""

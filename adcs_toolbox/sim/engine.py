@@ -58,12 +58,15 @@ class _Failures:
         return clean
 
 
-def _check_outputs(y, block, k, t, failures):
+def _check_outputs(y, x, block, k, t, failures):
     if not isinstance(y, dict):
         raise InputTypeError(f"Block {block.name!r} output() must return a dict, got {type(y).__name__}.")
     for port in block.outputs:
         arr = y[port.name]
-        if not math.isfinite(arr.sum()):
+        if arr is x:  # the block's own state, checked when it was produced
+            continue
+        # a zero-stride batch view (one value shared by all runs) needs only its first row checked
+        if not math.isfinite((arr[0] if arr.strides[0] == 0 else arr).sum()):
             y[port.name] = failures.scrub(arr, block.name, port.name, t, k)
     return y
 
@@ -183,7 +186,8 @@ def simulate(
             block = blocks[i]
             u = gather(i) if block.feedthrough else _EMPTY
             inputs[i] = u
-            outs[i] = _check_outputs(output_fns[i](t, states[i], u), block, k, t, failures)
+            x = states[i]
+            outs[i] = _check_outputs(output_fns[i](t, x, u), x, block, k, t, failures)
         for i, plan in enumerate(log_plan):
             y = outs[i]
             for port, key in plan:
