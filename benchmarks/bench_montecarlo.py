@@ -1,24 +1,51 @@
-"""Monte Carlo at scale: the §5.3 study (PID on TRIAD + gyro, noisy sensors, PWPF + thrusters, 20 s at
-0.01 s) versus runs and steps, the Dask backend with 2 workers, and the bare plant + PD loop
-against a numba-compiled per-run loop (the machine's practical limit).
+"""Monte Carlo at scale, side by side in one run.
 
-Basilisk (PyPI ``bsk``) was not installed for this run; its figure in the issue (about 12.5 s for
-200 bare plant + PD runs) is not re-measured here.
+1. The bare plant + PD loop (20 s at 0.01 s), the same runs three ways: the toolbox's
+   ``MonteCarlo`` (batched chunks, per-run summary kept), a numba-compiled per-run loop
+   (the machine's practical limit) and Basilisk (PyPI ``bsk``, C modules, one simulation
+   per run). The law is the one Basilisk's ``mrpPD`` module implements for an inertial
+   target, ``L = -K σ - P ω``, written in the toolbox as the quaternion PD with
+   ``K_p = K / 2`` (``σ ≈ q_v / 2``) and ``K_d = P`` on every axis, no torque limit.
+2. The same loop at 200, 1000 and 10 000 runs: toolbox vs numba (linear growth, ratio).
+3. The §5.3 study (PID on TRIAD + gyro, noisy sensors, PWPF + thrusters) versus runs and
+   steps, and the Dask backend with 2 workers.
+
+Basilisk lives in a venv this script makes (``benchmarks/.venv-bsk``, ``pip install bsk``;
+its pins on numpy, tqdm and matplotlib would fight the project's), or pass
+``--basilisk-python`` to use another; ``--no-basilisk`` skips it.
 Usage: ``python benchmarks/bench_montecarlo.py [--write]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from _common import machine, write_section
-from bench_closed_loop import initial, run_fused
-from adcs_toolbox.controllers import PIDGains
+from adcs_toolbox.controllers import PIDGains, QuaternionPID
+from adcs_toolbox.core.attitude import attitude_angle, euler321_to_quat
+from adcs_toolbox.core.rng import BatchGenerator
+from adcs_toolbox.dynamics import RigidBody
 from adcs_toolbox.experiments import Scenario
 from adcs_toolbox.experiments.montecarlo_job import paper_study
+from adcs_toolbox.sim import Diagram, MonteCarlo
+
+HERE = Path(__file__).resolve().parent
+SC = Scenario()
+INERTIA = np.array(SC.inertia_kgm2)
+K_MRP, P_MRP = 5.0, 3.0  # mrpPD gains: N·m per unit MRP, N·m·s/rad
+GAINS = PIDGains(kp=K_MRP / 2, kd=P_MRP)
+NO_LIMIT = 1e6  # N·m: the loop runs unsaturated, as mrpPD does
+DISPERSIONS = "monte_carlo.dispersions"
 
 
 def timed(func) -> float:
@@ -27,14 +54,36 @@ def timed(func) -> float:
     return time.perf_counter() - start
 
 
+def sample_attitudes(runs, rng):
+    """Initial Euler angles uniform in ±15° per axis, the scenario's initial rate."""
+    euler = rng.uniform((3,), -np.deg2rad(15.0), np.deg2rad(15.0))
+    return {"q0": euler321_to_quat(euler), "omega0": np.broadcast_to(SC.omega0_radps, (len(runs), 3)).copy()}
+
+
+def build_pd_loop(draws):
+    return Diagram([RigidBody(INERTIA, draws["q0"], draws["omega0"]),
+                    QuaternionPID(GAINS, SC.q_cmd, NO_LIMIT)])
+
+
+def final_error(result, draws):
+    return {"final_error_deg": np.rad2deg(attitude_angle(result.signals["plant.q"][:, -1], SC.q_cmd))}
+
+
+def pd_study(t_final: float = SC.t_final_s) -> MonteCarlo:
+    return MonteCarlo(sample_attitudes, build_pd_loop, final_error, t_final, SC.dt_s, seed=3, log=("plant.q",))
+
+
+def same_draws(n: int) -> dict:
+    """The initial conditions the study's chunks draw, for the numba loop and Basilisk."""
+    return sample_attitudes(range(n), BatchGenerator(3, DISPERSIONS, range(n)))
+
+
 def numba_loop():
+    """The PD loop as one compiled per-run loop (explicit RK4, quaternion normalised per step)."""
     import numba
 
-    sc = Scenario()
-    inertia = np.array(sc.inertia_kgm2)
-    gains = PIDGains.from_natural_frequency(inertia, sc.omega_n_radps, sc.zeta)
-    kp, kd, limit = gains.kp.copy(), gains.kd.copy(), sc.torque_max_nm
-    qc = sc.q_cmd * np.array([-1, -1, -1, 1.0])
+    inertia, kp, kd, limit = INERTIA.copy(), GAINS.kp.copy(), GAINS.kd.copy(), NO_LIMIT
+    qc = SC.q_cmd * np.array([-1, -1, -1, 1.0])
 
     @numba.njit(cache=False)
     def deriv(x, m, out):
@@ -79,42 +128,123 @@ def numba_loop():
     return run
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--write", action="store_true")
-    parser.add_argument("--max-runs", type=int, default=10_000)
-    args = parser.parse_args()
+def basilisk_python(explicit: str | None) -> str:
+    """The interpreter of a venv with Basilisk, made on first use."""
+    if explicit:
+        return explicit
+    venv = HERE / ".venv-bsk"
+    python = venv / "bin" / "python"
+    if not python.exists():
+        subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
+        subprocess.run([str(python), "-m", "pip", "install", "-q", "bsk"], check=True)
+    return str(python)
+
+
+def basilisk_runs(python: str, draws: dict) -> tuple[float, np.ndarray, str]:
+    """Wall time and final quaternions of Basilisk doing the runs, and its version."""
+    spec = {"inertia": INERTIA.tolist(), "q0": draws["q0"].tolist(), "omega0": draws["omega0"].tolist(),
+            "q_cmd": list(SC.q_cmd), "K": K_MRP, "P": P_MRP, "t_final": SC.t_final_s, "dt": SC.dt_s}
+    with tempfile.TemporaryDirectory() as tmp:
+        inp, out = Path(tmp, "in.json"), Path(tmp, "out.json")
+        inp.write_text(json.dumps(spec))
+        subprocess.run([python, str(HERE / "basilisk_runs.py"), str(inp), str(out)], check=True)
+        got = json.loads(out.read_text())
+    version = subprocess.run([python, "-c", "from importlib.metadata import version; print(version('bsk'))"],
+                             capture_output=True, text=True, check=True).stdout.strip()
+    return got["wall_s"], np.array(got["q_final"]), version
+
+
+def bare_loop_section(args) -> list[str]:
+    run = numba_loop()
+    warm = same_draws(2)
+    run(warm["q0"], warm["omega0"], 10, SC.dt_s)  # compile outside the timing
+    study = pd_study()
+    n_steps = int(round(SC.t_final_s / SC.dt_s))
+    lines = ["### Bare plant + PD loop (20 s at 0.01 s, `L = -K σ - P ω`, K = 5, P = 3, unsaturated)", "",
+             "| runs | adcs_toolbox MonteCarlo [s] | numba per-run loop [s] | Basilisk [s] | toolbox / numba | "
+             "Basilisk / toolbox |", "|---|---|---|---|---|---|"]
+    python = None if args.no_basilisk else basilisk_python(args.basilisk_python)
+    notes = []
+    for runs in (200, 1000, args.max_runs):
+        chunk = min(runs, 1000)
+        draws = same_draws(runs)
+        holder = {}
+        t_box = timed(lambda: holder.setdefault("res", study.run(runs, chunk_size=chunk, progress=False)))
+        t_numba = timed(lambda: holder.setdefault("numba", run(draws["q0"], draws["omega0"], n_steps, SC.dt_s)))
+        box_final = holder["res"].table["final_error_deg"].to_numpy()
+        numba_err = np.rad2deg(attitude_angle(holder["numba"], SC.q_cmd))
+        bsk_cell, ratio_cell = "not run", "—"
+        if python is not None and runs == 200:
+            t_bsk, q_bsk, version = basilisk_runs(python, draws)
+            bsk_cell, ratio_cell = f"{t_bsk:.2f}", f"{t_bsk / t_box:.0f}x"
+            bsk_err = np.rad2deg(attitude_angle(q_bsk, SC.q_cmd))
+            notes.append(f"Basilisk {version}: final attitude errors of the 200 runs median {np.median(bsk_err):.2e}°, "
+                         f"worst {bsk_err.max():.2e}° (toolbox: median {np.median(box_final):.2e}°, worst "
+                         f"{box_final.max():.2e}°); the two laws differ only in σ = q_v/(1 + q_4) versus q_v/2.")
+        lines.append(f"| {runs} | {t_box:.2f} | {t_numba:.2f} | {bsk_cell} | {t_box / t_numba:.1f}x | {ratio_cell} |")
+        notes.append(f"{runs} runs: toolbox and numba final errors agree to "
+                     f"{np.abs(box_final - numba_err).max():.1e}° (same law, same RK4).")
+        holder.clear()
+    return lines + [""] + notes
+
+
+def study_section(args) -> list[str]:
     sc = Scenario()
     gains = PIDGains.from_natural_frequency(sc.inertia_kgm2, sc.omega_n_radps, sc.zeta)
     study = paper_study("PID", sc, gains, modulator=True)
-    lines = ["## Monte Carlo at scale (§5.3 study: PID on TRIAD + gyro, noisy sensors, PWPF + thrusters)", "",
-             f"Machine: {machine()}. One run of `python benchmarks/bench_montecarlo.py --write`.", "",
+    lines = ["### §5.3 study: PID on TRIAD + gyro, noisy sensors, PWPF + thrusters (20 s at 0.01 s)", "",
              "| runs | chunk | backend | wall [s] | per run [ms] |", "|---|---|---|---|---|"]
     for runs in (10, 100, 1000, args.max_runs):
         chunk = min(runs, 1000)
         t = timed(lambda: study.run(runs, chunk_size=chunk, progress=False))
         lines.append(f"| {runs} | {chunk} | in-process | {t:.2f} | {1e3 * t / runs:.2f} |")
-    t1 = timed(lambda: study.run(1000, chunk_size=250, progress=False))
-    t2 = timed(lambda: study.run(1000, chunk_size=250, backend="dask", workers=2, progress=False))
-    lines.append(f"| 1000 | 250 | in-process | {t1:.2f} | {t1:.2f} |")
-    lines.append(f"| 1000 | 250 | Dask LocalCluster, 2 workers (incl. start-up) | {t2:.2f} | {t2:.2f} |")
-    lines += ["", f"Dask speed-up with 2 workers on 1000 runs: {t1 / t2:.2f}x (2 shared cores).", "",
-              "Versus steps (200 runs): "]
-    steps_rows = []
+    steps = []
     for t_final in (5.0, 10.0, 20.0):
         s = paper_study("PID", Scenario(t_final_s=t_final), gains, modulator=True)
-        steps_rows.append(f"{int(t_final / sc.dt_s)} steps {timed(lambda: s.run(200, chunk_size=200, progress=False)):.2f} s")
-    lines[-1] += "; ".join(steps_rows) + "."
-    run = numba_loop()
-    lines += ["", "Bare plant + PD loop (20 s at 0.01 s), numpy batch vs numba per-run loop:", "",
-              "| runs | numpy batch (hand-fused) [s] | numba loop [s] | ratio |", "|---|---|---|---|"]
-    q, w = initial(2)
-    run(q, w, 10, 0.01)  # compile
-    for runs in (200, 10_000):
-        q0, w0 = initial(runs)
-        tn = timed(lambda: run_fused(q0, w0))
-        tb = timed(lambda: run(q0, w0, 2000, 0.01))
-        lines.append(f"| {runs} | {tn:.2f} | {tb:.2f} | {tn / tb:.1f}x |")
+        t = timed(lambda: s.run(200, chunk_size=200, progress=False))
+        steps.append(f"{int(round(t_final / sc.dt_s))} steps {t:.2f} s")
+    lines += ["", "Versus steps (200 runs): " + "; ".join(steps) + "."]
+    return lines
+
+
+def dask_section() -> list[str]:
+    from dask.distributed import LocalCluster
+
+    sc = Scenario()
+    gains = PIDGains.from_natural_frequency(sc.inertia_kgm2, sc.omega_n_radps, sc.zeta)
+    study = paper_study("PID", sc, gains, modulator=True)
+    runs, chunk = 1000, 250
+    with threadpool_limits(1):  # one BLAS thread per process on both sides: 2 cores in all
+        t_one = timed(lambda: study.run(runs, chunk_size=chunk, progress=False))
+        t_cold = timed(lambda: study.run(runs, chunk_size=chunk, backend="dask", workers=2, progress=False))
+        start = time.perf_counter()
+        cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+        t_start = time.perf_counter() - start
+        try:
+            study.run(chunk, chunk_size=chunk, backend="dask", scheduler=cluster.scheduler_address, progress=False)
+            t_warm = timed(lambda: study.run(runs, chunk_size=chunk, backend="dask",
+                                             scheduler=cluster.scheduler_address, progress=False))
+        finally:
+            cluster.close()
+    return ["### Dask backend, §5.3 study, 1000 runs in chunks of 250 (one BLAS thread per process)", "",
+            "| backend | wall [s] | speed-up |", "|---|---|---|",
+            f"| in-process | {t_one:.2f} | 1.00x |",
+            f"| Dask, new LocalCluster of 2 workers (start-up included) | {t_cold:.2f} | {t_one / t_cold:.2f}x |",
+            f"| Dask, running LocalCluster of 2 workers (`--scheduler`) | {t_warm:.2f} | {t_one / t_warm:.2f}x |",
+            "", f"Starting the 2-worker LocalCluster alone took {t_start:.1f} s."]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--write", action="store_true")
+    parser.add_argument("--max-runs", type=int, default=10_000)
+    parser.add_argument("--basilisk-python", help="interpreter of an environment with bsk installed")
+    parser.add_argument("--no-basilisk", action="store_true")
+    args = parser.parse_args()
+    lines = ["## Monte Carlo at scale", "",
+             f"Machine: {machine()}. One run of `python benchmarks/bench_montecarlo.py --write`; wall times of one "
+             "call each, all in this run.", ""]
+    lines += bare_loop_section(args) + [""] + study_section(args) + [""] + dask_section()
     table = "\n".join(lines)
     print(table)
     if args.write:

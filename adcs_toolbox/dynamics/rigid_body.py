@@ -89,10 +89,14 @@ class RigidBody(ContinuousBlock):
         self.q0 = _unit_quat(as_vector_batch(q0, "q0", 4), "q0")
         self.omega0 = as_vector_batch(omega0, "omega0", 3)
         self._inverse = np.linalg.inv(self.inertia)
-        self._inverse_t = self._inverse.transpose(0, 2, 1)
         tensors = np.stack([_bilinear_tensor(t) for t in self.inertia])
         self._shared = tensors.shape[0] == 1
         self._tensor = tensors[0] if self._shared else tensors
+        if self._shared:
+            # only the products ω_j x_k with a non-zero coefficient (18 of 21 for principal axes)
+            used = np.flatnonzero(np.any(tensors[0] != 0.0, axis=1))
+            self._pair_rate, self._pair_state = 4 + used // 7, used % 7
+            self._pair_table_t = np.ascontiguousarray(tensors[0][used].T)
 
     @property
     def moments(self) -> np.ndarray:
@@ -103,20 +107,25 @@ class RigidBody(ContinuousBlock):
         """Initial ``[q, ω]`` of every run, shape ``(B, 7)``."""
         for value, label in ((self.q0, "q0"), (self.omega0, "omega0"), (self.inertia, "inertia")):
             batch_parameter(value, label, batch)
-        x = np.empty((batch, 7))
+        # one shared body: the state is stored component-major (Fortran order, each of the 7
+        # components contiguous over the runs), which the derivative keeps; at B = 1000 an
+        # RK4 step then costs half the run-major one (benchmarks/RESULTS.md, closed loop)
+        x = np.empty((batch, 7), order="F" if self._shared else "C")
         x[:, :4] = self.q0
         x[:, 4:] = self.omega0
         return x
 
     def derivative(self, t, x, u):
         """``d[q, ω]/dt`` of shape ``(B, 7)`` (1/s and rad/s²)."""
-        outer = (x[:, 4:, None] * x[:, None, :]).reshape(x.shape[0], 21)
+        torque = u["torque"] + u["disturbance"]
         if self._shared:
-            dx = outer @ self._tensor
-            dx[:, 4:] += (u["torque"] + u["disturbance"]) @ self._inverse_t[0]
-        else:
-            dx = np.matmul(outer[:, None, :], self._tensor)[:, 0]
-            dx[:, 4:] += np.matmul(self._inverse, (u["torque"] + u["disturbance"])[:, :, None])[:, :, 0]
+            xt = x.T  # (7, B), contiguous rows for the component-major state
+            dxt = self._pair_table_t @ (xt[self._pair_rate] * xt[self._pair_state])
+            dxt[4:] += self._inverse[0] @ torque.T
+            return dxt.T
+        outer = (x[:, 4:, None] * x[:, None, :]).reshape(x.shape[0], 21)
+        dx = np.matmul(outer[:, None, :], self._tensor)[:, 0]
+        dx[:, 4:] += np.matmul(self._inverse, torque[:, :, None])[:, :, 0]
         return dx
 
     def project(self, x):
