@@ -68,6 +68,14 @@ def test_callable_torque_and_per_run_inertia():
     np.testing.assert_allclose(w, 0.1 * (1 - 0.005 / inertia[:, 0]) ** 400, rtol=1e-9)
 
 
+def test_shared_and_per_run_inertia_paths_agree(torque_free):
+    # one shared body runs component-major on 18 products, per-run bodies run-major on 21
+    q0, w0, shared = torque_free
+    per_run = propagate(np.tile(PAPER_INERTIA, (4, 1)), q0, w0, 20.0, 0.01)
+    for name in ("q", "omega"):
+        np.testing.assert_allclose(shared.signals[name], per_run.signals[name], rtol=0, atol=1e-13)
+
+
 def test_full_tensor_equals_rotated_principal_body():
     rot = Rotation.from_euler("xyz", [0.3, -0.2, 0.5]).as_matrix()
     tensor = rot @ np.diag(PAPER_INERTIA) @ rot.T

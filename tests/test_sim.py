@@ -210,3 +210,30 @@ def test_discrete_block_exported_with_its_update():
     assert sys.dt == 0.1
     res = control.input_output_response(sys, np.arange(5) * 0.1, 0, sys.params["x0"])
     np.testing.assert_allclose(np.ravel(res.outputs), np.arange(5))
+
+
+class SharedNaN(Block):
+    """A value common to all runs (a zero-stride view) that turns NaN at t >= 0.3 s."""
+
+    outputs = (Port("s", (2,)),)
+
+    def output(self, t, x, u):
+        return {"s": np.broadcast_to(np.array([1.0, np.nan if t >= 0.3 else 2.0]), (x.shape[0], 2))}
+
+
+def test_nan_in_a_value_shared_by_all_runs_is_caught():
+    with pytest.raises(NonFiniteSignalError, match=r"signal 's', run\(s\) 0, 1, 2, at t = 0.3 s"):
+        simulate(Diagram([SharedNaN("shared")]), 1.0, 0.1, batch=3)
+
+
+def test_scaled_normal_draws_are_the_standard_ones_scaled():
+    from adcs_toolbox.core.rng import BatchGenerator
+
+    scaled = BatchGenerator(5, "gyro", range(3))
+    plain = BatchGenerator(5, "gyro", range(3))
+    for _ in range(600):  # across two buffer refills
+        np.testing.assert_array_equal(scaled.normal((3,), 2.5), 2.5 * plain.standard_normal((3,)))
+    chunk = BatchGenerator(5, "gyro", [1, 2])
+    again = BatchGenerator(5, "gyro", range(3))
+    for _ in range(300):
+        np.testing.assert_array_equal(chunk.normal((3,), 0.1), again.normal((3,), 0.1)[1:])

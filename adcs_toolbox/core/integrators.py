@@ -35,4 +35,10 @@ def rk4_step(
     k2 = f(t + half, x + half * k1)
     k3 = f(t + half, x + half * k2)
     k4 = f(t + h, x + h * k3)
-    return x + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+    step = k2 + k3  # x + h/6 (k1 + 2 k2 + 2 k3 + k4), in place on one temporary
+    step *= 2.0
+    step += k1
+    step += k4
+    step *= h / 6.0
+    step += x
+    return step

@@ -69,8 +69,8 @@ class BatchGenerator:
             ]
         return self._gens
 
-    def _draw(self, kind: str, tail: tuple) -> np.ndarray:
-        key = (kind, tail)
+    def _draw(self, kind: str, tail: tuple, scale: float = 1.0) -> np.ndarray:
+        key = (kind, tail, scale)
         slot = self._buffers.get(key)
         if slot is None or slot[1] >= _BUFFER:
             # a fresh buffer each time: earlier draws are views that blocks may still hold
@@ -82,7 +82,9 @@ class BatchGenerator:
                     g.random(out=row)
             # stored draw-major, so that every draw is one contiguous (B, *tail) block:
             # arithmetic on the strided run-major views cost more than this one copy
-            slot = [np.ascontiguousarray(np.swapaxes(runs_first, 0, 1)), 0]
+            draw_major = np.empty((_BUFFER, self.batch, *tail))
+            np.multiply(np.swapaxes(runs_first, 0, 1), scale, out=draw_major)  # scaled once per buffer
+            slot = [draw_major, 0]
             self._buffers[key] = slot
         out = slot[0][slot[1]]  # a view: no copy per draw
         slot[1] += 1
@@ -91,6 +93,15 @@ class BatchGenerator:
     def standard_normal(self, tail: tuple = ()) -> np.ndarray:
         """Draw ``N(0, 1)`` samples of shape ``(B, *tail)``, one row per run."""
         return self._draw("normal", tuple(tail))
+
+    def normal(self, tail: tuple = (), scale: float = 1.0) -> np.ndarray:
+        """Draw ``N(0, scale²)`` samples of shape ``(B, *tail)``, one row per run.
+
+        Each ``scale`` has its own buffer (scaled once per refill): a block that draws
+        with two scales consumes its stream in a different order than with one, so keep
+        a block's scales fixed over a simulation, as its parameters are.
+        """
+        return self._draw("normal", tuple(tail), float(scale))
 
     def uniform(self, tail: tuple = (), low=0.0, high=1.0) -> np.ndarray:
         """Draw uniform samples on ``[low, high)`` of shape ``(B, *tail)``."""

@@ -130,8 +130,9 @@ class RigidBody(ContinuousBlock):
 
     def project(self, x):
         """Renormalise the quaternion part of the state."""
-        norm = np.sqrt(np.einsum("bi,bi->b", x[:, :4], x[:, :4]))[:, None]
-        x[:, :4] /= np.where(norm > 0.0, norm, 1.0)
+        q = x.T[:4]  # (4, B): contiguous rows for the component-major state
+        norm = np.sqrt(np.einsum("ib,ib->b", q, q))
+        np.divide(q, norm, out=q, where=norm > 0.0)  # a zeroed (failed) run stays zero
         return x
 
     def output(self, t, x, u):

@@ -39,17 +39,16 @@ def constant_column(value: float, batch: int) -> np.ndarray:
     return np.broadcast_to(float(value), (batch, 1))
 
 
-def perturb_direction(s: np.ndarray, sigma: float, gauss: np.ndarray) -> np.ndarray:
+def perturb_direction(s: np.ndarray, noise: np.ndarray) -> np.ndarray:
     """Tilt unit vectors ``s`` (B, 3) by a random small angle.
 
-    ``s' = (s + σ g⊥) / |s + σ g⊥|`` with ``g⊥`` the part of a standard normal ``g``
-    (B, 3) perpendicular to ``s`` (an isotropic 2-D normal in the plane normal to ``s``).
-    The tangent of the angular error is therefore Rayleigh(σ) distributed:
-    ``tan²(error) / σ²`` is chi-square with 2 degrees of freedom (for σ = 0.1°, tan and
-    angle differ by 1e-6 relative).
+    ``s' = (s + n⊥) / |s + n⊥|`` with ``n⊥`` the part of ``noise`` (B, 3), normal with
+    standard deviation σ per axis, perpendicular to ``s`` (an isotropic 2-D normal in the
+    plane normal to ``s``). The tangent of the angular error is therefore Rayleigh(σ)
+    distributed: ``tan²(error) / σ²`` is chi-square with 2 degrees of freedom (for
+    σ = 0.1°, tan and angle differ by 1e-6 relative).
     """
-    n = sigma * gauss
-    tilted = s + (n - np.einsum("bi,bi->b", n, s)[:, None] * s)
+    tilted = s + (noise - np.einsum("bi,bi->b", noise, s)[:, None] * s)
     return tilted / np.sqrt(np.einsum("bi,bi->b", tilted, tilted))[:, None]
 
 

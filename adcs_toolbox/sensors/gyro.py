@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from adcs_toolbox.core.validation import nonnegative_float, positive_float
@@ -74,14 +76,14 @@ class RateGyro(Block):
         """Initial bias per run, ``(B, 3)`` rad/s."""
         bias = np.broadcast_to(self.bias_radps, (batch, 3)).copy()
         if self.bias_std_radps:
-            bias += self.bias_std_radps * rng.standard_normal((3,))
+            bias += rng.normal((3,), self.bias_std_radps)
         return bias
 
     def output(self, t, x, u, rng):
         """Measured rate."""
         w = u["omega"] + x
         if self.noise_std_radps:
-            w = w + self.noise_std_radps * rng.standard_normal((3,))
+            w += rng.normal((3,), self.noise_std_radps)
         return {"omega_meas": w, "gyro_bias": x}
 
     def update(self, t, x, u, dt, rng=None):
@@ -90,4 +92,4 @@ class RateGyro(Block):
             x = x + self.bias_jump_radps
         if not self.bias_walk_radps_per_sqrt_s:
             return x
-        return x + self.bias_walk_radps_per_sqrt_s * np.sqrt(dt) * rng.standard_normal((3,))
+        return x + rng.normal((3,), self.bias_walk_radps_per_sqrt_s * math.sqrt(dt))

@@ -79,7 +79,7 @@ class Magnetometer(Block):
         if self._biased:
             b += self.bias_nT
         if self.noise_std_nT:
-            b += self.noise_std_nT * rng.standard_normal((3,))
+            b += rng.normal((3,), self.noise_std_nT)
         valid = constant_column(1.0, b.shape[0])
         if self.dropout_probability:
             valid = (rng.uniform((1,)) >= self.dropout_probability).astype(float)

@@ -71,6 +71,7 @@ class SunSensor(Block):
                  sample_time: float | None = None, name: str = "sun_sensor"):
         super().__init__(name)
         self.noise_std_deg = nonnegative_float(noise_std_deg, "noise_std_deg")
+        self._sigma_rad = float(np.deg2rad(self.noise_std_deg))
         fov = positive_float(fov_half_angle_deg, "fov_half_angle_deg")
         if fov > 180.0:
             raise ValidationError(f"Expected `fov_half_angle_deg` in (0, 180], got {fov_half_angle_deg!r}.")
@@ -90,9 +91,9 @@ class SunSensor(Block):
     def output(self, t, x, u, rng):
         """Measured sun direction and validity."""
         s = _rotate(u["q"], u["sun_eci"])
-        gauss = rng.standard_normal((3,))
-        if self.noise_std_deg:
-            s = perturb_direction(s, np.deg2rad(self.noise_std_deg), gauss)
+        noise = rng.normal((3,), self._sigma_rad)  # drawn even when σ = 0: the stream does not depend on it
+        if self._sigma_rad:
+            s = perturb_direction(s, noise)
         eclipse = u["eclipse"]
         if self._sky_always_seen and eclipse.strides[0] == 0:
             # one shadow flag for all runs and nothing else to test: a shared column
