@@ -54,6 +54,10 @@ def timed(func) -> float:
     return time.perf_counter() - start
 
 
+def median_of(func, repeat: int) -> float:
+    return float(np.median([timed(func) for _ in range(repeat)]))
+
+
 def sample_attitudes(runs, rng):
     """Initial Euler angles uniform in ±15° per axis, the scenario's initial rate."""
     euler = rng.uniform((3,), -np.deg2rad(15.0), np.deg2rad(15.0))
@@ -70,7 +74,9 @@ def final_error(result, draws):
 
 
 def pd_study(t_final: float = SC.t_final_s) -> MonteCarlo:
-    return MonteCarlo(sample_attitudes, build_pd_loop, final_error, t_final, SC.dt_s, seed=3, log=("plant.q",))
+    # the summary needs the final attitude only: log the attitude once a second, as the numba loop keeps only finals
+    return MonteCarlo(sample_attitudes, build_pd_loop, final_error, t_final, SC.dt_s, seed=3, log=("plant.q",),
+                      log_every=100)
 
 
 def same_draws(n: int) -> dict:
@@ -79,50 +85,51 @@ def same_draws(n: int) -> dict:
 
 
 def numba_loop():
-    """The PD loop as one compiled per-run loop (explicit RK4, quaternion normalised per step)."""
+    """The PD loop as one compiled per-run loop: scalar locals, explicit RK4, no temporaries."""
     import numba
 
-    inertia, kp, kd, limit = INERTIA.copy(), GAINS.kp.copy(), GAINS.kd.copy(), NO_LIMIT
-    qc = SC.q_cmd * np.array([-1, -1, -1, 1.0])
+    i1, i2, i3 = (float(v) for v in INERTIA)
+    kp, kd, limit = GAINS.kp.copy(), GAINS.kd.copy(), NO_LIMIT
+    p1, p2, p3, p4 = (float(v) for v in SC.q_cmd * np.array([-1, -1, -1, 1.0]))
 
     @numba.njit(cache=False)
-    def deriv(x, m, out):
-        q1, q2, q3, q4, w1, w2, w3 = x
-        out[0] = 0.5 * (w3 * q2 - w2 * q3 + w1 * q4)
-        out[1] = 0.5 * (-w3 * q1 + w1 * q3 + w2 * q4)
-        out[2] = 0.5 * (w2 * q1 - w1 * q2 + w3 * q4)
-        out[3] = -0.5 * (w1 * q1 + w2 * q2 + w3 * q3)
-        out[4] = (m[0] - (inertia[2] - inertia[1]) * w2 * w3) / inertia[0]
-        out[5] = (m[1] - (inertia[0] - inertia[2]) * w3 * w1) / inertia[1]
-        out[6] = (m[2] - (inertia[1] - inertia[0]) * w1 * w2) / inertia[2]
+    def deriv(q1, q2, q3, q4, w1, w2, w3, m1, m2, m3):
+        return (0.5 * (w3 * q2 - w2 * q3 + w1 * q4), 0.5 * (-w3 * q1 + w1 * q3 + w2 * q4),
+                0.5 * (w2 * q1 - w1 * q2 + w3 * q4), -0.5 * (w1 * q1 + w2 * q2 + w3 * q3),
+                (m1 - (i3 - i2) * w2 * w3) / i1, (m2 - (i1 - i3) * w3 * w1) / i2, (m3 - (i2 - i1) * w1 * w2) / i3)
 
     @numba.njit(cache=False)
     def run(q0, w0, n_steps, dt):
-        b = q0.shape[0]
-        final = np.empty((b, 4))
-        k1, k2, k3, k4, tmp, m = (np.empty(7), np.empty(7), np.empty(7), np.empty(7), np.empty(7), np.empty(3))
-        for r in range(b):
-            x = np.empty(7)
-            x[:4], x[4:] = q0[r], w0[r]
+        final = np.empty((q0.shape[0], 4))
+        half, sixth = 0.5 * dt, dt / 6.0
+        for r in range(q0.shape[0]):
+            q1, q2, q3, q4 = q0[r, 0], q0[r, 1], q0[r, 2], q0[r, 3]
+            w1, w2, w3 = w0[r, 0], w0[r, 1], w0[r, 2]
             for _ in range(n_steps):
-                p1, p2, p3, p4 = qc
-                e1 = p4 * x[0] + p1 * x[3] + p2 * x[2] - p3 * x[1]
-                e2 = p4 * x[1] + p2 * x[3] + p3 * x[0] - p1 * x[2]
-                e3 = p4 * x[2] + p3 * x[3] + p1 * x[1] - p2 * x[0]
-                e4 = p4 * x[3] - p1 * x[0] - p2 * x[1] - p3 * x[2]
-                s = -1.0 if e4 < 0 else 1.0
-                for i, e in enumerate((e1, e2, e3)):
-                    m[i] = min(max(-(kp[i] * s * e + kd[i] * x[4 + i]), -limit), limit)
-                deriv(x, m, k1)
-                tmp[:] = x + 0.5 * dt * k1
-                deriv(tmp, m, k2)
-                tmp[:] = x + 0.5 * dt * k2
-                deriv(tmp, m, k3)
-                tmp[:] = x + dt * k3
-                deriv(tmp, m, k4)
-                x[:] = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-                x[:4] /= np.sqrt(np.sum(x[:4] ** 2))
-            final[r] = x[:4]
+                e1 = p4 * q1 + p1 * q4 + p2 * q3 - p3 * q2
+                e2 = p4 * q2 + p2 * q4 + p3 * q1 - p1 * q3
+                e3 = p4 * q3 + p3 * q4 + p1 * q2 - p2 * q1
+                s = -1.0 if p4 * q4 - p1 * q1 - p2 * q2 - p3 * q3 < 0 else 1.0
+                m1 = min(max(-(kp[0] * s * e1 + kd[0] * w1), -limit), limit)
+                m2 = min(max(-(kp[1] * s * e2 + kd[1] * w2), -limit), limit)
+                m3 = min(max(-(kp[2] * s * e3 + kd[2] * w3), -limit), limit)
+                a = deriv(q1, q2, q3, q4, w1, w2, w3, m1, m2, m3)
+                b = deriv(q1 + half * a[0], q2 + half * a[1], q3 + half * a[2], q4 + half * a[3],
+                          w1 + half * a[4], w2 + half * a[5], w3 + half * a[6], m1, m2, m3)
+                c = deriv(q1 + half * b[0], q2 + half * b[1], q3 + half * b[2], q4 + half * b[3],
+                          w1 + half * b[4], w2 + half * b[5], w3 + half * b[6], m1, m2, m3)
+                d = deriv(q1 + dt * c[0], q2 + dt * c[1], q3 + dt * c[2], q4 + dt * c[3],
+                          w1 + dt * c[4], w2 + dt * c[5], w3 + dt * c[6], m1, m2, m3)
+                q1 += sixth * (a[0] + 2.0 * (b[0] + c[0]) + d[0])
+                q2 += sixth * (a[1] + 2.0 * (b[1] + c[1]) + d[1])
+                q3 += sixth * (a[2] + 2.0 * (b[2] + c[2]) + d[2])
+                q4 += sixth * (a[3] + 2.0 * (b[3] + c[3]) + d[3])
+                w1 += sixth * (a[4] + 2.0 * (b[4] + c[4]) + d[4])
+                w2 += sixth * (a[5] + 2.0 * (b[5] + c[5]) + d[5])
+                w3 += sixth * (a[6] + 2.0 * (b[6] + c[6]) + d[6])
+                norm = np.sqrt(q1 * q1 + q2 * q2 + q3 * q3 + q4 * q4)
+                q1, q2, q3, q4 = q1 / norm, q2 / norm, q3 / norm, q4 / norm
+            final[r, 0], final[r, 1], final[r, 2], final[r, 3] = q1, q2, q3, q4
         return final
 
     return run
@@ -161,29 +168,34 @@ def bare_loop_section(args) -> list[str]:
     study = pd_study()
     n_steps = int(round(SC.t_final_s / SC.dt_s))
     lines = ["### Bare plant + PD loop (20 s at 0.01 s, `L = -K σ - P ω`, K = 5, P = 3, unsaturated)", "",
-             "| runs | adcs_toolbox MonteCarlo [s] | numba per-run loop [s] | Basilisk [s] | toolbox / numba | "
-             "Basilisk / toolbox |", "|---|---|---|---|---|---|"]
+             "| runs | chunk | adcs_toolbox MonteCarlo [s] | numba per-run loop [s] | Basilisk [s] | "
+             "toolbox / numba | Basilisk / toolbox |", "|---|---|---|---|---|---|---|"]
     python = None if args.no_basilisk else basilisk_python(args.basilisk_python)
-    notes = []
-    for runs in (200, 1000, args.max_runs):
-        chunk = min(runs, 1000)
+    notes, numba_times = [], {}
+    for runs, chunk in ((200, 200), (1000, 1000), (args.max_runs, 1000), (args.max_runs, 5000)):
         draws = same_draws(runs)
         holder = {}
-        t_box = timed(lambda: holder.setdefault("res", study.run(runs, chunk_size=chunk, progress=False)))
-        t_numba = timed(lambda: holder.setdefault("numba", run(draws["q0"], draws["omega0"], n_steps, SC.dt_s)))
-        box_final = holder["res"].table["final_error_deg"].to_numpy()
-        numba_err = np.rad2deg(attitude_angle(holder["numba"], SC.q_cmd))
+        holder["res"] = study.run(runs, chunk_size=chunk, progress=False)
+        t_box = median_of(lambda: study.run(runs, chunk_size=chunk, progress=False), args.repeat)
+        if runs not in numba_times:
+            holder["numba"] = run(draws["q0"], draws["omega0"], n_steps, SC.dt_s)
+            numba_times[runs] = median_of(lambda: run(draws["q0"], draws["omega0"], n_steps, SC.dt_s), args.repeat)
+            box_final = holder["res"].table["final_error_deg"].to_numpy()
+            numba_err = np.rad2deg(attitude_angle(holder["numba"], SC.q_cmd))
+            notes.append(f"{runs} runs: toolbox and numba final errors agree to "
+                         f"{np.abs(box_final - numba_err).max():.1e}° (same law, same RK4).")
+        t_numba = numba_times[runs]
         bsk_cell, ratio_cell = "not run", "—"
         if python is not None and runs == 200:
             t_bsk, q_bsk, version = basilisk_runs(python, draws)
             bsk_cell, ratio_cell = f"{t_bsk:.2f}", f"{t_bsk / t_box:.0f}x"
             bsk_err = np.rad2deg(attitude_angle(q_bsk, SC.q_cmd))
+            box_final = holder["res"].table["final_error_deg"].to_numpy()
             notes.append(f"Basilisk {version}: final attitude errors of the 200 runs median {np.median(bsk_err):.2e}°, "
                          f"worst {bsk_err.max():.2e}° (toolbox: median {np.median(box_final):.2e}°, worst "
                          f"{box_final.max():.2e}°); the two laws differ only in σ = q_v/(1 + q_4) versus q_v/2.")
-        lines.append(f"| {runs} | {t_box:.2f} | {t_numba:.2f} | {bsk_cell} | {t_box / t_numba:.1f}x | {ratio_cell} |")
-        notes.append(f"{runs} runs: toolbox and numba final errors agree to "
-                     f"{np.abs(box_final - numba_err).max():.1e}° (same law, same RK4).")
+        lines.append(f"| {runs} | {chunk} | {t_box:.2f} | {t_numba:.2f} | {bsk_cell} | {t_box / t_numba:.1f}x | "
+                     f"{ratio_cell} |")
         holder.clear()
     return lines + [""] + notes
 
@@ -240,10 +252,11 @@ def main() -> None:
     parser.add_argument("--max-runs", type=int, default=10_000)
     parser.add_argument("--basilisk-python", help="interpreter of an environment with bsk installed")
     parser.add_argument("--no-basilisk", action="store_true")
+    parser.add_argument("--repeat", type=int, default=3, help="timings per toolbox and numba cell (median)")
     args = parser.parse_args()
     lines = ["## Monte Carlo at scale", "",
-             f"Machine: {machine()}. One run of `python benchmarks/bench_montecarlo.py --write`; wall times of one "
-             "call each, all in this run.", ""]
+             f"Machine: {machine()}. One run of `python benchmarks/bench_montecarlo.py --write`, all in this run; "
+             "bare-loop cells are medians of 3 calls, the other wall times one call each.", ""]
     lines += bare_loop_section(args) + [""] + study_section(args) + [""] + dask_section()
     table = "\n".join(lines)
     print(table)

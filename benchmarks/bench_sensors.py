@@ -14,6 +14,7 @@ from scipy.spatial.transform import Rotation
 
 from _common import machine, median_time, write_section
 from adcs_toolbox.core.attitude import euler321_to_quat
+from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.dynamics import RigidBody
 from adcs_toolbox.experiments import Scenario, pd_loop, sensor_blocks, sensor_loop
 from adcs_toolbox.sim import Constant, Diagram, simulate
@@ -24,6 +25,17 @@ SC = Scenario()
 def batch_scenario_blocks(batch):
     q0 = euler321_to_quat(np.deg2rad(np.random.default_rng(0).uniform(-15, 15, (batch, 3))))
     return q0
+
+
+def draw_noise(batch: int, steps: int) -> None:
+    """The sensors' per-step draws (magnetometer, sun sensor, gyro noise and bias walk), nothing else."""
+    streams = [BatchGenerator(0, name, range(batch)) for name in ("magnetometer", "sun_sensor", "gyro")]
+    mag, sun, gyro = streams
+    for _ in range(steps):
+        mag.normal((3,), 100.0)
+        sun.normal((3,), 1e-3)
+        gyro.normal((3,), 5e-4)
+        gyro.normal((3,), 1e-7)
 
 
 def main() -> None:
@@ -55,9 +67,13 @@ def main() -> None:
             rows.setdefault(label + ", logging the plant only", {})[batch] = median_time(
                 lambda: simulate(cases[label], SC.t_final_s, SC.dt_s, batch=batch, log=["plant.q", "plant.omega"]),
                 repeat=3)
+    for batch in (1, 200):
+        rows.setdefault("their noise alone: 4 draws of 3 normals per step from per-run streams", {})[batch] = \
+            median_time(lambda: draw_noise(batch, int(round(SC.t_final_s / SC.dt_s))), repeat=3)
     body = rows["rigid body alone (torque-free)"]
     added = {b: rows["PD loop on true states + environment + 3 sensors measuring"][b] - rows["PD loop on true states"][b]
              for b in (1, 200)}
+    noise = rows["their noise alone: 4 draws of 3 normals per step from per-run streams"]
     lean = {b: rows["PD loop on true states + environment + 3 sensors measuring, logging the plant only"][b]
             - rows["PD loop on true states, logging the plant only"][b] for b in (1, 200)}
     lines = [
@@ -81,9 +97,11 @@ def main() -> None:
         f"Target (issue 3): the added cost below the rigid body's at B = 200 — with every signal logged "
         f"{'met' if added[200] < body[200] else 'not met'}, with the plant logged "
         f"{'met' if lean[200] < body[200] else 'not met'} in this run. The environment block itself costs "
-        "one table interpolation per step whatever B; what grows with B is per-run work of the same order as "
-        "the dynamics: two attitude rotations, 12 normal draws (each run from its own seeded stream) and the "
-        "logging of 9 more signals, against one fused bilinear matmul per RK4 stage for the rigid body.",
+        "one table interpolation per step whatever B; what grows with B is per-run work: two attitude "
+        "rotations, the noise and the unit-vector normalisations. Drawing the noise alone (12 normals per "
+        f"run and step, each run from its own seeded stream, as bit-identical chunking requires) costs "
+        f"{noise[200]:.3f} s at B = 200, {noise[200] / body[200]:.2f}x the rigid body, whose RK4 step is one "
+        "matmul of 21 products per stage on a component-major state.",
     ]
     table = "\n".join(lines)
     print(table)

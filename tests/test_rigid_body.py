@@ -69,7 +69,7 @@ def test_callable_torque_and_per_run_inertia():
 
 
 def test_shared_and_per_run_inertia_paths_agree(torque_free):
-    # one shared body runs component-major on 18 products, per-run bodies run-major on 21
+    # one shared body runs component-major, per-run bodies run-major
     q0, w0, shared = torque_free
     per_run = propagate(np.tile(PAPER_INERTIA, (4, 1)), q0, w0, 20.0, 0.01)
     for name in ("q", "omega"):

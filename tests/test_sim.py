@@ -237,3 +237,35 @@ def test_scaled_normal_draws_are_the_standard_ones_scaled():
     again = BatchGenerator(5, "gyro", range(3))
     for _ in range(300):
         np.testing.assert_array_equal(chunk.normal((3,), 0.1), again.normal((3,), 0.1)[1:])
+
+
+class WrongShape(Block):
+    outputs = (Port("y", (3,)),)
+
+    def output(self, t, x, u):
+        return {"y": np.zeros((x.shape[0], 4))}
+
+
+def test_output_of_the_wrong_shape_names_block_and_port():
+    with pytest.raises(ValidationError, match=r"Block 'bad' output 'y' has shape \(2, 4\), expected \(2, 3\)"):
+        simulate(Diagram([WrongShape("bad")]), 0.1, 0.01, batch=2)
+
+
+def test_component_major_signals_are_logged_like_run_major_ones():
+    q0 = np.array([[0.0, 0.0, 0.0, 1.0], [0.1, 0.0, 0.0, np.sqrt(0.99)]])
+    res = simulate(Diagram([RigidBody([1.0, 2.0, 3.0], q0, [0.1, 0.2, 0.3]), Constant("m", "torque", np.zeros(3))]),
+                   0.5, 0.01, batch=2)
+    q = res.signals["q"]
+    assert q.shape == (2, 51, 4)
+    np.testing.assert_array_equal(q[:, 0], q0)
+    np.testing.assert_allclose(np.linalg.norm(q, axis=-1), 1.0, atol=1e-14)
+
+
+def test_decimated_logging_keeps_every_nth_sample_and_marks_failures():
+    d = Diagram([NaNAt("bad"), Integrator("int")], connections={"bad.u": "int.u", "int.y": "bad.y"})
+    full = simulate(d, 1.0, 0.01, batch=3, on_nonfinite="mark")
+    every = simulate(d, 1.0, 0.01, batch=3, on_nonfinite="mark", log_every=10)
+    np.testing.assert_allclose(every.time, np.arange(11) * 0.1)
+    np.testing.assert_array_equal(every.signals["int.u"], full.signals["int.u"][:, ::10])
+    with pytest.raises(ValidationError, match="log_every"):
+        simulate(d, 1.0, 0.01, log_every=7)

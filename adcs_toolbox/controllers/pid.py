@@ -75,11 +75,17 @@ class QuaternionPID(Block):
         # part and the sign of q_e4 are needed: rows 0-2 and row 3.
         matrix = _error_matrix(self.q_cmd)
         self._shared = matrix.shape[0] == 1
-        self._error_t = matrix[0].T if self._shared else matrix.transpose(0, 2, 1)
+        self._error_m = matrix[0] if self._shared else matrix.transpose(0, 2, 1)
+        # gains as columns: the law is evaluated component-major, (3, B), like the plant state
+        self._minus_kp, self._kd = -gains.kp[:, None], gains.kd[:, None]
+        self._kq, self._kw = gains.kq[:, None], gains.kw[:, None]
 
     def _error(self, q: np.ndarray) -> np.ndarray:
         """Vector part of the error quaternion on the shorter rotation, ``(B, 3)``."""
-        err = q @ self._error_t if self._shared else np.matmul(q[:, None, :], self._error_t)[:, 0]
+        if self._shared:
+            err_t = self._error_m @ q.T  # (4, B)
+            return np.where(err_t[3] < 0.0, -err_t[:3], err_t[:3]).T
+        err = np.matmul(q[:, None, :], self._error_m)[:, 0]
         return np.where(err[:, 3:] < 0.0, -err[:, :3], err[:, :3])
 
     def initial_state(self, batch, rng):
@@ -88,17 +94,20 @@ class QuaternionPID(Block):
         return np.zeros((batch, 6))
 
     def _unsaturated(self, x, q_e, omega):
-        g = self.gains
-        m = g.kp * q_e + g.kd * omega
+        m_t = self._minus_kp * q_e.T  # (3, B)
+        m_t -= self._kd * omega.T
         if self._integral:
-            m = m + g.kq * x[:, :3] + g.kw * x[:, 3:]
-        return -m
+            m_t -= self._kq * x[:, :3].T
+            m_t -= self._kw * x[:, 3:].T
+        return m_t.T
 
     def output(self, t, x, u):
         """Torque command and error from attitude and rate."""
         q_e = self._error(u["q"])
         m = self._unsaturated(x, q_e, u["omega"])
-        return {"torque": np.clip(m, -self.torque_max, self.torque_max), "q_error": q_e}
+        np.minimum(m, self.torque_max, out=m)  # saturation, in place on the fresh command
+        np.maximum(m, -self.torque_max, out=m)
+        return {"torque": m, "q_error": q_e}
 
     def update(self, t, x, u, dt):
         """Advance the integrators one sample, with conditional anti-windup."""

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from functools import partial
+
 import control
 import numpy as np
 
@@ -93,10 +95,7 @@ class RigidBody(ContinuousBlock):
         self._shared = tensors.shape[0] == 1
         self._tensor = tensors[0] if self._shared else tensors
         if self._shared:
-            # only the products ω_j x_k with a non-zero coefficient (18 of 21 for principal axes)
-            used = np.flatnonzero(np.any(tensors[0] != 0.0, axis=1))
-            self._pair_rate, self._pair_state = 4 + used // 7, used % 7
-            self._pair_table_t = np.ascontiguousarray(tensors[0][used].T)
+            self._tensor_t = np.ascontiguousarray(tensors[0].T)  # (7, 21), for the component-major state
 
     @property
     def moments(self) -> np.ndarray:
@@ -117,15 +116,25 @@ class RigidBody(ContinuousBlock):
 
     def derivative(self, t, x, u):
         """``d[q, ω]/dt`` of shape ``(B, 7)`` (1/s and rad/s²)."""
+        return self.held_derivative(u)(t, x)
+
+    def held_derivative(self, u):
+        """``f(t, x)`` with the torques held: ``I⁻¹ (M_c + M_d)`` is computed once per step."""
         torque = u["torque"] + u["disturbance"]
         if self._shared:
-            xt = x.T  # (7, B), contiguous rows for the component-major state
-            dxt = self._pair_table_t @ (xt[self._pair_rate] * xt[self._pair_state])
-            dxt[4:] += self._inverse[0] @ torque.T
-            return dxt.T
+            return partial(self._shared_derivative, (self._inverse[0] @ torque.T))
+        return partial(self._per_run_derivative, np.matmul(self._inverse, torque[:, :, None])[:, :, 0])
+
+    def _shared_derivative(self, accel_t, t, x):
+        xt = x.T  # (7, B), contiguous rows for the component-major state
+        dxt = self._tensor_t @ (xt[4:, None, :] * xt[None, :, :]).reshape(21, -1)
+        dxt[4:] += accel_t
+        return dxt.T
+
+    def _per_run_derivative(self, accel, t, x):
         outer = (x[:, 4:, None] * x[:, None, :]).reshape(x.shape[0], 21)
         dx = np.matmul(outer[:, None, :], self._tensor)[:, 0]
-        dx[:, 4:] += np.matmul(self._inverse, torque[:, :, None])[:, :, 0]
+        dx[:, 4:] += accel
         return dx
 
     def project(self, x):

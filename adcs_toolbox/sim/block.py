@@ -18,7 +18,8 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
-from typing import Mapping
+from functools import partial
+from typing import Callable, Mapping
 
 import numpy as np
 
@@ -157,9 +158,22 @@ class ContinuousBlock(Block):
         """State derivative ``dx/dt`` of shape ``(B, n_states)``, units of x per second."""
         raise NotImplementedError(f"{type(self).__name__} must implement derivative()")
 
+    def held_derivative(self, u: Mapping[str, np.ndarray]) -> Callable[[float, np.ndarray], np.ndarray]:
+        """``f(t, x)``: the derivative with the inputs ``u`` held over one engine step.
+
+        The engine calls this once per step and ``f`` at every RK4 stage. The default
+        wraps :meth:`derivative`; a block whose derivative has a term depending only on
+        ``u`` may override it to compute that term once per step instead of per stage.
+        """
+        return partial(_with_inputs, self.derivative, u)
+
     def project(self, x: np.ndarray) -> np.ndarray:
         """Map a state back onto its manifold after each step (default: identity)."""
         return x
+
+
+def _with_inputs(derivative, u, t, x):
+    return derivative(t, x, u)
 
 
 def batch_parameter(value: np.ndarray, name: str, batch: int) -> np.ndarray:

@@ -63,7 +63,7 @@ def _check_outputs(y, x, block, k, t, failures):
         raise InputTypeError(f"Block {block.name!r} output() must return a dict, got {type(y).__name__}.")
     for port in block.outputs:
         arr = y[port.name]
-        if arr is x:  # the block's own state, checked when it was produced
+        if arr is x or arr.base is x:  # the block's own state (or a view of it), checked when produced
             continue
         # a zero-stride batch view (one value shared by all runs) needs only its first row checked
         if not math.isfinite((arr[0] if arr.strides[0] == 0 else arr).sum()):
@@ -80,6 +80,7 @@ def simulate(
     seed: int = 0,
     substeps: int = 1,
     log: Sequence[str] | None = None,
+    log_every: int = 1,
     on_nonfinite: str = "raise",
     progress: bool = False,
     runs: Sequence[int] | None = None,
@@ -105,6 +106,10 @@ def simulate(
         RK4 steps per engine step for continuous blocks (default 1).
     log : sequence of str, optional
         Signals to log (qualified or bare names); default: every output.
+    log_every : int, keyword-only
+        Log every ``log_every``-th step (default 1, every step); must divide the number
+        of steps, so the final time is logged. A Monte Carlo that keeps summaries of a few
+        samples logs less memory (first writes to fresh memory dominate at large B).
     on_nonfinite : {"raise", "mark"}, keyword-only
         ``"raise"`` (default) stops with :class:`NonFiniteSignalError`; ``"mark"`` marks
         the affected runs failed, NaN-fills their samples from then on, and goes on with
@@ -120,13 +125,16 @@ def simulate(
     Returns
     -------
     SimulationResult
-        ``time`` of shape ``(T,)`` with ``T = t_final/dt + 1`` and signals ``(B, T, ...)``.
+        ``time`` of shape ``(T,)`` with ``T = t_final/(dt log_every) + 1`` and signals ``(B, T, ...)``.
     """
     if not isinstance(diagram, Diagram):
         raise InputTypeError(f"Expected `diagram` to be a Diagram, got {type(diagram).__name__}.")
     t_final, dt, n_steps = time_grid(t_final, dt)
     batch = positive_int(batch, "batch")
     substeps = positive_int(substeps, "substeps")
+    log_every = positive_int(log_every, "log_every")
+    if n_steps % log_every:
+        raise ValidationError(f"Expected `log_every` to divide the {n_steps} steps, got {log_every}.")
     if on_nonfinite not in ("raise", "mark"):
         raise ValidationError(f"Expected `on_nonfinite` to be 'raise' or 'mark', got {on_nonfinite!r}.")
     runs = list(range(batch)) if runs is None else [int(r) for r in runs]
@@ -160,11 +168,7 @@ def simulate(
     wanted = _logged(diagram, log)
     logs: dict[str, np.ndarray] = {}
     log_plan = [[(p.name, f"{b.name}.{p.name}") for p in b.outputs if f"{b.name}.{p.name}" in wanted] for b in blocks]
-    for b, plan in zip(blocks, log_plan):
-        shapes = {p.name: p.shape for p in b.outputs}
-        for port, key in plan:
-            # time-major while logging (each write is contiguous), batch-first at the end
-            logs[key] = np.empty((n_steps + 1, batch, *shapes[port]))
+    component_major: set[str] = set()  # logs stored (T, n, B), matching a component-major signal
 
     order = diagram.order
     discrete = [i for i, b in enumerate(blocks) if not b.continuous and b.n_states]
@@ -188,10 +192,24 @@ def simulate(
             inputs[i] = u
             x = states[i]
             outs[i] = _check_outputs(output_fns[i](t, x, u), x, block, k, t, failures)
-        for i, plan in enumerate(log_plan):
-            y = outs[i]
-            for port, key in plan:
-                logs[key][k] = y[port]
+        if k == 0:
+            for i, plan in enumerate(log_plan):
+                shapes = {p.name: p.shape for p in blocks[i].outputs}
+                for port, key in plan:
+                    sample = np.asarray(outs[i][port])
+                    if sample.shape != (batch, *shapes[port]):
+                        raise ValidationError(f"Block {blocks[i].name!r} output {port!r} has shape {sample.shape}, "
+                                              f"expected {(batch, *shapes[port])}.")
+                    logs[key] = _log_buffer(sample, n_steps // log_every + 1, key, component_major)
+        if k % log_every == 0:
+            row = k // log_every
+            for i, plan in enumerate(log_plan):
+                y = outs[i]
+                for port, key in plan:
+                    if key in component_major:
+                        logs[key][row] = y[port].T
+                    else:
+                        logs[key][row] = y[port]
         if k == n_steps:
             break
         for i in discrete:
@@ -203,7 +221,7 @@ def simulate(
             states[i] = _checked_state(update_fns[i](t, states[i], u, ticks[i] * dt, **extra), block, k, t, failures)
         for i in continuous:
             block = blocks[i]
-            f = partial(_held_derivative, block.derivative, gather(i))
+            f = block.held_derivative(gather(i))
             x = states[i]
             for s in range(substeps):
                 x = rk4_step(f, t + s * h, x, h)
@@ -214,12 +232,13 @@ def simulate(
 
     # batch-first views of the time-major buffers: no copy (a transpose copy of every
     # signal cost more than the simulation at B = 200)
-    logs = {key: np.swapaxes(arr, 0, 1) for key, arr in logs.items()}
+    logs = {key: arr.transpose(2, 0, 1) if key in component_major else np.swapaxes(arr, 0, 1)
+            for key, arr in logs.items()}
     failed = failures.step >= 0
     for r in np.flatnonzero(failed):
         for arr in logs.values():
-            arr[r, failures.step[r]:] = np.nan
-    time = np.arange(n_steps + 1) * dt
+            arr[r, -(-failures.step[r] // log_every):] = np.nan  # from the first logged sample at or after the failure
+    time = np.arange(0, n_steps + 1, log_every) * dt
     return SimulationResult(
         time,
         SignalMap(logs, diagram.aliases()),
@@ -229,8 +248,17 @@ def simulate(
     )
 
 
-def _held_derivative(derivative, u, t, x):
-    return derivative(t, x, u)
+def _log_buffer(sample: np.ndarray, n_samples: int, key: str, component_major: set) -> np.ndarray:
+    """A time-major buffer for one logged signal, laid out like its first sample.
+
+    Each step writes one sample contiguously: ``(T, B, ...)`` for run-major signals,
+    ``(T, n, B)`` for component-major ``(B, n)`` ones (the rigid body's state and what is
+    computed from it), whose run-major copy cost ten times more on first touch.
+    """
+    if sample.ndim == 2 and sample.shape[1] > 1 and sample.T.flags.c_contiguous and not sample.flags.c_contiguous:
+        component_major.add(key)
+        return np.empty((n_samples, sample.shape[1], sample.shape[0]))
+    return np.empty((n_samples, *sample.shape))
 
 
 def _checked_state(x, block, k, t, failures):

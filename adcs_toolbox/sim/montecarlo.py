@@ -86,7 +86,7 @@ def _run_chunk(study: "MonteCarlo", runs: Sequence[int]) -> tuple:
     rng = BatchGenerator(study.seed, "monte_carlo.dispersions", runs)
     draws = study.sample(runs, rng)
     res = simulate(study.build(draws), study.t_final, study.dt, batch=len(runs), seed=study.seed, runs=runs,
-                   on_nonfinite="mark", log=study.log)
+                   on_nonfinite="mark", log=study.log, log_every=study.log_every)
     summary = study.summarize(res, draws)
     columns = {"run": np.asarray(runs)}
     for name, value in draws.items():
@@ -118,6 +118,9 @@ class MonteCarlo:
         Master seed of dispersions and noise.
     log : sequence of str, optional
         Signals the simulation logs (default: all; fewer is faster).
+    log_every : int
+        Log every n-th step only (default 1); enough when the summaries need few samples
+        (a final value), and much less memory to touch at large chunks.
     keep : sequence of str
         Signals whose full histories are returned (default none).
     """
@@ -129,13 +132,16 @@ class MonteCarlo:
     dt: float
     seed: int = 0
     log: tuple | None = None
+    log_every: int = 1
     keep: tuple = ()
 
     def __post_init__(self) -> None:
         for name in ("sample", "build", "summarize"):
             if not callable(getattr(self, name)):
                 raise InputTypeError(f"Expected `{name}` to be callable.")
-        time_grid(self.t_final, self.dt)
+        _, _, n_steps = time_grid(self.t_final, self.dt)
+        if positive_int(self.log_every, "log_every") and n_steps % self.log_every:
+            raise ValidationError(f"Expected `log_every` to divide the {n_steps} steps, got {self.log_every}.")
 
     def run(self, n_runs: int, *, chunk_size: int = 200, backend: str = "inprocess", workers: int | None = None,
             scheduler: str | None = None, retries: int = 2, progress: bool = True) -> MonteCarloResult:
