@@ -62,31 +62,40 @@ def _pd(q, w, qc_conj):
 
 
 def run_fused(q0, w0):
-    """Hand-fused: the engine's own derivative math (one bilinear matmul) inlined, no blocks."""
-    qc_conj = SC.q_cmd * np.array([-1, -1, -1, 1.0])
-    tensor = _bilinear_tensor(np.diag(INERTIA))
-    inv = 1.0 / INERTIA
-    x = np.concatenate([q0, w0], axis=1)
-    batch = x.shape[0]
-    log = np.empty((batch, N + 1, 7))
+    """Hand-fused: the engine's own math inlined, no blocks.
 
-    def f(x, m):
-        dx = (x[:, 4:, None] * x[:, None, :]).reshape(batch, 21) @ tensor
-        dx[:, 4:] += m * inv
-        return dx
+    Component-major state ``(7, B)``, the bilinear matmul of the 21 products ω_j x_b,
+    the torque term computed once per step, a time-major log.
+    """
+    p1, p2, p3, p4 = SC.q_cmd * np.array([-1, -1, -1, 1.0])
+    tensor_t = np.ascontiguousarray(_bilinear_tensor(np.diag(INERTIA)).T)
+    inv, kp, kd, limit = (1.0 / INERTIA)[:, None], GAINS.kp[:, None], GAINS.kd[:, None], SC.torque_max_nm
+    xt = np.concatenate([q0, w0], axis=1).T.copy()
+    batch = xt.shape[1]
+    log = np.empty((N + 1, 7, batch))
+
+    def f(xt, accel):
+        dxt = tensor_t @ (xt[4:, None, :] * xt[None, :, :]).reshape(21, batch)
+        dxt[4:] += accel
+        return dxt
 
     for k in range(N + 1):
-        log[:, k] = x
+        log[k] = xt
         if k == N:
             break
-        m = _pd(x[:, :4], x[:, 4:], qc_conj)
-        k1 = f(x, m)
-        k2 = f(x + 0.5 * DT * k1, m)
-        k3 = f(x + 0.5 * DT * k2, m)
-        k4 = f(x + DT * k3, m)
-        x = x + DT / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        x[:, :4] /= np.sqrt(np.einsum("bi,bi->b", x[:, :4], x[:, :4]))[:, None]
-    return log[:, -1, :4]
+        q1, q2, q3, q4 = xt[:4]
+        e = np.stack((p4 * q1 + p1 * q4 + p2 * q3 - p3 * q2,
+                      p4 * q2 + p2 * q4 + p3 * q1 - p1 * q3,
+                      p4 * q3 + p3 * q4 + p1 * q2 - p2 * q1))
+        e *= np.where(p4 * q4 - p1 * q1 - p2 * q2 - p3 * q3 < 0, -1.0, 1.0)
+        accel = np.clip(-(kp * e + kd * xt[4:]), -limit, limit) * inv
+        k1 = f(xt, accel)
+        k2 = f(xt + 0.5 * DT * k1, accel)
+        k3 = f(xt + 0.5 * DT * k2, accel)
+        k4 = f(xt + DT * k3, accel)
+        xt = xt + DT / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        xt[:4] /= np.sqrt(np.einsum("ib,ib->b", xt[:4], xt[:4]))
+    return log[-1, :4].T
 
 
 def run_naive(q0, w0):
@@ -191,8 +200,10 @@ def main() -> None:
                      f"{t[200] / ours[200]:.2f}x |")
     lines += [
         "",
-        f"Block-diagram overhead over the hand-fused loop: {ours[1] / rows['hand-fused batched RK4'][1]:.2f}x at B = 1, "
-        f"{ours[200] / rows['hand-fused batched RK4'][200]:.2f}x at B = 200. Speed-up per run over python-control: "
+        f"Block diagram / hand-fused loop: {ours[1] / rows['hand-fused batched RK4'][1]:.2f}x at B = 1, "
+        f"{ours[200] / rows['hand-fused batched RK4'][200]:.2f}x at B = 200 (below 1x the blocks' kernels — the PID "
+        "on component-major rows, in-place saturation — beat this plainly written fusion of the same math; above 1x "
+        "it is the price of the blocks). Speed-up per run over python-control: "
         f"{rows['python-control input_output_response'][200] / ours[200]:.0f}x. "
         f"All numpy variants agree to 1e-9 on the final attitude; python-control (adaptive RK45, "
         f"continuous feedback without zero-order hold) ends within {agree:.1e} deg of the engine's final attitude.",

@@ -171,7 +171,7 @@ def bare_loop_section(args) -> list[str]:
              "| runs | chunk | adcs_toolbox MonteCarlo [s] | numba per-run loop [s] | Basilisk [s] | "
              "toolbox / numba | Basilisk / toolbox |", "|---|---|---|---|---|---|---|"]
     python = None if args.no_basilisk else basilisk_python(args.basilisk_python)
-    notes, numba_times = [], {}
+    notes, basilisk_note, numba_times = [], [], {}
     for runs, chunk in ((200, 200), (1000, 1000), (args.max_runs, 1000), (args.max_runs, 5000)):
         draws = same_draws(runs)
         holder = {}
@@ -191,13 +191,13 @@ def bare_loop_section(args) -> list[str]:
             bsk_cell, ratio_cell = f"{t_bsk:.2f}", f"{t_bsk / t_box:.0f}x"
             bsk_err = np.rad2deg(attitude_angle(q_bsk, SC.q_cmd))
             box_final = holder["res"].table["final_error_deg"].to_numpy()
-            notes.append(f"Basilisk {version}: final attitude errors of the 200 runs median {np.median(bsk_err):.2e}°, "
+            basilisk_note.append(f"Basilisk {version}: final attitude errors of the 200 runs median {np.median(bsk_err):.2e}°, "
                          f"worst {bsk_err.max():.2e}° (toolbox: median {np.median(box_final):.2e}°, worst "
                          f"{box_final.max():.2e}°); the two laws differ only in σ = q_v/(1 + q_4) versus q_v/2.")
         lines.append(f"| {runs} | {chunk} | {t_box:.2f} | {t_numba:.2f} | {bsk_cell} | {t_box / t_numba:.1f}x | "
                      f"{ratio_cell} |")
         holder.clear()
-    return lines + [""] + notes
+    return lines + [""] + notes + basilisk_note
 
 
 def study_section(args) -> list[str]:

@@ -4,11 +4,11 @@ One step at ``t_k = k dt``:
 
 1. every block whose sample time falls on ``t_k`` computes its outputs, in the
    diagram's order (blocks between samples hold their last outputs: zero-order hold);
-2. the outputs are logged;
+2. the outputs are logged (every ``log_every``-th step);
 3. discrete blocks at a sample update their state with the step's inputs;
 4. continuous blocks advance their state to ``t_{k+1}`` by RK4 (``substeps`` RK4 steps of
-   ``dt / substeps``), their inputs held over the step, then project it (e.g. normalise
-   a quaternion).
+   ``dt / substeps``) of the block's ``held_derivative(u)``, their inputs held over the
+   step, then project it (e.g. normalise a quaternion).
 
 Every output and state is checked for NaN and infinity when it is produced; the error
 names the block, the signal, the runs and the time.
