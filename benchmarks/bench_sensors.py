@@ -56,17 +56,19 @@ def main() -> None:
         cases = {
             "rigid body alone (torque-free)": Diagram([plant, Constant("zero", "torque", np.zeros(3))]),
             "PD loop on true states": truth,
+            "PD loop on true states + environment": Diagram([*truth.blocks, *[b for b in sensor_blocks(SC)
+                                                                              if b.name == "environment"]]),
             "PD loop on true states + environment + 3 sensors measuring": measuring,
             "environment + 3 sensors alone (constant attitude)": only_sensors,
             "PD loop through environment, sensors, TRIAD": sensed,
         }
         for label, diagram in cases.items():
             rows.setdefault(label, {})[batch] = median_time(
-                lambda: simulate(diagram, SC.t_final_s, SC.dt_s, batch=batch), repeat=3)
+                lambda: simulate(diagram, SC.t_final_s, SC.dt_s, batch=batch), repeat=5)
         for label in ("PD loop on true states", "PD loop on true states + environment + 3 sensors measuring"):
             rows.setdefault(label + ", logging the plant only", {})[batch] = median_time(
                 lambda: simulate(cases[label], SC.t_final_s, SC.dt_s, batch=batch, log=["plant.q", "plant.omega"]),
-                repeat=3)
+                repeat=5)
     for batch in (1, 200):
         rows.setdefault("their noise alone: 4 draws of 3 normals per step from per-run streams", {})[batch] = \
             median_time(lambda: draw_noise(batch, int(round(SC.t_final_s / SC.dt_s))), repeat=3)
@@ -74,12 +76,14 @@ def main() -> None:
     added = {b: rows["PD loop on true states + environment + 3 sensors measuring"][b] - rows["PD loop on true states"][b]
              for b in (1, 200)}
     noise = rows["their noise alone: 4 draws of 3 normals per step from per-run streams"]
+    environment = {b: rows["PD loop on true states + environment"][b] - rows["PD loop on true states"][b]
+                   for b in (1, 200)}
     lean = {b: rows["PD loop on true states + environment + 3 sensors measuring, logging the plant only"][b]
             - rows["PD loop on true states, logging the plant only"][b] for b in (1, 200)}
     lines = [
         "## Environment and sensors beside the dynamics (20 s at 0.01 s)",
         "",
-        f"Machine: {machine()}. Median of 3, one run of `python benchmarks/bench_sensors.py --write`.",
+        f"Machine: {machine()}. Median of 5, one run of `python benchmarks/bench_sensors.py --write`.",
         "",
         "| diagram | B = 1 [s] | B = 200 [s] |",
         "|---|---|---|",
@@ -90,6 +94,10 @@ def main() -> None:
         f"({added[1] / body[1]:.2f}x): the orbit, sun and IGRF field are tabulated once per "
         "trajectory (1 s spacing, interpolated) and shared by all runs; per run and step only the "
         "rotations into body axes and the noise are computed.",
+        "",
+        f"The environment alone (orbit, sun, IGRF field, eclipse: one table row per step shared by all runs) adds "
+        f"{environment[200]:.3f} s at B = 200 ({environment[200] / body[200]:.2f}x the rigid body) and "
+        f"{environment[1]:.3f} s at B = 1.",
         "",
         f"Logging only the plant's signals (what a Monte Carlo keeps), the environment and sensors add "
         f"{lean[200]:.3f} s at B = 200 ({lean[200] / body[200]:.2f}x the rigid body) and {lean[1]:.3f} s at B = 1.",
