@@ -145,3 +145,18 @@ def test_bad_estimator_parameters():
         MEKFEstimator(p0=not_pd)
     with pytest.raises(ValidationError, match="symmetric"):
         MEKFEstimator(p0=np.eye(6) + np.triu(np.ones((6, 6)), 1))
+
+
+def test_triad_block_with_references_shared_by_all_runs_matches_per_run_references():
+    from adcs_toolbox.estimation.triad import _triad
+
+    q = Rotation.random(20, random_state=9).as_quat()
+    sun, mag = np.array([0.3, 0.5, 0.81]), np.array([2e4, -3e3, 3e4])
+    sun_b = Rotation.from_quat(q).inv().apply(sun / np.linalg.norm(sun))
+    mag_b = Rotation.from_quat(q).inv().apply(mag / np.linalg.norm(mag))
+    shared = _triad(sun_b, mag_b, np.broadcast_to(sun, (20, 3)), np.broadcast_to(mag, (20, 3)))
+    per_run = _triad(sun_b, mag_b, np.tile(sun, (20, 1)), np.tile(mag, (20, 1)))
+    np.testing.assert_allclose(shared[0], per_run[0], atol=1e-14)
+    assert np.all(np.abs(np.abs(np.sum(shared[0] * q, axis=1)) - 1) < 1e-12)  # the true attitude (up to sign)
+    bad = _triad(sun_b, mag_b, np.broadcast_to(np.zeros(3), (20, 3)), np.broadcast_to(mag, (20, 3)))
+    assert not bad[1].any() and np.isfinite(bad[0]).all()

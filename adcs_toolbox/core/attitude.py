@@ -65,31 +65,50 @@ def _multiply(p: np.ndarray, q: np.ndarray) -> np.ndarray:
     )
 
 
+def _shepperd_table() -> tuple:
+    """``(L, k)`` with ``rows(C) = C.ravel() @ L + k``, the 4x4 matrix ``4 q_i q_j`` of Shepperd's method.
+
+    Its row ``i`` is ``4 q_i q`` expressed in the entries of ``C`` (inertial to body,
+    ``C = R^T``): the diagonal holds ``1 ± c00 ± c11 ± c22 = 4 q_i²``, the off-diagonal
+    sums and differences of ``C`` give the products.
+    """
+    table, const = np.zeros((9, 16)), np.zeros(16)
+    entry = {(i, j): 3 * i + j for i in range(3) for j in range(3)}
+
+    def put(row, col, terms):
+        for (i, j), sign in terms:
+            table[entry[i, j], 4 * row + col] += sign
+
+    signs = ((1, -1, -1), (-1, 1, -1), (-1, -1, 1), (1, 1, 1))
+    for k, sign in enumerate(signs):  # diagonal: 1 + sign · diag(C)
+        const[5 * k] = 1.0
+        put(k, k, [((m, m), sg) for m, sg in enumerate(sign)])
+    pairs = {(0, 1): [((0, 1), 1), ((1, 0), 1)], (0, 2): [((0, 2), 1), ((2, 0), 1)],
+             (1, 2): [((1, 2), 1), ((2, 1), 1)], (0, 3): [((1, 2), 1), ((2, 1), -1)],
+             (1, 3): [((2, 0), 1), ((0, 2), -1)], (2, 3): [((0, 1), 1), ((1, 0), -1)]}
+    for (a, b), terms in pairs.items():
+        put(a, b, terms)
+        put(b, a, terms)
+    return table, const
+
+
+_SHEPPERD_TABLE, _SHEPPERD_CONST = _shepperd_table()
+
+
 def _dcm_to_quat(c: np.ndarray) -> np.ndarray:
     """Quaternion of inertial-to-body matrices ``C`` (..., 3, 3), Shepperd's method (no checks).
 
     Uses the largest of the four ``|q_i|`` candidates for each matrix, so it is accurate
-    for every rotation; the sign is chosen with ``q4 >= 0``.
+    for every rotation; the sign is chosen with ``q4 >= 0``. The four candidate rows come
+    from one matmul of ``C`` with a constant table.
     """
-    c00, c11, c22 = c[..., 0, 0], c[..., 1, 1], c[..., 2, 2]
-    trace = c00 + c11 + c22
-    cand = np.stack((1 + 2 * c00 - trace, 1 + 2 * c11 - trace, 1 + 2 * c22 - trace, 1 + trace), axis=-1)
-    best = np.argmax(cand, axis=-1)
-    # C = R^T: off-diagonal sums/differences of C give 4 q_i q_j
-    d01, d02, d12 = c[..., 0, 1] + c[..., 1, 0], c[..., 0, 2] + c[..., 2, 0], c[..., 1, 2] + c[..., 2, 1]
-    s12, s20, s01 = c[..., 1, 2] - c[..., 2, 1], c[..., 2, 0] - c[..., 0, 2], c[..., 0, 1] - c[..., 1, 0]
-    rows = np.stack(
-        (
-            np.stack((cand[..., 0], d01, d02, s12), axis=-1),
-            np.stack((d01, cand[..., 1], d12, s20), axis=-1),
-            np.stack((d02, d12, cand[..., 2], s01), axis=-1),
-            np.stack((s12, s20, s01, cand[..., 3]), axis=-1),
-        ),
-        axis=-2,
-    )
-    q = np.take_along_axis(rows, best[..., None, None], axis=-2)[..., 0, :]
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    return np.where(q[..., 3:4] < 0, -q, q)
+    lead = c.shape[:-2]
+    rows = (c.reshape(-1, 9) @ _SHEPPERD_TABLE + _SHEPPERD_CONST).reshape(-1, 4, 4)
+    best = np.argmax(rows[:, (0, 1, 2, 3), (0, 1, 2, 3)], axis=1)
+    q = rows[np.arange(rows.shape[0]), best]
+    q /= np.sqrt(np.einsum("bi,bi->b", q, q))[:, None]
+    q *= np.where(q[:, 3:] < 0, -1.0, 1.0)
+    return q.reshape(*lead, 4)
 
 
 def _error(q: np.ndarray, q_cmd: np.ndarray) -> np.ndarray:

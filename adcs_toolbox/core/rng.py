@@ -3,8 +3,8 @@
 Every run of a batch draws from its own stream, derived from ``(seed, stream name, run
 index)``. A run therefore gets the same numbers whatever the batch it is simulated in,
 whatever the chunking of a Monte Carlo and whatever the order of the blocks in a diagram.
-Draws are buffered a few hundred at a time so that a batch of B runs costs B generator
-calls per buffer, not per step.
+Draws are buffered (one, two, four, ... up to a few hundred at a time, per kind and shape)
+so that a batch of B runs costs B generator calls per buffer, not per step.
 """
 
 from __future__ import annotations
@@ -18,7 +18,17 @@ from adcs_toolbox.errors import InputTypeError, ValidationError
 
 __all__ = ["BatchGenerator", "stream_key"]
 
-_BUFFER = 256  # draws per run and per shape taken from a generator at once
+_BUFFER_NUMBERS = 768  # at most this many numbers per run are taken from a generator at once
+
+
+def _buffer_depth(refills: int, tail: tuple) -> int:
+    """Draws buffered by the ``refills``-th refill of a key: 1, 2, 4, ... up to ~768 numbers.
+
+    Growing from one draw keeps one-off draws (a Monte Carlo's dispersions) from filling a
+    deep buffer; the policy depends only on the key's draw count, never on the batch, so
+    a run's numbers stay the same whatever batch or chunk it is simulated in.
+    """
+    return min(2**refills, max(1, _BUFFER_NUMBERS // max(1, int(np.prod(tail)))))
 
 
 def stream_key(name: str) -> int:
@@ -72,9 +82,11 @@ class BatchGenerator:
     def _draw(self, kind: str, tail: tuple, scale: float = 1.0) -> np.ndarray:
         key = (kind, tail, scale)
         slot = self._buffers.get(key)
-        if slot is None or slot[1] >= _BUFFER:
+        if slot is None or slot[1] >= slot[0].shape[0]:
+            refills = 0 if slot is None else slot[2] + 1
+            depth = _buffer_depth(refills, tail)
             # a fresh buffer each time: earlier draws are views that blocks may still hold
-            runs_first = np.empty((self.batch, _BUFFER, *tail))
+            runs_first = np.empty((self.batch, depth, *tail))
             for row, g in zip(runs_first, self._generators()):  # each run's stream fills its own row
                 if kind == "normal":
                     g.standard_normal(out=row)
@@ -82,9 +94,9 @@ class BatchGenerator:
                     g.random(out=row)
             # stored draw-major, so that every draw is one contiguous (B, *tail) block:
             # arithmetic on the strided run-major views cost more than this one copy
-            draw_major = np.empty((_BUFFER, self.batch, *tail))
+            draw_major = np.empty((depth, self.batch, *tail))
             np.multiply(np.swapaxes(runs_first, 0, 1), scale, out=draw_major)  # scaled once per buffer
-            slot = [draw_major, 0]
+            slot = [draw_major, 0, refills]
             self._buffers[key] = slot
         out = slot[0][slot[1]]  # a view: no copy per draw
         slot[1] += 1

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from adcs_toolbox.core.attitude import _cross, _dcm_to_quat
@@ -16,27 +18,61 @@ _MIN_SINE = 1e-6  # |v1 × v2| below which two unit vectors are treated as paral
 
 
 def _norm(v: np.ndarray) -> np.ndarray:
-    return np.sqrt(np.sum(v * v, axis=-1, keepdims=True))
+    return np.sqrt(np.einsum("...i,...i->...", v, v))[..., None]
 
 
 def _frame(v1: np.ndarray, v2: np.ndarray) -> tuple:
-    """Orthonormal triad [t1 t2 t3] (as columns) and the sine between v1 and v2."""
+    """Orthonormal triad [t1 t2 t3] (as columns) and the sine between v1 and v2.
+
+    ``t2 = t1 × v2 / |t1 × v2|`` and ``t3 = t1 × t2 = ((t1·v2) t1 - v2) / |t1 × v2|``
+    (the double cross product expanded: one cross product instead of two).
+    """
     t1 = v1 / _norm(v1)
     cross = _cross(t1, v2)
     size = _norm(cross)
     sine = size / _norm(v2)
-    t2 = cross / np.where(size > 0, size, 1.0)
-    return np.stack((t1, t2, _cross(t1, t2)), axis=-1), sine[..., 0]
+    inverse = 1.0 / np.where(size > 0, size, 1.0)
+    t3 = np.einsum("...i,...i->...", t1, v2)[..., None] * t1
+    t3 -= v2
+    return np.stack((t1, cross * inverse, t3 * inverse), axis=-1), sine[..., 0]
+
+
+def _frame_of_one(v1: np.ndarray, v2: np.ndarray) -> tuple:
+    """:func:`_frame` of a single pair ``(3,)`` in floats, ``(1, 3, 3)`` (the shared inertial triad)."""
+    a1, a2, a3 = (float(c) for c in v1)
+    b1, b2, b3 = (float(c) for c in v2)
+    n1, n2 = math.sqrt(a1 * a1 + a2 * a2 + a3 * a3), math.sqrt(b1 * b1 + b2 * b2 + b3 * b3)
+    if not (n1 > 0 and n2 > 0):  # a zero (or non-finite) reference: no attitude from it
+        return np.full((1, 3, 3), np.nan), np.array([np.nan])
+    a1, a2, a3 = a1 / n1, a2 / n1, a3 / n1
+    c1, c2, c3 = a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1
+    size = math.sqrt(c1 * c1 + c2 * c2 + c3 * c3)
+    sine = size / n2
+    inverse = 1.0 / size if size > 0 else 1.0
+    d = a1 * b1 + a2 * b2 + a3 * b3
+    frame = np.array([[a1, c1 * inverse, (d * a1 - b1) * inverse],
+                      [a2, c2 * inverse, (d * a2 - b2) * inverse],
+                      [a3, c3 * inverse, (d * a3 - b3) * inverse]])
+    return frame[None], np.array([sine])
+
+
+def _shared_rows(v: np.ndarray) -> bool:
+    """True for a zero-stride ``(B, 3)`` view: one vector common to all runs."""
+    return v.ndim == 2 and v.strides[0] == 0
 
 
 def _triad(b1, b2, r1, r2):
     """Quaternions and validity (no argument checks); invalid rows get the identity."""
     with np.errstate(invalid="ignore", divide="ignore"):
         mb, sb = _frame(b1, b2)
-        mr, sr = _frame(r1, r2)
+        if _shared_rows(r1) and _shared_rows(r2):  # the environment's vectors: one inertial triad for all runs
+            mr, sr = _frame_of_one(r1[0], r2[0])
+        else:
+            mr, sr = _frame(r1, r2)
     valid = (sb > _MIN_SINE) & (sr > _MIN_SINE) & np.isfinite(sb) & np.isfinite(sr)
     c = mb @ np.swapaxes(mr, -1, -2)  # inertial -> body
-    c = np.where(valid[..., None, None], c, np.eye(3))
+    if not valid.all():
+        c = np.where(valid[..., None, None], c, np.eye(3))
     return _dcm_to_quat(c), valid
 
 
