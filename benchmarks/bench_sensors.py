@@ -104,8 +104,9 @@ def main() -> None:
         "",
         f"Target (issue 3): the added cost below the rigid body's at B = 200 — with every signal logged "
         f"{'met' if added[200] < body[200] else 'not met'}, with the plant logged "
-        f"{'met' if lean[200] < body[200] else 'not met'} in this run. The environment block itself costs "
-        "one table interpolation per step whatever B; what grows with B is per-run work: two attitude "
+        f"{'met' if lean[200] < body[200] else 'not met'} in this run. The environment block computes "
+        "one table interpolation per step whatever B (in its row above, what grows with B is the logging of its "
+        "four outputs); what grows with B in the sensors is per-run work: two attitude "
         "rotations, the noise and the unit-vector normalisations. Drawing the noise alone (12 normals per "
         f"run and step, each run from its own seeded stream, as bit-identical chunking requires) costs "
         f"{noise[200]:.3f} s at B = 200, {noise[200] / body[200]:.2f}x the rigid body, whose RK4 step is one "
