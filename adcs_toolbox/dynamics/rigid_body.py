@@ -40,6 +40,14 @@ def _bilinear_tensor(tensor: np.ndarray) -> np.ndarray:
     return out
 
 
+_GYRO_PRODUCTS = [13, 18, 5]  # rows ω2ω3, ω3ω1, ω1ω2 of the products ω_j x_k (row 7 j + k)
+
+
+def _diagonal(tensors: np.ndarray) -> np.ndarray:
+    """The diagonal parts of ``(n, 3, 3)`` tensors, as tensors."""
+    return np.einsum("bii->bi", tensors)[:, :, None] * np.eye(3)
+
+
 class RigidBody(ContinuousBlock):
     """Rotational dynamics of a rigid spacecraft, a continuous block.
 
@@ -94,8 +102,19 @@ class RigidBody(ContinuousBlock):
         tensors = np.stack([_bilinear_tensor(t) for t in self.inertia])
         self._shared = tensors.shape[0] == 1
         self._tensor = tensors[0] if self._shared else tensors
+        # per-run principal-axis bodies (a Monte Carlo's dispersed moments): the kinematics
+        # table is common to all runs and the gyroscopic term is 3 per-run coefficients
+        self._diagonal = not self._shared and bool(np.all(self.inertia == _diagonal(self.inertia)))
         if self._shared:
             self._tensor_t = np.ascontiguousarray(tensors[0].T)  # (7, 21), for the component-major state
+        elif self._diagonal:
+            kinematics = _bilinear_tensor(np.eye(3))
+            kinematics[:, 4:] = 0.0
+            self._tensor_t = np.ascontiguousarray(kinematics.T)
+            m = np.einsum("bii->bi", self.inertia)  # moments (B, 3)
+            self._gyro_t = np.stack(((m[:, 1] - m[:, 2]) / m[:, 0], (m[:, 2] - m[:, 0]) / m[:, 1],
+                                     (m[:, 0] - m[:, 1]) / m[:, 2]))  # (3, B)
+            self._inverse_moments_t = np.ascontiguousarray((1.0 / m).T)
 
     @property
     def moments(self) -> np.ndarray:
@@ -109,7 +128,7 @@ class RigidBody(ContinuousBlock):
         # one shared body: the state is stored component-major (Fortran order, each of the 7
         # components contiguous over the runs), which the derivative keeps; at B = 1000 an
         # RK4 step then costs half the run-major one (benchmarks/RESULTS.md, closed loop)
-        x = np.empty((batch, 7), order="F" if self._shared else "C")
+        x = np.empty((batch, 7), order="F" if self._shared or self._diagonal else "C")
         x[:, :4] = self.q0
         x[:, 4:] = self.omega0
         return x
@@ -123,12 +142,22 @@ class RigidBody(ContinuousBlock):
         torque = u["torque"] + u["disturbance"]
         if self._shared:
             return partial(self._shared_derivative, (self._inverse[0] @ torque.T))
+        if self._diagonal:
+            return partial(self._diagonal_derivative, self._inverse_moments_t * torque.T)
         return partial(self._per_run_derivative, np.matmul(self._inverse, torque[:, :, None])[:, :, 0])
 
     def _shared_derivative(self, accel_t, t, x):
         xt = x.T  # (7, B), contiguous rows for the component-major state
         dxt = self._tensor_t @ (xt[4:, None, :] * xt[None, :, :]).reshape(21, -1)
         dxt[4:] += accel_t
+        return dxt.T
+
+    def _diagonal_derivative(self, accel_t, t, x):
+        xt = x.T
+        products = (xt[4:, None, :] * xt[None, :, :]).reshape(21, -1)  # row 7 j + k: ω_j x_k
+        dxt = self._tensor_t @ products  # kinematics; the rate rows are zero
+        dxt[4:] += accel_t
+        dxt[4:] += self._gyro_t * products[_GYRO_PRODUCTS]
         return dxt.T
 
     def _per_run_derivative(self, accel, t, x):
