@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import subprocess
 import sys
 import tempfile
@@ -147,10 +146,12 @@ def basilisk_python(explicit: str | None) -> str:
     return str(python)
 
 
-def basilisk_runs(python: str, draws: dict) -> tuple[float, np.ndarray, str]:
+def basilisk_runs(python: str, draws: dict, loop: str = "bare") -> tuple[float, np.ndarray, str]:
     """Wall time and final quaternions of Basilisk doing the runs, and its version."""
     spec = {"inertia": INERTIA.tolist(), "q0": draws["q0"].tolist(), "omega0": draws["omega0"].tolist(),
-            "q_cmd": list(SC.q_cmd), "K": K_MRP, "P": P_MRP, "t_final": SC.t_final_s, "dt": SC.dt_s}
+            "q_cmd": list(SC.q_cmd), "K": K_MRP, "P": P_MRP, "t_final": SC.t_final_s, "dt": SC.dt_s, "loop": loop}
+    if "inertia" in draws:
+        spec["inertias"] = np.asarray(draws["inertia"]).tolist()
     with tempfile.TemporaryDirectory() as tmp:
         inp, out = Path(tmp, "in.json"), Path(tmp, "out.json")
         inp.write_text(json.dumps(spec))
@@ -206,6 +207,27 @@ def study_section(args) -> list[str]:
     study = paper_study("PID", sc, gains, modulator=True)
     lines = ["### §5.3 study: PID on TRIAD + gyro, noisy sensors, PWPF + thrusters (20 s at 0.01 s)", "",
              "| runs | chunk | backend | wall [s] | per run [ms] |", "|---|---|---|---|---|"]
+    basilisk_lines = []
+    if not args.no_basilisk:
+        python = basilisk_python(args.basilisk_python)
+        runs = list(range(200))
+        draws = study.sample(runs, BatchGenerator(study.seed, DISPERSIONS, runs))
+        draws = {"q0": draws["q0"], "inertia": draws["inertia"],
+                 "omega0": np.broadcast_to(sc.omega0_radps, (200, 3)).copy()}
+        t_box = timed(lambda: study.run(200, chunk_size=200, progress=False))
+        t_bsk, q_bsk, version = basilisk_runs(python, draws, loop="sensors")
+        bsk_err = np.rad2deg(attitude_angle(q_bsk, sc.q_cmd))
+        basilisk_lines = [
+            "", "Against Basilisk's nearest C modules, 200 runs with the study's dispersed attitudes and inertias:",
+            "", "| 200 runs | wall [s] |", "|---|---|",
+            f"| adcs_toolbox, the §5.3 study above (chunk 200) | {t_box:.2f} |",
+            f"| Basilisk {version}: IMU, magnetometer on a centred dipole, 3 coarse sun sensors, truth navigation, "
+            f"mrpPD, thrForceMapping, Schmitt-trigger firing, 12 thrusters in couples | {t_bsk:.2f} |",
+            "", f"Basilisk / toolbox: {t_bsk / t_box:.1f}x. Not the same runs: Basilisk has no TRIAD or PWPF C module, so "
+            "its loop feeds the controller true attitude and rate and fires the thrusters from a Schmitt trigger "
+            "without the PWPF's lag filter (it does less per step than the toolbox's loop); its sensors run but feed "
+            f"nothing. Its final attitude errors: median {np.median(bsk_err):.2f}°, worst {bsk_err.max():.2f}° "
+            "(the trigger's dead band, 10 % of full thrust)."]
     for runs in (10, 100, 1000, args.max_runs):
         chunk = min(runs, 1000)
         t = timed(lambda: study.run(runs, chunk_size=chunk, progress=False))
@@ -216,7 +238,7 @@ def study_section(args) -> list[str]:
         t = timed(lambda: s.run(200, chunk_size=200, progress=False))
         steps.append(f"{int(round(t_final / sc.dt_s))} steps {t:.2f} s")
     lines += ["", "Versus steps (200 runs): " + "; ".join(steps) + "."]
-    return lines
+    return lines + basilisk_lines
 
 
 def dask_section() -> list[str]:
