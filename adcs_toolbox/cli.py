@@ -181,7 +181,8 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument("--out", default="out/montecarlo", metavar="DIR", help="output folder (default out/montecarlo)")
     mc.add_argument("--backend", choices=("inprocess", "processes", "dask"), default="inprocess")
     mc.add_argument("--scheduler", metavar="ADDR", default=None, help="Dask scheduler address (implies --backend dask)")
-    mc.add_argument("--chunk-size", type=int, default=200, help="runs per batched simulation (default 200)")
+    mc.add_argument("--chunk-size", type=int, default=500,
+                    help="runs per batched simulation (default 500; larger is faster per run, uses more memory)")
     mc.add_argument("--seed", type=int, default=1, help="master seed (default 1)")
     mc.add_argument("--scenario", metavar="FILE", default=None, help="scenario TOML file")
     mc.add_argument("--quiet", action="store_true", help="no progress bar")

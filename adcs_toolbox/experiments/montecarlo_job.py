@@ -72,7 +72,7 @@ def paper_study(system: str, scenario: Scenario, gains: PIDGains, models: dict |
 
 
 def montecarlo_job(out_dir, *, system: str, runs: int, models_dir=None, scenario: Scenario | None = None,
-                   seed: int = 1, chunk_size: int = 200, backend: str = "inprocess", scheduler: str | None = None,
+                   seed: int = 1, chunk_size: int = 500, backend: str = "inprocess", scheduler: str | None = None,
                    progress: bool = True) -> dict:
     """Run one system's §5.3 Monte Carlo; write ``montecarlo.csv``, ``summary.json``, ``montecarlo.png``."""
     from adcs_toolbox.experiments.reproduce.steps import load_models

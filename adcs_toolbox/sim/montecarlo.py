@@ -143,14 +143,16 @@ class MonteCarlo:
         if positive_int(self.log_every, "log_every") and n_steps % self.log_every:
             raise ValidationError(f"Expected `log_every` to divide the {n_steps} steps, got {self.log_every}.")
 
-    def run(self, n_runs: int, *, chunk_size: int = 200, backend: str = "inprocess", workers: int | None = None,
+    def run(self, n_runs: int, *, chunk_size: int = 500, backend: str = "inprocess", workers: int | None = None,
             scheduler: str | None = None, retries: int = 2, progress: bool = True) -> MonteCarloResult:
         """Simulate ``n_runs`` runs in chunks of ``chunk_size``.
 
         Parameters
         ----------
         n_runs, chunk_size : int
-            Runs in all, and per batched simulation.
+            Runs in all, and per batched simulation (default 500: per-run cost falls with
+            the chunk up to several hundred runs — the §5.3 study runs 1.5x faster per run
+            in chunks of 500 than of 200 — while the logs of a chunk stay tens of MB).
         backend : {"inprocess", "processes", "dask"}
             Where the chunks run: this process, a local process pool, or a Dask cluster
             (``scheduler`` address, or a new ``LocalCluster`` of ``workers`` processes).
