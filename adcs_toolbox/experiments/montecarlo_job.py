@@ -46,7 +46,7 @@ def _build(draws, *, system, scenario, gains, models, modulator=False):
 
 
 def _summarize(result, draws, *, scenario):
-    err = metrics.euler_error(result.signals["plant.q"], scenario.q_cmd)
+    err = metrics.euler_error(result.signals["plant.q"][:, -2:], scenario.q_cmd)  # only the final sample is used
     final = np.rad2deg(metrics.final_error(err))
     fuel = metrics.fuel(result.signals["controller.torque"], scenario.dt_s).sum(axis=1)
     return {"final_phi_deg": final[:, 0], "final_theta_deg": final[:, 1], "final_psi_deg": final[:, 2],
