@@ -104,7 +104,7 @@ class BatchGenerator:
 
     def standard_normal(self, tail: tuple = ()) -> np.ndarray:
         """Draw ``N(0, 1)`` samples of shape ``(B, *tail)``, one row per run."""
-        return self._draw("normal", tuple(tail))
+        return self.normal(tail)
 
     def normal(self, tail: tuple = (), scale: float = 1.0) -> np.ndarray:
         """Draw ``N(0, scale²)`` samples of shape ``(B, *tail)``, one row per run.

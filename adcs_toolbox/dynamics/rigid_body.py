@@ -101,13 +101,16 @@ class RigidBody(ContinuousBlock):
         self._inverse = np.linalg.inv(self.inertia)
         tensors = np.stack([_bilinear_tensor(t) for t in self.inertia])
         self._shared = tensors.shape[0] == 1
-        self._tensor = tensors[0] if self._shared else tensors
-        # per-run principal-axis bodies (a Monte Carlo's dispersed moments): the kinematics
-        # table is common to all runs and the gyroscopic term is 3 per-run coefficients
-        self._diagonal = not self._shared and bool(np.all(self.inertia == _diagonal(self.inertia)))
+        self._tensor = tensors  # (n, 21, 7): the per-run general path
+        # one shared body, or per-run principal-axis bodies (a Monte Carlo's dispersed
+        # moments), run component-major: one table for all runs, plus for per-run moments
+        # three per-run gyroscopic coefficients (the table then holds the kinematics only)
+        diagonal = not self._shared and bool(np.all(self.inertia == _diagonal(self.inertia)))
+        self._component_major = self._shared or diagonal
+        self._gyro_t = None
         if self._shared:
-            self._tensor_t = np.ascontiguousarray(tensors[0].T)  # (7, 21), for the component-major state
-        elif self._diagonal:
+            self._tensor_t = np.ascontiguousarray(tensors[0].T)  # (7, 21)
+        elif diagonal:
             kinematics = _bilinear_tensor(np.eye(3))
             kinematics[:, 4:] = 0.0
             self._tensor_t = np.ascontiguousarray(kinematics.T)
@@ -125,10 +128,9 @@ class RigidBody(ContinuousBlock):
         """Initial ``[q, ω]`` of every run, shape ``(B, 7)``."""
         for value, label in ((self.q0, "q0"), (self.omega0, "omega0"), (self.inertia, "inertia")):
             batch_parameter(value, label, batch)
-        # one shared body: the state is stored component-major (Fortran order, each of the 7
-        # components contiguous over the runs), which the derivative keeps; at B = 1000 an
-        # RK4 step then costs half the run-major one (benchmarks/RESULTS.md, closed loop)
-        x = np.empty((batch, 7), order="F" if self._shared or self._diagonal else "C")
+        # component-major: Fortran order, each of the 7 components contiguous over the runs,
+        # which the derivative keeps, so RK4 combines contiguous rows
+        x = np.empty((batch, 7), order="F" if self._component_major else "C")
         x[:, :4] = self.q0
         x[:, 4:] = self.omega0
         return x
@@ -141,23 +143,18 @@ class RigidBody(ContinuousBlock):
         """``f(t, x)`` with the torques held: ``I⁻¹ (M_c + M_d)`` is computed once per step."""
         torque = u["torque"] + u["disturbance"]
         if self._shared:
-            return partial(self._shared_derivative, (self._inverse[0] @ torque.T))
-        if self._diagonal:
-            return partial(self._diagonal_derivative, self._inverse_moments_t * torque.T)
+            return partial(self._component_major_derivative, self._inverse[0] @ torque.T)
+        if self._component_major:
+            return partial(self._component_major_derivative, self._inverse_moments_t * torque.T)
         return partial(self._per_run_derivative, np.matmul(self._inverse, torque[:, :, None])[:, :, 0])
 
-    def _shared_derivative(self, accel_t, t, x):
+    def _component_major_derivative(self, accel_t, t, x):
         xt = x.T  # (7, B), contiguous rows for the component-major state
-        dxt = self._tensor_t @ (xt[4:, None, :] * xt[None, :, :]).reshape(21, -1)
-        dxt[4:] += accel_t
-        return dxt.T
-
-    def _diagonal_derivative(self, accel_t, t, x):
-        xt = x.T
         products = (xt[4:, None, :] * xt[None, :, :]).reshape(21, -1)  # row 7 j + k: ω_j x_k
-        dxt = self._tensor_t @ products  # kinematics; the rate rows are zero
+        dxt = self._tensor_t @ products
         dxt[4:] += accel_t
-        dxt[4:] += self._gyro_t * products[_GYRO_PRODUCTS]
+        if self._gyro_t is not None:  # per-run moments: the table holds no rate rows
+            dxt[4:] += self._gyro_t * products[_GYRO_PRODUCTS]
         return dxt.T
 
     def _per_run_derivative(self, accel, t, x):

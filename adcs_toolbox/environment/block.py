@@ -66,11 +66,14 @@ class EnvironmentTable:
 
     def at(self, t: float) -> tuple:
         """``(r_eci_km, sun_eci, mag_eci_nT)`` at ``t`` seconds after epoch, each ``(3,)``."""
-        row = self._row(t)
+        row = self.row(t)
         return row[:3], row[3:6], row[6:9]
 
-    def _row(self, t: float) -> np.ndarray:
-        """The interpolated row ``(r, unit sun, field, 0)`` at ``t``, ``(10,)``, a fresh array."""
+    def row(self, t: float) -> np.ndarray:
+        """The interpolated row ``(r, unit sun, field, 0)`` at ``t``, ``(10,)``, a fresh array.
+
+        The last slot is free for the caller (the block writes its shadow flag there).
+        """
         x = t / self.step_s
         if x < 0 or x > self.time.size - 1 + 1e-9:
             raise ValidationError(
@@ -129,7 +132,7 @@ class OrbitEnvironment(Block):
 
     def output(self, t, x, u):
         """Interpolated environment at ``t``, broadcast to the batch (no copies)."""
-        row = self.table._row(t)
+        row = self.table.row(t)
         r, sun = row[:3], row[3:6]
         along = float(r @ sun)
         row[9] = 1.0 if along < 0.0 and float(r @ r) - along * along < R_EARTH_KM**2 else 0.0

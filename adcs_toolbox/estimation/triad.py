@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from adcs_toolbox.core.attitude import _cross, _dcm_to_quat
@@ -37,25 +35,6 @@ def _frame(v1: np.ndarray, v2: np.ndarray) -> tuple:
     return np.stack((t1, cross * inverse, t3 * inverse), axis=-1), sine[..., 0]
 
 
-def _frame_of_one(v1: np.ndarray, v2: np.ndarray) -> tuple:
-    """:func:`_frame` of a single pair ``(3,)`` in floats, ``(1, 3, 3)`` (the shared inertial triad)."""
-    a1, a2, a3 = (float(c) for c in v1)
-    b1, b2, b3 = (float(c) for c in v2)
-    n1, n2 = math.sqrt(a1 * a1 + a2 * a2 + a3 * a3), math.sqrt(b1 * b1 + b2 * b2 + b3 * b3)
-    if not (n1 > 0 and n2 > 0):  # a zero (or non-finite) reference: no attitude from it
-        return np.full((1, 3, 3), np.nan), np.array([np.nan])
-    a1, a2, a3 = a1 / n1, a2 / n1, a3 / n1
-    c1, c2, c3 = a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1
-    size = math.sqrt(c1 * c1 + c2 * c2 + c3 * c3)
-    sine = size / n2
-    inverse = 1.0 / size if size > 0 else 1.0
-    d = a1 * b1 + a2 * b2 + a3 * b3
-    frame = np.array([[a1, c1 * inverse, (d * a1 - b1) * inverse],
-                      [a2, c2 * inverse, (d * a2 - b2) * inverse],
-                      [a3, c3 * inverse, (d * a3 - b3) * inverse]])
-    return frame[None], np.array([sine])
-
-
 def _shared_rows(v: np.ndarray) -> bool:
     """True for a zero-stride ``(B, 3)`` view: one vector common to all runs."""
     return v.ndim == 2 and v.strides[0] == 0
@@ -66,7 +45,7 @@ def _triad(b1, b2, r1, r2):
     with np.errstate(invalid="ignore", divide="ignore"):
         mb, sb = _frame(b1, b2)
         if _shared_rows(r1) and _shared_rows(r2):  # the environment's vectors: one inertial triad for all runs
-            mr, sr = _frame_of_one(r1[0], r2[0])
+            mr, sr = _frame(r1[:1], r2[:1])
         else:
             mr, sr = _frame(r1, r2)
     valid = (sb > _MIN_SINE) & (sr > _MIN_SINE) & np.isfinite(sb) & np.isfinite(sr)

@@ -68,6 +68,7 @@ class Magnetometer(Block):
         self.dropout_probability = probability(dropout_probability, "dropout_probability")
         self._biased = bool(np.any(self.bias_nT))
         self.fault, self.fault_start_s = check_fault(fault, fault_start_s)
+        self._may_drop = bool(self.dropout_probability) or self.fault == "dropout"  # zero readings possible
         # only a stuck fault needs memory (the last reading); otherwise the block is stateless
         self.n_states = 3 if self.fault == "stuck" else 0
         self.update_uses_output = self.fault == "stuck"
@@ -89,8 +90,7 @@ class Magnetometer(Block):
                 b, valid = np.zeros_like(b), constant_column(0.0, b.shape[0])
             elif np.any(x):
                 b = x.copy()  # stuck at the last reading before the fault (state only exists if stuck)
-        may_be_zero = bool(self.dropout_probability) or self.fault == "dropout"
-        return {"mag_body": b, "mag_dir": unit_rows(b, may_be_zero), "mag_valid": valid}
+        return {"mag_body": b, "mag_dir": unit_rows(b, self._may_drop), "mag_valid": valid}
 
     def update(self, t, x, u, dt, rng=None, y=None):
         """Remember the last reading (only with a stuck fault)."""

@@ -7,7 +7,7 @@ import numpy as np
 from adcs_toolbox.core.attitude import _rotate
 from adcs_toolbox.core.validation import nonnegative_float, positive_float
 from adcs_toolbox.errors import ValidationError
-from adcs_toolbox.sensors._common import check_fault, constant_column, perturb_direction, probability, vector3
+from adcs_toolbox.sensors._common import check_fault, perturb_direction, probability, vector3
 from adcs_toolbox.sim.block import Block, Port
 
 __all__ = ["SunSensor"]
@@ -86,7 +86,6 @@ class SunSensor(Block):
         self.fault, self.fault_start_s = check_fault(fault, fault_start_s)
         if self.fault == "stuck":
             raise ValidationError("`fault` 'stuck' is not modelled for the sun sensor; use 'dropout'.")
-        self._sky_always_seen = self.fov_half_angle_deg == 180.0 and not self.dropout_probability
 
     def output(self, t, x, u, rng):
         """Measured sun direction and validity."""
@@ -94,19 +93,12 @@ class SunSensor(Block):
         noise = rng.normal((3,), self._sigma_rad)  # drawn even when σ = 0: the stream does not depend on it
         if self._sigma_rad:
             s = perturb_direction(s, noise)
-        eclipse = u["eclipse"]
-        if self._sky_always_seen and eclipse.strides[0] == 0:
-            # one shadow flag for all runs and nothing else to test: a shared column
-            valid = constant_column(float(eclipse[0, 0] < 0.5), s.shape[0])
-        else:
-            valid = eclipse < 0.5
-            if self.fov_half_angle_deg < 180.0:
-                valid = valid & ((s @ self.boresight)[:, None] >= self._cos_fov)
-            if self.dropout_probability:
-                valid = valid & (rng.uniform((1,)) >= self.dropout_probability)
-            valid = valid.astype(float)
+        valid = u["eclipse"] < 0.5
+        if self.fov_half_angle_deg < 180.0:
+            valid = valid & ((s @ self.boresight)[:, None] >= self._cos_fov)
+        if self.dropout_probability:
+            valid = valid & (rng.uniform((1,)) >= self.dropout_probability)
         if self.fault == "dropout" and t >= self.fault_start_s:
-            valid = constant_column(0.0, s.shape[0])
-        if valid[0, 0] == 1.0 and (valid.strides[0] == 0 or valid.all()):
-            return {"sun_body": s, "sun_valid": valid}
-        return {"sun_body": s * valid, "sun_valid": valid}
+            valid = valid & False
+        valid = valid.astype(float)
+        return {"sun_body": s if valid.all() else s * valid, "sun_valid": valid}

@@ -192,7 +192,8 @@ def simulate(
             inputs[i] = u
             x = states[i]
             outs[i] = _check_outputs(output_fns[i](t, x, u), x, block, k, t, failures)
-        if k == 0:
+        if k == 0:  # buffers laid out like the first samples; the plan then writes straight into them
+            writes = []
             for i, plan in enumerate(log_plan):
                 shapes = {p.name: p.shape for p in blocks[i].outputs}
                 for port, key in plan:
@@ -201,15 +202,11 @@ def simulate(
                         raise ValidationError(f"Block {blocks[i].name!r} output {port!r} has shape {sample.shape}, "
                                               f"expected {(batch, *shapes[port])}.")
                     logs[key] = _log_buffer(sample, n_steps // log_every + 1, key, component_major)
+                    writes.append((i, port, logs[key], key in component_major))
         if k % log_every == 0:
             row = k // log_every
-            for i, plan in enumerate(log_plan):
-                y = outs[i]
-                for port, key in plan:
-                    if key in component_major:
-                        logs[key][row] = y[port].T
-                    else:
-                        logs[key][row] = y[port]
+            for i, port, buffer, transposed in writes:
+                buffer[row] = outs[i][port].T if transposed else outs[i][port]
         if k == n_steps:
             break
         for i in discrete:

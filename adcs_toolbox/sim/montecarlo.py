@@ -150,9 +150,9 @@ class MonteCarlo:
         Parameters
         ----------
         n_runs, chunk_size : int
-            Runs in all, and per batched simulation (default 500: per-run cost falls with
-            the chunk up to several hundred runs — the §5.3 study runs 1.5x faster per run
-            in chunks of 500 than of 200 — while the logs of a chunk stay tens of MB).
+            Runs in all, and per batched simulation (default 500: the per-run cost falls
+            with the chunk up to several hundred runs, see the Monte Carlo tables of
+            ``benchmarks/RESULTS.md``, while the logs of a chunk stay tens of MB).
         backend : {"inprocess", "processes", "dask"}
             Where the chunks run: this process, a local process pool, or a Dask cluster
             (``scheduler`` address, or a new ``LocalCluster`` of ``workers`` processes).
