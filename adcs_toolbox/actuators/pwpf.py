@@ -15,6 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from adcs_toolbox.actuators._compiled import pwpf_output, pwpf_update
+from adcs_toolbox.core import compiled
 from adcs_toolbox.core.validation import as_array, positive_float
 from adcs_toolbox.errors import ValidationError
 from adcs_toolbox.sim.block import Block, Port
@@ -145,8 +147,12 @@ class PWPFModulator(Block):
 
     def output(self, t, x, u):
         """Trigger output from the filter state and the previous trigger state."""
-        f, previous = x[:, :3], x[:, 3:]
         p = self.params
+        if compiled.enabled():
+            cmd = np.empty((x.shape[0], 3))
+            pwpf_output(x, p.u_on, p.u_off, cmd)
+            return {"thruster_cmd": cmd}
+        f, previous = x[:, :3], x[:, 3:]
         on = np.abs(f) >= p.u_on
         off = np.abs(f) <= p.u_off
         cmd = np.where(on, np.sign(f), np.where(off, 0.0, previous))
@@ -156,6 +162,10 @@ class PWPFModulator(Block):
         """Advance the filter with the error between command and this sample's output."""
         a = np.exp(-dt / self.params.t_m_s)
         cmd = y["thruster_cmd"]
+        if compiled.enabled():
+            out = np.empty_like(x)
+            pwpf_update(x, u["torque_cmd"], self.thruster_torque_nm, cmd, float(a), (1.0 - a) * self.params.k_m, out)
+            return out
         r = u["torque_cmd"] / self.thruster_torque_nm
         f = a * x[:, :3] + (1.0 - a) * self.params.k_m * (r - cmd)
         return np.concatenate((f, cmd), axis=1)

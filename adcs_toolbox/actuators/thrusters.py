@@ -4,11 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from adcs_toolbox.actuators._compiled import thrusters_output, thrusters_update
+from adcs_toolbox.core import compiled
 from adcs_toolbox.core.validation import as_array, nonnegative_float
 from adcs_toolbox.errors import ValidationError
 from adcs_toolbox.sim.block import Block, Port, batch_parameter
 
 __all__ = ["Thrusters"]
+
+_ON_TIME_TOL = 1e-12  # s: an on-time this close below the minimum counts as reaching it (sums of dt)
 
 
 class Thrusters(Block):
@@ -64,15 +68,24 @@ class Thrusters(Block):
 
     def output(self, t, x, u):
         """Torque of this sample: the command, held on while a firing is shorter than the minimum."""
+        if compiled.enabled():
+            torque = np.empty((x.shape[0], 3))
+            thrusters_output(x, u["thruster_cmd"], self.stuck_off, self.min_on_time_s - _ON_TIME_TOL, self.torque_nm,
+                             torque)
+            return {"torque": torque}
         firing, on_time = x[:, :3], x[:, 3:]
         cmd = np.sign(u["thruster_cmd"])
-        hold = (firing != 0) & (on_time < self.min_on_time_s - 1e-12)
+        hold = (firing != 0) & (on_time < self.min_on_time_s - _ON_TIME_TOL)
         sign = np.where(hold, firing, cmd)
         sign = np.where(self.stuck_off, 0.0, sign)
         return {"torque": sign * self.torque_nm}
 
     def update(self, t, x, u, dt, y=None):
         """Track the firing sign and its duration."""
+        if compiled.enabled():
+            out = np.empty_like(x)
+            thrusters_update(x, y["torque"], dt, out)
+            return out
         sign = np.sign(y["torque"])
         on_time = np.where((sign != 0) & (sign == x[:, :3]), x[:, 3:] + dt, np.where(sign != 0, dt, 0.0))
         return np.concatenate((sign, on_time), axis=1)

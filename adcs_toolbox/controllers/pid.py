@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from adcs_toolbox.controllers._compiled import pid_law
+from adcs_toolbox.core import compiled
 from adcs_toolbox.core.attitude import _error_matrix, _unit_quat
 from adcs_toolbox.core.validation import as_vector_batch, positive_float
 from adcs_toolbox.errors import InputTypeError
@@ -79,6 +81,15 @@ class QuaternionPID(Block):
         # gains as columns: the law is evaluated component-major, (3, B), like the plant state
         self._minus_kp, self._kd = -gains.kp[:, None], gains.kd[:, None]
         self._kq, self._kw = gains.kq[:, None], gains.kw[:, None]
+        self._matrix = np.ascontiguousarray(matrix)  # (n, 4, 4) and gain rows (4, 3) for the compiled law
+        self._gain_rows = np.stack((gains.kp, gains.kd, gains.kq, gains.kw)).astype(float)
+
+    def _compiled_law(self, x, u, dt):
+        b = x.shape[0]
+        torque, q_e, x_next = np.empty((b, 3)), np.empty((b, 3)), np.empty_like(x) if dt > 0 else x
+        pid_law(u["q"], u["omega"], x, self._matrix, self._gain_rows, self._integral, self.torque_max, dt, torque,
+                q_e, x_next)
+        return torque, q_e, x_next
 
     def _error(self, q: np.ndarray) -> np.ndarray:
         """Vector part of the error quaternion on the shorter rotation, ``(B, 3)``."""
@@ -103,6 +114,9 @@ class QuaternionPID(Block):
 
     def output(self, t, x, u):
         """Torque command and error from attitude and rate."""
+        if compiled.enabled():
+            torque, q_e, _ = self._compiled_law(x, u, 0.0)
+            return {"torque": torque, "q_error": q_e}
         q_e = self._error(u["q"])
         m = self._unsaturated(x, q_e, u["omega"])
         np.minimum(m, self.torque_max, out=m)  # saturation, in place on the fresh command
@@ -113,6 +127,8 @@ class QuaternionPID(Block):
         """Advance the integrators one sample, with conditional anti-windup."""
         if not self._integral:
             return x
+        if compiled.enabled():
+            return self._compiled_law(x, u, dt)[2]
         q_e = self._error(u["q"])
         omega = u["omega"]
         m = self._unsaturated(x, q_e, omega)

@@ -1,5 +1,5 @@
-"""Core kernels: attitude mathematics and validation helpers (numpy and scipy only)."""
+"""Core kernels: attitude mathematics, validation helpers, seeded batch RNG, and the compiled-kernel switch."""
 
-from adcs_toolbox.core import attitude, integrators, io, rng, validation
+from adcs_toolbox.core import attitude, compiled, integrators, io, rng, validation
 
-__all__ = ["attitude", "integrators", "io", "rng", "validation"]
+__all__ = ["attitude", "compiled", "integrators", "io", "rng", "validation"]

@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from adcs_toolbox.core import _compiled_attitude, compiled
 from adcs_toolbox.core.validation import as_array
 from adcs_toolbox.errors import InputTypeError, ValidationError
 
@@ -176,8 +177,13 @@ def _rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     table, then one einsum; measured faster than cross products at B = 1 and B = 200. A
     vector common to all runs (a broadcast ``(B, 3)`` view, zero stride along the batch,
     as the environment's outputs are) folds into the table first: one ``(B, 10) @ (10, 3)``.
+    With compiled kernels on, the engine's ``(B, 4)``, ``(B, 3)`` case is one per-run loop.
     """
     if q.ndim == 2 and v.ndim == 2 and q.shape[0] == v.shape[0]:  # the engine's (B, 4), (B, 3)
+        if compiled.enabled():
+            out = np.empty(v.shape)
+            _compiled_attitude.rotate_rows(q, v, out)
+            return out
         if v.strides[0] == 0:
             return _pair_products(q) @ (_DCM_TABLE_3X3 @ v[0])
         c = (_pair_products(q) @ _DCM_TABLE).reshape(-1, 3, 3)

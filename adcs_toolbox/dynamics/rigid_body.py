@@ -7,8 +7,11 @@ from functools import partial
 import control
 import numpy as np
 
+from adcs_toolbox.core import compiled
+from adcs_toolbox.core._compiled_attitude import normalize_quaternions
 from adcs_toolbox.core.attitude import _unit_quat
 from adcs_toolbox.core.validation import as_vector_batch
+from adcs_toolbox.dynamics._compiled import rigid_body_rk4
 from adcs_toolbox.dynamics.inertia import inertia_matrix
 from adcs_toolbox.errors import ValidationError
 from adcs_toolbox.sim.block import ContinuousBlock, Port, batch_parameter
@@ -46,6 +49,12 @@ _GYRO_PRODUCTS = [13, 18, 5]  # rows ω2ω3, ω3ω1, ω1ω2 of the products ω_j
 def _diagonal(tensors: np.ndarray) -> np.ndarray:
     """The diagonal parts of ``(n, 3, 3)`` tensors, as tensors."""
     return np.einsum("bii->bi", tensors)[:, :, None] * np.eye(3)
+
+
+def _compiled_step(torque, inertia, inverse, t, x, h):
+    out = np.empty_like(x)  # keeps the state's layout (component-major: Fortran order)
+    rigid_body_rk4(x, torque, inertia, inverse, h, out)
+    return out
 
 
 class RigidBody(ContinuousBlock):
@@ -99,17 +108,17 @@ class RigidBody(ContinuousBlock):
         self.q0 = _unit_quat(as_vector_batch(q0, "q0", 4), "q0")
         self.omega0 = as_vector_batch(omega0, "omega0", 3)
         self._inverse = np.linalg.inv(self.inertia)
-        tensors = np.stack([_bilinear_tensor(t) for t in self.inertia])
-        self._shared = tensors.shape[0] == 1
-        self._tensor = tensors  # (n, 21, 7): the per-run general path
+        self._shared = self.inertia.shape[0] == 1
         # one shared body, or per-run principal-axis bodies (a Monte Carlo's dispersed
         # moments), run component-major: one table for all runs, plus for per-run moments
         # three per-run gyroscopic coefficients (the table then holds the kinematics only)
         diagonal = not self._shared and bool(np.all(self.inertia == _diagonal(self.inertia)))
         self._component_major = self._shared or diagonal
         self._gyro_t = None
+        if not self._component_major:  # (n, 21, 7): the per-run general path
+            self._tensor = np.stack([_bilinear_tensor(t) for t in self.inertia])
         if self._shared:
-            self._tensor_t = np.ascontiguousarray(tensors[0].T)  # (7, 21)
+            self._tensor_t = np.ascontiguousarray(_bilinear_tensor(self.inertia[0]).T)  # (7, 21)
         elif diagonal:
             kinematics = _bilinear_tensor(np.eye(3))
             kinematics[:, 4:] = 0.0
@@ -148,6 +157,12 @@ class RigidBody(ContinuousBlock):
             return partial(self._component_major_derivative, self._inverse_moments_t * torque.T)
         return partial(self._per_run_derivative, np.matmul(self._inverse, torque[:, :, None])[:, :, 0])
 
+    def held_step(self, u):
+        """One RK4 step ``step(t, x, h)`` with the torques held (compiled per run when kernels are on)."""
+        if not compiled.enabled():
+            return super().held_step(u)
+        return partial(_compiled_step, u["torque"] + u["disturbance"], self.inertia, self._inverse)
+
     def _component_major_derivative(self, accel_t, t, x):
         xt = x.T  # (7, B), contiguous rows for the component-major state
         products = (xt[4:, None, :] * xt[None, :, :]).reshape(21, -1)  # row 7 j + k: ω_j x_k
@@ -165,6 +180,9 @@ class RigidBody(ContinuousBlock):
 
     def project(self, x):
         """Renormalise the quaternion part of the state."""
+        if compiled.enabled():
+            normalize_quaternions(x)
+            return x
         q = x.T[:4]  # (4, B): contiguous rows for the component-major state
         norm = np.sqrt(np.einsum("ib,ib->b", q, q))
         np.divide(q, norm, out=q, where=norm > 0.0)  # a zeroed (failed) run stays zero

@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from adcs_toolbox.core import compiled
 from adcs_toolbox.core.attitude import _cross, _dcm_to_quat
 from adcs_toolbox.core.validation import as_array
 from adcs_toolbox.errors import ValidationError
+from adcs_toolbox.estimation._compiled_triad import triad_estimate
 from adcs_toolbox.sensors.ports import VALIDITY_PORTS, VECTOR_OBSERVATION_PORTS
 from adcs_toolbox.sim.block import Block, Port
 
@@ -126,15 +128,17 @@ class TriadEstimator(Block):
         x[:, 3] = 1.0
         return x
 
-    def _estimate(self, x, u):
-        q, valid = _triad(u["sun_body"], u["mag_dir"], u["sun_eci"], u["mag_eci"])
-        valid = valid & (u["sun_valid"][:, 0] > 0.5) & (u["mag_valid"][:, 0] > 0.5)
-        return np.where(valid[:, None], q, x), valid
-
     def output(self, t, x, u):
         """Estimate of this sample, or the held one."""
-        q, valid = self._estimate(x, u)
-        return {"q_est": q, "att_valid": valid[:, None].astype(float)}
+        if compiled.enabled():
+            q, valid = np.empty_like(x), np.empty((x.shape[0], 1))
+            r1, r2 = u["sun_eci"], u["mag_eci"]
+            triad_estimate(u["sun_body"], u["mag_dir"], r1, r2, _shared_rows(r1) and _shared_rows(r2),
+                           u["sun_valid"], u["mag_valid"], x, _MIN_SINE, q, valid)
+            return {"q_est": q, "att_valid": valid}
+        q, valid = _triad(u["sun_body"], u["mag_dir"], u["sun_eci"], u["mag_eci"])
+        valid = valid & (u["sun_valid"][:, 0] > 0.5) & (u["mag_valid"][:, 0] > 0.5)
+        return {"q_est": np.where(valid[:, None], q, x), "att_valid": valid[:, None].astype(float)}
 
     update_uses_output = True
 

@@ -6,8 +6,10 @@ from functools import lru_cache
 
 import numpy as np
 
+from adcs_toolbox.core import compiled
 from adcs_toolbox.core.validation import as_array, nonnegative_float
 from adcs_toolbox.errors import ValidationError
+from adcs_toolbox.sensors._compiled import perturb_rows, unit_rows_into
 
 
 def vector3(value, name: str) -> np.ndarray:
@@ -29,6 +31,10 @@ def probability(value, name: str) -> float:
 
 def unit_rows(v: np.ndarray, may_be_zero: bool = True) -> np.ndarray:
     """Rows scaled to unit norm; zero rows stay zero (checked only if ``may_be_zero``)."""
+    if compiled.enabled() and v.ndim == 2:
+        out = np.empty(v.shape)
+        unit_rows_into(v, out)
+        return out
     norm = np.sqrt(np.einsum("bi,bi->b", v, v))[:, None]
     return v / (np.where(norm > 0.0, norm, 1.0) if may_be_zero else norm)
 
@@ -48,6 +54,10 @@ def perturb_direction(s: np.ndarray, noise: np.ndarray) -> np.ndarray:
     distributed: ``tan²(error) / σ²`` is chi-square with 2 degrees of freedom (for
     σ = 0.1°, tan and angle differ by 1e-6 relative).
     """
+    if compiled.enabled():
+        out = np.empty(s.shape)
+        perturb_rows(s, noise, out)
+        return out
     tilted = s + (noise - np.einsum("bi,bi->b", noise, s)[:, None] * s)
     return tilted / np.sqrt(np.einsum("bi,bi->b", tilted, tilted))[:, None]
 

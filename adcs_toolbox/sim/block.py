@@ -23,6 +23,7 @@ from typing import Callable, Mapping
 
 import numpy as np
 
+from adcs_toolbox.core.integrators import rk4_step
 from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.errors import InputTypeError, ValidationError
 
@@ -166,6 +167,15 @@ class ContinuousBlock(Block):
         ``u`` may override it to compute that term once per step instead of per stage.
         """
         return partial(_with_inputs, self.derivative, u)
+
+    def held_step(self, u: Mapping[str, np.ndarray]) -> Callable[[float, np.ndarray, float], np.ndarray]:
+        """``step(t, x, h)``: one classical RK4 step of ``h`` seconds with the inputs ``u`` held.
+
+        The default is :func:`~adcs_toolbox.core.integrators.rk4_step` on
+        :meth:`held_derivative`; a block may override it with the same step computed in
+        one compiled kernel (the rigid body does).
+        """
+        return partial(rk4_step, self.held_derivative(u))
 
     def project(self, x: np.ndarray) -> np.ndarray:
         """Map a state back onto its manifold after each step (default: identity)."""

@@ -8,7 +8,8 @@ One step at ``t_k = k dt``:
 3. discrete blocks at a sample update their state with the step's inputs;
 4. continuous blocks advance their state to ``t_{k+1}`` by RK4 (``substeps`` RK4 steps of
    ``dt / substeps``) of the block's ``held_derivative(u)``, their inputs held over the
-   step, then project it (e.g. normalise a quaternion).
+   step, then project it (e.g. normalise a quaternion); a block may compute that
+   RK4 step itself (``held_step``, e.g. one compiled kernel).
 
 Every output and state is checked for NaN and infinity when it is produced; the error
 names the block, the signal, the runs and the time.
@@ -23,7 +24,8 @@ from typing import Any, Sequence
 import numpy as np
 from tqdm.auto import tqdm
 
-from adcs_toolbox.core.integrators import rk4_step
+from adcs_toolbox.core import compiled
+from adcs_toolbox.core._compiled_checks import all_finite_rows
 from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.core.validation import positive_int, time_grid
 from adcs_toolbox.errors import InputTypeError, NonFiniteSignalError, ValidationError
@@ -58,6 +60,15 @@ class _Failures:
         return clean
 
 
+def _finite(arr: np.ndarray) -> bool:
+    """True when every entry is finite; a zero-stride batch view (one value shared by all runs) reads row 0."""
+    if arr.strides[0] == 0:
+        arr = arr[:1]
+    if arr.ndim == 2 and arr.dtype == np.float64 and compiled.enabled():
+        return all_finite_rows(arr)
+    return math.isfinite(arr.sum())
+
+
 def _check_outputs(y, x, block, k, t, failures):
     if not isinstance(y, dict):
         raise InputTypeError(f"Block {block.name!r} output() must return a dict, got {type(y).__name__}.")
@@ -65,8 +76,7 @@ def _check_outputs(y, x, block, k, t, failures):
         arr = y[port.name]
         if arr is x or arr.base is x:  # the block's own state (or a view of it), checked when produced
             continue
-        # a zero-stride batch view (one value shared by all runs) needs only its first row checked
-        if not math.isfinite((arr[0] if arr.strides[0] == 0 else arr).sum()):
+        if not _finite(arr):
             y[port.name] = failures.scrub(arr, block.name, port.name, t, k)
     return y
 
@@ -218,10 +228,10 @@ def simulate(
             states[i] = _checked_state(update_fns[i](t, states[i], u, ticks[i] * dt, **extra), block, k, t, failures)
         for i in continuous:
             block = blocks[i]
-            f = block.held_derivative(gather(i))
+            step = block.held_step(gather(i))
             x = states[i]
             for s in range(substeps):
-                x = rk4_step(f, t + s * h, x, h)
+                x = step(t + s * h, x, h)
             states[i] = _checked_state(block.project(x), block, k + 1, t + dt, failures)
         if k % report_every == 0:
             bar.update(min(report_every, n_steps - bar.n))
@@ -259,7 +269,7 @@ def _log_buffer(sample: np.ndarray, n_samples: int, key: str, component_major: s
 
 
 def _checked_state(x, block, k, t, failures):
-    if not math.isfinite(x.sum()):
+    if not _finite(x):
         x = failures.scrub(x, block.name, "<state>", t, k)
     return x
 
