@@ -138,5 +138,6 @@ class OrbitEnvironment(Block):
         row[9] = 1.0 if along < 0.0 and float(r @ r) - along * along < R_EARTH_KM**2 else 0.0
         # one zero-stride view over the batch, sliced per port: consumers see (B, n) arrays
         # common to all runs (strides[0] == 0), which the rotations and checks exploit
-        shared = np.broadcast_to(row, (x.shape[0], 10))
+        shared = np.ndarray((x.shape[0], 10), np.float64, row, 0, (0, row.strides[0]))  # np.broadcast_to, 4x cheaper
+        shared.flags.writeable = False
         return {"r_eci": shared[:, 0:3], "sun_eci": shared[:, 3:6], "mag_eci": shared[:, 6:9], "eclipse": shared[:, 9:]}

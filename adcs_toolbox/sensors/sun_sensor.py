@@ -7,7 +7,7 @@ import numpy as np
 from adcs_toolbox.core.attitude import _rotate
 from adcs_toolbox.core.validation import nonnegative_float, positive_float
 from adcs_toolbox.errors import ValidationError
-from adcs_toolbox.sensors._common import check_fault, perturb_direction, probability, vector3
+from adcs_toolbox.sensors._common import check_fault, constant_column, perturb_direction, probability, vector3
 from adcs_toolbox.sim.block import Block, Port
 
 __all__ = ["SunSensor"]
@@ -93,12 +93,13 @@ class SunSensor(Block):
         noise = rng.normal((3,), self._sigma_rad)  # drawn even when σ = 0: the stream does not depend on it
         if self._sigma_rad:
             s = perturb_direction(s, noise)
-        valid = u["eclipse"] < 0.5
+        eclipse = u["eclipse"]
+        valid = (eclipse[:1] if eclipse.strides[0] == 0 else eclipse) < 0.5  # one row when shared by all runs
         if self.fov_half_angle_deg < 180.0:
             valid = valid & ((s @ self.boresight)[:, None] >= self._cos_fov)
         if self.dropout_probability:
             valid = valid & (rng.uniform((1,)) >= self.dropout_probability)
         if self.fault == "dropout" and t >= self.fault_start_s:
             valid = valid & False
-        valid = valid.astype(float)
+        valid = constant_column(float(valid[0, 0]), s.shape[0]) if valid.shape[0] == 1 else valid.astype(float)
         return {"sun_body": s if valid.all() else s * valid, "sun_valid": valid}

@@ -140,7 +140,9 @@ class Block:
     def update(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], dt: float, rng=None) -> np.ndarray:
         """State at the next sample, ``dt`` seconds after ``t`` (default: unchanged).
 
-        ``rng`` is passed (as a keyword) only to blocks with ``uses_rng``.
+        ``rng`` is passed (as a keyword) only to blocks with ``uses_rng``. Return a new
+        array, or ``x`` itself when nothing changed; never modify ``x`` in place (the
+        engine checks new states for NaN and infinity, not the one it already checked).
         """
         return x
 

@@ -60,23 +60,28 @@ class _Failures:
         return clean
 
 
-def _finite(arr: np.ndarray) -> bool:
+def _finite_numpy(arr: np.ndarray) -> bool:
     """True when every entry is finite; a zero-stride batch view (one value shared by all runs) reads row 0."""
+    return math.isfinite((arr[:1] if arr.strides[0] == 0 else arr).sum())
+
+
+def _finite_compiled(arr: np.ndarray) -> bool:
+    """As :func:`_finite_numpy`, with a compiled loop for ``(B, n)`` float arrays."""
     if arr.strides[0] == 0:
         arr = arr[:1]
-    if arr.ndim == 2 and arr.dtype == np.float64 and compiled.enabled():
+    if arr.ndim == 2 and arr.dtype == np.float64:
         return all_finite_rows(arr)
     return math.isfinite(arr.sum())
 
 
-def _check_outputs(y, x, block, k, t, failures):
+def _check_outputs(y, x, block, k, t, failures, finite):
     if not isinstance(y, dict):
         raise InputTypeError(f"Block {block.name!r} output() must return a dict, got {type(y).__name__}.")
     for port in block.outputs:
         arr = y[port.name]
         if arr is x or arr.base is x:  # the block's own state (or a view of it), checked when produced
             continue
-        if not _finite(arr):
+        if not finite(arr):
             y[port.name] = failures.scrub(arr, block.name, port.name, t, k)
     return y
 
@@ -151,6 +156,7 @@ def simulate(
     if len(runs) != batch:
         raise ValidationError(f"Expected `runs` to hold {batch} indices (the batch), got {len(runs)}.")
     failures = _Failures(batch, on_nonfinite == "raise", runs)
+    finite = _finite_compiled if compiled.enabled() else _finite_numpy
 
     blocks = diagram.blocks
     ticks, states, output_fns, update_fns, uses_y, wires = [], [], [], [], [], []
@@ -201,7 +207,7 @@ def simulate(
             u = gather(i) if block.feedthrough else _EMPTY
             inputs[i] = u
             x = states[i]
-            outs[i] = _check_outputs(output_fns[i](t, x, u), x, block, k, t, failures)
+            outs[i] = _check_outputs(output_fns[i](t, x, u), x, block, k, t, failures, finite)
         if k == 0:  # buffers laid out like the first samples; the plan then writes straight into them
             writes = []
             for i, plan in enumerate(log_plan):
@@ -225,14 +231,17 @@ def simulate(
             block = blocks[i]
             u = inputs[i] if block.feedthrough else gather(i)
             extra = {"y": outs[i]} if uses_y[i] else _EMPTY
-            states[i] = _checked_state(update_fns[i](t, states[i], u, ticks[i] * dt, **extra), block, k, t, failures)
+            x = states[i]
+            # an unchanged state, or one that is this step's output (TRIAD's held estimate), is checked already
+            states[i] = _checked_state(update_fns[i](t, x, u, ticks[i] * dt, **extra), block, k, t, failures, finite,
+                                       (x, *outs[i].values()))
         for i in continuous:
             block = blocks[i]
             step = block.held_step(gather(i))
             x = states[i]
             for s in range(substeps):
                 x = step(t + s * h, x, h)
-            states[i] = _checked_state(block.project(x), block, k + 1, t + dt, failures)
+            states[i] = _checked_state(block.project(x), block, k + 1, t + dt, failures, finite)
         if k % report_every == 0:
             bar.update(min(report_every, n_steps - bar.n))
     bar.close()
@@ -268,8 +277,11 @@ def _log_buffer(sample: np.ndarray, n_samples: int, key: str, component_major: s
     return np.empty((n_samples, *sample.shape))
 
 
-def _checked_state(x, block, k, t, failures):
-    if not _finite(x):
+def _checked_state(x, block, k, t, failures, finite, checked=()):
+    """``x``, scrubbed if it holds a non-finite value; arrays in ``checked`` were checked when produced."""
+    if any(x is c for c in checked):
+        return x
+    if not finite(x):
         x = failures.scrub(x, block.name, "<state>", t, k)
     return x
 
