@@ -8,7 +8,9 @@
    ``K_p = K / 2`` (``σ ≈ q_v / 2``) and ``K_d = P`` on every axis, no torque limit.
 2. The same loop at 200, 1000 and 10 000 runs: toolbox vs numba (linear growth, ratio).
 3. The §5.3 study (PID on TRIAD + gyro, noisy sensors, PWPF + thrusters) versus runs and
-   steps, and the Dask backend with 2 workers.
+   steps; 200 of its runs with compiled kernels and with the numpy reference, beside
+   Basilisk doing the same loop (TRIAD, PD and PWPF in a Python module, since Basilisk has
+   none of them in C) and its nearest C-only loop; the Dask backend with 2 workers.
 
 Basilisk lives in a venv this script makes (``benchmarks/.venv-bsk``, ``pip install bsk``;
 its pins on numpy, tqdm and matplotlib would fight the project's), or pass
@@ -30,8 +32,10 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from _common import machine, write_section
+from adcs_toolbox.actuators import PWPFParameters
 from adcs_toolbox.controllers import PIDGains, QuaternionPID
 from adcs_toolbox.core.attitude import attitude_angle, euler321_to_quat
+from adcs_toolbox.core.compiled import compiled_kernels
 from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.dynamics import RigidBody
 from adcs_toolbox.experiments import Scenario
@@ -146,10 +150,11 @@ def basilisk_python(explicit: str | None) -> str:
     return str(python)
 
 
-def basilisk_runs(python: str, draws: dict, loop: str = "bare") -> tuple[float, np.ndarray, str]:
+def basilisk_runs(python: str, draws: dict, loop: str = "bare", fsw: dict | None = None) -> tuple[float, np.ndarray, str]:
     """Wall time and final quaternions of Basilisk doing the runs, and its version."""
     spec = {"inertia": INERTIA.tolist(), "q0": draws["q0"].tolist(), "omega0": draws["omega0"].tolist(),
-            "q_cmd": list(SC.q_cmd), "K": K_MRP, "P": P_MRP, "t_final": SC.t_final_s, "dt": SC.dt_s, "loop": loop}
+            "q_cmd": list(SC.q_cmd), "K": K_MRP, "P": P_MRP, "t_final": SC.t_final_s, "dt": SC.dt_s, "loop": loop,
+            "fsw": fsw}
     if "inertia" in draws:
         spec["inertias"] = np.asarray(draws["inertia"]).tolist()
     with tempfile.TemporaryDirectory() as tmp:
@@ -201,33 +206,59 @@ def bare_loop_section(args) -> list[str]:
     return lines + [""] + notes + basilisk_note
 
 
+def flight_software(sc: Scenario, gains: PIDGains) -> dict:
+    """The study's PD, PWPF and sensor-noise constants, for Basilisk's Python flight-software module."""
+    pwpf = PWPFParameters()
+    return {"kp": gains.kp.tolist(), "kd": gains.kd.tolist(), "torque_max": sc.torque_max_nm, "k_m": pwpf.k_m,
+            "t_m": pwpf.t_m_s, "u_on": pwpf.u_on, "u_off": pwpf.u_off,
+            "sun_noise_rad": float(np.deg2rad(sc.sensors.sun_noise_deg)), "gyro_noise_radps": sc.sensors.gyro_noise_radps}
+
+
+def basilisk_study_lines(args, study, sc: Scenario, gains: PIDGains) -> list[str]:
+    """200 runs of the study: the toolbox (compiled kernels and numpy reference) beside Basilisk's two loops."""
+    python = basilisk_python(args.basilisk_python)
+    runs = list(range(200))
+    draws = study.sample(runs, BatchGenerator(study.seed, DISPERSIONS, runs))
+    draws = {"q0": draws["q0"], "inertia": draws["inertia"], "omega0": np.broadcast_to(sc.omega0_radps, (200, 3)).copy()}
+    box = {}
+    for flag in (True, False):
+        with compiled_kernels(flag):
+            box[flag] = median_of(lambda: study.run(200, chunk_size=200, progress=False), args.repeat)
+    t_same, q_same, version = basilisk_runs(python, draws, loop="same", fsw=flight_software(sc, gains))
+    t_near, q_near, _ = basilisk_runs(python, draws, loop="sensors")
+    err_same, err_near = (np.rad2deg(attitude_angle(q, sc.q_cmd)) for q in (q_same, q_near))
+    table = study.run(200, chunk_size=200, progress=False).table
+    err_box = table[["final_phi_deg", "final_theta_deg", "final_psi_deg"]].abs().max(axis=1).to_numpy()
+    fast = box[True]
+    return [
+        "", f"Against Basilisk {version}, 200 runs with the study's dispersed attitudes and inertias (toolbox cells: "
+        f"medians of {args.repeat}):", "",
+        "| 200 runs | wall [s] | Basilisk / toolbox (compiled kernels) |", "|---|---|---|",
+        f"| adcs_toolbox, the §5.3 study (chunk 200), compiled kernels (default) | {fast:.2f} | — |",
+        f"| adcs_toolbox, the same, numpy reference (`ADCS_TOOLBOX_COMPILED=0`) | {box[False]:.2f} | — |",
+        f"| Basilisk, the same loop: C hub, IMU, magnetometer (centred dipole), navigation sun heading, 12 thrusters "
+        f"in couples; TRIAD + PD + PWPF in one Python module (Basilisk has none of the three in C) | {t_same:.2f} | "
+        f"{t_same / fast:.1f}x |",
+        f"| Basilisk, nearest C-only loop (less work): truth navigation into mrpPD, thrForceMapping, Schmitt-trigger "
+        f"firing, sensors running but unused | {t_near:.2f} | {t_near / fast:.1f}x |",
+        "", f"Compiled kernels / numpy reference: {box[False] / fast:.1f}x faster. The same loop in Basilisk spends "
+        f"{1e6 * (t_same - t_near) / (200 * 2000):.0f} µs per run and step more than its C-only loop: its Python module "
+        "(plain-float arithmetic, no numpy on 3-vectors) plus the message reads it makes. Final attitude errors, "
+        f"median / worst: toolbox {np.median(err_box):.2f}° / {err_box.max():.2f}° (largest Euler angle); Basilisk "
+        f"same loop {np.median(err_same):.2f}° / {err_same.max():.2f}°, C-only loop {np.median(err_near):.2f}° / "
+        f"{err_near.max():.2f}° (rotation angle; its Schmitt trigger's dead band is 10 % of full thrust). The "
+        "environments differ (Basilisk: centred dipole, fixed sun; toolbox: IGRF-14, Vallado's sun on the orbit), the "
+        "loop structure and rates do not."]
+
+
 def study_section(args) -> list[str]:
     sc = Scenario()
     gains = PIDGains.from_natural_frequency(sc.inertia_kgm2, sc.omega_n_radps, sc.zeta)
     study = paper_study("PID", sc, gains, modulator=True)
+    study.run(10, chunk_size=10, progress=False)  # compiled kernels loaded outside the timings
     lines = ["### §5.3 study: PID on TRIAD + gyro, noisy sensors, PWPF + thrusters (20 s at 0.01 s)", "",
              "| runs | chunk | backend | wall [s] | per run [ms] |", "|---|---|---|---|---|"]
-    basilisk_lines = []
-    if not args.no_basilisk:
-        python = basilisk_python(args.basilisk_python)
-        runs = list(range(200))
-        draws = study.sample(runs, BatchGenerator(study.seed, DISPERSIONS, runs))
-        draws = {"q0": draws["q0"], "inertia": draws["inertia"],
-                 "omega0": np.broadcast_to(sc.omega0_radps, (200, 3)).copy()}
-        t_box = timed(lambda: study.run(200, chunk_size=200, progress=False))
-        t_bsk, q_bsk, version = basilisk_runs(python, draws, loop="sensors")
-        bsk_err = np.rad2deg(attitude_angle(q_bsk, sc.q_cmd))
-        basilisk_lines = [
-            "", "Against Basilisk's nearest C modules, 200 runs with the study's dispersed attitudes and inertias:",
-            "", "| 200 runs | wall [s] |", "|---|---|",
-            f"| adcs_toolbox, the §5.3 study above (chunk 200) | {t_box:.2f} |",
-            f"| Basilisk {version}: IMU, magnetometer on a centred dipole, 3 coarse sun sensors, truth navigation, "
-            f"mrpPD, thrForceMapping, Schmitt-trigger firing, 12 thrusters in couples | {t_bsk:.2f} |",
-            "", f"Basilisk / toolbox: {t_bsk / t_box:.1f}x. Not the same runs: Basilisk has no TRIAD or PWPF C module, so "
-            "its loop feeds the controller true attitude and rate and fires the thrusters from a Schmitt trigger "
-            "without the PWPF's lag filter (it does less per step than the toolbox's loop); its sensors run but feed "
-            f"nothing. Its final attitude errors: median {np.median(bsk_err):.2f}°, worst {bsk_err.max():.2f}° "
-            "(the trigger's dead band, 10 % of full thrust)."]
+    basilisk_lines = [] if args.no_basilisk else basilisk_study_lines(args, study, sc, gains)
     for runs in (10, 100, 1000, args.max_runs):
         chunk = min(runs, 1000)
         t = timed(lambda: study.run(runs, chunk_size=chunk, progress=False))
@@ -278,7 +309,8 @@ def main() -> None:
     args = parser.parse_args()
     lines = ["## Monte Carlo at scale", "",
              f"Machine: {machine()}. One run of `python benchmarks/bench_montecarlo.py --write`, all in this run; "
-             "bare-loop cells are medians of 3 calls, the other wall times one call each.", ""]
+             f"bare-loop cells and the toolbox's 200-run study cells are medians of {args.repeat} calls, Basilisk and the "
+             "other wall times one call each.", ""]
     lines += bare_loop_section(args) + [""] + study_section(args) + [""] + dask_section()
     table = "\n".join(lines)
     print(table)
