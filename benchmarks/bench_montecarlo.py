@@ -220,28 +220,42 @@ def basilisk_study_lines(args, study, sc: Scenario, gains: PIDGains) -> list[str
     runs = list(range(200))
     draws = study.sample(runs, BatchGenerator(study.seed, DISPERSIONS, runs))
     draws = {"q0": draws["q0"], "inertia": draws["inertia"], "omega0": np.broadcast_to(sc.omega0_radps, (200, 3)).copy()}
-    box = {}
-    for flag in (True, False):
+    def box(flag: bool = True) -> float:
         with compiled_kernels(flag):
-            box[flag] = median_of(lambda: study.run(200, chunk_size=200, progress=False), args.repeat)
-    t_same, q_same, version = basilisk_runs(python, draws, loop="same", fsw=flight_software(sc, gains))
-    t_near, q_near, _ = basilisk_runs(python, draws, loop="sensors")
+            return timed(lambda: study.run(200, chunk_size=200, progress=False))
+
+    # each Basilisk run sits between toolbox runs, and every ratio is taken within its pair:
+    # on this shared machine the speed drifts by tens of per cent over a minute
+    numpy_pairs, near_pairs = [], []
+    for _ in range(args.repeat):
+        numpy_pairs.append((box(), box(False)))
+        before = box()
+        t_near, q_near, version = basilisk_runs(python, draws, loop="sensors")
+        near_pairs.append((0.5 * (before + box()), t_near))
+    before = box()
+    t_same, q_same, _ = basilisk_runs(python, draws, loop="same", fsw=flight_software(sc, gains))
+    same_box = 0.5 * (before + box())
     err_same, err_near = (np.rad2deg(attitude_angle(q, sc.q_cmd)) for q in (q_same, q_near))
     table = study.run(200, chunk_size=200, progress=False).table
     err_box = table[["final_phi_deg", "final_theta_deg", "final_psi_deg"]].abs().max(axis=1).to_numpy()
-    fast = box[True]
+    fast = float(np.median([p[0] for p in numpy_pairs]))
+    reference = float(np.median([p[1] for p in numpy_pairs]))
+    near = float(np.median([p[1] for p in near_pairs]))
+    near_ratio = float(np.median([b / a for a, b in near_pairs]))
+    near_range = ", ".join(f"{b / a:.1f}x" for a, b in near_pairs)
     return [
-        "", f"Against Basilisk {version}, 200 runs with the study's dispersed attitudes and inertias (toolbox cells: "
-        f"medians of {args.repeat}):", "",
-        "| 200 runs | wall [s] | Basilisk / toolbox (compiled kernels) |", "|---|---|---|",
+        "", f"Against Basilisk {version}, 200 runs with the study's dispersed attitudes and inertias. Every Basilisk "
+        "run is timed between two toolbox runs and compared with their mean; cells are medians over "
+        f"{args.repeat} such pairs (the same loop: one pair, it takes a minute).", "",
+        "| 200 runs | wall [s] | Basilisk / toolbox (compiled kernels), side by side |", "|---|---|---|",
         f"| adcs_toolbox, the §5.3 study (chunk 200), compiled kernels (default) | {fast:.2f} | — |",
-        f"| adcs_toolbox, the same, numpy reference (`ADCS_TOOLBOX_COMPILED=0`) | {box[False]:.2f} | — |",
+        f"| adcs_toolbox, the same, numpy reference (`ADCS_TOOLBOX_COMPILED=0`) | {reference:.2f} | — |",
         f"| Basilisk, the same loop: C hub, IMU, magnetometer (centred dipole), navigation sun heading, 12 thrusters "
         f"in couples; TRIAD + PD + PWPF in one Python module (Basilisk has none of the three in C) | {t_same:.2f} | "
-        f"{t_same / fast:.1f}x |",
+        f"{t_same / same_box:.1f}x (toolbox {same_box:.2f} s beside it) |",
         f"| Basilisk, nearest C-only loop (less work): truth navigation into mrpPD, thrForceMapping, Schmitt-trigger "
-        f"firing, sensors running but unused | {t_near:.2f} | {t_near / fast:.1f}x |",
-        "", f"Compiled kernels / numpy reference: {box[False] / fast:.1f}x faster. The same loop in Basilisk spends "
+        f"firing, sensors running but unused | {near:.2f} | {near_ratio:.1f}x (pairs: {near_range}) |",
+        "", f"Compiled kernels / numpy reference: {reference / fast:.1f}x faster. The same loop in Basilisk spends "
         f"{1e6 * (t_same - t_near) / (200 * 2000):.0f} µs per run and step more than its C-only loop: its Python module "
         "(plain-float arithmetic, no numpy on 3-vectors) plus the message reads it makes. Final attitude errors, "
         f"median / worst: toolbox {np.median(err_box):.2f}° / {err_box.max():.2f}° (largest Euler angle); Basilisk "

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import datetime as _dt
 import math
+from functools import lru_cache
 
 import numpy as np
 
@@ -63,6 +64,8 @@ class EnvironmentTable:
         # columns r (3), sun (3), field (3) and a free slot the block fills with the shadow flag
         self._stacked = np.concatenate((self.r_eci_km, self.sun_eci, self.mag_eci_nT, np.zeros((n, 1))), axis=1)
         self._slope = np.diff(self._stacked, axis=0)  # per table step: row(k + w) = row(k) + w slope(k)
+        for arr in (self.time, self.jd, self.r_eci_km, self.sun_eci, self.mag_eci_nT, self._stacked, self._slope):
+            arr.setflags(write=False)  # shared by every block built on the same orbit (see _shared_table)
 
     def at(self, t: float) -> tuple:
         """``(r_eci_km, sun_eci, mag_eci_nT)`` at ``t`` seconds after epoch, each ``(3,)``."""
@@ -83,6 +86,14 @@ class EnvironmentTable:
         row = self._stacked[k] + (x - k) * self._slope[k]
         row[3:6] /= math.sqrt(row[3:6] @ row[3:6])
         return row
+
+
+@lru_cache(maxsize=16)
+def _shared_table(orbit: KeplerOrbit, epoch: _dt.datetime, duration_s: float, step_s: float,
+                  model: str) -> EnvironmentTable:
+    """One table per (orbit, epoch, span, spacing, model): a Monte Carlo builds a diagram per chunk,
+    and evaluating IGRF for the table cost ~10 % of a 200-run chunk. The table is read-only."""
+    return EnvironmentTable(orbit, epoch, duration_s, step_s, model)
 
 
 class OrbitEnvironment(Block):
@@ -128,7 +139,8 @@ class OrbitEnvironment(Block):
             raise InputTypeError(f"Expected `orbit` to be a KeplerOrbit, got {type(orbit).__name__}.")
         if model not in MODELS:
             raise ValidationError(f"Expected `model` in {sorted(MODELS)}, got {model!r}.")
-        self.table = EnvironmentTable(orbit, epoch, duration_s, step_s, model)
+        self.table = _shared_table(orbit, to_datetime(epoch), positive_float(duration_s, "duration_s"),
+                                   positive_float(step_s, "step_s"), model)
 
     def output(self, t, x, u):
         """Interpolated environment at ``t``, broadcast to the batch (no copies)."""
