@@ -256,7 +256,7 @@ def basilisk_study_lines(args, study, sc: Scenario, gains: PIDGains) -> list[str
         f"| Basilisk, nearest C-only loop (less work): truth navigation into mrpPD, thrForceMapping, Schmitt-trigger "
         f"firing, sensors running but unused | {near:.2f} | {near_ratio:.1f}x (pairs: {near_range}) |",
         "", f"Compiled kernels / numpy reference: {reference / fast:.1f}x faster. The same loop in Basilisk spends "
-        f"{1e6 * (t_same - t_near) / (200 * 2000):.0f} µs per run and step more than its C-only loop: its Python module "
+        f"{1e6 * (t_same - near) / (200 * 2000):.0f} µs per run and step more than its C-only loop: its Python module "
         "(plain-float arithmetic, no numpy on 3-vectors) plus the message reads it makes. Final attitude errors, "
         f"median / worst: toolbox {np.median(err_box):.2f}° / {err_box.max():.2f}° (largest Euler angle); Basilisk "
         f"same loop {np.median(err_same):.2f}° / {err_same.max():.2f}°, C-only loop {np.median(err_near):.2f}° / "
