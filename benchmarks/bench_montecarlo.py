@@ -275,12 +275,13 @@ def study_section(args) -> list[str]:
     basilisk_lines = [] if args.no_basilisk else basilisk_study_lines(args, study, sc, gains)
     for runs in (10, 100, 1000, args.max_runs):
         chunk = min(runs, 1000)
-        t = timed(lambda: study.run(runs, chunk_size=chunk, progress=False))
+        t = median_of(lambda: study.run(runs, chunk_size=chunk, progress=False), args.repeat if runs <= 1000 else 1)
         lines.append(f"| {runs} | {chunk} | in-process | {t:.2f} | {1e3 * t / runs:.2f} |")
     steps = []
     for t_final in (5.0, 10.0, 20.0):
         s = paper_study("PID", Scenario(t_final_s=t_final), gains, modulator=True)
-        t = timed(lambda: s.run(200, chunk_size=200, progress=False))
+        s.run(10, chunk_size=10, progress=False)  # its environment table built outside the timing
+        t = median_of(lambda: s.run(200, chunk_size=200, progress=False), args.repeat)
         steps.append(f"{int(round(t_final / sc.dt_s))} steps {t:.2f} s")
     lines += ["", "Versus steps (200 runs): " + "; ".join(steps) + "."]
     return lines + basilisk_lines
@@ -292,7 +293,7 @@ def dask_section() -> list[str]:
     sc = Scenario()
     gains = PIDGains.from_natural_frequency(sc.inertia_kgm2, sc.omega_n_radps, sc.zeta)
     study = paper_study("PID", sc, gains, modulator=True)
-    runs, chunk = 1000, 250
+    runs, chunk = 2000, 250
     with threadpool_limits(1):  # one BLAS thread per process on both sides: 2 cores in all
         t_one = timed(lambda: study.run(runs, chunk_size=chunk, progress=False))
         t_cold = timed(lambda: study.run(runs, chunk_size=chunk, backend="dask", workers=2, progress=False))
@@ -300,12 +301,13 @@ def dask_section() -> list[str]:
         cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
         t_start = time.perf_counter() - start
         try:
-            study.run(chunk, chunk_size=chunk, backend="dask", scheduler=cluster.scheduler_address, progress=False)
+            # one chunk per worker first: each loads the package and its compiled kernels once
+            study.run(2 * chunk, chunk_size=chunk, backend="dask", scheduler=cluster.scheduler_address, progress=False)
             t_warm = timed(lambda: study.run(runs, chunk_size=chunk, backend="dask",
                                              scheduler=cluster.scheduler_address, progress=False))
         finally:
             cluster.close()
-    return ["### Dask backend, §5.3 study, 1000 runs in chunks of 250 (one BLAS thread per process)", "",
+    return [f"### Dask backend, §5.3 study, {runs} runs in chunks of {chunk} (one BLAS thread per process)", "",
             "| backend | wall [s] | speed-up |", "|---|---|---|",
             f"| in-process | {t_one:.2f} | 1.00x |",
             f"| Dask, new LocalCluster of 2 workers (start-up included) | {t_cold:.2f} | {t_one / t_cold:.2f}x |",
@@ -323,8 +325,8 @@ def main() -> None:
     args = parser.parse_args()
     lines = ["## Monte Carlo at scale", "",
              f"Machine: {machine()}. One run of `python benchmarks/bench_montecarlo.py --write`, all in this run; "
-             f"bare-loop cells and the toolbox's 200-run study cells are medians of {args.repeat} calls, Basilisk and the "
-             "other wall times one call each.", ""]
+             f"bare-loop cells and the toolbox's study cells up to 1000 runs are medians of {args.repeat} calls, Basilisk, "
+             "10 000 study runs and Dask one call each.", ""]
     lines += bare_loop_section(args) + [""] + study_section(args) + [""] + dask_section()
     table = "\n".join(lines)
     print(table)

@@ -174,4 +174,11 @@ def test_whole_study_with_pwpf_matches_numpy(modulated_study):
 def test_compiled_study_identical_whatever_the_chunks(modulated_study):
     with compiled_kernels(True):
         whole = modulated_study.run(9, chunk_size=9, progress=False).table
-        pd.testing.assert_frame_equal(modulated_study.run(9, chunk_size=4, progress=False).table, whole)
+        pd.testing.assert_frame_equal(modulated_study.run(9, chunk_size=4, progress=False).table, whole, check_exact=True)
+
+
+def test_workers_run_the_callers_kernels(modulated_study):
+    with compiled_kernels(False):
+        reference = modulated_study.run(6, chunk_size=6, progress=False).table
+        pooled = modulated_study.run(6, chunk_size=3, backend="dask", workers=2, progress=False).table
+    pd.testing.assert_frame_equal(pooled, reference, check_exact=True)  # bit-identical: the workers used the numpy path too

@@ -30,25 +30,25 @@ def reference(study):
 
 @pytest.mark.parametrize("chunk", [1, 5, 7])
 def test_chunk_size_does_not_change_any_run(study, reference, chunk):
-    pd.testing.assert_frame_equal(study.run(12, chunk_size=chunk, progress=False).table, reference)
+    pd.testing.assert_frame_equal(study.run(12, chunk_size=chunk, progress=False).table, reference, check_exact=True)
 
 
 def test_process_pool_gives_identical_results(study, reference):
     table = study.run(12, chunk_size=5, backend="processes", workers=2, progress=False).table
-    pd.testing.assert_frame_equal(table, reference)
+    pd.testing.assert_frame_equal(table, reference, check_exact=True)
 
 
 def test_dask_cluster_identical_and_survives_a_dying_worker(study, reference, tmp_path):
     first = float(reference["euler0_deg[0]"].iloc[0])
     table = study.run(12, chunk_size=4, backend="dask", workers=2, progress=False).table
-    pd.testing.assert_frame_equal(table, reference)
+    pd.testing.assert_frame_equal(table, reference, check_exact=True)
     dying = MonteCarlo(sample=study.sample, summarize=study.summarize, t_final=study.t_final, dt=study.dt,
                        seed=study.seed, log=study.log,
                        build=partial(_dying_build_first, marker=str(tmp_path / "died"), first=first,
                                      **study.build.keywords))
     survived = dying.run(12, chunk_size=4, backend="dask", workers=2, progress=False).table
     assert (tmp_path / "died").exists()  # a worker really died
-    pd.testing.assert_frame_equal(survived, reference)  # no run lost or duplicated
+    pd.testing.assert_frame_equal(survived, reference, check_exact=True)  # no run lost or duplicated
 
 
 def _dying_build_first(draws, *, marker, first, **kwargs):
