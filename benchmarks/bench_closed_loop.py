@@ -2,7 +2,8 @@
 
 Side by side in one run:
 
-* ``adcs_toolbox`` — the block-diagram engine (``simulate``);
+* ``adcs_toolbox`` — the block-diagram engine (``simulate``), with its compiled kernels
+  (default) and with the numpy reference;
 * hand-fused batched RK4 — the same loop written as one numpy function, no blocks;
 * naive per-step numpy — the same loop written plainly (``np.cross``, ``einsum``, a
   Hamilton product per stage), batched;
@@ -24,6 +25,7 @@ import numpy as np
 from _common import machine, median_time, write_section
 from adcs_toolbox.controllers import PIDGains, QuaternionPID
 from adcs_toolbox.core.attitude import euler321_to_quat
+from adcs_toolbox.core.compiled import compiled_kernels
 from adcs_toolbox.core.attitude import attitude_angle
 from adcs_toolbox.dynamics import RigidBody
 from adcs_toolbox.dynamics.rigid_body import _bilinear_tensor
@@ -47,6 +49,11 @@ def initial(batch: int):
 def run_toolbox(q0, w0):
     d = Diagram([RigidBody(INERTIA, q0, w0), QuaternionPID(GAINS, SC.q_cmd, SC.torque_max_nm)])
     return simulate(d, T_FINAL, DT, batch=q0.shape[0]).signals["q"][:, -1]
+
+
+def run_reference(q0, w0):
+    with compiled_kernels(False):
+        return run_toolbox(q0, w0)
 
 
 def _pd(q, w, qc_conj):
@@ -170,8 +177,8 @@ def main() -> None:
     for batch in (1, 200):
         q0, w0 = initial(batch)
         ref = run_fused(q0, w0)
-        for label, func in (("adcs_toolbox simulate", run_toolbox), ("hand-fused batched RK4", run_fused),
-                            ("naive per-step numpy", run_naive)):
+        for label, func in (("adcs_toolbox simulate", run_toolbox), ("adcs_toolbox simulate, numpy reference", run_reference),
+                            ("hand-fused batched RK4", run_fused), ("naive per-step numpy", run_naive)):
             out = func(q0, w0)
             assert np.abs(out - ref).max() < 1e-9, label
             rows.setdefault(label, {})[batch] = median_time(lambda: func(q0, w0), repeat=5 if batch == 1 else 3)
@@ -184,7 +191,7 @@ def main() -> None:
     agree = np.rad2deg(attitude_angle(pc / np.linalg.norm(pc, axis=1, keepdims=True), run_fused(q0, w0))).max()
     rows["python-control input_output_response"] = {1: per_run, 200: 200 * per_run}
 
-    ours = rows["adcs_toolbox simulate"]
+    ours, numpy_ref = rows["adcs_toolbox simulate"], rows["adcs_toolbox simulate, numpy reference"]
     lines = [
         "## Closed loop: rigid body + quaternion PD, 20 s at 0.01 s (2000 RK4 steps)",
         "",
@@ -201,9 +208,11 @@ def main() -> None:
     lines += [
         "",
         f"Block diagram / hand-fused loop: {ours[1] / rows['hand-fused batched RK4'][1]:.2f}x at B = 1, "
-        f"{ours[200] / rows['hand-fused batched RK4'][200]:.2f}x at B = 200 (below 1x the blocks' kernels — the PID "
-        "on component-major rows, in-place saturation — beat this plainly written fusion of the same math; above 1x "
-        "it is the price of the blocks). Speed-up per run over python-control: "
+        f"{ours[200] / rows['hand-fused batched RK4'][200]:.2f}x at B = 200 (below 1x the blocks' compiled kernels — "
+        "the rigid body's RK4 step and the PID, one per-run loop each — beat this numpy fusion of the same math; above "
+        "1x it is the price of the blocks). The blocks' numpy reference (`ADCS_TOOLBOX_COMPILED=0`) / hand-fused: "
+        f"{numpy_ref[1] / rows['hand-fused batched RK4'][1]:.2f}x at B = 1, "
+        f"{numpy_ref[200] / rows['hand-fused batched RK4'][200]:.2f}x at B = 200. Speed-up per run over python-control: "
         f"{rows['python-control input_output_response'][200] / ours[200]:.0f}x. "
         f"All numpy variants agree to 1e-9 on the final attitude; python-control (adaptive RK45, "
         f"continuous feedback without zero-order hold) ends within {agree:.1e} deg of the engine's final attitude.",
