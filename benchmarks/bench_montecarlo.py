@@ -277,13 +277,16 @@ def study_section(args) -> list[str]:
         chunk = min(runs, 1000)
         t = median_of(lambda: study.run(runs, chunk_size=chunk, progress=False), args.repeat if runs <= 1000 else 1)
         lines.append(f"| {runs} | {chunk} | in-process | {t:.2f} | {1e3 * t / runs:.2f} |")
-    steps = []
-    for t_final in (5.0, 10.0, 20.0):
-        s = paper_study("PID", Scenario(t_final_s=t_final), gains, modulator=True)
-        s.run(10, chunk_size=10, progress=False)  # its environment table built outside the timing
-        t = median_of(lambda: s.run(200, chunk_size=200, progress=False), args.repeat)
-        steps.append(f"{int(round(t_final / sc.dt_s))} steps {t:.2f} s")
-    lines += ["", "Versus steps (200 runs): " + "; ".join(steps) + "."]
+    by_steps = {t_final: paper_study("PID", Scenario(t_final_s=t_final), gains, modulator=True)
+                for t_final in (5.0, 10.0, 20.0)}
+    for s in by_steps.values():
+        s.run(10, chunk_size=10, progress=False)  # environment tables built outside the timings
+    times = {t_final: [] for t_final in by_steps}
+    for _ in range(args.repeat):  # interleaved rounds: a slow spell of the machine hits every length alike
+        for t_final, s in by_steps.items():
+            times[t_final].append(timed(lambda: s.run(200, chunk_size=200, progress=False)))
+    steps = [f"{int(round(t_final / sc.dt_s))} steps {np.median(v):.2f} s" for t_final, v in times.items()]
+    lines += ["", f"Versus steps (200 runs, medians of {args.repeat} interleaved rounds): " + "; ".join(steps) + "."]
     return lines + basilisk_lines
 
 
