@@ -1,5 +1,9 @@
 """Compiled kernels against the numpy reference they replace, block by block and in a whole study."""
 
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -182,3 +186,11 @@ def test_workers_run_the_callers_kernels(modulated_study):
         reference = modulated_study.run(6, chunk_size=6, progress=False).table
         pooled = modulated_study.run(6, chunk_size=3, backend="dask", workers=2, progress=False).table
     pd.testing.assert_frame_equal(pooled, reference, check_exact=True)  # bit-identical: the workers used the numpy path too
+
+
+@pytest.mark.parametrize("value, expected", [("0", False), ("off", False), ("False", False), ("1", True), ("", True)])
+def test_environment_variable_selects_the_path(value, expected):
+    code = "from adcs_toolbox.core import compiled; print(compiled.enabled())"
+    env = {**os.environ, "ADCS_TOOLBOX_COMPILED": value}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True).stdout
+    assert out.strip() == str(expected)

@@ -7,8 +7,9 @@ those blocks a per-run loop compiled with numba does the same arithmetic; the nu
 stays the reference, and the tests check that both agree.
 
 Compiled kernels are used when numba imports and the environment variable
-``ADCS_TOOLBOX_COMPILED`` is not ``0``; :func:`compiled_kernels` switches them for a
-block of code. Each kernel treats the runs one at a time and uses only ``+ - * /`` and
+``ADCS_TOOLBOX_COMPILED`` is not ``0`` (nor ``false``, ``no``, ``off``);
+:func:`compiled_kernels` switches them for a block of code, and a Monte Carlo's workers
+follow the caller's setting. Each kernel treats the runs one at a time and uses only ``+ - * /`` and
 ``sqrt`` (correctly rounded, no fused multiply-add without ``fastmath``), so a run's
 numbers do not depend on the batch it is simulated in, as the Monte Carlo's bit-identical
 chunking requires. Kernels are compiled at their first call and cached on disk.
@@ -29,7 +30,8 @@ except ImportError:  # pragma: no cover - numba is a dependency; its absence fal
 
 __all__ = ["available", "enabled", "set_enabled", "compiled_kernels", "kernel"]
 
-_state = {"enabled": numba is not None and os.environ.get("ADCS_TOOLBOX_COMPILED", "1") != "0"}
+_OFF = ("0", "false", "no", "off")  # values of ADCS_TOOLBOX_COMPILED that select the numpy reference
+_state = {"enabled": numba is not None and os.environ.get("ADCS_TOOLBOX_COMPILED", "1").strip().lower() not in _OFF}
 
 
 def available() -> bool:
