@@ -64,7 +64,7 @@ COUPLES = [((0, 1, 0), (0, 0, 1)), ((0, -1, 0), (0, 0, -1)), ((0, 1, 0), (0, 0, 
            ((1, 0, 0), (0, 1, 0)), ((-1, 0, 0), (0, -1, 0)), ((1, 0, 0), (0, -1, 0)), ((-1, 0, 0), (0, 1, 0))]
 
 
-def add_sensors(sim, body, coarse_sun: bool = True) -> list:
+def add_sensors(body, coarse_sun: bool = True) -> tuple:
     """Gyro (IMU), magnetometer on a centred-dipole field and (optionally) three coarse sun sensors, all C modules."""
     imu = imuSensor.ImuSensor()
     imu.scStateInMsg.subscribeTo(body.scStateOutMsg)
@@ -197,7 +197,7 @@ def thruster_couples(body):
     return thrusters, factory
 
 
-def add_thrusters(body, control, vehicle_msg) -> list:
+def add_thrusters(body, control, vehicle_msg) -> tuple:
     """Torque command -> thruster forces -> Schmitt-trigger on-times -> 12 thrusters in couples."""
     thrusters, factory = thruster_couples(body)
     config_msg = factory.getConfigMessage()
@@ -242,7 +242,7 @@ def run_to(sim, modules, t_final, body) -> np.ndarray:
 def same_run(inertia, q0, w0, q_cmd, fsw, t_final, dt, seed) -> np.ndarray:
     """The §5.3 loop: C sensors and thrusters, TRIAD + PD + PWPF in one Python module."""
     sim, body = new_simulation(inertia, q0, w0, dt)
-    (imu, field, tam), sun_msg = add_sensors(sim, body, coarse_sun=False)
+    (imu, field, tam), sun_msg = add_sensors(body, coarse_sun=False)
     nav = simpleNav.SimpleNav()  # errors off: the body-frame sun heading the module tilts by the sensor noise
     nav.scStateInMsg.subscribeTo(body.scStateOutMsg)
     nav.sunStateInMsg.subscribeTo(sun_msg)
@@ -276,14 +276,12 @@ def one_run(inertia, q0, w0, sigma_cmd, gain_k, gain_p, t_final, dt, loop="bare"
     control.guidInMsg.subscribeTo(error.attGuidOutMsg)
     control.vehConfigInMsg.subscribeTo(vehicle_msg)
     modules = [body, torque, nav, target, error, control]
-    keep = []  # Python handles of messages the modules read (kept alive for the run)
     if loop == "bare":
         torque.cmdTorqueInMsg.subscribeTo(control.cmdTorqueOutMsg)
     else:
-        sensors, sun_msg = add_sensors(sim, body)
+        sensors, sun_msg = add_sensors(body)
         actuators, owners = add_thrusters(body, control, vehicle_msg)
-        modules = [*sensors, *modules, *actuators]
-        keep += [sun_msg, *owners]
+        modules = [*sensors, *modules, *actuators]  # sun_msg, owners: locals, alive until run_to returns
     return run_to(sim, modules, t_final, body)
 
 

@@ -26,6 +26,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -236,8 +237,8 @@ def basilisk_study_lines(args, study, sc: Scenario, gains: PIDGains) -> list[str
     t_same, q_same, _ = basilisk_runs(python, draws, loop="same", fsw=flight_software(sc, gains))
     same_box = 0.5 * (before + box())
     err_same, err_near = (np.rad2deg(attitude_angle(q, sc.q_cmd)) for q in (q_same, q_near))
-    table = study.run(200, chunk_size=200, progress=False).table
-    err_box = table[["final_phi_deg", "final_theta_deg", "final_psi_deg"]].abs().max(axis=1).to_numpy()
+    final_q = replace(study, keep=("plant.q",)).run(200, chunk_size=200, progress=False).series["plant.q"][:, -1]
+    err_box = np.rad2deg(attitude_angle(final_q, sc.q_cmd))  # the same measure as Basilisk's
     fast = float(np.median([p[0] for p in numpy_pairs]))
     reference = float(np.median([p[1] for p in numpy_pairs]))
     near = float(np.median([p[1] for p in near_pairs]))
@@ -257,10 +258,10 @@ def basilisk_study_lines(args, study, sc: Scenario, gains: PIDGains) -> list[str
         f"firing, sensors running but unused | {near:.2f} | {near_ratio:.1f}x (pairs: {near_range}) |",
         "", f"Compiled kernels / numpy reference: {reference / fast:.1f}x faster. The same loop in Basilisk spends "
         f"{1e6 * (t_same - near) / (200 * 2000):.0f} µs per run and step more than its C-only loop: its Python module "
-        "(plain-float arithmetic, no numpy on 3-vectors) plus the message reads it makes. Final attitude errors, "
-        f"median / worst: toolbox {np.median(err_box):.2f}° / {err_box.max():.2f}° (largest Euler angle); Basilisk "
+        "(plain-float arithmetic, no numpy on 3-vectors) plus the message reads it makes. Final rotation angle from "
+        f"the command, median / worst: toolbox {np.median(err_box):.2f}° / {err_box.max():.2f}°; Basilisk "
         f"same loop {np.median(err_same):.2f}° / {err_same.max():.2f}°, C-only loop {np.median(err_near):.2f}° / "
-        f"{err_near.max():.2f}° (rotation angle; its Schmitt trigger's dead band is 10 % of full thrust). The "
+        f"{err_near.max():.2f}° (its Schmitt trigger's dead band is 10 % of full thrust). The "
         "environments differ (Basilisk: centred dipole, fixed sun; toolbox: IGRF-14, Vallado's sun on the orbit), the "
         "loop structure and rates do not."]
 

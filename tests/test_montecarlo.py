@@ -4,11 +4,14 @@ import os
 from functools import partial
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
 from adcs_toolbox.cli import main
 from adcs_toolbox.controllers import PIDGains
+from adcs_toolbox.core.rng import BatchGenerator
+from adcs_toolbox.dynamics import is_physical_inertia
 from adcs_toolbox.errors import ValidationError
 from adcs_toolbox.experiments import Scenario
 from adcs_toolbox.experiments.montecarlo_job import _build, paper_study
@@ -67,9 +70,18 @@ def test_results_file_round_trip_and_refusals(reference, tmp_path):
         MonteCarloResult.load(tmp_path / "bad.csv")
 
 
-def test_physical_inertia_draws_are_counted(reference):
+def test_physical_inertia_draws_are_counted(study, reference):
     assert (reference[["inertia[0]", "inertia[1]", "inertia[2]"]] > 0).all().all()
     assert reference["inertia_redraws"].min() >= 0
+    assert reference["inertia_redraws"].max() >= 1  # this seed refuses some candidates: the replay covers them
+    # replay each run's stream: the kept inertia is candidate `redraws`, and every earlier one was unphysical
+    rng = BatchGenerator(study.seed, "monte_carlo.dispersions", range(12))
+    rng.uniform((3,), -15.0, 15.0)  # the Euler angles, drawn first
+    candidates = np.asarray(SC.inertia_kgm2) + rng.uniform((64, 3), -1.0, 1.0)
+    for run, row in reference.iterrows():
+        k = int(row["inertia_redraws"])
+        np.testing.assert_array_equal(candidates[run, k], row[["inertia[0]", "inertia[1]", "inertia[2]"]].to_numpy(float))
+        assert not is_physical_inertia(candidates[run, :k]).any()
 
 
 def test_montecarlo_command(tmp_path, capsys):

@@ -91,8 +91,11 @@ class EnvironmentTable:
 @lru_cache(maxsize=16)
 def _shared_table(orbit: KeplerOrbit, epoch: _dt.datetime, duration_s: float, step_s: float,
                   model: str) -> EnvironmentTable:
-    """One table per (orbit, epoch, span, spacing, model): a Monte Carlo builds a diagram per chunk,
-    and evaluating IGRF for the table cost ~10 % of a 200-run chunk. The table is read-only."""
+    """One table per (orbit, epoch, span, spacing, model), read-only.
+
+    A Monte Carlo builds a diagram per chunk; the IGRF evaluation behind the table is then
+    done once per study, not once per chunk.
+    """
     return EnvironmentTable(orbit, epoch, duration_s, step_s, model)
 
 

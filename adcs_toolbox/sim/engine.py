@@ -67,11 +67,9 @@ def _finite_numpy(arr: np.ndarray) -> bool:
 
 def _finite_compiled(arr: np.ndarray) -> bool:
     """As :func:`_finite_numpy`, with a compiled loop for ``(B, n)`` float arrays."""
-    if arr.strides[0] == 0:
-        arr = arr[:1]
     if arr.ndim == 2 and arr.dtype == np.float64:
-        return all_finite_rows(arr)
-    return math.isfinite(arr.sum())
+        return all_finite_rows(arr[:1] if arr.strides[0] == 0 else arr)
+    return _finite_numpy(arr)
 
 
 def _check_outputs(y, x, block, k, t, failures, finite):
