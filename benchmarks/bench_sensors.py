@@ -31,11 +31,13 @@ def draw_noise(batch: int, steps: int) -> None:
     """The sensors' per-step draws (magnetometer, sun sensor, gyro noise and bias walk), nothing else."""
     streams = [BatchGenerator(0, name, range(batch)) for name in ("magnetometer", "sun_sensor", "gyro")]
     mag, sun, gyro = streams
+    noise = SC.sensors
+    walk = noise.gyro_bias_walk_radps_per_sqrt_s * np.sqrt(SC.dt_s)
     for _ in range(steps):
-        mag.normal((3,), 100.0)
-        sun.normal((3,), 1e-3)
-        gyro.normal((3,), 5e-4)
-        gyro.normal((3,), 1e-7)
+        mag.normal((3,), noise.mag_noise_nT)
+        sun.normal((3,), np.deg2rad(noise.sun_noise_deg))
+        gyro.normal((3,), noise.gyro_noise_radps)
+        gyro.normal((3,), walk)
 
 
 def main() -> None:
