@@ -160,3 +160,38 @@ def test_triad_block_with_references_shared_by_all_runs_matches_per_run_referenc
     assert np.all(np.abs(np.abs(np.sum(shared[0] * q, axis=1)) - 1) < 1e-12)  # the true attitude (up to sign)
     bad = _triad(sun_b, mag_b, np.broadcast_to(np.zeros(3), (20, 3)), np.broadcast_to(mag, (20, 3)))
     assert not bad[1].any() and np.isfinite(bad[0]).all()
+
+
+def test_triad_block_holds_its_last_estimate_when_a_sample_reads_zero():
+    """An eclipsed sun sensor or a dropped magnetometer sample reads zero: TRIAD holds, flags invalid."""
+    from adcs_toolbox.estimation.triad import TriadEstimator
+
+    q = Rotation.random(3, random_state=4).as_quat()
+    sun, mag = np.array([0.3, 0.5, 0.81]) / np.linalg.norm([0.3, 0.5, 0.81]), np.array([2e4, -3e3, 3e4])
+    sun_b = Rotation.from_quat(q).inv().apply(sun)
+    mag_b = Rotation.from_quat(q).inv().apply(mag / np.linalg.norm(mag))
+    sun_b[1] = 0.0  # run 1: eclipse (zero reading, sun_valid 0)
+    mag_b[2] = 0.0  # run 2: magnetometer dropout (zero reading, mag_valid 0)
+    block = TriadEstimator()
+    held = block.initial_state(3, None)
+    u = {"sun_body": sun_b, "mag_dir": mag_b, "sun_eci": np.tile(sun, (3, 1)), "mag_eci": np.tile(mag, (3, 1)),
+         "sun_valid": np.array([[1.0], [0.0], [1.0]]), "mag_valid": np.array([[1.0], [1.0], [0.0]])}
+    y = block.output(0.0, held, u)
+    np.testing.assert_array_equal(y["att_valid"][:, 0], [1.0, 0.0, 0.0])
+    np.testing.assert_array_equal(y["q_est"][1:], held[1:])  # the held (initial) estimate
+    assert abs(abs(np.dot(y["q_est"][0], q[0])) - 1.0) < 1e-12
+
+
+def test_triad_loop_runs_through_magnetometer_dropouts():
+    from adcs_toolbox.experiments.closed_loop import sensor_loop
+    from adcs_toolbox.experiments.scenario import Scenario
+    from adcs_toolbox.sensors.magnetometer import Magnetometer
+    from adcs_toolbox.sim.diagram import Diagram
+    from adcs_toolbox.sim.engine import simulate
+
+    base = sensor_loop(Scenario())
+    blocks = [Magnetometer(dropout_probability=0.5) if b.name == "magnetometer" else b for b in base.blocks]
+    result = simulate(Diagram(blocks, connections=base.connections), 2.0, 0.01, seed=1)
+    valid = result.signals["triad.att_valid"]
+    assert 0.2 < valid.mean() < 0.8  # about half the samples lost, the others used
+    assert np.isfinite(result.signals["plant.q"]).all()

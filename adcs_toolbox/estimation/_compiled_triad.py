@@ -17,12 +17,16 @@ def _frame(v1, v2, out):
     """Columns ``[t1 t2 t3]`` of the triad of ``v1``, ``v2`` into ``out`` (3, 3); returns the sine between them.
 
     As ``triad._frame``: ``t2 = t1 × v2 / |t1 × v2|``, ``t3 = ((t1·v2) t1 - v2) / |t1 × v2|``.
+    A zero vector (a dropped or eclipsed sample reads zero) gives sine 0 and leaves ``out`` unset.
     """
     n1 = math.sqrt(v1[0] * v1[0] + v1[1] * v1[1] + v1[2] * v1[2])
+    n2 = math.sqrt(v2[0] * v2[0] + v2[1] * v2[1] + v2[2] * v2[2])
+    if not (n1 > 0.0 and n2 > 0.0):
+        return 0.0
     t1 = (v1[0] / n1, v1[1] / n1, v1[2] / n1)
     c = (t1[1] * v2[2] - t1[2] * v2[1], t1[2] * v2[0] - t1[0] * v2[2], t1[0] * v2[1] - t1[1] * v2[0])
     size = math.sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2])
-    sine = size / math.sqrt(v2[0] * v2[0] + v2[1] * v2[1] + v2[2] * v2[2])
+    sine = size / n2
     inverse = 1.0 / size if size > 0.0 else 1.0
     along = t1[0] * v2[0] + t1[1] * v2[1] + t1[2] * v2[2]
     for i in range(3):
@@ -47,11 +51,12 @@ def triad_estimate(b1: np.ndarray, b2: np.ndarray, r1: np.ndarray, r2: np.ndarra
     c = np.empty(9)
     sine_r = _frame(r1[0], r2[0], mr) if shared else 0.0
     for b in range(b1.shape[0]):
-        sine_b = _frame(b1[b], b2[b], mb)
-        if not shared:
-            sine_r = _frame(r1[b], r2[b], mr)
-        ok = (sine_b > min_sine and sine_r > min_sine and math.isfinite(sine_b) and math.isfinite(sine_r)
-              and valid1[b, 0] > 0.5 and valid2[b, 0] > 0.5)
+        ok = valid1[b, 0] > 0.5 and valid2[b, 0] > 0.5
+        if ok:
+            sine_b = _frame(b1[b], b2[b], mb)
+            if not shared:
+                sine_r = _frame(r1[b], r2[b], mr)
+            ok = sine_b > min_sine and sine_r > min_sine and math.isfinite(sine_b) and math.isfinite(sine_r)
         if not ok:
             for i in range(4):
                 q[b, i] = held[b, i]
