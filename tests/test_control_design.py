@@ -107,3 +107,22 @@ def test_bad_tuning_inputs():
         tune_pid(sc.inertia_kgm2, sc.q_cmd, *training_conditions(2), 0.0)
     with pytest.raises(ValidationError, match="`axis`"):
         loop_analysis(PIDGains(1.0, 1.0), INERTIA, 3)
+
+
+def test_limit_clause_states_the_comparison_that_holds():
+    from adcs_toolbox.controllers.tuning import limit_clause
+
+    assert limit_clause(0.3494, 0.3) == "peak |M| = 0.3494 N·m > 0.3 N·m (limit broken)"
+    assert limit_clause(0.2975, 0.3) == "peak |M| = 0.2975 N·m <= 0.3 N·m (within the limit)"
+    assert "<=" in limit_clause(0.3, 0.3)
+
+
+def test_tuning_message_says_when_the_torque_limit_is_broken():
+    """IPOPT stopped early at a point over the limit: the message must not claim '<='."""
+    sc = Scenario()
+    q0, w0 = training_conditions(5, seed=0)
+    result = tune_pid(sc.inertia_kgm2, sc.q_cmd, q0, w0, sc.torque_max_nm, t_final=10.0, dt=0.02, max_iter=10,
+                      raise_on_failure=False)
+    peak = result.peak_torque_nm.max()
+    assert peak > sc.torque_max_nm  # this early iterate breaks the limit (the case the issue reports)
+    assert f"{peak:.4f} N·m > {sc.torque_max_nm} N·m" in result.message and "<=" not in result.message

@@ -248,7 +248,7 @@ def tune_pid(inertia, q_cmd, q0, omega0, torque_max: float, *, t_final: float = 
     peaks = np.hstack([np.asarray(v).reshape(-1, 1) for v in peak_fn(x0_all, values)])
     init_cost = float(evaluate(p_init)[1])
     message = (f"IPOPT {status} after {stats.get('iter_count', 0)} iterations: J = {float(exact_cost):.4f} per run "
-               f"(start {init_cost:.4f}), peak |M| = {peaks.max():.4f} N·m <= {torque_max} N·m")
+               f"(start {init_cost:.4f}), {limit_clause(peaks.max(), torque_max)}")
     usable = (status == "Maximum_Iterations_Exceeded" and float(exact_cost) <= init_cost
               and peaks.max() <= torque_max * (1 + 1e-6))  # out of iterations at a feasible, improved point
     if not success and raise_on_failure and not usable:
@@ -257,6 +257,27 @@ def tune_pid(inertia, q_cmd, q0, omega0, torque_max: float, *, t_final: float = 
                         initial_cost=init_cost, peak_torque_nm=peaks, success=success, status=status,
                         message=message, iterations=int(stats.get("iter_count", 0)), build_time_s=build_time,
                         solve_time_s=solve_time, stats={k: v for k, v in stats.items() if isinstance(v, (int, float, str, bool))})
+
+
+def limit_clause(peak: float, torque_max: float) -> str:
+    """The peak torque against the limit, with the comparison that holds.
+
+    Parameters
+    ----------
+    peak : float
+        Largest ``|M_c|`` over the runs, axes and steps, N·m.
+    torque_max : float
+        The limit ``M_c,max``, N·m.
+
+    Returns
+    -------
+    str
+        ``"peak |M| = 0.2975 N·m <= 0.3 N·m (within the limit)"`` or
+        ``"peak |M| = 0.3494 N·m > 0.3 N·m (limit broken)"``.
+    """
+    if peak <= torque_max:
+        return f"peak |M| = {peak:.4f} N·m <= {torque_max} N·m (within the limit)"
+    return f"peak |M| = {peak:.4f} N·m > {torque_max} N·m (limit broken)"
 
 
 def _feasible_start(tensor: np.ndarray, torque_max: float, worst_limit) -> PIDGains:
