@@ -120,3 +120,25 @@ def test_closed_loop_through_sensors_reaches_the_target():
     assert final < 0.5  # sensor-noise limited, not zero
     quiet = simulate(sensor_loop(sc, noise=sc.sensors.noise_free()), sc.t_final_s, sc.dt_s)
     assert np.rad2deg(attitude_angle(quiet.signals["plant.q"][0, -1], sc.q_cmd)) < 1e-3
+
+
+def _stuck_readings(before_field, after_field):
+    from adcs_toolbox.sensors.magnetometer import Magnetometer
+
+    mag = Magnetometer(noise_std_nT=0.0, fault="stuck", fault_start_s=1.0)
+    q = np.tile([0.0, 0.0, 0.0, 1.0], (len(before_field), 1))
+    before, after = {"q": q, "mag_eci": np.array(before_field)}, {"q": q, "mag_eci": np.array(after_field)}
+    x = mag.initial_state(len(q), None)
+    x = mag.update(0.5, x, before, 0.01, y=mag.output(0.5, x, before, None))
+    y = mag.output(1.5, x, after, None)
+    x = mag.update(1.5, x, after, 0.01, y=y)
+    return y["mag_body"], mag.output(2.0, x, after, None)["mag_body"]
+
+
+@pytest.mark.parametrize("before", [[[0.0, 0.0, 0.0]], [[0.0, 0.0, 0.0], [1e4, 2e4, 3e4]]])
+def test_stuck_magnetometer_holds_a_genuine_zero_reading_per_run(before):
+    """The last reading before the fault is held even when it is exactly zero, run by run."""
+    after = [[5e3, 5e3, 5e3], [7e3, 8e3, 9e3]][: len(before)]
+    first, later = _stuck_readings(before, after)
+    np.testing.assert_array_equal(first, before)  # stuck at the last reading before the fault
+    np.testing.assert_array_equal(later, before)

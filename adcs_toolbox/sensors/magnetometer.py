@@ -69,8 +69,9 @@ class Magnetometer(Block):
         self._biased = bool(np.any(self.bias_nT))
         self.fault, self.fault_start_s = check_fault(fault, fault_start_s)
         self._may_drop = bool(self.dropout_probability) or self.fault == "dropout"  # zero readings possible
-        # only a stuck fault needs memory (the last reading); otherwise the block is stateless
-        self.n_states = 3 if self.fault == "stuck" else 0
+        # only a stuck fault needs memory: the last reading and a per-run flag that one was taken
+        # (a reading can be exactly zero, e.g. a dropped sample, so the reading cannot be its own flag)
+        self.n_states = 4 if self.fault == "stuck" else 0
         self.update_uses_output = self.fault == "stuck"
         self.sample_time = None if sample_time is None else positive_float(sample_time, "sample_time")
 
@@ -88,12 +89,13 @@ class Magnetometer(Block):
         if self.fault is not None and t >= self.fault_start_s:
             if self.fault == "dropout":
                 b, valid = np.zeros_like(b), constant_column(0.0, b.shape[0])
-            elif np.any(x):
-                b = x.copy()  # stuck at the last reading before the fault (state only exists if stuck)
+            else:  # stuck at the last reading before the fault, in the runs that took one
+                b = np.where(x[:, 3:] > 0.5, x[:, :3], b)
         return {"mag_body": b, "mag_dir": unit_rows(b, self._may_drop), "mag_valid": valid}
 
     def update(self, t, x, u, dt, rng=None, y=None):
-        """Remember the last reading (only with a stuck fault)."""
-        if t >= self.fault_start_s and np.any(x):
-            return x
-        return y["mag_body"]
+        """Remember the last reading and that one was taken (only with a stuck fault); frozen once stuck."""
+        taken = np.hstack((y["mag_body"], np.ones((x.shape[0], 1))))
+        if t >= self.fault_start_s:
+            return np.where(x[:, 3:] > 0.5, x, taken)
+        return taken
