@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import Sequence
+from collections.abc import Sequence
 
 from adcs_toolbox.errors import ADCSError
 
@@ -12,20 +12,37 @@ __all__ = ["main"]
 
 
 def _simulate(args: argparse.Namespace) -> int:
-    from adcs_toolbox.experiments.simulate_job import simulate_job
-
     from adcs_toolbox.experiments.scenario import Scenario, load_gains
+    from adcs_toolbox.experiments.simulate_job import simulate_job
 
     scenario = Scenario.from_toml(args.scenario) if args.scenario else None
     gains = load_gains(args.gains) if args.gains else None
-    report = simulate_job(args.out, t_final=args.t_final, dt=args.dt, seed=args.seed, scenario=scenario,
-                          feedback=args.feedback, modulator=args.modulator, gains=gains, progress=not args.quiet)
+    report = simulate_job(
+        args.out,
+        t_final=args.t_final,
+        dt=args.dt,
+        seed=args.seed,
+        scenario=scenario,
+        feedback=args.feedback,
+        modulator=args.modulator,
+        gains=gains,
+        progress=not args.quiet,
+    )
     print(f"wrote {args.out}/timeseries.csv, metrics.json, closed_loop.png")
     axes = ("x", "y", "z")
-    print("fuel [N·m·s]:      " + "  ".join(f"{a}={v:.4f}" for a, v in zip(axes, report["fuel_Nms"]))
-          + f"  total={report['fuel_total_Nms']:.4f}")
-    print("1% settling [s]:   " + "  ".join(f"{a}={v:.2f}" for a, v in zip(("phi", "theta", "psi"), report["settling_time_s"])))
-    print("final error [deg]: " + "  ".join(f"{a}={v:.2e}" for a, v in zip(("phi", "theta", "psi"), report["final_error_deg"])))
+    print(
+        "fuel [N·m·s]:      "
+        + "  ".join(f"{a}={v:.4f}" for a, v in zip(axes, report["fuel_Nms"]))
+        + f"  total={report['fuel_total_Nms']:.4f}"
+    )
+    print(
+        "1% settling [s]:   "
+        + "  ".join(f"{a}={v:.2f}" for a, v in zip(("phi", "theta", "psi"), report["settling_time_s"]))
+    )
+    print(
+        "final error [deg]: "
+        + "  ".join(f"{a}={v:.2e}" for a, v in zip(("phi", "theta", "psi"), report["final_error_deg"]))
+    )
     return 0
 
 
@@ -34,16 +51,26 @@ def _tune(args: argparse.Namespace) -> int:
     from adcs_toolbox.experiments.tune_job import tune_job
 
     scenario = Scenario.from_toml(args.scenario) if args.scenario else None
-    report = tune_job(args.out, scenario=scenario, n_conditions=args.conditions, seed=args.seed,
-                      integral=not args.pd, progress=not args.quiet)
+    report = tune_job(
+        args.out,
+        scenario=scenario,
+        n_conditions=args.conditions,
+        seed=args.seed,
+        integral=not args.pd,
+        progress=not args.quiet,
+    )
     solver = report["solver"]
-    print(f"IPOPT {solver['status']}: {solver['iterations']} iterations, build {solver['build_time_s']:.2f} s, "
-          f"solve {solver['solve_time_s']:.2f} s")
+    print(
+        f"IPOPT {solver['status']}: {solver['iterations']} iterations, build {solver['build_time_s']:.2f} s, "
+        f"solve {solver['solve_time_s']:.2f} s"
+    )
     for key in ("kp", "kd", "kq", "kw"):
         print(f"  {key} = {', '.join(f'{v:.4f}' for v in report['gains'][key])}")
-    print(f"Eq. 11 cost per run (engine): tuned {report['tuned_training']['J_mean']:.4f} vs classical "
-          f"{report['classical_training']['J_mean']:.4f} ({report['classical_method']}) on the training runs; "
-          f"{report['tuned_held_out']['J_mean']:.4f} vs {report['classical_held_out']['J_mean']:.4f} held out")
+    print(
+        f"Eq. 11 cost per run (engine): tuned {report['tuned_training']['J_mean']:.4f} vs classical "
+        f"{report['classical_training']['J_mean']:.4f} ({report['classical_method']}) on the training runs; "
+        f"{report['tuned_held_out']['J_mean']:.4f} vs {report['classical_held_out']['J_mean']:.4f} held out"
+    )
     print(f"wrote {args.out} and {args.out.rsplit('.', 1)[0]}.report.json")
     return 0
 
@@ -53,13 +80,16 @@ def _estimate(args: argparse.Namespace) -> int:
     from adcs_toolbox.experiments.scenario import Scenario
 
     scenario = Scenario.from_toml(args.scenario) if args.scenario else None
-    report = estimate_job(args.out, scenario=scenario, model_path=args.model, runs=args.runs, seed=args.seed,
-                          progress=not args.quiet)
+    report = estimate_job(
+        args.out, scenario=scenario, model_path=args.model, runs=args.runs, seed=args.seed, progress=not args.quiet
+    )
     print(f"{'observer':36s} {'RMS [deg]':>10s} {'max [deg]':>10s} {'final [deg]':>12s} {'rate RMS [rad/s]':>17s}")
     for name, r in report.items():
         if isinstance(r, dict):
-            print(f"{name:36s} {r['attitude_rms_deg']:10.4f} {r['attitude_max_deg']:10.4f} {r['attitude_final_deg']:12.4f} "
-                  f"{r['rate_rms_radps']:17.2e}")
+            print(
+                f"{name:36s} {r['attitude_rms_deg']:10.4f} {r['attitude_max_deg']:10.4f} {r['attitude_final_deg']:12.4f} "
+                f"{r['rate_rms_radps']:17.2e}"
+            )
     print(f"wrote {args.out}/estimate.json and estimate.png")
     return 0
 
@@ -75,11 +105,22 @@ def _montecarlo(args: argparse.Namespace) -> int:
         return 2
     scenario = Scenario.from_toml(args.scenario) if args.scenario else None
     backend = "dask" if args.scheduler else args.backend
-    summary = montecarlo_job(args.out, system=SYSTEM_CHOICES[key], runs=args.runs, models_dir=args.models,
-                             scenario=scenario, seed=args.seed, chunk_size=args.chunk_size, backend=backend,
-                             scheduler=args.scheduler, progress=not args.quiet)
-    print(f"{summary['system']}: {summary['runs']} runs, {summary['failed']} failed, "
-          f"{100 * summary['below_0.02_deg']:.0f} % with all final Euler errors < 0.02 deg")
+    summary = montecarlo_job(
+        args.out,
+        system=SYSTEM_CHOICES[key],
+        runs=args.runs,
+        models_dir=args.models,
+        scenario=scenario,
+        seed=args.seed,
+        chunk_size=args.chunk_size,
+        backend=backend,
+        scheduler=args.scheduler,
+        progress=not args.quiet,
+    )
+    print(
+        f"{summary['system']}: {summary['runs']} runs, {summary['failed']} failed, "
+        f"{100 * summary['below_0.02_deg']:.0f} % with all final Euler errors < 0.02 deg"
+    )
     print(f"{'metric':18s} {'mean':>9s} {'std':>9s} {'3sigma':>9s} {'worst':>9s} {'p95':>9s}")
     for name, s in summary["statistics"].items():
         print(f"{name:18s} {s['mean']:9.4f} {s['std']:9.4f} {s['3sigma']:9.4f} {s['worst']:9.4f} {s['p95']:9.4f}")
@@ -123,13 +164,25 @@ def build_parser() -> argparse.ArgumentParser:
             "settling time, overshoot, final error, smoothness) and closed_loop.png."
         ),
     )
-    sim.add_argument("--scenario", metavar="FILE", default=None,
-                     help="scenario TOML file (keys of adcs_toolbox.experiments.Scenario; tables [orbit], [sensors])")
-    sim.add_argument("--feedback", choices=("truth", "sensors"), default="truth",
-                     help="controller reads true states (default) or TRIAD + gyro measurements")
+    sim.add_argument(
+        "--scenario",
+        metavar="FILE",
+        default=None,
+        help="scenario TOML file (keys of adcs_toolbox.experiments.Scenario; tables [orbit], [sensors])",
+    )
+    sim.add_argument(
+        "--feedback",
+        choices=("truth", "sensors"),
+        default="truth",
+        help="controller reads true states (default) or TRIAD + gyro measurements",
+    )
     sim.add_argument("--gains", metavar="FILE", default=None, help="PID gains JSON (from tune-pid)")
-    sim.add_argument("--modulator", choices=("none", "pwpf"), default="none",
-                     help="continuous torque (default) or PWPF modulator + ON/OFF thrusters")
+    sim.add_argument(
+        "--modulator",
+        choices=("none", "pwpf"),
+        default="none",
+        help="continuous torque (default) or PWPF modulator + ON/OFF thrusters",
+    )
     sim.add_argument("--t-final", type=float, default=None, metavar="S", help="run length in s (default 20)")
     sim.add_argument("--dt", type=float, default=None, metavar="S", help="step in s (default 0.01)")
     sim.add_argument("--seed", type=int, default=0, help="master random seed (default 0)")
@@ -156,8 +209,10 @@ def build_parser() -> argparse.ArgumentParser:
     est = sub.add_parser(
         "estimate",
         help="compare QUEST, the MEKF and the ANFIS observer on the same noisy sensor stream",
-        description=("Fly the Table 2 manoeuvre with noisy magnetometer, sun sensor and gyro, run QUEST, the "
-                     "multiplicative EKF and the ANFIS observer on the same readings, and write a table and a plot."),
+        description=(
+            "Fly the Table 2 manoeuvre with noisy magnetometer, sun sensor and gyro, run QUEST, the "
+            "multiplicative EKF and the ANFIS observer on the same readings, and write a table and a plot."
+        ),
     )
     est.add_argument("--out", default="out/estimate", metavar="DIR", help="output folder (default out/estimate)")
     est.add_argument("--model", default=None, metavar="FILE", help="saved ANFIS observer (default: train one here)")
@@ -170,9 +225,11 @@ def build_parser() -> argparse.ArgumentParser:
     mc = sub.add_parser(
         "montecarlo",
         help="the §5.3 Monte Carlo for one system: dispersed attitude, inertia and noise",
-        description=("Initial Euler angles uniform in ±15 deg, inertia ±1 kg·m² per moment (physical draws only), "
-                     "sensor noise; runs in batched chunks in this process, local processes or a Dask cluster. "
-                     "ANFIS systems need --models DIR (an `adcs-toolbox reproduce` folder)."),
+        description=(
+            "Initial Euler angles uniform in ±15 deg, inertia ±1 kg·m² per moment (physical draws only), "
+            "sensor noise; runs in batched chunks in this process, local processes or a Dask cluster. "
+            "ANFIS systems need --models DIR (an `adcs-toolbox reproduce` folder)."
+        ),
     )
     mc.add_argument("--runs", type=int, default=200, help="number of runs (default 200)")
     mc.add_argument("--controller", choices=("pid", "anfis", "integrated"), default="pid")
@@ -181,8 +238,12 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument("--out", default="out/montecarlo", metavar="DIR", help="output folder (default out/montecarlo)")
     mc.add_argument("--backend", choices=("inprocess", "processes", "dask"), default="inprocess")
     mc.add_argument("--scheduler", metavar="ADDR", default=None, help="Dask scheduler address (implies --backend dask)")
-    mc.add_argument("--chunk-size", type=int, default=500,
-                    help="runs per batched simulation (default 500; larger is faster per run, uses more memory)")
+    mc.add_argument(
+        "--chunk-size",
+        type=int,
+        default=500,
+        help="runs per batched simulation (default 500; larger is faster per run, uses more memory)",
+    )
     mc.add_argument("--seed", type=int, default=1, help="master seed (default 1)")
     mc.add_argument("--scenario", metavar="FILE", default=None, help="scenario TOML file")
     mc.add_argument("--quiet", action="store_true", help="no progress bar")

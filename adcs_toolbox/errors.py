@@ -80,8 +80,7 @@ class NonFiniteSignalError(SimulationError, ValueError):
         shown = ", ".join(str(r) for r in self.runs[:10])
         more = "" if len(self.runs) <= 10 else f" and {len(self.runs) - 10} more"
         super().__init__(
-            f"non-finite value in block {block!r}, signal {signal!r}, "
-            f"run(s) {shown}{more}, at t = {self.time:.6g} s"
+            f"non-finite value in block {block!r}, signal {signal!r}, run(s) {shown}{more}, at t = {self.time:.6g} s"
         )
 
 

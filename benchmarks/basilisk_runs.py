@@ -41,8 +41,16 @@ import time
 import numpy as np
 from Basilisk.architecture import messaging, sysModel
 from Basilisk.fswAlgorithms import attTrackingError, inertial3D, mrpPD, thrFiringSchmitt, thrForceMapping
-from Basilisk.simulation import (coarseSunSensor, extForceTorque, imuSensor, magneticFieldCenteredDipole,
-                                 magnetometer, simpleNav, spacecraft, thrusterDynamicEffector)
+from Basilisk.simulation import (
+    coarseSunSensor,
+    extForceTorque,
+    imuSensor,
+    magneticFieldCenteredDipole,
+    magnetometer,
+    simpleNav,
+    spacecraft,
+    thrusterDynamicEffector,
+)
 from Basilisk.utilities import SimulationBaseClass, macros, simIncludeThruster
 
 
@@ -59,9 +67,20 @@ def mrp_to_quat(s: np.ndarray) -> np.ndarray:
 
 
 # pure couples: per axis and sign two thrusters 1 m from the centre, 0.15 N each (0.3 N·m per couple)
-COUPLES = [((0, 1, 0), (0, 0, 1)), ((0, -1, 0), (0, 0, -1)), ((0, 1, 0), (0, 0, -1)), ((0, -1, 0), (0, 0, 1)),
-           ((0, 0, 1), (1, 0, 0)), ((0, 0, -1), (-1, 0, 0)), ((0, 0, 1), (-1, 0, 0)), ((0, 0, -1), (1, 0, 0)),
-           ((1, 0, 0), (0, 1, 0)), ((-1, 0, 0), (0, -1, 0)), ((1, 0, 0), (0, -1, 0)), ((-1, 0, 0), (0, 1, 0))]
+COUPLES = [
+    ((0, 1, 0), (0, 0, 1)),
+    ((0, -1, 0), (0, 0, -1)),
+    ((0, 1, 0), (0, 0, -1)),
+    ((0, -1, 0), (0, 0, 1)),
+    ((0, 0, 1), (1, 0, 0)),
+    ((0, 0, -1), (-1, 0, 0)),
+    ((0, 0, 1), (-1, 0, 0)),
+    ((0, 0, -1), (1, 0, 0)),
+    ((1, 0, 0), (0, 1, 0)),
+    ((-1, 0, 0), (0, -1, 0)),
+    ((1, 0, 0), (0, -1, 0)),
+    ((-1, 0, 0), (0, 1, 0)),
+]
 
 
 def add_sensors(body, coarse_sun: bool = True) -> tuple:
@@ -120,13 +139,19 @@ def triad_quaternion(b1, b2, r1, r2):
     if mb is None or mr is None:
         return None
     c = [[sum(mb[k][i] * mr[k][j] for k in range(3)) for j in range(3)] for i in range(3)]  # sum_k t_k^B t_k^I^T
-    d = (1 + c[0][0] - c[1][1] - c[2][2], 1 - c[0][0] + c[1][1] - c[2][2], 1 - c[0][0] - c[1][1] + c[2][2],
-         1 + c[0][0] + c[1][1] + c[2][2])
+    d = (
+        1 + c[0][0] - c[1][1] - c[2][2],
+        1 - c[0][0] + c[1][1] - c[2][2],
+        1 - c[0][0] - c[1][1] + c[2][2],
+        1 + c[0][0] + c[1][1] + c[2][2],
+    )
     best = max(range(4), key=d.__getitem__)  # Shepperd: the largest 4 q_i^2
-    rows = ((d[0], c[0][1] + c[1][0], c[0][2] + c[2][0], c[1][2] - c[2][1]),
-            (c[0][1] + c[1][0], d[1], c[1][2] + c[2][1], c[2][0] - c[0][2]),
-            (c[0][2] + c[2][0], c[1][2] + c[2][1], d[2], c[0][1] - c[1][0]),
-            (c[1][2] - c[2][1], c[2][0] - c[0][2], c[0][1] - c[1][0], d[3]))
+    rows = (
+        (d[0], c[0][1] + c[1][0], c[0][2] + c[2][0], c[1][2] - c[2][1]),
+        (c[0][1] + c[1][0], d[1], c[1][2] + c[2][1], c[2][0] - c[0][2]),
+        (c[0][2] + c[2][0], c[1][2] + c[2][1], d[2], c[0][1] - c[1][0]),
+        (c[1][2] - c[2][1], c[2][0] - c[0][2], c[0][1] - c[1][0], d[3]),
+    )
     q = rows[best]
     n = math.sqrt(sum(v * v for v in q)) * (1.0 if q[3] >= 0 else -1.0)
     return [v / n for v in q]
@@ -164,10 +189,12 @@ class FlightSoftware(sysModel.SysModel):
             self.q = q
         w = self.imuInMsg().AngVelPlatform
         p, q = self.p, self.q  # error quaternion q_cmd* ⊗ q on the shorter rotation
-        e = (p[3] * q[0] + p[0] * q[3] + p[1] * q[2] - p[2] * q[1],
-             p[3] * q[1] + p[1] * q[3] + p[2] * q[0] - p[0] * q[2],
-             p[3] * q[2] + p[2] * q[3] + p[0] * q[1] - p[1] * q[0],
-             p[3] * q[3] - p[0] * q[0] - p[1] * q[1] - p[2] * q[2])
+        e = (
+            p[3] * q[0] + p[0] * q[3] + p[1] * q[2] - p[2] * q[1],
+            p[3] * q[1] + p[1] * q[3] + p[2] * q[0] - p[0] * q[2],
+            p[3] * q[2] + p[2] * q[3] + p[0] * q[1] - p[1] * q[0],
+            p[3] * q[3] - p[0] * q[0] - p[1] * q[1] - p[2] * q[2],
+        )
         sign = 1.0 if e[3] >= 0 else -1.0
         on_time = [0.0] * 12  # couples: thrusters 4i, 4i+1 give +axis i, 4i+2, 4i+3 give -axis i
         for i in range(3):
@@ -292,11 +319,15 @@ def main() -> None:
     start = time.perf_counter()
     inertias = np.array(spec.get("inertias", [spec["inertia"]] * len(q0)))
     if spec.get("loop") == "same":
-        final = [same_run(i, q, w, spec["q_cmd"], spec["fsw"], spec["t_final"], spec["dt"], seed)
-                 for seed, (i, q, w) in enumerate(zip(inertias, q0, w0))]
+        final = [
+            same_run(i, q, w, spec["q_cmd"], spec["fsw"], spec["t_final"], spec["dt"], seed)
+            for seed, (i, q, w) in enumerate(zip(inertias, q0, w0))
+        ]
     else:
-        final = [one_run(i, q, w, sigma_cmd, spec["K"], spec["P"], spec["t_final"], spec["dt"],
-                         spec.get("loop", "bare")) for i, q, w in zip(inertias, q0, w0)]
+        final = [
+            one_run(i, q, w, sigma_cmd, spec["K"], spec["P"], spec["t_final"], spec["dt"], spec.get("loop", "bare"))
+            for i, q, w in zip(inertias, q0, w0)
+        ]
     wall = time.perf_counter() - start
     json.dump({"wall_s": wall, "q_final": np.array(final).tolist()}, open(sys.argv[2], "w"))
 

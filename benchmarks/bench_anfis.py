@@ -18,8 +18,8 @@ import importlib.util
 import time
 
 import numpy as np
-
 from _common import machine, write_section
+
 from adcs_toolbox.anfis import ANFISRegressor
 
 
@@ -42,10 +42,15 @@ class _AnfispyRegressor:
 
         torch.manual_seed(0)
         lo, hi = x.min(axis=0), x.max(axis=0)
-        variables = {"inputs": {"n_sets": [2] * x.shape[1], "uod": [(a, b) for a, b in zip(lo, hi)],
-                                "var_names": [f"x{j}" for j in range(x.shape[1])],
-                                "mf_names": [["low", "high"]] * x.shape[1]},
-                     "output": {"var_names": "y", "n_classes": 1}}
+        variables = {
+            "inputs": {
+                "n_sets": [2] * x.shape[1],
+                "uod": [(a, b) for a, b in zip(lo, hi)],
+                "var_names": [f"x{j}" for j in range(x.shape[1])],
+                "mf_names": [["low", "high"]] * x.shape[1],
+            },
+            "output": {"var_names": "y", "n_classes": 1},
+        }
         self.net = ANFIS(variables, "gaussian")
         opt = torch.optim.Adam(self.net.parameters(), lr=0.01)
         xt, yt = torch.tensor(x, dtype=torch.float32), torch.tensor(y, dtype=torch.float32).reshape(-1, 1)
@@ -79,14 +84,16 @@ def main() -> None:
     big, _ = data(100_000, 2)
     candidates = {
         "adcs_toolbox (Jang's rule)": lambda: ANFISRegressor(n_mfs=2, mf="gauss", epochs=args.epochs),
-        "adcs_toolbox (L-BFGS, variable projection)": lambda: ANFISRegressor(n_mfs=2, mf="gauss", epochs=args.epochs,
-                                                                            optimizer="lbfgs"),
+        "adcs_toolbox (L-BFGS, variable projection)": lambda: ANFISRegressor(
+            n_mfs=2, mf="gauss", epochs=args.epochs, optimizer="lbfgs"
+        ),
     }
     try:
         import anfis_toolbox
 
         candidates[f"anfis-toolbox {anfis_toolbox.__version__} (hybrid)"] = lambda: anfis_toolbox.ANFISRegressor(
-            n_mfs=2, mf_type="gaussian", optimizer="hybrid", epochs=args.epochs, random_state=0)
+            n_mfs=2, mf_type="gaussian", optimizer="hybrid", epochs=args.epochs, random_state=0
+        )
     except ImportError:
         print("anfis-toolbox not installed: pip install -e '.[bench]'")
     # anfispy imports PyTorch, whose thread pool slows numpy's small BLAS calls in the same process:
@@ -111,9 +118,14 @@ def main() -> None:
         "",
         "| package | fit [s] | predict 2000 [ms] | predict 100 000 [s] | test RMSE | NaN at an MF centre |",
         "|---|---|---|---|---|---|",
-        *[f"| {r[0]} | {r[1]:.2f} | {1e3 * r[2]:.1f} | {r[3]:.3f} | {r[4]:.4f} | {'yes' if r[5] else 'no'} |" for r in rows],
+        *[
+            f"| {r[0]} | {r[1]:.2f} | {1e3 * r[2]:.1f} | {r[3]:.3f} | {r[4]:.4f} | {'yes' if r[5] else 'no'} |"
+            for r in rows
+        ],
         "",
-        "Fit-time ratios to adcs_toolbox (Jang's rule): " + ", ".join(f"{r[0]} {r[1] / ours:.1f}x" for r in rows[1:]) + ".",
+        "Fit-time ratios to adcs_toolbox (Jang's rule): "
+        + ", ".join(f"{r[0]} {r[1] / ours:.1f}x" for r in rows[1:])
+        + ".",
     ]
     table = "\n".join(lines)
     print(table)

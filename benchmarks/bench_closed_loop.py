@@ -21,12 +21,11 @@ import time
 
 import control
 import numpy as np
-
 from _common import machine, median_time, write_section
+
 from adcs_toolbox.controllers import PIDGains, QuaternionPID
-from adcs_toolbox.core.attitude import euler321_to_quat
+from adcs_toolbox.core.attitude import attitude_angle, euler321_to_quat
 from adcs_toolbox.core.compiled import compiled_kernels
-from adcs_toolbox.core.attitude import attitude_angle
 from adcs_toolbox.dynamics import RigidBody
 from adcs_toolbox.dynamics.rigid_body import _bilinear_tensor
 from adcs_toolbox.experiments import Scenario
@@ -60,9 +59,14 @@ def _pd(q, w, qc_conj):
     # error quaternion vector part, shorter rotation
     q1, q2, q3, q4 = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
     p1, p2, p3, p4 = qc_conj
-    e = np.stack((p4 * q1 + p1 * q4 + p2 * q3 - p3 * q2,
-                  p4 * q2 + p2 * q4 + p3 * q1 - p1 * q3,
-                  p4 * q3 + p3 * q4 + p1 * q2 - p2 * q1), axis=1)
+    e = np.stack(
+        (
+            p4 * q1 + p1 * q4 + p2 * q3 - p3 * q2,
+            p4 * q2 + p2 * q4 + p3 * q1 - p1 * q3,
+            p4 * q3 + p3 * q4 + p1 * q2 - p2 * q1,
+        ),
+        axis=1,
+    )
     e4 = p4 * q4 - p1 * q1 - p2 * q2 - p3 * q3
     e *= np.where(e4 < 0, -1.0, 1.0)[:, None]
     return np.clip(-(GAINS.kp * e + GAINS.kd * w), -SC.torque_max_nm, SC.torque_max_nm)
@@ -91,9 +95,13 @@ def run_fused(q0, w0):
         if k == N:
             break
         q1, q2, q3, q4 = xt[:4]
-        e = np.stack((p4 * q1 + p1 * q4 + p2 * q3 - p3 * q2,
-                      p4 * q2 + p2 * q4 + p3 * q1 - p1 * q3,
-                      p4 * q3 + p3 * q4 + p1 * q2 - p2 * q1))
+        e = np.stack(
+            (
+                p4 * q1 + p1 * q4 + p2 * q3 - p3 * q2,
+                p4 * q2 + p2 * q4 + p3 * q1 - p1 * q3,
+                p4 * q3 + p3 * q4 + p1 * q2 - p2 * q1,
+            )
+        )
         e *= np.where(p4 * q4 - p1 * q1 - p2 * q2 - p3 * q3 < 0, -1.0, 1.0)
         accel = np.clip(-(kp * e + kd * xt[4:]), -limit, limit) * inv
         k1 = f(xt, accel)
@@ -115,8 +123,14 @@ def run_naive(q0, w0):
 
     def omega_mat(w):
         z = np.zeros(w.shape[0])
-        return np.array([[z, w[:, 2], -w[:, 1], w[:, 0]], [-w[:, 2], z, w[:, 0], w[:, 1]],
-                         [w[:, 1], -w[:, 0], z, w[:, 2]], [-w[:, 0], -w[:, 1], -w[:, 2], z]]).transpose(2, 0, 1)
+        return np.array(
+            [
+                [z, w[:, 2], -w[:, 1], w[:, 0]],
+                [-w[:, 2], z, w[:, 0], w[:, 1]],
+                [w[:, 1], -w[:, 0], z, w[:, 2]],
+                [-w[:, 0], -w[:, 1], -w[:, 2], z],
+            ]
+        ).transpose(2, 0, 1)
 
     def f(x, m):
         q, w = x[:, :4], x[:, 4:]
@@ -129,8 +143,14 @@ def run_naive(q0, w0):
         if k == N:
             break
         q, w = x[:, :4], x[:, 4:]
-        e_mat = np.array([[qc[3], qc[2], -qc[1], -qc[0]], [-qc[2], qc[3], qc[0], -qc[1]],
-                          [qc[1], -qc[0], qc[3], -qc[2]], [qc[0], qc[1], qc[2], qc[3]]])
+        e_mat = np.array(
+            [
+                [qc[3], qc[2], -qc[1], -qc[0]],
+                [-qc[2], qc[3], qc[0], -qc[1]],
+                [qc[1], -qc[0], qc[3], -qc[2]],
+                [qc[0], qc[1], qc[2], qc[3]],
+            ]
+        )
         qe = np.einsum("ij,bj->bi", e_mat, q)
         qe = np.where(qe[:, 3:] < 0, -qe, qe)
         m = np.clip(-(GAINS.kp * qe[:, :3] + GAINS.kd * w), -SC.torque_max_nm, SC.torque_max_nm)
@@ -150,12 +170,17 @@ def python_control_system():
     def pd_out(t, x, u, params):
         return _pd(u[:4][None], u[4:][None], qc_conj)[0]
 
-    pd = control.nlsys(None, pd_out, inputs=plant.output_labels, outputs=["torque[0]", "torque[1]", "torque[2]"],
-                       name="pd")
-    return control.interconnect([plant, pd], inplist=[f"plant.disturbance[{i}]" for i in range(3)],
-                                outlist=plant.output_labels, name="loop",
-                                connections=[[f"plant.torque[{i}]", f"pd.torque[{i}]"] for i in range(3)]
-                                + [[f"pd.{lbl}", f"plant.{lbl}"] for lbl in plant.output_labels])
+    pd = control.nlsys(
+        None, pd_out, inputs=plant.output_labels, outputs=["torque[0]", "torque[1]", "torque[2]"], name="pd"
+    )
+    return control.interconnect(
+        [plant, pd],
+        inplist=[f"plant.disturbance[{i}]" for i in range(3)],
+        outlist=plant.output_labels,
+        name="loop",
+        connections=[[f"plant.torque[{i}]", f"pd.torque[{i}]"] for i in range(3)]
+        + [[f"pd.{lbl}", f"plant.{lbl}"] for lbl in plant.output_labels],
+    )
 
 
 def run_python_control(q0, w0, sys):
@@ -177,8 +202,12 @@ def main() -> None:
     for batch in (1, 200):
         q0, w0 = initial(batch)
         ref = run_fused(q0, w0)
-        for label, func in (("adcs_toolbox simulate", run_toolbox), ("adcs_toolbox simulate, numpy reference", run_reference),
-                            ("hand-fused batched RK4", run_fused), ("naive per-step numpy", run_naive)):
+        for label, func in (
+            ("adcs_toolbox simulate", run_toolbox),
+            ("adcs_toolbox simulate, numpy reference", run_reference),
+            ("hand-fused batched RK4", run_fused),
+            ("naive per-step numpy", run_naive),
+        ):
             out = func(q0, w0)
             assert np.abs(out - ref).max() < 1e-9, label
             rows.setdefault(label, {})[batch] = median_time(lambda: func(q0, w0), repeat=5 if batch == 1 else 3)
@@ -203,8 +232,9 @@ def main() -> None:
     ]
     for label, t in rows.items():
         note = " (scaled from %d runs)" % args.pc_runs if label.startswith("python-control") else ""
-        lines.append(f"| {label}{note} | {t[1]:.3f} | {t[200]:.3f} | {1000 * t[200] / 200:.2f} | "
-                     f"{t[200] / ours[200]:.2f}x |")
+        lines.append(
+            f"| {label}{note} | {t[1]:.3f} | {t[200]:.3f} | {1000 * t[200] / 200:.2f} | {t[200] / ours[200]:.2f}x |"
+        )
     lines += [
         "",
         f"Block diagram / hand-fused loop: {ours[1] / rows['hand-fused batched RK4'][1]:.2f}x at B = 1, "

@@ -10,9 +10,9 @@ import argparse
 import time
 
 import numpy as np
+from _common import machine, write_section
 from scipy.spatial.transform import Rotation
 
-from _common import machine, write_section
 from adcs_toolbox.anfis import ANFISRegressor
 from adcs_toolbox.core.attitude import inertial_to_body
 from adcs_toolbox.core.rng import BatchGenerator
@@ -40,12 +40,22 @@ def main() -> None:
         q = Rotation.random(batch, random_state=0).as_quat()
         sun = np.tile([0.3, 0.9, 0.3], (batch, 1)) / np.linalg.norm([0.3, 0.9, 0.3])
         mag = np.tile([2e4, -5e3, 3e4], (batch, 1))
-        u = {"sun_body": inertial_to_body(q, sun), "mag_dir": inertial_to_body(q, mag / np.linalg.norm(mag[0])),
-             "sun_eci": sun, "mag_eci": mag, "sun_valid": np.ones((batch, 1)), "mag_valid": np.ones((batch, 1)),
-             "omega_meas": np.full((batch, 3), 0.01)}
+        u = {
+            "sun_body": inertial_to_body(q, sun),
+            "mag_dir": inertial_to_body(q, mag / np.linalg.norm(mag[0])),
+            "sun_eci": sun,
+            "mag_eci": mag,
+            "sun_valid": np.ones((batch, 1)),
+            "mag_valid": np.ones((batch, 1)),
+            "omega_meas": np.full((batch, 3), 0.01),
+        }
         rng = BatchGenerator(0, "b", range(batch))
-        for label, block in (("MEKF batched", MEKFEstimator(q0=q)), ("MEKF filterpy", MEKFEstimator(q0=q, backend="filterpy")),
-                             ("TRIAD", TriadEstimator()), ("ANFIS observer", ANFISObserver(model, sc.q_cmd))):
+        for label, block in (
+            ("MEKF batched", MEKFEstimator(q0=q)),
+            ("MEKF filterpy", MEKFEstimator(q0=q, backend="filterpy")),
+            ("TRIAD", TriadEstimator()),
+            ("ANFIS observer", ANFISObserver(model, sc.q_cmd)),
+        ):
             state = block.initial_state(batch, rng)
 
             def step():

@@ -30,9 +30,9 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+from _common import machine, write_section
 from threadpoolctl import threadpool_limits
 
-from _common import machine, write_section
 from adcs_toolbox.actuators import PWPFParameters
 from adcs_toolbox.controllers import PIDGains, QuaternionPID
 from adcs_toolbox.core.attitude import attitude_angle, euler321_to_quat
@@ -69,8 +69,7 @@ def sample_attitudes(runs, rng):
 
 
 def build_pd_loop(draws):
-    return Diagram([RigidBody(INERTIA, draws["q0"], draws["omega0"]),
-                    QuaternionPID(GAINS, SC.q_cmd, NO_LIMIT)])
+    return Diagram([RigidBody(INERTIA, draws["q0"], draws["omega0"]), QuaternionPID(GAINS, SC.q_cmd, NO_LIMIT)])
 
 
 def final_error(result, draws):
@@ -79,8 +78,9 @@ def final_error(result, draws):
 
 def pd_study(t_final: float = SC.t_final_s) -> MonteCarlo:
     # the summary needs the final attitude only: log the attitude once a second, as the numba loop keeps only finals
-    return MonteCarlo(sample_attitudes, build_pd_loop, final_error, t_final, SC.dt_s, seed=3, log=("plant.q",),
-                      log_every=100)
+    return MonteCarlo(
+        sample_attitudes, build_pd_loop, final_error, t_final, SC.dt_s, seed=3, log=("plant.q",), log_every=100
+    )
 
 
 def same_draws(n: int) -> dict:
@@ -98,9 +98,15 @@ def numba_loop():
 
     @numba.njit(cache=False)
     def deriv(q1, q2, q3, q4, w1, w2, w3, m1, m2, m3):
-        return (0.5 * (w3 * q2 - w2 * q3 + w1 * q4), 0.5 * (-w3 * q1 + w1 * q3 + w2 * q4),
-                0.5 * (w2 * q1 - w1 * q2 + w3 * q4), -0.5 * (w1 * q1 + w2 * q2 + w3 * q3),
-                (m1 - (i3 - i2) * w2 * w3) / i1, (m2 - (i1 - i3) * w3 * w1) / i2, (m3 - (i2 - i1) * w1 * w2) / i3)
+        return (
+            0.5 * (w3 * q2 - w2 * q3 + w1 * q4),
+            0.5 * (-w3 * q1 + w1 * q3 + w2 * q4),
+            0.5 * (w2 * q1 - w1 * q2 + w3 * q4),
+            -0.5 * (w1 * q1 + w2 * q2 + w3 * q3),
+            (m1 - (i3 - i2) * w2 * w3) / i1,
+            (m2 - (i1 - i3) * w3 * w1) / i2,
+            (m3 - (i2 - i1) * w1 * w2) / i3,
+        )
 
     @numba.njit(cache=False)
     def run(q0, w0, n_steps, dt):
@@ -118,12 +124,42 @@ def numba_loop():
                 m2 = min(max(-(kp[1] * s * e2 + kd[1] * w2), -limit), limit)
                 m3 = min(max(-(kp[2] * s * e3 + kd[2] * w3), -limit), limit)
                 a = deriv(q1, q2, q3, q4, w1, w2, w3, m1, m2, m3)
-                b = deriv(q1 + half * a[0], q2 + half * a[1], q3 + half * a[2], q4 + half * a[3],
-                          w1 + half * a[4], w2 + half * a[5], w3 + half * a[6], m1, m2, m3)
-                c = deriv(q1 + half * b[0], q2 + half * b[1], q3 + half * b[2], q4 + half * b[3],
-                          w1 + half * b[4], w2 + half * b[5], w3 + half * b[6], m1, m2, m3)
-                d = deriv(q1 + dt * c[0], q2 + dt * c[1], q3 + dt * c[2], q4 + dt * c[3],
-                          w1 + dt * c[4], w2 + dt * c[5], w3 + dt * c[6], m1, m2, m3)
+                b = deriv(
+                    q1 + half * a[0],
+                    q2 + half * a[1],
+                    q3 + half * a[2],
+                    q4 + half * a[3],
+                    w1 + half * a[4],
+                    w2 + half * a[5],
+                    w3 + half * a[6],
+                    m1,
+                    m2,
+                    m3,
+                )
+                c = deriv(
+                    q1 + half * b[0],
+                    q2 + half * b[1],
+                    q3 + half * b[2],
+                    q4 + half * b[3],
+                    w1 + half * b[4],
+                    w2 + half * b[5],
+                    w3 + half * b[6],
+                    m1,
+                    m2,
+                    m3,
+                )
+                d = deriv(
+                    q1 + dt * c[0],
+                    q2 + dt * c[1],
+                    q3 + dt * c[2],
+                    q4 + dt * c[3],
+                    w1 + dt * c[4],
+                    w2 + dt * c[5],
+                    w3 + dt * c[6],
+                    m1,
+                    m2,
+                    m3,
+                )
                 q1 += sixth * (a[0] + 2.0 * (b[0] + c[0]) + d[0])
                 q2 += sixth * (a[1] + 2.0 * (b[1] + c[1]) + d[1])
                 q3 += sixth * (a[2] + 2.0 * (b[2] + c[2]) + d[2])
@@ -151,11 +187,22 @@ def basilisk_python(explicit: str | None) -> str:
     return str(python)
 
 
-def basilisk_runs(python: str, draws: dict, loop: str = "bare", fsw: dict | None = None) -> tuple[float, np.ndarray, str]:
+def basilisk_runs(
+    python: str, draws: dict, loop: str = "bare", fsw: dict | None = None
+) -> tuple[float, np.ndarray, str]:
     """Wall time and final quaternions of Basilisk doing the runs, and its version."""
-    spec = {"inertia": INERTIA.tolist(), "q0": draws["q0"].tolist(), "omega0": draws["omega0"].tolist(),
-            "q_cmd": list(SC.q_cmd), "K": K_MRP, "P": P_MRP, "t_final": SC.t_final_s, "dt": SC.dt_s, "loop": loop,
-            "fsw": fsw}
+    spec = {
+        "inertia": INERTIA.tolist(),
+        "q0": draws["q0"].tolist(),
+        "omega0": draws["omega0"].tolist(),
+        "q_cmd": list(SC.q_cmd),
+        "K": K_MRP,
+        "P": P_MRP,
+        "t_final": SC.t_final_s,
+        "dt": SC.dt_s,
+        "loop": loop,
+        "fsw": fsw,
+    }
     if "inertia" in draws:
         spec["inertias"] = np.asarray(draws["inertia"]).tolist()
     with tempfile.TemporaryDirectory() as tmp:
@@ -163,8 +210,12 @@ def basilisk_runs(python: str, draws: dict, loop: str = "bare", fsw: dict | None
         inp.write_text(json.dumps(spec))
         subprocess.run([python, str(HERE / "basilisk_runs.py"), str(inp), str(out)], check=True)
         got = json.loads(out.read_text())
-    version = subprocess.run([python, "-c", "from importlib.metadata import version; print(version('bsk'))"],
-                             capture_output=True, text=True, check=True).stdout.strip()
+    version = subprocess.run(
+        [python, "-c", "from importlib.metadata import version; print(version('bsk'))"],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.strip()
     return got["wall_s"], np.array(got["q_final"]), version
 
 
@@ -174,9 +225,13 @@ def bare_loop_section(args) -> list[str]:
     run(warm["q0"], warm["omega0"], 10, SC.dt_s)  # compile outside the timing
     study = pd_study()
     n_steps = int(round(SC.t_final_s / SC.dt_s))
-    lines = ["### Bare plant + PD loop (20 s at 0.01 s, `L = -K σ - P ω`, K = 5, P = 3, unsaturated)", "",
-             "| runs | chunk | adcs_toolbox MonteCarlo [s] | numba per-run loop [s] | Basilisk [s] | "
-             "toolbox / numba | Basilisk / toolbox |", "|---|---|---|---|---|---|---|"]
+    lines = [
+        "### Bare plant + PD loop (20 s at 0.01 s, `L = -K σ - P ω`, K = 5, P = 3, unsaturated)",
+        "",
+        "| runs | chunk | adcs_toolbox MonteCarlo [s] | numba per-run loop [s] | Basilisk [s] | "
+        "toolbox / numba | Basilisk / toolbox |",
+        "|---|---|---|---|---|---|---|",
+    ]
     python = None if args.no_basilisk else basilisk_python(args.basilisk_python)
     notes, basilisk_note, numba_times = [], [], {}
     for runs, chunk in ((200, 200), (1000, 1000), (args.max_runs, 1000), (args.max_runs, 5000)):
@@ -189,8 +244,10 @@ def bare_loop_section(args) -> list[str]:
             numba_times[runs] = median_of(lambda: run(draws["q0"], draws["omega0"], n_steps, SC.dt_s), args.repeat)
             box_final = holder["res"].table["final_error_deg"].to_numpy()
             numba_err = np.rad2deg(attitude_angle(holder["numba"], SC.q_cmd))
-            notes.append(f"{runs} runs: toolbox and numba final errors agree to "
-                         f"{np.abs(box_final - numba_err).max():.1e}° (same law, same RK4).")
+            notes.append(
+                f"{runs} runs: toolbox and numba final errors agree to "
+                f"{np.abs(box_final - numba_err).max():.1e}° (same law, same RK4)."
+            )
         t_numba = numba_times[runs]
         bsk_cell, ratio_cell = "not run", "—"
         if python is not None and runs == 200:
@@ -198,11 +255,14 @@ def bare_loop_section(args) -> list[str]:
             bsk_cell, ratio_cell = f"{t_bsk:.2f}", f"{t_bsk / t_box:.0f}x"
             bsk_err = np.rad2deg(attitude_angle(q_bsk, SC.q_cmd))
             box_final = holder["res"].table["final_error_deg"].to_numpy()
-            basilisk_note.append(f"Basilisk {version}: final attitude errors of the 200 runs median {np.median(bsk_err):.2e}°, "
-                         f"worst {bsk_err.max():.2e}° (toolbox: median {np.median(box_final):.2e}°, worst "
-                         f"{box_final.max():.2e}°); the two laws differ only in σ = q_v/(1 + q_4) versus q_v/2.")
-        lines.append(f"| {runs} | {chunk} | {t_box:.2f} | {t_numba:.2f} | {bsk_cell} | {t_box / t_numba:.1f}x | "
-                     f"{ratio_cell} |")
+            basilisk_note.append(
+                f"Basilisk {version}: final attitude errors of the 200 runs median {np.median(bsk_err):.2e}°, "
+                f"worst {bsk_err.max():.2e}° (toolbox: median {np.median(box_final):.2e}°, worst "
+                f"{box_final.max():.2e}°); the two laws differ only in σ = q_v/(1 + q_4) versus q_v/2."
+            )
+        lines.append(
+            f"| {runs} | {chunk} | {t_box:.2f} | {t_numba:.2f} | {bsk_cell} | {t_box / t_numba:.1f}x | {ratio_cell} |"
+        )
         holder.clear()
     return lines + [""] + notes + basilisk_note
 
@@ -210,9 +270,17 @@ def bare_loop_section(args) -> list[str]:
 def flight_software(sc: Scenario, gains: PIDGains) -> dict:
     """The study's PD, PWPF and sensor-noise constants, for Basilisk's Python flight-software module."""
     pwpf = PWPFParameters()
-    return {"kp": gains.kp.tolist(), "kd": gains.kd.tolist(), "torque_max": sc.torque_max_nm, "k_m": pwpf.k_m,
-            "t_m": pwpf.t_m_s, "u_on": pwpf.u_on, "u_off": pwpf.u_off,
-            "sun_noise_rad": float(np.deg2rad(sc.sensors.sun_noise_deg)), "gyro_noise_radps": sc.sensors.gyro_noise_radps}
+    return {
+        "kp": gains.kp.tolist(),
+        "kd": gains.kd.tolist(),
+        "torque_max": sc.torque_max_nm,
+        "k_m": pwpf.k_m,
+        "t_m": pwpf.t_m_s,
+        "u_on": pwpf.u_on,
+        "u_off": pwpf.u_off,
+        "sun_noise_rad": float(np.deg2rad(sc.sensors.sun_noise_deg)),
+        "gyro_noise_radps": sc.sensors.gyro_noise_radps,
+    }
 
 
 def basilisk_study_lines(args, study, sc: Scenario, gains: PIDGains) -> list[str]:
@@ -220,7 +288,12 @@ def basilisk_study_lines(args, study, sc: Scenario, gains: PIDGains) -> list[str
     python = basilisk_python(args.basilisk_python)
     runs = list(range(200))
     draws = study.sample(runs, BatchGenerator(study.seed, DISPERSIONS, runs))
-    draws = {"q0": draws["q0"], "inertia": draws["inertia"], "omega0": np.broadcast_to(sc.omega0_radps, (200, 3)).copy()}
+    draws = {
+        "q0": draws["q0"],
+        "inertia": draws["inertia"],
+        "omega0": np.broadcast_to(sc.omega0_radps, (200, 3)).copy(),
+    }
+
     def box(flag: bool = True) -> float:
         with compiled_kernels(flag):
             return timed(lambda: study.run(200, chunk_size=200, progress=False))
@@ -245,10 +318,13 @@ def basilisk_study_lines(args, study, sc: Scenario, gains: PIDGains) -> list[str
     near_ratio = float(np.median([b / a for a, b in near_pairs]))
     near_range = ", ".join(f"{b / a:.1f}x" for a, b in near_pairs)
     return [
-        "", f"Against Basilisk {version}, 200 runs with the study's dispersed attitudes and inertias. Every Basilisk "
+        "",
+        f"Against Basilisk {version}, 200 runs with the study's dispersed attitudes and inertias. Every Basilisk "
         "run is timed between two toolbox runs and compared with their mean; cells are medians over "
-        f"{args.repeat} such pairs (the same loop: one pair, it takes a minute).", "",
-        "| 200 runs | wall [s] | Basilisk / toolbox (compiled kernels), side by side |", "|---|---|---|",
+        f"{args.repeat} such pairs (the same loop: one pair, it takes a minute).",
+        "",
+        "| 200 runs | wall [s] | Basilisk / toolbox (compiled kernels), side by side |",
+        "|---|---|---|",
         f"| adcs_toolbox, the §5.3 study (chunk 200), compiled kernels (default) | {fast:.2f} | — |",
         f"| adcs_toolbox, the same, numpy reference (`ADCS_TOOLBOX_COMPILED=0`) | {reference:.2f} | — |",
         f"| Basilisk, the same loop: C hub, IMU, magnetometer (centred dipole), navigation sun heading, 12 thrusters "
@@ -256,14 +332,16 @@ def basilisk_study_lines(args, study, sc: Scenario, gains: PIDGains) -> list[str
         f"{t_same / same_box:.1f}x (toolbox {same_box:.2f} s beside it) |",
         f"| Basilisk, nearest C-only loop (less work): truth navigation into mrpPD, thrForceMapping, Schmitt-trigger "
         f"firing, sensors running but unused | {near:.2f} | {near_ratio:.1f}x (pairs: {near_range}) |",
-        "", f"Compiled kernels / numpy reference: {reference / fast:.1f}x faster. The same loop in Basilisk spends "
+        "",
+        f"Compiled kernels / numpy reference: {reference / fast:.1f}x faster. The same loop in Basilisk spends "
         f"{1e6 * (t_same - near) / (200 * 2000):.0f} µs per run and step more than its C-only loop: its Python module "
         "(plain-float arithmetic, no numpy on 3-vectors) plus the message reads it makes. Final rotation angle from "
         f"the command, median / worst: toolbox {np.median(err_box):.2f}° / {err_box.max():.2f}°; Basilisk "
         f"same loop {np.median(err_same):.2f}° / {err_same.max():.2f}°, C-only loop {np.median(err_near):.2f}° / "
         f"{err_near.max():.2f}° (its Schmitt trigger's dead band is 10 % of full thrust). The "
         "environments differ (Basilisk: centred dipole, fixed sun; toolbox: IGRF-14, Vallado's sun on the orbit), the "
-        "loop structure and rates do not."]
+        "loop structure and rates do not.",
+    ]
 
 
 def study_section(args) -> list[str]:
@@ -271,15 +349,20 @@ def study_section(args) -> list[str]:
     gains = PIDGains.from_natural_frequency(sc.inertia_kgm2, sc.omega_n_radps, sc.zeta)
     study = paper_study("PID", sc, gains, modulator=True)
     study.run(10, chunk_size=10, progress=False)  # compiled kernels loaded outside the timings
-    lines = ["### §5.3 study: PID on TRIAD + gyro, noisy sensors, PWPF + thrusters (20 s at 0.01 s)", "",
-             "| runs | chunk | backend | wall [s] | per run [ms] |", "|---|---|---|---|---|"]
+    lines = [
+        "### §5.3 study: PID on TRIAD + gyro, noisy sensors, PWPF + thrusters (20 s at 0.01 s)",
+        "",
+        "| runs | chunk | backend | wall [s] | per run [ms] |",
+        "|---|---|---|---|---|",
+    ]
     basilisk_lines = [] if args.no_basilisk else basilisk_study_lines(args, study, sc, gains)
     for runs in (10, 100, 1000, args.max_runs):
         chunk = min(runs, 1000)
         t = median_of(lambda: study.run(runs, chunk_size=chunk, progress=False), args.repeat if runs <= 1000 else 1)
         lines.append(f"| {runs} | {chunk} | in-process | {t:.2f} | {1e3 * t / runs:.2f} |")
-    by_steps = {t_final: paper_study("PID", Scenario(t_final_s=t_final), gains, modulator=True)
-                for t_final in (5.0, 10.0, 20.0)}
+    by_steps = {
+        t_final: paper_study("PID", Scenario(t_final_s=t_final), gains, modulator=True) for t_final in (5.0, 10.0, 20.0)
+    }
     for s in by_steps.values():
         s.run(10, chunk_size=10, progress=False)  # environment tables built outside the timings
     times = {t_final: [] for t_final in by_steps}
@@ -307,16 +390,24 @@ def dask_section() -> list[str]:
         try:
             # one chunk per worker first: each loads the package and its compiled kernels once
             study.run(2 * chunk, chunk_size=chunk, backend="dask", scheduler=cluster.scheduler_address, progress=False)
-            t_warm = timed(lambda: study.run(runs, chunk_size=chunk, backend="dask",
-                                             scheduler=cluster.scheduler_address, progress=False))
+            t_warm = timed(
+                lambda: study.run(
+                    runs, chunk_size=chunk, backend="dask", scheduler=cluster.scheduler_address, progress=False
+                )
+            )
         finally:
             cluster.close()
-    return [f"### Dask backend, §5.3 study, {runs} runs in chunks of {chunk} (one BLAS thread per process)", "",
-            "| backend | wall [s] | speed-up |", "|---|---|---|",
-            f"| in-process | {t_one:.2f} | 1.00x |",
-            f"| Dask, new LocalCluster of 2 workers (start-up included) | {t_cold:.2f} | {t_one / t_cold:.2f}x |",
-            f"| Dask, running LocalCluster of 2 workers (`--scheduler`) | {t_warm:.2f} | {t_one / t_warm:.2f}x |",
-            "", f"Starting the 2-worker LocalCluster alone took {t_start:.1f} s."]
+    return [
+        f"### Dask backend, §5.3 study, {runs} runs in chunks of {chunk} (one BLAS thread per process)",
+        "",
+        "| backend | wall [s] | speed-up |",
+        "|---|---|---|",
+        f"| in-process | {t_one:.2f} | 1.00x |",
+        f"| Dask, new LocalCluster of 2 workers (start-up included) | {t_cold:.2f} | {t_one / t_cold:.2f}x |",
+        f"| Dask, running LocalCluster of 2 workers (`--scheduler`) | {t_warm:.2f} | {t_one / t_warm:.2f}x |",
+        "",
+        f"Starting the 2-worker LocalCluster alone took {t_start:.1f} s.",
+    ]
 
 
 def main() -> None:
@@ -327,10 +418,14 @@ def main() -> None:
     parser.add_argument("--no-basilisk", action="store_true")
     parser.add_argument("--repeat", type=int, default=3, help="timings per toolbox and numba cell (median)")
     args = parser.parse_args()
-    lines = ["## Monte Carlo at scale", "",
-             f"Machine: {machine()}. One run of `python benchmarks/bench_montecarlo.py --write`, all in this run; "
-             f"bare-loop cells and the toolbox's study cells up to 1000 runs are medians of {args.repeat} calls, Basilisk, "
-             "10 000 study runs and Dask one call each.", ""]
+    lines = [
+        "## Monte Carlo at scale",
+        "",
+        f"Machine: {machine()}. One run of `python benchmarks/bench_montecarlo.py --write`, all in this run; "
+        f"bare-loop cells and the toolbox's study cells up to 1000 runs are medians of {args.repeat} calls, Basilisk, "
+        "10 000 study runs and Dask one call each.",
+        "",
+    ]
     lines += bare_loop_section(args) + [""] + study_section(args) + [""] + dask_section()
     table = "\n".join(lines)
     print(table)

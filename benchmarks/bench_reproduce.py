@@ -9,6 +9,7 @@ import argparse
 import tempfile
 
 from _common import machine, write_section
+
 from adcs_toolbox.experiments.reproduce import ReproConfig, reproduce
 
 

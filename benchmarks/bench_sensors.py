@@ -10,9 +10,9 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
+from _common import machine, median_time, write_section
 from scipy.spatial.transform import Rotation
 
-from _common import machine, median_time, write_section
 from adcs_toolbox.core.attitude import euler321_to_quat
 from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.dynamics import RigidBody
@@ -52,36 +52,51 @@ def main() -> None:
         truth = Diagram([plant, *[b for b in truth.blocks if b.name != "plant"]])
         sensed = sensor_loop(SC)
         sensed = Diagram([plant, *[b for b in sensed.blocks if b.name != "plant"]], connections=sensed.connections)
-        only_sensors = Diagram([Constant("att", "q", Rotation.random(batch, random_state=1).as_quat()),
-                                Constant("rate", "omega", np.zeros(3)), *sensor_blocks(SC)])
+        only_sensors = Diagram(
+            [
+                Constant("att", "q", Rotation.random(batch, random_state=1).as_quat()),
+                Constant("rate", "omega", np.zeros(3)),
+                *sensor_blocks(SC),
+            ]
+        )
         measuring = Diagram([*truth.blocks, *sensor_blocks(SC)])
         cases = {
             "rigid body alone (torque-free)": Diagram([plant, Constant("zero", "torque", np.zeros(3))]),
             "PD loop on true states": truth,
-            "PD loop on true states + environment": Diagram([*truth.blocks, *[b for b in sensor_blocks(SC)
-                                                                              if b.name == "environment"]]),
+            "PD loop on true states + environment": Diagram(
+                [*truth.blocks, *[b for b in sensor_blocks(SC) if b.name == "environment"]]
+            ),
             "PD loop on true states + environment + 3 sensors measuring": measuring,
             "environment + 3 sensors alone (constant attitude)": only_sensors,
             "PD loop through environment, sensors, TRIAD": sensed,
         }
         for label, diagram in cases.items():
             rows.setdefault(label, {})[batch] = median_time(
-                lambda: simulate(diagram, SC.t_final_s, SC.dt_s, batch=batch), repeat=5)
+                lambda: simulate(diagram, SC.t_final_s, SC.dt_s, batch=batch), repeat=5
+            )
         for label in ("PD loop on true states", "PD loop on true states + environment + 3 sensors measuring"):
             rows.setdefault(label + ", logging the plant only", {})[batch] = median_time(
                 lambda: simulate(cases[label], SC.t_final_s, SC.dt_s, batch=batch, log=["plant.q", "plant.omega"]),
-                repeat=5)
+                repeat=5,
+            )
     for batch in (1, 200):
-        rows.setdefault("their noise alone: 4 draws of 3 normals per step from per-run streams", {})[batch] = \
+        rows.setdefault("their noise alone: 4 draws of 3 normals per step from per-run streams", {})[batch] = (
             median_time(lambda: draw_noise(batch, int(round(SC.t_final_s / SC.dt_s))), repeat=3)
+        )
     body = rows["rigid body alone (torque-free)"]
-    added = {b: rows["PD loop on true states + environment + 3 sensors measuring"][b] - rows["PD loop on true states"][b]
-             for b in (1, 200)}
+    added = {
+        b: rows["PD loop on true states + environment + 3 sensors measuring"][b] - rows["PD loop on true states"][b]
+        for b in (1, 200)
+    }
     noise = rows["their noise alone: 4 draws of 3 normals per step from per-run streams"]
-    environment = {b: rows["PD loop on true states + environment"][b] - rows["PD loop on true states"][b]
-                   for b in (1, 200)}
-    lean = {b: rows["PD loop on true states + environment + 3 sensors measuring, logging the plant only"][b]
-            - rows["PD loop on true states, logging the plant only"][b] for b in (1, 200)}
+    environment = {
+        b: rows["PD loop on true states + environment"][b] - rows["PD loop on true states"][b] for b in (1, 200)
+    }
+    lean = {
+        b: rows["PD loop on true states + environment + 3 sensors measuring, logging the plant only"][b]
+        - rows["PD loop on true states, logging the plant only"][b]
+        for b in (1, 200)
+    }
     lines = [
         "## Environment and sensors beside the dynamics (20 s at 0.01 s)",
         "",

@@ -11,6 +11,7 @@ import argparse
 import time
 
 from _common import machine, write_section
+
 from adcs_toolbox.controllers import closed_loop_cost, training_conditions, tune_pid
 from adcs_toolbox.experiments import Scenario
 
@@ -27,21 +28,25 @@ def main() -> None:
         r = tune_pid(sc.inertia_kgm2, sc.q_cmd, q0, w0, sc.torque_max_nm, integral=integral, jit=jit)
         total = time.perf_counter() - start
         engine = closed_loop_cost(r.gains, sc.inertia_kgm2, sc.q_cmd, q0, w0, sc.torque_max_nm)
-        rows.append(f"| {label} | {r.build_time_s:.2f} | {r.solve_time_s:.2f} | {total:.2f} | {r.iterations} | "
-                    f"{r.status} | {r.cost:.4f} | {engine['J_mean']:.4f} | {engine['peak_torque_nm'].max():.4f} |")
-    table = "\n".join([
-        "## tune_pid: 15 initial conditions x 20 s at 0.01 s, single shooting, IPOPT (L-BFGS Hessian)",
-        "",
-        f"Machine: {machine()}. One run of `python benchmarks/bench_tuning.py --write`.",
-        "",
-        "| problem | build [s] | solve [s] | total [s] | iterations | status | predicted J | engine J | peak |M| [N·m] |",
-        "|---|---|---|---|---|---|---|---|---|",
-        *rows,
-        "",
-        "Predicted J is casadi's model at the optimum; engine J is the batched simulator on the same runs "
-        "(same discretisation, so they agree to rounding). Target (issue 5): under 30 s. The torque limit is "
-        f"{sc.torque_max_nm} N·m.",
-    ])
+        rows.append(
+            f"| {label} | {r.build_time_s:.2f} | {r.solve_time_s:.2f} | {total:.2f} | {r.iterations} | "
+            f"{r.status} | {r.cost:.4f} | {engine['J_mean']:.4f} | {engine['peak_torque_nm'].max():.4f} |"
+        )
+    table = "\n".join(
+        [
+            "## tune_pid: 15 initial conditions x 20 s at 0.01 s, single shooting, IPOPT (L-BFGS Hessian)",
+            "",
+            f"Machine: {machine()}. One run of `python benchmarks/bench_tuning.py --write`.",
+            "",
+            "| problem | build [s] | solve [s] | total [s] | iterations | status | predicted J | engine J | peak |M| [N·m] |",
+            "|---|---|---|---|---|---|---|---|---|",
+            *rows,
+            "",
+            "Predicted J is casadi's model at the optimum; engine J is the batched simulator on the same runs "
+            "(same discretisation, so they agree to rounding). Target (issue 5): under 30 s. The torque limit is "
+            f"{sc.torque_max_nm} N·m.",
+        ]
+    )
     print(table)
     if args.write:
         write_section("tuning", table)

@@ -15,8 +15,13 @@ LEVELS = np.array([0.15, 0.3, 0.5, 0.7, 0.9])
 def pulse_trains():
     commands = np.zeros((LEVELS.size, 3))
     commands[:, 0] = LEVELS
-    res = simulate(Diagram([Constant("cmd", "torque_cmd", commands), PWPFModulator(1.0)]), 60.0, 0.001,
-                   batch=LEVELS.size, log=["thruster_cmd"])
+    res = simulate(
+        Diagram([Constant("cmd", "torque_cmd", commands), PWPFModulator(1.0)]),
+        60.0,
+        0.001,
+        batch=LEVELS.size,
+        log=["thruster_cmd"],
+    )
     return res.signals["thruster_cmd"][:, 20_000:, 0]  # after 20 s of transient
 
 
@@ -40,8 +45,13 @@ def test_minimum_pulse_width_and_dead_zone():
     r = PARAMS.dead_zone * np.array([0.98, 1.02])
     commands = np.zeros((2, 3))
     commands[:, 0] = r
-    res = simulate(Diagram([Constant("cmd", "torque_cmd", commands), PWPFModulator(1.0)]), 30.0, 0.0005, batch=2,
-                   log=["thruster_cmd"])
+    res = simulate(
+        Diagram([Constant("cmd", "torque_cmd", commands), PWPFModulator(1.0)]),
+        30.0,
+        0.0005,
+        batch=2,
+        log=["thruster_cmd"],
+    )
     u = res.signals["thruster_cmd"][:, :, 0]
     assert np.all(u[0] == 0)  # below the dead zone: never fires
     on = np.flatnonzero(np.diff(u[1]) > 0)
@@ -54,14 +64,19 @@ def test_minimum_pulse_width_and_dead_zone():
 
 
 def test_negative_commands_fire_negative_pulses():
-    res = simulate(Diagram([Constant("cmd", "torque_cmd", [-0.5, 0.0, 0.5]), PWPFModulator(1.0)]), 10.0, 0.001,
-                   log=["thruster_cmd"])
+    res = simulate(
+        Diagram([Constant("cmd", "torque_cmd", [-0.5, 0.0, 0.5]), PWPFModulator(1.0)]),
+        10.0,
+        0.001,
+        log=["thruster_cmd"],
+    )
     u = res.signals["thruster_cmd"][0]
     assert set(np.unique(u[:, 0])) == {-1.0, 0.0} and np.all(u[:, 1] == 0) and set(np.unique(u[:, 2])) == {0.0, 1.0}
 
 
-@pytest.mark.parametrize("kwargs, match", [({"u_on": 0.3, "u_off": 0.3}, "`u_off`"), ({"t_m_s": 0.0}, "`t_m_s`"),
-                                           ({"k_m": -1.0}, "`k_m`")])
+@pytest.mark.parametrize(
+    "kwargs, match", [({"u_on": 0.3, "u_off": 0.3}, "`u_off`"), ({"t_m_s": 0.0}, "`t_m_s`"), ({"k_m": -1.0}, "`k_m`")]
+)
 def test_bad_pwpf_parameters(kwargs, match):
     with pytest.raises(ValidationError, match=match):
         PWPFParameters(**kwargs)

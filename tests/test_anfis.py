@@ -63,8 +63,10 @@ def test_premise_gradient_matches_finite_differences(mf):
         up, down = p.copy(), p.copy()
         up[idx] += h
         down[idx] -= h
-        numeric[idx] = (_core.premise_gradient(x, y, up, model.consequents_, st)[1]
-                        - _core.premise_gradient(x, y, down, model.consequents_, st)[1]) / (2 * h)
+        numeric[idx] = (
+            _core.premise_gradient(x, y, up, model.consequents_, st)[1]
+            - _core.premise_gradient(x, y, down, model.consequents_, st)[1]
+        ) / (2 * h)
     np.testing.assert_allclose(grad, numeric, atol=1e-8 * max(1.0, np.abs(numeric).max()))
 
 
@@ -95,7 +97,9 @@ def test_clustering_keeps_many_inputs_tractable():
     with pytest.raises(ValidationError, match="init='fcm'"):
         ANFISRegressor(n_mfs=3, init="grid").fit(x, y)
     for init in ("fcm", "subclust"):
-        model = ANFISRegressor(init=init, n_rules=6, cluster_radius=0.8, mf="gauss", epochs=10, random_state=0).fit(x, y)
+        model = ANFISRegressor(init=init, n_rules=6, cluster_radius=0.8, mf="gauss", epochs=10, random_state=0).fit(
+            x, y
+        )
         assert model.rule_mfs_.shape[1] == 8
         assert np.sqrt(np.mean((model.predict(x) - y) ** 2)) < 0.5 * y.std()
     assert ANFISRegressor(n_mfs=3).fit(x, y).n_rules_ == 10  # "auto" falls back to fcm

@@ -25,8 +25,20 @@ ALLOWED = {
     "estimation": {"errors", "core", "sim", "dynamics", "environment", "sensors", "anfis"},
     "metrics": {"errors", "core"},
     "plotting": {"errors", "core"},
-    "experiments": {"errors", "core", "sim", "dynamics", "environment", "sensors", "anfis", "controllers",
-                    "actuators", "estimation", "metrics", "plotting"},
+    "experiments": {
+        "errors",
+        "core",
+        "sim",
+        "dynamics",
+        "environment",
+        "sensors",
+        "anfis",
+        "controllers",
+        "actuators",
+        "estimation",
+        "metrics",
+        "plotting",
+    },
     "cli": {"errors", "experiments"},
     "__init__": set(),
 }
@@ -71,8 +83,17 @@ def test_modules_stay_small():
 
 
 PUBLIC = {
-    "adcs_toolbox.core.attitude": ["quat_multiply", "quat_conjugate", "quat_normalize", "quat_error", "quat_to_dcm",
-                                   "euler321_to_quat", "quat_to_euler321", "omega_matrix", "attitude_angle"],
+    "adcs_toolbox.core.attitude": [
+        "quat_multiply",
+        "quat_conjugate",
+        "quat_normalize",
+        "quat_error",
+        "quat_to_dcm",
+        "euler321_to_quat",
+        "quat_to_euler321",
+        "omega_matrix",
+        "attitude_angle",
+    ],
     "adcs_toolbox.dynamics": ["RigidBody", "propagate"],
     "adcs_toolbox.sim": ["Diagram", "simulate"],
 }

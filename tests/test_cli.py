@@ -24,8 +24,23 @@ def test_bad_argument_is_a_clean_error(tmp_path, capsys):
 
 
 def test_simulate_with_scenario_file_and_sensors(tmp_path):
-    assert main(["simulate", "--scenario", str(Path(__file__).parents[1] / "examples" / "scenario.toml"), "--feedback", "sensors", "--t-final", "1",
-                 "--out", str(tmp_path), "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "simulate",
+                "--scenario",
+                str(Path(__file__).parents[1] / "examples" / "scenario.toml"),
+                "--feedback",
+                "sensors",
+                "--t-final",
+                "1",
+                "--out",
+                str(tmp_path),
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     report = json.loads((tmp_path / "metrics.json").read_text())
     assert report["feedback"] == "sensors" and report["scenario"]["orbit"]["raan_deg"] == 90.0
 

@@ -81,9 +81,14 @@ def test_triad_block_matches_numpy_and_scipy():
     valid[5] = 0.0  # a dropped sun sample: the held estimate
     body_field[7] = body_sun[7]  # parallel pair: no attitude
     body_sun[9] = np.nan  # a bad sample
-    u = {"sun_body": body_sun, "mag_dir": body_field / np.linalg.norm(body_field, axis=1)[:, None],
-         "sun_eci": shared(sun / np.linalg.norm(sun)), "mag_eci": shared(field), "sun_valid": valid,
-         "mag_valid": shared([1.0])}
+    u = {
+        "sun_body": body_sun,
+        "mag_dir": body_field / np.linalg.norm(body_field, axis=1)[:, None],
+        "sun_eci": shared(sun / np.linalg.norm(sun)),
+        "mag_eci": shared(field),
+        "sun_valid": valid,
+        "mag_valid": shared([1.0]),
+    }
     block = TriadEstimator()
     fast, reference = both(lambda: block.output(0.0, held, u))
     assert_same(fast, reference)
@@ -95,13 +100,26 @@ def test_triad_block_matches_numpy_and_scipy():
     assert_same(*both(lambda: block.output(0.0, held, per_run)))
 
 
-@pytest.mark.parametrize("sensor", [SunSensor(), SunSensor(fov_half_angle_deg=60.0, dropout_probability=0.2),
-                                    Magnetometer(), Magnetometer(bias_nT=(50.0, 0.0, -20.0), dropout_probability=0.3),
-                                    RateGyro(bias_std_radps=1e-3)], ids=lambda s: repr(s))
+@pytest.mark.parametrize(
+    "sensor",
+    [
+        SunSensor(),
+        SunSensor(fov_half_angle_deg=60.0, dropout_probability=0.2),
+        Magnetometer(),
+        Magnetometer(bias_nT=(50.0, 0.0, -20.0), dropout_probability=0.3),
+        RateGyro(bias_std_radps=1e-3),
+    ],
+    ids=lambda s: repr(s),
+)
 def test_sensors_match_numpy(sensor):
     q = quaternions()
-    u = {"q": q, "sun_eci": shared([0.6, 0.8, 0.0]), "eclipse": shared([0.0]), "mag_eci": shared([2e4, -1e4, 3e4]),
-         "omega": RNG.normal(size=(B, 3)) * 0.01}
+    u = {
+        "q": q,
+        "sun_eci": shared([0.6, 0.8, 0.0]),
+        "eclipse": shared([0.0]),
+        "mag_eci": shared([2e4, -1e4, 3e4]),
+        "omega": RNG.normal(size=(B, 3)) * 0.01,
+    }
 
     def run():
         rng = BatchGenerator(5, sensor.name, range(B))
@@ -116,8 +134,11 @@ def test_rigid_body_step_matches_numpy_and_conserves_momentum():
     inertia = np.diag([10.0, 14.0, 8.0]) + np.array([[0, 0.4, -0.2], [0.4, 0, 0.3], [-0.2, 0.3, 0]])
     moments = np.column_stack((RNG.uniform(8, 12, B), RNG.uniform(8, 12, B), RNG.uniform(8, 12, B)))
     omega0 = RNG.normal(size=(B, 3)) * 0.2
-    for body in (RigidBody(inertia, quaternions(), omega0), RigidBody(moments, quaternions(), omega0),
-                 RigidBody(moments[:, :, None] * np.eye(3) + 0.1, quaternions(), omega0)):
+    for body in (
+        RigidBody(inertia, quaternions(), omega0),
+        RigidBody(moments, quaternions(), omega0),
+        RigidBody(moments[:, :, None] * np.eye(3) + 0.1, quaternions(), omega0),
+    ):
         torque = RNG.normal(size=(B, 3)) * 0.1
         driven = Diagram([body, Constant("torquer", "torque", torque, shape=(3,))])
         fast, reference = both(lambda: simulate(driven, 2.0, 0.01, batch=B).signals)
@@ -125,8 +146,11 @@ def test_rigid_body_step_matches_numpy_and_conserves_momentum():
         assert_same(fast["plant.omega"], reference["plant.omega"], atol=1e-12)
         free = Diagram([body, Constant("torquer", "torque", np.zeros(3))])
         fast = simulate(free, 2.0, 0.01, batch=B).signals
-        h = Rotation.from_quat(fast["plant.q"].reshape(-1, 4)).apply(
-            body.angular_momentum(fast["plant.omega"]).reshape(-1, 3)).reshape(B, -1, 3)
+        h = (
+            Rotation.from_quat(fast["plant.q"].reshape(-1, 4))
+            .apply(body.angular_momentum(fast["plant.omega"]).reshape(-1, 3))
+            .reshape(B, -1, 3)
+        )
         # inertial angular momentum kept by RK4 at 0.01 s
         np.testing.assert_allclose(h, np.broadcast_to(h[:, :1], h.shape), rtol=0, atol=1e-8)
 
@@ -144,8 +168,10 @@ def test_pid_with_saturation_and_anti_windup_matches_numpy():
 
 
 def test_pwpf_and_thrusters_match_numpy_over_a_pulse_train():
-    pwpf, thrusters = PWPFModulator(0.3), Thrusters(0.3, min_on_time_s=0.03,
-                                                   stuck_off=np.tile([False, True, False], (B, 1)))
+    pwpf, thrusters = (
+        PWPFModulator(0.3),
+        Thrusters(0.3, min_on_time_s=0.03, stuck_off=np.tile([False, True, False], (B, 1))),
+    )
     command = RNG.uniform(-0.4, 0.4, size=(B, 3))
 
     def run():
@@ -178,14 +204,18 @@ def test_whole_study_with_pwpf_matches_numpy(modulated_study):
 def test_compiled_study_identical_whatever_the_chunks(modulated_study):
     with compiled_kernels(True):
         whole = modulated_study.run(9, chunk_size=9, progress=False).table
-        pd.testing.assert_frame_equal(modulated_study.run(9, chunk_size=4, progress=False).table, whole, check_exact=True)
+        pd.testing.assert_frame_equal(
+            modulated_study.run(9, chunk_size=4, progress=False).table, whole, check_exact=True
+        )
 
 
 def test_workers_run_the_callers_kernels(modulated_study):
     with compiled_kernels(False):
         reference = modulated_study.run(6, chunk_size=6, progress=False).table
         pooled = modulated_study.run(6, chunk_size=3, backend="dask", workers=2, progress=False).table
-    pd.testing.assert_frame_equal(pooled, reference, check_exact=True)  # bit-identical: the workers used the numpy path too
+    pd.testing.assert_frame_equal(
+        pooled, reference, check_exact=True
+    )  # bit-identical: the workers used the numpy path too
 
 
 @pytest.mark.parametrize("value, expected", [("0", False), ("off", False), ("False", False), ("1", True), ("", True)])

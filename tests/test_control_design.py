@@ -82,15 +82,18 @@ def test_tuned_cost_is_reproduced_by_the_engine(small_problem):
 
 def test_tuned_gains_beat_the_best_feasible_classical_design(small_problem):
     sc, q0, w0, result = small_problem
-    classical = best_classical_design(sc.inertia_kgm2, sc.q_cmd, q0, w0, sc.torque_max_nm, t_final=10.0, dt=0.02,
-                                      zetas=(0.9,), bisections=6)
+    classical = best_classical_design(
+        sc.inertia_kgm2, sc.q_cmd, q0, w0, sc.torque_max_nm, t_final=10.0, dt=0.02, zetas=(0.9,), bisections=6
+    )
     assert classical.peak_torque_nm <= sc.torque_max_nm
     assert result.cost < classical.cost
     held_q, held_w = training_conditions(4, seed=99)
-    tuned_held = closed_loop_cost(result.gains, sc.inertia_kgm2, sc.q_cmd, held_q, held_w, sc.torque_max_nm,
-                                  t_final=10.0, dt=0.02)
-    classical_held = closed_loop_cost(classical.gains, sc.inertia_kgm2, sc.q_cmd, held_q, held_w, sc.torque_max_nm,
-                                      t_final=10.0, dt=0.02)
+    tuned_held = closed_loop_cost(
+        result.gains, sc.inertia_kgm2, sc.q_cmd, held_q, held_w, sc.torque_max_nm, t_final=10.0, dt=0.02
+    )
+    classical_held = closed_loop_cost(
+        classical.gains, sc.inertia_kgm2, sc.q_cmd, held_q, held_w, sc.torque_max_nm, t_final=10.0, dt=0.02
+    )
     assert tuned_held["J_mean"] < classical_held["J_mean"]
 
 
@@ -121,8 +124,9 @@ def test_tuning_message_says_when_the_torque_limit_is_broken():
     """IPOPT stopped early at a point over the limit: the message must not claim '<='."""
     sc = Scenario()
     q0, w0 = training_conditions(5, seed=0)
-    result = tune_pid(sc.inertia_kgm2, sc.q_cmd, q0, w0, sc.torque_max_nm, t_final=10.0, dt=0.02, max_iter=10,
-                      raise_on_failure=False)
+    result = tune_pid(
+        sc.inertia_kgm2, sc.q_cmd, q0, w0, sc.torque_max_nm, t_final=10.0, dt=0.02, max_iter=10, raise_on_failure=False
+    )
     peak = result.peak_torque_nm.max()
     assert peak > sc.torque_max_nm  # this early iterate breaks the limit (the case the issue reports)
     assert f"{peak:.4f} N·m > {sc.torque_max_nm} N·m" in result.message and "<=" not in result.message

@@ -80,8 +80,10 @@ def test_gains_round_trip_and_bad_files(tmp_path):
         PIDGains.load(tmp_path / "other.json")
 
 
-@pytest.mark.parametrize("kwargs, match", [({"kp": -1.0, "kd": 1.0}, "`kp`"), ({"kp": 1.0, "kd": [1, 2]}, "`kd`"),
-                                           ({"kp": 1.0, "kd": np.nan}, "`kd`")])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [({"kp": -1.0, "kd": 1.0}, "`kp`"), ({"kp": 1.0, "kd": [1, 2]}, "`kd`"), ({"kp": 1.0, "kd": np.nan}, "`kd`")],
+)
 def test_bad_gains(kwargs, match):
     with pytest.raises(ValidationError, match=match):
         PIDGains(**kwargs)
@@ -99,9 +101,18 @@ def test_batched_loop_equals_single_runs():
     from adcs_toolbox.dynamics import RigidBody
 
     gains = PIDGains.from_natural_frequency(sc.inertia_kgm2, 0.7, 0.9)
-    batch = simulate(Diagram([RigidBody(sc.inertia_kgm2, q0, sc.omega0_radps),
-                              QuaternionPID(gains, sc.q_cmd, sc.torque_max_nm)]), 5.0, 0.01, batch=5)
+    batch = simulate(
+        Diagram([RigidBody(sc.inertia_kgm2, q0, sc.omega0_radps), QuaternionPID(gains, sc.q_cmd, sc.torque_max_nm)]),
+        5.0,
+        0.01,
+        batch=5,
+    )
     for i in (0, 3):
-        single = simulate(Diagram([RigidBody(sc.inertia_kgm2, q0[i], sc.omega0_radps),
-                                   QuaternionPID(gains, sc.q_cmd, sc.torque_max_nm)]), 5.0, 0.01)
+        single = simulate(
+            Diagram(
+                [RigidBody(sc.inertia_kgm2, q0[i], sc.omega0_radps), QuaternionPID(gains, sc.q_cmd, sc.torque_max_nm)]
+            ),
+            5.0,
+            0.01,
+        )
         np.testing.assert_allclose(batch.signals["q"][i], single.signals["q"][0], atol=1e-14)

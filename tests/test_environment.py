@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from adcs_toolbox.environment import (
+    MU_EARTH,
     EnvironmentTable,
     KeplerOrbit,
-    MU_EARTH,
     OrbitEnvironment,
     ecef_to_eci,
     ecef_to_geodetic,
@@ -121,8 +121,12 @@ def test_eclipse_geometry():
 
 @pytest.mark.parametrize(
     "kwargs, match",
-    [({"eccentricity": 1.0}, "`eccentricity`"), ({"eccentricity": -0.1}, "`eccentricity`"),
-     ({"altitude_km": -10.0}, "below the Earth's surface"), ({"altitude_km": 300.0, "eccentricity": 0.2}, "Perigee")],
+    [
+        ({"eccentricity": 1.0}, "`eccentricity`"),
+        ({"eccentricity": -0.1}, "`eccentricity`"),
+        ({"altitude_km": -10.0}, "below the Earth's surface"),
+        ({"altitude_km": 300.0, "eccentricity": 0.2}, "Perigee"),
+    ],
 )
 def test_bad_orbits(kwargs, match):
     with pytest.raises(ValidationError, match=match):
@@ -154,7 +158,8 @@ def test_environment_block_is_shared_by_runs():
     t = 12.345
     r, _ = KeplerOrbit().state([t])
     direct = __import__("adcs_toolbox.environment", fromlist=["field_eci"]).field_eci(
-        r, julian_date(np.datetime64("2025-06-21T12:00:00") + np.timedelta64(int(t * 1e6), "us")), "2025-06-21T12:00:10")
+        r, julian_date(np.datetime64("2025-06-21T12:00:00") + np.timedelta64(int(t * 1e6), "us")), "2025-06-21T12:00:10"
+    )
     np.testing.assert_allclose(table.at(t)[2], direct[0], atol=0.5)
     with pytest.raises(ValidationError, match="outside the environment table"):
         table.at(25.0)

@@ -50,16 +50,24 @@ def ekf_diagram(backend, batch_q0, bias, *, sun_outage=None, sc=Scenario(t_final
     blocks = sensor_blocks(sc)
     blocks[3] = RateGyro(bias_radps=bias)
     if sun_outage is not None:
+
         class Outage(SunSensor):
             def output(self, t, x, u, rng):
                 y = super().output(t, x, u, rng)
                 if sun_outage[0] <= t < sun_outage[1]:
                     y = {"sun_body": 0 * y["sun_body"], "sun_valid": 0 * y["sun_valid"]}
                 return y
+
         blocks[2] = Outage()
     truth = euler321_to_quat(np.deg2rad([10.0, 5.0, 10.0]))
-    return Diagram([RigidBody(sc.inertia_kgm2, truth, [0.01, 0.02, -0.01]), Constant("zero", "torque", np.zeros(3)),
-                    *blocks, MEKFEstimator(q0=batch_q0, backend=backend)]), truth
+    return Diagram(
+        [
+            RigidBody(sc.inertia_kgm2, truth, [0.01, 0.02, -0.01]),
+            Constant("zero", "torque", np.zeros(3)),
+            *blocks,
+            MEKFEstimator(q0=batch_q0, backend=backend),
+        ]
+    ), truth
 
 
 def initial_errors(n):
@@ -83,8 +91,9 @@ def test_batched_mekf_matches_filterpy_to_1e9():
 def ekf_monte_carlo():
     n = 40
     truth = euler321_to_quat(np.deg2rad([10.0, 5.0, 10.0]))
-    d, _ = ekf_diagram("batched", quat_multiply(truth, initial_errors(n)), [0.002, -0.001, 0.003],
-                       sun_outage=(10.0, 20.0))
+    d, _ = ekf_diagram(
+        "batched", quat_multiply(truth, initial_errors(n)), [0.002, -0.001, 0.003], sun_outage=(10.0, 20.0)
+    )
     return simulate(d, 30.0, 0.01, batch=n, seed=3, log=["plant.q", "q_est", "bias_est", "ekf_state"])
 
 
@@ -126,9 +135,17 @@ def test_anfis_observer_beats_no_estimate_on_held_out_attitudes():
     err = np.linalg.norm(model.predict(xv)[:, :3] - yv[:, :3], axis=1)
     assert np.sqrt(np.mean(err**2)) < 0.3 * np.sqrt(np.mean(np.sum(yv[:, :3] ** 2, axis=1)))
     block = ANFISObserver(model, sc.q_cmd)
-    out = block.output(0.0, np.zeros((2, 0)), {"sun_body": xv[:2, :3], "mag_dir": xv[:2, 3:6],
-                                                "sun_eci": np.tile([1.0, 0, 0], (2, 1)),
-                                                "mag_eci": np.tile([0, 1.0, 0], (2, 1)), "omega_meas": xv[:2, 12:]})
+    out = block.output(
+        0.0,
+        np.zeros((2, 0)),
+        {
+            "sun_body": xv[:2, :3],
+            "mag_dir": xv[:2, 3:6],
+            "sun_eci": np.tile([1.0, 0, 0], (2, 1)),
+            "mag_eci": np.tile([0, 1.0, 0], (2, 1)),
+            "omega_meas": xv[:2, 12:],
+        },
+    )
     np.testing.assert_allclose(np.linalg.norm(out["q_est"], axis=1), 1.0)
     with pytest.raises(ShapeError, match="15 inputs"):
         ANFISObserver(ANFISRegressor(epochs=0).fit(x[:, :4], y), sc.q_cmd)
@@ -174,8 +191,14 @@ def test_triad_block_holds_its_last_estimate_when_a_sample_reads_zero():
     mag_b[2] = 0.0  # run 2: magnetometer dropout (zero reading, mag_valid 0)
     block = TriadEstimator()
     held = block.initial_state(3, None)
-    u = {"sun_body": sun_b, "mag_dir": mag_b, "sun_eci": np.tile(sun, (3, 1)), "mag_eci": np.tile(mag, (3, 1)),
-         "sun_valid": np.array([[1.0], [0.0], [1.0]]), "mag_valid": np.array([[1.0], [1.0], [0.0]])}
+    u = {
+        "sun_body": sun_b,
+        "mag_dir": mag_b,
+        "sun_eci": np.tile(sun, (3, 1)),
+        "mag_eci": np.tile(mag, (3, 1)),
+        "sun_valid": np.array([[1.0], [0.0], [1.0]]),
+        "mag_valid": np.array([[1.0], [1.0], [0.0]]),
+    }
     y = block.output(0.0, held, u)
     np.testing.assert_array_equal(y["att_valid"][:, 0], [1.0, 0.0, 0.0])
     np.testing.assert_array_equal(y["q_est"][1:], held[1:])  # the held (initial) estimate

@@ -8,21 +8,19 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
-
 from sklearn.compose import TransformedTargetRegressor
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 
+from adcs_toolbox.actuators import PWPFModulator, Thrusters
 from adcs_toolbox.anfis import ANFISRegressor
-from adcs_toolbox.controllers import PIDGains
+from adcs_toolbox.controllers import PIDGains, QuaternionPID
 from adcs_toolbox.core import attitude as att
+from adcs_toolbox.dynamics import RigidBody
 from adcs_toolbox.errors import ADCSError, ValidationError
+from adcs_toolbox.estimation import TriadEstimator
 from adcs_toolbox.experiments import Scenario, sensor_blocks
 from adcs_toolbox.experiments.reproduce.systems import ekf_for_scenario
-from adcs_toolbox.actuators import Thrusters, PWPFModulator
-from adcs_toolbox.controllers import QuaternionPID
-from adcs_toolbox.dynamics import RigidBody
-from adcs_toolbox.estimation import TriadEstimator
 from adcs_toolbox.sensors import Magnetometer, RateGyro, SunSensor
 from adcs_toolbox.sim import Diagram, simulate
 
@@ -37,8 +35,12 @@ def test_attitude_functions_on_arbitrary_finite_quaternions(q):
     except ValidationError:
         assert np.any(np.linalg.norm(q, axis=-1) == 0)
         return
-    for out in (att.quat_to_dcm(unit), att.quat_to_euler321(unit), att.attitude_angle(unit, unit[::-1]),
-                att.quat_error(unit, unit[::-1])):
+    for out in (
+        att.quat_to_dcm(unit),
+        att.quat_to_euler321(unit),
+        att.attitude_angle(unit, unit[::-1]),
+        att.quat_error(unit, unit[::-1]),
+    ):
         assert np.isfinite(out).all()
     back = att.euler321_to_quat(att.quat_to_euler321(unit))
     assert np.all(att.attitude_angle(unit, back) < 1e-6)  # Euler round trip reproduces the attitude
@@ -67,8 +69,10 @@ def test_damaged_gains_file_is_refused_cleanly(tmp_path, positions, values, cut)
 @given(st.lists(st.integers(0, 10_000), max_size=5), st.lists(st.integers(0, 255), max_size=5), st.integers(0, 40))
 def test_damaged_scenario_file_is_refused_cleanly(tmp_path, positions, values, cut):
     path = tmp_path / "s.toml"
-    path.write_text('inertia_kgm2 = [1.5, 2.6, 3.0]\nepoch = "2025-06-21T12:00:00"\n[orbit]\naltitude_km = 500.0\n'
-                    '[sensors]\nmag_noise_nT = 100.0\n')
+    path.write_text(
+        'inertia_kgm2 = [1.5, 2.6, 3.0]\nepoch = "2025-06-21T12:00:00"\n[orbit]\naltitude_km = 500.0\n'
+        "[sensors]\nmag_noise_nT = 100.0\n"
+    )
     path.write_bytes(_corrupt(path.read_bytes(), positions, values, cut))
     try:
         Scenario.from_toml(path)
@@ -110,8 +114,9 @@ def test_anfis_on_degenerate_data(case):
     if case == "single sample":
         return
     # far from unit scale the absolute ridge dominates; standardised, every case fits the linear target
-    model = make_pipeline(StandardScaler(), TransformedTargetRegressor(ANFISRegressor(n_mfs=2, epochs=5),
-                                                                        transformer=StandardScaler())).fit(x, y)
+    model = make_pipeline(
+        StandardScaler(), TransformedTargetRegressor(ANFISRegressor(n_mfs=2, epochs=5), transformer=StandardScaler())
+    ).fit(x, y)
     pred = model.predict(x)
     assert np.sqrt(np.mean((pred - y) ** 2)) <= 1e-6 * np.abs(y).max()
 
@@ -138,8 +143,9 @@ def test_faults_keep_the_simulation_running_without_nan(fault):
         "sun dropout": _sensors(sun=SunSensor(fault="dropout", fault_start_s=5.0)),
         "magnetometer stuck": _sensors(mag=Magnetometer(fault="stuck", fault_start_s=5.0)),
         "gyro bias jump": _sensors(gyro=RateGyro(bias_jump_radps=[0.01, 0, 0], bias_jump_s=8.0)),
-        "both vector sensors lost": _sensors(sun=SunSensor(fault="dropout", fault_start_s=5.0),
-                                             mag=Magnetometer(fault="dropout", fault_start_s=5.0)),
+        "both vector sensors lost": _sensors(
+            sun=SunSensor(fault="dropout", fault_start_s=5.0), mag=Magnetometer(fault="dropout", fault_start_s=5.0)
+        ),
     }[fault]
     res = simulate(_loop(blocks, SC), SC.t_final_s, SC.dt_s)
     assert res.success
@@ -167,8 +173,10 @@ def test_thruster_stuck_off_and_far_inertia_are_reported_not_hidden():
     sc = Scenario(inertia_kgm2=(6.0, 10.0, 12.0))  # four times nominal
     plant = RigidBody(sc.inertia_kgm2, sc.q0, sc.omega0_radps)
     ctrl = QuaternionPID(PIDGains.from_natural_frequency(Scenario().inertia_kgm2, 0.7, 0.9), sc.q_cmd, sc.torque_max_nm)
-    d = Diagram([plant, ctrl, PWPFModulator(0.3), Thrusters(0.3, stuck_off=[False, True, False])],
-                connections={"plant.torque": "thrusters.torque", "pwpf.torque_cmd": "controller.torque"})
+    d = Diagram(
+        [plant, ctrl, PWPFModulator(0.3), Thrusters(0.3, stuck_off=[False, True, False])],
+        connections={"plant.torque": "thrusters.torque", "pwpf.torque_cmd": "controller.torque"},
+    )
     res = simulate(d, 20.0, 0.01)
     assert res.success and np.isfinite(res.signals["plant.q"]).all()
     assert np.all(res.signals["thrusters.torque"][0, :, 1] == 0)  # the failed axis never fires

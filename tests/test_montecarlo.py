@@ -45,10 +45,15 @@ def test_dask_cluster_identical_and_survives_a_dying_worker(study, reference, tm
     first = float(reference["euler0_deg[0]"].iloc[0])
     table = study.run(12, chunk_size=4, backend="dask", workers=2, progress=False).table
     pd.testing.assert_frame_equal(table, reference, check_exact=True)
-    dying = MonteCarlo(sample=study.sample, summarize=study.summarize, t_final=study.t_final, dt=study.dt,
-                       seed=study.seed, log=study.log,
-                       build=partial(_dying_build_first, marker=str(tmp_path / "died"), first=first,
-                                     **study.build.keywords))
+    dying = MonteCarlo(
+        sample=study.sample,
+        summarize=study.summarize,
+        t_final=study.t_final,
+        dt=study.dt,
+        seed=study.seed,
+        log=study.log,
+        build=partial(_dying_build_first, marker=str(tmp_path / "died"), first=first, **study.build.keywords),
+    )
     survived = dying.run(12, chunk_size=4, backend="dask", workers=2, progress=False).table
     assert (tmp_path / "died").exists()  # a worker really died
     pd.testing.assert_frame_equal(survived, reference, check_exact=True)  # no run lost or duplicated
@@ -80,7 +85,9 @@ def test_physical_inertia_draws_are_counted(study, reference):
     candidates = np.asarray(SC.inertia_kgm2) + rng.uniform((64, 3), -1.0, 1.0)
     for run, row in reference.iterrows():
         k = int(row["inertia_redraws"])
-        np.testing.assert_array_equal(candidates[run, k], row[["inertia[0]", "inertia[1]", "inertia[2]"]].to_numpy(float))
+        np.testing.assert_array_equal(
+            candidates[run, k], row[["inertia[0]", "inertia[1]", "inertia[2]"]].to_numpy(float)
+        )
         assert not is_physical_inertia(candidates[run, :k]).any()
 
 

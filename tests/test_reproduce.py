@@ -7,11 +7,20 @@ import pandas as pd
 import pytest
 
 from adcs_toolbox.experiments import Scenario
-from adcs_toolbox.experiments.reproduce import ReproConfig, StepFailed, reproduce
-from adcs_toolbox.experiments.reproduce import pipeline
+from adcs_toolbox.experiments.reproduce import ReproConfig, StepFailed, pipeline, reproduce
 
-TINY = ReproConfig(scenario=Scenario(t_final_s=4.0), n_training=3, n_validation=2, epochs=1, controller_rules=3,
-                   observer_rules=3, integrated_rules=3, observer_times=4, observer_per_time=40, mc_runs=4)
+TINY = ReproConfig(
+    scenario=Scenario(t_final_s=4.0),
+    n_training=3,
+    n_validation=2,
+    epochs=1,
+    controller_rules=3,
+    observer_rules=3,
+    integrated_rules=3,
+    observer_times=4,
+    observer_per_time=40,
+    mc_runs=4,
+)
 
 
 @pytest.fixture(scope="module")
@@ -27,9 +36,17 @@ def test_pipeline_writes_report_models_and_manifest(tiny_run):
     report = (out / "REPORT.md").read_text()
     for heading in ("Table 3", "Table 4", "Figure 13", "Discussion"):
         assert heading in report
-    for name in ("gains.json", "anfis_controller.npz", "anfis_observer.npz", "anfis_integrated.npz",
-                 "monte_carlo.csv", "manifest.json", "figure_7_8_noise.png", "figure_11_12_pwpf.png",
-                 "figure_13_monte_carlo.png"):
+    for name in (
+        "gains.json",
+        "anfis_controller.npz",
+        "anfis_observer.npz",
+        "anfis_integrated.npz",
+        "monte_carlo.csv",
+        "manifest.json",
+        "figure_7_8_noise.png",
+        "figure_11_12_pwpf.png",
+        "figure_13_monte_carlo.png",
+    ):
         assert (out / name).exists(), name
     saved = json.loads((out / "manifest.json").read_text())
     assert saved["fingerprint"] == manifest["fingerprint"] and saved["versions"]["numpy"]
@@ -74,7 +91,7 @@ def test_a_failed_step_keeps_earlier_ones_and_the_next_run_resumes(tmp_path, mon
 
     steps = list(pipeline.STEPS)
     index = [name for name, _ in steps].index("evaluate")
-    monkeypatch.setattr(pipeline, "STEPS", tuple(steps[:index] + [("evaluate", broken)] + steps[index + 1:]))
+    monkeypatch.setattr(pipeline, "STEPS", tuple(steps[:index] + [("evaluate", broken)] + steps[index + 1 :]))
     with pytest.raises(StepFailed, match="evaluate"):
         reproduce(tmp_path, TINY, progress=False, log=lambda _: None)
     assert (tmp_path / ".steps" / "train_integrated.json").exists()

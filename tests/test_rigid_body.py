@@ -84,10 +84,12 @@ def test_full_tensor_equals_rotated_principal_body():
     res_t = propagate(tensor, [0, 0, 0, 1], rot @ w_principal, 5.0, 0.01)
     np.testing.assert_allclose(res_t.signals["omega"][0], res_p.signals["omega"][0] @ rot.T, atol=1e-12)
     # per-run tensors (the general per-run path) against per-run moments (the diagonal path)
-    per_run_t = propagate(np.stack([tensor, np.diag(PAPER_INERTIA)]), [0, 0, 0, 1],
-                          np.stack([rot @ w_principal, w_principal]), 5.0, 0.01)
-    per_run_p = propagate(np.stack([PAPER_INERTIA, PAPER_INERTIA]), [0, 0, 0, 1],
-                          np.stack([w_principal, w_principal]), 5.0, 0.01)
+    per_run_t = propagate(
+        np.stack([tensor, np.diag(PAPER_INERTIA)]), [0, 0, 0, 1], np.stack([rot @ w_principal, w_principal]), 5.0, 0.01
+    )
+    per_run_p = propagate(
+        np.stack([PAPER_INERTIA, PAPER_INERTIA]), [0, 0, 0, 1], np.stack([w_principal, w_principal]), 5.0, 0.01
+    )
     np.testing.assert_allclose(per_run_t.signals["omega"][0], per_run_p.signals["omega"][0] @ rot.T, atol=1e-12)
     np.testing.assert_allclose(per_run_t.signals["omega"][1], per_run_p.signals["omega"][1], atol=1e-12)
 
@@ -133,8 +135,10 @@ def test_bad_shapes_and_quaternions():
         RigidBody(PAPER_INERTIA, omega0=[1, 2])
 
 
-@pytest.mark.parametrize("t_final, dt, match", [(1.0, 0.0, "`dt`"), (1.0, -0.1, "`dt`"), (0.001, 0.01, "`t_final`"),
-                                                  (1.005, 0.01, "whole multiple")])
+@pytest.mark.parametrize(
+    "t_final, dt, match",
+    [(1.0, 0.0, "`dt`"), (1.0, -0.1, "`dt`"), (0.001, 0.01, "`t_final`"), (1.005, 0.01, "whole multiple")],
+)
 def test_bad_time_grid(t_final, dt, match):
     with pytest.raises(ValidationError, match=match):
         propagate(PAPER_INERTIA, [0, 0, 0, 1], [0, 0, 0], t_final, dt)

@@ -19,8 +19,12 @@ SUN = np.array([0.2, 0.9, 0.39]) / np.linalg.norm([0.2, 0.9, 0.39])
 
 
 def sources():
-    return [Constant("att", "q", Q), Constant("field", "mag_eci", MAG), Constant("sun", "sun_eci", SUN),
-            Constant("rate", "omega", np.array([0.01, -0.02, 0.03]))]
+    return [
+        Constant("att", "q", Q),
+        Constant("field", "mag_eci", MAG),
+        Constant("sun", "sun_eci", SUN),
+        Constant("rate", "omega", np.array([0.01, -0.02, 0.03])),
+    ]
 
 
 def run(*sensors, t_final=1.0, seed=0):
@@ -33,8 +37,11 @@ def chi2_ok(total, dof):
 
 
 def test_noise_free_outputs_are_the_rotated_reference():
-    res = run(Magnetometer(noise_std_nT=0.0), SunSensor(noise_std_deg=0.0), RateGyro(noise_std_radps=0.0,
-                                                                                        bias_walk_radps_per_sqrt_s=0.0))
+    res = run(
+        Magnetometer(noise_std_nT=0.0),
+        SunSensor(noise_std_deg=0.0),
+        RateGyro(noise_std_radps=0.0, bias_walk_radps_per_sqrt_s=0.0),
+    )
     c = quat_to_dcm(Q)
     np.testing.assert_allclose(res.signals["mag_body"][:, 0], c @ MAG, rtol=0, atol=1e-10)
     np.testing.assert_allclose(res.signals["mag_dir"][:, 0], c @ MAG / np.linalg.norm(MAG), atol=1e-15)
@@ -90,11 +97,14 @@ def test_same_seed_same_samples():
 
 @pytest.mark.parametrize(
     "factory, match",
-    [(lambda: Magnetometer(noise_std_nT=-1.0), "`noise_std_nT`"), (lambda: SunSensor(noise_std_deg=-0.1), "`noise_std_deg`"),
-     (lambda: SunSensor(fov_half_angle_deg=200.0), "`fov_half_angle_deg`"),
-     (lambda: RateGyro(noise_std_radps=-1e-3), "`noise_std_radps`"),
-     (lambda: Magnetometer(dropout_probability=1.0), "`dropout_probability`"),
-     (lambda: RateGyro(bias_radps=[1.0, 2.0]), "`bias_radps`")],
+    [
+        (lambda: Magnetometer(noise_std_nT=-1.0), "`noise_std_nT`"),
+        (lambda: SunSensor(noise_std_deg=-0.1), "`noise_std_deg`"),
+        (lambda: SunSensor(fov_half_angle_deg=200.0), "`fov_half_angle_deg`"),
+        (lambda: RateGyro(noise_std_radps=-1e-3), "`noise_std_radps`"),
+        (lambda: Magnetometer(dropout_probability=1.0), "`dropout_probability`"),
+        (lambda: RateGyro(bias_radps=[1.0, 2.0]), "`bias_radps`"),
+    ],
 )
 def test_bad_sensor_parameters(factory, match):
     with pytest.raises(ValidationError, match=match):

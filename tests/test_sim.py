@@ -4,6 +4,7 @@ import control
 import numpy as np
 import pytest
 
+from adcs_toolbox.dynamics import RigidBody
 from adcs_toolbox.errors import (
     AlgebraicLoopError,
     DiagramError,
@@ -12,7 +13,6 @@ from adcs_toolbox.errors import (
     UnconnectedInputError,
     ValidationError,
 )
-from adcs_toolbox.dynamics import RigidBody
 from adcs_toolbox.sim import Block, Constant, ContinuousBlock, Diagram, FunctionBlock, Port, simulate, to_nlsys
 
 
@@ -94,8 +94,16 @@ def test_feedback_loop_through_integrator_is_exponential_decay():
 
 
 def test_order_puts_feedthrough_after_its_sources():
-    chain = Diagram([Gain("g2", 2.0, src="a", dst="b"), Gain("g1", 3.0, src="u", dst="a"), Integrator("int", )],
-                    connections={"int.y": "b"})
+    chain = Diagram(
+        [
+            Gain("g2", 2.0, src="a", dst="b"),
+            Gain("g1", 3.0, src="u", dst="a"),
+            Integrator(
+                "int",
+            ),
+        ],
+        connections={"int.y": "b"},
+    )
     names = [chain.blocks[i].name for i in chain.order]
     assert names.index("g1") < names.index("g2")
     res = simulate(chain, 0.1, 0.01)
@@ -186,7 +194,9 @@ def test_dataframe_and_plot():
 
 
 def test_function_block_and_log_selection():
-    d = Diagram([Constant("c", "u", [2.0]), FunctionBlock("f", lambda t, u: {"y": u * t}, [Port("u", (1,))], [Port("y", (1,))])])
+    d = Diagram(
+        [Constant("c", "u", [2.0]), FunctionBlock("f", lambda t, u: {"y": u * t}, [Port("u", (1,))], [Port("y", (1,))])]
+    )
     res = simulate(d, 1.0, 0.5, log=["y"])
     assert list(res.signals) == ["f.y"]
     np.testing.assert_allclose(res.signals["y"][0, :, 0], [0, 1, 2])
@@ -199,8 +209,9 @@ def test_rigid_body_exported_to_python_control_matches_engine():
     sys = to_nlsys(body)
     assert isinstance(sys, control.NonlinearIOSystem)
     t = np.linspace(0, 5, 501)
-    ref = control.input_output_response(sys, t, np.zeros((6, t.size)), sys.params["x0"],
-                                        solve_ivp_kwargs={"rtol": 1e-11, "atol": 1e-12})
+    ref = control.input_output_response(
+        sys, t, np.zeros((6, t.size)), sys.params["x0"], solve_ivp_kwargs={"rtol": 1e-11, "atol": 1e-12}
+    )
     ours = simulate(Diagram([body, Constant("c", "torque", np.zeros(3))]), 5.0, 0.01)
     np.testing.assert_allclose(ours.signals["omega"][0], ref.outputs[4:].T, atol=1e-8)
 
@@ -253,8 +264,12 @@ def test_output_of_the_wrong_shape_names_block_and_port():
 
 def test_component_major_signals_are_logged_like_run_major_ones():
     q0 = np.array([[0.0, 0.0, 0.0, 1.0], [0.1, 0.0, 0.0, np.sqrt(0.99)]])
-    res = simulate(Diagram([RigidBody([1.0, 2.0, 3.0], q0, [0.1, 0.2, 0.3]), Constant("m", "torque", np.zeros(3))]),
-                   0.5, 0.01, batch=2)
+    res = simulate(
+        Diagram([RigidBody([1.0, 2.0, 3.0], q0, [0.1, 0.2, 0.3]), Constant("m", "torque", np.zeros(3))]),
+        0.5,
+        0.01,
+        batch=2,
+    )
     q = res.signals["q"]
     assert q.shape == (2, 51, 4)
     np.testing.assert_array_equal(q[:, 0], q0)

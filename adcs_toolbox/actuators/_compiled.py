@@ -24,8 +24,15 @@ def pwpf_output(x: np.ndarray, u_on: float, u_off: float, cmd: np.ndarray) -> No
 
 
 @kernel
-def pwpf_update(x: np.ndarray, torque_cmd: np.ndarray, level: np.ndarray, cmd: np.ndarray, decay: float,
-                gain: float, out: np.ndarray) -> None:
+def pwpf_update(
+    x: np.ndarray,
+    torque_cmd: np.ndarray,
+    level: np.ndarray,
+    cmd: np.ndarray,
+    decay: float,
+    gain: float,
+    out: np.ndarray,
+) -> None:
     """Filter step of ``PWPFModulator.update``: ``f⁺ = a f + ((1 - a) K_m) (r - u)``, ``r = M / level``."""
     for b in range(x.shape[0]):
         for i in range(3):
@@ -34,8 +41,14 @@ def pwpf_update(x: np.ndarray, torque_cmd: np.ndarray, level: np.ndarray, cmd: n
 
 
 @kernel
-def thrusters_output(x: np.ndarray, thruster_cmd: np.ndarray, stuck_off: np.ndarray, min_on_s: float,
-                     level: np.ndarray, torque: np.ndarray) -> None:
+def thrusters_output(
+    x: np.ndarray,
+    thruster_cmd: np.ndarray,
+    stuck_off: np.ndarray,
+    min_on_s: float,
+    level: np.ndarray,
+    torque: np.ndarray,
+) -> None:
     """``Thrusters.output``: the commanded sign, held while a firing is shorter than the minimum."""
     per_run = stuck_off.shape[0] > 1
     for b in range(x.shape[0]):

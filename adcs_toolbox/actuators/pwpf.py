@@ -133,8 +133,14 @@ class PWPFModulator(Block):
     n_states = 6
     update_uses_output = True
 
-    def __init__(self, thruster_torque_nm, params: PWPFParameters | None = None, *,
-                 sample_time: float | None = None, name: str = "pwpf"):
+    def __init__(
+        self,
+        thruster_torque_nm,
+        params: PWPFParameters | None = None,
+        *,
+        sample_time: float | None = None,
+        name: str = "pwpf",
+    ):
         super().__init__(name)
         level = np.broadcast_to(as_array(thruster_torque_nm, "thruster_torque_nm"), (3,)).astype(float)
         if np.any(level <= 0):

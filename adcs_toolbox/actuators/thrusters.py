@@ -48,8 +48,9 @@ class Thrusters(Block):
     n_states = 6
     update_uses_output = True
 
-    def __init__(self, torque_nm, *, min_on_time_s: float = 0.01, stuck_off=(False, False, False),
-                 name: str = "thrusters"):
+    def __init__(
+        self, torque_nm, *, min_on_time_s: float = 0.01, stuck_off=(False, False, False), name: str = "thrusters"
+    ):
         super().__init__(name)
         level = np.broadcast_to(as_array(torque_nm, "torque_nm"), (3,)).astype(float)
         if np.any(level <= 0):
@@ -70,8 +71,9 @@ class Thrusters(Block):
         """Torque of this sample: the command, held on while a firing is shorter than the minimum."""
         if compiled.enabled():
             torque = np.empty((x.shape[0], 3))
-            thrusters_output(x, u["thruster_cmd"], self.stuck_off, self.min_on_time_s - _ON_TIME_TOL, self.torque_nm,
-                             torque)
+            thrusters_output(
+                x, u["thruster_cmd"], self.stuck_off, self.min_on_time_s - _ON_TIME_TOL, self.torque_nm, torque
+            )
             return {"torque": torque}
         firing, on_time = x[:, :3], x[:, 3:]
         cmd = np.sign(u["thruster_cmd"])

@@ -148,7 +148,14 @@ def _lbfgs(x, y, premises, st, keeper, epochs, ridge, goal, scale, mf_scale):
     if epochs == 0 or keeper.result.train_error[-1] <= goal:
         return
     try:
-        scipy.optimize.minimize(objective, premises.ravel() / scale.ravel(), jac=True, method="L-BFGS-B",
-                                bounds=bounds, callback=callback, options={"maxiter": epochs, "ftol": 1e-15, "gtol": 1e-12})
+        scipy.optimize.minimize(
+            objective,
+            premises.ravel() / scale.ravel(),
+            jac=True,
+            method="L-BFGS-B",
+            bounds=bounds,
+            callback=callback,
+            options={"maxiter": epochs, "ftol": 1e-15, "gtol": 1e-12},
+        )
     except _GoalReached:
         pass

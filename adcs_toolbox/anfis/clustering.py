@@ -29,8 +29,9 @@ def _spreads(z: np.ndarray, weights: np.ndarray, centres: np.ndarray) -> np.ndar
     return np.sqrt(np.maximum(var, 1e-6))
 
 
-def fuzzy_cmeans(x, n_clusters: int, *, m: float = 2.0, max_iter: int = 200, tol: float = 1e-6,
-                 rng: np.random.Generator) -> tuple:
+def fuzzy_cmeans(
+    x, n_clusters: int, *, m: float = 2.0, max_iter: int = 200, tol: float = 1e-6, rng: np.random.Generator
+) -> tuple:
     """Fuzzy c-means (Bezdek) on ``x`` ``(n, d)``.
 
     Parameters

@@ -11,11 +11,16 @@ __all__ = ["rules_text", "plot_membership", "plot_surface"]
 
 def _names(model, feature_names, output_names):
     d, k = model.n_features_in_, model.n_outputs_
-    features = list(feature_names) if feature_names is not None else list(
-        getattr(model, "feature_names_in_", [f"x{j}" for j in range(d)]))
+    features = (
+        list(feature_names)
+        if feature_names is not None
+        else list(getattr(model, "feature_names_in_", [f"x{j}" for j in range(d)]))
+    )
     outputs = list(output_names) if output_names is not None else ["y"] if k == 1 else [f"y{o}" for o in range(k)]
     if len(features) != d or len(outputs) != k:
-        raise ValidationError(f"Expected {d} feature names and {k} output names, got {len(features)} and {len(outputs)}.")
+        raise ValidationError(
+            f"Expected {d} feature names and {k} output names, got {len(features)} and {len(outputs)}."
+        )
     return features, outputs
 
 
@@ -70,8 +75,9 @@ def plot_membership(model, feature_names=None, *, inputs=None, resolution: int =
     return fig
 
 
-def plot_surface(model, i: int = 0, j: int = 1, *, fixed=None, output: int = 0, resolution: int = 40,
-                 bounds=None, feature_names=None):
+def plot_surface(
+    model, i: int = 0, j: int = 1, *, fixed=None, output: int = 0, resolution: int = 40, bounds=None, feature_names=None
+):
     """Response surface of one output over inputs ``i`` and ``j``, the others held at ``fixed``.
 
     Parameters

@@ -18,8 +18,17 @@ __all__ = ["save_model", "load_model", "fis_text", "FORMAT", "VERSION"]
 
 FORMAT = "adcs_toolbox.anfis.ANFISRegressor"
 VERSION = 1
-_ARRAYS = ("premises_", "consequents_", "mf_input_", "rule_mfs_", "input_range_", "train_bounds_", "train_error_",
-           "validation_error_", "step_sizes_")
+_ARRAYS = (
+    "premises_",
+    "consequents_",
+    "mf_input_",
+    "rule_mfs_",
+    "input_range_",
+    "train_bounds_",
+    "train_error_",
+    "validation_error_",
+    "step_sizes_",
+)
 
 
 def save_model(model, path: str | os.PathLike) -> Path:
@@ -42,7 +51,9 @@ def save_model(model, path: str | os.PathLike) -> Path:
     try:
         text = json.dumps(header)
     except TypeError as exc:
-        raise ValidationError(f"Model parameters are not JSON-serialisable (e.g. a Generator random_state): {exc}") from exc
+        raise ValidationError(
+            f"Model parameters are not JSON-serialisable (e.g. a Generator random_state): {exc}"
+        ) from exc
     arrays = {name: np.asarray(getattr(model, name)) for name in _ARRAYS}
     arrays["header"] = np.frombuffer(text.encode("utf-8"), dtype=np.uint8)
 
@@ -69,7 +80,9 @@ def load_model(cls, path: str | os.PathLike):
     if not isinstance(header, dict) or header.get("format") != FORMAT:
         raise ValidationError(f"{str(path)!r} is not an ANFIS model file (format {header.get('format')!r}).")
     if header.get("version") != VERSION:
-        raise ValidationError(f"ANFIS model format version {header.get('version')!r} is not supported (expected {VERSION}).")
+        raise ValidationError(
+            f"ANFIS model format version {header.get('version')!r} is not supported (expected {VERSION})."
+        )
     missing = [name for name in _ARRAYS if name not in arrays]
     if missing:
         raise ValidationError(f"{str(path)!r} lacks {', '.join(missing)}.")

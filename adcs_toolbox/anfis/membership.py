@@ -174,8 +174,9 @@ class TrapezoidFamily(Family):
     name, fis_name, param_names = "trap", "trapmf", ("a", "b", "c", "d")
 
     def from_centres(self, centres, widths):
-        return np.stack((centres - 2 * widths, centres - 0.5 * widths, centres + 0.5 * widths, centres + 2 * widths),
-                        axis=-1)
+        return np.stack(
+            (centres - 2 * widths, centres - 0.5 * widths, centres + 0.5 * widths, centres + 2 * widths), axis=-1
+        )
 
     def _parts(self, x, p):
         a, b, c, d = p[:, 0], p[:, 1], p[:, 2], p[:, 3]
@@ -236,7 +237,8 @@ class TriangleFamily(Family):
         return np.stack(
             (
                 np.where(on_rise, (x - b) / (b - a) ** 2 * inv, zero),
-                np.where(on_rise, -(x - a) / (b - a) ** 2 * inv, zero) + np.where(on_fall, (c - x) / (c - b) ** 2 * inv, zero),
+                np.where(on_rise, -(x - a) / (b - a) ** 2 * inv, zero)
+                + np.where(on_fall, (c - x) / (c - b) ** 2 * inv, zero),
                 np.where(on_fall, (x - b) / (c - b) ** 2 * inv, zero),
             ),
             axis=-1,
@@ -250,8 +252,9 @@ class TriangleFamily(Family):
         return p
 
 
-FAMILIES = {f.name: f for f in (BellFamily(), GaussianFamily(), TwoSidedGaussianFamily(), TrapezoidFamily(),
-                                 TriangleFamily())}
+FAMILIES = {
+    f.name: f for f in (BellFamily(), GaussianFamily(), TwoSidedGaussianFamily(), TrapezoidFamily(), TriangleFamily())
+}
 
 
 def get_family(name) -> Family:

@@ -33,7 +33,9 @@ def _check_real(value, name: str, low: float, *, strict: bool = False, high: flo
         raise InputTypeError(f"Expected `{name}` to be a finite number, got {value!r}.")
     if value < low or (strict and value == low) or (high is not None and value >= high):
         bound = f"> {low}" if strict else f">= {low}"
-        raise ValidationError(f"Expected `{name}` {bound}" + (f" and < {high}" if high is not None else "") + f", got {value!r}.")
+        raise ValidationError(
+            f"Expected `{name}` {bound}" + (f" and < {high}" if high is not None else "") + f", got {value!r}."
+        )
     return float(value)
 
 
@@ -113,9 +115,25 @@ class ANFISRegressor(RegressorMixin, BaseEstimator):
         Minimum and maximum of each input in the training data.
     """
 
-    def __init__(self, n_mfs=2, mf="gbell", init="auto", n_rules=10, cluster_radius=0.5, order=1, epochs=50,
-                 step_size=0.01, learning="hybrid", optimizer="jang", ridge=1e-10, error_goal=0.0,
-                 validation_data=None, validation_fraction=0.0, max_rules=256, random_state=None):
+    def __init__(
+        self,
+        n_mfs=2,
+        mf="gbell",
+        init="auto",
+        n_rules=10,
+        cluster_radius=0.5,
+        order=1,
+        epochs=50,
+        step_size=0.01,
+        learning="hybrid",
+        optimizer="jang",
+        ridge=1e-10,
+        error_goal=0.0,
+        validation_data=None,
+        validation_fraction=0.0,
+        max_rules=256,
+        random_state=None,
+    ):
         self.n_mfs = n_mfs
         self.mf = mf
         self.init = init
@@ -159,7 +177,9 @@ class ANFISRegressor(RegressorMixin, BaseEstimator):
             try:
                 n_mfs = [_check_int(v, "n_mfs", 1) for v in self.n_mfs]
             except TypeError as exc:
-                raise InputTypeError(f"Expected `n_mfs` to be an int or one int per input, got {self.n_mfs!r}.") from exc
+                raise InputTypeError(
+                    f"Expected `n_mfs` to be an int or one int per input, got {self.n_mfs!r}."
+                ) from exc
             if len(n_mfs) != d:
                 raise ValidationError(f"Expected `n_mfs` to give one value per input ({d}), got {len(n_mfs)}.")
         return {
@@ -229,9 +249,20 @@ class ANFISRegressor(RegressorMixin, BaseEstimator):
         x_train, y_train, x_val, y_val = self._split(X, y2, p["fraction"], rng)
         st, premises = self._initial_structure(x_train, p, np.random.default_rng(rng.randint(2**31)))
         premises = st.family.project(premises, st.input_range[st.mf_input])
-        result = _training.train(x_train, y_train, premises, st, epochs=p["epochs"], step=p["step"],
-                                 ridge=p["ridge"], goal=p["goal"], learning=self.learning,
-                                 optimizer=self.optimizer, x_val=x_val, y_val=y_val)
+        result = _training.train(
+            x_train,
+            y_train,
+            premises,
+            st,
+            epochs=p["epochs"],
+            step=p["step"],
+            ridge=p["ridge"],
+            goal=p["goal"],
+            learning=self.learning,
+            optimizer=self.optimizer,
+            x_val=x_val,
+            y_val=y_val,
+        )
         self.premises_, self.consequents_, self.best_epoch_ = result.premises, result.consequents, result.best_epoch
         self.mf_input_, self.rule_mfs_ = st.mf_input, st.rule_mfs
         self.input_range_ = st.input_range
@@ -317,7 +348,7 @@ class ANFISRegressor(RegressorMixin, BaseEstimator):
         return io.save_model(self, path)
 
     @classmethod
-    def load(cls, path) -> "ANFISRegressor":
+    def load(cls, path) -> ANFISRegressor:
         """Load a model written by :meth:`save`; damaged, foreign or newer files are refused."""
         return io.load_model(cls, path)
 

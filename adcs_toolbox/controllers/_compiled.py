@@ -15,9 +15,19 @@ def _sign(v):
 
 
 @kernel
-def pid_law(q: np.ndarray, omega: np.ndarray, x: np.ndarray, error_matrix: np.ndarray, gains: np.ndarray,
-            integral: bool, torque_max: float, dt: float, torque: np.ndarray, q_error: np.ndarray,
-            x_next: np.ndarray) -> None:
+def pid_law(
+    q: np.ndarray,
+    omega: np.ndarray,
+    x: np.ndarray,
+    error_matrix: np.ndarray,
+    gains: np.ndarray,
+    integral: bool,
+    torque_max: float,
+    dt: float,
+    torque: np.ndarray,
+    q_error: np.ndarray,
+    x_next: np.ndarray,
+) -> None:
     """``QuaternionPID`` for every run: the saturated command and error and, if ``dt > 0``, the next state.
 
     ``error_matrix`` is E(q_cmd) of Eq. 10, ``(1, 4, 4)`` or ``(B, 4, 4)``; ``gains`` the
@@ -30,8 +40,12 @@ def pid_law(q: np.ndarray, omega: np.ndarray, x: np.ndarray, error_matrix: np.nd
     for b in range(q.shape[0]):
         n = b if per_run else 0
         for i in range(4):
-            e[i] = (error_matrix[n, i, 0] * q[b, 0] + error_matrix[n, i, 1] * q[b, 1]
-                    + error_matrix[n, i, 2] * q[b, 2] + error_matrix[n, i, 3] * q[b, 3])
+            e[i] = (
+                error_matrix[n, i, 0] * q[b, 0]
+                + error_matrix[n, i, 1] * q[b, 1]
+                + error_matrix[n, i, 2] * q[b, 2]
+                + error_matrix[n, i, 3] * q[b, 3]
+            )
         flip = e[3] < 0.0
         for i in range(3):
             qe = -e[i] if flip else e[i]

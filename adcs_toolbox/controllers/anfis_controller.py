@@ -91,7 +91,8 @@ class IntegratedANFIS(Block):
 
     def output(self, t, x, u):
         """Model torque from this sample's readings, clipped to ``±M_c,max``."""
-        features = observer_features(u["sun_body"], u["mag_dir"], u["sun_eci"], u["mag_eci"], u["omega_meas"],
-                                     self.q_cmd)
+        features = observer_features(
+            u["sun_body"], u["mag_dir"], u["sun_eci"], u["mag_eci"], u["omega_meas"], self.q_cmd
+        )
         m = np.asarray(self.model.predict(features)).reshape(-1, 3)
         return {"torque": np.clip(m, -self.torque_max, self.torque_max)}

@@ -42,8 +42,18 @@ class ClassicalDesign:
     peak_torque_nm: float
 
 
-def best_classical_design(inertia, q_cmd, q0, omega0, torque_max: float, *, t_final: float = 20.0, dt: float = 0.01,
-                          zetas=(0.7, 0.9, 1.1), bisections: int = 7) -> ClassicalDesign:
+def best_classical_design(
+    inertia,
+    q_cmd,
+    q0,
+    omega0,
+    torque_max: float,
+    *,
+    t_final: float = 20.0,
+    dt: float = 0.01,
+    zetas=(0.7, 0.9, 1.1),
+    bisections: int = 7,
+) -> ClassicalDesign:
     """Search pole-placement and LQR PD designs for the lowest feasible Eq. 11 cost.
 
     Returns

@@ -15,8 +15,9 @@ from adcs_toolbox.sim.engine import simulate
 __all__ = ["training_conditions", "closed_loop_cost"]
 
 
-def training_conditions(n: int = 15, *, seed: int = 1, euler_range_deg: float = 15.0,
-                        rate_range_radps: float = 0.08) -> tuple:
+def training_conditions(
+    n: int = 15, *, seed: int = 1, euler_range_deg: float = 15.0, rate_range_radps: float = 0.08
+) -> tuple:
     """Seeded initial conditions for tuning and ANFIS training data (the paper's "15").
 
     Euler angles uniform in ``±euler_range_deg`` per axis (3-2-1) and rates uniform in
@@ -35,8 +36,9 @@ def training_conditions(n: int = 15, *, seed: int = 1, euler_range_deg: float = 
     return euler321_to_quat(euler), omega
 
 
-def closed_loop_cost(gains: PIDGains, inertia, q_cmd, q0, omega0, torque_max: float, *, t_final: float = 20.0,
-                     dt: float = 0.01) -> dict:
+def closed_loop_cost(
+    gains: PIDGains, inertia, q_cmd, q0, omega0, torque_max: float, *, t_final: float = 20.0, dt: float = 0.01
+) -> dict:
     """Eq. 11 cost and Eq. 12 peak torque of the PID loop, simulated for every initial condition.
 
     ``J = Σ_k (Σ_i |ω_i| + Σ_i |q_e,i|) dt`` over the samples ``k < N`` (rectangle rule,
@@ -52,10 +54,15 @@ def closed_loop_cost(gains: PIDGains, inertia, q_cmd, q0, omega0, torque_max: fl
     omega0 = as_vector_batch(omega0, "omega0", 3)
     batch = max(q0.shape[0], omega0.shape[0])
     loose = QuaternionPID(gains, q_cmd, 1e9)  # measure the command the law asks for, unclipped
-    res = simulate(Diagram([RigidBody(inertia, q0, omega0), loose]), t_final, dt, batch=batch,
-                   log=["omega", "q_error", "torque"])
+    res = simulate(
+        Diagram([RigidBody(inertia, q0, omega0), loose]), t_final, dt, batch=batch, log=["omega", "q_error", "torque"]
+    )
     w, qe, m = res.signals["omega"], res.signals["q_error"], res.signals["torque"]
     j = (np.abs(w[:, :-1]).sum(axis=(1, 2)) + np.abs(qe[:, :-1]).sum(axis=(1, 2))) * dt
     peak = np.abs(m).max(axis=1)
-    return {"J": j, "J_mean": float(j.mean()), "peak_torque_nm": peak,
-            "feasible": bool(np.all(peak <= positive_float(torque_max, "torque_max") * (1 + 1e-9)))}
+    return {
+        "J": j,
+        "J_mean": float(j.mean()),
+        "peak_torque_nm": peak,
+        "feasible": bool(np.all(peak <= positive_float(torque_max, "torque_max") * (1 + 1e-9))),
+    }

@@ -20,7 +20,9 @@ VERSION = 1
 
 
 def _gain(value, name: str) -> np.ndarray:
-    arr = np.broadcast_to(as_array(value, name), (3,)).copy() if np.ndim(value) == 0 else as_array(value, name, tail=(3,))
+    arr = (
+        np.broadcast_to(as_array(value, name), (3,)).copy() if np.ndim(value) == 0 else as_array(value, name, tail=(3,))
+    )
     if arr.shape != (3,):
         raise ValidationError(f"Expected `{name}` to be a scalar or a 3-vector (per axis), got shape {arr.shape}.")
     if np.any(arr < 0):
@@ -65,7 +67,7 @@ class PIDGains:
     __hash__ = None
 
     @classmethod
-    def from_natural_frequency(cls, inertia, omega_n: float, zeta: float) -> "PIDGains":
+    def from_natural_frequency(cls, inertia, omega_n: float, zeta: float) -> PIDGains:
         """PD gains that place each linearised axis at ``ω_n`` (rad/s) and damping ``ζ``.
 
         With ``θ ≈ 2 q_e``, an axis obeys ``I θ'' + K_d θ' + (K_p / 2) θ = 0``, so
@@ -92,7 +94,7 @@ class PIDGains:
         }
 
     @classmethod
-    def from_dict(cls, data) -> "PIDGains":
+    def from_dict(cls, data) -> PIDGains:
         """Rebuild gains from :meth:`to_dict` output, refusing foreign or newer data."""
         if not isinstance(data, dict) or data.get("format") != FORMAT:
             raise ValidationError(f"Not a PID gains document (expected format {FORMAT!r}).")
@@ -110,7 +112,7 @@ class PIDGains:
         return write_text_atomic(path, json.dumps(self.to_dict(), indent=2) + "\n")
 
     @classmethod
-    def load(cls, path: str | os.PathLike) -> "PIDGains":
+    def load(cls, path: str | os.PathLike) -> PIDGains:
         """Read gains written by :meth:`save`."""
         try:
             text = Path(path).read_text(encoding="utf-8")

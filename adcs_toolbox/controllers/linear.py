@@ -128,7 +128,11 @@ def lqr_gains(inertia, *, q_weight: float = 1.0, w_weight: float = 1.0, r_weight
     for i, inertia_i in enumerate(moments):
         a = np.array([[0.0, 0.5], [0.0, 0.0]])
         b = np.array([[0.0], [1.0 / inertia_i]])
-        k, _, _ = control.lqr(a, b, np.diag([positive_float(q_weight, "q_weight"), positive_float(w_weight, "w_weight")]),
-                              np.array([[positive_float(r_weight, "r_weight")]]))
+        k, _, _ = control.lqr(
+            a,
+            b,
+            np.diag([positive_float(q_weight, "q_weight"), positive_float(w_weight, "w_weight")]),
+            np.array([[positive_float(r_weight, "r_weight")]]),
+        )
         kp[i], kd[i] = k[0, 0], k[0, 1]
     return PIDGains(kp=kp, kd=kd)

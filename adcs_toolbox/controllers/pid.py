@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 
 from adcs_toolbox.controllers._compiled import pid_law
+from adcs_toolbox.controllers.gains import PIDGains
 from adcs_toolbox.core import compiled
 from adcs_toolbox.core.attitude import _error_matrix, _unit_quat
 from adcs_toolbox.core.validation import as_vector_batch, positive_float
 from adcs_toolbox.errors import InputTypeError
-from adcs_toolbox.controllers.gains import PIDGains
 from adcs_toolbox.sim.block import Block, Port, batch_parameter
 
 __all__ = ["QuaternionPID"]
@@ -63,8 +63,9 @@ class QuaternionPID(Block):
     )
     n_states = 6
 
-    def __init__(self, gains: PIDGains, q_cmd, torque_max: float, *, sample_time: float | None = None,
-                 name: str = "controller"):
+    def __init__(
+        self, gains: PIDGains, q_cmd, torque_max: float, *, sample_time: float | None = None, name: str = "controller"
+    ):
         super().__init__(name)
         if not isinstance(gains, PIDGains):
             raise InputTypeError(f"Expected `gains` to be PIDGains, got {type(gains).__name__}.")
@@ -87,8 +88,19 @@ class QuaternionPID(Block):
     def _compiled_law(self, x, u, dt):
         b = x.shape[0]
         torque, q_e, x_next = np.empty((b, 3)), np.empty((b, 3)), np.empty_like(x) if dt > 0 else x
-        pid_law(u["q"], u["omega"], x, self._matrix, self._gain_rows, self._integral, self.torque_max, dt, torque,
-                q_e, x_next)
+        pid_law(
+            u["q"],
+            u["omega"],
+            x,
+            self._matrix,
+            self._gain_rows,
+            self._integral,
+            self.torque_max,
+            dt,
+            torque,
+            q_e,
+            x_next,
+        )
         return torque, q_e, x_next
 
     def _error(self, q: np.ndarray) -> np.ndarray:

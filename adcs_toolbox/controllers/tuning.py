@@ -119,10 +119,24 @@ def _step_function(inertia: np.ndarray, q_cmd: np.ndarray, dt: float, eps: float
     return ca.Function("pid_step", [x, p], [x_next, dt * smooth, dt * exact, ca.sqrt(m * m + 1e-12)])
 
 
-def tune_pid(inertia, q_cmd, q0, omega0, torque_max: float, *, t_final: float = 20.0, dt: float = 0.01,
-             initial: PIDGains | None = None, integral: bool = True, max_iter: int = 300, tol: float = 1e-6,
-             smoothing: float = 1e-4, jit: bool = True, progress: bool = False,
-             raise_on_failure: bool = True) -> TuningResult:
+def tune_pid(
+    inertia,
+    q_cmd,
+    q0,
+    omega0,
+    torque_max: float,
+    *,
+    t_final: float = 20.0,
+    dt: float = 0.01,
+    initial: PIDGains | None = None,
+    integral: bool = True,
+    max_iter: int = 300,
+    tol: float = 1e-6,
+    smoothing: float = 1e-4,
+    jit: bool = True,
+    progress: bool = False,
+    raise_on_failure: bool = True,
+) -> TuningResult:
     """Minimise Eq. 11 over the PID gains subject to Eq. 12, over several initial conditions at once.
 
     Parameters
@@ -208,17 +222,26 @@ def tune_pid(inertia, q_cmd, q0, omega0, torque_max: float, *, t_final: float = 
         initial = _feasible_start(tensor, torque_max, lambda g: np.asarray(evaluate(g)[2]).max())
     if not isinstance(initial, PIDGains):
         raise InputTypeError(f"Expected `initial` to be PIDGains, got {type(initial).__name__}.")
-    p_init = np.concatenate((initial.kp, initial.kd, initial.kq if integral else np.zeros(3),
-                             initial.kw if integral else np.zeros(3)))
+    p_init = np.concatenate(
+        (initial.kp, initial.kd, initial.kq if integral else np.zeros(3), initial.kw if integral else np.zeros(3))
+    )
     opti.set_initial(gains, p_init)
     bar = tqdm(total=max_iter, desc="tune_pid (IPOPT)", unit="it", disable=not progress, leave=False)
     opti.callback(lambda i: bar.update(1))
     # quasi-Newton Hessian; with it IPOPT can stall short of tol on the flat valley along
     # the active torque limit, so a point stable to 1e-6 in the cost for 10 iterations is
     # accepted ("Solved_To_Acceptable_Level", reported as success)
-    ipopt = {"hessian_approximation": "limited-memory", "max_iter": max_iter, "tol": tol, "print_level": 0,
-             "sb": "yes", "mu_strategy": "adaptive", "acceptable_tol": 1e-4, "acceptable_iter": 10,
-             "acceptable_obj_change_tol": 1e-6}
+    ipopt = {
+        "hessian_approximation": "limited-memory",
+        "max_iter": max_iter,
+        "tol": tol,
+        "print_level": 0,
+        "sb": "yes",
+        "mu_strategy": "adaptive",
+        "acceptable_tol": 1e-4,
+        "acceptable_iter": 10,
+        "acceptable_obj_change_tol": 1e-6,
+    }
     compiled = {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"], "verbose": False}}
     opti.solver("ipopt", {"print_time": False, **(compiled if jit else {})}, ipopt)
     build_time = time.perf_counter() - start
@@ -247,16 +270,32 @@ def tune_pid(inertia, q_cmd, q0, omega0, torque_max: float, *, t_final: float = 
     smooth_cost, exact_cost, _ = evaluate(values)
     peaks = np.hstack([np.asarray(v).reshape(-1, 1) for v in peak_fn(x0_all, values)])
     init_cost = float(evaluate(p_init)[1])
-    message = (f"IPOPT {status} after {stats.get('iter_count', 0)} iterations: J = {float(exact_cost):.4f} per run "
-               f"(start {init_cost:.4f}), {limit_clause(peaks.max(), torque_max)}")
-    usable = (status == "Maximum_Iterations_Exceeded" and float(exact_cost) <= init_cost
-              and peaks.max() <= torque_max * (1 + 1e-6))  # out of iterations at a feasible, improved point
+    message = (
+        f"IPOPT {status} after {stats.get('iter_count', 0)} iterations: J = {float(exact_cost):.4f} per run "
+        f"(start {init_cost:.4f}), {limit_clause(peaks.max(), torque_max)}"
+    )
+    usable = (
+        status == "Maximum_Iterations_Exceeded"
+        and float(exact_cost) <= init_cost
+        and peaks.max() <= torque_max * (1 + 1e-6)
+    )  # out of iterations at a feasible, improved point
     if not success and raise_on_failure and not usable:
         raise TuningError(f"PID tuning failed: {message}", status)
-    return TuningResult(gains=tuned, cost=float(exact_cost), cost_smoothed=float(smooth_cost), initial_gains=initial,
-                        initial_cost=init_cost, peak_torque_nm=peaks, success=success, status=status,
-                        message=message, iterations=int(stats.get("iter_count", 0)), build_time_s=build_time,
-                        solve_time_s=solve_time, stats={k: v for k, v in stats.items() if isinstance(v, (int, float, str, bool))})
+    return TuningResult(
+        gains=tuned,
+        cost=float(exact_cost),
+        cost_smoothed=float(smooth_cost),
+        initial_gains=initial,
+        initial_cost=init_cost,
+        peak_torque_nm=peaks,
+        success=success,
+        status=status,
+        message=message,
+        iterations=int(stats.get("iter_count", 0)),
+        build_time_s=build_time,
+        solve_time_s=solve_time,
+        stats={k: v for k, v in stats.items() if isinstance(v, (int, float, str, bool))},
+    )
 
 
 def limit_clause(peak: float, torque_max: float) -> str:
@@ -291,5 +330,6 @@ def _feasible_start(tensor: np.ndarray, torque_max: float, worst_limit) -> PIDGa
         if worst_limit(g) <= 0:
             return PIDGains(kp=g[0:3], kd=g[3:6])
         scale *= 0.7
-    raise TuningError("No feasible starting gains: the torque limit is too small for these initial conditions.",
-                      "infeasible_start")
+    raise TuningError(
+        "No feasible starting gains: the torque limit is too small for these initial conditions.", "infeasible_start"
+    )

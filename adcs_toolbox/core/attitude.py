@@ -84,9 +84,14 @@ def _shepperd_table() -> tuple:
     for k, sign in enumerate(signs):  # diagonal: 1 + sign · diag(C)
         const[5 * k] = 1.0
         put(k, k, [((m, m), sg) for m, sg in enumerate(sign)])
-    pairs = {(0, 1): [((0, 1), 1), ((1, 0), 1)], (0, 2): [((0, 2), 1), ((2, 0), 1)],
-             (1, 2): [((1, 2), 1), ((2, 1), 1)], (0, 3): [((1, 2), 1), ((2, 1), -1)],
-             (1, 3): [((2, 0), 1), ((0, 2), -1)], (2, 3): [((0, 1), 1), ((1, 0), -1)]}
+    pairs = {
+        (0, 1): [((0, 1), 1), ((1, 0), 1)],
+        (0, 2): [((0, 2), 1), ((2, 0), 1)],
+        (1, 2): [((1, 2), 1), ((2, 1), 1)],
+        (0, 3): [((1, 2), 1), ((2, 1), -1)],
+        (1, 3): [((2, 0), 1), ((0, 2), -1)],
+        (2, 3): [((0, 1), 1), ((1, 0), -1)],
+    }
     for (a, b), terms in pairs.items():
         put(a, b, terms)
         put(b, a, terms)
@@ -154,11 +159,13 @@ def _dcm_table() -> np.ndarray:
 def _dcm_poly(q: np.ndarray) -> np.ndarray:
     """Eq. 5 as a homogeneous quadratic form (no unit-norm identity used)."""
     q1, q2, q3, q4 = q
-    return np.array([
-        [q1 * q1 - q2 * q2 - q3 * q3 + q4 * q4, 2 * (q1 * q2 + q3 * q4), 2 * (q1 * q3 - q2 * q4)],
-        [2 * (q1 * q2 - q3 * q4), -q1 * q1 + q2 * q2 - q3 * q3 + q4 * q4, 2 * (q2 * q3 + q1 * q4)],
-        [2 * (q1 * q3 + q2 * q4), 2 * (q2 * q3 - q1 * q4), -q1 * q1 - q2 * q2 + q3 * q3 + q4 * q4],
-    ])
+    return np.array(
+        [
+            [q1 * q1 - q2 * q2 - q3 * q3 + q4 * q4, 2 * (q1 * q2 + q3 * q4), 2 * (q1 * q3 - q2 * q4)],
+            [2 * (q1 * q2 - q3 * q4), -q1 * q1 + q2 * q2 - q3 * q3 + q4 * q4, 2 * (q2 * q3 + q1 * q4)],
+            [2 * (q1 * q3 + q2 * q4), 2 * (q2 * q3 - q1 * q4), -q1 * q1 - q2 * q2 + q3 * q3 + q4 * q4],
+        ]
+    )
 
 
 _DCM_TABLE = _dcm_table()
@@ -455,9 +462,7 @@ def attitude_angle(q_a, q_b) -> np.ndarray:
     numpy.ndarray, shape (...)
         Principal rotation angle of ``q_a* ⊗ q_b``, in rad, in [0, π].
     """
-    err = _multiply(
-        _unit_quat(q_a, "q_a") * np.array([-1.0, -1.0, -1.0, 1.0]), _unit_quat(q_b, "q_b")
-    )
+    err = _multiply(_unit_quat(q_a, "q_a") * np.array([-1.0, -1.0, -1.0, 1.0]), _unit_quat(q_b, "q_b"))
     return 2.0 * np.arctan2(np.linalg.norm(err[..., :3], axis=-1), np.abs(err[..., 3]))
 
 
@@ -491,7 +496,5 @@ def quat_from_rotation(rotation: Rotation) -> np.ndarray:
         Unit quaternions, scalar last (scipy's sign choice).
     """
     if not isinstance(rotation, Rotation):
-        raise InputTypeError(
-            f"Expected `rotation` to be a scipy Rotation, got {type(rotation).__name__}."
-        )
+        raise InputTypeError(f"Expected `rotation` to be a scipy Rotation, got {type(rotation).__name__}.")
     return rotation.as_quat()

@@ -18,8 +18,8 @@ chunking requires. Kernels are compiled at their first call and cached on disk.
 from __future__ import annotations
 
 import os
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from typing import Callable, Iterator
 
 from adcs_toolbox.errors import ValidationError
 

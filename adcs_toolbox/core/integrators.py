@@ -2,16 +2,14 @@
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
 __all__ = ["rk4_step"]
 
 
-def rk4_step(
-    f: Callable[[float, np.ndarray], np.ndarray], t: float, x: np.ndarray, h: float
-) -> np.ndarray:
+def rk4_step(f: Callable[[float, np.ndarray], np.ndarray], t: float, x: np.ndarray, h: float) -> np.ndarray:
     """One classical fourth-order Runge–Kutta step.
 
     Parameters

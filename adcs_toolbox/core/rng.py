@@ -10,7 +10,7 @@ so that a batch of B runs costs B generator calls per buffer, not per step.
 from __future__ import annotations
 
 import zlib
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 

@@ -8,8 +8,8 @@ numpy.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from numbers import Real
-from typing import Sequence
 
 import numpy as np
 
@@ -62,14 +62,11 @@ def as_array(value, name: str, *, tail: Sequence[int] = (), finite: bool = True)
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:
         raise InputTypeError(
-            f"Expected `{name}` to be a numeric array of shape {_shape_text(tail)}, "
-            f"got {type(value).__name__}."
+            f"Expected `{name}` to be a numeric array of shape {_shape_text(tail)}, got {type(value).__name__}."
         ) from exc
     tail = tuple(tail)
-    if tail and (arr.ndim < len(tail) or arr.shape[arr.ndim - len(tail):] != tail):
-        raise ShapeError(
-            f"Expected `{name}` to have shape {_shape_text(tail)}, got {arr.shape}."
-        )
+    if tail and (arr.ndim < len(tail) or arr.shape[arr.ndim - len(tail) :] != tail):
+        raise ShapeError(f"Expected `{name}` to have shape {_shape_text(tail)}, got {arr.shape}.")
     if finite and not np.isfinite(arr).all():
         raise ValidationError(f"Expected `{name}` to be finite, got NaN or infinity.")
     return arr
@@ -98,9 +95,7 @@ def as_vector_batch(value, name: str, size: int) -> np.ndarray:
     if arr.ndim == 1:
         return arr[None, :]
     if arr.ndim != 2:
-        raise ShapeError(
-            f"Expected `{name}` to have shape ({size},) or (B, {size}), got {arr.shape}."
-        )
+        raise ShapeError(f"Expected `{name}` to have shape ({size},) or (B, {size}), got {arr.shape}.")
     return arr
 
 
@@ -159,7 +154,5 @@ def time_grid(t_final, dt) -> tuple[float, float, int]:
         raise ValidationError(f"Expected `t_final` >= dt = {dt!r} s, got {t_final!r}.")
     n_steps = int(round(t_final / dt))
     if abs(n_steps * dt - t_final) > 1e-9 * max(t_final, 1.0):
-        raise ValidationError(
-            f"Expected `t_final` to be a whole multiple of dt = {dt!r} s, got {t_final!r}."
-        )
+        raise ValidationError(f"Expected `t_final` to be a whole multiple of dt = {dt!r} s, got {t_final!r}.")
     return t_final, dt, n_steps

@@ -26,8 +26,9 @@ def _derivative(x, inertia, inverse, accel, dx):
 
 
 @kernel
-def rigid_body_rk4(x: np.ndarray, torque: np.ndarray, inertia: np.ndarray, inverse: np.ndarray, h: float,
-                   out: np.ndarray) -> None:
+def rigid_body_rk4(
+    x: np.ndarray, torque: np.ndarray, inertia: np.ndarray, inverse: np.ndarray, h: float, out: np.ndarray
+) -> None:
     """One classical RK4 step of ``h`` seconds of every run, torques ``(B, 3)`` held; into ``out`` (B, 7).
 
     ``inertia`` and ``inverse`` are ``(1, 3, 3)`` (one body) or ``(B, 3, 3)`` (per run).
@@ -40,7 +41,9 @@ def rigid_body_rk4(x: np.ndarray, torque: np.ndarray, inertia: np.ndarray, inver
     for b in range(x.shape[0]):
         n = b if per_run else 0
         for i in range(3):
-            accel[i] = inverse[n, i, 0] * torque[b, 0] + inverse[n, i, 1] * torque[b, 1] + inverse[n, i, 2] * torque[b, 2]
+            accel[i] = (
+                inverse[n, i, 0] * torque[b, 0] + inverse[n, i, 1] * torque[b, 1] + inverse[n, i, 2] * torque[b, 2]
+            )
         _derivative(x[b], inertia[n], inverse[n], accel, k1)
         for i in range(7):
             stage[i] = x[b, i] + half * k1[i]

@@ -69,5 +69,7 @@ def sample_inertia(nominal, spread: float, n: int, rng: np.random.Generator, *, 
     inertia_matrix(base)
     spread = nonnegative_float(spread, "spread")
     n = positive_int(n, "n")
-    moments, redraws = first_physical(base + rng.uniform(-spread, spread, size=(n, positive_int(candidates, "candidates"), 3)))
+    moments, redraws = first_physical(
+        base + rng.uniform(-spread, spread, size=(n, positive_int(candidates, "candidates"), 3))
+    )
     return moments, int(redraws.sum())

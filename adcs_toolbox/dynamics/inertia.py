@@ -68,10 +68,7 @@ def inertia_matrix(inertia) -> np.ndarray:
         tensors = 0.5 * (tensors + tensors.transpose(0, 2, 1))
         moments = np.linalg.eigvalsh(tensors)
     else:
-        raise ShapeError(
-            "Expected `inertia` to have shape (3,), (B, 3), (3, 3) or (B, 3, 3), "
-            f"got {arr.shape}."
-        )
+        raise ShapeError(f"Expected `inertia` to have shape (3,), (B, 3), (3, 3) or (B, 3, 3), got {arr.shape}.")
     if np.any(moments <= 0):
         raise ValidationError(
             f"Expected `inertia` to be positive definite (principal moments > 0 kg·m²), "

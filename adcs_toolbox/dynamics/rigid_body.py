@@ -124,8 +124,9 @@ class RigidBody(ContinuousBlock):
             kinematics[:, 4:] = 0.0
             self._tensor_t = np.ascontiguousarray(kinematics.T)
             m = np.einsum("bii->bi", self.inertia)  # moments (B, 3)
-            self._gyro_t = np.stack(((m[:, 1] - m[:, 2]) / m[:, 0], (m[:, 2] - m[:, 0]) / m[:, 1],
-                                     (m[:, 0] - m[:, 1]) / m[:, 2]))  # (3, B)
+            self._gyro_t = np.stack(
+                ((m[:, 1] - m[:, 2]) / m[:, 0], (m[:, 2] - m[:, 0]) / m[:, 1], (m[:, 0] - m[:, 1]) / m[:, 2])
+            )  # (3, B)
             self._inverse_moments_t = np.ascontiguousarray((1.0 / m).T)
 
     @property
@@ -222,7 +223,10 @@ class RigidBody(ContinuousBlock):
         b = np.zeros((6, 3))
         b[3:, :] = self._inverse[0]
         return control.ss(
-            a, b, np.eye(6), np.zeros((6, 3)),
+            a,
+            b,
+            np.eye(6),
+            np.zeros((6, 3)),
             inputs=["M1", "M2", "M3"],
             outputs=["q1", "q2", "q3", "w1", "w2", "w3"],
             states=["q1", "q2", "q3", "w1", "w2", "w3"],

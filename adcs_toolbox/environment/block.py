@@ -9,9 +9,9 @@ from functools import lru_cache
 import numpy as np
 
 from adcs_toolbox.core.validation import positive_float
+from adcs_toolbox.environment.frames import R_EARTH_KM
 from adcs_toolbox.environment.magnetic import MODELS, field_eci
 from adcs_toolbox.environment.orbit import KeplerOrbit
-from adcs_toolbox.environment.frames import R_EARTH_KM
 from adcs_toolbox.environment.sun import sun_direction_jd
 from adcs_toolbox.environment.time import julian_date, to_datetime
 from adcs_toolbox.errors import InputTypeError, ValidationError
@@ -89,8 +89,9 @@ class EnvironmentTable:
 
 
 @lru_cache(maxsize=16)
-def _shared_table(orbit: KeplerOrbit, epoch: _dt.datetime, duration_s: float, step_s: float,
-                  model: str) -> EnvironmentTable:
+def _shared_table(
+    orbit: KeplerOrbit, epoch: _dt.datetime, duration_s: float, step_s: float, model: str
+) -> EnvironmentTable:
     """One table per (orbit, epoch, span, spacing, model), read-only.
 
     A Monte Carlo builds a diagram per chunk; the IGRF evaluation behind the table is then
@@ -135,15 +136,24 @@ class OrbitEnvironment(Block):
     )
     feedthrough = False
 
-    def __init__(self, orbit: KeplerOrbit, epoch, duration_s: float, *, step_s: float = 1.0,
-                 model: str = "IGRF14", name: str = "environment"):
+    def __init__(
+        self,
+        orbit: KeplerOrbit,
+        epoch,
+        duration_s: float,
+        *,
+        step_s: float = 1.0,
+        model: str = "IGRF14",
+        name: str = "environment",
+    ):
         super().__init__(name)
         if not isinstance(orbit, KeplerOrbit):
             raise InputTypeError(f"Expected `orbit` to be a KeplerOrbit, got {type(orbit).__name__}.")
         if model not in MODELS:
             raise ValidationError(f"Expected `model` in {sorted(MODELS)}, got {model!r}.")
-        self.table = _shared_table(orbit, to_datetime(epoch), positive_float(duration_s, "duration_s"),
-                                   positive_float(step_s, "step_s"), model)
+        self.table = _shared_table(
+            orbit, to_datetime(epoch), positive_float(duration_s, "duration_s"), positive_float(step_s, "step_s"), model
+        )
 
     def output(self, t, x, u):
         """Interpolated environment at ``t``, broadcast to the batch (no copies)."""

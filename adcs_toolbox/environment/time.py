@@ -6,7 +6,7 @@ UT1 is taken equal to UTC (|UT1 - UTC| < 0.9 s, i.e. < 0.004° of Earth rotation
 from __future__ import annotations
 
 import datetime as _dt
-from typing import Sequence, Union
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -17,7 +17,7 @@ __all__ = ["julian_date", "julian_centuries", "gmst", "to_datetime", "J2000"]
 
 J2000 = 2451545.0  # Julian date of 2000-01-01 12:00 TT (used here on the UT1 scale)
 
-DateLike = Union[_dt.datetime, Sequence[_dt.datetime], np.ndarray]
+DateLike = _dt.datetime | Sequence[_dt.datetime] | np.ndarray
 
 
 def to_datetime(value) -> _dt.datetime:
@@ -83,12 +83,7 @@ def julian_date(dates: DateLike) -> np.ndarray:
     if np.any((y < 1900) | (y > 2100) | ((y == 1900) & (m < 3)) | ((y == 2100) & (m > 2))):
         raise ValidationError("Expected `dates` between 1900-03-01 and 2100-02-28 (the algorithm's validity).")
     return (
-        367 * y
-        - np.floor(7 * (y + np.floor((m + 9) / 12)) / 4)
-        + np.floor(275 * m / 9)
-        + d
-        + 1721013.5
-        + s / 86400.0
+        367 * y - np.floor(7 * (y + np.floor((m + 9) / 12)) / 4) + np.floor(275 * m / 9) + d + 1721013.5 + s / 86400.0
     )
 
 

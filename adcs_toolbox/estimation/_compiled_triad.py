@@ -37,9 +37,19 @@ def _frame(v1, v2, out):
 
 
 @kernel
-def triad_estimate(b1: np.ndarray, b2: np.ndarray, r1: np.ndarray, r2: np.ndarray, shared: bool,
-                   valid1: np.ndarray, valid2: np.ndarray, held: np.ndarray, min_sine: float,
-                   q: np.ndarray, valid: np.ndarray) -> None:
+def triad_estimate(
+    b1: np.ndarray,
+    b2: np.ndarray,
+    r1: np.ndarray,
+    r2: np.ndarray,
+    shared: bool,
+    valid1: np.ndarray,
+    valid2: np.ndarray,
+    held: np.ndarray,
+    min_sine: float,
+    q: np.ndarray,
+    valid: np.ndarray,
+) -> None:
     """TRIAD of every run into ``q`` (B, 4), holding ``held`` where the sample gives no attitude.
 
     ``b1, b2, r1, r2`` are ``(B, 3)``; with ``shared`` the inertial pair is row 0 of

@@ -22,15 +22,21 @@ from adcs_toolbox.environment.block import EnvironmentTable
 from adcs_toolbox.errors import InputTypeError, ShapeError
 from adcs_toolbox.sensors.gyro import RateGyro
 from adcs_toolbox.sensors.magnetometer import Magnetometer
-from adcs_toolbox.sensors.sun_sensor import SunSensor
 from adcs_toolbox.sensors.ports import GYRO_PORT, VECTOR_OBSERVATION_PORTS
+from adcs_toolbox.sensors.sun_sensor import SunSensor
 from adcs_toolbox.sim.block import Block, Port
 from adcs_toolbox.sim.blocks import Constant
 from adcs_toolbox.sim.diagram import Diagram
 from adcs_toolbox.sim.engine import simulate
 
-__all__ = ["observer_features", "rotation_vector", "from_rotation_vector", "generate_observer_data", "ANFISObserver",
-           "N_FEATURES"]
+__all__ = [
+    "observer_features",
+    "rotation_vector",
+    "from_rotation_vector",
+    "generate_observer_data",
+    "ANFISObserver",
+    "N_FEATURES",
+]
 
 N_FEATURES = 15
 
@@ -60,13 +66,26 @@ def from_rotation_vector(dtheta: np.ndarray, q_cmd: np.ndarray) -> np.ndarray:
 def observer_features(sun_body, mag_dir, sun_eci, mag_eci, omega_meas, q_cmd) -> np.ndarray:
     """The 15 observer inputs ``(B, 15)`` from sensor readings and reference vectors."""
     qc = np.broadcast_to(q_cmd, (np.shape(sun_body)[0], 4))
-    return np.concatenate((sun_body, mag_dir, _rotate(qc, _unit(sun_eci)), _rotate(qc, _unit(mag_eci)), omega_meas),
-                          axis=1)
+    return np.concatenate(
+        (sun_body, mag_dir, _rotate(qc, _unit(sun_eci)), _rotate(qc, _unit(mag_eci)), omega_meas), axis=1
+    )
 
 
-def generate_observer_data(orbit, epoch, q_cmd, *, n_times: int = 24, per_time: int = 400, max_angle_deg: float = 25.0,
-                           max_rate_radps: float = 0.1, mag_noise_nT: float = 100.0, sun_noise_deg: float = 0.1,
-                           gyro_noise_radps: float = 5e-4, noise_levels=(0.0, 0.5, 1.0, 1.5), seed: int = 0) -> tuple:
+def generate_observer_data(
+    orbit,
+    epoch,
+    q_cmd,
+    *,
+    n_times: int = 24,
+    per_time: int = 400,
+    max_angle_deg: float = 25.0,
+    max_rate_radps: float = 0.1,
+    mag_noise_nT: float = 100.0,
+    sun_noise_deg: float = 0.1,
+    gyro_noise_radps: float = 5e-4,
+    noise_levels=(0.0, 0.5, 1.0, 1.5),
+    seed: int = 0,
+) -> tuple:
     """Training data for the observer from many simulated situations.
 
     ``n_times`` instants spread over one orbit (so the sun and field directions, and the
@@ -96,14 +115,24 @@ def generate_observer_data(orbit, epoch, q_cmd, *, n_times: int = 24, per_time: 
     features = np.empty((n, N_FEATURES))
     for k, factor in enumerate(noise_levels):
         rows = np.flatnonzero(level == k)
-        blocks = [Constant("att", "q", q[rows]), Constant("rate", "omega", omega[rows]),
-                  Constant("sun", "sun_eci", table.sun_eci[idx[rows]]),
-                  Constant("field", "mag_eci", table.mag_eci_nT[idx[rows]]),
-                  Magnetometer(noise_std_nT=mag_noise_nT * factor), SunSensor(noise_std_deg=sun_noise_deg * factor),
-                  RateGyro(noise_std_radps=gyro_noise_radps * factor, bias_walk_radps_per_sqrt_s=0.0)]
+        blocks = [
+            Constant("att", "q", q[rows]),
+            Constant("rate", "omega", omega[rows]),
+            Constant("sun", "sun_eci", table.sun_eci[idx[rows]]),
+            Constant("field", "mag_eci", table.mag_eci_nT[idx[rows]]),
+            Magnetometer(noise_std_nT=mag_noise_nT * factor),
+            SunSensor(noise_std_deg=sun_noise_deg * factor),
+            RateGyro(noise_std_radps=gyro_noise_radps * factor, bias_walk_radps_per_sqrt_s=0.0),
+        ]
         s = simulate(Diagram(blocks), 0.01, 0.01, batch=rows.size, seed=seed + k).signals
-        features[rows] = observer_features(s["sun_body"][:, 0], s["mag_dir"][:, 0], table.sun_eci[idx[rows]],
-                                           table.mag_eci_nT[idx[rows]], s["omega_meas"][:, 0], q_cmd)
+        features[rows] = observer_features(
+            s["sun_body"][:, 0],
+            s["mag_dir"][:, 0],
+            table.sun_eci[idx[rows]],
+            table.mag_eci_nT[idx[rows]],
+            s["omega_meas"][:, 0],
+            q_cmd,
+        )
     return features, np.concatenate((dtheta, omega), axis=1)
 
 
@@ -151,7 +180,8 @@ class ANFISObserver(Block):
 
     def output(self, t, x, u):
         """Attitude and rate from this sample's readings."""
-        features = observer_features(u["sun_body"], u["mag_dir"], u["sun_eci"], u["mag_eci"], u["omega_meas"],
-                                     self.q_cmd)
+        features = observer_features(
+            u["sun_body"], u["mag_dir"], u["sun_eci"], u["mag_eci"], u["omega_meas"], self.q_cmd
+        )
         pred = np.asarray(self.model.predict(features)).reshape(-1, 6)
         return {"q_est": from_rotation_vector(pred[:, :3], self.q_cmd), "omega_est": pred[:, 3:]}

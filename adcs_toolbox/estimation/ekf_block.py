@@ -93,12 +93,24 @@ class MEKFEstimator(Block):
     n_states = 44
     update_uses_output = True
 
-    def __init__(self, *, sun_sigma_rad: float = np.deg2rad(0.1), mag_sigma_rad: float = np.deg2rad(0.25),
-                 gyro_noise_radps: float = 5e-4, gyro_bias_walk: float = 1e-6, q0=(0.0, 0.0, 0.0, 1.0),
-                 bias0=(0.0, 0.0, 0.0), attitude_sigma0_rad: float = np.deg2rad(20.0),
-                 bias_sigma0_radps: float = 0.01, observability_limit_rad: float = np.deg2rad(5.0),
-                 max_dead_time_s: float = 10.0, p0=None,
-                 backend: str = "batched", sample_time: float | None = None, name: str = "ekf"):
+    def __init__(
+        self,
+        *,
+        sun_sigma_rad: float = np.deg2rad(0.1),
+        mag_sigma_rad: float = np.deg2rad(0.25),
+        gyro_noise_radps: float = 5e-4,
+        gyro_bias_walk: float = 1e-6,
+        q0=(0.0, 0.0, 0.0, 1.0),
+        bias0=(0.0, 0.0, 0.0),
+        attitude_sigma0_rad: float = np.deg2rad(20.0),
+        bias_sigma0_radps: float = 0.01,
+        observability_limit_rad: float = np.deg2rad(5.0),
+        max_dead_time_s: float = 10.0,
+        p0=None,
+        backend: str = "batched",
+        sample_time: float | None = None,
+        name: str = "ekf",
+    ):
         super().__init__(name)
         self.sun_sigma_rad = positive_float(sun_sigma_rad, "sun_sigma_rad")
         self.mag_sigma_rad = positive_float(mag_sigma_rad, "mag_sigma_rad")
@@ -106,8 +118,10 @@ class MEKFEstimator(Block):
         self.gyro_bias_walk = nonnegative_float(gyro_bias_walk, "gyro_bias_walk")
         self.q0 = _unit_quat(as_vector_batch(q0, "q0", 4), "q0")
         self.bias0 = as_vector_batch(bias0, "bias0", 3)
-        self.p0 = np.diag([positive_float(attitude_sigma0_rad, "attitude_sigma0_rad") ** 2] * 3
-                          + [positive_float(bias_sigma0_radps, "bias_sigma0_radps") ** 2] * 3)
+        self.p0 = np.diag(
+            [positive_float(attitude_sigma0_rad, "attitude_sigma0_rad") ** 2] * 3
+            + [positive_float(bias_sigma0_radps, "bias_sigma0_radps") ** 2] * 3
+        )
         if p0 is not None:
             self.p0 = _covariance(p0)
         self.observability_limit_rad = positive_float(observability_limit_rad, "observability_limit_rad")
@@ -150,10 +164,17 @@ class MEKFEstimator(Block):
         dead = np.where(sun_ok | mag_ok, 0.0, x[:, 43])[:, None]
         state = np.concatenate((q, bias, p.reshape(-1, 36), dead), axis=1)
         sigma = np.sqrt(np.clip(np.diagonal(p, axis1=1, axis2=2)[:, :3], 0.0, None))
-        observable = ((sigma.max(axis=1, keepdims=True) < self.observability_limit_rad)
-                      & (dead < self.max_dead_time_s)).astype(float)
-        return {"q_est": q, "omega_est": u["omega_meas"] - bias, "bias_est": bias, "att_sigma": sigma,
-                "ekf_state": state, "observable": observable}
+        observable = (
+            (sigma.max(axis=1, keepdims=True) < self.observability_limit_rad) & (dead < self.max_dead_time_s)
+        ).astype(float)
+        return {
+            "q_est": q,
+            "omega_est": u["omega_meas"] - bias,
+            "bias_est": bias,
+            "att_sigma": sigma,
+            "ekf_state": state,
+            "observable": observable,
+        }
 
     def update(self, t, x, u, dt, y=None):
         """Propagate the posterior to the next sample with the gyro."""

@@ -32,8 +32,14 @@ __all__ = ["error_dynamics", "FilterpyMEKF", "batched_propagate", "batched_updat
 
 def _skew(v: np.ndarray) -> np.ndarray:
     z = np.zeros(v.shape[:-1])
-    return np.stack((np.stack((z, -v[..., 2], v[..., 1]), -1), np.stack((v[..., 2], z, -v[..., 0]), -1),
-                     np.stack((-v[..., 1], v[..., 0], z), -1)), -2)
+    return np.stack(
+        (
+            np.stack((z, -v[..., 2], v[..., 1]), -1),
+            np.stack((v[..., 2], z, -v[..., 0]), -1),
+            np.stack((-v[..., 1], v[..., 0], z), -1),
+        ),
+        -2,
+    )
 
 
 def error_dynamics(omega_hat: np.ndarray, dt: float, sigma_v: float, sigma_u: float) -> tuple:
@@ -49,7 +55,7 @@ def error_dynamics(omega_hat: np.ndarray, dt: float, sigma_v: float, sigma_u: fl
     phi = np.eye(6) + fd + fd @ fd / 2.0
     q = np.zeros((6, 6))
     q[:3, :3] = (sigma_v**2 * dt + sigma_u**2 * dt**3 / 3.0) * np.eye(3)
-    q[:3, 3:] = q[3:, :3] = -sigma_u**2 * dt**2 / 2.0 * np.eye(3)
+    q[:3, 3:] = q[3:, :3] = -(sigma_u**2) * dt**2 / 2.0 * np.eye(3)
     q[3:, 3:] = sigma_u**2 * dt * np.eye(3)
     return phi, np.broadcast_to(q, (*lead, 6, 6))
 
@@ -107,8 +113,12 @@ class FilterpyMEKF:
         predicted = _predicted(self.q[None], np.asarray(ref, float)[None])[0]
         h = np.zeros((3, 6))
         h[:, :3] = _skew(predicted)
-        self.kf.update(np.asarray(body, float).reshape(3, 1), lambda x: h, lambda x: predicted.reshape(3, 1) + h @ x,
-                       R=sigma**2 * np.eye(3))
+        self.kf.update(
+            np.asarray(body, float).reshape(3, 1),
+            lambda x: h,
+            lambda x: predicted.reshape(3, 1) + h @ x,
+            R=sigma**2 * np.eye(3),
+        )
         self.q, self.bias = reset(self.q, self.bias, self.kf.x[:, 0])
         self.kf.x = np.zeros((6, 1))
 
@@ -146,5 +156,8 @@ def batched_update(q_hat, bias, p, body, ref, sigma: float, valid) -> tuple:
     p_new = ikh @ p @ np.swapaxes(ikh, -1, -2) + k @ r @ np.swapaxes(k, -1, -2)
     q_new, b_new = reset(q_hat, bias, dx)
     keep = np.asarray(valid, bool)
-    return (np.where(keep[:, None], q_new, q_hat), np.where(keep[:, None], b_new, bias),
-            np.where(keep[:, None, None], p_new, p))
+    return (
+        np.where(keep[:, None], q_new, q_hat),
+        np.where(keep[:, None], b_new, bias),
+        np.where(keep[:, None, None], p_new, p),
+    )

@@ -133,8 +133,19 @@ class TriadEstimator(Block):
         if compiled.enabled():
             q, valid = np.empty_like(x), np.empty((x.shape[0], 1))
             r1, r2 = u["sun_eci"], u["mag_eci"]
-            triad_estimate(u["sun_body"], u["mag_dir"], r1, r2, _shared_rows(r1) and _shared_rows(r2),
-                           u["sun_valid"], u["mag_valid"], x, _MIN_SINE, q, valid)
+            triad_estimate(
+                u["sun_body"],
+                u["mag_dir"],
+                r1,
+                r2,
+                _shared_rows(r1) and _shared_rows(r2),
+                u["sun_valid"],
+                u["mag_valid"],
+                x,
+                _MIN_SINE,
+                q,
+                valid,
+            )
             return {"q_est": q, "att_valid": valid}
         q, valid = _triad(u["sun_body"], u["mag_dir"], u["sun_eci"], u["mag_eci"])
         valid = valid & (u["sun_valid"][:, 0] > 0.5) & (u["mag_valid"][:, 0] > 0.5)

@@ -75,8 +75,12 @@ def sensor_blocks(scenario: Scenario, noise: SensorNoise | None = None) -> list:
         OrbitEnvironment(scenario.orbit, scenario.epoch, scenario.t_final_s, model=scenario.field_model),
         Magnetometer(noise_std_nT=n.mag_noise_nT, bias_nT=n.mag_bias_nT),
         SunSensor(noise_std_deg=n.sun_noise_deg, fov_half_angle_deg=n.sun_fov_half_angle_deg),
-        RateGyro(noise_std_radps=n.gyro_noise_radps, bias_radps=n.gyro_bias_radps,
-                 bias_std_radps=n.gyro_bias_std_radps, bias_walk_radps_per_sqrt_s=n.gyro_bias_walk_radps_per_sqrt_s),
+        RateGyro(
+            noise_std_radps=n.gyro_noise_radps,
+            bias_radps=n.gyro_bias_radps,
+            bias_std_radps=n.gyro_bias_std_radps,
+            bias_walk_radps_per_sqrt_s=n.gyro_bias_walk_radps_per_sqrt_s,
+        ),
     ]
 
 
@@ -91,8 +95,14 @@ def sensor_loop(scenario: Scenario, gains: PIDGains | None = None, *, noise: Sen
     return Diagram(blocks, connections={"controller.q": "triad.q_est", "controller.omega": "gyro.omega_meas"})
 
 
-def build_loop(scenario: Scenario, gains: PIDGains | None = None, *, feedback: str = "truth",
-               modulator: str = "none", noise: SensorNoise | None = None) -> Diagram:
+def build_loop(
+    scenario: Scenario,
+    gains: PIDGains | None = None,
+    *,
+    feedback: str = "truth",
+    modulator: str = "none",
+    noise: SensorNoise | None = None,
+) -> Diagram:
     """The scenario's closed loop, from true states or sensors, with continuous torque or thrusters.
 
     Parameters
@@ -122,8 +132,15 @@ def build_loop(scenario: Scenario, gains: PIDGains | None = None, *, feedback: s
     return Diagram([*base.blocks, *actuators], connections=connections)
 
 
-def run_pd_loop(scenario: Scenario | None = None, *, gains: PIDGains | None = None, feedback: str = "truth",
-                modulator: str = "none", seed: int = 0, progress: bool = False) -> SimulationResult:
+def run_pd_loop(
+    scenario: Scenario | None = None,
+    *,
+    gains: PIDGains | None = None,
+    feedback: str = "truth",
+    modulator: str = "none",
+    seed: int = 0,
+    progress: bool = False,
+) -> SimulationResult:
     """Simulate the scenario's closed loop (one run); see :func:`build_loop` for the options."""
     scenario = Scenario() if scenario is None else _check(scenario)
     diagram = build_loop(scenario, gains, feedback=feedback, modulator=modulator)

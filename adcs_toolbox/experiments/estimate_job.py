@@ -25,8 +25,9 @@ def _unit(v):
     return v / np.linalg.norm(v, axis=-1, keepdims=True)
 
 
-def estimate_job(out_dir, *, scenario: Scenario | None = None, model_path=None, runs: int = 20, seed: int = 0,
-                 progress: bool = True) -> dict:
+def estimate_job(
+    out_dir, *, scenario: Scenario | None = None, model_path=None, runs: int = 20, seed: int = 0, progress: bool = True
+) -> dict:
     """Run the three observers on the same noisy readings and write ``estimate.json`` and ``estimate.png``.
 
     The spacecraft flies the Table 2 manoeuvre under the PD on true states (so the
@@ -44,9 +45,17 @@ def estimate_job(out_dir, *, scenario: Scenario | None = None, model_path=None, 
     sc = Scenario() if scenario is None else scenario
     if model_path is None:
         n = sc.sensors
-        x, y = generate_observer_data(sc.orbit, sc.epoch, sc.q_cmd, n_times=12, per_time=300, seed=seed,
-                                      mag_noise_nT=n.mag_noise_nT, sun_noise_deg=n.sun_noise_deg,
-                                      gyro_noise_radps=n.gyro_noise_radps)
+        x, y = generate_observer_data(
+            sc.orbit,
+            sc.epoch,
+            sc.q_cmd,
+            n_times=12,
+            per_time=300,
+            seed=seed,
+            mag_noise_nT=n.mag_noise_nT,
+            sun_noise_deg=n.sun_noise_deg,
+            gyro_noise_radps=n.gyro_noise_radps,
+        )
         model = ANFISRegressor(init="fcm", n_rules=12, mf="gauss", epochs=10, random_state=seed).fit(x, y)
     else:
         model = ANFISRegressor.load(model_path)

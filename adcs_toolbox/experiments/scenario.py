@@ -72,16 +72,30 @@ class SensorNoise:
     def __post_init__(self) -> None:
         for name in ("mag_bias_nT", "gyro_bias_radps"):
             _vector3(self, name)
-        for name in ("mag_noise_nT", "sun_noise_deg", "gyro_noise_radps", "gyro_bias_std_radps",
-                     "gyro_bias_walk_radps_per_sqrt_s"):
+        for name in (
+            "mag_noise_nT",
+            "sun_noise_deg",
+            "gyro_noise_radps",
+            "gyro_bias_std_radps",
+            "gyro_bias_walk_radps_per_sqrt_s",
+        ):
             object.__setattr__(self, name, nonnegative_float(getattr(self, name), name))
-        object.__setattr__(self, "sun_fov_half_angle_deg", positive_float(self.sun_fov_half_angle_deg,
-                                                                          "sun_fov_half_angle_deg"))
+        object.__setattr__(
+            self, "sun_fov_half_angle_deg", positive_float(self.sun_fov_half_angle_deg, "sun_fov_half_angle_deg")
+        )
 
-    def noise_free(self) -> "SensorNoise":
+    def noise_free(self) -> SensorNoise:
         """The same sensors with every noise, bias and walk set to zero."""
-        return replace(self, mag_noise_nT=0.0, mag_bias_nT=(0.0, 0.0, 0.0), sun_noise_deg=0.0, gyro_noise_radps=0.0,
-                       gyro_bias_radps=(0.0, 0.0, 0.0), gyro_bias_std_radps=0.0, gyro_bias_walk_radps_per_sqrt_s=0.0)
+        return replace(
+            self,
+            mag_noise_nT=0.0,
+            mag_bias_nT=(0.0, 0.0, 0.0),
+            sun_noise_deg=0.0,
+            gyro_noise_radps=0.0,
+            gyro_bias_radps=(0.0, 0.0, 0.0),
+            gyro_bias_std_radps=0.0,
+            gyro_bias_walk_radps_per_sqrt_s=0.0,
+        )
 
 
 @dataclass(frozen=True)
@@ -166,11 +180,13 @@ class Scenario:
         out = {}
         for f in fields(self):
             value = getattr(self, f.name)
-            out[f.name] = {g.name: getattr(value, g.name) for g in fields(value)} if f.name in ("orbit", "sensors") else value
+            out[f.name] = (
+                {g.name: getattr(value, g.name) for g in fields(value)} if f.name in ("orbit", "sensors") else value
+            )
         return out
 
     @classmethod
-    def from_dict(cls, data: dict) -> "Scenario":
+    def from_dict(cls, data: dict) -> Scenario:
         """Build a scenario from a nested dict; unknown keys are refused by name."""
         if not isinstance(data, dict):
             raise InputTypeError(f"Expected a table of scenario settings, got {type(data).__name__}.")
@@ -198,7 +214,7 @@ class Scenario:
             raise InputTypeError(f"Bad scenario setting: {exc}") from exc
 
     @classmethod
-    def from_toml(cls, path) -> "Scenario":
+    def from_toml(cls, path) -> Scenario:
         """Read a scenario from a TOML file (keys as the attributes, tables ``[orbit]``, ``[sensors]``)."""
         try:
             data = tomllib.loads(Path(path).read_text(encoding="utf-8"))

@@ -19,9 +19,18 @@ from adcs_toolbox.plotting import plot_euler_and_torque
 __all__ = ["simulate_job"]
 
 
-def simulate_job(out_dir, *, t_final: float | None = None, dt: float | None = None, seed: int = 0,
-                 scenario: Scenario | None = None, feedback: str = "truth", modulator: str = "none",
-                 gains: PIDGains | None = None, progress: bool = True) -> dict:
+def simulate_job(
+    out_dir,
+    *,
+    t_final: float | None = None,
+    dt: float | None = None,
+    seed: int = 0,
+    scenario: Scenario | None = None,
+    feedback: str = "truth",
+    modulator: str = "none",
+    gains: PIDGains | None = None,
+    progress: bool = True,
+) -> dict:
     """Run the default closed loop and write ``timeseries.csv``, ``metrics.json``, ``closed_loop.png``.
 
     Parameters
@@ -68,8 +77,10 @@ def simulate_job(out_dir, *, t_final: float | None = None, dt: float | None = No
         "fuel_total_Nms": float(summary["fuel_Nms"][0].sum()),
         "applied_fuel_Nms": metrics.fuel(applied, scenario.dt_s)[0].tolist(),
     }
-    frame = result.to_dataframe(["plant.q", "plant.omega", "controller.torque"]
-                                + (["thrusters.torque", "pwpf.thruster_cmd"] if modulator == "pwpf" else []))
+    frame = result.to_dataframe(
+        ["plant.q", "plant.omega", "controller.torque"]
+        + (["thrusters.torque", "pwpf.thruster_cmd"] if modulator == "pwpf" else [])
+    )
     euler = np.rad2deg(quat_to_euler321(q[0]))
     for i, name in enumerate(("phi_deg", "theta_deg", "psi_deg")):
         frame[name] = euler[:, i]
@@ -78,9 +89,13 @@ def simulate_job(out_dir, *, t_final: float | None = None, dt: float | None = No
     runs = {"command": (q[0], torque[0])} if modulator == "pwpf" else {"PD": (q[0], torque[0])}
     if modulator == "pwpf":
         runs["thrusters"] = (q[0], applied[0])
-    fig = plot_euler_and_torque(result.time, runs, euler_cmd_deg=scenario.euler_cmd_deg,
-                                torque_limit=scenario.torque_max_nm,
-                                title=f"Quaternion PID on {feedback}, modulator {modulator}, Table 2 case")
+    fig = plot_euler_and_torque(
+        result.time,
+        runs,
+        euler_cmd_deg=scenario.euler_cmd_deg,
+        torque_limit=scenario.torque_max_nm,
+        title=f"Quaternion PID on {feedback}, modulator {modulator}, Table 2 case",
+    )
     write_atomic(out / "closed_loop.png", lambda tmp: fig.savefig(tmp, dpi=120, format="png"))
     import matplotlib.pyplot as plt
 

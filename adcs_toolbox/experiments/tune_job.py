@@ -16,16 +16,33 @@ from adcs_toolbox.experiments.scenario import Scenario
 __all__ = ["tune_job", "tune_for_scenario"]
 
 
-def tune_for_scenario(scenario: Scenario, *, n_conditions: int = 15, seed: int = 1, integral: bool = True,
-                      progress: bool = False) -> TuningResult:
+def tune_for_scenario(
+    scenario: Scenario, *, n_conditions: int = 15, seed: int = 1, integral: bool = True, progress: bool = False
+) -> TuningResult:
     """Tune the PID on ``n_conditions`` seeded initial conditions (the Table 2 case excluded)."""
     q0, w0 = training_conditions(n_conditions, seed=seed)
-    return tune_pid(scenario.inertia_kgm2, scenario.q_cmd, q0, w0, scenario.torque_max_nm,
-                    t_final=scenario.t_final_s, dt=scenario.dt_s, integral=integral, progress=progress)
+    return tune_pid(
+        scenario.inertia_kgm2,
+        scenario.q_cmd,
+        q0,
+        w0,
+        scenario.torque_max_nm,
+        t_final=scenario.t_final_s,
+        dt=scenario.dt_s,
+        integral=integral,
+        progress=progress,
+    )
 
 
-def tune_job(out_path, *, scenario: Scenario | None = None, n_conditions: int = 15, seed: int = 1,
-             integral: bool = True, progress: bool = True) -> dict:
+def tune_job(
+    out_path,
+    *,
+    scenario: Scenario | None = None,
+    n_conditions: int = 15,
+    seed: int = 1,
+    integral: bool = True,
+    progress: bool = True,
+) -> dict:
     """Tune, check in the engine against the best classical PD, and write the gains file.
 
     Writes ``out_path`` (the gains, JSON) and ``<out_path stem>.report.json`` beside it.
@@ -42,17 +59,43 @@ def tune_job(out_path, *, scenario: Scenario | None = None, n_conditions: int = 
     result.gains.save(out)
     train = training_conditions(n_conditions, seed=seed)
     held_out = training_conditions(n_conditions, seed=seed + 1000)
-    classical = best_classical_design(scenario.inertia_kgm2, scenario.q_cmd, *train, scenario.torque_max_nm,
-                                      t_final=scenario.t_final_s, dt=scenario.dt_s)
-    report = {"solver": {"status": result.status, "success": result.success, "iterations": result.iterations,
-                         "build_time_s": result.build_time_s, "solve_time_s": result.solve_time_s},
-              "gains": result.gains.to_dict(), "predicted_cost": result.cost, "classical_method": classical.method,
-              "classical_gains": classical.gains.to_dict()}
+    classical = best_classical_design(
+        scenario.inertia_kgm2,
+        scenario.q_cmd,
+        *train,
+        scenario.torque_max_nm,
+        t_final=scenario.t_final_s,
+        dt=scenario.dt_s,
+    )
+    report = {
+        "solver": {
+            "status": result.status,
+            "success": result.success,
+            "iterations": result.iterations,
+            "build_time_s": result.build_time_s,
+            "solve_time_s": result.solve_time_s,
+        },
+        "gains": result.gains.to_dict(),
+        "predicted_cost": result.cost,
+        "classical_method": classical.method,
+        "classical_gains": classical.gains.to_dict(),
+    }
     for label, (q0, w0) in (("training", train), ("held_out", held_out)):
         for name, gains in (("tuned", result.gains), ("classical", classical.gains)):
-            c = closed_loop_cost(gains, scenario.inertia_kgm2, scenario.q_cmd, q0, w0, scenario.torque_max_nm,
-                                 t_final=scenario.t_final_s, dt=scenario.dt_s)
-            report[f"{name}_{label}"] = {"J_mean": c["J_mean"], "peak_torque_nm": float(np.max(c["peak_torque_nm"])),
-                                         "feasible": c["feasible"]}
+            c = closed_loop_cost(
+                gains,
+                scenario.inertia_kgm2,
+                scenario.q_cmd,
+                q0,
+                w0,
+                scenario.torque_max_nm,
+                t_final=scenario.t_final_s,
+                dt=scenario.dt_s,
+            )
+            report[f"{name}_{label}"] = {
+                "J_mean": c["J_mean"],
+                "peak_torque_nm": float(np.max(c["peak_torque_nm"])),
+                "feasible": c["feasible"],
+            }
     write_text_atomic(out.with_suffix(".report.json"), json.dumps(report, indent=2) + "\n")
     return report

@@ -60,9 +60,18 @@ class RateGyro(Block):
     n_states = 3
     uses_rng = True
 
-    def __init__(self, *, noise_std_radps: float = 5e-4, bias_radps=(0.0, 0.0, 0.0), bias_std_radps: float = 0.0,
-                 bias_walk_radps_per_sqrt_s: float = 1e-6, bias_jump_radps=(0.0, 0.0, 0.0), bias_jump_s: float = 0.0,
-                 sample_time: float | None = None, name: str = "gyro"):
+    def __init__(
+        self,
+        *,
+        noise_std_radps: float = 5e-4,
+        bias_radps=(0.0, 0.0, 0.0),
+        bias_std_radps: float = 0.0,
+        bias_walk_radps_per_sqrt_s: float = 1e-6,
+        bias_jump_radps=(0.0, 0.0, 0.0),
+        bias_jump_s: float = 0.0,
+        sample_time: float | None = None,
+        name: str = "gyro",
+    ):
         super().__init__(name)
         self.noise_std_radps = nonnegative_float(noise_std_radps, "noise_std_radps")
         self.bias_radps = vector3(bias_radps, "bias_radps")

@@ -12,7 +12,6 @@ from adcs_toolbox.sim.block import Block, Port
 __all__ = ["Magnetometer"]
 
 
-
 class Magnetometer(Block):
     """``B_B = C(q) B_I + b + n`` and its direction ``u_B = B_B / |B_B|``.
 
@@ -59,9 +58,17 @@ class Magnetometer(Block):
     )
     uses_rng = True
 
-    def __init__(self, *, noise_std_nT: float = 100.0, bias_nT=(0.0, 0.0, 0.0), dropout_probability: float = 0.0,
-                 fault: str | None = None, fault_start_s: float = 0.0, sample_time: float | None = None,
-                 name: str = "magnetometer"):
+    def __init__(
+        self,
+        *,
+        noise_std_nT: float = 100.0,
+        bias_nT=(0.0, 0.0, 0.0),
+        dropout_probability: float = 0.0,
+        fault: str | None = None,
+        fault_start_s: float = 0.0,
+        sample_time: float | None = None,
+        name: str = "magnetometer",
+    ):
         super().__init__(name)
         self.noise_std_nT = nonnegative_float(noise_std_nT, "noise_std_nT")
         self.bias_nT = vector3(bias_nT, "bias_nT")

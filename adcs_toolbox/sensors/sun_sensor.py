@@ -66,9 +66,18 @@ class SunSensor(Block):
     )
     uses_rng = True
 
-    def __init__(self, *, noise_std_deg: float = 0.1, fov_half_angle_deg: float = 180.0, boresight=(0.0, 0.0, 1.0),
-                 dropout_probability: float = 0.0, fault: str | None = None, fault_start_s: float = 0.0,
-                 sample_time: float | None = None, name: str = "sun_sensor"):
+    def __init__(
+        self,
+        *,
+        noise_std_deg: float = 0.1,
+        fov_half_angle_deg: float = 180.0,
+        boresight=(0.0, 0.0, 1.0),
+        dropout_probability: float = 0.0,
+        fault: str | None = None,
+        fault_start_s: float = 0.0,
+        sample_time: float | None = None,
+        name: str = "sun_sensor",
+    ):
         super().__init__(name)
         self.noise_std_deg = nonnegative_float(noise_std_deg, "noise_std_deg")
         self._sigma_rad = float(np.deg2rad(self.noise_std_deg))

@@ -17,9 +17,9 @@ many times, with any batch size, and exported to python-control.
 from __future__ import annotations
 
 import re
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from functools import partial
-from typing import Callable, Mapping
 
 import numpy as np
 
@@ -35,9 +35,7 @@ _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 def check_name(value, what: str) -> str:
     """Return ``value`` if it is a valid identifier-like name, else raise."""
     if not isinstance(value, str) or not _NAME.match(value):
-        raise ValidationError(
-            f"Expected `{what}` to be a name of letters, digits and underscores, got {value!r}."
-        )
+        raise ValidationError(f"Expected `{what}` to be a name of letters, digits and underscores, got {value!r}.")
     return value
 
 
@@ -192,8 +190,7 @@ def batch_parameter(value: np.ndarray, name: str, batch: int) -> np.ndarray:
     """Check that a per-run parameter of leading size 1 or ``batch`` fits ``batch`` runs."""
     if value.shape[0] not in (1, batch):
         raise ValidationError(
-            f"Expected `{name}` to hold 1 or {batch} runs (the simulated batch), "
-            f"got {value.shape[0]}."
+            f"Expected `{name}` to hold 1 or {batch} runs (the simulated batch), got {value.shape[0]}."
         )
     return value
 

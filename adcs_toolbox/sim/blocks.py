@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -46,7 +46,11 @@ class Constant(Block):
 
     def output(self, t, x, u):
         batch = x.shape[0]
-        return {self.outputs[0].name: np.broadcast_to(batch_parameter(self.value, "value", batch), (batch, *self.outputs[0].shape))}
+        return {
+            self.outputs[0].name: np.broadcast_to(
+                batch_parameter(self.value, "value", batch), (batch, *self.outputs[0].shape)
+            )
+        }
 
 
 class FunctionBlock(Block):
@@ -77,9 +81,7 @@ class FunctionBlock(Block):
         batch = x.shape[0]
         for port in self.outputs:
             if not isinstance(y, Mapping) or port.name not in y:
-                raise InputTypeError(
-                    f"Function of block {self.name!r} must return a dict with key {port.name!r}."
-                )
+                raise InputTypeError(f"Function of block {self.name!r} must return a dict with key {port.name!r}.")
             arr = np.asarray(y[port.name], dtype=float)
             try:
                 out[port.name] = np.broadcast_to(arr, (batch, *port.shape))
@@ -115,8 +117,17 @@ class RegressorBlock(Block):
         Symmetric limit on the outputs (e.g. a torque limit, N·m).
     """
 
-    def __init__(self, name: str, model, inputs: Sequence[Port], outputs: Sequence[Port], *, input_scale=None,
-                 output_scale=None, clip: float | None = None):
+    def __init__(
+        self,
+        name: str,
+        model,
+        inputs: Sequence[Port],
+        outputs: Sequence[Port],
+        *,
+        input_scale=None,
+        output_scale=None,
+        clip: float | None = None,
+    ):
         super().__init__(name)
         if not callable(getattr(model, "predict", None)):
             raise InputTypeError(f"Expected `model` to have a predict() method, got {type(model).__name__}.")
@@ -128,10 +139,16 @@ class RegressorBlock(Block):
         expected = getattr(model, "n_features_in_", n_in)
         if expected != n_in:
             raise ShapeError(f"Model expects {expected} features; the input ports give {n_in}.")
-        self.input_scale = np.ones(n_in) if input_scale is None else np.broadcast_to(
-            as_array(input_scale, "input_scale"), (n_in,)).copy()
-        self.output_scale = np.ones(n_out) if output_scale is None else np.broadcast_to(
-            as_array(output_scale, "output_scale"), (n_out,)).copy()
+        self.input_scale = (
+            np.ones(n_in)
+            if input_scale is None
+            else np.broadcast_to(as_array(input_scale, "input_scale"), (n_in,)).copy()
+        )
+        self.output_scale = (
+            np.ones(n_out)
+            if output_scale is None
+            else np.broadcast_to(as_array(output_scale, "output_scale"), (n_out,)).copy()
+        )
         if np.any(self.input_scale == 0):
             raise ShapeError("Expected `input_scale` to be non-zero.")
         self.clip = None if clip is None else float(clip)
@@ -145,6 +162,6 @@ class RegressorBlock(Block):
             pred = np.clip(pred, -self.clip, self.clip)
         out, start = {}, 0
         for port in self.outputs:
-            out[port.name] = pred[:, start:start + port.size].reshape(batch, *port.shape)
+            out[port.name] = pred[:, start : start + port.size].reshape(batch, *port.shape)
             start += port.size
         return out

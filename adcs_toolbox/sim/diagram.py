@@ -10,8 +10,8 @@ and refuses a loop of them (an algebraic loop).
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Mapping, Sequence
 
 from adcs_toolbox.errors import (
     AlgebraicLoopError,
@@ -76,9 +76,7 @@ class Diagram:
         index: dict[str, int] = {}
         for i, block in enumerate(self.blocks):
             if block.name in index:
-                raise DuplicateSignalError(
-                    f"Two blocks are named {block.name!r}; block names must be unique."
-                )
+                raise DuplicateSignalError(f"Two blocks are named {block.name!r}; block names must be unique.")
             index[block.name] = i
         return index
 
@@ -89,9 +87,7 @@ class Diagram:
             seen = set()
             for port in block.outputs:
                 if port.name in seen:
-                    raise DuplicateSignalError(
-                        f"Block {block.name!r} lists output {port.name!r} twice."
-                    )
+                    raise DuplicateSignalError(f"Block {block.name!r} lists output {port.name!r} twice.")
                 seen.add(port.name)
                 by_name.setdefault(port.name, []).append((i, port))
         return by_name
@@ -102,17 +98,13 @@ class Diagram:
             i = self._index.get(block_name)
             ports = {p.name: p for p in self.blocks[i].outputs} if i is not None else {}
             if port_name not in ports:
-                raise DiagramError(
-                    f"Connection for {reader!r} names signal {signal!r}, which no block outputs."
-                )
+                raise DiagramError(f"Connection for {reader!r} names signal {signal!r}, which no block outputs.")
             return i, ports[port_name]
         found = self._outputs.get(signal, [])
         if len(found) == 1:
             return found[0]
         if not found:
-            raise DiagramError(
-                f"Connection for {reader!r} names signal {signal!r}, which no block outputs."
-            )
+            raise DiagramError(f"Connection for {reader!r} names signal {signal!r}, which no block outputs.")
         raise DuplicateSignalError(
             f"Signal {signal!r} read by {reader!r} is output by several blocks ("
             + ", ".join(f"{self.blocks[i].name}.{p.name}" for i, p in found)
@@ -187,15 +179,14 @@ class Diagram:
         while True:
             nxt = next(j for j in deps[path[-1]] if j not in placed)
             if nxt in path:
-                cycle = path[path.index(nxt):] + [nxt]
+                cycle = path[path.index(nxt) :] + [nxt]
                 break
             path.append(nxt)
         signals = []
         for reader, src in zip(cycle[:-1], cycle[1:]):
             for port, wire in self.wiring[reader].items():
                 if wire.source_block == src:
-                    signals.append(f"{self.blocks[src].name}.{wire.source_port} -> "
-                                   f"{self.blocks[reader].name}.{port}")
+                    signals.append(f"{self.blocks[src].name}.{wire.source_port} -> {self.blocks[reader].name}.{port}")
                     break
         return (
             "Algebraic loop through feed-through blocks: "
@@ -218,9 +209,7 @@ class Diagram:
     def aliases(self) -> dict:
         """Bare names that stand for exactly one output, mapped to the qualified name."""
         return {
-            name: f"{self.blocks[found[0][0]].name}.{name}"
-            for name, found in self._outputs.items()
-            if len(found) == 1
+            name: f"{self.blocks[found[0][0]].name}.{name}" for name, found in self._outputs.items() if len(found) == 1
         }
 
     def __repr__(self) -> str:

@@ -18,8 +18,9 @@ names the block, the signal, the runs and the time.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from functools import partial
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 from tqdm.auto import tqdm
@@ -164,8 +165,7 @@ def simulate(
         x = np.asarray(block.initial_state(batch, rng), dtype=float)
         if x.shape != (batch, block.n_states):
             raise ValidationError(
-                f"Block {block.name!r} initial_state() returned shape {x.shape}, "
-                f"expected {(batch, block.n_states)}."
+                f"Block {block.name!r} initial_state() returned shape {x.shape}, expected {(batch, block.n_states)}."
             )
         if not np.isfinite(x).all():
             x = failures.scrub(x, block.name, "<state>", 0.0, 0)
@@ -173,11 +173,19 @@ def simulate(
         output_fns.append(partial(block.output, rng=rng) if block.uses_rng else block.output)
         update_fns.append(partial(block.update, rng=rng) if block.uses_rng else block.update)
         uses_y.append(block.update_uses_output)
-        wires.append([
-            (port.name, w.source_block, w.source_port,
-             None if w.source_block is not None else np.broadcast_to(np.asarray(port.default, float), (batch, *port.shape)))
-            for port, w in ((p, diagram.wiring[i][p.name]) for p in block.inputs)
-        ])
+        wires.append(
+            [
+                (
+                    port.name,
+                    w.source_block,
+                    w.source_port,
+                    None
+                    if w.source_block is not None
+                    else np.broadcast_to(np.asarray(port.default, float), (batch, *port.shape)),
+                )
+                for port, w in ((p, diagram.wiring[i][p.name]) for p in block.inputs)
+            ]
+        )
 
     wanted = _logged(diagram, log)
     logs: dict[str, np.ndarray] = {}
@@ -213,8 +221,10 @@ def simulate(
                 for port, key in plan:
                     sample = np.asarray(outs[i][port])
                     if sample.shape != (batch, *shapes[port]):
-                        raise ValidationError(f"Block {blocks[i].name!r} output {port!r} has shape {sample.shape}, "
-                                              f"expected {(batch, *shapes[port])}.")
+                        raise ValidationError(
+                            f"Block {blocks[i].name!r} output {port!r} has shape {sample.shape}, "
+                            f"expected {(batch, *shapes[port])}."
+                        )
                     logs[key] = _log_buffer(sample, n_steps // log_every + 1, key, component_major)
                     writes.append((i, port, logs[key], key in component_major))
         if k % log_every == 0:
@@ -231,8 +241,9 @@ def simulate(
             extra = {"y": outs[i]} if uses_y[i] else _EMPTY
             x = states[i]
             # an unchanged state, or one that is this step's output (TRIAD's held estimate), is checked already
-            states[i] = _checked_state(update_fns[i](t, x, u, ticks[i] * dt, **extra), block, k, t, failures, finite,
-                                       (x, *outs[i].values()))
+            states[i] = _checked_state(
+                update_fns[i](t, x, u, ticks[i] * dt, **extra), block, k, t, failures, finite, (x, *outs[i].values())
+            )
         for i in continuous:
             block = blocks[i]
             step = block.held_step(gather(i))
@@ -246,12 +257,13 @@ def simulate(
 
     # batch-first views of the time-major buffers: no copy (a transpose copy of every
     # signal cost more than the simulation at B = 200)
-    logs = {key: arr.transpose(2, 0, 1) if key in component_major else np.swapaxes(arr, 0, 1)
-            for key, arr in logs.items()}
+    logs = {
+        key: arr.transpose(2, 0, 1) if key in component_major else np.swapaxes(arr, 0, 1) for key, arr in logs.items()
+    }
     failed = failures.step >= 0
     for r in np.flatnonzero(failed):
         for arr in logs.values():
-            arr[r, -(-failures.step[r] // log_every):] = np.nan  # from the first logged sample at or after the failure
+            arr[r, -(-failures.step[r] // log_every) :] = np.nan  # from the first logged sample at or after the failure
     time = np.arange(0, n_steps + 1, log_every) * dt
     return SimulationResult(
         time,

@@ -25,7 +25,7 @@ def _labels(ports) -> list:
 def _split(ports, flat: np.ndarray) -> dict:
     out, start = {}, 0
     for port in ports:
-        out[port.name] = flat[start:start + port.size].reshape(1, *port.shape)
+        out[port.name] = flat[start : start + port.size].reshape(1, *port.shape)
         start += port.size
     return out
 

@@ -19,9 +19,9 @@ functions or ``functools.partial`` of them) for the process and Dask backends.
 from __future__ import annotations
 
 import os
+from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
-from typing import Callable, Sequence
 
 import numpy as np
 import pandas as pd
@@ -61,7 +61,7 @@ class MonteCarloResult:
         write_atomic(path, lambda tmp: self.table.to_csv(tmp, index=False))
 
     @staticmethod
-    def load(path) -> "MonteCarloResult":
+    def load(path) -> MonteCarloResult:
         """Read a table written by :meth:`save`."""
         try:
             table = pd.read_csv(path)
@@ -78,12 +78,19 @@ def summary_statistics(table: pd.DataFrame, columns: Sequence[str]) -> pd.DataFr
     rows = {}
     for c in columns:
         v = ok[c].to_numpy(dtype=float)
-        rows[c] = {"mean": v.mean(), "std": v.std(), "3sigma": 3 * v.std(), "worst": np.abs(v).max(),
-                   "p50": np.percentile(v, 50), "p95": np.percentile(v, 95), "p99": np.percentile(v, 99)}
+        rows[c] = {
+            "mean": v.mean(),
+            "std": v.std(),
+            "3sigma": 3 * v.std(),
+            "worst": np.abs(v).max(),
+            "p50": np.percentile(v, 50),
+            "p95": np.percentile(v, 95),
+            "p99": np.percentile(v, 99),
+        }
     return pd.DataFrame(rows).T
 
 
-def _run_chunk(study: "MonteCarlo", runs: Sequence[int], use_compiled: bool | None = None) -> tuple:
+def _run_chunk(study: MonteCarlo, runs: Sequence[int], use_compiled: bool | None = None) -> tuple:
     """One chunk's table and kept signals; ``use_compiled`` carries the caller's kernel setting to a worker."""
     if use_compiled is not None and use_compiled != compiled.enabled():
         with compiled_kernels(use_compiled):
@@ -91,8 +98,17 @@ def _run_chunk(study: "MonteCarlo", runs: Sequence[int], use_compiled: bool | No
     runs = list(runs)
     rng = BatchGenerator(study.seed, "monte_carlo.dispersions", runs)
     draws = study.sample(runs, rng)
-    res = simulate(study.build(draws), study.t_final, study.dt, batch=len(runs), seed=study.seed, runs=runs,
-                   on_nonfinite="mark", log=study.log, log_every=study.log_every)
+    res = simulate(
+        study.build(draws),
+        study.t_final,
+        study.dt,
+        batch=len(runs),
+        seed=study.seed,
+        runs=runs,
+        on_nonfinite="mark",
+        log=study.log,
+        log_every=study.log_every,
+    )
     summary = study.summarize(res, draws)
     columns = {"run": np.asarray(runs)}
     for name, value in draws.items():
@@ -149,8 +165,17 @@ class MonteCarlo:
         if positive_int(self.log_every, "log_every") and n_steps % self.log_every:
             raise ValidationError(f"Expected `log_every` to divide the {n_steps} steps, got {self.log_every}.")
 
-    def run(self, n_runs: int, *, chunk_size: int = 500, backend: str = "inprocess", workers: int | None = None,
-            scheduler: str | None = None, retries: int = 2, progress: bool = True) -> MonteCarloResult:
+    def run(
+        self,
+        n_runs: int,
+        *,
+        chunk_size: int = 500,
+        backend: str = "inprocess",
+        workers: int | None = None,
+        scheduler: str | None = None,
+        retries: int = 2,
+        progress: bool = True,
+    ) -> MonteCarloResult:
         """Simulate ``n_runs`` runs in chunks of ``chunk_size``.
 
         Parameters
@@ -191,19 +216,28 @@ class MonteCarlo:
         bar.close()
         table = pd.concat([p[0] for p in parts], ignore_index=True).sort_values("run", kind="stable")
         if not table["run"].is_unique or len(table) != n_runs:
-            raise ValidationError(f"Monte Carlo returned {len(table)} rows for {n_runs} runs (lost or duplicated runs).")
+            raise ValidationError(
+                f"Monte Carlo returned {len(table)} rows for {n_runs} runs (lost or duplicated runs)."
+            )
         series = {name: np.concatenate([p[1][name] for p in parts]) for name in self.keep}
         return MonteCarloResult(table.reset_index(drop=True), series)
 
     def _run_dask(self, chunks, workers, scheduler, retries, bar) -> list:
         from dask.distributed import Client, LocalCluster, as_completed
 
-        cluster = None if scheduler else LocalCluster(n_workers=workers or os.cpu_count(), threads_per_worker=1,
-                                                      processes=True, dashboard_address=None)
+        cluster = (
+            None
+            if scheduler
+            else LocalCluster(
+                n_workers=workers or os.cpu_count(), threads_per_worker=1, processes=True, dashboard_address=None
+            )
+        )
         try:
             with Client(scheduler or cluster) as client:
-                futures = [client.submit(_run_chunk, self, list(c), compiled.enabled(), retries=retries, pure=False)
-                           for c in chunks]
+                futures = [
+                    client.submit(_run_chunk, self, list(c), compiled.enabled(), retries=retries, pure=False)
+                    for c in chunks
+                ]
                 index = {f.key: i for i, f in enumerate(futures)}
                 parts = [None] * len(chunks)
                 for future in as_completed(futures):

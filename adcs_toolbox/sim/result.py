@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from typing import Any, Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -108,10 +108,7 @@ class SimulationResult:
         return float(self.time[1] - self.time[0])
 
     def __repr__(self) -> str:
-        return (
-            f"SimulationResult(batch={self.batch}, samples={self.time.size}, "
-            f"signals=[{', '.join(self.signals)}])"
-        )
+        return f"SimulationResult(batch={self.batch}, samples={self.time.size}, signals=[{', '.join(self.signals)}])"
 
     def _pick(self, signals) -> list:
         names = list(self.signals) if signals is None else [signals] if isinstance(signals, str) else list(signals)
@@ -175,7 +172,9 @@ class SimulationResult:
             flat = data.reshape(self.batch, self.time.size, -1)
             for r in runs:
                 for j in range(flat.shape[2]):
-                    ax.plot(self.time, flat[r, :, j], lw=1, label=f"[{j}]" if r == runs[0] and flat.shape[2] > 1 else None)
+                    ax.plot(
+                        self.time, flat[r, :, j], lw=1, label=f"[{j}]" if r == runs[0] and flat.shape[2] > 1 else None
+                    )
             ax.set_ylabel(self.signals.display_name(name))
             if flat.shape[2] > 1:
                 ax.legend(loc="upper right", fontsize="small", ncol=flat.shape[2])

@@ -54,7 +54,7 @@ class ReproConfig:
     mc_inertia_kgm2: float = 1.0
 
     @classmethod
-    def quick(cls, **changes) -> "ReproConfig":
+    def quick(cls, **changes) -> ReproConfig:
         """The README's first command: few epochs, 20 Monte Carlo runs (a few minutes on 2 cores)."""
         return replace(cls(epochs=6, observer_times=12, observer_per_time=250, mc_runs=20), **changes)
 

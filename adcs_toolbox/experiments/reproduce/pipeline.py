@@ -6,9 +6,9 @@ import hashlib
 import json
 import platform
 import time
+from collections.abc import Callable
 from importlib import metadata
 from pathlib import Path
-from typing import Callable
 
 from adcs_toolbox.core.io import write_text_atomic
 from adcs_toolbox.errors import ADCSError
@@ -28,8 +28,18 @@ STEPS: tuple = (
     ("pwpf", steps.pwpf),
     ("monte_carlo", steps.monte_carlo),
 )
-_PACKAGES = ("adcs_toolbox", "numpy", "scipy", "control", "casadi", "filterpy", "scikit-learn", "ppigrf", "pandas",
-             "matplotlib")
+_PACKAGES = (
+    "adcs_toolbox",
+    "numpy",
+    "scipy",
+    "control",
+    "casadi",
+    "filterpy",
+    "scikit-learn",
+    "ppigrf",
+    "pandas",
+    "matplotlib",
+)
 
 
 class StepFailed(ADCSError, RuntimeError):
@@ -50,8 +60,14 @@ def _versions() -> dict:
     return out
 
 
-def reproduce(out_dir, cfg: ReproConfig | None = None, *, force: bool = False, progress: bool = True,
-              log: Callable[[str], None] = print) -> dict:
+def reproduce(
+    out_dir,
+    cfg: ReproConfig | None = None,
+    *,
+    force: bool = False,
+    progress: bool = True,
+    log: Callable[[str], None] = print,
+) -> dict:
     """Run (or resume) the whole reproduction into ``out_dir`` and write ``REPORT.md``.
 
     A step whose marker ``out_dir/.steps/<name>.json`` carries the same configuration
@@ -70,8 +86,14 @@ def reproduce(out_dir, cfg: ReproConfig | None = None, *, force: bool = False, p
     marks = out / ".steps"
     marks.mkdir(parents=True, exist_ok=True)
     fingerprint = _fingerprint(cfg)
-    manifest = {"configuration": cfg.to_dict(), "fingerprint": fingerprint, "seed": cfg.seed, "versions": _versions(),
-                "machine": f"{platform.machine()}, {platform.system()}", "steps": {}}
+    manifest = {
+        "configuration": cfg.to_dict(),
+        "fingerprint": fingerprint,
+        "seed": cfg.seed,
+        "versions": _versions(),
+        "machine": f"{platform.machine()}, {platform.system()}",
+        "steps": {},
+    }
     invalid = force
     for name, func in STEPS:
         mark = marks / f"{name}.json"

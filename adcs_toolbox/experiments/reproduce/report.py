@@ -45,18 +45,25 @@ def _save_fig(fig, path: Path) -> None:
 
 
 def _table3(ev: dict) -> list:
-    lines = ["| condition | system | x | y | z | total | paper total | ours − paper |", "|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "| condition | system | x | y | z | total | paper total | ours − paper |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for cond, paper in PAPER_TABLE3.items():
         for system in SYSTEMS:
             r = ev[f"{cond}|{system}"]
             fuel = r["fuel_Nms"][0]
             ref = paper.get(system)
             ref_total = sum(ref) if ref else None
-            lines.append(f"| {cond} | {system}{' (failed)' if r['failed'] else ''} | {fuel[0]:.4f} | {fuel[1]:.4f} | "
-                         f"{fuel[2]:.4f} | {sum(fuel):.4f} | {'' if ref is None else f'{ref_total:.4f}'} | "
-                         f"{'' if ref is None else f'{sum(fuel) - ref_total:+.4f}'} |")
+            lines.append(
+                f"| {cond} | {system}{' (failed)' if r['failed'] else ''} | {fuel[0]:.4f} | {fuel[1]:.4f} | "
+                f"{fuel[2]:.4f} | {sum(fuel):.4f} | {'' if ref is None else f'{ref_total:.4f}'} | "
+                f"{'' if ref is None else f'{sum(fuel) - ref_total:+.4f}'} |"
+            )
         for system, ref in paper.items():
-            lines.append(f"| {cond} | paper {system} | {ref[0]:.4f} | {ref[1]:.4f} | {ref[2]:.4f} | {sum(ref):.4f} | | |")
+            lines.append(
+                f"| {cond} | paper {system} | {ref[0]:.4f} | {ref[1]:.4f} | {ref[2]:.4f} | {sum(ref):.4f} | | |"
+            )
     return lines
 
 
@@ -66,14 +73,18 @@ def _table4(ev: dict) -> list:
         for system in SYSTEMS:
             ts = ev[f"{cond}|{system}"]["settling_time_s"][0]
             ref = paper.get(system)
-            lines.append(f"| {cond} | {system} | {_fmt(ts[0], 2)} | {_fmt(ts[1], 2)} | {_fmt(ts[2], 2)} | "
-                         f"{'' if ref is None else ', '.join(f'{v:.2f}' for v in ref)} |")
+            lines.append(
+                f"| {cond} | {system} | {_fmt(ts[0], 2)} | {_fmt(ts[1], 2)} | {_fmt(ts[2], 2)} | "
+                f"{'' if ref is None else ', '.join(f'{v:.2f}' for v in ref)} |"
+            )
     return lines
 
 
 def _other_metrics(ev: dict) -> list:
-    lines = ["| condition | system | overshoot φ, θ, ψ [%] | final error φ, θ, ψ [deg] | torque total variation [N·m] |",
-             "|---|---|---|---|---|"]
+    lines = [
+        "| condition | system | overshoot φ, θ, ψ [%] | final error φ, θ, ψ [deg] | torque total variation [N·m] |",
+        "|---|---|---|---|---|",
+    ]
     for key, r in ev.items():
         cond, system = key.split("|")
         over = ", ".join(f"{100 * v:.1f}" for v in r["overshoot"][0])
@@ -86,8 +97,10 @@ def _discussion(ev: dict, mc: pd.DataFrame, pw: dict) -> list:
     text = []
     paper_fuel = sum(sum(t["ANFIS"]) < sum(t["PID"]) for t in PAPER_TABLE3.values())
     fuel_wins = [c for c in PAPER_TABLE3 if ev[f"{c}|ANFIS"]["fuel_total_Nms"][0] < ev[f"{c}|PID"]["fuel_total_Nms"][0]]
-    text.append(f"* **Fuel (Table 3).** The ANFIS controller used less fuel than the PID in {len(fuel_wins)} of 3 "
-                f"conditions ({', '.join(fuel_wins) or 'none'}); the paper reports ANFIS lower in {paper_fuel} of 3.")
+    text.append(
+        f"* **Fuel (Table 3).** The ANFIS controller used less fuel than the PID in {len(fuel_wins)} of 3 "
+        f"conditions ({', '.join(fuel_wins) or 'none'}); the paper reports ANFIS lower in {paper_fuel} of 3."
+    )
     settle_wins, paper_wins, cells = 0, 0, 0
     for c, paper in PAPER_TABLE4.items():
         a = np.array(ev[f"{c}|ANFIS"]["settling_time_s"][0])
@@ -95,44 +108,64 @@ def _discussion(ev: dict, mc: pd.DataFrame, pw: dict) -> list:
         settle_wins += int(np.sum(a < p))
         paper_wins += int(np.sum(np.array(paper["ANFIS"]) < np.array(paper["PID"])))
         cells += 3
-    text.append(f"* **Settling (Table 4).** ANFIS settled faster than the PID in {settle_wins} of {cells} cells "
-                f"(the paper: {paper_wins} of {cells}). The ANFIS controller sees only q_e and ω, as in the paper's Figure 2, while "
-                "the tuned PID also uses its integrators; a static map cannot reproduce a law with memory, so it "
-                "is a smooth approximation of the PID's average action, with a small offset where the PID's "
-                "integrators would hold a torque.")
-    smooth = [c for c in PAPER_TABLE3 if sum(ev[f"{c}|ANFIS"]["total_variation_Nm"][0])
-              < sum(ev[f"{c}|PID"]["total_variation_Nm"][0])]
-    text.append(f"* **Smoothness.** ANFIS torque had the lower total variation in {len(smooth)} of 3 conditions "
-                f"({', '.join(smooth) or 'none'}); with noise the paper's claim that the PID is the noisier one is "
-                f"{'confirmed' if 'noise' in smooth else 'not confirmed'} here.")
+    text.append(
+        f"* **Settling (Table 4).** ANFIS settled faster than the PID in {settle_wins} of {cells} cells "
+        f"(the paper: {paper_wins} of {cells}). The ANFIS controller sees only q_e and ω, as in the paper's Figure 2, while "
+        "the tuned PID also uses its integrators; a static map cannot reproduce a law with memory, so it "
+        "is a smooth approximation of the PID's average action, with a small offset where the PID's "
+        "integrators would hold a torque."
+    )
+    smooth = [
+        c
+        for c in PAPER_TABLE3
+        if sum(ev[f"{c}|ANFIS"]["total_variation_Nm"][0]) < sum(ev[f"{c}|PID"]["total_variation_Nm"][0])
+    ]
+    text.append(
+        f"* **Smoothness.** ANFIS torque had the lower total variation in {len(smooth)} of 3 conditions "
+        f"({', '.join(smooth) or 'none'}); with noise the paper's claim that the PID is the noisier one is "
+        f"{'confirmed' if 'noise' in smooth else 'not confirmed'} here."
+    )
     pid_noise = ev["noise|PID"]["fuel_total_Nms"][0]
     ekf_noise = ev["noise|EKF + PID"]["fuel_total_Nms"][0]
-    text.append(f"* **Observers.** With noise, PID on TRIAD + gyro spent {pid_noise:.4f} N·m·s and EKF + PID "
-                f"{ekf_noise:.4f} N·m·s; the combined ANFIS (observer + controller) spent "
-                f"{ev['noise|combined ANFIS']['fuel_total_Nms'][0]:.4f} and the integrated ANFIS "
-                f"{ev['noise|integrated ANFIS']['fuel_total_Nms'][0]:.4f}. Final errors are in the table above.")
+    text.append(
+        f"* **Observers.** With noise, PID on TRIAD + gyro spent {pid_noise:.4f} N·m·s and EKF + PID "
+        f"{ekf_noise:.4f} N·m·s; the combined ANFIS (observer + controller) spent "
+        f"{ev['noise|combined ANFIS']['fuel_total_Nms'][0]:.4f} and the integrated ANFIS "
+        f"{ev['noise|integrated ANFIS']['fuel_total_Nms'][0]:.4f}. Final errors are in the table above."
+    )
     for system in ("PID", "ANFIS"):
-        text.append(f"* **PWPF, {system}.** Commanded fuel {pw[system]['commanded']['fuel_total_Nms'][0]:.4f} N·m·s, "
-                    f"spent by the thrusters {pw[system]['applied']['fuel_total_Nms'][0]:.4f} N·m·s in "
-                    f"{pw[system]['pulses']} pulses.")
+        text.append(
+            f"* **PWPF, {system}.** Commanded fuel {pw[system]['commanded']['fuel_total_Nms'][0]:.4f} N·m·s, "
+            f"spent by the thrusters {pw[system]['applied']['fuel_total_Nms'][0]:.4f} N·m·s in "
+            f"{pw[system]['pulses']} pulses."
+        )
     for system, group in mc.groupby("system", sort=False):
         worst = group[["final_phi_deg", "final_theta_deg", "final_psi_deg"]].to_numpy()
         below = float(np.mean(np.all(worst < 0.02, axis=1)))
-        verdict = (f"the paper's claim of < 0.02° for the integrated ANFIS is {'met' if below == 1.0 else 'not met'} here"
-                   if system == "integrated ANFIS" else "the paper gives no figure for this baseline")
-        text.append(f"* **Monte Carlo, {system}.** {100 * below:.0f} % of {len(group)} runs end with all three Euler "
-                    f"errors below 0.02° at t = 20 s (largest {worst.max():.3g}°); {verdict}.")
+        verdict = (
+            f"the paper's claim of < 0.02° for the integrated ANFIS is {'met' if below == 1.0 else 'not met'} here"
+            if system == "integrated ANFIS"
+            else "the paper gives no figure for this baseline"
+        )
+        text.append(
+            f"* **Monte Carlo, {system}.** {100 * below:.0f} % of {len(group)} runs end with all three Euler "
+            f"errors below 0.02° at t = 20 s (largest {worst.max():.3g}°); {verdict}."
+        )
     return text
 
 
 def _mc_table(mc: pd.DataFrame) -> list:
-    lines = ["| system | angle | mean [deg] | std [deg] | 3σ [deg] | worst [deg] | p95 [deg] | runs < 0.02° | failed |",
-             "|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "| system | angle | mean [deg] | std [deg] | 3σ [deg] | worst [deg] | p95 [deg] | runs < 0.02° | failed |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
     for system, group in mc.groupby("system", sort=False):
         for angle in ("phi", "theta", "psi"):
             v = group[f"final_{angle}_deg"].to_numpy()
-            lines.append(f"| {system} | {angle} | {v.mean():.4f} | {v.std():.4f} | {3 * v.std():.4f} | {v.max():.4f} | "
-                         f"{np.percentile(v, 95):.4f} | {int(np.sum(v < 0.02))}/{v.size} | {int(group['failed'].sum())} |")
+            lines.append(
+                f"| {system} | {angle} | {v.mean():.4f} | {v.std():.4f} | {3 * v.std():.4f} | {v.max():.4f} | "
+                f"{np.percentile(v, 95):.4f} | {int(np.sum(v < 0.02))}/{v.size} | {int(group['failed'].sum())} |"
+            )
     return lines
 
 
@@ -147,22 +180,45 @@ def write_report(out: Path, cfg: ReproConfig, manifest: dict) -> Path:
         t = s["time"]
         for number, cond in ((7, "noise"), (9, "uncertainty")):
             runs = {name: (s[f"{cond}|{name}|q"], s[f"{cond}|{name}|torque"]) for name in ("PID", "ANFIS")}
-            _save_fig(plot_euler_and_torque(t, runs, euler_cmd_deg=sc.euler_cmd_deg, torque_limit=sc.torque_max_nm,
-                                            title=f"Figures {number}–{number + 1}: PID vs ANFIS {CONDITION_TEXT[cond]}"),
-                      out / f"figure_{number}_{number + 1}_{cond}.png")
+            _save_fig(
+                plot_euler_and_torque(
+                    t,
+                    runs,
+                    euler_cmd_deg=sc.euler_cmd_deg,
+                    torque_limit=sc.torque_max_nm,
+                    title=f"Figures {number}–{number + 1}: PID vs ANFIS {CONDITION_TEXT[cond]}",
+                ),
+                out / f"figure_{number}_{number + 1}_{cond}.png",
+            )
         runs = {name: (s[f"noise|{name}|q"], s[f"noise|{name}|torque"]) for name in SYSTEMS}
-        _save_fig(plot_euler_and_torque(t, runs, euler_cmd_deg=sc.euler_cmd_deg, torque_limit=sc.torque_max_nm,
-                                        title="All systems with sensor noise"), out / "figure_all_systems_noise.png")
+        _save_fig(
+            plot_euler_and_torque(
+                t,
+                runs,
+                euler_cmd_deg=sc.euler_cmd_deg,
+                torque_limit=sc.torque_max_nm,
+                title="All systems with sensor noise",
+            ),
+            out / "figure_all_systems_noise.png",
+        )
     with np.load(out / "pwpf_series.npz", allow_pickle=False) as s:
-        _save_fig(plot_pwpf(s["time"], {k: (s[f"{k}|q"], s[f"{k}|thruster_cmd"]) for k in ("PID", "ANFIS")},
-                            euler_cmd_deg=sc.euler_cmd_deg), out / "figure_11_12_pwpf.png")
+        _save_fig(
+            plot_pwpf(
+                s["time"],
+                {k: (s[f"{k}|q"], s[f"{k}|thruster_cmd"]) for k in ("PID", "ANFIS")},
+                euler_cmd_deg=sc.euler_cmd_deg,
+            ),
+            out / "figure_11_12_pwpf.png",
+        )
     _save_fig(plot_monte_carlo(mc), out / "figure_13_monte_carlo.png")
 
     steps = manifest["steps"]
     total = sum(v.get("wall_time_s", 0.0) for v in steps.values())
-    fits = {name: steps.get(f"train_{name}", {}).get("summary", {}) for name in ("controller", "observer", "integrated")}
+    fits = {
+        name: steps.get(f"train_{name}", {}).get("summary", {}) for name in ("controller", "observer", "integrated")
+    }
     lines = [
-        "# Reproduction of Wang et al., \"An adaptive neuro-fuzzy model for attitude estimation and control\"",
+        '# Reproduction of Wang et al., "An adaptive neuro-fuzzy model for attitude estimation and control"',
         "",
         f"Produced by `adcs-toolbox reproduce` (configuration fingerprint `{manifest['fingerprint']}`, seed {cfg.seed}, "
         f"{cfg.epochs} ANFIS epochs, {cfg.mc_runs} Monte Carlo runs). Every number below was computed by this run; "
@@ -191,8 +247,11 @@ def write_report(out: Path, cfg: ReproConfig, manifest: dict) -> Path:
         "",
         "| ANFIS model | rules | epochs | best epoch | train RMSE | validation RMSE |",
         "|---|---|---|---|---|---|",
-        *[f"| {name} | {f.get('rules')} | {f.get('epochs_run')} | {f.get('best_epoch')} | {f.get('train_rmse', float('nan')):.4g} | "
-          f"{f.get('validation_rmse', float('nan')):.4g} |" for name, f in fits.items()],
+        *[
+            f"| {name} | {f.get('rules')} | {f.get('epochs_run')} | {f.get('best_epoch')} | {f.get('train_rmse', float('nan')):.4g} | "
+            f"{f.get('validation_rmse', float('nan')):.4g} |"
+            for name, f in fits.items()
+        ],
         "",
         f"The observer's attitude error on held-out situations: {fits['observer'].get('validation_attitude_error_deg_rms', float('nan')):.3f}° RMS.",
         "",

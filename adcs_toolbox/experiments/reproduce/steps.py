@@ -24,8 +24,18 @@ from adcs_toolbox.experiments.tune_job import tune_job
 from adcs_toolbox.sim.diagram import Diagram
 from adcs_toolbox.sim.engine import simulate
 
-__all__ = ["tune", "controller_data", "train_controller", "train_observer", "train_integrated", "evaluate",
-           "pwpf", "monte_carlo", "CONDITIONS", "load_models"]
+__all__ = [
+    "tune",
+    "controller_data",
+    "train_controller",
+    "train_observer",
+    "train_integrated",
+    "evaluate",
+    "pwpf",
+    "monte_carlo",
+    "CONDITIONS",
+    "load_models",
+]
 
 CONDITIONS = ("nominal", "noise", "uncertainty")
 
@@ -44,8 +54,9 @@ def _json(path: Path, data) -> None:
 
 def tune(cfg: ReproConfig, out: Path, progress: bool) -> dict:
     """Step 1: casadi-optimal PID on ``n_training`` initial conditions (Table 2 not among them)."""
-    return tune_job(out / "gains.json", scenario=cfg.scenario, n_conditions=cfg.n_training, seed=cfg.seed,
-                    progress=progress)
+    return tune_job(
+        out / "gains.json", scenario=cfg.scenario, n_conditions=cfg.n_training, seed=cfg.seed, progress=progress
+    )
 
 
 def _pid_runs(cfg: ReproConfig, gains: PIDGains, q0, w0, *, sensors: bool, seed: int):
@@ -68,20 +79,31 @@ def controller_data(cfg: ReproConfig, out: Path, progress: bool) -> dict:
         arrays[f"X_{label}"] = controller_features(s["plant.q"], s["plant.omega"], cfg.scenario.q_cmd).reshape(-1, 6)
         arrays[f"Y_{label}"] = s["controller.torque"].reshape(-1, 3)
         arrays[f"F_{label}"] = observer_features(
-            s["sun_body"].reshape(-1, 3), s["mag_dir"].reshape(-1, 3), s["sun_eci"].reshape(-1, 3),
-            s["mag_eci"].reshape(-1, 3), s["omega_meas"].reshape(-1, 3), cfg.scenario.q_cmd)
+            s["sun_body"].reshape(-1, 3),
+            s["mag_dir"].reshape(-1, 3),
+            s["sun_eci"].reshape(-1, 3),
+            s["mag_eci"].reshape(-1, 3),
+            s["omega_meas"].reshape(-1, 3),
+            cfg.scenario.q_cmd,
+        )
     _save_npz(out / "pid_data.npz", **arrays)
     return {"samples_train": int(arrays["X_train"].shape[0]), "samples_val": int(arrays["X_val"].shape[0])}
 
 
 def _fit_and_save(x, y, xv, yv, rules: int, cfg: ReproConfig, path: Path) -> tuple:
     """Fit an FCM-initialised Gaussian ANFIS with checking data, save it; ``(model, fit report)``."""
-    model = ANFISRegressor(init="fcm", n_rules=rules, mf="gauss", epochs=cfg.epochs, validation_data=(xv, yv),
-                           random_state=cfg.seed).fit(x, y)
+    model = ANFISRegressor(
+        init="fcm", n_rules=rules, mf="gauss", epochs=cfg.epochs, validation_data=(xv, yv), random_state=cfg.seed
+    ).fit(x, y)
     model.save(path)
     rmse = lambda a, b: float(np.sqrt(np.mean((model.predict(a) - b) ** 2)))  # noqa: E731
-    return model, {"rules": int(model.n_rules_), "epochs_run": int(model.train_error_.size - 1),
-                   "best_epoch": int(model.best_epoch_), "train_rmse": rmse(x, y), "validation_rmse": rmse(xv, yv)}
+    return model, {
+        "rules": int(model.n_rules_),
+        "epochs_run": int(model.train_error_.size - 1),
+        "best_epoch": int(model.best_epoch_),
+        "train_rmse": rmse(x, y),
+        "validation_rmse": rmse(xv, yv),
+    }
 
 
 def _train_on_pid_data(cfg: ReproConfig, out: Path, features: str, rules: int, name: str) -> dict:
@@ -101,10 +123,24 @@ def train_observer(cfg: ReproConfig, out: Path, progress: bool) -> dict:
     sc = cfg.scenario
     n = sc.sensors
     kwargs = dict(mag_noise_nT=n.mag_noise_nT, sun_noise_deg=n.sun_noise_deg, gyro_noise_radps=n.gyro_noise_radps)
-    x, y = generate_observer_data(sc.orbit, sc.epoch, sc.q_cmd, n_times=cfg.observer_times,
-                                  per_time=cfg.observer_per_time, seed=cfg.seed, **kwargs)
-    xv, yv = generate_observer_data(sc.orbit, sc.epoch, sc.q_cmd, n_times=max(cfg.observer_times // 3, 2),
-                                    per_time=cfg.observer_per_time // 2, seed=cfg.seed + 1000, **kwargs)
+    x, y = generate_observer_data(
+        sc.orbit,
+        sc.epoch,
+        sc.q_cmd,
+        n_times=cfg.observer_times,
+        per_time=cfg.observer_per_time,
+        seed=cfg.seed,
+        **kwargs,
+    )
+    xv, yv = generate_observer_data(
+        sc.orbit,
+        sc.epoch,
+        sc.q_cmd,
+        n_times=max(cfg.observer_times // 3, 2),
+        per_time=cfg.observer_per_time // 2,
+        seed=cfg.seed + 1000,
+        **kwargs,
+    )
     model, report = _fit_and_save(x, y, xv, yv, cfg.observer_rules, cfg, out / "anfis_observer.npz")
     err = np.rad2deg(np.linalg.norm(model.predict(xv)[:, :3] - yv[:, :3], axis=1))
     report["validation_attitude_error_deg_rms"] = float(np.sqrt(np.mean(err**2)))
@@ -158,9 +194,11 @@ def pwpf(cfg: ReproConfig, out: Path, progress: bool) -> dict:
     for system in ("PID", "ANFIS"):
         d = system_diagram(system, cfg.scenario, gains=gains, models=models, noisy=False, modulator=True)
         res = simulate(d, cfg.scenario.t_final_s, cfg.scenario.dt_s, seed=cfg.seed, on_nonfinite="mark")
-        results[system] = {"commanded": _run_metrics(res, cfg, "controller.torque"),
-                           "applied": _run_metrics(res, cfg, "thrusters.torque"),
-                           "pulses": int((np.diff(np.abs(res.signals["thruster_cmd"][0]), axis=0) > 0).sum())}
+        results[system] = {
+            "commanded": _run_metrics(res, cfg, "controller.torque"),
+            "applied": _run_metrics(res, cfg, "thrusters.torque"),
+            "pulses": int((np.diff(np.abs(res.signals["thruster_cmd"][0]), axis=0) > 0).sum()),
+        }
         series[f"{system}|q"] = res.signals["plant.q"][0]
         series[f"{system}|thruster_cmd"] = res.signals["thruster_cmd"][0]
         series[f"{system}|torque_cmd"] = res.signals["controller.torque"][0]
@@ -177,8 +215,15 @@ def monte_carlo(cfg: ReproConfig, out: Path, progress: bool) -> dict:
     gains, models = PIDGains.load(out / "gains.json"), load_models(out)
     tables = []
     for system in ("integrated ANFIS", "PID", "EKF + PID"):
-        study = paper_study(system, cfg.scenario, gains, models, seed=cfg.seed + 7, euler_deg=cfg.mc_euler_deg,
-                            inertia_kgm2=cfg.mc_inertia_kgm2)
+        study = paper_study(
+            system,
+            cfg.scenario,
+            gains,
+            models,
+            seed=cfg.seed + 7,
+            euler_deg=cfg.mc_euler_deg,
+            inertia_kgm2=cfg.mc_inertia_kgm2,
+        )
         tables.append(study.run(cfg.mc_runs, chunk_size=cfg.mc_runs, progress=progress).table.assign(system=system))
     frame = pd.concat(tables, ignore_index=True)
     write_atomic(out / "monte_carlo.csv", lambda tmp: frame.to_csv(tmp, index=False))

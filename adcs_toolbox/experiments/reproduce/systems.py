@@ -26,14 +26,27 @@ SYSTEMS = ("PID", "ANFIS", "EKF + PID", "combined ANFIS", "integrated ANFIS")
 def ekf_for_scenario(scenario: Scenario) -> MEKFEstimator:
     """The MEKF tuned to the scenario's sensor noise, started at the commanded attitude (σ 20°)."""
     n = scenario.sensors
-    return MEKFEstimator(sun_sigma_rad=max(np.deg2rad(n.sun_noise_deg), 1e-5),
-                         mag_sigma_rad=max(n.mag_noise_nT / 30_000.0, 1e-5),  # direction noise in a ~30 μT field
-                         gyro_noise_radps=n.gyro_noise_radps, gyro_bias_walk=n.gyro_bias_walk_radps_per_sqrt_s,
-                         q0=scenario.q_cmd, attitude_sigma0_rad=np.deg2rad(20.0))
+    return MEKFEstimator(
+        sun_sigma_rad=max(np.deg2rad(n.sun_noise_deg), 1e-5),
+        mag_sigma_rad=max(n.mag_noise_nT / 30_000.0, 1e-5),  # direction noise in a ~30 μT field
+        gyro_noise_radps=n.gyro_noise_radps,
+        gyro_bias_walk=n.gyro_bias_walk_radps_per_sqrt_s,
+        q0=scenario.q_cmd,
+        attitude_sigma0_rad=np.deg2rad(20.0),
+    )
 
 
-def system_diagram(system: str, scenario: Scenario, *, gains: PIDGains, models: dict, noisy: bool, inertia=None,
-                   q0=None, modulator: bool = False) -> Diagram:
+def system_diagram(
+    system: str,
+    scenario: Scenario,
+    *,
+    gains: PIDGains,
+    models: dict,
+    noisy: bool,
+    inertia=None,
+    q0=None,
+    modulator: bool = False,
+) -> Diagram:
     """Diagram of one compared system.
 
     Parameters
@@ -69,8 +82,11 @@ def system_diagram(system: str, scenario: Scenario, *, gains: PIDGains, models: 
     blocks = [plant, *(sensor_blocks(scenario, noise) if uses_sensors else [])]
     connections = {}
     if system in ("PID", "ANFIS", "EKF + PID"):
-        blocks.append(QuaternionPID(gains, q_cmd, limit) if system != "ANFIS"
-                      else ANFISController(models["controller"], q_cmd, limit))
+        blocks.append(
+            QuaternionPID(gains, q_cmd, limit)
+            if system != "ANFIS"
+            else ANFISController(models["controller"], q_cmd, limit)
+        )
         if system == "EKF + PID":
             blocks.append(ekf_for_scenario(scenario))
             connections = {"controller.q": "ekf.q_est", "controller.omega": "ekf.omega_est"}
