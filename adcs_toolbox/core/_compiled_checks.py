@@ -1,21 +1,10 @@
-"""Compiled finiteness check of a ``(B, n)`` signal (the engine checks every output and state)."""
+"""Deprecated location of ``all_finite_rows``: it lives in :mod:`adcs_toolbox.core._kernels`.
+
+Kept as a thin re-export while the engine moves its import; removed afterwards.
+"""
 
 from __future__ import annotations
 
-import math
-
-import numpy as np
-
-from adcs_toolbox.core.compiled import kernel
+from adcs_toolbox.core._kernels import all_finite_rows
 
 __all__ = ["all_finite_rows"]
-
-
-@kernel
-def all_finite_rows(a: np.ndarray) -> bool:
-    """True when every entry of the 2-D array ``a`` is finite (stops at the first that is not)."""
-    for i in range(a.shape[0]):
-        for j in range(a.shape[1]):
-            if not math.isfinite(a[i, j]):
-                return False
-    return True
