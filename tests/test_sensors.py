@@ -134,15 +134,18 @@ def test_closed_loop_through_sensors_reaches_the_target():
 
 def _stuck_readings(before_field, after_field):
     from adcs_toolbox.sensors.magnetometer import Magnetometer
+    from adcs_toolbox.sim.block import StepContext
 
     mag = Magnetometer(noise_std_nT=0.0, fault="stuck", fault_start_s=1.0)
     q = np.tile([0.0, 0.0, 0.0, 1.0], (len(before_field), 1))
     before, after = {"q": q, "mag_eci": np.array(before_field)}, {"q": q, "mag_eci": np.array(after_field)}
+    ctx = StepContext(None)
     x = mag.initial_state(len(q), None)
-    x = mag.update(0.5, x, before, 0.01, y=mag.output(0.5, x, before, None))
-    y = mag.output(1.5, x, after, None)
-    x = mag.update(1.5, x, after, 0.01, y=y)
-    return y["mag_body"], mag.output(2.0, x, after, None)["mag_body"]
+    ctx.outputs = mag.output(0.5, x, before, ctx)
+    x = mag.update(0.5, x, before, 0.01, ctx)
+    ctx.outputs = y = mag.output(1.5, x, after, ctx)
+    x = mag.update(1.5, x, after, 0.01, ctx)
+    return y["mag_body"], mag.output(2.0, x, after, ctx)["mag_body"]
 
 
 @pytest.mark.parametrize("before", [[[0.0, 0.0, 0.0]], [[0.0, 0.0, 0.0], [1e4, 2e4, 3e4]]])

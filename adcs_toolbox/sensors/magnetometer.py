@@ -7,7 +7,7 @@ import numpy as np
 from adcs_toolbox.core.attitude import _rotate
 from adcs_toolbox.core.validation import nonnegative_float, positive_float
 from adcs_toolbox.sensors._common import check_fault, constant_column, probability, unit_rows, vector3
-from adcs_toolbox.sim.block import Block, Port
+from adcs_toolbox.sim.block import Block, Port, StateLayout
 
 __all__ = ["Magnetometer"]
 
@@ -56,7 +56,9 @@ class Magnetometer(Block):
         Port("mag_dir", (3,), "-", "unit direction of the measured field, body axes"),
         Port("mag_valid", (1,), "-", "1 for a valid sample, 0 for a dropout"),
     )
-    uses_rng = True
+    # the last reading and a per-run flag that one was taken, for the stuck fault (a reading
+    # can be exactly zero, e.g. a dropped sample, so the reading cannot be its own flag)
+    state = StateLayout(reading=3, taken=1)
 
     def __init__(
         self,
@@ -76,33 +78,31 @@ class Magnetometer(Block):
         self._biased = bool(np.any(self.bias_nT))
         self.fault, self.fault_start_s = check_fault(fault, fault_start_s)
         self._may_drop = bool(self.dropout_probability) or self.fault == "dropout"  # zero readings possible
-        # only a stuck fault needs memory: the last reading and a per-run flag that one was taken
-        # (a reading can be exactly zero, e.g. a dropped sample, so the reading cannot be its own flag)
-        self.n_states = 4 if self.fault == "stuck" else 0
-        self.update_uses_output = self.fault == "stuck"
         self.sample_time = None if sample_time is None else positive_float(sample_time, "sample_time")
 
-    def output(self, t, x, u, rng):
+    def output(self, t, x, u, ctx):
         """Measured field, its direction and validity."""
         b = _rotate(u["q"], u["mag_eci"])
         if self._biased:
             b += self.bias_nT
         if self.noise_std_nT:
-            b += rng.normal((3,), self.noise_std_nT)
+            b += ctx.rng.normal((3,), self.noise_std_nT)
         valid = constant_column(1.0, b.shape[0])
         if self.dropout_probability:
-            valid = (rng.uniform((1,)) >= self.dropout_probability).astype(float)
+            valid = (ctx.rng.uniform((1,)) >= self.dropout_probability).astype(float)
             b = b * valid
         if self.fault is not None and t >= self.fault_start_s:
             if self.fault == "dropout":
                 b, valid = np.zeros_like(b), constant_column(0.0, b.shape[0])
             else:  # stuck at the last reading before the fault, in the runs that took one
-                b = np.where(x[:, 3:] > 0.5, x[:, :3], b)
+                b = np.where(self.state.get(x, "taken") > 0.5, self.state.get(x, "reading"), b)
         return {"mag_body": b, "mag_dir": unit_rows(b, self._may_drop), "mag_valid": valid}
 
-    def update(self, t, x, u, dt, rng=None, y=None):
+    def update(self, t, x, u, dt, ctx):
         """Remember the last reading and that one was taken (only with a stuck fault); frozen once stuck."""
-        taken = np.hstack((y["mag_body"], np.ones((x.shape[0], 1))))
+        if self.fault != "stuck":
+            return x
+        taken = self.state.pack(x.shape[0], reading=ctx.outputs["mag_body"], taken=1.0)
         if t >= self.fault_start_s:
-            return np.where(x[:, 3:] > 0.5, x, taken)
+            return np.where(self.state.get(x, "taken") > 0.5, x, taken)
         return taken

@@ -1,17 +1,21 @@
 """The block protocol every simulation component implements.
 
 A block has named input and output ports, a batched state ``x`` of shape ``(B, n)``
-(``n`` may be 0) and either
+(``n`` may be 0, laid out by the block's :class:`StateLayout`) and either
 
-* a discrete behaviour, ``output(t, x, u)`` and ``update(t, x, u, dt)``, evaluated at its
-  sample time (every engine step by default; outputs are held in between), or
+* a discrete behaviour, ``output(t, x, u, ctx)`` and ``update(t, x, u, dt, ctx)``,
+  evaluated at its sample time (every engine step by default; outputs are held in
+  between), or
 * a continuous behaviour, ``derivative(t, x, u)`` integrated by the engine (RK4, inputs held
-  over the step: zero-order hold), with ``output(t, x, u)`` reading the state only.
+  over the step: zero-order hold), with ``output(t, x, u, ctx)`` reading the state only.
 
 ``u`` is a dict from input-port name to an array ``(B, *port.shape)``; ``output`` returns a
-dict from output-port name to such arrays. Blocks keep no per-simulation data on ``self``:
-everything that changes during a run lives in ``x``, so one block object may be simulated
-many times, with any batch size, and exported to python-control.
+dict from output-port name to such arrays. ``ctx`` (a :class:`StepContext`) carries what
+the engine knows besides: the block's random streams, which inputs hold one value common
+to all runs, and, for ``update``, this step's outputs. The call signature is the same for
+every block, whatever it uses. Blocks keep no per-simulation data on ``self``: everything
+that changes during a run lives in ``x``, so one block object may be simulated many times,
+with any batch size, and exported to python-control.
 """
 
 from __future__ import annotations
@@ -27,13 +31,26 @@ from adcs_toolbox.core.integrators import rk4_step
 from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.errors import InputTypeError, ValidationError
 
-__all__ = ["Port", "Block", "ContinuousBlock"]
+__all__ = ["Port", "Block", "ContinuousBlock", "StateLayout", "StepContext"]
 
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 
 def check_name(value, what: str) -> str:
-    """Return ``value`` if it is a valid identifier-like name, else raise."""
+    """Return ``value`` if it is a valid identifier-like name, else raise.
+
+    Parameters
+    ----------
+    value : object
+        The candidate name.
+    what : str
+        What the name is of, for the error message.
+
+    Returns
+    -------
+    str
+        ``value``.
+    """
     if not isinstance(value, str) or not _NAME.match(value):
         raise ValidationError(f"Expected `{what}` to be a name of letters, digits and underscores, got {value!r}.")
     return value
@@ -73,40 +90,157 @@ class Port:
         return int(np.prod(self.shape, dtype=int))
 
 
+class StateLayout:
+    """Named fields of a block's state row, in order.
+
+    Parameters
+    ----------
+    **fields : int or tuple of int
+        Field name and the shape of one run's value, e.g.
+        ``StateLayout(q=4, omega=3)`` for a 7-float state ``[q1..q4, ω1..ω3]``.
+
+    Examples
+    --------
+    >>> layout = StateLayout(q=4, omega=3)
+    >>> layout.size, layout.slice("omega")
+    (7, slice(4, 7, None))
+    """
+
+    __slots__ = ("fields", "size", "_slices")
+
+    def __init__(self, **fields: int | tuple) -> None:
+        self.fields: dict[str, tuple] = {}
+        self._slices: dict[str, slice] = {}
+        start = 0
+        for name, shape in fields.items():
+            shape = (shape,) if isinstance(shape, (int, np.integer)) else tuple(shape)
+            if not shape or any(not isinstance(n, (int, np.integer)) or n < 1 for n in shape):
+                raise ValidationError(f"Expected state field `{name}` to have a shape of positive ints, got {shape!r}.")
+            size = int(np.prod(shape))
+            self.fields[check_name(name, "StateLayout field")] = shape
+            self._slices[name] = slice(start, start + size)
+            start += size
+        self.size = start
+
+    def __repr__(self) -> str:
+        inner = ", ".join(f"{n}={s[0] if len(s) == 1 else s}" for n, s in self.fields.items())
+        return f"StateLayout({inner})"
+
+    def slice(self, name: str) -> slice:
+        """Columns of field ``name`` in a state ``(B, size)``.
+
+        Parameters
+        ----------
+        name : str
+            A field name.
+
+        Returns
+        -------
+        slice
+        """
+        try:
+            return self._slices[name]
+        except KeyError:
+            raise ValidationError(f"State has no field {name!r}; fields are {', '.join(self.fields)}.") from None
+
+    def get(self, x: np.ndarray, name: str) -> np.ndarray:
+        """Field ``name`` of every run, ``(B, *shape)`` (a view of ``x``).
+
+        Parameters
+        ----------
+        x : numpy.ndarray, shape (B, size)
+            A state.
+        name : str
+            A field name.
+
+        Returns
+        -------
+        numpy.ndarray
+        """
+        return x[:, self.slice(name)].reshape(x.shape[0], *self.fields[name])
+
+    def pack(self, batch: int, **values) -> np.ndarray:
+        """A new state ``(B, size)`` from every field's values (each ``(B, *shape)`` or broadcastable).
+
+        Parameters
+        ----------
+        batch : int
+            Number of runs B.
+        **values : array_like
+            One value per field, all fields given.
+
+        Returns
+        -------
+        numpy.ndarray, shape (B, size)
+        """
+        missing = set(self.fields) - set(values)
+        extra = set(values) - set(self.fields)
+        if missing or extra:
+            raise ValidationError(
+                f"Expected the state fields {', '.join(self.fields)}; missing {sorted(missing)}, unknown {sorted(extra)}."
+            )
+        x = np.empty((batch, self.size))
+        for name, shape in self.fields.items():
+            x[:, self._slices[name]] = np.broadcast_to(values[name], (batch, *shape)).reshape(batch, -1)
+        return x
+
+
+_NO_STATE = StateLayout()
+
+
+class StepContext:
+    """What the engine passes a block besides ``(t, x, u)``.
+
+    Attributes
+    ----------
+    rng : BatchGenerator
+        The block's seeded random streams, one per run (keyed by seed, block name, run).
+    shared : frozenset of str
+        Input ports whose value is one and the same for every run (an unconnected
+        default, or an output its source declares in ``shared_outputs``); such an input
+        is still a ``(B, *shape)`` array, and a block may read its row 0 only.
+    outputs : dict or None
+        This step's outputs of the block, set before :meth:`Block.update` is called
+        (``None`` during :meth:`Block.output`).
+    """
+
+    __slots__ = ("rng", "shared", "outputs")
+
+    def __init__(self, rng: BatchGenerator, shared: frozenset = frozenset(), outputs: dict | None = None) -> None:
+        self.rng = rng
+        self.shared = shared
+        self.outputs = outputs
+
+
 class Block:
     """Base class of discrete (and, through :class:`ContinuousBlock`, continuous) blocks.
 
-    Subclasses set the class attributes below (or properties of the same names) and
-    override :meth:`output`, and :meth:`update` when they have a state.
+    Subclasses set the class attributes below and override :meth:`output`, and
+    :meth:`update` when they have a state.
 
     Attributes
     ----------
     inputs, outputs : tuple of Port
         The block's ports.
-    n_states : int
-        Number of state scalars per run.
+    state : StateLayout
+        Named fields of the state row (default: no state).
     feedthrough : bool
         True when :meth:`output` reads the inputs of the same instant. The diagram orders
         feed-through blocks after the blocks they read, and refuses loops of them.
     sample_time : float or None
         Sample period, s, a whole multiple of the simulation step; ``None`` samples at
         every step.
-    uses_rng : bool
-        True when :meth:`output` or :meth:`update` draw random numbers; the engine then
-        passes both the block's :class:`~adcs_toolbox.core.rng.BatchGenerator` as
-        keyword ``rng``.
-    update_uses_output : bool
-        True when :meth:`update` needs this step's outputs; the engine then passes them
-        as keyword ``y`` (a dict), so the block need not compute them twice.
+    shared_outputs : frozenset of str
+        Output ports whose value is the same for every run (e.g. the environment along
+        one orbit); the engine tells the blocks that read them (``ctx.shared``).
     """
 
     inputs: tuple = ()
     outputs: tuple = ()
-    n_states: int = 0
+    state: StateLayout = _NO_STATE
     feedthrough: bool = True
     sample_time: float | None = None
-    uses_rng: bool = False
-    update_uses_output: bool = False
+    shared_outputs: frozenset = frozenset()
     continuous: bool = False
 
     def __init__(self, name: str) -> None:
@@ -114,6 +248,11 @@ class Block:
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(name={self.name!r})"
+
+    @property
+    def n_states(self) -> int:
+        """Number of state scalars per run (``state.size``)."""
+        return self.state.size
 
     def initial_state(self, batch: int, rng: BatchGenerator) -> np.ndarray:
         """Initial state of every run.
@@ -131,16 +270,52 @@ class Block:
         """
         return np.zeros((batch, self.n_states))
 
-    def output(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray]) -> dict:
-        """Outputs at time ``t`` (s) from state ``x`` and inputs ``u``."""
+    def output(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], ctx: StepContext) -> dict:
+        """Outputs at time ``t`` from state ``x`` and inputs ``u``.
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        x : numpy.ndarray, shape (B, n_states)
+            The block's state.
+        u : mapping of str to numpy.ndarray
+            Inputs, ``(B, *port.shape)`` each.
+        ctx : StepContext
+            Random streams and the run-shared inputs.
+
+        Returns
+        -------
+        dict
+            One ``(B, *port.shape)`` array per output port.
+        """
         raise NotImplementedError(f"{type(self).__name__} must implement output()")
 
-    def update(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], dt: float, rng=None) -> np.ndarray:
+    def update(
+        self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], dt: float, ctx: StepContext
+    ) -> np.ndarray:
         """State at the next sample, ``dt`` seconds after ``t`` (default: unchanged).
 
-        ``rng`` is passed (as a keyword) only to blocks with ``uses_rng``. Return a new
-        array, or ``x`` itself when nothing changed; never modify ``x`` in place (the
-        engine checks new states for NaN and infinity, not the one it already checked).
+        Return a new array, or ``x`` itself when nothing changed; never modify ``x`` in
+        place (the engine checks new states for NaN and infinity, not the one it already
+        checked).
+
+        Parameters
+        ----------
+        t : float
+            Time of this sample, s.
+        x : numpy.ndarray, shape (B, n_states)
+            The state at ``t``.
+        u : mapping of str to numpy.ndarray
+            Inputs at ``t``.
+        dt : float
+            Time to the next sample, s.
+        ctx : StepContext
+            Random streams, run-shared inputs and this step's outputs (``ctx.outputs``).
+
+        Returns
+        -------
+        numpy.ndarray, shape (B, n_states)
         """
         return x
 
@@ -156,15 +331,37 @@ class ContinuousBlock(Block):
     continuous = True
 
     def derivative(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray]) -> np.ndarray:
-        """State derivative ``dx/dt`` of shape ``(B, n_states)``, units of x per second."""
+        """State derivative ``dx/dt``, units of x per second.
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        x : numpy.ndarray, shape (B, n_states)
+            State.
+        u : mapping of str to numpy.ndarray
+            Inputs, held over the engine step.
+
+        Returns
+        -------
+        numpy.ndarray, shape (B, n_states)
+        """
         raise NotImplementedError(f"{type(self).__name__} must implement derivative()")
 
     def held_derivative(self, u: Mapping[str, np.ndarray]) -> Callable[[float, np.ndarray], np.ndarray]:
         """``f(t, x)``: the derivative with the inputs ``u`` held over one engine step.
 
-        The engine calls this once per step and ``f`` at every RK4 stage. The default
-        wraps :meth:`derivative`; a block whose derivative has a term depending only on
-        ``u`` may override it to compute that term once per step instead of per stage.
+        The default wraps :meth:`derivative`.
+
+        Parameters
+        ----------
+        u : mapping of str to numpy.ndarray
+            Inputs held over the step.
+
+        Returns
+        -------
+        callable
+            ``f(t, x) -> dx/dt``.
         """
         return partial(_with_inputs, self.derivative, u)
 
@@ -174,11 +371,31 @@ class ContinuousBlock(Block):
         The default is :func:`~adcs_toolbox.core.integrators.rk4_step` on
         :meth:`held_derivative`; a block may override it with the same step computed in
         one compiled kernel (the rigid body does).
+
+        Parameters
+        ----------
+        u : mapping of str to numpy.ndarray
+            Inputs held over the step.
+
+        Returns
+        -------
+        callable
+            ``step(t, x, h) -> x(t + h)``.
         """
         return partial(rk4_step, self.held_derivative(u))
 
     def project(self, x: np.ndarray) -> np.ndarray:
-        """Map a state back onto its manifold after each step (default: identity)."""
+        """Map a state back onto its manifold after each step (default: identity).
+
+        Parameters
+        ----------
+        x : numpy.ndarray, shape (B, n_states)
+            State after an engine step.
+
+        Returns
+        -------
+        numpy.ndarray, shape (B, n_states)
+        """
         return x
 
 
@@ -187,7 +404,22 @@ def _with_inputs(derivative, u, t, x):
 
 
 def batch_parameter(value: np.ndarray, name: str, batch: int) -> np.ndarray:
-    """Check that a per-run parameter of leading size 1 or ``batch`` fits ``batch`` runs."""
+    """Check that a per-run parameter of leading size 1 or ``batch`` fits ``batch`` runs.
+
+    Parameters
+    ----------
+    value : numpy.ndarray
+        The parameter, one row per run or one row for all.
+    name : str
+        Its name, for the error message.
+    batch : int
+        Number of runs B.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``value``.
+    """
     if value.shape[0] not in (1, batch):
         raise ValidationError(
             f"Expected `{name}` to hold 1 or {batch} runs (the simulated batch), got {value.shape[0]}."
@@ -196,7 +428,19 @@ def batch_parameter(value: np.ndarray, name: str, batch: int) -> np.ndarray:
 
 
 def require_block(value, what: str) -> Block:
-    """Return ``value`` if it is a :class:`Block`, else raise :class:`InputTypeError`."""
+    """Return ``value`` if it is a :class:`Block`, else raise :class:`InputTypeError`.
+
+    Parameters
+    ----------
+    value : object
+        The candidate block.
+    what : str
+        What it is, for the error message.
+
+    Returns
+    -------
+    Block
+    """
     if not isinstance(value, Block):
         raise InputTypeError(f"Expected `{what}` to be a Block, got {type(value).__name__}.")
     return value

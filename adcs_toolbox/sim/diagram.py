@@ -202,6 +202,28 @@ class Diagram:
             raise DiagramError(f"No block named {name!r}; blocks are {sorted(self._index)}.")
         return self.blocks[self._index[name]]
 
+    def shared_inputs(self, index: int) -> frozenset:
+        """Inputs of block ``index`` whose value is common to all runs.
+
+        An input is run-shared when it takes its port's default, or reads an output its
+        source lists in ``shared_outputs``.
+
+        Parameters
+        ----------
+        index : int
+            Position of the block in :attr:`blocks`.
+
+        Returns
+        -------
+        frozenset of str
+            Input port names.
+        """
+        return frozenset(
+            port
+            for port, w in self.wiring[index].items()
+            if w.source_block is None or w.source_port in self.blocks[w.source_block].shared_outputs
+        )
+
     def signal_names(self) -> list:
         """Qualified names ``"block.port"`` of every output signal."""
         return [f"{b.name}.{p.name}" for b in self.blocks for p in b.outputs]

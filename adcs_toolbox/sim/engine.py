@@ -19,17 +19,17 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from functools import partial
 from typing import Any
 
 import numpy as np
 from tqdm.auto import tqdm
 
-from adcs_toolbox.core import compiled
 from adcs_toolbox.core._compiled_checks import all_finite_rows
 from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.core.validation import positive_int, time_grid
 from adcs_toolbox.errors import InputTypeError, NonFiniteSignalError, ValidationError
+from adcs_toolbox.sim._legacy import output_function, update_function
+from adcs_toolbox.sim.block import StepContext
 from adcs_toolbox.sim.diagram import Diagram
 from adcs_toolbox.sim.result import SignalMap, SimulationResult
 
@@ -52,7 +52,7 @@ class _Failures:
         flat = arr.reshape(arr.shape[0], -1)
         bad = ~np.isfinite(flat).all(axis=1)
         if self.raise_now:
-            raise NonFiniteSignalError(block, signal, [self.runs[i] for i in np.flatnonzero(bad)], t)
+            raise NonFiniteSignalError(block, signal, tuple(self.runs[i] for i in np.flatnonzero(bad)), t)
         for i in np.flatnonzero(bad & (self.step < 0)):
             self.step[i] = k
             self.records.append({"run": self.runs[i], "block": block, "signal": signal, "time": t})
@@ -61,28 +61,178 @@ class _Failures:
         return clean
 
 
-def _finite_numpy(arr: np.ndarray) -> bool:
-    """True when every entry is finite; a zero-stride batch view (one value shared by all runs) reads row 0."""
-    return math.isfinite((arr[:1] if arr.strides[0] == 0 else arr).sum())
-
-
-def _finite_compiled(arr: np.ndarray) -> bool:
-    """As :func:`_finite_numpy`, with a compiled loop for ``(B, n)`` float arrays."""
+def _finite(arr: np.ndarray) -> bool:
+    """True when every entry is finite (a compiled loop for ``(B, n)`` float arrays)."""
     if arr.ndim == 2 and arr.dtype == np.float64:
-        return all_finite_rows(arr[:1] if arr.strides[0] == 0 else arr)
-    return _finite_numpy(arr)
+        return all_finite_rows(arr)
+    return math.isfinite(np.asarray(arr, dtype=float).sum())
 
 
-def _check_outputs(y, x, block, k, t, failures, finite):
+def _check_outputs(y, x, block, k, t, failures):
+    """The block's outputs, checked for NaN and infinity (run-shared ones on their row 0)."""
     if not isinstance(y, dict):
         raise InputTypeError(f"Block {block.name!r} output() must return a dict, got {type(y).__name__}.")
     for port in block.outputs:
-        arr = y[port.name]
+        try:
+            arr = y[port.name]
+        except KeyError:
+            raise InputTypeError(
+                f"Block {block.name!r} output() returned no {port.name!r}; its output ports are "
+                f"{', '.join(p.name for p in block.outputs)} and it returned {', '.join(map(str, y)) or 'nothing'}."
+            ) from None
         if arr is x or arr.base is x:  # the block's own state (or a view of it), checked when produced
             continue
-        if not finite(arr):
+        if not _finite(arr[:1] if port.name in block.shared_outputs else arr):
             y[port.name] = failures.scrub(arr, block.name, port.name, t, k)
     return y
+
+
+def _checked_state(x, block, k, t, failures, checked=()):
+    """``x``, scrubbed if it holds a non-finite value; arrays in ``checked`` were checked when produced."""
+    if any(x is c for c in checked):
+        return x
+    if not _finite(x):
+        x = failures.scrub(x, block.name, "<state>", t, k)
+    return x
+
+
+def _check_options(t_final, dt, batch, substeps, log_every, on_nonfinite, runs) -> tuple:
+    """Validated simulation options: ``(t_final, dt, n_steps, batch, substeps, log_every, runs)``."""
+    t_final, dt, n_steps = time_grid(t_final, dt)
+    batch = positive_int(batch, "batch")
+    substeps = positive_int(substeps, "substeps")
+    log_every = positive_int(log_every, "log_every")
+    if n_steps % log_every:
+        raise ValidationError(f"Expected `log_every` to divide the {n_steps} steps, got {log_every}.")
+    if on_nonfinite not in ("raise", "mark"):
+        raise ValidationError(f"Expected `on_nonfinite` to be 'raise' or 'mark', got {on_nonfinite!r}.")
+    runs = list(range(batch)) if runs is None else [int(r) for r in runs]
+    if len(runs) != batch:
+        raise ValidationError(f"Expected `runs` to hold {batch} indices (the batch), got {len(runs)}.")
+    return t_final, dt, n_steps, batch, substeps, log_every, runs
+
+
+class _Run:
+    """One batched simulation of a diagram: the blocks' states, contexts, wiring and logs."""
+
+    def __init__(self, diagram: Diagram, dt: float, batch: int, seed: int, runs: list, failures: _Failures) -> None:
+        self.blocks = diagram.blocks
+        self.batch = batch
+        self.failures = failures
+        self.ticks = [_ticks(block, dt) for block in self.blocks]
+        self.states, self.contexts, self.output_fns, self.update_fns, self.wires = [], [], [], [], []
+        for i, block in enumerate(self.blocks):
+            rng = BatchGenerator(seed, block.name, runs)
+            self.states.append(self._initial_state(block, rng))
+            self.contexts.append(StepContext(rng, diagram.shared_inputs(i)))
+            self.output_fns.append(output_function(block))
+            self.update_fns.append(update_function(block))
+            self.wires.append([
+                (port.name, w.source_block, w.source_port, self._default(port, w))
+                for port, w in ((p, diagram.wiring[i][p.name]) for p in block.inputs)
+            ])
+        self.order = diagram.order
+        self.discrete = [i for i, b in enumerate(self.blocks) if not b.continuous and b.n_states]
+        self.continuous = [i for i, b in enumerate(self.blocks) if b.continuous]
+        self.outs: list = [None] * len(self.blocks)
+        self.inputs: list = [None] * len(self.blocks)
+
+    def _initial_state(self, block, rng) -> np.ndarray:
+        x = np.asarray(block.initial_state(self.batch, rng), dtype=float)
+        if x.shape != (self.batch, block.n_states):
+            raise ValidationError(
+                f"Block {block.name!r} initial_state() returned shape {x.shape}, "
+                f"expected {(self.batch, block.n_states)}."
+            )
+        if not np.isfinite(x).all():
+            x = self.failures.scrub(x, block.name, "<state>", 0.0, 0)
+        return x
+
+    def _default(self, port, wire):
+        if wire.source_block is not None:
+            return None
+        return np.broadcast_to(np.asarray(port.default, float), (self.batch, *port.shape))
+
+    def gather(self, i: int) -> dict:
+        """Inputs of block ``i`` from this step's outputs (or port defaults)."""
+        outs = self.outs
+        return {port: (outs[s][sp] if s is not None else d) for port, s, sp, d in self.wires[i]}
+
+    def outputs(self, k: int, t: float) -> None:
+        """Outputs of every block sampled at step ``k``, in the diagram's order."""
+        for i in self.order:
+            if k % self.ticks[i]:
+                continue
+            block = self.blocks[i]
+            u = self.gather(i) if block.feedthrough else _EMPTY
+            self.inputs[i] = u
+            x = self.states[i]
+            ctx = self.contexts[i]
+            ctx.outputs = None
+            self.outs[i] = _check_outputs(self.output_fns[i](t, x, u, ctx), x, block, k, t, self.failures)
+
+    def update(self, k: int, t: float, dt: float) -> None:
+        """Discrete blocks sampled at step ``k`` update their states."""
+        for i in self.discrete:
+            if k % self.ticks[i]:
+                continue
+            block = self.blocks[i]
+            u = self.inputs[i] if block.feedthrough else self.gather(i)
+            ctx = self.contexts[i]
+            ctx.outputs = self.outs[i]
+            x = self.states[i]
+            # an unchanged state, or one that is this step's output (TRIAD's held estimate), is checked already
+            new = self.update_fns[i](t, x, u, self.ticks[i] * dt, ctx)
+            self.states[i] = _checked_state(new, block, k, t, self.failures, (x, *self.outs[i].values()))
+
+    def integrate(self, k: int, t: float, dt: float, substeps: int) -> None:
+        """Continuous blocks advance to ``t + dt`` by RK4 with their inputs held, then project."""
+        h = dt / substeps
+        for i in self.continuous:
+            block = self.blocks[i]
+            step = block.held_step(self.gather(i))
+            x = self.states[i]
+            for s in range(substeps):
+                x = step(t + s * h, x, h)
+            self.states[i] = _checked_state(block.project(x), block, k + 1, t + dt, self.failures)
+
+
+class _Logs:
+    """Time-major log buffers, laid out like the first samples, and the plan that fills them."""
+
+    def __init__(self, run: _Run, wanted: set, n_samples: int) -> None:
+        self.buffers: dict[str, np.ndarray] = {}
+        self.component_major: set[str] = set()  # logs stored (T, n, B), matching a component-major signal
+        self.writes = []
+        for i, block in enumerate(run.blocks):
+            for port in block.outputs:
+                key = f"{block.name}.{port.name}"
+                if key not in wanted:
+                    continue
+                sample = np.asarray(run.outs[i][port.name])
+                if sample.shape != (run.batch, *port.shape):
+                    raise ValidationError(
+                        f"Block {block.name!r} output {port.name!r} has shape {sample.shape}, "
+                        f"expected {(run.batch, *port.shape)}."
+                    )
+                self.buffers[key] = _log_buffer(sample, n_samples, key, self.component_major)
+                self.writes.append((i, port.name, self.buffers[key], key in self.component_major))
+
+    def write(self, row: int, outs: list) -> None:
+        """Store this step's outputs as sample ``row``."""
+        for i, port, buffer, transposed in self.writes:
+            buffer[row] = outs[i][port].T if transposed else outs[i][port]
+
+    def batch_first(self, failures: _Failures, log_every: int) -> dict:
+        """Batch-first views ``(B, T, ...)`` of the buffers (no copy), failed runs NaN from their failure on."""
+        logs = {
+            key: arr.transpose(2, 0, 1) if key in self.component_major else np.swapaxes(arr, 0, 1)
+            for key, arr in self.buffers.items()
+        }
+        for r in np.flatnonzero(failures.step >= 0):
+            for arr in logs.values():
+                arr[r, -(-failures.step[r] // log_every) :] = np.nan  # from the first logged sample at the failure
+        return logs
 
 
 def simulate(
@@ -122,8 +272,7 @@ def simulate(
         Signals to log (qualified or bare names); default: every output.
     log_every : int, keyword-only
         Log every ``log_every``-th step (default 1, every step); must divide the number
-        of steps, so the final time is logged. A Monte Carlo that keeps summaries of a few
-        samples logs less memory (first writes to fresh memory dominate at large B).
+        of steps, so the final time is logged.
     on_nonfinite : {"raise", "mark"}, keyword-only
         ``"raise"`` (default) stops with :class:`NonFiniteSignalError`; ``"mark"`` marks
         the affected runs failed, NaN-fills their samples from then on, and goes on with
@@ -143,132 +292,34 @@ def simulate(
     """
     if not isinstance(diagram, Diagram):
         raise InputTypeError(f"Expected `diagram` to be a Diagram, got {type(diagram).__name__}.")
-    t_final, dt, n_steps = time_grid(t_final, dt)
-    batch = positive_int(batch, "batch")
-    substeps = positive_int(substeps, "substeps")
-    log_every = positive_int(log_every, "log_every")
-    if n_steps % log_every:
-        raise ValidationError(f"Expected `log_every` to divide the {n_steps} steps, got {log_every}.")
-    if on_nonfinite not in ("raise", "mark"):
-        raise ValidationError(f"Expected `on_nonfinite` to be 'raise' or 'mark', got {on_nonfinite!r}.")
-    runs = list(range(batch)) if runs is None else [int(r) for r in runs]
-    if len(runs) != batch:
-        raise ValidationError(f"Expected `runs` to hold {batch} indices (the batch), got {len(runs)}.")
+    t_final, dt, n_steps, batch, substeps, log_every, runs = _check_options(
+        t_final, dt, batch, substeps, log_every, on_nonfinite, runs
+    )
     failures = _Failures(batch, on_nonfinite == "raise", runs)
-    finite = _finite_compiled if compiled.enabled() else _finite_numpy
-
-    blocks = diagram.blocks
-    ticks, states, output_fns, update_fns, uses_y, wires = [], [], [], [], [], []
-    for i, block in enumerate(blocks):
-        rng = BatchGenerator(seed, block.name, runs)
-        ticks.append(_ticks(block, dt))
-        x = np.asarray(block.initial_state(batch, rng), dtype=float)
-        if x.shape != (batch, block.n_states):
-            raise ValidationError(
-                f"Block {block.name!r} initial_state() returned shape {x.shape}, expected {(batch, block.n_states)}."
-            )
-        if not np.isfinite(x).all():
-            x = failures.scrub(x, block.name, "<state>", 0.0, 0)
-        states.append(x)
-        output_fns.append(partial(block.output, rng=rng) if block.uses_rng else block.output)
-        update_fns.append(partial(block.update, rng=rng) if block.uses_rng else block.update)
-        uses_y.append(block.update_uses_output)
-        wires.append(
-            [
-                (
-                    port.name,
-                    w.source_block,
-                    w.source_port,
-                    None
-                    if w.source_block is not None
-                    else np.broadcast_to(np.asarray(port.default, float), (batch, *port.shape)),
-                )
-                for port, w in ((p, diagram.wiring[i][p.name]) for p in block.inputs)
-            ]
-        )
-
+    run = _Run(diagram, dt, batch, seed, runs, failures)
     wanted = _logged(diagram, log)
-    logs: dict[str, np.ndarray] = {}
-    log_plan = [[(p.name, f"{b.name}.{p.name}") for p in b.outputs if f"{b.name}.{p.name}" in wanted] for b in blocks]
-    component_major: set[str] = set()  # logs stored (T, n, B), matching a component-major signal
-
-    order = diagram.order
-    discrete = [i for i, b in enumerate(blocks) if not b.continuous and b.n_states]
-    continuous = [i for i, b in enumerate(blocks) if b.continuous]
-    outs: list = [None] * len(blocks)
-    inputs: list = [None] * len(blocks)
-    h = dt / substeps
     bar = tqdm(total=n_steps, desc="simulate", unit="step", disable=not progress, leave=False)
     report_every = max(1, n_steps // 100)
-
-    def gather(i):
-        return {port: (outs[s][sp] if s is not None else d) for port, s, sp, d in wires[i]}
-
+    logs = None
     for k in range(n_steps + 1):
         t = k * dt
-        for i in order:
-            if k % ticks[i]:
-                continue
-            block = blocks[i]
-            u = gather(i) if block.feedthrough else _EMPTY
-            inputs[i] = u
-            x = states[i]
-            outs[i] = _check_outputs(output_fns[i](t, x, u), x, block, k, t, failures, finite)
-        if k == 0:  # buffers laid out like the first samples; the plan then writes straight into them
-            writes = []
-            for i, plan in enumerate(log_plan):
-                shapes = {p.name: p.shape for p in blocks[i].outputs}
-                for port, key in plan:
-                    sample = np.asarray(outs[i][port])
-                    if sample.shape != (batch, *shapes[port]):
-                        raise ValidationError(
-                            f"Block {blocks[i].name!r} output {port!r} has shape {sample.shape}, "
-                            f"expected {(batch, *shapes[port])}."
-                        )
-                    logs[key] = _log_buffer(sample, n_steps // log_every + 1, key, component_major)
-                    writes.append((i, port, logs[key], key in component_major))
+        run.outputs(k, t)
+        if logs is None:  # buffers laid out like the first samples; the plan then writes straight into them
+            logs = _Logs(run, wanted, n_steps // log_every + 1)
         if k % log_every == 0:
-            row = k // log_every
-            for i, port, buffer, transposed in writes:
-                buffer[row] = outs[i][port].T if transposed else outs[i][port]
+            logs.write(k // log_every, run.outs)
         if k == n_steps:
             break
-        for i in discrete:
-            if k % ticks[i]:
-                continue
-            block = blocks[i]
-            u = inputs[i] if block.feedthrough else gather(i)
-            extra = {"y": outs[i]} if uses_y[i] else _EMPTY
-            x = states[i]
-            # an unchanged state, or one that is this step's output (TRIAD's held estimate), is checked already
-            states[i] = _checked_state(
-                update_fns[i](t, x, u, ticks[i] * dt, **extra), block, k, t, failures, finite, (x, *outs[i].values())
-            )
-        for i in continuous:
-            block = blocks[i]
-            step = block.held_step(gather(i))
-            x = states[i]
-            for s in range(substeps):
-                x = step(t + s * h, x, h)
-            states[i] = _checked_state(block.project(x), block, k + 1, t + dt, failures, finite)
+        run.update(k, t, dt)
+        run.integrate(k, t, dt, substeps)
         if k % report_every == 0:
             bar.update(min(report_every, n_steps - bar.n))
     bar.close()
-
-    # batch-first views of the time-major buffers: no copy (a transpose copy of every
-    # signal cost more than the simulation at B = 200)
-    logs = {
-        key: arr.transpose(2, 0, 1) if key in component_major else np.swapaxes(arr, 0, 1) for key, arr in logs.items()
-    }
-    failed = failures.step >= 0
-    for r in np.flatnonzero(failed):
-        for arr in logs.values():
-            arr[r, -(-failures.step[r] // log_every) :] = np.nan  # from the first logged sample at or after the failure
     time = np.arange(0, n_steps + 1, log_every) * dt
     return SimulationResult(
         time,
-        SignalMap(logs, diagram.aliases()),
-        failed=failed,
+        SignalMap(logs.batch_first(failures, log_every), diagram.aliases()),
+        failed=failures.step >= 0,
         failures=failures.records,
         scenario=scenario,
     )
@@ -285,15 +336,6 @@ def _log_buffer(sample: np.ndarray, n_samples: int, key: str, component_major: s
         component_major.add(key)
         return np.empty((n_samples, sample.shape[1], sample.shape[0]))
     return np.empty((n_samples, *sample.shape))
-
-
-def _checked_state(x, block, k, t, failures, finite, checked=()):
-    """``x``, scrubbed if it holds a non-finite value; arrays in ``checked`` were checked when produced."""
-    if any(x is c for c in checked):
-        return x
-    if not finite(x):
-        x = failures.scrub(x, block.name, "<state>", t, k)
-    return x
 
 
 def _ticks(block, dt: float) -> int:

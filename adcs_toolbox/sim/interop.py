@@ -7,7 +7,8 @@ import numpy as np
 
 from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.core.validation import positive_float
-from adcs_toolbox.sim.block import Block, require_block
+from adcs_toolbox.sim._legacy import output_function, update_function
+from adcs_toolbox.sim.block import Block, StepContext, require_block
 
 __all__ = ["to_nlsys"]
 
@@ -58,12 +59,14 @@ def to_nlsys(block: Block, *, dt: float | None = None, seed: int = 0) -> control
     block = require_block(block, "block")
     rng = BatchGenerator(seed, block.name, [0])
     x0 = np.asarray(block.initial_state(1, rng), float).reshape(-1)
-    extra = {"rng": rng} if block.uses_rng else {}
+    ctx = StepContext(rng, frozenset(p.name for p in block.inputs))  # one run: every input is "shared"
+    output, update = output_function(block), update_function(block)
 
     def outfcn(t, x, u, params):
         x = np.asarray(x, float).reshape(1, -1)
         inputs = _split(block.inputs, np.asarray(u, float).reshape(-1))
-        return _join(block.outputs, block.output(float(t), x, inputs, **extra))
+        ctx.outputs = None
+        return _join(block.outputs, output(float(t), x, inputs, ctx))
 
     if block.continuous:
         sys_dt = 0
@@ -77,8 +80,8 @@ def to_nlsys(block: Block, *, dt: float | None = None, seed: int = 0) -> control
         def updfcn(t, x, u, params):
             inputs = _split(block.inputs, np.asarray(u, float).reshape(-1))
             x = np.asarray(x, float).reshape(1, -1)
-            more = {"y": block.output(float(t), x, inputs, **extra)} if block.update_uses_output else {}
-            return block.update(float(t), x, inputs, sys_dt, **extra, **more).reshape(-1)
+            ctx.outputs = output(float(t), x, inputs, ctx)
+            return update(float(t), x, inputs, sys_dt, ctx).reshape(-1)
     else:
         sys_dt, updfcn = 0, None
 
