@@ -13,7 +13,18 @@ from adcs_toolbox.errors import (
     UnconnectedInputError,
     ValidationError,
 )
-from adcs_toolbox.sim import Block, Constant, ContinuousBlock, Diagram, FunctionBlock, Port, simulate, to_nlsys
+from adcs_toolbox.sim import (
+    Block,
+    Constant,
+    ContinuousBlock,
+    Diagram,
+    FunctionBlock,
+    Port,
+    StateLayout,
+    StepContext,
+    simulate,
+    to_nlsys,
+)
 
 
 class Gain(Block):
@@ -26,7 +37,7 @@ class Gain(Block):
         self.outputs = (Port(dst, (1,)),)
         self._src, self._dst = src, dst
 
-    def output(self, t, x, u):
+    def output(self, t, x, u, ctx):
         return {self._dst: self.k * u[self._src]}
 
 
@@ -35,7 +46,7 @@ class Integrator(ContinuousBlock):
 
     inputs = (Port("y", (1,)),)
     outputs = (Port("u", (1,)),)
-    n_states = 1
+    state = StateLayout(value=1)
 
     def initial_state(self, batch, rng):
         return np.ones((batch, 1))
@@ -43,7 +54,7 @@ class Integrator(ContinuousBlock):
     def derivative(self, t, x, u):
         return u["y"]
 
-    def output(self, t, x, u):
+    def output(self, t, x, u, ctx):
         return {"u": x}
 
 
@@ -51,27 +62,26 @@ class Counter(Block):
     """Discrete counter with a sample time: output = number of updates so far."""
 
     outputs = (Port("count", (1,)),)
-    n_states = 1
+    state = StateLayout(value=1)
     feedthrough = False
 
     def __init__(self, name, sample_time):
         super().__init__(name)
         self.sample_time = sample_time
 
-    def output(self, t, x, u):
+    def output(self, t, x, u, ctx):
         return {"count": x.copy()}
 
-    def update(self, t, x, u, dt):
+    def update(self, t, x, u, dt, ctx):
         return x + 1
 
 
 class Noise(Block):
     outputs = (Port("n", (2,)),)
     feedthrough = False
-    uses_rng = True
 
-    def output(self, t, x, u, rng):
-        return {"n": rng.standard_normal((2,))}
+    def output(self, t, x, u, ctx):
+        return {"n": ctx.rng.standard_normal((2,))}
 
 
 class NaNAt(Block):
@@ -80,7 +90,7 @@ class NaNAt(Block):
     inputs = (Port("u", (1,)),)
     outputs = (Port("y", (1,)),)
 
-    def output(self, t, x, u):
+    def output(self, t, x, u, ctx):
         y = -u["u"].copy()
         if t >= 0.5:
             y[1] = np.nan
@@ -228,7 +238,7 @@ class SharedNaN(Block):
 
     outputs = (Port("s", (2,)),)
 
-    def output(self, t, x, u):
+    def output(self, t, x, u, ctx):
         return {"s": np.broadcast_to(np.array([1.0, np.nan if t >= 0.3 else 2.0]), (x.shape[0], 2))}
 
 
@@ -253,7 +263,7 @@ def test_scaled_normal_draws_are_the_standard_ones_scaled():
 class WrongShape(Block):
     outputs = (Port("y", (3,)),)
 
-    def output(self, t, x, u):
+    def output(self, t, x, u, ctx):
         return {"y": np.zeros((x.shape[0], 4))}
 
 
@@ -284,3 +294,99 @@ def test_decimated_logging_keeps_every_nth_sample_and_marks_failures():
     np.testing.assert_array_equal(every.signals["int.u"], full.signals["int.u"][:, ::10])
     with pytest.raises(ValidationError, match="log_every"):
         simulate(d, 1.0, 0.01, log_every=7)
+
+
+class OldCounter(Block):
+    """A 0.1-protocol block: output(t, x, u, rng), update(t, x, u, dt, rng=None, y=None)."""
+
+    outputs = (Port("count", (1,)), Port("n", (1,)))
+    n_states = 1
+    feedthrough = False
+    uses_rng = True
+    update_uses_output = True
+
+    def output(self, t, x, u, rng):
+        return {"count": x.copy(), "n": rng.standard_normal((1,))}
+
+    def update(self, t, x, u, dt, rng=None, y=None):
+        return y["count"] + 1
+
+
+class NewCounter(Block):
+    """The same block on the 0.2 protocol."""
+
+    outputs = (Port("count", (1,)), Port("n", (1,)))
+    state = StateLayout(count=1)
+    feedthrough = False
+
+    def output(self, t, x, u, ctx):
+        return {"count": x.copy(), "n": ctx.rng.standard_normal((1,))}
+
+    def update(self, t, x, u, dt, ctx):
+        return ctx.outputs["count"] + 1
+
+
+def test_a_block_on_the_old_protocol_runs_with_a_deprecation_warning_and_the_same_result():
+    with pytest.warns(DeprecationWarning, match="0.1 call signature"):
+        old = simulate(Diagram([OldCounter("c")]), 0.1, 0.01, batch=2, seed=4)
+    new = simulate(Diagram([NewCounter("c")]), 0.1, 0.01, batch=2, seed=4)
+    for name in ("c.count", "c.n"):
+        np.testing.assert_array_equal(old.signals[name], new.signals[name])
+    np.testing.assert_array_equal(new.signals["c.count"][0, :, 0], np.arange(11))
+
+
+def test_state_layout_names_the_fields_of_a_state_row():
+    layout = StateLayout(q=4, omega=3, p=(2, 2))
+    assert layout.size == 11 and layout.slice("omega") == slice(4, 7)
+    x = layout.pack(2, q=[0.0, 0.0, 0.0, 1.0], omega=[[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]], p=np.eye(2))
+    np.testing.assert_array_equal(layout.get(x, "omega")[1], [4.0, 5.0, 6.0])
+    assert layout.get(x, "p").shape == (2, 2, 2) and np.array_equal(layout.get(x, "p")[0], np.eye(2))
+    with pytest.raises(ValidationError, match="no field 'w'"):
+        layout.slice("w")
+    with pytest.raises(ValidationError, match="missing"):
+        layout.pack(1, q=[0, 0, 0, 1])
+
+
+class SharedSource(Block):
+    """Declares its output common to all runs."""
+
+    outputs = (Port("s", (1,)),)
+    shared_outputs = frozenset({"s"})
+    feedthrough = False
+
+    def output(self, t, x, u, ctx):
+        return {"s": np.broadcast_to(np.array([2.0]), (x.shape[0], 1))}
+
+
+class SeesShared(Block):
+    inputs = (Port("s", (1,)), Port("d", (1,), default=(0.0,)), Port("y", (1,)))
+    outputs = (Port("flags", (3,)),)
+
+    def output(self, t, x, u, ctx):
+        flags = [float(name in ctx.shared) for name in ("s", "d", "y")]
+        return {"flags": np.tile(flags, (x.shape[0], 1))}
+
+
+def test_engine_flags_run_shared_inputs_in_the_context():
+    per_run = Constant("per_run", "y", np.array([[1.0], [2.0]]))
+    res = simulate(Diagram([SharedSource("src"), per_run, SeesShared("reader")]), 0.02, 0.01, batch=2)
+    np.testing.assert_array_equal(res.signals["reader.flags"][:, 0], [[1.0, 1.0, 0.0]] * 2)
+
+
+def test_step_context_carries_rng_and_outputs():
+    ctx = StepContext(None)
+    assert ctx.outputs is None and ctx.shared == frozenset()
+
+
+class ForgetsAPort(Block):
+    outputs = (Port("a", (1,)), Port("b", (1,)))
+
+    def output(self, t, x, u, ctx):
+        return {"a": np.zeros((x.shape[0], 1))}
+
+
+def test_a_missing_output_key_names_the_block_and_the_port():
+    from adcs_toolbox.errors import InputTypeError
+
+    with pytest.raises(InputTypeError, match=r"Block 'bad' output\(\) returned no 'b'"):
+        simulate(Diagram([ForgetsAPort("bad")]), 0.1, 0.01)

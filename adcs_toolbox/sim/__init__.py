@@ -3,7 +3,7 @@
 >>> from adcs_toolbox.sim import Diagram, simulate
 """
 
-from adcs_toolbox.sim.block import Block, ContinuousBlock, Port
+from adcs_toolbox.sim.block import Block, ContinuousBlock, Port, StateLayout, StepContext
 from adcs_toolbox.sim.blocks import Constant, FunctionBlock, RegressorBlock
 from adcs_toolbox.sim.diagram import Diagram
 from adcs_toolbox.sim.engine import simulate
@@ -15,6 +15,8 @@ __all__ = [
     "Block",
     "ContinuousBlock",
     "Port",
+    "StateLayout",
+    "StepContext",
     "Constant",
     "FunctionBlock",
     "RegressorBlock",

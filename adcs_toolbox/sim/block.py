@@ -291,9 +291,7 @@ class Block:
         """
         raise NotImplementedError(f"{type(self).__name__} must implement output()")
 
-    def update(
-        self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], dt: float, ctx: StepContext
-    ) -> np.ndarray:
+    def update(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], dt: float, ctx: StepContext) -> np.ndarray:
         """State at the next sample, ``dt`` seconds after ``t`` (default: unchanged).
 
         Return a new array, or ``x`` itself when nothing changed; never modify ``x`` in

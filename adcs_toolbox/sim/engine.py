@@ -127,10 +127,12 @@ class _Run:
             self.contexts.append(StepContext(rng, diagram.shared_inputs(i)))
             self.output_fns.append(output_function(block))
             self.update_fns.append(update_function(block))
-            self.wires.append([
-                (port.name, w.source_block, w.source_port, self._default(port, w))
-                for port, w in ((p, diagram.wiring[i][p.name]) for p in block.inputs)
-            ])
+            self.wires.append(
+                [
+                    (port.name, w.source_block, w.source_port, self._default(port, w))
+                    for port, w in ((p, diagram.wiring[i][p.name]) for p in block.inputs)
+                ]
+            )
         self.order = diagram.order
         self.discrete = [i for i, b in enumerate(self.blocks) if not b.continuous and b.n_states]
         self.continuous = [i for i, b in enumerate(self.blocks) if b.continuous]

@@ -27,8 +27,6 @@ import numpy as np
 import pandas as pd
 from tqdm.auto import tqdm
 
-from adcs_toolbox.core import compiled
-from adcs_toolbox.core.compiled import compiled_kernels
 from adcs_toolbox.core.io import write_atomic
 from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.core.validation import positive_int, time_grid
@@ -90,11 +88,8 @@ def summary_statistics(table: pd.DataFrame, columns: Sequence[str]) -> pd.DataFr
     return pd.DataFrame(rows).T
 
 
-def _run_chunk(study: MonteCarlo, runs: Sequence[int], use_compiled: bool | None = None) -> tuple:
-    """One chunk's table and kept signals; ``use_compiled`` carries the caller's kernel setting to a worker."""
-    if use_compiled is not None and use_compiled != compiled.enabled():
-        with compiled_kernels(use_compiled):
-            return _run_chunk(study, runs)
+def _run_chunk(study: MonteCarlo, runs: Sequence[int]) -> tuple:
+    """One chunk's table and kept signals."""
     runs = list(runs)
     rng = BatchGenerator(study.seed, "monte_carlo.dispersions", runs)
     draws = study.sample(runs, rng)
@@ -207,8 +202,7 @@ class MonteCarlo:
                 bar.update(len(c))
         elif backend == "processes":
             with ProcessPoolExecutor(max_workers=workers or os.cpu_count()) as pool:
-                flags = [compiled.enabled()] * len(chunks)  # workers run the caller's kernels, compiled or numpy
-                for c, part in zip(chunks, pool.map(_run_chunk, [self] * len(chunks), chunks, flags)):
+                for c, part in zip(chunks, pool.map(_run_chunk, [self] * len(chunks), chunks)):
                     parts.append(part)
                     bar.update(len(c))
         else:
@@ -234,10 +228,7 @@ class MonteCarlo:
         )
         try:
             with Client(scheduler or cluster) as client:
-                futures = [
-                    client.submit(_run_chunk, self, list(c), compiled.enabled(), retries=retries, pure=False)
-                    for c in chunks
-                ]
+                futures = [client.submit(_run_chunk, self, list(c), retries=retries, pure=False) for c in chunks]
                 index = {f.key: i for i, f in enumerate(futures)}
                 parts = [None] * len(chunks)
                 for future in as_completed(futures):
