@@ -177,7 +177,8 @@ class StateLayout:
         extra = set(values) - set(self.fields)
         if missing or extra:
             raise ValidationError(
-                f"Expected the state fields {', '.join(self.fields)}; missing {sorted(missing)}, unknown {sorted(extra)}."
+                f"Expected the state fields {', '.join(self.fields)}; "
+                f"missing {sorted(missing)}, unknown {sorted(extra)}."
             )
         x = np.empty((batch, self.size))
         for name, shape in self.fields.items():
