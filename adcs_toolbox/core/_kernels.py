@@ -81,7 +81,7 @@ def kernel(function: F) -> F:
         The compiled dispatcher (cached on disk, compiled at its first call). With
         ``NUMBA_DISABLE_JIT=1`` numba returns ``function`` itself.
     """
-    return numba.njit(cache=True, nogil=True)(function)  # type: ignore[no-any-return]
+    return numba.njit(cache=True, nogil=True)(function)  # type: ignore[return-value]
 
 
 # --------------------------------------------------------------------------------------
@@ -93,7 +93,7 @@ def kernel(function: F) -> F:
 def multiply(p1, p2, p3, p4, q1, q2, q3, q4):
     """Hamilton product ``p ⊗ q`` of two scalar-last quaternions, as a 4-tuple.
 
-    Markley & Crassidis (2014), Eq. 2.82b (scalar last)::
+    Markley & Crassidis (2014), ch. 2, scalar last::
 
         p ⊗ q = [ p4 q_v + q4 p_v + p_v × q_v ,  p4 q4 - p_v · q_v ]
     """
@@ -111,7 +111,7 @@ def error(q1, q2, q3, q4, c1, c2, c3, c4):
 
     ``q_c* = [-c1, -c2, -c3, c4]`` (the conjugate, the inverse of a unit quaternion);
     ``q_e`` is the attitude of the body relative to the commanded frame (the paper's
-    Eq. 10; Wie 2008, Sec. 7.3). ``q_e`` and ``-q_e`` are the same attitude; the sign
+    Eq. 10; Wie 2008, ch. 7, quaternion feedback). ``q_e`` and ``-q_e`` are the same attitude; the sign
     with ``q_e4 >= 0`` describes the rotation of at most π (flip when ``q_e4 < 0``).
     """
     e1, e2, e3, e4 = multiply(-c1, -c2, -c3, c4, q1, q2, q3, q4)
@@ -125,7 +125,7 @@ def rotate(q1, q2, q3, q4, v1, v2, v3):
     """``v_B = C(q) v_I`` (inertial to body components) for one quaternion and vector.
 
     ``C(q)`` is the paper's Eq. 5 with the signs corrected (Markley & Crassidis 2014,
-    Eq. 2.125; Wie 2008, Eq. 5.41)::
+    ch. 2; Wie 2008, ch. 5)::
 
         C(q) = [[1 - 2(q2² + q3²),  2(q1 q2 + q3 q4), 2(q1 q3 - q2 q4)],
                 [2(q1 q2 - q3 q4),  1 - 2(q1² + q3²), 2(q2 q3 + q1 q4)],
@@ -153,7 +153,7 @@ def cross(a1, a2, a3, b1, b2, b3):
 def dcm_to_quat(c00, c01, c02, c10, c11, c12, c20, c21, c22):
     """Quaternion of one inertial-to-body matrix ``C``, Shepperd's method, ``q4 >= 0``.
 
-    Shepperd (1978); Markley & Crassidis (2014), Eqs. 2.134-2.135. With ``C`` of Eq. 5
+    Shepperd (1978); Markley & Crassidis (2014), ch. 2. With ``C`` of Eq. 5
     the four candidate vectors ``4 q_i q`` are (tr = c00 + c11 + c22)::
 
         i = 1: [1 + 2 c00 - tr, c01 + c10, c02 + c20, c12 - c21]
@@ -224,7 +224,7 @@ def error_rows(q: np.ndarray, q_cmd: np.ndarray, out: np.ndarray) -> None:
 
     ``q`` is ``(N, 4)``; ``q_cmd`` is ``(N, 4)`` or ``(1, 4)`` (one command for all rows),
     and ``q`` may be ``(1, 4)`` against ``(N, 4)`` commands. See :func:`error` for the
-    equation (the paper's Eq. 10, Wie 2008 Sec. 7.3).
+    equation (the paper's Eq. 10; Wie 2008, ch. 7).
     """
     for b in range(out.shape[0]):
         i = b if q.shape[0] > 1 else 0
@@ -240,7 +240,7 @@ def error_rows(q: np.ndarray, q_cmd: np.ndarray, out: np.ndarray) -> None:
 def error_matrix_rows(q_cmd: np.ndarray, out: np.ndarray) -> None:
     """The 4x4 matrix ``E(q_c)`` of Eq. 10, ``q_c* ⊗ q = E(q_c) q``; ``(N, 4)`` to ``(N, 4, 4)``.
 
-    Markley & Crassidis (2014), Eq. 2.84 (the matrix of left multiplication by ``q_c*``)::
+    Markley & Crassidis (2014), ch. 2 (the matrix of left multiplication by ``q_c*``)::
 
         E(q_c) = [[ c4,  c3, -c2, -c1],
                   [-c3,  c4,  c1, -c2],
@@ -259,11 +259,13 @@ def error_matrix_rows(q_cmd: np.ndarray, out: np.ndarray) -> None:
 def rotate_rows(q: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
     """``out[b] = C(q[b]) v[b]`` (inertial to body, Eq. 5 corrected; see :func:`rotate`).
 
-    ``q`` is ``(N, 4)``; ``v`` is ``(N, 3)`` or ``(1, 3)`` (one vector for all rows); any strides.
+    ``q`` is ``(N, 4)``; ``v`` is ``(N, 3)`` or ``(1, 3)`` (one vector for all rows), and
+    ``q`` may be ``(1, 4)`` against ``(N, 3)`` vectors; any strides.
     """
-    for b in range(q.shape[0]):
+    for b in range(out.shape[0]):
+        i = b if q.shape[0] > 1 else 0
         k = b if v.shape[0] > 1 else 0
-        x, y, z = rotate(q[b, 0], q[b, 1], q[b, 2], q[b, 3], v[k, 0], v[k, 1], v[k, 2])
+        x, y, z = rotate(q[i, 0], q[i, 1], q[i, 2], q[i, 3], v[k, 0], v[k, 1], v[k, 2])
         out[b, 0] = x
         out[b, 1] = y
         out[b, 2] = z
@@ -273,7 +275,7 @@ def rotate_rows(q: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
 def dcm_rows(q: np.ndarray, out: np.ndarray) -> None:
     """``out[b] = C(q[b])``, the inertial-to-body matrix of Eq. 5 (corrected), ``(N, 3, 3)``.
 
-    Markley & Crassidis (2014), Eq. 2.125; see :func:`rotate` for the matrix.
+    Markley & Crassidis (2014), ch. 2; see :func:`rotate` for the matrix.
     """
     for b in range(q.shape[0]):
         q1, q2, q3, q4 = q[b, 0], q[b, 1], q[b, 2], q[b, 3]
@@ -308,8 +310,8 @@ def dcm_to_quat_rows(c: np.ndarray, out: np.ndarray) -> None:
 def euler321_rows(q: np.ndarray, out: np.ndarray) -> None:
     """3-2-1 Euler angles ``out[b] = (φ, θ, ψ)`` in rad of quaternions ``q[b]``, ``(N, 3)``.
 
-    From ``C = R_x(φ) R_y(θ) R_z(ψ)`` (Wie 2008, Table 5.1; Markley & Crassidis 2014,
-    Eq. 2.156)::
+    From ``C = R_x(φ) R_y(θ) R_z(ψ)`` (Wie 2008, ch. 5; Markley & Crassidis 2014,
+    ch. 2)::
 
         C = [[ cθ cψ,             cθ sψ,            -sθ   ],
              [ sφ sθ cψ - cφ sψ,  sφ sθ sψ + cφ cψ,  sφ cθ],
@@ -347,7 +349,7 @@ def euler321_to_quat_rows(angles: np.ndarray, out: np.ndarray) -> None:
     """Quaternions ``out[b]`` of 3-2-1 Euler angles ``angles[b] = (φ, θ, ψ)`` in rad, ``(N, 4)``.
 
     ``q = q_z(ψ) ⊗ q_y(θ) ⊗ q_x(φ)`` in the product order of :func:`multiply` (yaw, then
-    pitch, then roll; Markley & Crassidis 2014, Sec. 2.9), with half-angle sines ``s``
+    pitch, then roll; Markley & Crassidis 2014, ch. 2), with half-angle sines ``s``
     and cosines ``c``::
 
         q = [sφ cθ cψ - cφ sθ sψ,  cφ sθ cψ + sφ cθ sψ,  cφ cθ sψ - sφ sθ cψ,  cφ cθ cψ + sφ sθ sψ]
@@ -369,7 +371,7 @@ def euler321_to_quat_rows(angles: np.ndarray, out: np.ndarray) -> None:
 def omega_matrix_rows(omega: np.ndarray, out: np.ndarray) -> None:
     """``out[b] = Ω(ω[b])`` of the kinematics ``dq/dt = ½ Ω(ω) q`` (Eq. 3), ``(N, 4, 4)``.
 
-    Wie (2008), Eq. 5.60; Markley & Crassidis (2014), Eq. 3.21 (scalar last)::
+    Wie (2008), ch. 5; Markley & Crassidis (2014), ch. 3 (scalar last)::
 
         Ω(ω) = [[  0,   ω3, -ω2,  ω1],
                 [-ω3,   0,   ω1,  ω2],
@@ -389,7 +391,7 @@ def angle_rows(q_a: np.ndarray, q_b: np.ndarray, out: np.ndarray) -> None:
     """Principal angle ``out[b]`` in rad, in [0, π], of the rotation ``q_a[b]* ⊗ q_b[b]``.
 
     ``θ = 2 atan2(|e_v|, |e4|)`` for ``e = q_a* ⊗ q_b`` (Markley & Crassidis 2014,
-    Eq. 2.127); either operand may be ``(1, 4)``.
+    ch. 2); either operand may be ``(1, 4)``.
     """
     for b in range(out.shape[0]):
         i = b if q_a.shape[0] > 1 else 0
@@ -404,7 +406,7 @@ def angle_rows(q_a: np.ndarray, q_b: np.ndarray, out: np.ndarray) -> None:
 def quat_exp_rows(omega: np.ndarray, dt: float, out: np.ndarray) -> None:
     """Quaternion ``out[b]`` of the rotation by ``ω[b] dt`` (body axes): the quaternion exponential.
 
-    Markley & Crassidis (2014), Eq. 2.70 / 6.60, with ``θ = |ω| dt``::
+    Markley & Crassidis (2014), ch. 3 and 6 (discrete propagation), with ``θ = |ω| dt``::
 
         exp(½ [ω dt, 0]) = [sin(θ/2) ω/|ω|,  cos(θ/2)]
 
