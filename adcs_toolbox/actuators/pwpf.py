@@ -11,15 +11,16 @@ U_off = 0.15.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from adcs_toolbox.actuators._compiled import pwpf_output, pwpf_update
-from adcs_toolbox.core import compiled
+from adcs_toolbox.actuators._kernels import pwpf_output, pwpf_update
 from adcs_toolbox.core.validation import as_array, positive_float
 from adcs_toolbox.errors import ValidationError
-from adcs_toolbox.sim.block import Block, Port
+from adcs_toolbox.sim.block import Block, Port, StateLayout, StepContext
 
 __all__ = ["PWPFParameters", "PWPFModulator", "static_characteristic"]
 
@@ -71,24 +72,41 @@ class PWPFParameters:
         return -self.t_m_s * np.log(1.0 - self.hysteresis / self.k_m)
 
 
-def static_characteristic(params: PWPFParameters, r) -> dict:
-    """Closed-form response to a constant normalised input ``r`` (0 <= r), per Krøvel (2005).
+def static_characteristic(params: PWPFParameters, r: ArrayLike) -> dict:
+    """Closed-form response of the PWPF modulator to a constant normalised input ``r``.
 
-    ``T_on = -T_m ln(1 - h / (U_on - K_m (r - 1)))``, ``T_off = -T_m ln(1 - h / (K_m r - U_off))``.
+    For a constant ``r`` (command over thruster torque, U_m = 1) the filter output rises
+    from ``U_off`` to ``U_on`` while the thruster is off and falls back while it is on,
+    so the pulse train is periodic (Krøvel 2005; Wie 2008, §7.4)::
+
+        T_on  = -T_m ln(1 - h / (U_on - K_m (r - 1)))
+        T_off = -T_m ln(1 - h / (K_m r - U_off))
+
+    with ``h = U_on - U_off``; duty cycle ``T_on / (T_on + T_off)``, pulse frequency
+    ``1 / (T_on + T_off)``. Below the dead zone ``r <= U_on / K_m`` the thruster never
+    fires; from the saturation ``r >= 1 + U_off / K_m`` on it never stops.
+
+    Parameters
+    ----------
+    params : PWPFParameters
+        Modulator constants.
+    r : array_like
+        Constant input(s), dimensionless (the sign is ignored: the response is odd).
 
     Returns
     -------
     dict of numpy.ndarray
-        ``t_on_s``, ``t_off_s``, ``duty_cycle`` (T_on / (T_on + T_off)) and
-        ``frequency_hz``; 0 in the dead zone, duty 1 in saturation.
+        ``t_on_s`` and ``t_off_s`` (s; ``inf`` for a pulse that never ends),
+        ``duty_cycle`` (0 in the dead zone, 1 in saturation) and ``frequency_hz`` (Hz, 0
+        outside the pulsing range), each of ``r``'s shape.
     """
-    r = np.abs(as_array(r, "r"))
+    level = np.abs(as_array(r, "r"))
     h, km, tm = params.hysteresis, params.k_m, params.t_m_s
-    firing = r > params.dead_zone
-    saturated = r >= params.saturation
+    firing = level > params.dead_zone
+    saturated = level >= params.saturation
     with np.errstate(divide="ignore", invalid="ignore"):
-        t_on = -tm * np.log(1.0 - h / (params.u_on - km * (r - 1.0)))
-        t_off = -tm * np.log(1.0 - h / (km * r - params.u_off))
+        t_on = -tm * np.log(1.0 - h / (params.u_on - km * (level - 1.0)))
+        t_off = -tm * np.log(1.0 - h / (km * level - params.u_off))
     active = firing & ~saturated
     t_on = np.where(active, t_on, np.where(saturated, np.inf, 0.0))
     t_off = np.where(active, t_off, np.where(saturated, 0.0, np.inf))
@@ -114,8 +132,10 @@ class PWPFModulator(Block):
 
     Notes
     -----
-    State per run: filter output ``f`` (3) and trigger output ``u`` (3). The filter is
-    discretised exactly for a command held over the sample (zero-order hold):
+    State per run, ``StateLayout(filter=3, trigger=3)``: the filter output ``f`` and the
+    trigger output ``u`` of the last sample, per axis. One numba kernel per equation
+    (``actuators._kernels``: ``pwpf_output``, the trigger; ``pwpf_update``, the filter).
+    The filter is discretised exactly for a command held over the sample (zero-order hold):
     ``f⁺ = a f + (1 - a) K_m (r - u)`` with ``a = exp(-dt / T_m)``. At each sample the
     trigger switches ON when ``|f| >= U_on`` (with the sign of ``f``) and OFF when
     ``|f| <= U_off``; in between it keeps its state (hysteresis).
@@ -130,17 +150,16 @@ class PWPFModulator(Block):
 
     inputs = (Port("torque_cmd", (3,), "N·m", "continuous torque command"),)
     outputs = (Port("thruster_cmd", (3,), "-", "thruster command per axis: -1, 0 or +1"),)
-    n_states = 6
-    update_uses_output = True
+    state = StateLayout(filter=3, trigger=3)
 
     def __init__(
         self,
-        thruster_torque_nm,
+        thruster_torque_nm: ArrayLike,
         params: PWPFParameters | None = None,
         *,
         sample_time: float | None = None,
         name: str = "pwpf",
-    ):
+    ) -> None:
         super().__init__(name)
         level = np.broadcast_to(as_array(thruster_torque_nm, "thruster_torque_nm"), (3,)).astype(float)
         if np.any(level <= 0):
@@ -151,27 +170,60 @@ class PWPFModulator(Block):
             raise ValidationError(f"Expected `params` to be PWPFParameters, got {type(params).__name__}.")
         self.sample_time = None if sample_time is None else positive_float(sample_time, "sample_time")
 
-    def output(self, t, x, u):
-        """Trigger output from the filter state and the previous trigger state."""
-        p = self.params
-        if compiled.enabled():
-            cmd = np.empty((x.shape[0], 3))
-            pwpf_output(x, p.u_on, p.u_off, cmd)
-            return {"thruster_cmd": cmd}
-        f, previous = x[:, :3], x[:, 3:]
-        on = np.abs(f) >= p.u_on
-        off = np.abs(f) <= p.u_off
-        cmd = np.where(on, np.sign(f), np.where(off, 0.0, previous))
+    def output(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], ctx: StepContext) -> dict:
+        """Trigger output from the filter state and the previous trigger output.
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        x : numpy.ndarray, shape (B, 6)
+            State ``[filter (3), trigger (3)]``.
+        u : mapping of str to numpy.ndarray
+            Inputs (unused: the trigger reads the state only).
+        ctx : StepContext
+            Unused.
+
+        Returns
+        -------
+        dict
+            ``"thruster_cmd"`` ``(B, 3)``: -1, 0 or +1 per axis.
+        """
+        cmd = np.empty((x.shape[0], 3))
+        pwpf_output(x, self.params.u_on, self.params.u_off, cmd)
         return {"thruster_cmd": cmd}
 
-    def update(self, t, x, u, dt, y=None):
-        """Advance the filter with the error between command and this sample's output."""
+    def update(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], dt: float, ctx: StepContext) -> np.ndarray:
+        """Advance the filter with the error between command and this sample's trigger output.
+
+        Parameters
+        ----------
+        t : float
+            Time of this sample, s.
+        x : numpy.ndarray, shape (B, 6)
+            State at ``t``.
+        u : mapping of str to numpy.ndarray
+            ``"torque_cmd"`` ``(B, 3)``, N·m.
+        dt : float
+            Time to the next sample, s.
+        ctx : StepContext
+            ``ctx.outputs["thruster_cmd"]``: this sample's trigger output.
+
+        Returns
+        -------
+        numpy.ndarray, shape (B, 6)
+            The state at ``t + dt``.
+        """
+        assert ctx.outputs is not None  # the engine sets this sample's outputs before update
         a = np.exp(-dt / self.params.t_m_s)
-        cmd = y["thruster_cmd"]
-        if compiled.enabled():
-            out = np.empty_like(x)
-            pwpf_update(x, u["torque_cmd"], self.thruster_torque_nm, cmd, float(a), (1.0 - a) * self.params.k_m, out)
-            return out
-        r = u["torque_cmd"] / self.thruster_torque_nm
-        f = a * x[:, :3] + (1.0 - a) * self.params.k_m * (r - cmd)
-        return np.concatenate((f, cmd), axis=1)
+        out = np.empty_like(x)
+        pwpf_update(
+            x,
+            u["torque_cmd"],
+            self.thruster_torque_nm,
+            ctx.outputs["thruster_cmd"],
+            float(a),
+            (1.0 - a) * self.params.k_m,
+            out,
+        )
+        return out

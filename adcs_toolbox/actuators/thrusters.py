@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
-import numpy as np
+from collections.abc import Mapping
 
-from adcs_toolbox.actuators._compiled import thrusters_output, thrusters_update
-from adcs_toolbox.core import compiled
+import numpy as np
+from numpy.typing import ArrayLike
+
+from adcs_toolbox.actuators._kernels import thrusters_output, thrusters_update
+from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.core.validation import as_array, nonnegative_float
 from adcs_toolbox.errors import ValidationError
-from adcs_toolbox.sim.block import Block, Port, batch_parameter
+from adcs_toolbox.sim.block import Block, Port, StateLayout, StepContext, batch_parameter
 
 __all__ = ["Thrusters"]
 
@@ -33,7 +36,9 @@ class Thrusters(Block):
 
     Notes
     -----
-    State per run: the firing sign per axis (3) and the time it has been on (3), s.
+    State per run, ``StateLayout(firing=3, on_time=3)``: the firing sign per axis and the
+    time it has been on, s. One numba kernel per equation (``actuators._kernels``:
+    ``thrusters_output``, the torque; ``thrusters_update``, the firing record).
 
     ================  =====  ====  ====================
     port              shape  unit  meaning
@@ -45,12 +50,16 @@ class Thrusters(Block):
 
     inputs = (Port("thruster_cmd", (3,), "-", "thruster command per axis: -1, 0 or +1"),)
     outputs = (Port("torque", (3,), "N·m", "applied body torque"),)
-    n_states = 6
-    update_uses_output = True
+    state = StateLayout(firing=3, on_time=3)
 
     def __init__(
-        self, torque_nm, *, min_on_time_s: float = 0.01, stuck_off=(False, False, False), name: str = "thrusters"
-    ):
+        self,
+        torque_nm: ArrayLike,
+        *,
+        min_on_time_s: float = 0.01,
+        stuck_off: ArrayLike = (False, False, False),
+        name: str = "thrusters",
+    ) -> None:
         super().__init__(name)
         level = np.broadcast_to(as_array(torque_nm, "torque_nm"), (3,)).astype(float)
         if np.any(level <= 0):
@@ -62,32 +71,71 @@ class Thrusters(Block):
             raise ValidationError(f"Expected `stuck_off` of shape (3,) or (B, 3), got {stuck.shape}.")
         self.stuck_off = np.atleast_2d(stuck)
 
-    def initial_state(self, batch, rng):
-        """Not firing."""
+    def initial_state(self, batch: int, rng: BatchGenerator) -> np.ndarray:
+        """Not firing.
+
+        Parameters
+        ----------
+        batch : int
+            Number of runs B.
+        rng : BatchGenerator
+            Unused.
+
+        Returns
+        -------
+        numpy.ndarray, shape (B, 6)
+            Zero firing signs and ON times.
+        """
         batch_parameter(self.stuck_off, "stuck_off", batch)
-        return np.zeros((batch, 6))
+        return self.state.pack(batch, firing=0.0, on_time=0.0)
 
-    def output(self, t, x, u):
-        """Torque of this sample: the command, held on while a firing is shorter than the minimum."""
-        if compiled.enabled():
-            torque = np.empty((x.shape[0], 3))
-            thrusters_output(
-                x, u["thruster_cmd"], self.stuck_off, self.min_on_time_s - _ON_TIME_TOL, self.torque_nm, torque
-            )
-            return {"torque": torque}
-        firing, on_time = x[:, :3], x[:, 3:]
-        cmd = np.sign(u["thruster_cmd"])
-        hold = (firing != 0) & (on_time < self.min_on_time_s - _ON_TIME_TOL)
-        sign = np.where(hold, firing, cmd)
-        sign = np.where(self.stuck_off, 0.0, sign)
-        return {"torque": sign * self.torque_nm}
+    def output(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], ctx: StepContext) -> dict:
+        """Torque of this sample: the command, held on while a firing is shorter than the minimum.
 
-    def update(self, t, x, u, dt, y=None):
-        """Track the firing sign and its duration."""
-        if compiled.enabled():
-            out = np.empty_like(x)
-            thrusters_update(x, y["torque"], dt, out)
-            return out
-        sign = np.sign(y["torque"])
-        on_time = np.where((sign != 0) & (sign == x[:, :3]), x[:, 3:] + dt, np.where(sign != 0, dt, 0.0))
-        return np.concatenate((sign, on_time), axis=1)
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        x : numpy.ndarray, shape (B, 6)
+            State ``[firing (3), on_time (3) s]``.
+        u : mapping of str to numpy.ndarray
+            ``"thruster_cmd"`` ``(B, 3)``: -1, 0 or +1 per axis.
+        ctx : StepContext
+            Unused.
+
+        Returns
+        -------
+        dict
+            ``"torque"`` ``(B, 3)``, N·m, body axes.
+        """
+        torque = np.empty((x.shape[0], 3))
+        thrusters_output(
+            x, u["thruster_cmd"], self.stuck_off, self.min_on_time_s - _ON_TIME_TOL, self.torque_nm, torque
+        )
+        return {"torque": torque}
+
+    def update(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], dt: float, ctx: StepContext) -> np.ndarray:
+        """Track the firing sign and its duration.
+
+        Parameters
+        ----------
+        t : float
+            Time of this sample, s.
+        x : numpy.ndarray, shape (B, 6)
+            State at ``t``.
+        u : mapping of str to numpy.ndarray
+            Inputs (unused: the applied torque is read from ``ctx.outputs``).
+        dt : float
+            Time to the next sample, s.
+        ctx : StepContext
+            ``ctx.outputs["torque"]``: this sample's torque.
+
+        Returns
+        -------
+        numpy.ndarray, shape (B, 6)
+            The state at ``t + dt``.
+        """
+        assert ctx.outputs is not None  # the engine sets this sample's outputs before update
+        out = np.empty_like(x)
+        thrusters_update(x, ctx.outputs["torque"], dt, out)
+        return out

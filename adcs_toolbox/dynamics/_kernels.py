@@ -1,58 +1,128 @@
-"""Compiled RK4 step of the rigid body per run; the numpy reference is ``RigidBody``'s derivative and ``rk4_step``."""
+"""The rigid body's equations, written once: per-run numba kernels.
+
+Private module of :mod:`adcs_toolbox.dynamics`; :class:`~adcs_toolbox.dynamics.RigidBody`
+calls these kernels, and the tests hold them to the textbook reference in
+``tests/reference/dynamics.py``.
+
+The state of one run is ``x = [q1, q2, q3, q4, ω1, ω2, ω3]``: the attitude quaternion of
+the body relative to the inertial frame (scalar last) and the body rate ω (rad/s, body
+axes). Its derivative is
+
+* Euler's equations of a rigid body, ``I dω/dt = M - ω × (I ω)`` (the paper's Eq. 1;
+  Wie 2008, Eq. 6.10; Markley & Crassidis 2014, Eq. 3.81), solved as
+  ``dω/dt = I⁻¹ M - I⁻¹ (ω × I ω)``;
+* the quaternion kinematics ``dq/dt = ½ Ω(ω) q`` (the paper's Eq. 3; Wie 2008, Eq. 5.60;
+  Markley & Crassidis 2014, Eq. 3.20), with ``Ω(ω)`` as in
+  :func:`adcs_toolbox.core._kernels.omega_matrix_rows`.
+
+Each run is computed on its own (no fastmath, no reduction over runs), so its numbers do
+not depend on the batch it is simulated in. With ``NUMBA_DISABLE_JIT=1`` the same source
+runs as plain Python.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
-from adcs_toolbox.core.compiled import kernel
+from adcs_toolbox.core._kernels import cross, kernel
 
-__all__ = ["rigid_body_rk4"]
+__all__ = ["state_derivative", "derivative_rows", "rk4_rows"]
 
 
 @kernel
-def _derivative(x, inertia, inverse, accel, dx):
-    """``dx = [½ Ω(ω) q, I⁻¹M - I⁻¹(ω × I ω)]`` for one run's state ``x`` (7,)."""
+def state_derivative(
+    x: np.ndarray, inertia: np.ndarray, inverse: np.ndarray, a1: float, a2: float, a3: float, dx: np.ndarray
+) -> None:
+    """``dx = [½ Ω(ω) q, a - I⁻¹ (ω × I ω)]`` of one run's state ``x`` (7,), into ``dx`` (7,).
+
+    ``inertia`` and ``inverse`` are the run's ``I`` and ``I⁻¹`` (3, 3), kg·m² and 1/(kg·m²);
+    ``a = I⁻¹ M`` (rad/s²) is the acceleration of the applied torque, held over the step.
+    ``dx`` must not be ``x``.
+    """
     q1, q2, q3, q4, w1, w2, w3 = x[0], x[1], x[2], x[3], x[4], x[5], x[6]
+    # kinematics, dq/dt = ½ Ω(ω) q (Eq. 3)
     dx[0] = 0.5 * (w3 * q2 - w2 * q3 + w1 * q4)
     dx[1] = 0.5 * (-w3 * q1 + w1 * q3 + w2 * q4)
     dx[2] = 0.5 * (w2 * q1 - w1 * q2 + w3 * q4)
     dx[3] = 0.5 * (-w1 * q1 - w2 * q2 - w3 * q3)
+    # Euler's equations, dω/dt = I⁻¹ M - I⁻¹ (ω × I ω) (Eq. 1)
     h1 = inertia[0, 0] * w1 + inertia[0, 1] * w2 + inertia[0, 2] * w3
     h2 = inertia[1, 0] * w1 + inertia[1, 1] * w2 + inertia[1, 2] * w3
     h3 = inertia[2, 0] * w1 + inertia[2, 1] * w2 + inertia[2, 2] * w3
-    c1, c2, c3 = w2 * h3 - w3 * h2, w3 * h1 - w1 * h3, w1 * h2 - w2 * h1
-    for i in range(3):
-        dx[4 + i] = accel[i] - (inverse[i, 0] * c1 + inverse[i, 1] * c2 + inverse[i, 2] * c3)
+    c1, c2, c3 = cross(w1, w2, w3, h1, h2, h3)
+    dx[4] = a1 - (inverse[0, 0] * c1 + inverse[0, 1] * c2 + inverse[0, 2] * c3)
+    dx[5] = a2 - (inverse[1, 0] * c1 + inverse[1, 1] * c2 + inverse[1, 2] * c3)
+    dx[6] = a3 - (inverse[2, 0] * c1 + inverse[2, 1] * c2 + inverse[2, 2] * c3)
 
 
 @kernel
-def rigid_body_rk4(
-    x: np.ndarray, torque: np.ndarray, inertia: np.ndarray, inverse: np.ndarray, h: float, out: np.ndarray
-) -> None:
-    """One classical RK4 step of ``h`` seconds of every run, torques ``(B, 3)`` held; into ``out`` (B, 7).
+def applied_acceleration(inverse: np.ndarray, torque: np.ndarray, disturbance: np.ndarray, b: int) -> tuple:
+    """``a = I⁻¹ (M_c + M_d)`` of run ``b`` (rad/s²), as a 3-tuple; ``inverse`` is that run's (3, 3)."""
+    m1 = torque[b, 0] + disturbance[b, 0]
+    m2 = torque[b, 1] + disturbance[b, 1]
+    m3 = torque[b, 2] + disturbance[b, 2]
+    return (
+        inverse[0, 0] * m1 + inverse[0, 1] * m2 + inverse[0, 2] * m3,
+        inverse[1, 0] * m1 + inverse[1, 1] * m2 + inverse[1, 2] * m3,
+        inverse[2, 0] * m1 + inverse[2, 1] * m2 + inverse[2, 2] * m3,
+    )
 
-    ``inertia`` and ``inverse`` are ``(1, 3, 3)`` (one body) or ``(B, 3, 3)`` (per run).
-    The stages combine as ``rk4_step`` does: ``x + h/6 (2 (k2 + k3) + k1 + k4)``.
+
+@kernel
+def derivative_rows(
+    x: np.ndarray,
+    torque: np.ndarray,
+    disturbance: np.ndarray,
+    inertia: np.ndarray,
+    inverse: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """``out[b] = dx/dt`` of every run (1/s and rad/s²), ``out`` (B, 7), not ``x``.
+
+    ``x`` (B, 7) states; ``torque`` and ``disturbance`` (B, 3) body torques, N·m;
+    ``inertia`` and ``inverse`` ``(1, 3, 3)`` (one body for all runs) or ``(B, 3, 3)``.
     """
     per_run = inertia.shape[0] > 1
-    accel = np.empty(3)
-    k1, k2, k3, k4, stage = np.empty(7), np.empty(7), np.empty(7), np.empty(7), np.empty(7)
+    for b in range(x.shape[0]):
+        n = b if per_run else 0
+        a1, a2, a3 = applied_acceleration(inverse[n], torque, disturbance, b)
+        state_derivative(x[b], inertia[n], inverse[n], a1, a2, a3, out[b])
+
+
+@kernel
+def rk4_rows(
+    x: np.ndarray,
+    torque: np.ndarray,
+    disturbance: np.ndarray,
+    inertia: np.ndarray,
+    inverse: np.ndarray,
+    h: float,
+    out: np.ndarray,
+) -> None:
+    """One classical RK4 step of ``h`` seconds of every run, torques held; into ``out`` (B, 7).
+
+    Arguments as :func:`derivative_rows`. The classical fourth-order Runge-Kutta method
+    (Press et al. 2007, *Numerical Recipes*, 3rd ed., §17.1; the engine's ``rk4_step``):
+    ``k1 = f(x)``, ``k2 = f(x + h/2 k1)``, ``k3 = f(x + h/2 k2)``, ``k4 = f(x + h k3)``,
+    combined as ``x + h/6 (2 (k2 + k3) + k1 + k4)`` in that order.
+    ``out`` may be ``x``.
+    """
+    per_run = inertia.shape[0] > 1
+    work = np.empty((5, 7))  # k1, k2, k3, k4 and the stage state
+    k1, k2, k3, k4, stage = work[0], work[1], work[2], work[3], work[4]
     half, sixth = 0.5 * h, h / 6.0
     for b in range(x.shape[0]):
         n = b if per_run else 0
-        for i in range(3):
-            accel[i] = (
-                inverse[n, i, 0] * torque[b, 0] + inverse[n, i, 1] * torque[b, 1] + inverse[n, i, 2] * torque[b, 2]
-            )
-        _derivative(x[b], inertia[n], inverse[n], accel, k1)
+        a1, a2, a3 = applied_acceleration(inverse[n], torque, disturbance, b)
+        state_derivative(x[b], inertia[n], inverse[n], a1, a2, a3, k1)
         for i in range(7):
             stage[i] = x[b, i] + half * k1[i]
-        _derivative(stage, inertia[n], inverse[n], accel, k2)
+        state_derivative(stage, inertia[n], inverse[n], a1, a2, a3, k2)
         for i in range(7):
             stage[i] = x[b, i] + half * k2[i]
-        _derivative(stage, inertia[n], inverse[n], accel, k3)
+        state_derivative(stage, inertia[n], inverse[n], a1, a2, a3, k3)
         for i in range(7):
             stage[i] = x[b, i] + h * k3[i]
-        _derivative(stage, inertia[n], inverse[n], accel, k4)
+        state_derivative(stage, inertia[n], inverse[n], a1, a2, a3, k4)
         for i in range(7):
             out[b, i] = ((k2[i] + k3[i]) * 2.0 + k1[i] + k4[i]) * sixth + x[b, i]

@@ -9,7 +9,7 @@ import numpy as np
 from adcs_toolbox.core.validation import as_array
 from adcs_toolbox.dynamics.rigid_body import RigidBody
 from adcs_toolbox.errors import InputTypeError, ShapeError
-from adcs_toolbox.sim.block import Port
+from adcs_toolbox.sim.block import Block, Port
 from adcs_toolbox.sim.blocks import Constant, FunctionBlock
 from adcs_toolbox.sim.diagram import Diagram
 from adcs_toolbox.sim.engine import simulate
@@ -55,6 +55,7 @@ def propagate(
     body = RigidBody(inertia, q0, w0, name="plant")
     batch = max(body.q0.shape[0], body.omega0.shape[0], body.inertia.shape[0])
     port = Port("torque", (3,), "N·m", "applied body torque")
+    source: Block
     if torque is None:
         source = Constant("torque_source", "torque", np.zeros(3), unit="N·m")
     elif callable(torque):

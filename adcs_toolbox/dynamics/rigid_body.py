@@ -2,58 +2,27 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping
 from functools import partial
 
 import control
 import numpy as np
 
-from adcs_toolbox.core import compiled
-from adcs_toolbox.core._compiled_attitude import normalize_quaternions
-from adcs_toolbox.core.attitude import _unit_quat
+from adcs_toolbox.core._kernels import normalize_quaternions
+from adcs_toolbox.core.attitude import as_unit_quat
+from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.core.validation import as_vector_batch
-from adcs_toolbox.dynamics._compiled import rigid_body_rk4
+from adcs_toolbox.dynamics._kernels import derivative_rows, rk4_rows
 from adcs_toolbox.dynamics.inertia import inertia_matrix
 from adcs_toolbox.errors import ValidationError
-from adcs_toolbox.sim.block import ContinuousBlock, Port, batch_parameter
+from adcs_toolbox.sim.block import ContinuousBlock, Port, StateLayout, StepContext, batch_parameter
 
 __all__ = ["RigidBody"]
 
 
-def _bilinear_tensor(tensor: np.ndarray) -> np.ndarray:
-    """Coefficients ``T`` with ``dx/dt|torque-free = (ω ⊗ x) @ T`` for ``x = [q, ω]``.
-
-    ``(ω ⊗ x)`` is the flattened outer product ``ω_j x_b`` (21 terms): the torque-free
-    dynamics are bilinear in ω and the state. Its ``(ω_j, q_k)`` terms carry the
-    kinematics ``dq/dt = ½ Ω(ω) q``; its ``(ω_j, ω_k)`` terms carry the gyroscopic
-    acceleration ``-I⁻¹ (ω × I ω)``.
-    """
-    inv = np.linalg.inv(tensor)
-    out = np.zeros((21, 7))
-    eye = np.eye(3)
-    # Ω(e_j) for unit rates: columns of the kinematics.
-    omegas = [
-        np.array([[0, w[2], -w[1], w[0]], [-w[2], 0, w[0], w[1]], [w[1], -w[0], 0, w[2]], [-w[0], -w[1], -w[2], 0]])
-        for w in eye
-    ]
-    for j in range(3):
-        for k in range(4):
-            out[j * 7 + k, :4] = 0.5 * omegas[j][:, k]
-        for k in range(3):
-            out[j * 7 + 4 + k, 4:] = -inv @ np.cross(eye[j], tensor @ eye[k])
-    return out
-
-
-_GYRO_PRODUCTS = [13, 18, 5]  # rows ω2ω3, ω3ω1, ω1ω2 of the products ω_j x_k (row 7 j + k)
-
-
-def _diagonal(tensors: np.ndarray) -> np.ndarray:
-    """The diagonal parts of ``(n, 3, 3)`` tensors, as tensors."""
-    return np.einsum("bii->bi", tensors)[:, :, None] * np.eye(3)
-
-
-def _compiled_step(torque, inertia, inverse, t, x, h):
-    out = np.empty_like(x)  # keeps the state's layout (component-major: Fortran order)
-    rigid_body_rk4(x, torque, inertia, inverse, h, out)
+def _step(torque, disturbance, inertia, inverse, t, x, h):
+    out = np.empty_like(x)
+    rk4_rows(x, torque, disturbance, inertia, inverse, h, out)
     return out
 
 
@@ -78,9 +47,12 @@ class RigidBody(ContinuousBlock):
     Notes
     -----
     ``I dω/dt = M_c + M_d - ω × (I ω)`` (Eq. 1; the paper's principal-axis form for a
-    diagonal I) and ``dq/dt = ½ Ω(ω) q`` (Eq. 3). After each engine step the quaternion is
-    renormalised (a projection that changes nothing the integrator got right, and keeps
-    ``|q| = 1`` to machine precision over long runs).
+    diagonal I; Wie 2008, Eq. 6.10) and ``dq/dt = ½ Ω(ω) q`` (Eq. 3; Wie 2008, Eq. 5.60),
+    one numba kernel per run (``dynamics._kernels``), which both :meth:`derivative` and
+    the engine's RK4 step (:meth:`held_step`, the inputs held over the step) call. After
+    each engine step the quaternion is renormalised (a projection that changes nothing
+    the integrator got right, and keeps ``|q| = 1`` to machine precision over long runs).
+    The state is ``state = StateLayout(q=4, omega=3)``, one row per run.
 
     ===============  =====  =====  =============================================
     port             shape  unit   meaning
@@ -100,107 +72,146 @@ class RigidBody(ContinuousBlock):
         Port("q", (4,), "-", "attitude quaternion of body w.r.t. inertial, scalar last"),
         Port("omega", (3,), "rad/s", "body angular rate w.r.t. inertial, body axes"),
     )
-    n_states = 7
+    state = StateLayout(q=4, omega=3)
 
-    def __init__(self, inertia, q0=(0.0, 0.0, 0.0, 1.0), omega0=(0.0, 0.0, 0.0), *, name: str = "plant"):
+    def __init__(self, inertia, q0=(0.0, 0.0, 0.0, 1.0), omega0=(0.0, 0.0, 0.0), *, name: str = "plant") -> None:
         super().__init__(name)
         self.inertia = inertia_matrix(inertia)
-        self.q0 = _unit_quat(as_vector_batch(q0, "q0", 4), "q0")
+        self.q0 = as_unit_quat(as_vector_batch(q0, "q0", 4), "q0")
         self.omega0 = as_vector_batch(omega0, "omega0", 3)
         self._inverse = np.linalg.inv(self.inertia)
-        self._shared = self.inertia.shape[0] == 1
-        # one shared body, or per-run principal-axis bodies (a Monte Carlo's dispersed
-        # moments), run component-major: one table for all runs, plus for per-run moments
-        # three per-run gyroscopic coefficients (the table then holds the kinematics only)
-        diagonal = not self._shared and bool(np.all(self.inertia == _diagonal(self.inertia)))
-        self._component_major = self._shared or diagonal
-        self._gyro_t = None
-        if not self._component_major:  # (n, 21, 7): the per-run general path
-            self._tensor = np.stack([_bilinear_tensor(t) for t in self.inertia])
-        if self._shared:
-            self._tensor_t = np.ascontiguousarray(_bilinear_tensor(self.inertia[0]).T)  # (7, 21)
-        elif diagonal:
-            kinematics = _bilinear_tensor(np.eye(3))
-            kinematics[:, 4:] = 0.0
-            self._tensor_t = np.ascontiguousarray(kinematics.T)
-            m = np.einsum("bii->bi", self.inertia)  # moments (B, 3)
-            self._gyro_t = np.stack(
-                ((m[:, 1] - m[:, 2]) / m[:, 0], (m[:, 2] - m[:, 0]) / m[:, 1], (m[:, 0] - m[:, 1]) / m[:, 2])
-            )  # (3, B)
-            self._inverse_moments_t = np.ascontiguousarray((1.0 / m).T)
 
     @property
     def moments(self) -> np.ndarray:
         """Principal moments of inertia, kg·m², shape ``(n, 3)``."""
         return np.linalg.eigvalsh(self.inertia)
 
-    def initial_state(self, batch, rng):
-        """Initial ``[q, ω]`` of every run, shape ``(B, 7)``."""
+    def initial_state(self, batch: int, rng: BatchGenerator) -> np.ndarray:
+        """Initial ``[q, ω]`` of every run.
+
+        Parameters
+        ----------
+        batch : int
+            Number of runs B.
+        rng : BatchGenerator
+            Unused (the initial state is given).
+
+        Returns
+        -------
+        numpy.ndarray, shape (B, 7)
+            ``[q1, q2, q3, q4, ω1, ω2, ω3]`` per run (rad/s for ω).
+        """
         for value, label in ((self.q0, "q0"), (self.omega0, "omega0"), (self.inertia, "inertia")):
             batch_parameter(value, label, batch)
-        # component-major: Fortran order, each of the 7 components contiguous over the runs,
-        # which the derivative keeps, so RK4 combines contiguous rows
-        x = np.empty((batch, 7), order="F" if self._component_major else "C")
-        x[:, :4] = self.q0
-        x[:, 4:] = self.omega0
+        return self.state.pack(batch, q=self.q0, omega=self.omega0)
+
+    def derivative(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray]) -> np.ndarray:
+        """``d[q, ω]/dt`` of every run: Eq. 3 and Eq. 1, the kernel the RK4 step uses.
+
+        Parameters
+        ----------
+        t : float
+            Time, s (the equations do not depend on it).
+        x : numpy.ndarray, shape (B, 7)
+            States ``[q, ω]``.
+        u : mapping of str to numpy.ndarray
+            ``"torque"`` and ``"disturbance"``, N·m, body axes, each ``(3,)`` or ``(B, 3)``.
+
+        Returns
+        -------
+        numpy.ndarray, shape (B, 7)
+            ``[dq/dt (1/s), dω/dt (rad/s²)]``.
+        """
+        x = np.asarray(x, dtype=float)
+        batch = x.shape[0]
+        torque = np.broadcast_to(np.asarray(u["torque"], dtype=float), (batch, 3))
+        disturbance = np.broadcast_to(np.asarray(u["disturbance"], dtype=float), (batch, 3))
+        out = np.empty((batch, self.n_states))
+        derivative_rows(x, torque, disturbance, self.inertia, self._inverse, out)
+        return out
+
+    def held_step(self, u: Mapping[str, np.ndarray]) -> Callable[[float, np.ndarray, float], np.ndarray]:
+        """``step(t, x, h)``: one RK4 step of every run (one kernel), torques held.
+
+        Parameters
+        ----------
+        u : mapping of str to numpy.ndarray
+            ``"torque"`` and ``"disturbance"``, ``(B, 3)`` each, N·m, held over the step.
+
+        Returns
+        -------
+        callable
+            ``step(t, x, h) -> x(t + h)``, ``x`` of shape ``(B, 7)``, ``h`` in s.
+        """
+        return partial(_step, u["torque"], u["disturbance"], self.inertia, self._inverse)
+
+    def project(self, x: np.ndarray) -> np.ndarray:
+        """Renormalise the quaternion part of the state, in place.
+
+        Parameters
+        ----------
+        x : numpy.ndarray, shape (B, 7)
+            States after an engine step; a zero quaternion (a failed run) stays zero.
+
+        Returns
+        -------
+        numpy.ndarray, shape (B, 7)
+            ``x``, with ``|q| = 1``.
+        """
+        normalize_quaternions(x)
         return x
 
-    def derivative(self, t, x, u):
-        """``d[q, ω]/dt`` of shape ``(B, 7)`` (1/s and rad/s²)."""
-        return self.held_derivative(u)(t, x)
+    def output(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], ctx: StepContext) -> dict:
+        """Attitude and rate, read from the state.
 
-    def held_derivative(self, u):
-        """``f(t, x)`` with the torques held: ``I⁻¹ (M_c + M_d)`` is computed once per step."""
-        torque = u["torque"] + u["disturbance"]
-        if self._shared:
-            return partial(self._component_major_derivative, self._inverse[0] @ torque.T)
-        if self._component_major:
-            return partial(self._component_major_derivative, self._inverse_moments_t * torque.T)
-        return partial(self._per_run_derivative, np.matmul(self._inverse, torque[:, :, None])[:, :, 0])
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        x : numpy.ndarray, shape (B, 7)
+            States.
+        u : mapping of str to numpy.ndarray
+            Inputs (unused: no feed-through).
+        ctx : StepContext
+            Unused.
 
-    def held_step(self, u):
-        """One RK4 step ``step(t, x, h)`` with the torques held (compiled per run when kernels are on)."""
-        if not compiled.enabled():
-            return super().held_step(u)
-        return partial(_compiled_step, u["torque"] + u["disturbance"], self.inertia, self._inverse)
-
-    def _component_major_derivative(self, accel_t, t, x):
-        xt = x.T  # (7, B), contiguous rows for the component-major state
-        products = (xt[4:, None, :] * xt[None, :, :]).reshape(21, -1)  # row 7 j + k: ω_j x_k
-        dxt = self._tensor_t @ products
-        dxt[4:] += accel_t
-        if self._gyro_t is not None:  # per-run moments: the table holds no rate rows
-            dxt[4:] += self._gyro_t * products[_GYRO_PRODUCTS]
-        return dxt.T
-
-    def _per_run_derivative(self, accel, t, x):
-        outer = (x[:, 4:, None] * x[:, None, :]).reshape(x.shape[0], 21)
-        dx = np.matmul(outer[:, None, :], self._tensor)[:, 0]
-        dx[:, 4:] += accel
-        return dx
-
-    def project(self, x):
-        """Renormalise the quaternion part of the state."""
-        if compiled.enabled():
-            normalize_quaternions(x)
-            return x
-        q = x.T[:4]  # (4, B): contiguous rows for the component-major state
-        norm = np.sqrt(np.einsum("ib,ib->b", q, q))
-        np.divide(q, norm, out=q, where=norm > 0.0)  # a zeroed (failed) run stays zero
-        return x
-
-    def output(self, t, x, u):
-        """Attitude and rate read from the state."""
+        Returns
+        -------
+        dict
+            ``"q"`` ``(B, 4)`` and ``"omega"`` ``(B, 3)`` (rad/s), views of ``x``.
+        """
         return {"q": x[:, :4], "omega": x[:, 4:]}
 
-    def angular_momentum(self, omega) -> np.ndarray:
-        """Body-frame angular momentum ``I ω`` (N·m·s) for rates ``(B, ..., 3)`` (rad/s)."""
-        if self._shared:
+    def angular_momentum(self, omega: np.ndarray) -> np.ndarray:
+        """Body-frame angular momentum ``H = I ω``.
+
+        Parameters
+        ----------
+        omega : numpy.ndarray, shape (B, ..., 3)
+            Body rates, rad/s (``B`` = 1 or the number of inertias for per-run bodies).
+
+        Returns
+        -------
+        numpy.ndarray, shape (B, ..., 3)
+            ``H``, N·m·s, body axes.
+        """
+        if self.inertia.shape[0] == 1:
             return omega @ self.inertia[0].T
         return np.einsum("bij,b...j->b...i", self.inertia, omega)
 
-    def kinetic_energy(self, omega) -> np.ndarray:
-        """Rotational kinetic energy ``½ ωᵀ I ω`` (J) for rates ``(B, ..., 3)`` (rad/s)."""
+    def kinetic_energy(self, omega: np.ndarray) -> np.ndarray:
+        """Rotational kinetic energy ``T = ½ ωᵀ I ω``.
+
+        Parameters
+        ----------
+        omega : numpy.ndarray, shape (B, ..., 3)
+            Body rates, rad/s.
+
+        Returns
+        -------
+        numpy.ndarray, shape (B, ...)
+            ``T``, J.
+        """
         return 0.5 * np.sum(omega * self.angular_momentum(omega), axis=-1)
 
     def linearize(self) -> control.StateSpace:
@@ -216,7 +227,7 @@ class RigidBody(ContinuousBlock):
         control.StateSpace
             Continuous-time model with 6 states, 3 inputs and 6 outputs.
         """
-        if not self._shared:
+        if self.inertia.shape[0] != 1:
             raise ValidationError("linearize() needs one `inertia` shared by all runs; got per-run inertias.")
         a = np.zeros((6, 6))
         a[:3, 3:] = 0.5 * np.eye(3)
