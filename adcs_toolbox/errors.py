@@ -60,6 +60,17 @@ class SimulationError(ADCSError, RuntimeError):
 class NonFiniteSignalError(SimulationError, ValueError):
     """A NaN or infinity appeared in a block's output or state.
 
+    Parameters
+    ----------
+    block : str
+        Name of the block whose output or state is not finite.
+    signal : str
+        Name of the signal (``"<state>"`` for a state).
+    runs : tuple of int
+        Batch indices of the affected runs.
+    time : float
+        Simulation time at which it appeared, s.
+
     Attributes
     ----------
     block : str
@@ -86,6 +97,13 @@ class NonFiniteSignalError(SimulationError, ValueError):
 
 class TuningError(ADCSError, RuntimeError):
     """An optimiser (IPOPT) did not find acceptable controller gains.
+
+    Parameters
+    ----------
+    message : str
+        What failed and what to try.
+    status : str, optional
+        The solver's return status (default ``""``).
 
     Attributes
     ----------

@@ -8,8 +8,9 @@ that never settles has settling time ``inf``.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from adcs_toolbox.core.attitude import _euler321, _multiply, _unit_quat
+from adcs_toolbox.core.attitude import as_unit_quat, attitude_angle, quat_to_euler321
 from adcs_toolbox.core.validation import as_array, positive_float
 from adcs_toolbox.errors import ShapeError, ValidationError
 
@@ -26,7 +27,7 @@ __all__ = [
 ]
 
 
-def _series(value, name: str) -> np.ndarray:
+def _series(value: ArrayLike, name: str) -> np.ndarray:
     arr = as_array(value, name)
     if arr.ndim == 2:
         arr = arr[:, :, None]
@@ -35,7 +36,7 @@ def _series(value, name: str) -> np.ndarray:
     return arr
 
 
-def fuel(torque, dt: float) -> np.ndarray:
+def fuel(torque: ArrayLike, dt: float) -> np.ndarray:
     """Control effort ``∫|M_c| dt`` per axis, N·m·s (the paper's Table 3 "fuel").
 
     Parameters
@@ -55,7 +56,9 @@ def fuel(torque, dt: float) -> np.ndarray:
     return np.abs(m[:, :-1]).sum(axis=1) * positive_float(dt, "dt")
 
 
-def settling_time(error, time, *, tol: float = 0.01, reference=None) -> np.ndarray:
+def settling_time(
+    error: ArrayLike, time: ArrayLike, *, tol: float = 0.01, reference: ArrayLike | None = None
+) -> np.ndarray:
     """Time after which an error stays within ``tol`` of its initial magnitude.
 
     Definition: ``t_s = min{t_k : |e(t_j)| <= tol · |e_ref| for every j >= k}`` with
@@ -99,7 +102,7 @@ def settling_time(error, time, *, tol: float = 0.01, reference=None) -> np.ndarr
     return out
 
 
-def overshoot(error) -> np.ndarray:
+def overshoot(error: ArrayLike) -> np.ndarray:
     """Largest excursion past zero, as a fraction of the initial error magnitude.
 
     Parameters
@@ -119,12 +122,23 @@ def overshoot(error) -> np.ndarray:
     return np.where(mag > 0, np.maximum(past, 0.0) / np.where(mag > 0, mag, 1.0), 0.0)
 
 
-def final_error(error) -> np.ndarray:
-    """Magnitude of the error at the last sample, shape ``(B, n)`` (unit of the error)."""
+def final_error(error: ArrayLike) -> np.ndarray:
+    """Magnitude of the error at the last sample.
+
+    Parameters
+    ----------
+    error : array_like, shape (B, T, n)
+        Error time histories (any unit).
+
+    Returns
+    -------
+    numpy.ndarray, shape (B, n)
+        ``|e(t_final)|``, in the unit of ``error``.
+    """
     return np.abs(_series(error, "error")[:, -1])
 
 
-def total_variation(torque) -> np.ndarray:
+def total_variation(torque: ArrayLike) -> np.ndarray:
     """Control smoothness: total variation ``Σ_k |M_{k+1} - M_k|`` per axis, N·m.
 
     Parameters
@@ -141,7 +155,7 @@ def total_variation(torque) -> np.ndarray:
     return np.abs(np.diff(m, axis=1)).sum(axis=1)
 
 
-def euler_error(q, q_cmd) -> np.ndarray:
+def euler_error(q: ArrayLike, q_cmd: ArrayLike) -> np.ndarray:
     """Per-angle error of 3-2-1 Euler angles, wrapped to (-π, π], rad.
 
     Parameters
@@ -156,19 +170,21 @@ def euler_error(q, q_cmd) -> np.ndarray:
     numpy.ndarray, shape (B, T, 3)
         ``(φ - φ_c, θ - θ_c, ψ - ψ_c)`` wrapped, rad.
     """
-    q = _unit_quat(q, "q")
+    q = as_unit_quat(q, "q")
     if q.ndim != 3:
         raise ShapeError(f"Expected `q` to have shape (B, T, 4), got {q.shape}.")
-    qc = _unit_quat(q_cmd, "q_cmd")
+    qc = as_unit_quat(q_cmd, "q_cmd")
     if qc.ndim == 1:
         qc = qc[None]
     if qc.ndim != 2 or qc.shape[0] not in (1, q.shape[0]):
         raise ValidationError(f"Expected `q_cmd` to have shape (4,) or ({q.shape[0]}, 4), got {qc.shape}.")
-    diff = _euler321(q) - _euler321(qc)[:, None, :]
+    diff = quat_to_euler321(q) - quat_to_euler321(qc)[:, None, :]
     return np.angle(np.exp(1j * diff))
 
 
-def closed_loop_summary(q, torque, time, q_cmd, *, tol: float = 0.01) -> dict:
+def closed_loop_summary(
+    q: ArrayLike, torque: ArrayLike, time: ArrayLike, q_cmd: ArrayLike, *, tol: float = 0.01
+) -> dict[str, np.ndarray]:
     """The paper's comparison criteria for a batch of closed-loop runs.
 
     Parameters
@@ -202,19 +218,23 @@ def closed_loop_summary(q, torque, time, q_cmd, *, tol: float = 0.01) -> dict:
     }
 
 
-def attitude_error_deg(q_est, q_true) -> np.ndarray:
-    """Angle between estimated and true attitudes, degrees, shape of the leading axes.
+def attitude_error_deg(q_est: ArrayLike, q_true: ArrayLike) -> np.ndarray:
+    """Angle between estimated and true attitudes, in degrees.
 
     Parameters
     ----------
     q_est, q_true : array_like, shape (..., 4)
-        Unit quaternions, scalar last.
+        Unit quaternions, scalar last; broadcast against each other.
+
+    Returns
+    -------
+    numpy.ndarray, shape (...)
+        Principal angle of ``q_est* ⊗ q_true``, deg, in [0, 180].
     """
-    e = _multiply(_unit_quat(q_est, "q_est") * np.array([-1.0, -1.0, -1.0, 1.0]), _unit_quat(q_true, "q_true"))
-    return np.rad2deg(2.0 * np.arctan2(np.linalg.norm(e[..., :3], axis=-1), np.abs(e[..., 3])))
+    return np.rad2deg(attitude_angle(as_unit_quat(q_est, "q_est"), as_unit_quat(q_true, "q_true")))
 
 
-def error_summary(error, *, skip: int = 0) -> dict:
+def error_summary(error: ArrayLike, *, skip: int = 0) -> dict[str, np.ndarray]:
     """RMS, maximum and final value of error histories ``(B, T)`` or ``(B, T, n)`` (norm over n).
 
     Parameters

@@ -3,25 +3,30 @@
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from adcs_toolbox.core.attitude import _euler321, _unit_quat
+from adcs_toolbox.core.attitude import quat_to_euler321
 from adcs_toolbox.core.validation import as_array
 
 __all__ = ["plot_euler_and_torque", "plot_pwpf", "plot_monte_carlo"]
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 _AXES = ("φ (roll)", "θ (pitch)", "ψ (yaw)")
 
 
 def plot_euler_and_torque(
-    time,
-    runs: Mapping[str, tuple],
+    time: ArrayLike,
+    runs: Mapping[str, tuple[ArrayLike, ArrayLike]],
     *,
     euler_cmd_deg: Sequence[float] | None = None,
     torque_limit: float | None = None,
     title: str | None = None,
-):
+) -> Figure:
     """Euler angles (deg) and torques (N·m) against time, one line per labelled run.
 
     Parameters
@@ -47,7 +52,7 @@ def plot_euler_and_torque(
     t = as_array(time, "time")
     fig, axes = plt.subplots(3, 2, sharex=True, figsize=(10, 7))
     for label, (q, torque) in runs.items():
-        euler = np.rad2deg(_euler321(_unit_quat(q, "q")))
+        euler = np.rad2deg(quat_to_euler321(q))
         torque = as_array(torque, "torque", tail=(3,))
         for i in range(3):
             axes[i, 0].plot(t, euler[:, i], lw=1.2, label=label)
@@ -71,7 +76,9 @@ def plot_euler_and_torque(
     return fig
 
 
-def plot_pwpf(time, runs: Mapping[str, tuple], *, euler_cmd_deg: Sequence[float] | None = None):
+def plot_pwpf(
+    time: ArrayLike, runs: Mapping[str, tuple[ArrayLike, ArrayLike]], *, euler_cmd_deg: Sequence[float] | None = None
+) -> Figure:
     """Euler angles (deg) and thruster commands (-1/0/+1) of PWPF-driven runs (Figures 11–12).
 
     Parameters
@@ -86,13 +93,14 @@ def plot_pwpf(time, runs: Mapping[str, tuple], *, euler_cmd_deg: Sequence[float]
     Returns
     -------
     matplotlib.figure.Figure
+        Two columns: Euler angles in deg (left) and thruster commands (right), one row per axis.
     """
     import matplotlib.pyplot as plt
 
     t = as_array(time, "time")
     fig, axes = plt.subplots(3, 2, sharex=True, figsize=(10, 7))
     for k, (label, (q, cmd)) in enumerate(runs.items()):
-        euler = np.rad2deg(_euler321(_unit_quat(q, "q")))
+        euler = np.rad2deg(quat_to_euler321(q))
         for i in range(3):
             axes[i, 0].plot(t, euler[:, i], lw=1.2, label=label)
             axes[i, 1].step(t, np.asarray(cmd)[:, i] * (1 - 0.15 * k), where="post", lw=0.8, label=label)
@@ -112,19 +120,21 @@ def plot_pwpf(time, runs: Mapping[str, tuple], *, euler_cmd_deg: Sequence[float]
     return fig
 
 
-def plot_monte_carlo(frame, *, threshold_deg: float = 0.02):
+def plot_monte_carlo(frame: Any, *, threshold_deg: float = 0.02) -> Figure:
     """Final Euler errors of Monte Carlo runs with running mean and 3σ (Figure 13).
 
     Parameters
     ----------
     frame : pandas.DataFrame
         Columns ``system``, ``run``, ``final_phi_deg``, ``final_theta_deg``, ``final_psi_deg``.
-    threshold_deg : float
-        Drawn as a dashed line (the paper's 0.02°).
+    threshold_deg : float, keyword-only
+        Final-error threshold drawn as a dashed line, deg (default: the paper's 0.02°).
 
     Returns
     -------
     matplotlib.figure.Figure
+        One row per Euler angle: each run's final error (deg, log scale), the running
+        mean and mean + 3σ per system.
     """
     import matplotlib.pyplot as plt
 

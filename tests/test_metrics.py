@@ -62,3 +62,30 @@ def test_attitude_error_and_summary():
     e = np.array([[3.0, 4.0, 0.0, 0.0]])
     s = metrics.error_summary(e, skip=1)
     assert s["rms"][0] == pytest.approx(np.sqrt(16 / 3)) and s["max"][0] == 4.0 and s["final"][0] == 0.0
+
+
+def test_attitude_error_matches_scipy_over_batches_and_names_its_arguments():
+    from scipy.spatial.transform import Rotation
+
+    q_est = Rotation.random(24, random_state=1).as_quat().reshape(2, 12, 4)
+    q_true = Rotation.random(24, random_state=2).as_quat().reshape(2, 12, 4)
+    expected = (Rotation.from_quat(q_est.reshape(-1, 4)).inv() * Rotation.from_quat(q_true.reshape(-1, 4))).magnitude()
+    np.testing.assert_allclose(
+        metrics.attitude_error_deg(q_est, q_true), np.rad2deg(expected).reshape(2, 12), atol=1e-12
+    )
+    np.testing.assert_allclose(metrics.attitude_error_deg(q_est, -q_est), 0.0, atol=1e-6)
+    with pytest.raises(ValidationError, match="`q_est` to be unit quaternion"):
+        metrics.attitude_error_deg([0, 0, 0, 2.0], [0, 0, 0, 1.0])
+    with pytest.raises(ValidationError, match="`q_true` to be unit quaternion"):
+        metrics.attitude_error_deg([0, 0, 0, 1.0], [0, 0, 0, 2.0])
+
+
+def test_euler_error_is_the_difference_of_3_2_1_angles():
+    angles = np.deg2rad([[[10.0, 5.0, 10.0], [6.0, 1.0, -3.0]]])
+    q_cmd = euler321_to_quat(np.deg2rad([5.0, 0.0, 0.0]))
+    err = metrics.euler_error(euler321_to_quat(angles), q_cmd)
+    np.testing.assert_allclose(err, angles - np.deg2rad([5.0, 0.0, 0.0]), atol=1e-14)
+    with pytest.raises(ShapeError, match="`q`"):
+        metrics.euler_error(q_cmd, q_cmd)
+    with pytest.raises(ValidationError, match="`q_cmd`"):
+        metrics.euler_error(euler321_to_quat(angles), np.tile(q_cmd, (3, 1)))

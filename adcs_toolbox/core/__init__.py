@@ -1,4 +1,5 @@
-"""Core kernels: attitude mathematics, validation helpers, seeded batch RNG, and the compiled-kernel switch."""
+"""Core: the validated attitude API (over the private kernels of ``core._kernels``), validation helpers,
+seeded batch RNG, atomic I/O and the fixed-step integrator; numpy, scipy and numba only."""
 
 from adcs_toolbox.core import attitude, compiled, integrators, io, rng, validation
 

@@ -48,7 +48,20 @@ def write_atomic(path: str | os.PathLike, writer: Callable[[str], None]) -> Path
 
 
 def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
-    """Write UTF-8 ``text`` to ``path`` atomically (see :func:`write_atomic`)."""
+    """Write UTF-8 ``text`` to ``path`` atomically (see :func:`write_atomic`).
+
+    Parameters
+    ----------
+    path : path-like
+        Destination; its folder is created if needed.
+    text : str
+        The complete file content, written as UTF-8.
+
+    Returns
+    -------
+    pathlib.Path
+        The destination path.
+    """
 
     def writer(tmp: str) -> None:
         with open(tmp, "w", encoding="utf-8") as fh:

@@ -32,7 +32,18 @@ def _buffer_depth(refills: int, tail: tuple) -> int:
 
 
 def stream_key(name: str) -> int:
-    """A stable 32-bit integer for a stream name (CRC-32 of its UTF-8 bytes)."""
+    """A stable 32-bit integer for a stream name (CRC-32 of its UTF-8 bytes).
+
+    Parameters
+    ----------
+    name : str
+        Stream name (a block's name).
+
+    Returns
+    -------
+    int
+        CRC-32 of ``name``, in [0, 2³²).
+    """
     return zlib.crc32(name.encode("utf-8"))
 
 
@@ -103,7 +114,18 @@ class BatchGenerator:
         return out
 
     def standard_normal(self, tail: tuple = ()) -> np.ndarray:
-        """Draw ``N(0, 1)`` samples of shape ``(B, *tail)``, one row per run."""
+        """Draw ``N(0, 1)`` samples of shape ``(B, *tail)``, one row per run.
+
+        Parameters
+        ----------
+        tail : tuple of int, optional
+            Shape of one run's draw (default ``()``: one number per run).
+
+        Returns
+        -------
+        numpy.ndarray, shape (B, *tail)
+            Dimensionless samples (a view into the buffer: do not write to it).
+        """
         return self.normal(tail)
 
     def normal(self, tail: tuple = (), scale: float = 1.0) -> np.ndarray:
@@ -112,9 +134,36 @@ class BatchGenerator:
         Each ``scale`` has its own buffer (scaled once per refill): a block that draws
         with two scales consumes its stream in a different order than with one, so keep
         a block's scales fixed over a simulation, as its parameters are.
+
+        Parameters
+        ----------
+        tail : tuple of int, optional
+            Shape of one run's draw (default ``()``: one number per run).
+        scale : float, optional
+            Standard deviation, in the unit of the samples (default 1).
+
+        Returns
+        -------
+        numpy.ndarray, shape (B, *tail)
+            Samples in the unit of ``scale`` (a view into the buffer: do not write to it).
         """
         return self._draw("normal", tuple(tail), float(scale))
 
-    def uniform(self, tail: tuple = (), low=0.0, high=1.0) -> np.ndarray:
-        """Draw uniform samples on ``[low, high)`` of shape ``(B, *tail)``."""
+    def uniform(self, tail: tuple = (), low: float = 0.0, high: float | np.ndarray = 1.0) -> np.ndarray:
+        """Draw uniform samples on ``[low, high)`` of shape ``(B, *tail)``.
+
+        Parameters
+        ----------
+        tail : tuple of int, optional
+            Shape of one run's draw (default ``()``: one number per run).
+        low : float, optional
+            Lower bound, in the unit of the samples (default 0).
+        high : float or numpy.ndarray, optional
+            Upper bound (default 1); an array broadcasts against ``(B, *tail)``.
+
+        Returns
+        -------
+        numpy.ndarray, shape (B, *tail)
+            Samples in the unit of ``low`` and ``high``.
+        """
         return low + (np.asarray(high) - low) * self._draw("uniform", tuple(tail))

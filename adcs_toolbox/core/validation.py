@@ -12,6 +12,7 @@ from collections.abc import Sequence
 from numbers import Real
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from adcs_toolbox.errors import InputTypeError, ShapeError, ValidationError
 
@@ -30,7 +31,7 @@ def _shape_text(tail: Sequence[int]) -> str:
     return f"(..., {inner})" if tail else "(...)"
 
 
-def as_array(value, name: str, *, tail: Sequence[int] = (), finite: bool = True) -> np.ndarray:
+def as_array(value: ArrayLike, name: str, *, tail: Sequence[int] = (), finite: bool = True) -> np.ndarray:
     """Convert ``value`` to a float array whose trailing axes are ``tail``.
 
     Parameters
@@ -72,7 +73,7 @@ def as_array(value, name: str, *, tail: Sequence[int] = (), finite: bool = True)
     return arr
 
 
-def as_vector_batch(value, name: str, size: int) -> np.ndarray:
+def as_vector_batch(value: ArrayLike, name: str, size: int) -> np.ndarray:
     """Return ``value`` as a batch of vectors of shape ``(B, size)``.
 
     A single vector of shape ``(size,)`` becomes ``(1, size)``.
@@ -89,7 +90,12 @@ def as_vector_batch(value, name: str, size: int) -> np.ndarray:
     Returns
     -------
     numpy.ndarray
-        Array of shape ``(B, size)``.
+        Array of shape ``(B, size)``, in the unit of ``value``.
+
+    Raises
+    ------
+    ShapeError
+        If ``value`` is neither ``(size,)`` nor ``(B, size)``.
     """
     arr = as_array(value, name, tail=(size,))
     if arr.ndim == 1:
@@ -99,7 +105,7 @@ def as_vector_batch(value, name: str, size: int) -> np.ndarray:
     return arr
 
 
-def _real(value, name: str) -> float:
+def _real(value: object, name: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (Real, np.floating, np.integer)):
         raise InputTypeError(f"Expected `{name}` to be a real number, got {value!r}.")
     out = float(value)
@@ -108,24 +114,84 @@ def _real(value, name: str) -> float:
     return out
 
 
-def positive_float(value, name: str) -> float:
-    """Return ``value`` as a float after checking it is finite and > 0."""
+def positive_float(value: float, name: str) -> float:
+    """Return ``value`` as a float after checking it is finite and > 0.
+
+    Parameters
+    ----------
+    value : float or int
+        The number to check (a bool is refused), in the unit of the parameter.
+    name : str
+        Parameter name used in error messages.
+
+    Returns
+    -------
+    float
+        ``value`` as a Python float.
+
+    Raises
+    ------
+    InputTypeError
+        If ``value`` is not a real number.
+    ValidationError
+        If ``value`` is not finite or is <= 0.
+    """
     out = _real(value, name)
     if out <= 0.0:
         raise ValidationError(f"Expected `{name}` > 0, got {value!r}.")
     return out
 
 
-def nonnegative_float(value, name: str) -> float:
-    """Return ``value`` as a float after checking it is finite and >= 0."""
+def nonnegative_float(value: float, name: str) -> float:
+    """Return ``value`` as a float after checking it is finite and >= 0.
+
+    Parameters
+    ----------
+    value : float or int
+        The number to check (a bool is refused), in the unit of the parameter.
+    name : str
+        Parameter name used in error messages.
+
+    Returns
+    -------
+    float
+        ``value`` as a Python float.
+
+    Raises
+    ------
+    InputTypeError
+        If ``value`` is not a real number.
+    ValidationError
+        If ``value`` is not finite or is < 0.
+    """
     out = _real(value, name)
     if out < 0.0:
         raise ValidationError(f"Expected `{name}` >= 0, got {value!r}.")
     return out
 
 
-def positive_int(value, name: str) -> int:
-    """Return ``value`` as an int after checking it is an integer >= 1."""
+def positive_int(value: int, name: str) -> int:
+    """Return ``value`` as an int after checking it is an integer >= 1.
+
+    Parameters
+    ----------
+    value : int
+        The count to check (a bool or a float is refused).
+    name : str
+        Parameter name used in error messages.
+
+    Returns
+    -------
+    int
+        ``value`` as a Python int.
+
+    Raises
+    ------
+    InputTypeError
+        If ``value`` is not an integer.
+    ValidationError
+        If ``value`` < 1.
+    """
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
         raise InputTypeError(f"Expected `{name}` to be an integer >= 1, got {value!r}.")
     if value < 1:
@@ -133,7 +199,7 @@ def positive_int(value, name: str) -> int:
     return int(value)
 
 
-def time_grid(t_final, dt) -> tuple[float, float, int]:
+def time_grid(t_final: float, dt: float) -> tuple[float, float, int]:
     """Check a fixed-step time grid and return ``(t_final, dt, n_steps)``.
 
     Parameters
@@ -145,8 +211,13 @@ def time_grid(t_final, dt) -> tuple[float, float, int]:
 
     Returns
     -------
-    tuple
-        ``(t_final, dt, n_steps)`` with ``n_steps * dt == t_final`` to 1e-9 relative.
+    tuple of (float, float, int)
+        ``(t_final, dt, n_steps)``: times in s, ``n_steps * dt == t_final`` to 1e-9 relative.
+
+    Raises
+    ------
+    ValidationError
+        If ``dt <= 0``, ``t_final < dt`` or ``t_final`` is not a whole multiple of ``dt``.
     """
     dt = positive_float(dt, "dt")
     t_final = _real(t_final, "t_final")
