@@ -1,65 +1,184 @@
-"""Compiled per-run quaternion PID; the numpy reference is ``QuaternionPID``'s own methods."""
+"""The controllers' per-step kernels: the quaternion PID law and the ANFIS controller's inputs.
+
+Private module, called by :class:`~adcs_toolbox.controllers.QuaternionPID` and
+:mod:`adcs_toolbox.controllers.anfis_controller`. Each kernel is a loop over the runs of
+``(B, k)`` arrays writing into caller-supplied outputs (no allocation), compiled by
+:func:`adcs_toolbox.core._kernels.kernel` (numba, no fastmath, so a run's numbers do not
+depend on the batch it is simulated in); ``NUMBA_DISABLE_JIT=1`` runs this source as Python.
+
+Quaternion PID (the paper's Eq. 9 with its sign corrected, Eq. 10 and Eq. 12; Wie 2008,
+Sec. 7.3), per axis ``i``::
+
+    q_e = vector part of ±E(q_c) q,  sign chosen so that q_e4 >= 0   (Eq. 10, shorter rotation)
+    M_i = -(K_p q_e,i + K_d ω_i + K_q ∫q_e,i dt + K_ω ∫ω_i dt)      (Eq. 9, negative feedback)
+    M_c,i = sat(M_i, ±M_max)                                         (Eq. 12)
+
+The integrators advance by forward Euler, ``∫ += (q_e, ω) dt``, except on an axis whose
+unsaturated command is at or beyond ``±M_max`` while their integrand,
+``-(K_q q_e,i + K_ω ω_i)``, pushes it further out (conditional anti-windup).
+
+``E(q_c)`` is the matrix of :func:`adcs_toolbox.core._kernels.error_matrix_rows`
+(``q_c* ⊗ q = E(q_c) q``). The PID multiplies by it rather than calling the core
+:func:`~adcs_toolbox.core._kernels.error`: the two are the same equation, but they add the
+four products in different orders, and the matrix order is the one the simulations have
+always used (their results are kept bit for bit).
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
-from adcs_toolbox.core.compiled import kernel
+from adcs_toolbox.core._kernels import error, kernel
 
-__all__ = ["pid_law"]
+__all__ = ["pid_output_rows", "pid_update_rows", "controller_feature_rows"]
 
 
 @kernel
 def _sign(v):
+    """``np.sign`` of one float: -1, 0 (keeping the zero's sign) or 1; NaN stays NaN."""
     return 1.0 if v > 0.0 else (-1.0 if v < 0.0 else v)
 
 
 @kernel
-def pid_law(
+def _error_vector(e, q1, q2, q3, q4):
+    """Vector part of the shorter-rotation error ``±E(q_c) q`` (Eq. 10), ``e`` = ``E(q_c)`` (4, 4)."""
+    e1 = e[0, 0] * q1 + e[0, 1] * q2 + e[0, 2] * q3 + e[0, 3] * q4
+    e2 = e[1, 0] * q1 + e[1, 1] * q2 + e[1, 2] * q3 + e[1, 3] * q4
+    e3 = e[2, 0] * q1 + e[2, 1] * q2 + e[2, 2] * q3 + e[2, 3] * q4
+    e4 = e[3, 0] * q1 + e[3, 1] * q2 + e[3, 2] * q3 + e[3, 3] * q4
+    if e4 < 0.0:
+        return -e1, -e2, -e3
+    return e1, e2, e3
+
+
+@kernel
+def _command(kp, kd, kq, kw, q_e, w, q_int, w_int, integral):
+    """One axis of Eq. 9, unsaturated: ``-K_p q_e - K_d ω - K_q ∫q_e - K_ω ∫ω``, N·m."""
+    m = -kp * q_e - kd * w
+    if integral:
+        m = m - kq * q_int - kw * w_int
+    return m
+
+
+@kernel
+def pid_output_rows(
     q: np.ndarray,
     omega: np.ndarray,
-    x: np.ndarray,
+    q_integral: np.ndarray,
+    omega_integral: np.ndarray,
     error_matrix: np.ndarray,
     gains: np.ndarray,
     integral: bool,
     torque_max: float,
-    dt: float,
     torque: np.ndarray,
     q_error: np.ndarray,
-    x_next: np.ndarray,
 ) -> None:
-    """``QuaternionPID`` for every run: the saturated command and error and, if ``dt > 0``, the next state.
+    """The saturated PID command ``M_c`` (Eqs. 9, 10, 12) and the error ``q_e`` of every run.
 
-    ``error_matrix`` is E(q_cmd) of Eq. 10, ``(1, 4, 4)`` or ``(B, 4, 4)``; ``gains`` the
-    rows ``(kp, kd, kq, kw)`` ``(4, 3)``. With ``dt > 0`` the integrators advance by forward
-    Euler, frozen on an axis whose command is saturated while their integrand pushes it
-    further (conditional anti-windup); ``torque`` then receives the unsaturated command.
+    Parameters
+    ----------
+    q : numpy.ndarray, shape (B, 4)
+        Attitude quaternions (scalar last).
+    omega : numpy.ndarray, shape (B, 3)
+        Body rates, rad/s.
+    q_integral, omega_integral : numpy.ndarray, shape (B, 3)
+        The integrators ``∫q_e dt`` (s) and ``∫ω dt`` (rad).
+    error_matrix : numpy.ndarray, shape (1, 4, 4) or (B, 4, 4)
+        ``E(q_c)`` of the command (one for all runs, or one per run).
+    gains : numpy.ndarray, shape (4, 3)
+        Rows ``K_p`` (N·m), ``K_d`` (N·m·s/rad), ``K_q`` (N·m/s), ``K_ω`` (N·m/rad).
+    integral : bool
+        False when ``K_q = K_ω = 0`` (the integrators are then skipped).
+    torque_max : float
+        Saturation ``M_max`` per axis, N·m.
+    torque : numpy.ndarray, shape (B, 3)
+        Out: ``M_c``, N·m (NaN passes through the saturation).
+    q_error : numpy.ndarray, shape (B, 3)
+        Out: ``q_e``.
     """
     per_run = error_matrix.shape[0] > 1
-    e = np.empty(4)
     for b in range(q.shape[0]):
-        n = b if per_run else 0
-        for i in range(4):
-            e[i] = (
-                error_matrix[n, i, 0] * q[b, 0]
-                + error_matrix[n, i, 1] * q[b, 1]
-                + error_matrix[n, i, 2] * q[b, 2]
-                + error_matrix[n, i, 3] * q[b, 3]
-            )
-        flip = e[3] < 0.0
+        e = error_matrix[b if per_run else 0]
+        q_e = _error_vector(e, q[b, 0], q[b, 1], q[b, 2], q[b, 3])
         for i in range(3):
-            qe = -e[i] if flip else e[i]
-            q_error[b, i] = qe
-            m = -gains[0, i] * qe
-            m -= gains[1, i] * omega[b, i]
-            if integral:
-                m -= gains[2, i] * x[b, i]
-                m -= gains[3, i] * x[b, 3 + i]
-            if dt > 0.0:
-                push = -(gains[2, i] * qe + gains[3, i] * omega[b, i])
-                freeze = abs(m) >= torque_max and _sign(push) == _sign(m)
-                x_next[b, i] = x[b, i] + (0.0 if freeze else qe * dt)
-                x_next[b, 3 + i] = x[b, 3 + i] + (0.0 if freeze else omega[b, i] * dt)
-                torque[b, i] = m
-            else:
-                torque[b, i] = max(min(m, torque_max), -torque_max) if m == m else m
+            m = _command(
+                gains[0, i],
+                gains[1, i],
+                gains[2, i],
+                gains[3, i],
+                q_e[i],
+                omega[b, i],
+                q_integral[b, i],
+                omega_integral[b, i],
+                integral,
+            )
+            q_error[b, i] = q_e[i]
+            torque[b, i] = max(min(m, torque_max), -torque_max) if m == m else m
+
+
+@kernel
+def pid_update_rows(
+    q: np.ndarray,
+    omega: np.ndarray,
+    q_integral: np.ndarray,
+    omega_integral: np.ndarray,
+    error_matrix: np.ndarray,
+    gains: np.ndarray,
+    torque_max: float,
+    dt: float,
+    q_integral_next: np.ndarray,
+    omega_integral_next: np.ndarray,
+) -> None:
+    """The PID integrators one sample later: forward Euler with conditional anti-windup.
+
+    Parameters
+    ----------
+    q, omega, q_integral, omega_integral, error_matrix, gains, torque_max
+        As for :func:`pid_output_rows`.
+    dt : float
+        Sample period, s.
+    q_integral_next, omega_integral_next : numpy.ndarray, shape (B, 3)
+        Out: ``∫q_e dt`` (s) and ``∫ω dt`` (rad) at ``t + dt``. Frozen on an axis whose
+        command is saturated (``|M_i| >= M_max``) while the integrand's effect on it,
+        ``-(K_q q_e,i + K_ω ω_i)``, has the sign of ``M_i``.
+    """
+    per_run = error_matrix.shape[0] > 1
+    for b in range(q.shape[0]):
+        e = error_matrix[b if per_run else 0]
+        q_e = _error_vector(e, q[b, 0], q[b, 1], q[b, 2], q[b, 3])
+        for i in range(3):
+            kq, kw, w = gains[2, i], gains[3, i], omega[b, i]
+            m = _command(gains[0, i], gains[1, i], kq, kw, q_e[i], w, q_integral[b, i], omega_integral[b, i], True)
+            push = -(kq * q_e[i] + kw * w)
+            freeze = abs(m) >= torque_max and _sign(push) == _sign(m)
+            q_integral_next[b, i] = q_integral[b, i] + (0.0 if freeze else q_e[i] * dt)
+            omega_integral_next[b, i] = omega_integral[b, i] + (0.0 if freeze else w * dt)
+
+
+@kernel
+def controller_feature_rows(q: np.ndarray, omega: np.ndarray, q_cmd: np.ndarray, out: np.ndarray) -> None:
+    """The ANFIS controller's inputs ``[q_e (3), ω (3)]`` of every run (the paper's Figure 2).
+
+    ``q_e`` is the vector part of the shorter-rotation error ``q_cmd* ⊗ q`` (Eq. 10), from
+    :func:`adcs_toolbox.core._kernels.error`.
+
+    Parameters
+    ----------
+    q : numpy.ndarray, shape (B, 4)
+        Attitude quaternions (scalar last).
+    omega : numpy.ndarray, shape (B, 3)
+        Body rates, rad/s.
+    q_cmd : numpy.ndarray, shape (1, 4) or (B, 4)
+        Commanded attitude (one for all runs, or one per run).
+    out : numpy.ndarray, shape (B, 6)
+        Out: the features, ``q_e`` (dimensionless) then ``ω`` (rad/s).
+    """
+    for b in range(q.shape[0]):
+        k = b if q_cmd.shape[0] > 1 else 0
+        e1, e2, e3, _ = error(q[b, 0], q[b, 1], q[b, 2], q[b, 3], q_cmd[k, 0], q_cmd[k, 1], q_cmd[k, 2], q_cmd[k, 3])
+        out[b, 0] = e1
+        out[b, 1] = e2
+        out[b, 2] = e3
+        out[b, 3] = omega[b, 0]
+        out[b, 4] = omega[b, 1]
+        out[b, 5] = omega[b, 2]

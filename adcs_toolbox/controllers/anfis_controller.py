@@ -1,39 +1,84 @@
-"""ANFIS controllers as blocks: the paper's ANFIS controller (§4.1) and integrated ANFIS (§4.4)."""
+"""ANFIS controllers as blocks: the paper's ANFIS controller (§4.1) and integrated ANFIS (§4.4).
+
+Both are :class:`~adcs_toolbox.sim.RegressorBlock` s (one ``predict`` call per step for
+the whole batch, outputs clipped to ``±M_c,max``) that compute their own features.
+"""
 
 from __future__ import annotations
 
-import numpy as np
+from collections.abc import Mapping
+from typing import Any
 
-from adcs_toolbox.core.attitude import _error_matrix, _unit_quat
-from adcs_toolbox.core.validation import as_vector_batch, positive_float
-from adcs_toolbox.errors import InputTypeError, ShapeError
+import numpy as np
+from numpy.typing import ArrayLike
+
+from adcs_toolbox.controllers._kernels import controller_feature_rows
+from adcs_toolbox.core.attitude import as_unit_quat
+from adcs_toolbox.core.validation import as_array, as_vector_batch, positive_float
+from adcs_toolbox.errors import ShapeError
 from adcs_toolbox.estimation.anfis_observer import N_FEATURES, observer_features
 from adcs_toolbox.sensors.ports import GYRO_PORT, VECTOR_OBSERVATION_PORTS
-from adcs_toolbox.sim.block import Block, Port
+from adcs_toolbox.sim.block import Port, StepContext
+from adcs_toolbox.sim.blocks import RegressorBlock
 
 __all__ = ["ANFISController", "IntegratedANFIS", "controller_features"]
 
-
-def _check_model(model, n_in: int, n_out: int):
-    if not callable(getattr(model, "predict", None)):
-        raise InputTypeError(f"Expected `model` to have predict(), got {type(model).__name__}.")
-    got_in = getattr(model, "n_features_in_", n_in)
-    got_out = getattr(model, "n_outputs_", n_out)
-    if got_in != n_in or got_out != n_out:
-        raise ShapeError(f"Expected a model trained for {n_in} inputs and {n_out} outputs, got {got_in} and {got_out}.")
-    return model
+TORQUE_PORT = Port("torque", (3,), "N·m", "saturated control torque command")
 
 
-def controller_features(q, omega, q_cmd) -> np.ndarray:
-    """The ANFIS controller's inputs ``[q_e (3), ω (3)]`` (Figure 2): error vector part, shorter rotation."""
-    err = q @ _error_matrix(q_cmd).T
-    q_e = np.where(err[..., 3:] < 0, -err[..., :3], err[..., :3])
-    return np.concatenate((q_e, omega), axis=-1)
+def controller_features(q: ArrayLike, omega: ArrayLike, q_cmd: ArrayLike) -> np.ndarray:
+    """The ANFIS controller's inputs ``[q_e (3), ω (3)]`` (the paper's Figure 2).
+
+    ``q_e`` is the vector part of the error quaternion ``q_cmd* ⊗ q`` (Eq. 10) on the
+    shorter rotation (``q_e4 >= 0``), the error the PID feeds back.
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 4)
+        Attitude quaternions (scalar last). NaN is let through (a failed run's samples).
+    omega : array_like, shape (..., 3)
+        Body rates, rad/s, one per quaternion.
+    q_cmd : array_like, shape (4,) or (N, 4)
+        Commanded attitude (unit quaternion, scalar last): one for all, or one per row
+        of the flattened ``q``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 6)
+        ``q_e`` (dimensionless) then ``ω`` (rad/s).
+    """
+    q = as_array(q, "q", tail=(4,), finite=False)
+    omega = as_array(omega, "omega", tail=(3,), finite=False)
+    if omega.shape[:-1] != q.shape[:-1]:
+        raise ShapeError(
+            f"Expected `omega` of shape {(*q.shape[:-1], 3)} (one rate per quaternion), got {omega.shape}."
+        )
+    q_rows = np.ascontiguousarray(q.reshape(-1, 4))
+    commands = as_unit_quat(as_vector_batch(q_cmd, "q_cmd", 4), "q_cmd")
+    if commands.shape[0] not in (1, q_rows.shape[0]):
+        raise ShapeError(f"Expected `q_cmd` of shape (4,) or ({q_rows.shape[0]}, 4), got {np.shape(q_cmd)}.")
+    out = np.empty((*q.shape[:-1], 6))
+    controller_feature_rows(q_rows, omega.reshape(-1, 3), commands, out.reshape(-1, 6))
+    return out
 
 
-class ANFISController(Block):
+class ANFISController(RegressorBlock):
     """Torque from the quaternion error and rate by a fitted model (6 inputs, 3 outputs), saturated.
 
+    Parameters
+    ----------
+    model : object
+        A fitted regressor with ``predict`` (e.g. :class:`~adcs_toolbox.anfis.ANFISRegressor`),
+        trained on :func:`controller_features` to the torque, N·m.
+    q_cmd : array_like, shape (4,)
+        Commanded attitude (unit quaternion, scalar last).
+    torque_max : float
+        Saturation ``M_c,max`` per axis, N·m.
+    name : str
+        Block name (default ``"controller"``).
+
+    Notes
+    -----
     ==========  =====  =====  ===========================================
     port        shape  unit   meaning
     ==========  =====  =====  ===========================================
@@ -43,31 +88,60 @@ class ANFISController(Block):
     ==========  =====  =====  ===========================================
     """
 
-    inputs = (
-        Port("q", (4,), "-", "attitude quaternion, body w.r.t. inertial"),
-        Port("omega", (3,), "rad/s", "body angular rate"),
-    )
-    outputs = (Port("torque", (3,), "N·m", "saturated control torque command"),)
+    def __init__(self, model: Any, q_cmd: ArrayLike, torque_max: float, *, name: str = "controller"):
+        inputs = (
+            Port("q", (4,), "-", "attitude quaternion, body w.r.t. inertial"),
+            Port("omega", (3,), "rad/s", "body angular rate"),
+        )
+        limit = positive_float(torque_max, "torque_max")
+        super().__init__(name, model, inputs, (TORQUE_PORT,), clip=limit, n_features=6)
+        self.q_cmd = as_unit_quat(as_vector_batch(q_cmd, "q_cmd", 4), "q_cmd")[0]
+        self.torque_max = limit
+        self._q_cmd_row = self.q_cmd[None]
 
-    def __init__(self, model, q_cmd, torque_max: float, *, name: str = "controller"):
-        super().__init__(name)
-        self.model = _check_model(model, 6, 3)
-        self.q_cmd = _unit_quat(as_vector_batch(q_cmd, "q_cmd", 4), "q_cmd")[0]
-        self.torque_max = positive_float(torque_max, "torque_max")
+    def features(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], ctx: StepContext) -> np.ndarray:
+        """``[q_e, ω]`` of every run (see :func:`controller_features`).
 
-    def output(self, t, x, u):
-        """Model torque, clipped to ``±M_c,max``."""
-        m = np.asarray(self.model.predict(controller_features(u["q"], u["omega"], self.q_cmd))).reshape(-1, 3)
-        return {"torque": np.clip(m, -self.torque_max, self.torque_max)}
+        Parameters
+        ----------
+        t : float
+            Time, s (unused).
+        x : numpy.ndarray, shape (B, 0)
+            No state.
+        u : mapping
+            ``q`` (B, 4) and ``omega`` (B, 3), rad/s.
+        ctx : StepContext
+            Unused.
+
+        Returns
+        -------
+        numpy.ndarray, shape (B, 6)
+        """
+        out = np.empty((x.shape[0], 6))
+        controller_feature_rows(u["q"], u["omega"], self._q_cmd_row, out)
+        return out
 
 
-class IntegratedANFIS(Block):
+class IntegratedANFIS(RegressorBlock):
     """The integrated estimator-controller (Figures 5–6): sensor readings in, torque out.
 
     Inputs are what the spacecraft measures and knows: the measured sun and field
     directions, the same reference directions in the commanded frame and the gyro (the
     15 features of :func:`~adcs_toolbox.estimation.observer_features`).
 
+    Parameters
+    ----------
+    model : object
+        A fitted regressor with ``predict``, 15 inputs and 3 outputs (torque, N·m).
+    q_cmd : array_like, shape (4,)
+        Commanded attitude (unit quaternion, scalar last).
+    torque_max : float
+        Saturation ``M_c,max`` per axis, N·m.
+    name : str
+        Block name (default ``"controller"``).
+
+    Notes
+    -----
     ==============  =====  =====  ===================================
     port            shape  unit   meaning
     ==============  =====  =====  ===================================
@@ -80,19 +154,29 @@ class IntegratedANFIS(Block):
     ==============  =====  =====  ===================================
     """
 
-    inputs = (*VECTOR_OBSERVATION_PORTS, GYRO_PORT)
-    outputs = (Port("torque", (3,), "N·m", "saturated control torque command"),)
+    def __init__(self, model: Any, q_cmd: ArrayLike, torque_max: float, *, name: str = "controller"):
+        limit = positive_float(torque_max, "torque_max")
+        inputs = (*VECTOR_OBSERVATION_PORTS, GYRO_PORT)
+        super().__init__(name, model, inputs, (TORQUE_PORT,), clip=limit, n_features=N_FEATURES)
+        self.q_cmd = as_unit_quat(as_vector_batch(q_cmd, "q_cmd", 4), "q_cmd")[0]
+        self.torque_max = limit
 
-    def __init__(self, model, q_cmd, torque_max: float, *, name: str = "controller"):
-        super().__init__(name)
-        self.model = _check_model(model, N_FEATURES, 3)
-        self.q_cmd = _unit_quat(as_vector_batch(q_cmd, "q_cmd", 4), "q_cmd")[0]
-        self.torque_max = positive_float(torque_max, "torque_max")
+    def features(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], ctx: StepContext) -> np.ndarray:
+        """The 15 observer features of this sample's readings (see ``observer_features``).
 
-    def output(self, t, x, u):
-        """Model torque from this sample's readings, clipped to ``±M_c,max``."""
-        features = observer_features(
-            u["sun_body"], u["mag_dir"], u["sun_eci"], u["mag_eci"], u["omega_meas"], self.q_cmd
-        )
-        m = np.asarray(self.model.predict(features)).reshape(-1, 3)
-        return {"torque": np.clip(m, -self.torque_max, self.torque_max)}
+        Parameters
+        ----------
+        t : float
+            Time, s (unused).
+        x : numpy.ndarray, shape (B, 0)
+            No state.
+        u : mapping
+            ``sun_body``, ``mag_dir``, ``sun_eci``, ``mag_eci`` (nT), ``omega_meas`` (rad/s), (B, 3) each.
+        ctx : StepContext
+            Unused.
+
+        Returns
+        -------
+        numpy.ndarray, shape (B, 15)
+        """
+        return observer_features(u["sun_body"], u["mag_dir"], u["sun_eci"], u["mag_eci"], u["omega_meas"], self.q_cmd)

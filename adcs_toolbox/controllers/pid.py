@@ -2,15 +2,18 @@
 
 from __future__ import annotations
 
-import numpy as np
+from collections.abc import Mapping
 
-from adcs_toolbox.controllers._compiled import pid_law
+import numpy as np
+from numpy.typing import ArrayLike
+
+from adcs_toolbox.controllers._kernels import pid_output_rows, pid_update_rows
 from adcs_toolbox.controllers.gains import PIDGains
-from adcs_toolbox.core import compiled
-from adcs_toolbox.core.attitude import _error_matrix, _unit_quat
+from adcs_toolbox.core.attitude import as_unit_quat, quat_error_matrix
+from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.core.validation import as_vector_batch, positive_float
 from adcs_toolbox.errors import InputTypeError
-from adcs_toolbox.sim.block import Block, Port, batch_parameter
+from adcs_toolbox.sim.block import Block, Port, StateLayout, StepContext, batch_parameter
 
 __all__ = ["QuaternionPID"]
 
@@ -21,7 +24,8 @@ class QuaternionPID(Block):
     ``M_c = sat(-(K_p q_e + K_d ω + K_q ∫q_e dt + K_ω ∫ω dt), M_c,max)``, where ``q_e`` is
     the vector part of the error quaternion ``q_cmd* ⊗ q`` taken on the shorter rotation
     (``q_e4 >= 0``), ω the body rate (the desired rate is zero), and ``sat`` clips each
-    axis to ``±M_c,max`` (Eq. 12).
+    axis to ``±M_c,max`` (Eq. 12). Wie (2008), Sec. 7.3; the law is computed by the
+    kernels of :mod:`adcs_toolbox.controllers._kernels`.
 
     Parameters
     ----------
@@ -38,10 +42,10 @@ class QuaternionPID(Block):
 
     Notes
     -----
-    State per run: ``[∫q_e dt (3), ∫ω dt (3)]``, integrated by forward Euler at the
-    sample time. Anti-windup by conditional integration: on an axis whose command is
-    saturated, the integrators are frozen while their integrand would push the command
-    further into saturation.
+    State per run: ``q_integral`` = ``∫q_e dt`` (3, s) and ``omega_integral`` = ``∫ω dt``
+    (3, rad), integrated by forward Euler at the sample time. Anti-windup by conditional
+    integration: on an axis whose command is saturated, the integrators are frozen while
+    their integrand would push the command further into saturation.
 
     ===========  =====  =====  ===========================================
     port         shape  unit   meaning
@@ -61,94 +65,117 @@ class QuaternionPID(Block):
         Port("torque", (3,), "N·m", "saturated control torque command M_c, body axes"),
         Port("q_error", (3,), "-", "vector part of the error quaternion q_cmd* ⊗ q"),
     )
-    n_states = 6
+    state = StateLayout(q_integral=3, omega_integral=3)
+    _Q_INT = state.slice("q_integral")
+    _W_INT = state.slice("omega_integral")
 
     def __init__(
-        self, gains: PIDGains, q_cmd, torque_max: float, *, sample_time: float | None = None, name: str = "controller"
-    ):
+        self,
+        gains: PIDGains,
+        q_cmd: ArrayLike,
+        torque_max: float,
+        *,
+        sample_time: float | None = None,
+        name: str = "controller",
+    ) -> None:
         super().__init__(name)
         if not isinstance(gains, PIDGains):
             raise InputTypeError(f"Expected `gains` to be PIDGains, got {type(gains).__name__}.")
         self.gains = gains
-        self.q_cmd = _unit_quat(as_vector_batch(q_cmd, "q_cmd", 4), "q_cmd")
+        self.q_cmd = as_unit_quat(as_vector_batch(q_cmd, "q_cmd", 4), "q_cmd")
         self.torque_max = positive_float(torque_max, "torque_max")
         self.sample_time = None if sample_time is None else positive_float(sample_time, "sample_time")
         self._integral = bool(np.any(gains.kq) or np.any(gains.kw))
-        # q_e = E(q_cmd) q (Eq. 10); q_cmd is fixed, so E is built once. Only the vector
-        # part and the sign of q_e4 are needed: rows 0-2 and row 3.
-        matrix = _error_matrix(self.q_cmd)
-        self._shared = matrix.shape[0] == 1
-        self._error_m = matrix[0] if self._shared else matrix.transpose(0, 2, 1)
-        # gains as columns: the law is evaluated component-major, (3, B), like the plant state
-        self._minus_kp, self._kd = -gains.kp[:, None], gains.kd[:, None]
-        self._kq, self._kw = gains.kq[:, None], gains.kw[:, None]
-        self._matrix = np.ascontiguousarray(matrix)  # (n, 4, 4) and gain rows (4, 3) for the compiled law
+        # E(q_cmd) of Eq. 10, built once (q_cmd is fixed): (1, 4, 4) or (B, 4, 4)
+        self._error_matrix = np.ascontiguousarray(quat_error_matrix(self.q_cmd))
         self._gain_rows = np.stack((gains.kp, gains.kd, gains.kq, gains.kw)).astype(float)
 
-    def _compiled_law(self, x, u, dt):
-        b = x.shape[0]
-        torque, q_e, x_next = np.empty((b, 3)), np.empty((b, 3)), np.empty_like(x) if dt > 0 else x
-        pid_law(
+    def initial_state(self, batch: int, rng: BatchGenerator) -> np.ndarray:
+        """Zero integrators.
+
+        Parameters
+        ----------
+        batch : int
+            Number of runs B (1 or the number of commands given).
+        rng : BatchGenerator
+            Unused.
+
+        Returns
+        -------
+        numpy.ndarray, shape (B, 6)
+        """
+        batch_parameter(self.q_cmd, "q_cmd", batch)
+        return self.state.pack(batch, q_integral=0.0, omega_integral=0.0)
+
+    def output(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], ctx: StepContext) -> dict:
+        """Torque command and error from attitude and rate.
+
+        Parameters
+        ----------
+        t : float
+            Time, s (unused).
+        x : numpy.ndarray, shape (B, 6)
+            The integrators.
+        u : mapping
+            ``q`` (B, 4) and ``omega`` (B, 3), rad/s.
+        ctx : StepContext
+            Unused.
+
+        Returns
+        -------
+        dict
+            ``torque`` (B, 3), N·m, and ``q_error`` (B, 3).
+        """
+        batch = x.shape[0]
+        torque, q_error = np.empty((batch, 3)), np.empty((batch, 3))
+        pid_output_rows(
             u["q"],
             u["omega"],
-            x,
-            self._matrix,
+            x[:, self._Q_INT],
+            x[:, self._W_INT],
+            self._error_matrix,
             self._gain_rows,
             self._integral,
             self.torque_max,
-            dt,
             torque,
-            q_e,
-            x_next,
+            q_error,
         )
-        return torque, q_e, x_next
+        return {"torque": torque, "q_error": q_error}
 
-    def _error(self, q: np.ndarray) -> np.ndarray:
-        """Vector part of the error quaternion on the shorter rotation, ``(B, 3)``."""
-        if self._shared:
-            err_t = self._error_m @ q.T  # (4, B)
-            return np.where(err_t[3] < 0.0, -err_t[:3], err_t[:3]).T
-        err = np.matmul(q[:, None, :], self._error_m)[:, 0]
-        return np.where(err[:, 3:] < 0.0, -err[:, :3], err[:, :3])
+    def update(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], dt: float, ctx: StepContext) -> np.ndarray:
+        """Advance the integrators one sample, with conditional anti-windup.
 
-    def initial_state(self, batch, rng):
-        """Zero integrators, shape ``(B, 6)``."""
-        batch_parameter(self.q_cmd, "q_cmd", batch)
-        return np.zeros((batch, 6))
+        Parameters
+        ----------
+        t : float
+            Time of this sample, s (unused).
+        x : numpy.ndarray, shape (B, 6)
+            The integrators at ``t``.
+        u : mapping
+            ``q`` (B, 4) and ``omega`` (B, 3), rad/s.
+        dt : float
+            Sample period, s.
+        ctx : StepContext
+            Unused.
 
-    def _unsaturated(self, x, q_e, omega):
-        m_t = self._minus_kp * q_e.T  # (3, B)
-        m_t -= self._kd * omega.T
-        if self._integral:
-            m_t -= self._kq * x[:, :3].T
-            m_t -= self._kw * x[:, 3:].T
-        return m_t.T
-
-    def output(self, t, x, u):
-        """Torque command and error from attitude and rate."""
-        if compiled.enabled():
-            torque, q_e, _ = self._compiled_law(x, u, 0.0)
-            return {"torque": torque, "q_error": q_e}
-        q_e = self._error(u["q"])
-        m = self._unsaturated(x, q_e, u["omega"])
-        np.minimum(m, self.torque_max, out=m)  # saturation, in place on the fresh command
-        np.maximum(m, -self.torque_max, out=m)
-        return {"torque": m, "q_error": q_e}
-
-    def update(self, t, x, u, dt):
-        """Advance the integrators one sample, with conditional anti-windup."""
+        Returns
+        -------
+        numpy.ndarray, shape (B, 6)
+            The integrators at ``t + dt`` (``x`` itself when every integral gain is zero).
+        """
         if not self._integral:
             return x
-        if compiled.enabled():
-            return self._compiled_law(x, u, dt)[2]
-        q_e = self._error(u["q"])
-        omega = u["omega"]
-        m = self._unsaturated(x, q_e, omega)
-        # the integrand's effect on m is -(kq q_e + kw ω); freeze where it deepens saturation
-        push = -(self.gains.kq * q_e + self.gains.kw * omega)
-        saturated = np.abs(m) >= self.torque_max
-        freeze = saturated & (np.sign(push) == np.sign(m))
-        step = np.concatenate((q_e, omega), axis=1) * dt
-        step[:, :3][freeze] = 0.0
-        step[:, 3:][freeze] = 0.0
-        return x + step
+        x_next = np.empty_like(x)
+        pid_update_rows(
+            u["q"],
+            u["omega"],
+            x[:, self._Q_INT],
+            x[:, self._W_INT],
+            self._error_matrix,
+            self._gain_rows,
+            self.torque_max,
+            dt,
+            x_next[:, self._Q_INT],
+            x_next[:, self._W_INT],
+        )
+        return x_next
