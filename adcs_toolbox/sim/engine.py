@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 from tqdm.auto import tqdm
 
-from adcs_toolbox.core._compiled_checks import all_finite_rows
+from adcs_toolbox.core._kernels import all_finite_rows
 from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.core.validation import positive_int, time_grid
 from adcs_toolbox.errors import InputTypeError, NonFiniteSignalError, ValidationError
