@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from adcs_toolbox.core.io import write_text_atomic
 from adcs_toolbox.core.validation import as_array
@@ -19,7 +20,7 @@ FORMAT = "adcs_toolbox.PIDGains"
 VERSION = 1
 
 
-def _gain(value, name: str) -> np.ndarray:
+def _gain(value: ArrayLike, name: str) -> np.ndarray:
     arr = (
         np.broadcast_to(as_array(value, name), (3,)).copy() if np.ndim(value) == 0 else as_array(value, name, tail=(3,))
     )
@@ -46,6 +47,8 @@ class PIDGains:
     kw : array_like, shape (3,) or scalar
         Gain on the integral of the rate (i.e. on the attitude change), N·m/rad. Default 0.
 
+    Notes
+    -----
     All gains are non-negative; the minus sign of the law makes the torque oppose the
     error (the paper's Eq. 9 prints it without the sign, see the errata).
     """
@@ -59,15 +62,15 @@ class PIDGains:
         for name in ("kp", "kd", "kq", "kw"):
             object.__setattr__(self, name, _gain(getattr(self, name), name))
 
-    def __eq__(self, other) -> bool:
+    def __eq__(self, other: object) -> bool:
         return isinstance(other, PIDGains) and all(
             np.array_equal(getattr(self, n), getattr(other, n)) for n in ("kp", "kd", "kq", "kw")
         )
 
-    __hash__ = None
+    __hash__ = None  # type: ignore[assignment]  # compared by value over arrays, which do not hash
 
     @classmethod
-    def from_natural_frequency(cls, inertia, omega_n: float, zeta: float) -> PIDGains:
+    def from_natural_frequency(cls, inertia: ArrayLike, omega_n: float, zeta: float) -> PIDGains:
         """PD gains that place each linearised axis at ``ω_n`` (rad/s) and damping ``ζ``.
 
         With ``θ ≈ 2 q_e``, an axis obeys ``I θ'' + K_d θ' + (K_p / 2) θ = 0``, so
@@ -80,13 +83,24 @@ class PIDGains:
         omega_n : float
             Natural frequency, rad/s.
         zeta : float
-            Damping ratio.
+            Damping ratio (dimensionless).
+
+        Returns
+        -------
+        PIDGains
+            ``kp`` in N·m, ``kd`` in N·m·s/rad; no integral gains.
         """
         moments = as_array(inertia, "inertia", tail=(3,))
         return cls(kp=2.0 * moments * omega_n**2, kd=2.0 * zeta * omega_n * moments)
 
     def to_dict(self) -> dict:
-        """JSON-ready dict with a format name and version."""
+        """JSON-ready dict with a format name and version.
+
+        Returns
+        -------
+        dict
+            ``format``, ``version`` and the four gains as lists.
+        """
         return {
             "format": FORMAT,
             "version": VERSION,
@@ -94,8 +108,23 @@ class PIDGains:
         }
 
     @classmethod
-    def from_dict(cls, data) -> PIDGains:
-        """Rebuild gains from :meth:`to_dict` output, refusing foreign or newer data."""
+    def from_dict(cls, data: object) -> PIDGains:
+        """Rebuild gains from :meth:`to_dict` output, refusing foreign or newer data.
+
+        Parameters
+        ----------
+        data : dict
+            A document written by :meth:`to_dict`.
+
+        Returns
+        -------
+        PIDGains
+
+        Raises
+        ------
+        ValidationError
+            If ``data`` is not a PID gains document of this format version.
+        """
         if not isinstance(data, dict) or data.get("format") != FORMAT:
             raise ValidationError(f"Not a PID gains document (expected format {FORMAT!r}).")
         if data.get("version") != VERSION:
@@ -108,12 +137,38 @@ class PIDGains:
         return cls(**{n: data[n] for n in ("kp", "kd", "kq", "kw")})
 
     def save(self, path: str | os.PathLike) -> Path:
-        """Write the gains to a JSON file (atomically)."""
+        """Write the gains to a JSON file (atomically).
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            Destination file.
+
+        Returns
+        -------
+        pathlib.Path
+            The path written.
+        """
         return write_text_atomic(path, json.dumps(self.to_dict(), indent=2) + "\n")
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> PIDGains:
-        """Read gains written by :meth:`save`."""
+        """Read gains written by :meth:`save`.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            A file written by :meth:`save`.
+
+        Returns
+        -------
+        PIDGains
+
+        Raises
+        ------
+        ValidationError
+            If the file cannot be read or is not a PID gains document.
+        """
         try:
             text = Path(path).read_text(encoding="utf-8")
             data = json.loads(text)
