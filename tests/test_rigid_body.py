@@ -1,14 +1,133 @@
-"""Rigid-body dynamics against physical invariants and closed forms."""
+"""Rigid-body dynamics against the textbook reference, physical invariants and closed forms."""
+
+import os
+import subprocess
+import sys
+import textwrap
 
 import numpy as np
 import pytest
+from reference import dynamics as ref
 from scipy.spatial.transform import Rotation
 
 from adcs_toolbox.core.attitude import quat_to_dcm
+from adcs_toolbox.core.integrators import rk4_step
 from adcs_toolbox.dynamics import RigidBody, inertia_matrix, is_physical_inertia, propagate
 from adcs_toolbox.errors import ShapeError, ValidationError
+from adcs_toolbox.sim import Constant, Diagram, simulate, to_nlsys
 
 PAPER_INERTIA = np.array([1.5, 2.6, 3.0])
+ROT = Rotation.from_euler("xyz", [0.3, -0.2, 0.5]).as_matrix()
+TENSOR = ROT @ np.diag(PAPER_INERTIA) @ ROT.T  # a full tensor: every product of inertia on
+RNG = np.random.default_rng(21)
+
+
+def random_states(n, seed=3):
+    q = Rotation.random(n, random_state=seed).as_quat()
+    return np.hstack((q, np.random.default_rng(seed).normal(scale=0.3, size=(n, 3))))
+
+
+def held(torque, disturbance=None):
+    disturbance = np.zeros_like(torque) if disturbance is None else disturbance
+    return {"torque": torque, "disturbance": disturbance}
+
+
+@pytest.mark.parametrize("inertia", [PAPER_INERTIA, TENSOR], ids=["principal", "tensor"])
+def test_derivative_matches_the_printed_equations(inertia):
+    body = RigidBody(inertia)
+    x = random_states(16)
+    torque, disturbance = RNG.normal(size=(16, 3)), RNG.normal(scale=0.1, size=(16, 3))
+    dx = body.derivative(0.0, x, held(torque, disturbance))
+    tensor = inertia_matrix(inertia)[0]
+    for b in range(16):
+        expected = ref.state_derivative(x[b], tensor, torque[b] + disturbance[b])
+        np.testing.assert_allclose(dx[b], expected, rtol=0, atol=1e-14)
+
+
+def test_derivative_of_per_run_bodies_matches_each_body():
+    moments = PAPER_INERTIA + RNG.uniform(-0.2, 0.2, size=(5, 3))
+    x, torque = random_states(5), RNG.normal(size=(5, 3))
+    dx = RigidBody(moments).derivative(0.0, x, held(torque))
+    for b in range(5):
+        np.testing.assert_allclose(dx[b], ref.state_derivative(x[b], np.diag(moments[b]), torque[b]), atol=1e-14)
+
+
+@pytest.mark.parametrize("inertia", [PAPER_INERTIA, TENSOR], ids=["principal", "tensor"])
+def test_rk4_step_matches_the_printed_step(inertia):
+    body = RigidBody(inertia)
+    x, torque = random_states(16), RNG.normal(size=(16, 3))
+    step = body.held_step(held(torque))
+    got = body.project(step(0.0, x, 0.05))
+    tensor = inertia_matrix(inertia)[0]
+    for b in range(16):
+        np.testing.assert_allclose(got[b], ref.step(x[b], tensor, torque[b], 0.05), rtol=0, atol=1e-14)
+
+
+def test_held_step_is_rk4_on_the_derivative_bit_for_bit():
+    # one source: the engine's generic RK4 on derivative() gives the kernel's step exactly
+    body = RigidBody(TENSOR)
+    x, u = random_states(8), held(RNG.normal(size=(8, 3)), RNG.normal(size=(8, 3)))
+    np.testing.assert_array_equal(body.held_step(u)(0.0, x, 0.01), rk4_step(body.held_derivative(u), 0.0, x, 0.01))
+
+
+def test_a_run_is_bit_identical_whatever_its_batch():
+    q0, w0 = random_states(6)[:, :4], random_states(6)[:, 4:]
+    moments = PAPER_INERTIA + RNG.uniform(-0.2, 0.2, size=(6, 3))
+    torque = RNG.normal(scale=0.05, size=(6, 3))
+    whole = propagate(moments, q0, w0, 2.0, 0.01, torque=torque)
+    for b in (0, 4):
+        alone = propagate(moments[b], q0[b], w0[b], 2.0, 0.01, torque=torque[b])
+        np.testing.assert_array_equal(alone.signals["q"][0], whole.signals["q"][b])
+        np.testing.assert_array_equal(alone.signals["omega"][0], whole.signals["omega"][b])
+
+
+def test_same_source_runs_as_plain_python():
+    script = textwrap.dedent(
+        """
+        import numpy as np
+        from adcs_toolbox.dynamics import propagate
+        res = propagate([[1.5, 0.1, 0.0], [0.1, 2.6, 0.0], [0.0, 0.0, 3.0]], [0, 0, 0.6, 0.8], [0.1, -0.2, 0.3],
+                        0.5, 0.01, torque=[0.01, 0.02, -0.03])
+        np.save(__import__("sys").argv[1], np.concatenate((res.signals["q"], res.signals["omega"]), axis=-1))
+        """
+    )
+    out = os.path.join(os.environ.get("TMPDIR", "/tmp"), f"rigid_body_nojit_{os.getpid()}.npy")
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
+    subprocess.run([sys.executable, "-W", "ignore", "-c", script, out], check=True, env=env)
+    python = np.load(out)
+    os.remove(out)
+    res = propagate(
+        [[1.5, 0.1, 0.0], [0.1, 2.6, 0.0], [0.0, 0.0, 3.0]],
+        [0, 0, 0.6, 0.8],
+        [0.1, -0.2, 0.3],
+        0.5,
+        0.01,
+        torque=[0.01, 0.02, -0.03],
+    )
+    np.testing.assert_array_equal(python, np.concatenate((res.signals["q"], res.signals["omega"]), axis=-1))
+
+
+def test_state_layout_and_run_major_logs():
+    body = RigidBody(PAPER_INERTIA, [0, 0, 0.6, 0.8], [0.1, 0.2, 0.3])
+    assert body.n_states == 7 and body.state.slice("omega") == slice(4, 7)
+    x = body.initial_state(3, None)
+    assert x.flags.c_contiguous and x.shape == (3, 7)
+    np.testing.assert_array_equal(body.state.get(x, "q"), np.tile([0, 0, 0.6, 0.8], (3, 1)))
+    np.testing.assert_array_equal(body.output(0.0, x, {}, None)["omega"], np.tile([0.1, 0.2, 0.3], (3, 1)))
+
+
+def test_project_renormalises_and_leaves_a_zeroed_run_zero():
+    body = RigidBody(PAPER_INERTIA)
+    x = np.array([[0.0, 0.0, 0.0, 2.0, 1.0, 2.0, 3.0], [0.0] * 7])
+    body.project(x)
+    np.testing.assert_array_equal(x, [[0.0, 0.0, 0.0, 1.0, 1.0, 2.0, 3.0], [0.0] * 7])
+
+
+def test_python_control_export_uses_the_same_derivative():
+    body = RigidBody(TENSOR, [0, 0, 0.6, 0.8], [0.1, -0.2, 0.3])
+    sys_ = to_nlsys(body)
+    x, u = random_states(1)[0], np.concatenate((RNG.normal(size=3), RNG.normal(size=3)))
+    np.testing.assert_allclose(sys_.dynamics(0.0, x, u), ref.state_derivative(x, TENSOR, u[:3] + u[3:]), atol=1e-14)
 
 
 @pytest.fixture(scope="module")
@@ -68,12 +187,30 @@ def test_callable_torque_and_per_run_inertia():
     np.testing.assert_allclose(w, 0.1 * (1 - 0.005 / inertia[:, 0]) ** 400, rtol=1e-9)
 
 
-def test_shared_and_per_run_inertia_paths_agree(torque_free):
-    # one shared body runs component-major, per-run bodies run-major
+def test_shared_and_per_run_inertia_give_the_same_bits(torque_free):
+    # one kernel: a body shared by all runs and the same body given per run are one computation
     q0, w0, shared = torque_free
     per_run = propagate(np.tile(PAPER_INERTIA, (4, 1)), q0, w0, 20.0, 0.01)
     for name in ("q", "omega"):
-        np.testing.assert_allclose(shared.signals[name], per_run.signals[name], rtol=0, atol=1e-13)
+        np.testing.assert_array_equal(shared.signals[name], per_run.signals[name])
+
+
+def test_torque_free_axisymmetric_rates_match_the_reference_closed_form():
+    w0 = np.array([0.05, 0.01, -0.3])
+    res = propagate([2.2, 2.2, 1.4], [0, 0, 0, 1], w0, 10.0, 0.01)
+    np.testing.assert_allclose(res.signals["omega"][0], ref.axisymmetric_rates(2.2, 1.4, w0, res.time), atol=1e-10)
+
+
+def test_driven_per_run_bodies_keep_energy_balance():
+    # dT/dt = ω · M: over one step the work of the held torque matches the energy change
+    moments = PAPER_INERTIA + RNG.uniform(-0.2, 0.2, size=(8, 3))
+    body = RigidBody(moments, random_states(8)[:, :4], random_states(8)[:, 4:])
+    torque = RNG.normal(scale=0.05, size=(8, 3))
+    res = simulate(Diagram([body, Constant("m", "torque", torque, shape=(3,))]), 5.0, 0.001, batch=8)
+    w = res.signals["omega"]
+    energy = body.kinetic_energy(w)
+    work = np.cumsum(np.einsum("btj,bj->bt", 0.5 * (w[:, 1:] + w[:, :-1]), torque) * 0.001, axis=1)
+    np.testing.assert_allclose(energy[:, 1:] - energy[:, :1], work, atol=1e-8)
 
 
 def test_full_tensor_equals_rotated_principal_body():
@@ -83,7 +220,7 @@ def test_full_tensor_equals_rotated_principal_body():
     res_p = propagate(PAPER_INERTIA, [0, 0, 0, 1], w_principal, 5.0, 0.01)
     res_t = propagate(tensor, [0, 0, 0, 1], rot @ w_principal, 5.0, 0.01)
     np.testing.assert_allclose(res_t.signals["omega"][0], res_p.signals["omega"][0] @ rot.T, atol=1e-12)
-    # per-run tensors (the general per-run path) against per-run moments (the diagonal path)
+    # per-run tensors against per-run principal moments
     per_run_t = propagate(
         np.stack([tensor, np.diag(PAPER_INERTIA)]), [0, 0, 0, 1], np.stack([rot @ w_principal, w_principal]), 5.0, 0.01
     )

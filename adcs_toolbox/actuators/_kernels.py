@@ -30,7 +30,7 @@ def sign(value: float) -> float:
 
 @kernel
 def pwpf_output(x: np.ndarray, u_on: float, u_off: float, cmd: np.ndarray) -> None:
-    """Schmitt trigger with hysteresis (Wie 2008, §7.4; Sidi 1997, ch. 7), into ``cmd`` (B, 3).
+    """Schmitt trigger with hysteresis (Wie 2008, ch. 7; Sidi 1997, ch. 7), into ``cmd`` (B, 3).
 
     Per axis, from the filter output ``f = x[b, i]`` and the previous trigger output
     ``u⁻ = x[b, 3 + i]``::
@@ -64,7 +64,7 @@ def pwpf_update(
 
     ``f⁺ = a f + (1 - a) K_m (r - u)`` with ``a = exp(-dt / T_m)`` (``decay``) and
     ``(1 - a) K_m`` (``gain``): the exact discretisation of ``T_m df/dt = K_m (r - u) - f``
-    (Wie 2008, §7.4) for ``r = M / level`` (``torque_cmd`` N·m over ``level`` (3,) N·m)
+    (Wie 2008, ch. 7) for ``r = M / level`` (``torque_cmd`` N·m over ``level`` (3,) N·m)
     and the trigger output ``u`` (``cmd``) held over the sample. The trigger part of
     ``out`` is ``u``.
     """

@@ -2,7 +2,7 @@
 
 A first-order filter ``K_m / (T_m s + 1)`` acts on the error between the (normalised)
 command and the modulator's own output; a Schmitt trigger with thresholds ``U_on`` >
-``U_off`` turns that into ``-1, 0, +1`` per axis (Wie 2008, §7.4; Krøvel 2005).
+``U_off`` turns that into ``-1, 0, +1`` per axis (Wie 2008, ch. 7; Sidi 1997, ch. 7; Krøvel 2005).
 
 Defaults from Krøvel (2005), whose recommended ranges are 2 <= K_m <= 7,
 0.1 <= T_m <= 1 s, U_on > 0.3, U_off < 0.8 U_on: K_m = 4.5, T_m = 0.85 s, U_on = 0.45,
@@ -77,7 +77,7 @@ def static_characteristic(params: PWPFParameters, r: ArrayLike) -> dict:
 
     For a constant ``r`` (command over thruster torque, U_m = 1) the filter output rises
     from ``U_off`` to ``U_on`` while the thruster is off and falls back while it is on,
-    so the pulse train is periodic (Krøvel 2005; Wie 2008, §7.4)::
+    so the pulse train is periodic (Krøvel 2005; Wie 2008, ch. 7)::
 
         T_on  = -T_m ln(1 - h / (U_on - K_m (r - 1)))
         T_off = -T_m ln(1 - h / (K_m r - U_off))

@@ -9,10 +9,10 @@ the body relative to the inertial frame (scalar last) and the body rate ω (rad/
 axes). Its derivative is
 
 * Euler's equations of a rigid body, ``I dω/dt = M - ω × (I ω)`` (the paper's Eq. 1;
-  Wie 2008, Eq. 6.10; Markley & Crassidis 2014, Eq. 3.81), solved as
+  Wie 2008, ch. 6; Markley & Crassidis 2014, ch. 3), solved as
   ``dω/dt = I⁻¹ M - I⁻¹ (ω × I ω)``;
-* the quaternion kinematics ``dq/dt = ½ Ω(ω) q`` (the paper's Eq. 3; Wie 2008, Eq. 5.60;
-  Markley & Crassidis 2014, Eq. 3.20), with ``Ω(ω)`` as in
+* the quaternion kinematics ``dq/dt = ½ Ω(ω) q`` (the paper's Eq. 3; Wie 2008, ch. 5;
+  Markley & Crassidis 2014, ch. 3), with ``Ω(ω)`` as in
   :func:`adcs_toolbox.core._kernels.omega_matrix_rows`.
 
 Each run is computed on its own (no fastmath, no reduction over runs), so its numbers do

@@ -47,7 +47,7 @@ class RigidBody(ContinuousBlock):
     Notes
     -----
     ``I dω/dt = M_c + M_d - ω × (I ω)`` (Eq. 1; the paper's principal-axis form for a
-    diagonal I; Wie 2008, Eq. 6.10) and ``dq/dt = ½ Ω(ω) q`` (Eq. 3; Wie 2008, Eq. 5.60),
+    diagonal I; Wie 2008, ch. 6) and ``dq/dt = ½ Ω(ω) q`` (Eq. 3; Wie 2008, ch. 5),
     one numba kernel per run (``dynamics._kernels``), which both :meth:`derivative` and
     the engine's RK4 step (:meth:`held_step`, the inputs held over the step) call. After
     each engine step the quaternion is renormalised (a projection that changes nothing
