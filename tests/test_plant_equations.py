@@ -10,8 +10,6 @@ gains are tuned for the plant that is simulated.
 
 from __future__ import annotations
 
-import importlib.util
-
 import numpy as np
 import pytest
 from reference import dynamics as ref
@@ -23,15 +21,15 @@ from adcs_toolbox.dynamics import RigidBody
 from adcs_toolbox.dynamics._kernels import rk4_rows
 from adcs_toolbox.sim import Diagram, simulate
 
-ca = pytest.importorskip("casadi")
+pytest.importorskip("casadi")
 
-# the casadi model lives in design.tuning (after the layer move) or in controllers.tuning
-_TUNING = (
-    "adcs_toolbox.design.tuning"
-    if importlib.util.find_spec("adcs_toolbox.design")
-    else "adcs_toolbox.controllers.tuning"
-)
-step_function = importlib.import_module(_TUNING)._step_function
+# the casadi model lives in design.tuning (after the layer move), before it in controllers.tuning
+try:
+    from adcs_toolbox.design.tuning import _step_function as step_function
+except ModuleNotFoundError as missing:
+    if not (missing.name or "").startswith("adcs_toolbox.design"):
+        raise
+    from adcs_toolbox.controllers.tuning import _step_function as step_function
 
 DT = 0.01
 GAINS = PIDGains(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from adcs_toolbox.core.validation import as_array, nonnegative_float, positive_int
 from adcs_toolbox.dynamics.inertia import inertia_matrix, is_physical_inertia
@@ -11,7 +12,7 @@ from adcs_toolbox.errors import ValidationError
 __all__ = ["first_physical", "sample_inertia"]
 
 
-def first_physical(candidates) -> tuple:
+def first_physical(candidates: ArrayLike) -> tuple:
     """The first physical principal moments among each run's candidates.
 
     Parameters
@@ -40,7 +41,9 @@ def first_physical(candidates) -> tuple:
     return c[np.arange(c.shape[0]), first], first
 
 
-def sample_inertia(nominal, spread: float, n: int, rng: np.random.Generator, *, candidates: int = 64) -> tuple:
+def sample_inertia(
+    nominal: ArrayLike, spread: float, n: int, rng: np.random.Generator, *, candidates: int = 64
+) -> tuple:
     """Principal moments ``nominal ± U(-spread, spread)`` that a rigid body can have.
 
     Draws that break the triangle inequality ``I_i + I_j >= I_k`` (about 1 in 6 for the

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from adcs_toolbox.core.validation import as_array
 from adcs_toolbox.errors import ShapeError, ValidationError
@@ -12,7 +13,7 @@ __all__ = ["inertia_matrix", "is_physical_inertia"]
 _SYM_TOL = 1e-9  # relative asymmetry tolerated in a 3x3 tensor
 
 
-def is_physical_inertia(moments) -> np.ndarray:
+def is_physical_inertia(moments: ArrayLike) -> np.ndarray:
     """Whether principal moments describe a rigid body.
 
     Parameters
@@ -31,7 +32,7 @@ def is_physical_inertia(moments) -> np.ndarray:
     return np.all(m > 0, axis=-1) & np.all(total - m >= m * (1 - 1e-12), axis=-1)
 
 
-def inertia_matrix(inertia) -> np.ndarray:
+def inertia_matrix(inertia: ArrayLike) -> np.ndarray:
     """Validate an inertia and return it as a batch of 3x3 tensors.
 
     Parameters

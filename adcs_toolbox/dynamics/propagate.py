@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from adcs_toolbox.core.validation import as_array
 from adcs_toolbox.dynamics.rigid_body import RigidBody
@@ -19,12 +20,12 @@ __all__ = ["propagate"]
 
 
 def propagate(
-    inertia,
-    q0,
-    w0,
+    inertia: ArrayLike,
+    q0: ArrayLike,
+    w0: ArrayLike,
     t_final: float,
     dt: float,
-    torque: np.ndarray | Callable | None = None,
+    torque: ArrayLike | Callable | None = None,
     *,
     substeps: int = 1,
 ) -> SimulationResult:

@@ -7,6 +7,7 @@ from functools import partial
 
 import control
 import numpy as np
+from numpy.typing import ArrayLike
 
 from adcs_toolbox.core._kernels import normalize_quaternions
 from adcs_toolbox.core.attitude import as_unit_quat
@@ -74,7 +75,14 @@ class RigidBody(ContinuousBlock):
     )
     state = StateLayout(q=4, omega=3)
 
-    def __init__(self, inertia, q0=(0.0, 0.0, 0.0, 1.0), omega0=(0.0, 0.0, 0.0), *, name: str = "plant") -> None:
+    def __init__(
+        self,
+        inertia: ArrayLike,
+        q0: ArrayLike = (0.0, 0.0, 0.0, 1.0),
+        omega0: ArrayLike = (0.0, 0.0, 0.0),
+        *,
+        name: str = "plant",
+    ) -> None:
         super().__init__(name)
         self.inertia = inertia_matrix(inertia)
         self.q0 = as_unit_quat(as_vector_batch(q0, "q0", 4), "q0")
