@@ -208,3 +208,22 @@ def test_predict_errors():
     model = ANFISRegressor(epochs=1).fit(np.random.default_rng(0).normal(size=(20, 2)), np.arange(20.0))
     with pytest.raises(ValueError, match="features"):
         model.predict(np.ones((3, 5)))
+
+
+def test_numpy_scalar_hyperparameters_fit_as_python_numbers():
+    x = np.random.default_rng(0).normal(size=(40, 2))
+    y = x[:, 0] - 2.0 * x[:, 1]
+    plain = ANFISRegressor(epochs=2, step_size=0.01, ridge=1e-10, random_state=0).fit(x, y)
+    numpy = ANFISRegressor(epochs=np.int64(2), step_size=np.float64(0.01), ridge=np.float64(1e-10)).fit(x, y)
+    np.testing.assert_array_equal(plain.predict(x), numpy.predict(x))
+    with pytest.raises(TypeError, match="`ridge`"):
+        ANFISRegressor(ridge=np.float64(np.inf)).fit(x, y)
+
+
+def test_write_fis_writes_fis_text(tmp_path):
+    from adcs_toolbox.anfis import io
+
+    x = np.random.default_rng(1).normal(size=(30, 2))
+    model = ANFISRegressor(epochs=0).fit(x, x.sum(axis=1))
+    path = io.write_fis(model, tmp_path / "m.fis", name="sum")
+    assert path.read_text() == io.fis_text(model, name="sum") == model.to_fis(name="sum")

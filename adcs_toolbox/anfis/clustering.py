@@ -7,6 +7,7 @@ alike, and return cluster centres and per-feature spreads in the original units.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from adcs_toolbox.errors import ValidationError
 
@@ -16,6 +17,7 @@ _MAX_POINTS = 3000  # subtractive clustering is O(n²) in memory: a random subse
 
 
 def _scale(x: np.ndarray) -> tuple:
+    """``x`` scaled to [0, 1] per column, with the offsets and spans that undo it."""
     lo = x.min(axis=0)
     span = x.max(axis=0) - lo
     span = np.where(span > 0, span, 1.0)
@@ -30,20 +32,22 @@ def _spreads(z: np.ndarray, weights: np.ndarray, centres: np.ndarray) -> np.ndar
 
 
 def fuzzy_cmeans(
-    x, n_clusters: int, *, m: float = 2.0, max_iter: int = 200, tol: float = 1e-6, rng: np.random.Generator
+    x: ArrayLike, n_clusters: int, *, m: float = 2.0, max_iter: int = 200, tol: float = 1e-6, rng: np.random.Generator
 ) -> tuple:
     """Fuzzy c-means (Bezdek) on ``x`` ``(n, d)``.
 
     Parameters
     ----------
-    x : numpy.ndarray, shape (n, d)
-        Data.
+    x : array_like, shape (n, d)
+        Data, any units per column.
     n_clusters : int
         Number of clusters (rules).
     m : float, keyword-only
         Fuzzifier (> 1); 2 as MATLAB's fcm.
-    max_iter, tol : keyword-only
-        Iteration limit and convergence tolerance on the memberships.
+    max_iter : int, keyword-only
+        Iteration limit (default 200).
+    tol : float, keyword-only
+        Convergence tolerance on the largest change of a membership (default 1e-6).
     rng : numpy.random.Generator, keyword-only
         Seeded generator for the initial memberships.
 
@@ -55,7 +59,7 @@ def fuzzy_cmeans(
     """
     if n_clusters < 1:
         raise ValidationError(f"Expected `n_rules` >= 1, got {n_clusters}.")
-    z, lo, span = _scale(x)
+    z, lo, span = _scale(np.asarray(x, dtype=float))
     n = z.shape[0]
     c = min(n_clusters, n)
     u = rng.random((c, n))
@@ -77,13 +81,15 @@ def fuzzy_cmeans(
     return lo + centres[order] * span, spreads[order] * span
 
 
-def subtractive_clustering(x, *, radius: float = 0.5, rng: np.random.Generator, max_clusters: int = 100) -> tuple:
+def subtractive_clustering(
+    x: ArrayLike, *, radius: float = 0.5, rng: np.random.Generator, max_clusters: int = 100
+) -> tuple:
     """Subtractive clustering (Chiu 1994), as MATLAB's subclust/genfis2.
 
     Parameters
     ----------
-    x : numpy.ndarray, shape (n, d)
-        Data (a random subset of 3000 points is used beyond that size).
+    x : array_like, shape (n, d)
+        Data, any units per column (a random subset of 3000 points is used beyond that size).
     radius : float, keyword-only
         Range of influence of a centre, in [0, 1] scaled units (default 0.5).
     rng : numpy.random.Generator, keyword-only
@@ -98,14 +104,14 @@ def subtractive_clustering(x, *, radius: float = 0.5, rng: np.random.Generator, 
     """
     if not 0 < radius <= 1:
         raise ValidationError(f"Expected `cluster_radius` in (0, 1], got {radius!r}.")
-    z, lo, span = _scale(x)
+    z, lo, span = _scale(np.asarray(x, dtype=float))
     if z.shape[0] > _MAX_POINTS:
         z = z[rng.choice(z.shape[0], _MAX_POINTS, replace=False)]
     alpha, beta = 4.0 / radius**2, 4.0 / (1.5 * radius) ** 2
     d2 = ((z[:, None, :] - z[None, :, :]) ** 2).sum(axis=-1)
     potential = np.exp(-alpha * d2).sum(axis=1)
     first = potential.max()
-    centres = []
+    centres: list[np.ndarray] = []
     accept, reject = 0.5, 0.15
     while len(centres) < max_clusters:
         k = int(np.argmax(potential))
@@ -122,6 +128,6 @@ def subtractive_clustering(x, *, radius: float = 0.5, rng: np.random.Generator, 
         centres.append(z[k].copy())
         potential = potential - p * np.exp(-beta * ((z - z[k]) ** 2).sum(axis=1))
         potential = np.maximum(potential, 0.0)
-    centres = np.array(centres)
-    spreads = np.full_like(centres, radius / np.sqrt(8.0))
-    return lo + centres * span, spreads * span
+    found = np.array(centres)
+    spreads = np.full_like(found, radius / np.sqrt(8.0))
+    return lo + found * span, spreads * span

@@ -2,14 +2,24 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 from adcs_toolbox.errors import ValidationError
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = ["rules_text", "plot_membership", "plot_surface"]
 
 
-def _names(model, feature_names, output_names):
+def _names(
+    model: Any, feature_names: Sequence[str] | None, output_names: Sequence[str] | None
+) -> tuple[list[str], list[str]]:
+    """Feature and output names: the given ones, the model's ``feature_names_in_``, or ``x0…``/``y0…``."""
     d, k = model.n_features_in_, model.n_outputs_
     features = (
         list(feature_names)
@@ -24,10 +34,39 @@ def _names(model, feature_names, output_names):
     return features, outputs
 
 
-def rules_text(model, feature_names=None, output_names=None, *, precision: int = 3) -> str:
+def rules_text(
+    model: Any,
+    feature_names: Sequence[str] | None = None,
+    output_names: Sequence[str] | None = None,
+    *,
+    precision: int = 3,
+) -> str:
     """Readable IF–THEN rules, one per line.
 
     ``Rule 3: IF x0 is gbell(a=5, b=2, c=-3.33) AND x1 is … THEN y = 0.12·x0 - 0.4·x1 + 0.07``
+
+    Parameters
+    ----------
+    model : ANFISRegressor
+        A fitted model.
+    feature_names : sequence of str, optional
+        One name per input (default: ``feature_names_in_`` if fitted on a DataFrame,
+        else ``x0, x1, …``).
+    output_names : sequence of str, optional
+        One name per output (default ``y``, or ``y0, y1, …``).
+    precision : int, keyword-only
+        Significant digits of the printed parameters (default 3).
+
+    Returns
+    -------
+    str
+        One line per rule, the premises' parameters in the family's order and the
+        consequent in the units of the data.
+
+    Raises
+    ------
+    ValidationError
+        If the number of names does not match the model.
     """
     st = model._structure
     features, outputs = _names(model, feature_names, output_names)
@@ -50,12 +89,30 @@ def rules_text(model, feature_names=None, output_names=None, *, precision: int =
     return "\n".join(lines)
 
 
-def plot_membership(model, feature_names=None, *, inputs=None, resolution: int = 300):
+def plot_membership(
+    model: Any,
+    feature_names: Sequence[str] | None = None,
+    *,
+    inputs: Sequence[int] | None = None,
+    resolution: int = 300,
+) -> Figure:
     """Membership functions of each input over its training range, one subplot per input.
+
+    Parameters
+    ----------
+    model : ANFISRegressor
+        A fitted model.
+    feature_names : sequence of str, optional
+        One name per input, for the axis labels (default as :func:`rules_text`).
+    inputs : sequence of int, keyword-only, optional
+        Indices of the inputs to plot (default all).
+    resolution : int, keyword-only
+        Points per curve (default 300).
 
     Returns
     -------
     matplotlib.figure.Figure
+        ``μ`` (dimensionless, 0 to 1) over each input's training range, in its units.
     """
     import matplotlib.pyplot as plt
 
@@ -76,8 +133,16 @@ def plot_membership(model, feature_names=None, *, inputs=None, resolution: int =
 
 
 def plot_surface(
-    model, i: int = 0, j: int = 1, *, fixed=None, output: int = 0, resolution: int = 40, bounds=None, feature_names=None
-):
+    model: Any,
+    i: int = 0,
+    j: int = 1,
+    *,
+    fixed: ArrayLike | None = None,
+    output: int = 0,
+    resolution: int = 40,
+    bounds: tuple | None = None,
+    feature_names: Sequence[str] | None = None,
+) -> Figure:
     """Response surface of one output over inputs ``i`` and ``j``, the others held at ``fixed``.
 
     Parameters
@@ -94,11 +159,19 @@ def plot_surface(
     resolution : int
         Grid points per axis.
     bounds : ((lo_i, hi_i), (lo_j, hi_j)), optional
-        Axis ranges; default the training ranges.
+        Axis ranges, in the inputs' units; default the training ranges.
+    feature_names : sequence of str, optional
+        One name per input, for the axis labels.
 
     Returns
     -------
     matplotlib.figure.Figure
+        The output (in its units) over the grid of inputs ``i`` and ``j``.
+
+    Raises
+    ------
+    ValidationError
+        If ``i`` and ``j`` are not two different inputs of the model.
     """
     import matplotlib.pyplot as plt
 

@@ -7,14 +7,16 @@ import json
 import os
 import zipfile
 import zlib
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from adcs_toolbox.core.io import write_atomic, write_text_atomic
 from adcs_toolbox.errors import ValidationError
 
-__all__ = ["save_model", "load_model", "fis_text", "FORMAT", "VERSION"]
+__all__ = ["save_model", "load_model", "fis_text", "write_fis", "FORMAT", "VERSION"]
 
 FORMAT = "adcs_toolbox.anfis.ANFISRegressor"
 VERSION = 1
@@ -31,8 +33,27 @@ _ARRAYS = (
 )
 
 
-def save_model(model, path: str | os.PathLike) -> Path:
-    """Write a fitted model to ``path`` (``.npz``): arrays plus a JSON header, atomically."""
+def save_model(model: Any, path: str | os.PathLike) -> Path:
+    """Write a fitted model to ``path`` (``.npz``): arrays plus a JSON header, atomically.
+
+    Parameters
+    ----------
+    model : ANFISRegressor
+        A fitted model whose parameters are JSON-serialisable (an int or ``None``
+        ``random_state``, not a Generator).
+    path : str or os.PathLike
+        Destination file.
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
+
+    Raises
+    ------
+    ValidationError
+        If a parameter cannot be written as JSON.
+    """
     from sklearn.utils.validation import check_is_fitted
 
     check_is_fitted(model, "premises_")
@@ -54,7 +75,7 @@ def save_model(model, path: str | os.PathLike) -> Path:
         raise ValidationError(
             f"Model parameters are not JSON-serialisable (e.g. a Generator random_state): {exc}"
         ) from exc
-    arrays = {name: np.asarray(getattr(model, name)) for name in _ARRAYS}
+    arrays: dict[str, Any] = {name: np.asarray(getattr(model, name)) for name in _ARRAYS}
     arrays["header"] = np.frombuffer(text.encode("utf-8"), dtype=np.uint8)
 
     def writer(tmp: str) -> None:
@@ -64,8 +85,26 @@ def save_model(model, path: str | os.PathLike) -> Path:
     return write_atomic(path, writer)
 
 
-def load_model(cls, path: str | os.PathLike):
-    """Read a model written by :func:`save_model`; refuses damaged, foreign or newer files."""
+def load_model(cls: type, path: str | os.PathLike) -> Any:
+    """Read a model written by :func:`save_model`; refuses damaged, foreign or newer files.
+
+    Parameters
+    ----------
+    cls : type
+        The estimator class to rebuild (:class:`~adcs_toolbox.anfis.ANFISRegressor`).
+    path : str or os.PathLike
+        A file written by :func:`save_model` (read with ``allow_pickle=False``).
+
+    Returns
+    -------
+    ANFISRegressor
+        The fitted model, predicting as the saved one.
+
+    Raises
+    ------
+    ValidationError
+        If the file is unreadable, damaged, not an ANFIS model or of another format version.
+    """
     try:
         with np.load(path, allow_pickle=False) as data:
             arrays = {name: data[name] for name in data.files}
@@ -102,11 +141,31 @@ def load_model(cls, path: str | os.PathLike):
     return model
 
 
-def fis_text(model, *, name: str = "anfis", input_names=None, output_names=None) -> str:
+def fis_text(
+    model: Any,
+    *,
+    name: str = "anfis",
+    input_names: Sequence[str] | None = None,
+    output_names: Sequence[str] | None = None,
+) -> str:
     """MATLAB Fuzzy Logic Toolbox ``.fis`` text of a fitted single- or multi-output model.
 
     Sugeno type, ``prod`` AND, ``wtaver`` defuzzification, one output MF per rule
     (``linear`` for order 1, ``constant`` for order 0), as MATLAB's ``anfis`` writes it.
+
+    Parameters
+    ----------
+    model : ANFISRegressor
+        A fitted model.
+    name : str, keyword-only
+        The system's ``Name`` (default ``"anfis"``).
+    input_names, output_names : sequence of str, keyword-only, optional
+        Names of the inputs and outputs (default ``in1, in2, …`` and ``out1, …``).
+
+    Returns
+    -------
+    str
+        The ``.fis`` file's text; input ranges are the training ranges, in the data's units.
     """
     st = model._structure
     d, k, r = model.n_features_in_, model.n_outputs_, st.n_rules
@@ -140,6 +199,21 @@ def fis_text(model, *, name: str = "anfis", input_names=None, output_names=None)
     return buf.getvalue()
 
 
-def write_fis(model, path: str | os.PathLike, **kwargs) -> Path:
-    """Write :func:`fis_text` to ``path`` atomically."""
+def write_fis(model: Any, path: str | os.PathLike, **kwargs: Any) -> Path:
+    """Write :func:`fis_text` to ``path`` atomically.
+
+    Parameters
+    ----------
+    model : ANFISRegressor
+        A fitted model.
+    path : str or os.PathLike
+        Destination file (``.fis``).
+    **kwargs
+        ``name``, ``input_names``, ``output_names`` of :func:`fis_text`.
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
+    """
     return write_text_atomic(path, fis_text(model, **kwargs))

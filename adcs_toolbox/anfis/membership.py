@@ -38,27 +38,104 @@ class Family:
     param_names: tuple = ()
 
     def from_centres(self, centres: np.ndarray, widths: np.ndarray) -> np.ndarray:
-        """Parameters ``(M, p)`` of MFs centred at ``centres`` with spread ``widths`` (a σ)."""
+        """Parameters of membership functions centred at ``centres`` with spread ``widths``.
+
+        Parameters
+        ----------
+        centres : numpy.ndarray, shape (M,)
+            Centres, in the units of the inputs they read.
+        widths : numpy.ndarray, shape (M,)
+            Spreads (a Gaussian σ), same units.
+
+        Returns
+        -------
+        numpy.ndarray, shape (M, p)
+            Parameters in the order of ``param_names``.
+        """
         raise NotImplementedError
 
     def log_mu(self, x: np.ndarray, p: np.ndarray) -> np.ndarray:
-        """``log μ`` of shape ``(n, M)``."""
+        """``log μ`` of every membership function at every sample.
+
+        Parameters
+        ----------
+        x : numpy.ndarray, shape (n, M)
+            Column ``m``: the input membership function ``m`` reads.
+        p : numpy.ndarray, shape (M, p)
+            Parameters.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n, M)
+            ``log μ`` (``μ`` dimensionless in (0, 1]).
+        """
         raise NotImplementedError
 
     def grad(self, x: np.ndarray, p: np.ndarray) -> np.ndarray:
-        """``∂ log μ / ∂θ`` of shape ``(n, M, p)``."""
+        """``∂ log μ / ∂θ`` with respect to each parameter.
+
+        Parameters
+        ----------
+        x : numpy.ndarray, shape (n, M)
+            As for :meth:`log_mu`.
+        p : numpy.ndarray, shape (M, p)
+            Parameters.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n, M, p)
+        """
         raise NotImplementedError
 
     def project(self, p: np.ndarray, scale: np.ndarray) -> np.ndarray:
-        """Keep parameters valid after a gradient step (``scale``: input range per MF)."""
+        """Keep parameters valid after a gradient step (e.g. widths above a floor).
+
+        Parameters
+        ----------
+        p : numpy.ndarray, shape (M, p)
+            Parameters after the step.
+        scale : numpy.ndarray, shape (M,)
+            Range of the input each membership function reads, in its units.
+
+        Returns
+        -------
+        numpy.ndarray, shape (M, p)
+            Valid parameters (the default returns ``p``).
+        """
         return p
 
     def bounds(self, shape: tuple, scale: np.ndarray) -> tuple:
-        """Box bounds ``(low, high)`` of the parameters, each of ``shape`` (for L-BFGS-B)."""
+        """Box bounds of the parameters, for L-BFGS-B.
+
+        Parameters
+        ----------
+        shape : tuple of int
+            Shape of the parameter array, ``(M, p)``.
+        scale : numpy.ndarray, shape (M,)
+            Range of the input each membership function reads.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            ``(low, high)``, each of ``shape`` (the default is unbounded).
+        """
         return np.full(shape, -np.inf), np.full(shape, np.inf)
 
     def mu(self, x: np.ndarray, p: np.ndarray) -> np.ndarray:
-        """``μ`` itself, shape ``(n, M)`` (for plots)."""
+        """``μ`` itself (for plots).
+
+        Parameters
+        ----------
+        x : numpy.ndarray, shape (n, M)
+            As for :meth:`log_mu`.
+        p : numpy.ndarray, shape (M, p)
+            Parameters.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n, M)
+            Memberships, dimensionless in [0, 1].
+        """
         return np.exp(self.log_mu(x, p))
 
 
@@ -257,8 +334,23 @@ FAMILIES = {
 }
 
 
-def get_family(name) -> Family:
-    """The family called ``name`` (``"gbell"``, ``"gauss"``, ``"gauss2"``, ``"trap"``, ``"tri"``)."""
+def get_family(name: str) -> Family:
+    """The family called ``name``.
+
+    Parameters
+    ----------
+    name : str
+        ``"gbell"``, ``"gauss"``, ``"gauss2"``, ``"trap"`` or ``"tri"``.
+
+    Returns
+    -------
+    Family
+
+    Raises
+    ------
+    ValidationError
+        If there is no family of that name.
+    """
     if name not in FAMILIES:
         raise ValidationError(f"Expected `mf` in {sorted(FAMILIES)}, got {name!r}.")
     return FAMILIES[name]

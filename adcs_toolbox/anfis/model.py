@@ -2,9 +2,15 @@
 
 from __future__ import annotations
 
+import math
+import os
+from collections.abc import Sequence
 from numbers import Integral, Real
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 from sklearn.base import BaseEstimator, RegressorMixin
 from sklearn.utils.validation import check_is_fitted, check_random_state, validate_data
 
@@ -13,6 +19,9 @@ from adcs_toolbox.anfis.clustering import fuzzy_cmeans, subtractive_clustering
 from adcs_toolbox.anfis.membership import get_family
 from adcs_toolbox.errors import InputTypeError, ValidationError
 
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
 __all__ = ["ANFISRegressor"]
 
 INITS = ("auto", "grid", "fcm", "subclust")
@@ -20,7 +29,8 @@ LEARNING = ("hybrid", "gradient")
 OPTIMIZERS = ("jang", "lbfgs")
 
 
-def _check_int(value, name: str, low: int) -> int:
+def _check_int(value: Any, name: str, low: int) -> int:
+    """``value`` as an int, refused unless it is an integer (not a bool) >= ``low``."""
     if isinstance(value, bool) or not isinstance(value, Integral):
         raise InputTypeError(f"Expected `{name}` to be an integer >= {low}, got {value!r}.")
     if value < low:
@@ -28,15 +38,17 @@ def _check_int(value, name: str, low: int) -> int:
     return int(value)
 
 
-def _check_real(value, name: str, low: float, *, strict: bool = False, high: float | None = None) -> float:
-    if isinstance(value, bool) or not isinstance(value, Real) or not np.isfinite(value):
+def _check_real(value: Any, name: str, low: float, *, strict: bool = False, high: float | None = None) -> float:
+    """``value`` as a float, refused unless it is a finite real in ``[low, high)`` (``(low, high)`` if ``strict``)."""
+    if isinstance(value, bool) or not isinstance(value, Real) or not math.isfinite(value):
         raise InputTypeError(f"Expected `{name}` to be a finite number, got {value!r}.")
-    if value < low or (strict and value == low) or (high is not None and value >= high):
+    number = float(value)
+    if number < low or (strict and number == low) or (high is not None and number >= high):
         bound = f"> {low}" if strict else f">= {low}"
         raise ValidationError(
             f"Expected `{name}` {bound}" + (f" and < {high}" if high is not None else "") + f", got {value!r}."
         )
-    return float(value)
+    return number
 
 
 class ANFISRegressor(RegressorMixin, BaseEstimator):
@@ -213,18 +225,18 @@ class ANFISRegressor(RegressorMixin, BaseEstimator):
                     f"A grid of {' x '.join(map(str, p['n_mfs']))} = {grid_rules} rules exceeds `max_rules` = "
                     f"{p['max_rules']}; use init='fcm' (n_rules=...) or init='subclust' for many inputs."
                 )
-            centres, widths, mf_input = [], [], []
+            grid_centres, grid_widths, grid_inputs = [], [], []
             for j, m in enumerate(p["n_mfs"]):
                 c = np.linspace(lo[j], hi[j], m) if m > 1 else np.array([(lo[j] + hi[j]) / 2])
                 spacing = input_range[j] / max(m - 1, 1)
-                centres.append(c)
-                widths.append(np.full(m, spacing / 2.3548))  # neighbours cross at μ = 0.5
-                mf_input.append(np.full(m, j))
+                grid_centres.append(c)
+                grid_widths.append(np.full(m, spacing / 2.3548))  # neighbours cross at μ = 0.5
+                grid_inputs.append(np.full(m, j))
             offsets = np.concatenate(([0], np.cumsum(p["n_mfs"])[:-1]))
             grids = np.meshgrid(*[np.arange(m) for m in p["n_mfs"]], indexing="ij")
             rule_mfs = np.stack([g.ravel() for g in grids], axis=1) + offsets
-            premises = family.from_centres(np.concatenate(centres), np.concatenate(widths))
-            return _core.Structure(family, np.concatenate(mf_input), rule_mfs, self.order, input_range), premises
+            premises = family.from_centres(np.concatenate(grid_centres), np.concatenate(grid_widths))
+            return _core.Structure(family, np.concatenate(grid_inputs), rule_mfs, self.order, input_range), premises
         if init == "fcm":
             centres, spreads = fuzzy_cmeans(x, p["n_rules"], rng=rng)
         else:
@@ -238,15 +250,28 @@ class ANFISRegressor(RegressorMixin, BaseEstimator):
 
     # -- fitting ------------------------------------------------------------------
 
-    def fit(self, X, y):
-        """Fit the fuzzy system to ``X`` ``(n, d)`` and ``y`` ``(n,)`` or ``(n, k)``; returns ``self``."""
-        X, y = validate_data(self, X, y, multi_output=True, y_numeric=True, dtype=np.float64)
-        self._y_1d = y.ndim == 1
-        y2 = y.reshape(-1, 1) if self._y_1d else y
+    def fit(self, X: ArrayLike, y: ArrayLike) -> ANFISRegressor:
+        """Fit the fuzzy system to the data.
+
+        Parameters
+        ----------
+        X : array_like, shape (n, d)
+            Inputs, any units per column (a DataFrame's column names are kept).
+        y : array_like, shape (n,) or (n, k)
+            Targets, any units.
+
+        Returns
+        -------
+        ANFISRegressor
+            ``self``, fitted.
+        """
+        x_all, y_all = validate_data(self, X, y, multi_output=True, y_numeric=True, dtype=np.float64)
+        self._y_1d = y_all.ndim == 1
+        y2 = y_all.reshape(-1, 1) if self._y_1d else y_all
         self.n_outputs_ = y2.shape[1]
-        p = self._validated_params(X.shape[1])
+        p = self._validated_params(x_all.shape[1])
         rng = check_random_state(self.random_state)
-        x_train, y_train, x_val, y_val = self._split(X, y2, p["fraction"], rng)
+        x_train, y_train, x_val, y_val = self._split(x_all, y2, p["fraction"], rng)
         st, premises = self._initial_structure(x_train, p, np.random.default_rng(rng.randint(2**31)))
         premises = st.family.project(premises, st.input_range[st.mf_input])
         result = _training.train(
@@ -305,7 +330,8 @@ class ANFISRegressor(RegressorMixin, BaseEstimator):
             n_val = int(round(fraction * x.shape[0]))
             if n_val < 1 or n_val >= x.shape[0]:
                 raise ValidationError(
-                    f"`validation_fraction` = {fraction} of {x.shape[0]} samples leaves no training or no checking data."
+                    f"`validation_fraction` = {fraction} of {x.shape[0]} samples leaves no training "
+                    "or no checking data."
                 )
             order = rng.permutation(x.shape[0])
             val, train = order[:n_val], order[n_val:]
@@ -318,8 +344,19 @@ class ANFISRegressor(RegressorMixin, BaseEstimator):
         check_is_fitted(self, "premises_")
         return validate_data(self, X, reset=False, dtype=np.float64)
 
-    def predict(self, X):
-        """Predicted outputs, ``(n,)`` (1-D training target) or ``(n, k)``."""
+    def predict(self, X: ArrayLike) -> np.ndarray:
+        """Predicted outputs of the fitted system.
+
+        Parameters
+        ----------
+        X : array_like, shape (n, d)
+            Inputs, in the units of the training inputs.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n,) or (n, k)
+            Outputs in the units of the training targets; 1-D if the target was.
+        """
         x = self._checked_x(X)
         st = self._structure
         _, w_bar = _core.forward(x, self.premises_, st)
@@ -328,39 +365,139 @@ class ANFISRegressor(RegressorMixin, BaseEstimator):
 
     # -- explanation and files ----------------------------------------------------
 
-    def rules_text(self, feature_names=None, output_names=None, *, precision: int = 3) -> str:
-        """Readable IF–THEN rules (see :func:`adcs_toolbox.anfis.explain.rules_text`)."""
+    def rules_text(
+        self,
+        feature_names: Sequence[str] | None = None,
+        output_names: Sequence[str] | None = None,
+        *,
+        precision: int = 3,
+    ) -> str:
+        """Readable IF–THEN rules (see :func:`adcs_toolbox.anfis.explain.rules_text`).
+
+        Parameters
+        ----------
+        feature_names, output_names : sequence of str, optional
+            One name per input and per output.
+        precision : int, keyword-only
+            Significant digits (default 3).
+
+        Returns
+        -------
+        str
+            One line per rule.
+        """
         check_is_fitted(self, "premises_")
         return explain.rules_text(self, feature_names, output_names, precision=precision)
 
-    def plot_membership(self, feature_names=None, **kwargs):
-        """Membership functions per input (matplotlib figure)."""
+    def plot_membership(self, feature_names: Sequence[str] | None = None, **kwargs: Any) -> Figure:
+        """Membership functions per input (see :func:`adcs_toolbox.anfis.explain.plot_membership`).
+
+        Parameters
+        ----------
+        feature_names : sequence of str, optional
+            One name per input.
+        **kwargs
+            ``inputs``, ``resolution``.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
         check_is_fitted(self, "premises_")
         return explain.plot_membership(self, feature_names, **kwargs)
 
-    def plot_surface(self, i: int = 0, j: int = 1, **kwargs):
-        """Response surface over inputs ``i`` and ``j`` (matplotlib figure)."""
+    def plot_surface(self, i: int = 0, j: int = 1, **kwargs: Any) -> Figure:
+        """Response surface over inputs ``i`` and ``j`` (see :func:`adcs_toolbox.anfis.explain.plot_surface`).
+
+        Parameters
+        ----------
+        i, j : int
+            The two inputs on the axes.
+        **kwargs
+            ``fixed``, ``output``, ``resolution``, ``bounds``, ``feature_names``.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
         check_is_fitted(self, "premises_")
         return explain.plot_surface(self, i, j, **kwargs)
 
-    def save(self, path):
-        """Save to ``.npz`` (arrays + JSON header with format version); no pickle."""
+    def save(self, path: str | os.PathLike) -> Path:
+        """Save to ``.npz`` (arrays + JSON header with format version); no pickle.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            Destination file.
+
+        Returns
+        -------
+        pathlib.Path
+            The path written.
+        """
         return io.save_model(self, path)
 
     @classmethod
-    def load(cls, path) -> ANFISRegressor:
-        """Load a model written by :meth:`save`; damaged, foreign or newer files are refused."""
+    def load(cls, path: str | os.PathLike) -> ANFISRegressor:
+        """Load a model written by :meth:`save`; damaged, foreign or newer files are refused.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            A file written by :meth:`save`.
+
+        Returns
+        -------
+        ANFISRegressor
+            The fitted model.
+        """
         return io.load_model(cls, path)
 
-    def to_fis(self, path=None, *, name: str = "anfis", input_names=None, output_names=None) -> str:
-        """MATLAB ``.fis`` text of the model; also written to ``path`` if given."""
+    def to_fis(
+        self,
+        path: str | os.PathLike | None = None,
+        *,
+        name: str = "anfis",
+        input_names: Sequence[str] | None = None,
+        output_names: Sequence[str] | None = None,
+    ) -> str:
+        """MATLAB ``.fis`` text of the model (see :func:`adcs_toolbox.anfis.io.fis_text`).
+
+        Parameters
+        ----------
+        path : str or os.PathLike, optional
+            If given, the text is also written there.
+        name : str, keyword-only
+            The system's name.
+        input_names, output_names : sequence of str, keyword-only, optional
+            Names of the inputs and outputs.
+
+        Returns
+        -------
+        str
+            The ``.fis`` text.
+        """
         check_is_fitted(self, "premises_")
         if path is not None:
             io.write_fis(self, path, name=name, input_names=input_names, output_names=output_names)
         return io.fis_text(self, name=name, input_names=input_names, output_names=output_names)
 
-    def firing_strengths(self, X, *, normalized: bool = True) -> np.ndarray:
-        """Rule firing strengths ``(n, R)``: normalised (sum to 1, layer 3) or raw products (layer 2)."""
+    def firing_strengths(self, X: ArrayLike, *, normalized: bool = True) -> np.ndarray:
+        """Rule firing strengths: normalised (layer 3) or raw products of memberships (layer 2).
+
+        Parameters
+        ----------
+        X : array_like, shape (n, d)
+            Inputs, in the units of the training inputs.
+        normalized : bool, keyword-only
+            If true (default), the strengths of each sample sum to 1.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n, R)
+            Dimensionless strengths, one column per rule.
+        """
         x = self._checked_x(X)
         log_mu, w_bar = _core.forward(x, self.premises_, self._structure)
         if normalized:
