@@ -200,11 +200,10 @@ class _Run:
 
 
 class _Logs:
-    """Time-major log buffers, laid out like the first samples, and the plan that fills them."""
+    """Time-major log buffers ``(T, B, ...)`` and the plan that fills them."""
 
     def __init__(self, run: _Run, wanted: set, n_samples: int) -> None:
         self.buffers: dict[str, np.ndarray] = {}
-        self.component_major: set[str] = set()  # logs stored (T, n, B), matching a component-major signal
         self.writes = []
         for i, block in enumerate(run.blocks):
             for port in block.outputs:
@@ -217,20 +216,17 @@ class _Logs:
                         f"Block {block.name!r} output {port.name!r} has shape {sample.shape}, "
                         f"expected {(run.batch, *port.shape)}."
                     )
-                self.buffers[key] = _log_buffer(sample, n_samples, key, self.component_major)
-                self.writes.append((i, port.name, self.buffers[key], key in self.component_major))
+                self.buffers[key] = np.empty((n_samples, *sample.shape))  # time-major: one contiguous write a step
+                self.writes.append((i, port.name, self.buffers[key]))
 
     def write(self, row: int, outs: list) -> None:
         """Store this step's outputs as sample ``row``."""
-        for i, port, buffer, transposed in self.writes:
-            buffer[row] = outs[i][port].T if transposed else outs[i][port]
+        for i, port, buffer in self.writes:
+            buffer[row] = outs[i][port]
 
     def batch_first(self, failures: _Failures, log_every: int) -> dict:
         """Batch-first views ``(B, T, ...)`` of the buffers (no copy), failed runs NaN from their failure on."""
-        logs = {
-            key: arr.transpose(2, 0, 1) if key in self.component_major else np.swapaxes(arr, 0, 1)
-            for key, arr in self.buffers.items()
-        }
+        logs = {key: np.swapaxes(arr, 0, 1) for key, arr in self.buffers.items()}
         for r in np.flatnonzero(failures.step >= 0):
             for arr in logs.values():
                 arr[r, -(-failures.step[r] // log_every) :] = np.nan  # from the first logged sample at the failure
@@ -306,7 +302,7 @@ def simulate(
     for k in range(n_steps + 1):
         t = k * dt
         run.outputs(k, t)
-        if logs is None:  # buffers laid out like the first samples; the plan then writes straight into them
+        if logs is None:  # buffers shaped by the first samples; the plan then writes straight into them
             logs = _Logs(run, wanted, n_steps // log_every + 1)
         if k % log_every == 0:
             logs.write(k // log_every, run.outs)
@@ -325,19 +321,6 @@ def simulate(
         failures=failures.records,
         scenario=scenario,
     )
-
-
-def _log_buffer(sample: np.ndarray, n_samples: int, key: str, component_major: set) -> np.ndarray:
-    """A time-major buffer for one logged signal, laid out like its first sample.
-
-    Each step writes one sample contiguously: ``(T, B, ...)`` for run-major signals,
-    ``(T, n, B)`` for component-major ``(B, n)`` ones (the rigid body's state and what is
-    computed from it), whose run-major copy cost ten times more on first touch.
-    """
-    if sample.ndim == 2 and sample.shape[1] > 1 and sample.T.flags.c_contiguous and not sample.flags.c_contiguous:
-        component_major.add(key)
-        return np.empty((n_samples, sample.shape[1], sample.shape[0]))
-    return np.empty((n_samples, *sample.shape))
 
 
 def _ticks(block, dt: float) -> int:
