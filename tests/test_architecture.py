@@ -23,6 +23,18 @@ ALLOWED = {
     "controllers": {"errors", "core", "sim", "dynamics", "anfis", "environment", "sensors", "estimation"},
     "actuators": {"errors", "core", "sim"},
     "estimation": {"errors", "core", "sim", "dynamics", "environment", "sensors", "anfis"},
+    "design": {
+        "errors",
+        "core",
+        "sim",
+        "dynamics",
+        "environment",
+        "sensors",
+        "anfis",
+        "controllers",
+        "actuators",
+        "estimation",
+    },
     "metrics": {"errors", "core"},
     "plotting": {"errors", "core"},
     "experiments": {
@@ -36,6 +48,7 @@ ALLOWED = {
         "controllers",
         "actuators",
         "estimation",
+        "design",
         "metrics",
         "plotting",
     },
@@ -43,8 +56,17 @@ ALLOWED = {
     "__init__": set(),
 }
 # third-party packages only one layer may import
-EXCLUSIVE = {"casadi": "controllers", "filterpy": "estimation", "sklearn": None}
+EXCLUSIVE = {"casadi": "design", "filterpy": "estimation", "sklearn": None}
 SKLEARN_USERS = {"anfis", "estimation", "controllers", "experiments"}
+# deprecation aliases of 0.2.0 (removed in the next release): the old controllers/ paths of the
+# design tools may import adcs_toolbox.design, and nothing else may point upwards
+UPWARD_ALIASES = {
+    Path("controllers/__init__.py"): {"design"},
+    Path("controllers/tuning.py"): {"design"},
+    Path("controllers/linear.py"): {"design"},
+    Path("controllers/classical.py"): {"design"},
+    Path("controllers/cost.py"): {"design"},
+}
 
 
 def modules():
@@ -70,7 +92,8 @@ def test_imports_point_down(layer, rel, path):
         parts = name.split(".")
         if parts[0] == "adcs_toolbox" and len(parts) > 1:
             target = parts[1]
-            assert target == layer or target in ALLOWED[layer], f"{rel} imports {name}: {layer} may not import {target}"
+            allowed = ALLOWED[layer] | UPWARD_ALIASES.get(rel, set())
+            assert target == layer or target in allowed, f"{rel} imports {name}: {layer} may not import {target}"
         elif parts[0] in ("casadi", "filterpy"):
             assert layer == EXCLUSIVE[parts[0]], f"{rel} imports {parts[0]}, reserved for {EXCLUSIVE[parts[0]]}/"
         elif parts[0] == "sklearn":

@@ -1,10 +1,14 @@
-"""python-control analysis, casadi tuning and the classical baseline."""
+"""python-control analysis, casadi tuning and the classical baseline (``adcs_toolbox.design``)."""
+
+import importlib
+import os
+import sys
 
 import numpy as np
 import pytest
 
-from adcs_toolbox.controllers import (
-    PIDGains,
+from adcs_toolbox.controllers import PIDGains
+from adcs_toolbox.design import (
     best_classical_design,
     closed_loop_cost,
     loop_analysis,
@@ -64,10 +68,19 @@ def test_lqr_gains_solve_the_riccati_equation():
 
 
 @pytest.fixture(scope="module")
-def small_problem():
+def small_problem(tmp_path_factory):
     sc = Scenario()
     q0, w0 = training_conditions(4, seed=3)
-    result = tune_pid(sc.inertia_kgm2, sc.q_cmd, q0, w0, sc.torque_max_nm, t_final=10.0, dt=0.02, max_iter=500)
+    cwd = tmp_path_factory.mktemp("tuning_cwd")
+    previous = os.getcwd()
+    os.chdir(cwd)
+    try:
+        result = tune_pid(sc.inertia_kgm2, sc.q_cmd, q0, w0, sc.torque_max_nm, t_final=10.0, dt=0.02, max_iter=500)
+        left = sorted(os.listdir(cwd))
+    finally:
+        os.chdir(previous)
+    assert left == [], f"casadi's JIT left files in the working directory: {left}"
+    assert os.getcwd() == previous
     return sc, q0, w0, result
 
 
@@ -113,7 +126,7 @@ def test_bad_tuning_inputs():
 
 
 def test_limit_clause_states_the_comparison_that_holds():
-    from adcs_toolbox.controllers.tuning import limit_clause
+    from adcs_toolbox.design.tuning import limit_clause
 
     assert limit_clause(0.3494, 0.3) == "peak |M| = 0.3494 N·m > 0.3 N·m (limit broken)"
     assert limit_clause(0.2975, 0.3) == "peak |M| = 0.2975 N·m <= 0.3 N·m (within the limit)"
@@ -130,3 +143,31 @@ def test_tuning_message_says_when_the_torque_limit_is_broken():
     peak = result.peak_torque_nm.max()
     assert peak > sc.torque_max_nm  # this early iterate breaks the limit (the case the issue reports)
     assert f"{peak:.4f} N·m > {sc.torque_max_nm} N·m" in result.message and "<=" not in result.message
+
+
+@pytest.mark.parametrize(
+    "module, name",
+    [
+        ("tuning", "tune_pid"),
+        ("linear", "lqr_gains"),
+        ("classical", "best_classical_design"),
+        ("cost", "training_conditions"),
+    ],
+)
+def test_old_design_module_paths_are_deprecated_aliases(module, name):
+    sys.modules.pop(f"adcs_toolbox.controllers.{module}", None)  # import afresh, so the warning is raised again
+    with pytest.warns(DeprecationWarning, match=f"adcs_toolbox.design.{module}"):
+        old = importlib.import_module(f"adcs_toolbox.controllers.{module}")
+    assert getattr(old, name) is getattr(importlib.import_module(f"adcs_toolbox.design.{module}"), name)
+
+
+@pytest.mark.parametrize("name", ["tune_pid", "TuningResult", "loop_analysis", "ClassicalDesign", "closed_loop_cost"])
+def test_moved_names_still_reachable_from_controllers_with_a_warning(name):
+    import adcs_toolbox.controllers as controllers
+    import adcs_toolbox.design as design
+
+    with pytest.warns(DeprecationWarning, match=f"adcs_toolbox.design.{name}"):
+        obj = getattr(controllers, name)
+    assert obj is getattr(design, name)
+    with pytest.raises(AttributeError):
+        controllers.no_such_name  # noqa: B018

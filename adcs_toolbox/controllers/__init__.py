@@ -1,38 +1,48 @@
-"""Attitude controllers (named ``controllers`` so it never shadows python-control).
+"""Attitude controller blocks (named ``controllers`` so it never shadows python-control).
 
-Quaternion PID block and gains; python-control linear analysis; the best feasible
-classical PD; casadi optimal tuning (the only casadi importer); Eq. 11 cost in the engine.
+The quaternion PID block and its gains, and the ANFIS controllers. The offline design
+tools that used to live here (python-control analysis, the classical PD, casadi tuning,
+the Eq. 11 cost) moved to :mod:`adcs_toolbox.design` in 0.2.0; their old names here still
+work for one release, with a :class:`DeprecationWarning`.
 """
 
-from adcs_toolbox.controllers.classical import ClassicalDesign, best_classical_design
-from adcs_toolbox.controllers.cost import closed_loop_cost, training_conditions
-from adcs_toolbox.controllers.gains import PIDGains
-from adcs_toolbox.controllers.linear import (
-    axis_controller,
-    axis_plant,
-    closed_loop,
-    loop_analysis,
-    loop_transfer,
-    lqr_gains,
-    pole_placement_gains,
-)
-from adcs_toolbox.controllers.pid import QuaternionPID
-from adcs_toolbox.controllers.tuning import TuningResult, tune_pid
+import warnings
+from typing import Any
 
-__all__ = [
-    "PIDGains",
-    "QuaternionPID",
-    "axis_plant",
-    "axis_controller",
-    "loop_transfer",
-    "closed_loop",
-    "loop_analysis",
-    "lqr_gains",
-    "pole_placement_gains",
-    "ClassicalDesign",
-    "best_classical_design",
-    "closed_loop_cost",
-    "training_conditions",
-    "TuningResult",
-    "tune_pid",
-]
+from adcs_toolbox.controllers.gains import PIDGains
+from adcs_toolbox.controllers.pid import QuaternionPID
+
+__all__ = ["PIDGains", "QuaternionPID"]
+
+# name -> module of adcs_toolbox.design it moved to (0.2.0)
+_MOVED = {
+    "axis_plant": "linear",
+    "axis_controller": "linear",
+    "loop_transfer": "linear",
+    "closed_loop": "linear",
+    "loop_analysis": "linear",
+    "lqr_gains": "linear",
+    "pole_placement_gains": "linear",
+    "ClassicalDesign": "classical",
+    "best_classical_design": "classical",
+    "closed_loop_cost": "cost",
+    "training_conditions": "cost",
+    "TuningResult": "tuning",
+    "tune_pid": "tuning",
+}
+
+
+def __getattr__(name: str) -> Any:
+    """The design names moved to :mod:`adcs_toolbox.design`, with a deprecation warning."""
+    if name in _MOVED:
+        module = f"adcs_toolbox.design.{_MOVED[name]}"
+        warnings.warn(
+            f"adcs_toolbox.controllers.{name} is deprecated since 0.2.0; use {module}.{name} "
+            f"(or adcs_toolbox.design.{name}).",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        import adcs_toolbox.design  # the one allowed upward import: this alias, until it is removed
+
+        return getattr(adcs_toolbox.design, name)
+    raise AttributeError(f"module 'adcs_toolbox.controllers' has no attribute {name!r}")

@@ -1,93 +1,17 @@
-"""The best feasible classical PD: pole placement or LQR, pushed to the torque limit.
+"""Deprecated alias of :mod:`adcs_toolbox.design.classical` (moved in 0.2.0; removed in the next release)."""
 
-This is the baseline the casadi-tuned PID must beat (with the same care): for each
-damping ratio, the largest natural frequency whose PD respects ``|M_c| <= M_c,max`` on
-every given initial condition (bisection; higher bandwidth lowers Eq. 11 until the limit
-binds), and LQR gains scaled down until they respect the limit; the design with the
-lowest Eq. 11 cost wins.
-"""
+import warnings
 
-from __future__ import annotations
-
-from dataclasses import dataclass
-
-import numpy as np
-
-from adcs_toolbox.controllers.cost import closed_loop_cost
-from adcs_toolbox.controllers.gains import PIDGains
-from adcs_toolbox.controllers.linear import lqr_gains, pole_placement_gains
+from adcs_toolbox.design.classical import (
+    ClassicalDesign,
+    best_classical_design,
+)
 
 __all__ = ["ClassicalDesign", "best_classical_design"]
 
-
-@dataclass(frozen=True)
-class ClassicalDesign:
-    """A classical design and its measured cost.
-
-    Attributes
-    ----------
-    gains : PIDGains
-        PD gains.
-    method : str
-        ``"pole placement (ω_n=…, ζ=…)"`` or ``"LQR × scale"``.
-    cost : float
-        Mean Eq. 11 cost over the initial conditions (engine), rad·s + s.
-    peak_torque_nm : float
-        Largest commanded ``|M_c|`` over runs, axes and time, N·m.
-    """
-
-    gains: PIDGains
-    method: str
-    cost: float
-    peak_torque_nm: float
-
-
-def best_classical_design(
-    inertia,
-    q_cmd,
-    q0,
-    omega0,
-    torque_max: float,
-    *,
-    t_final: float = 20.0,
-    dt: float = 0.01,
-    zetas=(0.7, 0.9, 1.1),
-    bisections: int = 7,
-) -> ClassicalDesign:
-    """Search pole-placement and LQR PD designs for the lowest feasible Eq. 11 cost.
-
-    Returns
-    -------
-    ClassicalDesign
-    """
-    moments = np.asarray(inertia, dtype=float)
-
-    def measure(gains):
-        c = closed_loop_cost(gains, moments, q_cmd, q0, omega0, torque_max, t_final=t_final, dt=dt)
-        return c["J_mean"], float(c["peak_torque_nm"].max()), c["feasible"]
-
-    def largest_feasible(make, lo, hi, steps, geometric):
-        """Bisection on a design parameter: the largest value whose design respects the limit."""
-        best = None
-        for _ in range(steps):
-            mid = np.sqrt(lo * hi) if geometric else 0.5 * (lo + hi)
-            gains = make(mid)
-            cost, peak, ok = measure(gains)
-            if ok:
-                best, lo = (gains, cost, peak, mid), mid
-            else:
-                hi = mid
-        return best
-
-    candidates = []
-    for zeta in zetas:
-        best = largest_feasible(lambda wn: pole_placement_gains(moments, wn, zeta), 0.02, 3.0, bisections, True)
-        if best is not None:
-            gains, cost, peak, wn = best
-            candidates.append(ClassicalDesign(gains, f"pole placement (ω_n={wn:.3f} rad/s, ζ={zeta})", cost, peak))
-    base = lqr_gains(moments, q_weight=1.0, w_weight=1.0, r_weight=1.0)
-    best = largest_feasible(lambda k: PIDGains(kp=k * base.kp, kd=k * base.kd), 0.0, 4.0, bisections + 2, False)
-    if best is not None:
-        gains, cost, peak, k = best
-        candidates.append(ClassicalDesign(gains, f"LQR (Q = I, R = 1) x {k:.3f}", cost, peak))
-    return min(candidates, key=lambda c: c.cost)
+warnings.warn(
+    "adcs_toolbox.controllers.classical is deprecated since 0.2.0; import from adcs_toolbox.design.classical "
+    "(or adcs_toolbox.design).",
+    DeprecationWarning,
+    stacklevel=2,
+)

@@ -1,68 +1,17 @@
-"""The paper's PID cost (Eq. 11) and torque limit (Eq. 12), measured in the batched engine."""
+"""Deprecated alias of :mod:`adcs_toolbox.design.cost` (moved in 0.2.0; removed in the next release)."""
 
-from __future__ import annotations
+import warnings
 
-import numpy as np
-
-from adcs_toolbox.controllers.gains import PIDGains
-from adcs_toolbox.controllers.pid import QuaternionPID
-from adcs_toolbox.core.attitude import euler321_to_quat
-from adcs_toolbox.core.validation import as_vector_batch, positive_float, positive_int
-from adcs_toolbox.dynamics.rigid_body import RigidBody
-from adcs_toolbox.sim.diagram import Diagram
-from adcs_toolbox.sim.engine import simulate
+from adcs_toolbox.design.cost import (
+    closed_loop_cost,
+    training_conditions,
+)
 
 __all__ = ["training_conditions", "closed_loop_cost"]
 
-
-def training_conditions(
-    n: int = 15, *, seed: int = 1, euler_range_deg: float = 15.0, rate_range_radps: float = 0.08
-) -> tuple:
-    """Seeded initial conditions for tuning and ANFIS training data (the paper's "15").
-
-    Euler angles uniform in ``±euler_range_deg`` per axis (3-2-1) and rates uniform in
-    ``±rate_range_radps`` per axis (the Table 2 rates lie inside). The Table 2 case is not
-    among them: its exact values have probability zero under these draws.
-
-    Returns
-    -------
-    tuple of numpy.ndarray
-        ``(q0 (n, 4), omega0 (n, 3))``.
-    """
-    n = positive_int(n, "n")
-    rng = np.random.default_rng(seed)
-    euler = rng.uniform(-1, 1, size=(n, 3)) * np.deg2rad(positive_float(euler_range_deg, "euler_range_deg"))
-    omega = rng.uniform(-1, 1, size=(n, 3)) * positive_float(rate_range_radps, "rate_range_radps")
-    return euler321_to_quat(euler), omega
-
-
-def closed_loop_cost(
-    gains: PIDGains, inertia, q_cmd, q0, omega0, torque_max: float, *, t_final: float = 20.0, dt: float = 0.01
-) -> dict:
-    """Eq. 11 cost and Eq. 12 peak torque of the PID loop, simulated for every initial condition.
-
-    ``J = Σ_k (Σ_i |ω_i| + Σ_i |q_e,i|) dt`` over the samples ``k < N`` (rectangle rule,
-    the same discretisation as the casadi model), in rad·s + s.
-
-    Returns
-    -------
-    dict
-        ``J`` (per initial condition, ``(n,)``), ``J_mean``, ``peak_torque_nm`` ``(n, 3)``
-        of the *unsaturated* command, and ``feasible`` (peak <= ``torque_max`` everywhere).
-    """
-    q0 = as_vector_batch(q0, "q0", 4)
-    omega0 = as_vector_batch(omega0, "omega0", 3)
-    batch = max(q0.shape[0], omega0.shape[0])
-    loose = QuaternionPID(gains, q_cmd, 1e9)  # measure the command the law asks for, unclipped
-    res = simulate(
-        Diagram([RigidBody(inertia, q0, omega0), loose]), t_final, dt, batch=batch, log=["omega", "q_error", "torque"]
-    )
-    w, qe, m = res.signals["omega"], res.signals["q_error"], res.signals["torque"]
-    j = (np.abs(w[:, :-1]).sum(axis=(1, 2)) + np.abs(qe[:, :-1]).sum(axis=(1, 2))) * dt
-    peak = np.abs(m).max(axis=1)
-    return {
-        "J": j,
-        "J_mean": float(j.mean()),
-        "peak_torque_nm": peak,
-        "feasible": bool(np.all(peak <= positive_float(torque_max, "torque_max") * (1 + 1e-9))),
-    }
+warnings.warn(
+    "adcs_toolbox.controllers.cost is deprecated since 0.2.0; import from adcs_toolbox.design.cost "
+    "(or adcs_toolbox.design).",
+    DeprecationWarning,
+    stacklevel=2,
+)

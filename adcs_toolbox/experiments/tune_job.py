@@ -7,9 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
-from adcs_toolbox.controllers.classical import best_classical_design
-from adcs_toolbox.controllers.cost import closed_loop_cost, training_conditions
-from adcs_toolbox.controllers.tuning import TuningResult, tune_pid
+from adcs_toolbox.design.classical import best_classical_design
+from adcs_toolbox.design.cost import closed_loop_cost, training_conditions
+from adcs_toolbox.design.tuning import TuningResult, tune_pid
 from adcs_toolbox.core.io import write_text_atomic
 from adcs_toolbox.experiments.scenario import Scenario
 

@@ -11,7 +11,7 @@ import pandas as pd
 from adcs_toolbox import metrics
 from adcs_toolbox.anfis.model import ANFISRegressor
 from adcs_toolbox.controllers.anfis_controller import controller_features
-from adcs_toolbox.controllers.cost import training_conditions
+from adcs_toolbox.design.cost import training_conditions
 from adcs_toolbox.controllers.gains import PIDGains
 from adcs_toolbox.controllers.pid import QuaternionPID
 from adcs_toolbox.core.io import write_atomic, write_text_atomic

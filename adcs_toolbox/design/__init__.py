@@ -1,0 +1,36 @@
+"""Offline design tools: casadi optimal PID tuning (the only casadi importer), python-control
+linear analysis, the best feasible classical PD, and the Eq. 11 cost measured in the engine.
+
+These run the engine or an optimiser themselves; the blocks they design live in
+:mod:`adcs_toolbox.controllers`.
+"""
+
+from adcs_toolbox.design.classical import ClassicalDesign, best_classical_design
+from adcs_toolbox.design.cost import closed_loop_cost, training_conditions
+from adcs_toolbox.design.linear import (
+    axis_controller,
+    axis_plant,
+    closed_loop,
+    loop_analysis,
+    loop_transfer,
+    lqr_gains,
+    pole_placement_gains,
+)
+from adcs_toolbox.design.tuning import TuningResult, limit_clause, tune_pid
+
+__all__ = [
+    "axis_plant",
+    "axis_controller",
+    "loop_transfer",
+    "closed_loop",
+    "loop_analysis",
+    "lqr_gains",
+    "pole_placement_gains",
+    "ClassicalDesign",
+    "best_classical_design",
+    "closed_loop_cost",
+    "training_conditions",
+    "TuningResult",
+    "limit_clause",
+    "tune_pid",
+]
