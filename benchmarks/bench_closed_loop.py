@@ -2,8 +2,7 @@
 
 Side by side in one run:
 
-* ``adcs_toolbox`` — the block-diagram engine (``simulate``), with its compiled kernels
-  (default) and with the numpy reference;
+* ``adcs_toolbox`` — the block-diagram engine (``simulate``), its blocks' numba kernels;
 * hand-fused batched RK4 — the same loop written as one numpy function, no blocks;
 * naive per-step numpy — the same loop written plainly (``np.cross``, ``einsum``, a
   Hamilton product per stage), batched;
@@ -25,9 +24,7 @@ from _common import machine, median_time, write_section
 
 from adcs_toolbox.controllers import PIDGains, QuaternionPID
 from adcs_toolbox.core.attitude import attitude_angle, euler321_to_quat
-from adcs_toolbox.core.compiled import compiled_kernels
 from adcs_toolbox.dynamics import RigidBody
-from adcs_toolbox.dynamics.rigid_body import _bilinear_tensor
 from adcs_toolbox.experiments import Scenario
 from adcs_toolbox.sim import Diagram, simulate, to_nlsys
 
@@ -50,11 +47,6 @@ def run_toolbox(q0, w0):
     return simulate(d, T_FINAL, DT, batch=q0.shape[0]).signals["q"][:, -1]
 
 
-def run_reference(q0, w0):
-    with compiled_kernels(False):
-        return run_toolbox(q0, w0)
-
-
 def _pd(q, w, qc_conj):
     # error quaternion vector part, shorter rotation
     q1, q2, q3, q4 = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
@@ -72,6 +64,30 @@ def _pd(q, w, qc_conj):
     return np.clip(-(GAINS.kp * e + GAINS.kd * w), -SC.torque_max_nm, SC.torque_max_nm)
 
 
+def bilinear_tensor(tensor: np.ndarray) -> np.ndarray:
+    """Coefficients ``T`` with ``dx/dt|torque-free = (ω ⊗ x) @ T`` for ``x = [q, ω]``.
+
+    ``(ω ⊗ x)`` is the flattened outer product ``ω_j x_b`` (21 terms): the torque-free
+    dynamics are bilinear in ω and the state. Its ``(ω_j, q_k)`` terms carry the
+    kinematics ``dq/dt = ½ Ω(ω) q``; its ``(ω_j, ω_k)`` terms carry the gyroscopic
+    acceleration ``-I⁻¹ (ω × I ω)``.
+    """
+    inv = np.linalg.inv(tensor)
+    out = np.zeros((21, 7))
+    eye = np.eye(3)
+    # Ω(e_j) for unit rates: columns of the kinematics.
+    omegas = [
+        np.array([[0, w[2], -w[1], w[0]], [-w[2], 0, w[0], w[1]], [w[1], -w[0], 0, w[2]], [-w[0], -w[1], -w[2], 0]])
+        for w in eye
+    ]
+    for j in range(3):
+        for k in range(4):
+            out[j * 7 + k, :4] = 0.5 * omegas[j][:, k]
+        for k in range(3):
+            out[j * 7 + 4 + k, 4:] = -inv @ np.cross(eye[j], tensor @ eye[k])
+    return out
+
+
 def run_fused(q0, w0):
     """Hand-fused: the engine's own math inlined, no blocks.
 
@@ -79,7 +95,7 @@ def run_fused(q0, w0):
     the torque term computed once per step, a time-major log.
     """
     p1, p2, p3, p4 = SC.q_cmd * np.array([-1, -1, -1, 1.0])
-    tensor_t = np.ascontiguousarray(_bilinear_tensor(np.diag(INERTIA)).T)
+    tensor_t = np.ascontiguousarray(bilinear_tensor(np.diag(INERTIA)).T)
     inv, kp, kd, limit = (1.0 / INERTIA)[:, None], GAINS.kp[:, None], GAINS.kd[:, None], SC.torque_max_nm
     xt = np.concatenate([q0, w0], axis=1).T.copy()
     batch = xt.shape[1]
@@ -204,7 +220,6 @@ def main() -> None:
         ref = run_fused(q0, w0)
         for label, func in (
             ("adcs_toolbox simulate", run_toolbox),
-            ("adcs_toolbox simulate, numpy reference", run_reference),
             ("hand-fused batched RK4", run_fused),
             ("naive per-step numpy", run_naive),
         ):
@@ -220,7 +235,7 @@ def main() -> None:
     agree = np.rad2deg(attitude_angle(pc / np.linalg.norm(pc, axis=1, keepdims=True), run_fused(q0, w0))).max()
     rows["python-control input_output_response"] = {1: per_run, 200: 200 * per_run}
 
-    ours, numpy_ref = rows["adcs_toolbox simulate"], rows["adcs_toolbox simulate, numpy reference"]
+    ours = rows["adcs_toolbox simulate"]
     lines = [
         "## Closed loop: rigid body + quaternion PD, 20 s at 0.01 s (2000 RK4 steps)",
         "",
@@ -231,7 +246,7 @@ def main() -> None:
         "|---|---|---|---|---|",
     ]
     for label, t in rows.items():
-        note = " (scaled from %d runs)" % args.pc_runs if label.startswith("python-control") else ""
+        note = f" (scaled from {args.pc_runs} runs)" if label.startswith("python-control") else ""
         lines.append(
             f"| {label}{note} | {t[1]:.3f} | {t[200]:.3f} | {1000 * t[200] / 200:.2f} | {t[200] / ours[200]:.2f}x |"
         )
@@ -240,9 +255,7 @@ def main() -> None:
         f"Block diagram / hand-fused loop: {ours[1] / rows['hand-fused batched RK4'][1]:.2f}x at B = 1, "
         f"{ours[200] / rows['hand-fused batched RK4'][200]:.2f}x at B = 200 (below 1x the blocks' compiled kernels — "
         "the rigid body's RK4 step and the PID, one per-run loop each — beat this numpy fusion of the same math; above "
-        "1x it is the price of the blocks). The blocks' numpy reference (`ADCS_TOOLBOX_COMPILED=0`) / hand-fused: "
-        f"{numpy_ref[1] / rows['hand-fused batched RK4'][1]:.2f}x at B = 1, "
-        f"{numpy_ref[200] / rows['hand-fused batched RK4'][200]:.2f}x at B = 200. Speed-up per run over python-control: "
+        "1x it is the price of the blocks). Speed-up per run over python-control: "
         f"{rows['python-control input_output_response'][200] / ours[200]:.0f}x. "
         f"All numpy variants agree to 1e-9 on the final attitude; python-control (adaptive RK45, "
         f"continuous feedback without zero-order hold) ends within {agree:.1e} deg of the engine's final attitude.",

@@ -8,7 +8,7 @@
    ``K_p = K / 2`` (``σ ≈ q_v / 2``) and ``K_d = P`` on every axis, no torque limit.
 2. The same loop at 200, 1000 and 10 000 runs: toolbox vs numba (linear growth, ratio).
 3. The §5.3 study (PID on TRIAD + gyro, noisy sensors, PWPF + thrusters) versus runs and
-   steps; 200 of its runs with compiled kernels and with the numpy reference, beside
+   steps; 200 of its runs, beside
    Basilisk doing the same loop (TRIAD, PD and PWPF in a Python module, since Basilisk has
    none of them in C) and its nearest C-only loop; the Dask backend with 2 workers.
 
@@ -36,7 +36,6 @@ from threadpoolctl import threadpool_limits
 from adcs_toolbox.actuators import PWPFParameters
 from adcs_toolbox.controllers import PIDGains, QuaternionPID
 from adcs_toolbox.core.attitude import attitude_angle, euler321_to_quat
-from adcs_toolbox.core.compiled import compiled_kernels
 from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.dynamics import RigidBody
 from adcs_toolbox.experiments import Scenario
@@ -284,7 +283,7 @@ def flight_software(sc: Scenario, gains: PIDGains) -> dict:
 
 
 def basilisk_study_lines(args, study, sc: Scenario, gains: PIDGains) -> list[str]:
-    """200 runs of the study: the toolbox (compiled kernels and numpy reference) beside Basilisk's two loops."""
+    """200 runs of the study: the toolbox beside Basilisk's two loops."""
     python = basilisk_python(args.basilisk_python)
     runs = list(range(200))
     draws = study.sample(runs, BatchGenerator(study.seed, DISPERSIONS, runs))
@@ -294,15 +293,14 @@ def basilisk_study_lines(args, study, sc: Scenario, gains: PIDGains) -> list[str
         "omega0": np.broadcast_to(sc.omega0_radps, (200, 3)).copy(),
     }
 
-    def box(flag: bool = True) -> float:
-        with compiled_kernels(flag):
-            return timed(lambda: study.run(200, chunk_size=200, progress=False))
+    def box() -> float:
+        return timed(lambda: study.run(200, chunk_size=200, progress=False))
 
     # each Basilisk run sits between toolbox runs, and every ratio is taken within its pair:
     # on this shared machine the speed drifts by tens of per cent over a minute
-    numpy_pairs, near_pairs = [], []
+    alone, near_pairs = [], []
     for _ in range(args.repeat):
-        numpy_pairs.append((box(), box(False)))
+        alone.append(box())
         before = box()
         t_near, q_near, version = basilisk_runs(python, draws, loop="sensors")
         near_pairs.append((0.5 * (before + box()), t_near))
@@ -312,8 +310,7 @@ def basilisk_study_lines(args, study, sc: Scenario, gains: PIDGains) -> list[str
     err_same, err_near = (np.rad2deg(attitude_angle(q, sc.q_cmd)) for q in (q_same, q_near))
     final_q = replace(study, keep=("plant.q",)).run(200, chunk_size=200, progress=False).series["plant.q"][:, -1]
     err_box = np.rad2deg(attitude_angle(final_q, sc.q_cmd))  # the same measure as Basilisk's
-    fast = float(np.median([p[0] for p in numpy_pairs]))
-    reference = float(np.median([p[1] for p in numpy_pairs]))
+    fast = float(np.median(alone))
     near = float(np.median([p[1] for p in near_pairs]))
     near_ratio = float(np.median([b / a for a, b in near_pairs]))
     near_range = ", ".join(f"{b / a:.1f}x" for a, b in near_pairs)
@@ -323,17 +320,16 @@ def basilisk_study_lines(args, study, sc: Scenario, gains: PIDGains) -> list[str
         "run is timed between two toolbox runs and compared with their mean; cells are medians over "
         f"{args.repeat} such pairs (the same loop: one pair, it takes a minute).",
         "",
-        "| 200 runs | wall [s] | Basilisk / toolbox (compiled kernels), side by side |",
+        "| 200 runs | wall [s] | Basilisk / toolbox, side by side |",
         "|---|---|---|",
-        f"| adcs_toolbox, the §5.3 study (chunk 200), compiled kernels (default) | {fast:.2f} | — |",
-        f"| adcs_toolbox, the same, numpy reference (`ADCS_TOOLBOX_COMPILED=0`) | {reference:.2f} | — |",
+        f"| adcs_toolbox, the §5.3 study (chunk 200) | {fast:.2f} | — |",
         f"| Basilisk, the same loop: C hub, IMU, magnetometer (centred dipole), navigation sun heading, 12 thrusters "
         f"in couples; TRIAD + PD + PWPF in one Python module (Basilisk has none of the three in C) | {t_same:.2f} | "
         f"{t_same / same_box:.1f}x (toolbox {same_box:.2f} s beside it) |",
         f"| Basilisk, nearest C-only loop (less work): truth navigation into mrpPD, thrForceMapping, Schmitt-trigger "
         f"firing, sensors running but unused | {near:.2f} | {near_ratio:.1f}x (pairs: {near_range}) |",
         "",
-        f"Compiled kernels / numpy reference: {reference / fast:.1f}x faster. The same loop in Basilisk spends "
+        "The same loop in Basilisk spends "
         f"{1e6 * (t_same - near) / (200 * 2000):.0f} µs per run and step more than its C-only loop: its Python module "
         "(plain-float arithmetic, no numpy on 3-vectors) plus the message reads it makes. Final rotation angle from "
         f"the command, median / worst: toolbox {np.median(err_box):.2f}° / {err_box.max():.2f}°; Basilisk "

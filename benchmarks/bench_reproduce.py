@@ -27,7 +27,8 @@ def main() -> None:
     lines = [
         f"## Reproduction, {label} settings ({cfg.epochs} ANFIS epochs, {cfg.mc_runs} Monte Carlo runs)",
         "",
-        f"Machine: {machine()}. One run of `python benchmarks/bench_reproduce.py --write{' --quick' if args.quick else ''}`.",
+        f"Machine: {machine()}. One run of "
+        f"`python benchmarks/bench_reproduce.py --write{' --quick' if args.quick else ''}`.",
         "",
         "| step | wall time [s] |",
         "|---|---|",

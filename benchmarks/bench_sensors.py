@@ -127,7 +127,7 @@ def main() -> None:
         "rotations, the noise and the unit-vector normalisations. Drawing the noise alone (12 normals per "
         f"run and step, each run from its own seeded stream, as bit-identical chunking requires) costs "
         f"{noise[200]:.3f} s at B = 200, {noise[200] / body[200]:.2f}x the rigid body, whose RK4 step is one "
-        "compiled per-run loop (blocks' default kernels; see the Monte Carlo section for the numpy reference).",
+        "compiled per-run loop (the blocks' kernels).",
     ]
     table = "\n".join(lines)
     print(table)

@@ -38,7 +38,8 @@ def main() -> None:
             "",
             f"Machine: {machine()}. One run of `python benchmarks/bench_tuning.py --write`.",
             "",
-            "| problem | build [s] | solve [s] | total [s] | iterations | status | predicted J | engine J | peak |M| [N·m] |",
+            "| problem | build [s] | solve [s] | total [s] | iterations | status | predicted J | engine J "
+            "| peak |M| [N·m] |",
             "|---|---|---|---|---|---|---|---|---|",
             *rows,
             "",
