@@ -15,7 +15,7 @@ from scipy.spatial.transform import Rotation
 from adcs_toolbox.controllers import PIDGains, QuaternionPID
 from adcs_toolbox.controllers import _kernels as kernels
 from adcs_toolbox.controllers.anfis_controller import ANFISController, IntegratedANFIS, controller_features
-from adcs_toolbox.core.attitude import attitude_angle, euler321_to_quat
+from adcs_toolbox.core.attitude import attitude_angle, euler321_to_quat, quat_error_matrix
 from adcs_toolbox.errors import InputTypeError, ShapeError, ValidationError
 from adcs_toolbox.experiments import Scenario, run_pd_loop
 from adcs_toolbox.sim import Diagram, RegressorBlock, StepContext, simulate
@@ -225,9 +225,10 @@ def test_pid_without_integral_gains_keeps_its_state_and_nan_passes_the_saturatio
 
 def test_pid_kernels_run_the_same_as_plain_python():
     """``NUMBA_DISABLE_JIT=1`` runs the same source: the Python function gives the same bits."""
-    block = QuaternionPID(GAINS, quaternions(seed=9), 0.3)
+    matrix = quat_error_matrix(quaternions(seed=9))
+    gains = np.stack((GAINS.kp, GAINS.kd, GAINS.kq, GAINS.kw))
     x, u = pid_inputs()
-    args = (u["q"], u["omega"], x[:, :3], x[:, 3:], block._error_matrix, block._gain_rows)
+    args = (u["q"], u["omega"], x[:, :3], x[:, 3:], matrix, gains)
     for fn, extra in ((kernels.pid_output_rows, (True, 0.3)), (kernels.pid_update_rows, (0.3, 0.01))):
         outs = [np.empty((B, 3)), np.empty((B, 3))], [np.empty((B, 3)), np.empty((B, 3))]
         fn(*args, *extra, *outs[0])
@@ -332,3 +333,49 @@ def test_anfis_controller_closes_the_loop_in_the_engine():
         plant = RigidBody(sc.inertia_kgm2, sc.q0, sc.omega0_radps)
         runs[label] = simulate(Diagram([plant, ctrl]), sc.t_final_s, sc.dt_s).signals["q"]
     np.testing.assert_allclose(runs["anfis"], runs["pid"], rtol=0, atol=1e-12)
+
+
+def test_regressor_block_scales_clips_and_splits_into_ports():
+    from adcs_toolbox.sim import Port
+
+    weights = np.arange(12.0).reshape(3, 4) / 10
+    block = RegressorBlock(
+        "reg",
+        LinearModel(weights),
+        [Port("a", (1,)), Port("b", (2,))],
+        [Port("c", (3,)), Port("d", (1,))],
+        input_scale=[1.0, 2.0, 4.0],
+        output_scale=3.0,
+        clip=2.5,
+    )
+    u = {"a": np.array([[1.0], [0.5]]), "b": np.array([[2.0, 4.0], [-8.0, 1.0]])}
+    y = block.output(0.0, np.zeros((2, 0)), u, CTX)
+    expected = np.clip((np.concatenate((u["a"], u["b"]), axis=1) / [1.0, 2.0, 4.0]) @ weights * 3.0, -2.5, 2.5)
+    np.testing.assert_array_equal(y["c"], expected[:, :3])
+    np.testing.assert_array_equal(y["d"], expected[:, 3:])
+    with pytest.raises(ShapeError, match="3 inputs and 4 outputs, got 3 and 2"):
+        RegressorBlock("reg", LinearModel(np.zeros((3, 2))), block.inputs, block.outputs)
+    with pytest.raises(ShapeError, match="`input_scale`"):
+        RegressorBlock("reg", LinearModel(weights), block.inputs, block.outputs, input_scale=[1.0, 0.0, 1.0])
+
+
+def test_constant_declares_a_value_common_to_all_runs_run_shared():
+    from adcs_toolbox.sim import Constant
+
+    assert Constant("c", "torque", np.zeros(3)).shared_outputs == {"torque"}
+    assert Constant("c", "torque", np.zeros((4, 3))).shared_outputs == frozenset()
+
+
+def test_controller_blocks_run_on_the_new_protocol_without_the_legacy_adapter():
+    from adcs_toolbox.sim import Constant, Port, _legacy
+
+    blocks = (
+        QuaternionPID(GAINS, [0, 0, 0, 1], 1.0),
+        ANFISController(LinearModel(np.zeros((6, 3))), [0, 0, 0, 1], 1.0),
+        IntegratedANFIS(LinearModel(np.zeros((15, 3))), [0, 0, 0, 1], 1.0),
+        RegressorBlock("r", LinearModel(np.zeros((3, 3))), [Port("v", (3,))], [Port("w", (3,))]),
+        Constant("c", "v", np.zeros(3)),
+    )
+    for block in blocks:  # the engine calls the block's own methods, not a 0.1 adapter
+        assert _legacy.output_function(block) == block.output
+        assert _legacy.update_function(block) == block.update
