@@ -15,7 +15,7 @@ from scipy.spatial.transform import Rotation
 from adcs_toolbox.controllers import PIDGains, QuaternionPID
 from adcs_toolbox.controllers import _kernels as kernels
 from adcs_toolbox.controllers.anfis_controller import ANFISController, IntegratedANFIS, controller_features
-from adcs_toolbox.core.attitude import attitude_angle, euler321_to_quat, quat_error_matrix
+from adcs_toolbox.core.attitude import attitude_angle, euler321_to_quat
 from adcs_toolbox.errors import InputTypeError, ShapeError, ValidationError
 from adcs_toolbox.experiments import Scenario, run_pd_loop
 from adcs_toolbox.sim import Diagram, RegressorBlock, StepContext, simulate
@@ -225,10 +225,10 @@ def test_pid_without_integral_gains_keeps_its_state_and_nan_passes_the_saturatio
 
 def test_pid_kernels_run_the_same_as_plain_python():
     """``NUMBA_DISABLE_JIT=1`` runs the same source: the Python function gives the same bits."""
-    matrix = quat_error_matrix(quaternions(seed=9))
+    q_cmd = quaternions(seed=9)
     gains = np.stack((GAINS.kp, GAINS.kd, GAINS.kq, GAINS.kw))
     x, u = pid_inputs()
-    args = (u["q"], u["omega"], x[:, :3], x[:, 3:], matrix, gains)
+    args = (u["q"], u["omega"], x[:, :3], x[:, 3:], q_cmd, gains)
     for fn, extra in ((kernels.pid_output_rows, (True, 0.3)), (kernels.pid_update_rows, (0.3, 0.01))):
         outs = [np.empty((B, 3)), np.empty((B, 3))], [np.empty((B, 3)), np.empty((B, 3))]
         fn(*args, *extra, *outs[0])

@@ -9,7 +9,7 @@ depend on the batch it is simulated in); ``NUMBA_DISABLE_JIT=1`` runs this sourc
 Quaternion PID (the paper's Eq. 9 with its sign corrected, Eq. 10 and Eq. 12; Wie 2008,
 Sec. 7.3), per axis ``i``::
 
-    q_e = vector part of ±E(q_c) q,  sign chosen so that q_e4 >= 0   (Eq. 10, shorter rotation)
+    q_e = vector part of ±q_c* ⊗ q,  sign chosen so that q_e4 >= 0   (Eq. 10, shorter rotation)
     M_i = -(K_p q_e,i + K_d ω_i + K_q ∫q_e,i dt + K_ω ∫ω_i dt)      (Eq. 9, negative feedback)
     M_c,i = sat(M_i, ±M_max)                                         (Eq. 12)
 
@@ -17,11 +17,7 @@ The integrators advance by forward Euler, ``∫ += (q_e, ω) dt``, except on an 
 unsaturated command is at or beyond ``±M_max`` while their integrand,
 ``-(K_q q_e,i + K_ω ω_i)``, pushes it further out (conditional anti-windup).
 
-``E(q_c)`` is the matrix of :func:`adcs_toolbox.core._kernels.error_matrix_rows`
-(``q_c* ⊗ q = E(q_c) q``). The PID multiplies by it rather than calling the core
-:func:`~adcs_toolbox.core._kernels.error`: the two are the same equation, but they add the
-four products in different orders, and the matrix order is the one the simulations have
-always used (their results are kept bit for bit).
+The error quaternion is :func:`adcs_toolbox.core._kernels.error`, the one source of Eq. 10.
 """
 
 from __future__ import annotations
@@ -40,14 +36,9 @@ def _sign(v):
 
 
 @kernel
-def _error_vector(e, q1, q2, q3, q4):
-    """Vector part of the shorter-rotation error ``±E(q_c) q`` (Eq. 10), ``e`` = ``E(q_c)`` (4, 4)."""
-    e1 = e[0, 0] * q1 + e[0, 1] * q2 + e[0, 2] * q3 + e[0, 3] * q4
-    e2 = e[1, 0] * q1 + e[1, 1] * q2 + e[1, 2] * q3 + e[1, 3] * q4
-    e3 = e[2, 0] * q1 + e[2, 1] * q2 + e[2, 2] * q3 + e[2, 3] * q4
-    e4 = e[3, 0] * q1 + e[3, 1] * q2 + e[3, 2] * q3 + e[3, 3] * q4
-    if e4 < 0.0:
-        return -e1, -e2, -e3
+def _error_vector(q, q_cmd, b, k):
+    """Vector part of the shorter-rotation error of run ``b`` against command row ``k`` (Eq. 10)."""
+    e1, e2, e3, _ = error(q[b, 0], q[b, 1], q[b, 2], q[b, 3], q_cmd[k, 0], q_cmd[k, 1], q_cmd[k, 2], q_cmd[k, 3])
     return e1, e2, e3
 
 
@@ -66,7 +57,7 @@ def pid_output_rows(
     omega: np.ndarray,
     q_integral: np.ndarray,
     omega_integral: np.ndarray,
-    error_matrix: np.ndarray,
+    q_cmd: np.ndarray,
     gains: np.ndarray,
     integral: bool,
     torque_max: float,
@@ -83,8 +74,8 @@ def pid_output_rows(
         Body rates, rad/s.
     q_integral, omega_integral : numpy.ndarray, shape (B, 3)
         The integrators ``∫q_e dt`` (s) and ``∫ω dt`` (rad).
-    error_matrix : numpy.ndarray, shape (1, 4, 4) or (B, 4, 4)
-        ``E(q_c)`` of the command (one for all runs, or one per run).
+    q_cmd : numpy.ndarray, shape (1, 4) or (B, 4)
+        Commanded attitude (one for all runs, or one per run).
     gains : numpy.ndarray, shape (4, 3)
         Rows ``K_p`` (N·m), ``K_d`` (N·m·s/rad), ``K_q`` (N·m/s), ``K_ω`` (N·m/rad).
     integral : bool
@@ -96,10 +87,9 @@ def pid_output_rows(
     q_error : numpy.ndarray, shape (B, 3)
         Out: ``q_e``.
     """
-    per_run = error_matrix.shape[0] > 1
+    per_run = q_cmd.shape[0] > 1
     for b in range(q.shape[0]):
-        e = error_matrix[b if per_run else 0]
-        q_e = _error_vector(e, q[b, 0], q[b, 1], q[b, 2], q[b, 3])
+        q_e = _error_vector(q, q_cmd, b, b if per_run else 0)
         for i in range(3):
             m = _command(
                 gains[0, i],
@@ -122,7 +112,7 @@ def pid_update_rows(
     omega: np.ndarray,
     q_integral: np.ndarray,
     omega_integral: np.ndarray,
-    error_matrix: np.ndarray,
+    q_cmd: np.ndarray,
     gains: np.ndarray,
     torque_max: float,
     dt: float,
@@ -133,7 +123,7 @@ def pid_update_rows(
 
     Parameters
     ----------
-    q, omega, q_integral, omega_integral, error_matrix, gains, torque_max
+    q, omega, q_integral, omega_integral, q_cmd, gains, torque_max
         As for :func:`pid_output_rows`.
     dt : float
         Sample period, s.
@@ -142,10 +132,9 @@ def pid_update_rows(
         command is saturated (``|M_i| >= M_max``) while the integrand's effect on it,
         ``-(K_q q_e,i + K_ω ω_i)``, has the sign of ``M_i``.
     """
-    per_run = error_matrix.shape[0] > 1
+    per_run = q_cmd.shape[0] > 1
     for b in range(q.shape[0]):
-        e = error_matrix[b if per_run else 0]
-        q_e = _error_vector(e, q[b, 0], q[b, 1], q[b, 2], q[b, 3])
+        q_e = _error_vector(q, q_cmd, b, b if per_run else 0)
         for i in range(3):
             kq, kw, w = gains[2, i], gains[3, i], omega[b, i]
             m = _command(gains[0, i], gains[1, i], kq, kw, q_e[i], w, q_integral[b, i], omega_integral[b, i], True)

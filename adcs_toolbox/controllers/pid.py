@@ -9,7 +9,7 @@ from numpy.typing import ArrayLike
 
 from adcs_toolbox.controllers._kernels import pid_output_rows, pid_update_rows
 from adcs_toolbox.controllers.gains import PIDGains
-from adcs_toolbox.core.attitude import as_unit_quat, quat_error_matrix
+from adcs_toolbox.core.attitude import as_unit_quat
 from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.core.validation import as_vector_batch, positive_float
 from adcs_toolbox.errors import InputTypeError
@@ -82,12 +82,10 @@ class QuaternionPID(Block):
         if not isinstance(gains, PIDGains):
             raise InputTypeError(f"Expected `gains` to be PIDGains, got {type(gains).__name__}.")
         self.gains = gains
-        self.q_cmd = as_unit_quat(as_vector_batch(q_cmd, "q_cmd", 4), "q_cmd")
+        self.q_cmd = np.ascontiguousarray(as_unit_quat(as_vector_batch(q_cmd, "q_cmd", 4), "q_cmd"))
         self.torque_max = positive_float(torque_max, "torque_max")
         self.sample_time = None if sample_time is None else positive_float(sample_time, "sample_time")
         self._integral = bool(np.any(gains.kq) or np.any(gains.kw))
-        # E(q_cmd) of Eq. 10, built once (q_cmd is fixed): (1, 4, 4) or (B, 4, 4)
-        self._error_matrix = np.ascontiguousarray(quat_error_matrix(self.q_cmd))
         self._gain_rows = np.stack((gains.kp, gains.kd, gains.kq, gains.kw)).astype(float)
 
     def initial_state(self, batch: int, rng: BatchGenerator) -> np.ndarray:
@@ -133,7 +131,7 @@ class QuaternionPID(Block):
             u["omega"],
             x[:, self._Q_INT],
             x[:, self._W_INT],
-            self._error_matrix,
+            self.q_cmd,
             self._gain_rows,
             self._integral,
             self.torque_max,
@@ -171,7 +169,7 @@ class QuaternionPID(Block):
             u["omega"],
             x[:, self._Q_INT],
             x[:, self._W_INT],
-            self._error_matrix,
+            self.q_cmd,
             self._gain_rows,
             self.torque_max,
             dt,

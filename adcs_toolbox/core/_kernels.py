@@ -111,10 +111,17 @@ def error(q1, q2, q3, q4, c1, c2, c3, c4):
 
     ``q_c* = [-c1, -c2, -c3, c4]`` (the conjugate, the inverse of a unit quaternion);
     ``q_e`` is the attitude of the body relative to the commanded frame (the paper's
-    Eq. 10; Wie 2008, ch. 7, quaternion feedback). ``q_e`` and ``-q_e`` are the same attitude; the sign
-    with ``q_e4 >= 0`` describes the rotation of at most π (flip when ``q_e4 < 0``).
+    Eq. 10; Wie 2008, ch. 7, quaternion feedback), written as Eq. 10's matrix product
+    ``q_e = E(q_c) q`` (see :func:`error_matrix_rows`), row by row, left to right. ``q_e``
+    and ``-q_e`` are the same attitude; the sign with ``q_e4 >= 0`` describes the rotation
+    of at most π (flip when ``q_e4 < 0``). This is the one source of the error quaternion:
+    the PID, the ANFIS features, the public :func:`~adcs_toolbox.core.attitude.quat_error`
+    and the metrics all call it.
     """
-    e1, e2, e3, e4 = multiply(-c1, -c2, -c3, c4, q1, q2, q3, q4)
+    e1 = c4 * q1 + c3 * q2 - c2 * q3 - c1 * q4
+    e2 = -c3 * q1 + c4 * q2 + c1 * q3 - c2 * q4
+    e3 = c2 * q1 - c1 * q2 + c4 * q3 - c3 * q4
+    e4 = c1 * q1 + c2 * q2 + c3 * q3 + c4 * q4
     if e4 < 0.0:
         return -e1, -e2, -e3, -e4
     return e1, e2, e3, e4
