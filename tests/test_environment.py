@@ -22,7 +22,7 @@ from adcs_toolbox.environment import (
     sun_direction,
 )
 from adcs_toolbox.errors import ValidationError
-from adcs_toolbox.sim import Diagram, simulate
+from adcs_toolbox.sim import Constant, Diagram, simulate
 
 
 def test_julian_date_reference_values():
@@ -163,3 +163,20 @@ def test_environment_block_is_shared_by_runs():
     np.testing.assert_allclose(table.at(t)[2], direct[0], atol=0.5)
     with pytest.raises(ValidationError, match="outside the environment table"):
         table.at(25.0)
+
+
+def test_environment_outputs_are_flagged_shared_and_broadcast():
+    from adcs_toolbox.sensors import SunSensor
+    from adcs_toolbox.sim.block import StepContext
+
+    env = OrbitEnvironment(KeplerOrbit(raan_deg=90.0), "2025-06-21T12:00:00", 20.0)
+    assert env.shared_outputs == {"r_eci", "sun_eci", "mag_eci", "eclipse"}
+    y = env.output(3.25, np.zeros((5, 0)), {}, StepContext(None))
+    row = env.table.row(3.25)
+    for name, cols in (("r_eci", slice(0, 3)), ("sun_eci", slice(3, 6)), ("mag_eci", slice(6, 9))):
+        assert y[name].shape == (5, 3) and not y[name].flags.writeable
+        np.testing.assert_array_equal(y[name], np.broadcast_to(row[cols], (5, 3)))
+    assert y["eclipse"].shape == (5, 1)
+    # the engine tells the readers: the sun sensor's inputs from the environment are run-shared
+    diagram = Diagram([env, Constant("att", "q", [0.0, 0.0, 0.0, 1.0]), SunSensor()])
+    assert {"sun_eci", "eclipse"} <= diagram.shared_inputs(2)

@@ -2,16 +2,36 @@
 
 import numpy as np
 import pytest
+from reference import qmethod as ref_qmethod
+from reference import triad as ref_triad
 from scipy import stats
 from scipy.spatial.transform import Rotation
 
-from adcs_toolbox.core.attitude import attitude_angle, euler321_to_quat, inertial_to_body, quat_conjugate, quat_multiply
+from adcs_toolbox.core.attitude import (
+    attitude_angle,
+    euler321_to_quat,
+    inertial_to_body,
+    quat_conjugate,
+    quat_multiply,
+    quat_to_dcm,
+)
 from adcs_toolbox.dynamics import RigidBody
 from adcs_toolbox.errors import ShapeError, ValidationError
-from adcs_toolbox.estimation import ANFISObserver, MEKFEstimator, generate_observer_data, q_method, quest_covariance
+from adcs_toolbox.estimation import (
+    ANFISObserver,
+    MEKFEstimator,
+    TriadEstimator,
+    from_rotation_vector,
+    generate_observer_data,
+    q_method,
+    quest_covariance,
+    rotation_vector,
+    triad,
+)
 from adcs_toolbox.experiments import Scenario, sensor_blocks
 from adcs_toolbox.sensors import RateGyro, SunSensor
 from adcs_toolbox.sim import Constant, Diagram, simulate
+from adcs_toolbox.sim.block import StepContext
 
 RNG = np.random.default_rng(0)
 
@@ -46,14 +66,15 @@ def test_q_method_refuses_degenerate_observations():
         q_method([[[0, 0, 0], [1, 0, 0]]], [[[0, 1, 0], [1, 0, 0]]])
 
 
-def ekf_diagram(backend, batch_q0, bias, *, sun_outage=None, sc=Scenario(t_final_s=30.0)):
+def ekf_diagram(backend, batch_q0, bias, *, sun_outage=None):
+    sc = Scenario(t_final_s=30.0)
     blocks = sensor_blocks(sc)
     blocks[3] = RateGyro(bias_radps=bias)
     if sun_outage is not None:
 
         class Outage(SunSensor):
-            def output(self, t, x, u, rng):
-                y = super().output(t, x, u, rng)
+            def output(self, t, x, u, ctx):
+                y = super().output(t, x, u, ctx)
                 if sun_outage[0] <= t < sun_outage[1]:
                     y = {"sun_body": 0 * y["sun_body"], "sun_valid": 0 * y["sun_valid"]}
                 return y
@@ -81,10 +102,13 @@ def test_batched_mekf_matches_filterpy_to_1e9():
     truth = euler321_to_quat(np.deg2rad([10.0, 5.0, 10.0]))
     q0 = quat_multiply(truth, initial_errors(3))
     runs = {}
+    posterior = ["q_est", "bias_est", "covariance", "time_since_update"]
     for backend in ("batched", "filterpy"):
         d, _ = ekf_diagram(backend, q0, [0.002, -0.001, 0.003], sun_outage=(2.0, 3.0))
-        runs[backend] = simulate(d, 5.0, 0.01, batch=3, log=["ekf_state"]).signals["ekf_state"]
-    assert np.abs(runs["batched"] - runs["filterpy"]).max() < 1e-9
+        runs[backend] = simulate(d, 5.0, 0.01, batch=3, log=posterior).signals
+    for name in posterior:
+        assert np.abs(runs["batched"][name] - runs["filterpy"][name]).max() < 1e-9, name
+    np.testing.assert_array_equal(runs["batched"]["time_since_update"], 0.0)  # the magnetometer updates in the outage
 
 
 @pytest.fixture(scope="module")
@@ -94,7 +118,7 @@ def ekf_monte_carlo():
     d, _ = ekf_diagram(
         "batched", quat_multiply(truth, initial_errors(n)), [0.002, -0.001, 0.003], sun_outage=(10.0, 20.0)
     )
-    return simulate(d, 30.0, 0.01, batch=n, seed=3, log=["plant.q", "q_est", "bias_est", "ekf_state"])
+    return simulate(d, 30.0, 0.01, batch=n, seed=3, log=["plant.q", "q_est", "bias_est", "covariance"])
 
 
 def test_mekf_converges_from_10_deg_and_a_gyro_bias(ekf_monte_carlo):
@@ -115,7 +139,7 @@ def test_mekf_keeps_working_through_a_10_s_sun_outage(ekf_monte_carlo):
 
 def test_mekf_nees_is_consistent(ekf_monte_carlo):
     s = ekf_monte_carlo.signals
-    p = s["ekf_state"][:, :, 7:43].reshape(*s["ekf_state"].shape[:2], 6, 6)[:, :, :3, :3]
+    p = s["covariance"][:, :, :3, :3]
     err = small_angle(s["q_est"], s["plant.q"])
     nees = np.einsum("bti,btij,btj->bt", err, np.linalg.inv(p), err)[:, 300:1000]
     mean = nees.mean(axis=0)  # over runs at each time: chi2(3 n)/n
@@ -145,6 +169,7 @@ def test_anfis_observer_beats_no_estimate_on_held_out_attitudes():
             "mag_eci": np.tile([0, 1.0, 0], (2, 1)),
             "omega_meas": xv[:2, 12:],
         },
+        StepContext(None),
     )
     np.testing.assert_allclose(np.linalg.norm(out["q_est"], axis=1), 1.0)
     with pytest.raises(ShapeError, match="15 inputs"):
@@ -164,25 +189,124 @@ def test_bad_estimator_parameters():
         MEKFEstimator(p0=np.eye(6) + np.triu(np.ones((6, 6)), 1))
 
 
-def test_triad_block_with_references_shared_by_all_runs_matches_per_run_references():
-    from adcs_toolbox.estimation.triad import _triad
-
-    q = Rotation.random(20, random_state=9).as_quat()
+def triad_inputs(n, seed=9, noise=0.0):
+    q = Rotation.random(n, random_state=seed).as_quat()
     sun, mag = np.array([0.3, 0.5, 0.81]), np.array([2e4, -3e3, 3e4])
-    sun_b = Rotation.from_quat(q).inv().apply(sun / np.linalg.norm(sun))
-    mag_b = Rotation.from_quat(q).inv().apply(mag / np.linalg.norm(mag))
-    shared = _triad(sun_b, mag_b, np.broadcast_to(sun, (20, 3)), np.broadcast_to(mag, (20, 3)))
-    per_run = _triad(sun_b, mag_b, np.tile(sun, (20, 1)), np.tile(mag, (20, 1)))
-    np.testing.assert_allclose(shared[0], per_run[0], atol=1e-14)
-    assert np.all(np.abs(np.abs(np.sum(shared[0] * q, axis=1)) - 1) < 1e-12)  # the true attitude (up to sign)
-    bad = _triad(sun_b, mag_b, np.broadcast_to(np.zeros(3), (20, 3)), np.broadcast_to(mag, (20, 3)))
-    assert not bad[1].any() and np.isfinite(bad[0]).all()
+    rng = np.random.default_rng(seed)
+    sun_b = Rotation.from_quat(q).inv().apply(sun / np.linalg.norm(sun)) + noise * rng.normal(size=(n, 3))
+    mag_b = Rotation.from_quat(q).inv().apply(mag / np.linalg.norm(mag)) + noise * rng.normal(size=(n, 3))
+    u = {
+        "sun_body": sun_b,
+        "mag_dir": mag_b,
+        "sun_eci": np.broadcast_to(sun, (n, 3)),
+        "mag_eci": np.broadcast_to(mag, (n, 3)),
+        "sun_valid": np.ones((n, 1)),
+        "mag_valid": np.broadcast_to(1.0, (n, 1)),
+    }
+    return q, u
+
+
+def triad_output(u, shared=frozenset({"sun_eci", "mag_eci"})):
+    block = TriadEstimator()
+    n = u["sun_body"].shape[0]
+    return block.output(0.0, block.initial_state(n, None), u, StepContext(None, shared))
+
+
+def test_triad_block_matches_the_textbook_triad_and_scipy():
+    q, u = triad_inputs(64, noise=1e-3)
+    y = triad_output(u)
+    assert np.all(y["att_valid"] == 1.0)
+    for b in range(64):
+        c = ref_triad.triad(u["sun_body"][b], u["mag_dir"][b], u["sun_eci"][b], u["mag_eci"][b])
+        np.testing.assert_allclose(quat_to_dcm(y["q_est"][b]), c, rtol=0, atol=1e-14)
+    # without noise: the true attitude (scipy's rotations made the observations)
+    q, u = triad_inputs(64)
+    angle = Rotation.from_quat(triad_output(u)["q_est"]).inv() * Rotation.from_quat(q)
+    assert np.max(angle.magnitude()) < 1e-12
+
+
+def test_triad_block_with_references_shared_by_all_runs_matches_per_run_references():
+    q, u = triad_inputs(20, noise=1e-3)
+    shared = triad_output(u)
+    per_run = triad_output(dict(u, sun_eci=np.array(u["sun_eci"]), mag_eci=np.array(u["mag_eci"])), frozenset())
+    np.testing.assert_array_equal(shared["q_est"], per_run["q_est"])
+    bad = triad_output(dict(u, sun_eci=np.zeros((20, 3))))  # a zero reference: no attitude, nothing divided by zero
+    assert not bad["att_valid"].any() and np.isfinite(bad["q_est"]).all()
+
+
+def test_triad_block_holds_on_dropped_parallel_and_non_finite_samples():
+    q, u = triad_inputs(12)
+    u["sun_valid"][5] = 0.0  # a dropped sun sample
+    u["mag_dir"][7] = u["sun_body"][7]  # a parallel pair
+    u["sun_body"][9] = np.nan  # a bad sample
+    y = triad_output(u)
+    np.testing.assert_array_equal(np.flatnonzero(y["att_valid"][:, 0] == 0.0), [5, 7, 9])
+    np.testing.assert_array_equal(y["q_est"][[5, 7, 9]], np.tile([0.0, 0.0, 0.0, 1.0], (3, 1)))
+
+
+def test_triad_function_is_the_block_kernel():
+    q, u = triad_inputs(30, noise=1e-3)
+    est = triad(u["sun_body"], u["mag_dir"], u["sun_eci"], u["mag_eci"])
+    np.testing.assert_array_equal(est, triad_output(u)["q_est"])
+    one = triad(u["sun_body"][3], u["mag_dir"][3], u["sun_eci"][3], u["mag_eci"][3])
+    assert one.shape == (4,)
+    np.testing.assert_array_equal(one, est[3])
+
+
+def test_triad_state_is_the_held_estimate():
+    block = TriadEstimator()
+    assert block.state.fields == {"q_held": (4,)}
+    q, u = triad_inputs(4)
+    ctx = StepContext(None, frozenset({"sun_eci", "mag_eci"}))
+    x = block.initial_state(4, None)
+    ctx.outputs = block.output(0.0, x, u, ctx)
+    np.testing.assert_array_equal(block.update(0.0, x, u, 0.01, ctx), ctx.outputs["q_est"])
+
+
+def test_q_method_matches_davenport_and_scipy():
+    n, m = 50, 4
+    rng = np.random.default_rng(5)
+    q = Rotation.random(n, random_state=2).as_quat()
+    ref = rng.normal(size=(n, m, 3))
+    ref /= np.linalg.norm(ref, axis=-1, keepdims=True)
+    body = inertial_to_body(q[:, None, :], ref) + 1e-2 * rng.normal(size=(n, m, 3))
+    body /= np.linalg.norm(body, axis=-1, keepdims=True)
+    weights = rng.uniform(0.5, 2.0, size=(n, m))
+    est = q_method(body, ref, weights)
+    cov = quest_covariance(body, weights)
+    for b in range(n):
+        expected = ref_qmethod.q_method(body[b], ref[b], weights[b])
+        assert attitude_angle(est[b], expected) < 1e-9
+        np.testing.assert_allclose(cov[b], ref_qmethod.quest_covariance(body[b], weights[b]), rtol=1e-10)
+        # optimal: no nearby attitude has a smaller Wahba loss
+        loss = ref_qmethod.wahba_loss(est[b], body[b], ref[b], weights[b])
+        nudged = quat_multiply(est[b], [1e-4, -1e-4, 1e-4, 1.0] / np.linalg.norm([1e-4, -1e-4, 1e-4, 1.0]))
+        assert loss <= ref_qmethod.wahba_loss(nudged, body[b], ref[b], weights[b])
+        # scipy solves the same Wahba problem (its rotation maps body to inertial)
+        rotation, _ = Rotation.align_vectors(ref[b], body[b], weights[b])
+        assert attitude_angle(est[b], rotation.as_quat()) < 1e-8
+
+
+def test_mekf_state_layout_and_posterior_outputs():
+    block = MEKFEstimator()
+    assert block.state.fields == {"q": (4,), "bias": (3,), "covariance": (6, 6), "time_since_update": (1,)}
+    x = block.initial_state(2, None)
+    np.testing.assert_array_equal(block.state.get(x, "covariance")[1], block.p0)
+    np.testing.assert_array_equal(block.state.get(x, "q"), np.tile([0.0, 0.0, 0.0, 1.0], (2, 1)))
+    assert "ekf_state" not in {p.name for p in block.outputs}
+
+
+def test_rotation_vector_round_trip_and_scipy():
+    q_cmd = Rotation.random(random_state=1).as_quat()
+    dtheta = np.random.default_rng(3).normal(size=(40, 3)) * 0.3
+    q = from_rotation_vector(dtheta, q_cmd)
+    expected = (Rotation.from_quat(q_cmd) * Rotation.from_rotvec(dtheta)).as_quat()
+    assert attitude_angle(q, expected).max() < 1e-12
+    np.testing.assert_allclose(rotation_vector(q, q_cmd), dtheta, atol=1e-12)
 
 
 def test_triad_block_holds_its_last_estimate_when_a_sample_reads_zero():
     """An eclipsed sun sensor or a dropped magnetometer sample reads zero: TRIAD holds, flags invalid."""
-    from adcs_toolbox.estimation.triad import TriadEstimator
-
     q = Rotation.random(3, random_state=4).as_quat()
     sun, mag = np.array([0.3, 0.5, 0.81]) / np.linalg.norm([0.3, 0.5, 0.81]), np.array([2e4, -3e3, 3e4])
     sun_b = Rotation.from_quat(q).inv().apply(sun)
@@ -191,6 +315,7 @@ def test_triad_block_holds_its_last_estimate_when_a_sample_reads_zero():
     mag_b[2] = 0.0  # run 2: magnetometer dropout (zero reading, mag_valid 0)
     block = TriadEstimator()
     held = block.initial_state(3, None)
+    ctx = StepContext(None)
     u = {
         "sun_body": sun_b,
         "mag_dir": mag_b,
@@ -199,7 +324,7 @@ def test_triad_block_holds_its_last_estimate_when_a_sample_reads_zero():
         "sun_valid": np.array([[1.0], [0.0], [1.0]]),
         "mag_valid": np.array([[1.0], [1.0], [0.0]]),
     }
-    y = block.output(0.0, held, u)
+    y = block.output(0.0, held, u, ctx)
     np.testing.assert_array_equal(y["att_valid"][:, 0], [1.0, 0.0, 0.0])
     np.testing.assert_array_equal(y["q_est"][1:], held[1:])  # the held (initial) estimate
     assert abs(abs(np.dot(y["q_est"][0], q[0])) - 1.0) < 1e-12

@@ -2,15 +2,18 @@
 
 import numpy as np
 import pytest
+from reference import sensors as ref
 from scipy import stats
 from scipy.spatial.transform import Rotation
 
 from adcs_toolbox.core.attitude import attitude_angle, quat_to_dcm
+from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.errors import ValidationError
 from adcs_toolbox.estimation import triad
 from adcs_toolbox.experiments import Scenario, run_pd_loop, sensor_loop
 from adcs_toolbox.sensors import Magnetometer, RateGyro, SunSensor
 from adcs_toolbox.sim import Constant, Diagram, simulate
+from adcs_toolbox.sim.block import StepContext
 
 N_RUNS = 200
 Q = Rotation.random(N_RUNS, random_state=4).as_quat()
@@ -155,3 +158,129 @@ def test_stuck_magnetometer_holds_a_genuine_zero_reading_per_run(before):
     first, later = _stuck_readings(before, after)
     np.testing.assert_array_equal(first, before)  # stuck at the last reading before the fault
     np.testing.assert_array_equal(later, before)
+
+
+def one_sample(sensor, u, *, t=0.0, shared=frozenset(), seed=5):
+    """``sensor``'s outputs at ``t`` for the inputs ``u``, with the random streams of ``seed``."""
+    ctx = StepContext(BatchGenerator(seed, sensor.name, range(N_RUNS)), shared)
+    return sensor.output(t, sensor.initial_state(N_RUNS, ctx.rng), u, ctx)
+
+
+def rows(v):
+    return np.broadcast_to(np.asarray(v, float), (N_RUNS, np.size(v)))
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [{}, {"noise_std_nT": 0.0}, {"bias_nT": (50.0, 0.0, -20.0), "dropout_probability": 0.3}],
+    ids=["default", "noise-free", "bias+dropout"],
+)
+def test_magnetometer_matches_the_textbook_model(kwargs):
+    mag = Magnetometer(**kwargs)
+    y = one_sample(mag, {"q": Q, "mag_eci": rows(MAG)})
+    draws = BatchGenerator(5, mag.name, range(N_RUNS))  # the same streams, drawn in the same order
+    noise = draws.normal((3,), mag.noise_std_nT) if mag.noise_std_nT else np.zeros((N_RUNS, 3))
+    kept = draws.uniform((1,))[:, 0] >= mag.dropout_probability if mag.dropout_probability else np.ones(N_RUNS, bool)
+    for b in range(N_RUNS):
+        reading, direction, valid = ref.magnetometer(Q[b], MAG, mag.bias_nT, noise[b], kept[b])
+        np.testing.assert_allclose(y["mag_body"][b], reading, rtol=1e-13, atol=1e-9)  # nT
+        np.testing.assert_allclose(y["mag_dir"][b], direction, rtol=0, atol=1e-14)
+        assert y["mag_valid"][b, 0] == valid
+    assert 0 < kept.sum() < N_RUNS or not mag.dropout_probability
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [{}, {"noise_std_deg": 0.0}, {"fov_half_angle_deg": 60.0, "dropout_probability": 0.2, "boresight": (1, 1, 0)}],
+    ids=["default", "noise-free", "fov+dropout"],
+)
+@pytest.mark.parametrize("shared_eclipse", [True, False])
+def test_sun_sensor_matches_the_textbook_model(kwargs, shared_eclipse):
+    sun = SunSensor(**kwargs)
+    eclipse = rows([0.0]) if shared_eclipse else (np.arange(N_RUNS) % 5 == 0).astype(float)[:, None]
+    u = {"q": Q, "sun_eci": rows(SUN), "eclipse": eclipse}
+    y = one_sample(sun, u, shared=frozenset({"sun_eci", "eclipse"} if shared_eclipse else {"sun_eci"}))
+    draws = BatchGenerator(5, sun.name, range(N_RUNS))
+    noise = draws.normal((3,), np.deg2rad(sun.noise_std_deg))
+    kept = draws.uniform((1,))[:, 0] >= sun.dropout_probability if sun.dropout_probability else np.ones(N_RUNS, bool)
+    for b in range(N_RUNS):
+        reading, valid = ref.sun_sensor(
+            Q[b],
+            SUN,
+            noise[b],
+            eclipse=eclipse[b, 0] > 0.5,
+            boresight=sun.boresight,
+            fov_deg=sun.fov_half_angle_deg,
+            kept=kept[b],
+        )
+        np.testing.assert_allclose(y["sun_body"][b], reading, rtol=0, atol=1e-14)
+        assert y["sun_valid"][b, 0] == valid
+    assert 0 < y["sun_valid"].sum() < N_RUNS or (shared_eclipse and "fov_half_angle_deg" not in kwargs)
+
+
+def test_noise_free_sensors_agree_with_scipy():
+    y = one_sample(Magnetometer(noise_std_nT=0.0), {"q": Q, "mag_eci": rows(MAG)})
+    np.testing.assert_allclose(y["mag_body"], Rotation.from_quat(Q).inv().apply(MAG), rtol=1e-14, atol=1e-9)
+    y = one_sample(SunSensor(noise_std_deg=0.0), {"q": Q, "sun_eci": rows(SUN), "eclipse": rows([0.0])})
+    np.testing.assert_allclose(y["sun_body"], Rotation.from_quat(Q).inv().apply(SUN), rtol=0, atol=1e-15)
+
+
+def test_gyro_matches_the_textbook_model():
+    gyro = RateGyro(bias_radps=(1e-3, 0.0, -2e-3), bias_std_radps=1e-3, bias_walk_radps_per_sqrt_s=1e-4)
+    omega = np.random.default_rng(1).normal(size=(N_RUNS, 3)) * 0.01
+    ctx = StepContext(BatchGenerator(5, gyro.name, range(N_RUNS)))
+    x = gyro.initial_state(N_RUNS, ctx.rng)
+    assert gyro.state.fields == {"bias": (3,)}
+    y = gyro.output(0.0, x, {"omega": omega}, ctx)
+    x_next = gyro.update(0.0, x, {"omega": omega}, 0.01, ctx)
+    draws = BatchGenerator(5, gyro.name, range(N_RUNS))
+    bias = gyro.bias_radps + draws.normal((3,), 1e-3)
+    noise = draws.normal((3,), gyro.noise_std_radps)
+    walk = draws.standard_normal((3,))
+    for b in range(N_RUNS):
+        np.testing.assert_allclose(y["omega_meas"][b], ref.gyro(omega[b], bias[b], noise[b]), rtol=1e-15, atol=1e-18)
+        np.testing.assert_allclose(x_next[b], ref.gyro_bias_step(bias[b], 1e-4, 0.01, walk[b]), rtol=1e-12, atol=1e-18)
+    np.testing.assert_array_equal(y["gyro_bias"], bias)
+
+
+_NO_JIT_SCRIPT = """
+import sys
+import numpy as np
+from scipy.spatial.transform import Rotation
+from adcs_toolbox.core.rng import BatchGenerator
+from adcs_toolbox.estimation import TriadEstimator
+from adcs_toolbox.sensors import Magnetometer, SunSensor
+from adcs_toolbox.sim.block import StepContext
+
+n = 16
+q = Rotation.random(n, random_state=3).as_quat()
+sun, field = np.array([0.6, 0.8, 0.0]), np.array([2e4, -1e4, 3e4])
+out = {}
+mag, sen = Magnetometer(dropout_probability=0.3), SunSensor(fov_half_angle_deg=70.0, dropout_probability=0.2)
+for block, u in ((mag, {"q": q, "mag_eci": np.tile(field, (n, 1))}),
+                 (sen, {"q": q, "sun_eci": np.tile(sun, (n, 1)), "eclipse": np.zeros((n, 1))})):
+    ctx = StepContext(BatchGenerator(4, block.name, range(n)))
+    out.update(block.output(0.0, block.initial_state(n, ctx.rng), u, ctx))
+triad = TriadEstimator()
+u = {"sun_body": out["sun_body"], "mag_dir": out["mag_dir"], "sun_eci": np.tile(sun, (n, 1)),
+     "mag_eci": np.tile(field, (n, 1)), "sun_valid": out["sun_valid"], "mag_valid": out["mag_valid"]}
+out.update(triad.output(0.0, triad.initial_state(n, None), u, StepContext(None)))
+np.savez(sys.argv[1], **out)
+"""
+
+
+def test_kernels_run_the_same_source_without_jit(tmp_path):
+    """``NUMBA_DISABLE_JIT=1`` runs the kernels as Python: the same numbers as compiled."""
+    import os
+    import subprocess
+    import sys
+
+    results = {}
+    for jit in ("0", "1"):
+        path = tmp_path / f"jit{jit}.npz"
+        env = dict(os.environ, NUMBA_DISABLE_JIT=jit)
+        subprocess.run([sys.executable, "-c", _NO_JIT_SCRIPT, str(path)], check=True, env=env, timeout=300)
+        results[jit] = dict(np.load(path))
+    assert results["0"].keys() == results["1"].keys() and "q_est" in results["0"]
+    for key, value in results["0"].items():
+        np.testing.assert_array_equal(value, results["1"][key], err_msg=key)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import datetime as _dt
 import math
+from collections.abc import Mapping
 from functools import lru_cache
 
 import numpy as np
@@ -15,7 +16,7 @@ from adcs_toolbox.environment.orbit import KeplerOrbit
 from adcs_toolbox.environment.sun import sun_direction_jd
 from adcs_toolbox.environment.time import julian_date, to_datetime
 from adcs_toolbox.errors import InputTypeError, ValidationError
-from adcs_toolbox.sim.block import Block, Port
+from adcs_toolbox.sim.block import Block, Port, StepContext
 
 __all__ = ["OrbitEnvironment", "EnvironmentTable"]
 
@@ -48,7 +49,14 @@ class EnvironmentTable:
         Position (km), unit sun vector and field (nT), inertial frame of date.
     """
 
-    def __init__(self, orbit: KeplerOrbit, epoch, duration_s: float, step_s: float = 1.0, model: str = "IGRF14"):
+    def __init__(
+        self,
+        orbit: KeplerOrbit,
+        epoch: _dt.datetime | str,
+        duration_s: float,
+        step_s: float = 1.0,
+        model: str = "IGRF14",
+    ) -> None:
         self.epoch = to_datetime(epoch)
         duration_s = positive_float(duration_s, "duration_s")
         step_s = positive_float(step_s, "step_s")
@@ -68,14 +76,35 @@ class EnvironmentTable:
             arr.setflags(write=False)  # shared by every block built on the same orbit (see _shared_table)
 
     def at(self, t: float) -> tuple:
-        """``(r_eci_km, sun_eci, mag_eci_nT)`` at ``t`` seconds after epoch, each ``(3,)``."""
+        """Position, sun direction and field at one instant.
+
+        Parameters
+        ----------
+        t : float
+            Time after epoch, s.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            ``(r_eci_km, sun_eci, mag_eci_nT)``, each ``(3,)``: km, unit vector, nT.
+        """
         row = self.row(t)
         return row[:3], row[3:6], row[6:9]
 
     def row(self, t: float) -> np.ndarray:
-        """The interpolated row ``(r, unit sun, field, 0)`` at ``t``, ``(10,)``, a fresh array.
+        """The interpolated row ``(r, unit sun, field, 0)`` at ``t``, a fresh array.
 
         The last slot is free for the caller (the block writes its shadow flag there).
+
+        Parameters
+        ----------
+        t : float
+            Time after epoch, s, within the table.
+
+        Returns
+        -------
+        numpy.ndarray, shape (10,)
+            Position (km), unit sun vector, field (nT), 0.
         """
         x = t / self.step_s
         if x < 0 or x > self.time.size - 1 + 1e-9:
@@ -135,17 +164,18 @@ class OrbitEnvironment(Block):
         Port("eclipse", (1,), "-", "1 in the Earth's shadow, else 0"),
     )
     feedthrough = False
+    shared_outputs = frozenset({"r_eci", "sun_eci", "mag_eci", "eclipse"})
 
     def __init__(
         self,
         orbit: KeplerOrbit,
-        epoch,
+        epoch: _dt.datetime | str,
         duration_s: float,
         *,
         step_s: float = 1.0,
         model: str = "IGRF14",
         name: str = "environment",
-    ):
+    ) -> None:
         super().__init__(name)
         if not isinstance(orbit, KeplerOrbit):
             raise InputTypeError(f"Expected `orbit` to be a KeplerOrbit, got {type(orbit).__name__}.")
@@ -155,14 +185,30 @@ class OrbitEnvironment(Block):
             orbit, to_datetime(epoch), positive_float(duration_s, "duration_s"), positive_float(step_s, "step_s"), model
         )
 
-    def output(self, t, x, u):
-        """Interpolated environment at ``t``, broadcast to the batch (no copies)."""
+    def output(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], ctx: StepContext) -> dict:
+        """Interpolated environment at ``t``, the same for every run.
+
+        Parameters
+        ----------
+        t : float
+            Time after epoch, s.
+        x : numpy.ndarray, shape (B, 0)
+            No state (gives the batch size).
+        u : mapping of str to numpy.ndarray
+            No inputs.
+        ctx : StepContext
+            Unused.
+
+        Returns
+        -------
+        dict
+            ``r_eci`` (B, 3) km, ``sun_eci`` (B, 3), ``mag_eci`` (B, 3) nT and ``eclipse``
+            (B, 1): one row broadcast to the batch (read-only, no copies; the engine tells
+            the readers through ``ctx.shared``).
+        """
         row = self.table.row(t)
         r, sun = row[:3], row[3:6]
         along = float(r @ sun)
         row[9] = 1.0 if along < 0.0 and float(r @ r) - along * along < R_EARTH_KM**2 else 0.0
-        # one zero-stride view over the batch, sliced per port: consumers see (B, n) arrays
-        # common to all runs (strides[0] == 0), which the rotations and checks exploit
-        shared = np.ndarray((x.shape[0], 10), np.float64, row, 0, (0, row.strides[0]))  # np.broadcast_to, 4x cheaper
-        shared.flags.writeable = False
+        shared = np.broadcast_to(row, (x.shape[0], 10))
         return {"r_eci": shared[:, 0:3], "sun_eci": shared[:, 3:6], "mag_eci": shared[:, 6:9], "eclipse": shared[:, 9:]}

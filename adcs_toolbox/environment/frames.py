@@ -10,6 +10,7 @@ neglected, far below the sensors' noise.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from adcs_toolbox.core.validation import as_array
 from adcs_toolbox.environment.time import gmst
@@ -43,13 +44,39 @@ def eci_to_ecef(v_eci, jd) -> np.ndarray:
     return _rot3(gmst(jd), as_array(v_eci, "v_eci", tail=(3,)))
 
 
-def ecef_to_eci(v_ecef, jd) -> np.ndarray:
-    """Rotate Earth-fixed vectors to inertial (MOD) axes; inverse of :func:`eci_to_ecef`."""
+def ecef_to_eci(v_ecef: ArrayLike, jd: ArrayLike) -> np.ndarray:
+    """Rotate Earth-fixed vectors to inertial (MOD) axes; inverse of :func:`eci_to_ecef`.
+
+    Parameters
+    ----------
+    v_ecef : array_like, shape (..., 3)
+        Vectors in Earth-fixed components (any unit).
+    jd : array_like, shape (...)
+        Julian dates (UT1), broadcast against the vectors' leading axes.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3)
+        The vectors in inertial components (same unit).
+    """
     return _rot3(-gmst(jd), as_array(v_ecef, "v_ecef", tail=(3,)))
 
 
-def geodetic_to_ecef(lat_deg, lon_deg, alt_km) -> np.ndarray:
-    """Earth-fixed position (km) of geodetic latitude, longitude (deg) and height (km, WGS-84)."""
+def geodetic_to_ecef(lat_deg: ArrayLike, lon_deg: ArrayLike, alt_km: ArrayLike) -> np.ndarray:
+    """Earth-fixed position of a geodetic latitude, longitude and height on WGS-84.
+
+    Parameters
+    ----------
+    lat_deg, lon_deg : array_like
+        Geodetic latitude and longitude, degrees.
+    alt_km : array_like
+        Height above the ellipsoid, km; broadcast against the angles.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3)
+        Earth-fixed positions, km.
+    """
     lat, lon = np.deg2rad(as_array(lat_deg, "lat_deg")), np.deg2rad(as_array(lon_deg, "lon_deg"))
     h = as_array(alt_km, "alt_km")
     n = R_EARTH_KM / np.sqrt(1.0 - _E2 * np.sin(lat) ** 2)

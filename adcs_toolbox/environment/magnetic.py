@@ -33,8 +33,21 @@ def _decimal_year(date: _dt.datetime) -> float:
     return date.year + (date - start).total_seconds() / (_dt.datetime(date.year + 1, 1, 1) - start).total_seconds()
 
 
-def coefficient_file(model: str, date) -> str:
-    """Path of the coefficient file of ``model``, after checking ``date`` is within its validity."""
+def coefficient_file(model: str, date: _dt.datetime | str) -> str:
+    """Path of the coefficient file of ``model``, after checking ``date`` is within its validity.
+
+    Parameters
+    ----------
+    model : {"IGRF14", "IGRF13"}
+        Coefficient generation.
+    date : datetime or str
+        UTC epoch the coefficients are wanted for.
+
+    Returns
+    -------
+    str
+        Path of the ``.shc`` coefficient file.
+    """
     date = to_datetime(date)
     if model not in MODELS:
         raise ValidationError(f"Expected `model` in {sorted(MODELS)}, got {model!r}.")

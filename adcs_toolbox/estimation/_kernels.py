@@ -1,4 +1,19 @@
-"""Compiled TRIAD estimate per run; the numpy reference is ``triad._triad`` and ``TriadEstimator``."""
+"""TRIAD, the estimators' one per-step kernel: attitude from two vector observations.
+
+TRIAD (Black 1964; Markley & Crassidis 2014, ch. 5): from the body-frame observations
+``b1, b2`` of two directions known in the inertial frame, ``r1, r2``, build one
+orthonormal triad in each frame,
+
+    t1 = v1 / |v1|,   t2 = t1 × v2 / |t1 × v2|,   t3 = t1 × t2,
+
+and the attitude matrix is ``C = [t1 t2 t3]_B [t1 t2 t3]_Iᵀ`` (inertial to body), which
+maps ``r1`` onto ``b1`` exactly (``b1`` should be the more accurate observation). The
+quaternion of ``C`` is Shepperd's (``core._kernels.dcm_to_quat``).
+
+Written as in :mod:`adcs_toolbox.core._kernels`: per-run loops, results into
+caller-supplied arrays, no allocation, no ``fastmath``. The textbook form the tests hold it
+to is ``tests/reference/triad.py``.
+"""
 
 from __future__ import annotations
 
@@ -6,38 +21,59 @@ import math
 
 import numpy as np
 
-from adcs_toolbox.core._compiled_attitude import dcm_to_quat
-from adcs_toolbox.core.compiled import kernel
+from adcs_toolbox.core._kernels import cross, dcm_to_quat, kernel
 
-__all__ = ["triad_estimate"]
+__all__ = ["triad_frame", "triad_rows"]
 
 
 @kernel
-def _frame(v1, v2, out):
-    """Columns ``[t1 t2 t3]`` of the triad of ``v1``, ``v2`` into ``out`` (3, 3); returns the sine between them.
+def triad_frame(a1, a2, a3, b1, b2, b3):
+    """The triad ``(t1, t2, t3)`` of the pair ``(a, b)`` (3-tuples) and the sine between them.
 
-    As ``triad._frame``: ``t2 = t1 × v2 / |t1 × v2|``, ``t3 = ((t1·v2) t1 - v2) / |t1 × v2|``.
-    A zero vector (a dropped or eclipsed sample reads zero) gives sine 0 and leaves ``out`` unset.
+    ``t1 = a / |a|``, ``t2 = t1 × b / |t1 × b|`` and ``t3 = t1 × t2``, expanded as
+    ``((t1·b) t1 - b) / |t1 × b|`` (one cross product instead of two). A zero vector (a
+    dropped or eclipsed sample reads zero) gives sine 0 and a zero triad.
     """
-    n1 = math.sqrt(v1[0] * v1[0] + v1[1] * v1[1] + v1[2] * v1[2])
-    n2 = math.sqrt(v2[0] * v2[0] + v2[1] * v2[1] + v2[2] * v2[2])
-    if not (n1 > 0.0 and n2 > 0.0):
-        return 0.0
-    t1 = (v1[0] / n1, v1[1] / n1, v1[2] / n1)
-    c = (t1[1] * v2[2] - t1[2] * v2[1], t1[2] * v2[0] - t1[0] * v2[2], t1[0] * v2[1] - t1[1] * v2[0])
-    size = math.sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2])
-    sine = size / n2
+    na = math.sqrt(a1 * a1 + a2 * a2 + a3 * a3)
+    nb = math.sqrt(b1 * b1 + b2 * b2 + b3 * b3)
+    if not (na > 0.0 and nb > 0.0):
+        zero = (0.0, 0.0, 0.0)
+        return zero, zero, zero, 0.0
+    t1 = (a1 / na, a2 / na, a3 / na)
+    c1, c2, c3 = cross(t1[0], t1[1], t1[2], b1, b2, b3)
+    size = math.sqrt(c1 * c1 + c2 * c2 + c3 * c3)
+    sine = size / nb
     inverse = 1.0 / size if size > 0.0 else 1.0
-    along = t1[0] * v2[0] + t1[1] * v2[1] + t1[2] * v2[2]
-    for i in range(3):
-        out[i, 0] = t1[i]
-        out[i, 1] = c[i] * inverse
-        out[i, 2] = (along * t1[i] - v2[i]) * inverse
-    return sine
+    along = t1[0] * b1 + t1[1] * b2 + t1[2] * b3
+    t2 = (c1 * inverse, c2 * inverse, c3 * inverse)
+    t3 = ((along * t1[0] - b1) * inverse, (along * t1[1] - b2) * inverse, (along * t1[2] - b3) * inverse)
+    return t1, t2, t3, sine
 
 
 @kernel
-def triad_estimate(
+def _entry(body, ref, i, j):
+    """``C[i, j] = Σ_k t_k^B[i] t_k^I[j]`` of the frames ``body = (t1, t2, t3)_B`` and ``ref``."""
+    return body[0][i] * ref[0][j] + body[1][i] * ref[1][j] + body[2][i] * ref[2][j]
+
+
+@kernel
+def _quaternion(body, ref):
+    """Quaternion (4-tuple, ``q4 >= 0``) of ``C = [t1 t2 t3]_B [t1 t2 t3]_Iᵀ``."""
+    return dcm_to_quat(
+        _entry(body, ref, 0, 0),
+        _entry(body, ref, 0, 1),
+        _entry(body, ref, 0, 2),
+        _entry(body, ref, 1, 0),
+        _entry(body, ref, 1, 1),
+        _entry(body, ref, 1, 2),
+        _entry(body, ref, 2, 0),
+        _entry(body, ref, 2, 1),
+        _entry(body, ref, 2, 2),
+    )
+
+
+@kernel
+def triad_rows(
     b1: np.ndarray,
     b2: np.ndarray,
     r1: np.ndarray,
@@ -50,30 +86,41 @@ def triad_estimate(
     q: np.ndarray,
     valid: np.ndarray,
 ) -> None:
-    """TRIAD of every run into ``q`` (B, 4), holding ``held`` where the sample gives no attitude.
+    """TRIAD of every run into ``q``, holding ``held`` where the sample gives no attitude.
 
-    ``b1, b2, r1, r2`` are ``(B, 3)``; with ``shared`` the inertial pair is row 0 of
-    ``r1, r2`` for all runs (one inertial triad). ``valid1, valid2`` are the sensors'
-    ``(B, 1)`` validity flags; ``valid`` (B, 1) receives 1.0 where the estimate is new.
+    Parameters
+    ----------
+    b1, b2 : numpy.ndarray, shape (B, 3)
+        Observed directions, body axes (any length; ``b1`` is matched exactly).
+    r1, r2 : numpy.ndarray, shape (B, 3)
+        The same directions, inertial axes (any length).
+    shared : bool
+        The inertial pair is common to all runs: row 0 of ``r1, r2`` is used for every
+        run (one inertial triad).
+    valid1, valid2 : numpy.ndarray, shape (B, 1) or (1, 1)
+        The observations' validity flags (1.0 valid).
+    held : numpy.ndarray, shape (B, 4) or (1, 4)
+        The estimate to hold where this sample gives none.
+    min_sine : float
+        Sine between a pair below which it counts as parallel (no attitude).
+    q, valid : numpy.ndarray, shapes (B, 4) and (B, 1)
+        Out: the quaternions (scalar last, ``q4 >= 0`` where new) and 1.0 where the
+        estimate is new, 0.0 where held (a flag off, a zero or non-finite reading, or a
+        parallel pair).
     """
-    mb = np.empty((3, 3))
-    mr = np.empty((3, 3))
-    c = np.empty(9)
-    sine_r = _frame(r1[0], r2[0], mr) if shared else 0.0
-    for b in range(b1.shape[0]):
-        ok = valid1[b, 0] > 0.5 and valid2[b, 0] > 0.5
-        if ok:
-            sine_b = _frame(b1[b], b2[b], mb)
+    if q.shape[0] == 0:
+        return
+    frame_r = triad_frame(r1[0, 0], r1[0, 1], r1[0, 2], r2[0, 0], r2[0, 1], r2[0, 2])
+    for b in range(q.shape[0]):
+        if valid1[b if valid1.shape[0] > 1 else 0, 0] > 0.5 and valid2[b if valid2.shape[0] > 1 else 0, 0] > 0.5:
+            frame_b = triad_frame(b1[b, 0], b1[b, 1], b1[b, 2], b2[b, 0], b2[b, 1], b2[b, 2])
             if not shared:
-                sine_r = _frame(r1[b], r2[b], mr)
-            ok = sine_b > min_sine and sine_r > min_sine and math.isfinite(sine_b) and math.isfinite(sine_r)
-        if not ok:
-            for i in range(4):
-                q[b, i] = held[b, i]
-            valid[b, 0] = 0.0
-            continue
-        for i in range(3):  # C = M_b M_r^T, inertial -> body
-            for j in range(3):
-                c[3 * i + j] = mb[i, 0] * mr[j, 0] + mb[i, 1] * mr[j, 1] + mb[i, 2] * mr[j, 2]
-        q[b, 0], q[b, 1], q[b, 2], q[b, 3] = dcm_to_quat(c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8])
-        valid[b, 0] = 1.0
+                frame_r = triad_frame(r1[b, 0], r1[b, 1], r1[b, 2], r2[b, 0], r2[b, 1], r2[b, 2])
+            sine_b, sine_r = frame_b[3], frame_r[3]
+            if sine_b > min_sine and sine_r > min_sine and math.isfinite(sine_b) and math.isfinite(sine_r):
+                q[b, 0], q[b, 1], q[b, 2], q[b, 3] = _quaternion(frame_b[:3], frame_r[:3])
+                valid[b, 0] = 1.0
+                continue
+        h = b if held.shape[0] > 1 else 0  # no attitude from this sample: hold
+        q[b, 0], q[b, 1], q[b, 2], q[b, 3] = held[h, 0], held[h, 1], held[h, 2], held[h, 3]
+        valid[b, 0] = 0.0

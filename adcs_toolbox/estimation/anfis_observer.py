@@ -14,9 +14,21 @@ nearly linear in ``δθ`` and suits first-order Takagi–Sugeno rules — and th
 
 from __future__ import annotations
 
-import numpy as np
+from collections.abc import Mapping
+from typing import Any
 
-from adcs_toolbox.core.attitude import _multiply, _rotate, _unit_quat
+import numpy as np
+from numpy.typing import ArrayLike
+
+from adcs_toolbox.core.attitude import (
+    _unit_quat,
+    as_unit_quat,
+    inertial_to_body,
+    quat_error,
+    quat_exp,
+    quat_multiply,
+    unit_vectors,
+)
 from adcs_toolbox.core.validation import as_vector_batch, positive_int
 from adcs_toolbox.environment.block import EnvironmentTable
 from adcs_toolbox.errors import InputTypeError, ShapeError
@@ -24,7 +36,7 @@ from adcs_toolbox.sensors.gyro import RateGyro
 from adcs_toolbox.sensors.magnetometer import Magnetometer
 from adcs_toolbox.sensors.ports import GYRO_PORT, VECTOR_OBSERVATION_PORTS
 from adcs_toolbox.sensors.sun_sensor import SunSensor
-from adcs_toolbox.sim.block import Block, Port
+from adcs_toolbox.sim.block import Block, Port, StepContext
 from adcs_toolbox.sim.blocks import Constant
 from adcs_toolbox.sim.diagram import Diagram
 from adcs_toolbox.sim.engine import simulate
@@ -41,33 +53,89 @@ __all__ = [
 N_FEATURES = 15
 
 
-def _unit(v):
+def _unit(v):  # used by generate_observer_data, which moves to adcs_toolbox.experiments.datasets
     norm = np.linalg.norm(v, axis=-1, keepdims=True)
     return v / np.where(norm > 0, norm, 1.0)
 
 
-def rotation_vector(q: np.ndarray, q_cmd: np.ndarray) -> np.ndarray:
-    """Rotation vector (rad, body axes) of ``q_cmd* ⊗ q``, shorter rotation."""
-    e = _multiply(q_cmd * np.array([-1.0, -1.0, -1.0, 1.0]), q)
-    e = np.where(e[..., 3:4] < 0, -e, e)
+def rotation_vector(q: ArrayLike, q_cmd: ArrayLike) -> np.ndarray:
+    """Rotation vector of the attitude relative to the command, the shorter rotation.
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 4)
+        Attitudes, unit quaternions (scalar last).
+    q_cmd : array_like, shape (..., 4)
+        Commanded attitudes; broadcast against ``q``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3)
+        ``δθ`` (rad, body axes) with ``q = q_cmd ⊗ exp(δθ)``, ``|δθ| <= π``.
+    """
+    e = quat_error(q, q_cmd)  # q_cmd* ⊗ q with e4 >= 0
     s = np.linalg.norm(e[..., :3], axis=-1, keepdims=True)
     angle = 2.0 * np.arctan2(s, e[..., 3:4])
     return e[..., :3] * np.where(s > 1e-12, angle / np.where(s > 1e-12, s, 1.0), 2.0)
 
 
-def from_rotation_vector(dtheta: np.ndarray, q_cmd: np.ndarray) -> np.ndarray:
-    """``q_cmd ⊗ exp(δθ)``: the attitude a rotation vector (rad) away from the command."""
-    angle = np.linalg.norm(dtheta, axis=-1, keepdims=True)
-    axis = dtheta / np.where(angle > 0, angle, 1.0)
-    dq = np.concatenate((np.sin(angle / 2) * axis, np.cos(angle / 2)), axis=-1)
-    return _multiply(np.broadcast_to(q_cmd, dq.shape), dq)
+def from_rotation_vector(dtheta: ArrayLike, q_cmd: ArrayLike) -> np.ndarray:
+    """The attitude a rotation vector away from the command, ``q_cmd ⊗ exp(δθ)``.
+
+    Parameters
+    ----------
+    dtheta : array_like, shape (..., 3)
+        Rotation vectors ``δθ``, rad, body axes.
+    q_cmd : array_like, shape (4,) or (..., 4)
+        Commanded attitude(s), unit quaternions (scalar last).
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 4)
+        Unit quaternions, scalar last.
+    """
+    dq = quat_exp(dtheta, 1.0)  # the rotation by δθ: ω = δθ over 1 s
+    return quat_multiply(np.broadcast_to(q_cmd, dq.shape), dq)
 
 
-def observer_features(sun_body, mag_dir, sun_eci, mag_eci, omega_meas, q_cmd) -> np.ndarray:
-    """The 15 observer inputs ``(B, 15)`` from sensor readings and reference vectors."""
+def observer_features(
+    sun_body: ArrayLike,
+    mag_dir: ArrayLike,
+    sun_eci: ArrayLike,
+    mag_eci: ArrayLike,
+    omega_meas: ArrayLike,
+    q_cmd: ArrayLike,
+) -> np.ndarray:
+    """The 15 observer inputs from sensor readings and reference vectors.
+
+    Parameters
+    ----------
+    sun_body, mag_dir : array_like, shape (B, 3)
+        Measured sun and field directions, body axes (unit).
+    sun_eci : array_like, shape (B, 3)
+        Sun direction, inertial axes.
+    mag_eci : array_like, shape (B, 3)
+        Field, inertial axes, nT (only its direction is used).
+    omega_meas : array_like, shape (B, 3)
+        Gyro readings, rad/s.
+    q_cmd : array_like, shape (4,)
+        Commanded attitude (unit quaternion, scalar last).
+
+    Returns
+    -------
+    numpy.ndarray, shape (B, 15)
+        ``[sun_body, mag_dir, C(q_cmd) sun_eci/|.|, C(q_cmd) mag_eci/|.|, omega_meas]``.
+    """
     qc = np.broadcast_to(q_cmd, (np.shape(sun_body)[0], 4))
     return np.concatenate(
-        (sun_body, mag_dir, _rotate(qc, _unit(sun_eci)), _rotate(qc, _unit(mag_eci)), omega_meas), axis=1
+        (
+            sun_body,
+            mag_dir,
+            inertial_to_body(qc, unit_vectors(sun_eci)),
+            inertial_to_body(qc, unit_vectors(mag_eci)),
+            omega_meas,
+        ),
+        axis=1,
     )
 
 
@@ -167,7 +235,7 @@ class ANFISObserver(Block):
         Port("omega_est", (3,), "rad/s", "body-rate estimate"),
     )
 
-    def __init__(self, model, q_cmd, *, name: str = "anfis_observer"):
+    def __init__(self, model: Any, q_cmd: ArrayLike, *, name: str = "anfis_observer") -> None:
         super().__init__(name)
         if not callable(getattr(model, "predict", None)):
             raise InputTypeError(f"Expected `model` to have predict(), got {type(model).__name__}.")
@@ -176,10 +244,27 @@ class ANFISObserver(Block):
         if n_in != N_FEATURES or n_out != 6:
             raise ShapeError(f"Expected a model trained for {N_FEATURES} inputs and 6 outputs, got {n_in} and {n_out}.")
         self.model = model
-        self.q_cmd = _unit_quat(as_vector_batch(q_cmd, "q_cmd", 4), "q_cmd")[0]
+        self.q_cmd = as_unit_quat(as_vector_batch(q_cmd, "q_cmd", 4), "q_cmd")[0]
 
-    def output(self, t, x, u):
-        """Attitude and rate from this sample's readings."""
+    def output(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], ctx: StepContext) -> dict:
+        """Attitude and rate from this sample's readings.
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        x : numpy.ndarray, shape (B, 0)
+            No state.
+        u : mapping of str to numpy.ndarray
+            Observations, references and the gyro reading (port table).
+        ctx : StepContext
+            Unused.
+
+        Returns
+        -------
+        dict
+            ``q_est`` (B, 4) and ``omega_est`` (B, 3), rad/s.
+        """
         features = observer_features(
             u["sun_body"], u["mag_dir"], u["sun_eci"], u["mag_eci"], u["omega_meas"], self.q_cmd
         )

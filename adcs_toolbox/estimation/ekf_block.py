@@ -2,21 +2,26 @@
 
 from __future__ import annotations
 
-import numpy as np
+from collections.abc import Mapping
 
-from adcs_toolbox.core.attitude import _unit_quat
+import numpy as np
+from numpy.typing import ArrayLike
+
+from adcs_toolbox.core._kernels import unit_rows
+from adcs_toolbox.core.attitude import as_unit_quat
+from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.core.validation import as_array, as_vector_batch, nonnegative_float, positive_float
 from adcs_toolbox.errors import ValidationError
 from adcs_toolbox.estimation.mekf import FilterpyMEKF, batched_propagate, batched_update
 from adcs_toolbox.sensors.ports import GYRO_PORT, VALIDITY_PORTS, VECTOR_OBSERVATION_PORTS
-from adcs_toolbox.sim.block import Block, Port, batch_parameter
+from adcs_toolbox.sim.block import Block, Port, StateLayout, StepContext, batch_parameter
 
 __all__ = ["MEKFEstimator"]
 
 BACKENDS = ("batched", "filterpy")
 
 
-def _covariance(p0) -> np.ndarray:
+def _covariance(p0: ArrayLike) -> np.ndarray:
     """A 6x6 symmetric positive-definite covariance, or a ValidationError."""
     p = as_array(p0, "p0", tail=(6, 6))
     if p.shape != (6, 6) or not np.allclose(p, p.T, rtol=1e-10, atol=0):
@@ -28,9 +33,12 @@ def _covariance(p0) -> np.ndarray:
     return p.copy()
 
 
-def _unit(v):
-    norm = np.linalg.norm(v, axis=-1, keepdims=True)
-    return v / np.where(norm > 0, norm, 1.0)
+def _directions(u: Mapping[str, np.ndarray], port: str, shared: frozenset) -> np.ndarray:
+    """Unit rows of the reference ``u[port]`` (B, 3); a run-shared reference is normalised once."""
+    v = u[port][:1] if port in shared else u[port]
+    out = np.empty(v.shape)
+    unit_rows(v, out)
+    return np.broadcast_to(out, u[port].shape) if port in shared else out
 
 
 class MEKFEstimator(Block):
@@ -76,9 +84,15 @@ class MEKFEstimator(Block):
     out omega_est   (3,)   rad/s  rate estimate ``ω_m - β̂``
     out bias_est    (3,)   rad/s  gyro-bias estimate
     out att_sigma   (3,)   rad    1-σ attitude uncertainty per body axis
-    out ekf_state   (44,)  -      posterior ``[q̂, β̂, vec(P), s since last update]``
+    out covariance  (6, 6) -      error covariance of ``[δθ (rad), δβ (rad/s)]``
+    out time_since_update (1,) s  time since the last vector update
     out observable  (1,)   -      0 when no vector update came for ``max_dead_time_s`` or a σ exceeds the limit
     ==============  =====  =====  ================================================
+
+    State (:attr:`state`): the prior of the next sample, ``q`` (4), ``bias`` (3, rad/s),
+    ``covariance`` (6 x 6) and ``time_since_update`` (1, s). :meth:`output` applies this
+    sample's measurements; :meth:`update` propagates that posterior (this step's outputs,
+    ``ctx.outputs``) to the next sample.
     """
 
     inputs = (*VECTOR_OBSERVATION_PORTS, *VALIDITY_PORTS, GYRO_PORT)
@@ -87,11 +101,11 @@ class MEKFEstimator(Block):
         Port("omega_est", (3,), "rad/s", "body-rate estimate"),
         Port("bias_est", (3,), "rad/s", "gyro-bias estimate"),
         Port("att_sigma", (3,), "rad", "1-sigma attitude uncertainty per body axis"),
-        Port("ekf_state", (44,), "-", "posterior [q, bias, vec(P), time since the last vector update]"),
+        Port("covariance", (6, 6), "rad^2, rad^2/s, (rad/s)^2", "posterior error covariance of [dtheta, dbias]"),
+        Port("time_since_update", (1,), "s", "time since the last vector update"),
         Port("observable", (1,), "-", "1 while vector updates are recent and the attitude uncertainty small"),
     )
-    n_states = 44
-    update_uses_output = True
+    state = StateLayout(q=4, bias=3, covariance=(6, 6), time_since_update=1)
 
     def __init__(
         self,
@@ -100,23 +114,23 @@ class MEKFEstimator(Block):
         mag_sigma_rad: float = np.deg2rad(0.25),
         gyro_noise_radps: float = 5e-4,
         gyro_bias_walk: float = 1e-6,
-        q0=(0.0, 0.0, 0.0, 1.0),
-        bias0=(0.0, 0.0, 0.0),
+        q0: ArrayLike = (0.0, 0.0, 0.0, 1.0),
+        bias0: ArrayLike = (0.0, 0.0, 0.0),
         attitude_sigma0_rad: float = np.deg2rad(20.0),
         bias_sigma0_radps: float = 0.01,
         observability_limit_rad: float = np.deg2rad(5.0),
         max_dead_time_s: float = 10.0,
-        p0=None,
+        p0: ArrayLike | None = None,
         backend: str = "batched",
         sample_time: float | None = None,
         name: str = "ekf",
-    ):
+    ) -> None:
         super().__init__(name)
         self.sun_sigma_rad = positive_float(sun_sigma_rad, "sun_sigma_rad")
         self.mag_sigma_rad = positive_float(mag_sigma_rad, "mag_sigma_rad")
         self.gyro_noise_radps = nonnegative_float(gyro_noise_radps, "gyro_noise_radps")
         self.gyro_bias_walk = nonnegative_float(gyro_bias_walk, "gyro_bias_walk")
-        self.q0 = _unit_quat(as_vector_batch(q0, "q0", 4), "q0")
+        self.q0 = as_unit_quat(as_vector_batch(q0, "q0", 4), "q0")
         self.bias0 = as_vector_batch(bias0, "bias0", 3)
         self.p0 = np.diag(
             [positive_float(attitude_sigma0_rad, "attitude_sigma0_rad") ** 2] * 3
@@ -131,22 +145,50 @@ class MEKFEstimator(Block):
         self.backend = backend
         self.sample_time = None if sample_time is None else positive_float(sample_time, "sample_time")
 
-    def initial_state(self, batch, rng):
-        """``[q̂0, β̂0, vec(P0), 0]`` per run."""
+    def initial_state(self, batch: int, rng: BatchGenerator) -> np.ndarray:
+        """The prior ``q̂0, β̂0, P0`` and no time since an update, per run.
+
+        Parameters
+        ----------
+        batch : int
+            Number of runs B.
+        rng : BatchGenerator
+            Unused.
+
+        Returns
+        -------
+        numpy.ndarray, shape (B, 44)
+        """
         batch_parameter(self.q0, "q0", batch)
         batch_parameter(self.bias0, "bias0", batch)
-        x = np.empty((batch, 44))
-        x[:, :4], x[:, 4:7], x[:, 7:43], x[:, 43] = self.q0, self.bias0, self.p0.ravel(), 0.0
-        return x
+        return self.state.pack(batch, q=self.q0, bias=self.bias0, covariance=self.p0, time_since_update=0.0)
 
     def _sigma_v(self, dt: float) -> float:
         return self.gyro_noise_radps * np.sqrt(dt)  # per-sample σ -> density
 
-    def output(self, t, x, u):
-        """Measurement updates of this sample, then the posterior."""
-        q, bias, p = x[:, :4], x[:, 4:7], x[:, 7:43].reshape(-1, 6, 6)
+    def output(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], ctx: StepContext) -> dict:
+        """Measurement updates of this sample, then the posterior.
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        x : numpy.ndarray, shape (B, 44)
+            The prior (see :attr:`state`).
+        u : mapping of str to numpy.ndarray
+            Observations, references, validity flags and the gyro reading (port table).
+        ctx : StepContext
+            Which references are common to all runs (normalised once).
+
+        Returns
+        -------
+        dict
+            The posterior and what is read from it (port table).
+        """
+        layout = self.state
+        q, bias, p = layout.get(x, "q"), layout.get(x, "bias"), layout.get(x, "covariance")
         sun, mag = u["sun_body"], u["mag_dir"]
-        sun_ref, mag_ref = _unit(u["sun_eci"]), _unit(u["mag_eci"])
+        sun_ref, mag_ref = _directions(u, "sun_eci", ctx.shared), _directions(u, "mag_eci", ctx.shared)
         sun_ok = (u["sun_valid"][:, 0] > 0.5) & (np.linalg.norm(sun, axis=1) > 0)
         mag_ok = (u["mag_valid"][:, 0] > 0.5) & (np.linalg.norm(mag, axis=1) > 0)
         if self.backend == "batched":
@@ -161,8 +203,7 @@ class MEKFEstimator(Block):
                 if mag_ok[i]:
                     kf.update(mag[i], mag_ref[i], self.mag_sigma_rad)
                 q[i], bias[i], p[i] = kf.q, kf.bias, kf.covariance
-        dead = np.where(sun_ok | mag_ok, 0.0, x[:, 43])[:, None]
-        state = np.concatenate((q, bias, p.reshape(-1, 36), dead), axis=1)
+        dead = np.where(sun_ok | mag_ok, 0.0, layout.get(x, "time_since_update")[:, 0])[:, None]
         sigma = np.sqrt(np.clip(np.diagonal(p, axis1=1, axis2=2)[:, :3], 0.0, None))
         observable = (
             (sigma.max(axis=1, keepdims=True) < self.observability_limit_rad) & (dead < self.max_dead_time_s)
@@ -172,14 +213,35 @@ class MEKFEstimator(Block):
             "omega_est": u["omega_meas"] - bias,
             "bias_est": bias,
             "att_sigma": sigma,
-            "ekf_state": state,
+            "covariance": p,
+            "time_since_update": dead,
             "observable": observable,
         }
 
-    def update(self, t, x, u, dt, y=None):
-        """Propagate the posterior to the next sample with the gyro."""
-        post = y["ekf_state"]
-        q, bias, p = post[:, :4], post[:, 4:7], post[:, 7:43].reshape(-1, 6, 6)
+    def update(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], dt: float, ctx: StepContext) -> np.ndarray:
+        """Propagate the posterior (this step's outputs) to the next sample with the gyro.
+
+        Parameters
+        ----------
+        t : float
+            Time of this sample, s.
+        x : numpy.ndarray, shape (B, 44)
+            The prior of this sample (unused: the posterior is in ``ctx.outputs``).
+        u : mapping of str to numpy.ndarray
+            Inputs at ``t`` (the gyro reading ``omega_meas``, rad/s).
+        dt : float
+            Time to the next sample, s.
+        ctx : StepContext
+            This step's outputs: ``q_est``, ``bias_est``, ``covariance``, ``time_since_update``.
+
+        Returns
+        -------
+        numpy.ndarray, shape (B, 44)
+            The prior of the next sample.
+        """
+        post = ctx.outputs
+        assert post is not None  # set by the engine before update()
+        q, bias, p = post["q_est"], post["bias_est"], post["covariance"]
         sv, su = self._sigma_v(dt), self.gyro_bias_walk
         if self.backend == "batched":
             q, bias, p = batched_propagate(q, bias, p, u["omega_meas"], dt, sv, su)
@@ -190,4 +252,6 @@ class MEKFEstimator(Block):
                 kf.propagate(u["omega_meas"][i], dt, sv, su)
                 q[i], bias[i], p[i] = kf.q, kf.bias, kf.covariance
         p = 0.5 * (p + np.swapaxes(p, -1, -2))  # keep P symmetric against rounding
-        return np.concatenate((q, bias, p.reshape(-1, 36), post[:, 43:] + dt), axis=1)
+        return self.state.pack(
+            x.shape[0], q=q, bias=bias, covariance=p, time_since_update=post["time_since_update"] + dt
+        )

@@ -15,22 +15,27 @@ Vector measurements (sun, magnetometer direction) ``b = C(q) r`` have
 ``H = [[C(q̂) r ×], 0]``, noise ``σ² I``.
 
 Two implementations of the same equations: :class:`FilterpyMEKF` drives
-``filterpy.kalman.ExtendedKalmanFilter`` (predict / update with Joseph form) for one run;
-:func:`batched_update` / :func:`batched_propagate` do B runs at once in numpy. The tests hold
-them to 1e-9 of each other.
+``filterpy.kalman.ExtendedKalmanFilter`` (predict / update with Joseph form) for one run,
+the independent reference; :func:`batched_update` / :func:`batched_propagate` do B runs at
+once in numpy, the one the simulation blocks use. The tests hold them to 1e-9 of each other.
+The quaternion products, rotations and exponentials are the attitude kernels of
+:mod:`adcs_toolbox.core` (called directly on the filter's rows, which the engine checks).
 """
 
 from __future__ import annotations
 
 import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
+from numpy.typing import ArrayLike
 
-from adcs_toolbox.core.attitude import _multiply, _rotate
+from adcs_toolbox.core._kernels import multiply_rows, quat_exp_rows, rotate_rows
+from adcs_toolbox.core.attitude import inertial_to_body, quat_exp, quat_multiply
 
 __all__ = ["error_dynamics", "FilterpyMEKF", "batched_propagate", "batched_update", "reset"]
 
 
 def _skew(v: np.ndarray) -> np.ndarray:
+    """Cross-product matrices ``[v×]`` ``(..., 3, 3)`` of vectors ``v`` ``(..., 3)``."""
     z = np.zeros(v.shape[:-1])
     return np.stack(
         (
@@ -43,9 +48,24 @@ def _skew(v: np.ndarray) -> np.ndarray:
 
 
 def error_dynamics(omega_hat: np.ndarray, dt: float, sigma_v: float, sigma_u: float) -> tuple:
-    """``(Φ, Q)`` of the error state over ``dt`` for rates ``omega_hat`` ``(..., 3)``.
+    """Transition and process noise of the error state ``[δθ, δβ]`` over one step.
 
-    ``sigma_v`` is the rate noise density (rad/s/√Hz), ``sigma_u`` the bias walk (rad/s/√s).
+    Parameters
+    ----------
+    omega_hat : numpy.ndarray, shape (..., 3)
+        Estimated body rate ``ω_m - β̂``, rad/s.
+    dt : float
+        Step, s.
+    sigma_v : float
+        Rate noise density, rad/s/√Hz.
+    sigma_u : float
+        Bias random walk, rad/s/√s.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``(Φ, Q)``, each ``(..., 6, 6)``: ``Φ = I + F dt + (F dt)²/2`` (dimensionless and
+        s) and Farrenkopf's discrete noise (rad², rad²/s, (rad/s)²).
     """
     lead = omega_hat.shape[:-1]
     f = np.zeros((*lead, 6, 6))
@@ -60,23 +80,34 @@ def error_dynamics(omega_hat: np.ndarray, dt: float, sigma_v: float, sigma_u: fl
     return phi, np.broadcast_to(q, (*lead, 6, 6))
 
 
-def _quat_exp(omega: np.ndarray, dt: float) -> np.ndarray:
-    """Quaternion of the rotation by ``ω dt`` (body axes), ``(..., 4)``."""
-    angle = np.linalg.norm(omega, axis=-1, keepdims=True) * dt
-    axis = omega / np.where(angle > 0, np.linalg.norm(omega, axis=-1, keepdims=True), 1.0)
-    return np.concatenate((np.sin(angle / 2) * axis, np.cos(angle / 2)), axis=-1)
+def _product(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """``p ⊗ q`` row by row, ``(B, 4)`` (no checks: the filter's own rows)."""
+    out = np.empty((max(p.shape[0], q.shape[0]), 4))
+    multiply_rows(p, q, out)
+    return out
 
 
 def reset(q_hat: np.ndarray, bias: np.ndarray, dx: np.ndarray) -> tuple:
-    """Fold an error estimate ``dx = [δθ, δβ]`` into ``q̂`` and ``β̂``."""
+    """Fold an error estimate into the attitude and bias: ``q̂ ← q̂ ⊗ [δθ/2, 1]`` normalised, ``β̂ ← β̂ + δβ``.
+
+    Parameters
+    ----------
+    q_hat : numpy.ndarray, shape (B, 4)
+        Attitude estimates, scalar last.
+    bias : numpy.ndarray, shape (B, 3)
+        Gyro-bias estimates, rad/s.
+    dx : numpy.ndarray, shape (B, 6)
+        Error estimates ``[δθ (rad, body axes), δβ (rad/s)]``.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        The corrected ``(q̂ (B, 4), β̂ (B, 3))``.
+    """
     dq = np.concatenate((0.5 * dx[..., :3], np.ones((*dx.shape[:-1], 1))), axis=-1)
-    q = _multiply(q_hat, dq)
+    q = _product(np.atleast_2d(q_hat), np.atleast_2d(dq)).reshape(np.broadcast_shapes(q_hat.shape, dq.shape))
     q = q / np.linalg.norm(q, axis=-1, keepdims=True)
     return q, bias + dx[..., 3:]
-
-
-def _predicted(q_hat: np.ndarray, ref: np.ndarray) -> np.ndarray:
-    return _rotate(q_hat, ref)
 
 
 class FilterpyMEKF:
@@ -92,25 +123,47 @@ class FilterpyMEKF:
         Initial error covariance (rad², (rad/s)²).
     """
 
-    def __init__(self, q0, bias0, p0):
+    def __init__(self, q0: ArrayLike, bias0: ArrayLike, p0: ArrayLike) -> None:
         self.q = np.asarray(q0, float).copy()
         self.bias = np.asarray(bias0, float).copy()
         self.kf = ExtendedKalmanFilter(dim_x=6, dim_z=3)
         self.kf.x = np.zeros((6, 1))
         self.kf.P = np.asarray(p0, float).copy()
 
-    def propagate(self, omega_meas, dt: float, sigma_v: float, sigma_u: float) -> None:
-        """Advance attitude and covariance by ``dt`` with the gyro reading ``omega_meas``."""
+    def propagate(self, omega_meas: ArrayLike, dt: float, sigma_v: float, sigma_u: float) -> None:
+        """Advance attitude and covariance by ``dt`` with the gyro reading.
+
+        Parameters
+        ----------
+        omega_meas : array_like, shape (3,)
+            Gyro reading, rad/s.
+        dt : float
+            Step, s.
+        sigma_v : float
+            Rate noise density, rad/s/√Hz.
+        sigma_u : float
+            Bias random walk, rad/s/√s.
+        """
         omega = np.asarray(omega_meas, float) - self.bias
         phi, q = error_dynamics(omega, dt, sigma_v, sigma_u)
         self.kf.F, self.kf.Q = phi, np.array(q)
         self.kf.predict()
-        self.q = _multiply(self.q, _quat_exp(omega, dt))
+        self.q = quat_multiply(self.q, quat_exp(omega, dt))
         self.q /= np.linalg.norm(self.q)
 
-    def update(self, body, ref, sigma: float) -> None:
-        """Vector measurement ``body ≈ C(q) ref`` (unit vectors) with angular noise ``sigma`` (rad)."""
-        predicted = _predicted(self.q[None], np.asarray(ref, float)[None])[0]
+    def update(self, body: ArrayLike, ref: ArrayLike, sigma: float) -> None:
+        """Vector measurement ``body ≈ C(q) ref`` with angular noise ``sigma``.
+
+        Parameters
+        ----------
+        body : array_like, shape (3,)
+            Measured unit direction, body axes.
+        ref : array_like, shape (3,)
+            The same direction, inertial axes (unit).
+        sigma : float
+            Angular noise, rad.
+        """
+        predicted = inertial_to_body(self.q, ref)
         h = np.zeros((3, 6))
         h[:, :3] = _skew(predicted)
         self.kf.update(
@@ -128,23 +181,87 @@ class FilterpyMEKF:
         return self.kf.P
 
 
-def batched_propagate(q_hat, bias, p, omega_meas, dt: float, sigma_v: float, sigma_u: float) -> tuple:
-    """:meth:`FilterpyMEKF.propagate` for B runs at once: ``(q (B,4), β (B,3), P (B,6,6))``."""
+def batched_propagate(
+    q_hat: np.ndarray,
+    bias: np.ndarray,
+    p: np.ndarray,
+    omega_meas: np.ndarray,
+    dt: float,
+    sigma_v: float,
+    sigma_u: float,
+) -> tuple:
+    """:meth:`FilterpyMEKF.propagate` for B runs at once.
+
+    Parameters
+    ----------
+    q_hat : numpy.ndarray, shape (B, 4)
+        Attitude estimates, scalar last.
+    bias : numpy.ndarray, shape (B, 3)
+        Gyro-bias estimates, rad/s.
+    p : numpy.ndarray, shape (B, 6, 6)
+        Error covariances (rad², (rad/s)²).
+    omega_meas : numpy.ndarray, shape (B, 3)
+        Gyro readings, rad/s.
+    dt : float
+        Step, s.
+    sigma_v : float
+        Rate noise density, rad/s/√Hz.
+    sigma_u : float
+        Bias random walk, rad/s/√s.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``(q̂ (B, 4), β̂ (B, 3), P (B, 6, 6))`` at ``t + dt``.
+    """
     omega = omega_meas - bias
     phi, q_noise = error_dynamics(omega, dt, sigma_v, sigma_u)
     p = phi @ p @ np.swapaxes(phi, -1, -2) + q_noise
-    q = _multiply(q_hat, _quat_exp(omega, dt))
+    turn = np.empty((omega.shape[0], 4))
+    quat_exp_rows(omega, dt, turn)  # exp(½ [ω̂ dt, 0])
+    q = _product(q_hat, turn)
     return q / np.linalg.norm(q, axis=-1, keepdims=True), bias, p
 
 
-def batched_update(q_hat, bias, p, body, ref, sigma: float, valid) -> tuple:
-    """:meth:`FilterpyMEKF.update` for B runs at once, applied where ``valid`` (B,) is true.
+def batched_update(
+    q_hat: np.ndarray,
+    bias: np.ndarray,
+    p: np.ndarray,
+    body: np.ndarray,
+    ref: np.ndarray,
+    sigma: float,
+    valid: np.ndarray,
+) -> tuple:
+    """:meth:`FilterpyMEKF.update` for B runs at once, applied where ``valid`` is true.
 
     Joseph form ``P = (I - K H) P (I - K H)ᵀ + K R Kᵀ``, which keeps ``P`` symmetric and
     positive definite under rounding (the short form ``(I - K H) P`` does not); the gain is
     ``K = P Hᵀ S⁻¹`` by a solve with ``S``, not an inverse.
+
+    Parameters
+    ----------
+    q_hat : numpy.ndarray, shape (B, 4)
+        Attitude estimates, scalar last.
+    bias : numpy.ndarray, shape (B, 3)
+        Gyro-bias estimates, rad/s.
+    p : numpy.ndarray, shape (B, 6, 6)
+        Error covariances (rad², (rad/s)²).
+    body : numpy.ndarray, shape (B, 3)
+        Measured unit directions, body axes.
+    ref : numpy.ndarray, shape (B, 3) or (1, 3)
+        The same directions, inertial axes (unit).
+    sigma : float
+        Angular noise of the measurement, rad.
+    valid : numpy.ndarray of bool, shape (B,)
+        Runs that take the measurement.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        The posterior ``(q̂ (B, 4), β̂ (B, 3), P (B, 6, 6))``.
     """
-    predicted = _predicted(q_hat, ref)
+    predicted = np.empty((q_hat.shape[0], 3))
+    rotate_rows(q_hat, ref, predicted)  # C(q̂) r
     h = np.zeros((q_hat.shape[0], 3, 6))
     h[:, :, :3] = _skew(predicted)
     r = sigma**2 * np.eye(3)

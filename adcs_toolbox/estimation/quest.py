@@ -11,8 +11,9 @@ eigenvector of the largest eigenvalue of Davenport's 4x4 matrix
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from adcs_toolbox.core.attitude import _cross
+from adcs_toolbox.core.attitude import cross_product, unit_vectors
 from adcs_toolbox.core.validation import as_array
 from adcs_toolbox.errors import ValidationError
 
@@ -21,11 +22,8 @@ __all__ = ["q_method", "quest_covariance"]
 _MIN_SINE = 1e-6
 
 
-def _unit(v):
-    return v / np.linalg.norm(v, axis=-1, keepdims=True)
-
-
-def _checked(body, ref, weights):
+def _checked(body: ArrayLike, ref: ArrayLike, weights: ArrayLike | None) -> tuple:
+    """Unit observation and reference directions ``(..., m, 3)`` and their weights ``(..., m)``."""
     b = as_array(body, "body", tail=(3,))
     r = as_array(ref, "ref", tail=(3,))
     if b.shape != r.shape or b.ndim < 2:
@@ -35,16 +33,15 @@ def _checked(body, ref, weights):
     w = np.broadcast_to(as_array(weights, "weights"), b.shape[:-1]) if weights is not None else np.ones(b.shape[:-1])
     if np.any(w <= 0):
         raise ValidationError("Expected positive `weights` (1 / σ², rad⁻²).")
-    return _unit(b), _unit(r), w
+    return unit_vectors(b), unit_vectors(r), w
 
 
-def _observable(v):
-    """True where the observations span two directions (not all parallel)."""
-    first = np.broadcast_to(v[..., :1, :], v.shape)
-    return np.any(np.linalg.norm(_cross(first, v), axis=-1) > _MIN_SINE, axis=-1)
+def _observable(v: np.ndarray) -> np.ndarray:
+    """True where the unit observations ``v`` (..., m, 3) span two directions (not all parallel)."""
+    return np.any(np.linalg.norm(cross_product(v[..., :1, :], v), axis=-1) > _MIN_SINE, axis=-1)
 
 
-def q_method(body, ref, weights=None) -> np.ndarray:
+def q_method(body: ArrayLike, ref: ArrayLike, weights: ArrayLike | None = None) -> np.ndarray:
     """Optimal attitude from ``m >= 2`` vector observations.
 
     Parameters
@@ -71,7 +68,7 @@ def q_method(body, ref, weights=None) -> np.ndarray:
         raise ValidationError("Expected at least two non-parallel observations; the attitude is not determined.")
     bmat = np.einsum("...m,...mi,...mj->...ij", w, b, r)
     s = bmat + np.swapaxes(bmat, -1, -2)
-    z = np.einsum("...m,...mi->...i", w, _cross(b, r))
+    z = np.einsum("...m,...mi->...i", w, cross_product(b, r))
     sigma = np.trace(bmat, axis1=-2, axis2=-1)
     k = np.zeros((*bmat.shape[:-2], 4, 4))
     k[..., :3, :3] = s - sigma[..., None, None] * np.eye(3)
@@ -83,7 +80,7 @@ def q_method(body, ref, weights=None) -> np.ndarray:
     return np.where(q[..., 3:4] < 0, -q, q)
 
 
-def quest_covariance(body, weights) -> np.ndarray:
+def quest_covariance(body: ArrayLike, weights: ArrayLike) -> np.ndarray:
     """Covariance ``P = [Σ a_i (I - b_i b_iᵀ)]⁻¹`` of the attitude error (rad², body axes).
 
     Parameters
@@ -96,6 +93,7 @@ def quest_covariance(body, weights) -> np.ndarray:
     Returns
     -------
     numpy.ndarray, shape (..., 3, 3)
+        Covariance of the small rotation ``δθ`` (body axes), rad².
     """
     b, _, w = _checked(body, body, weights)
     info = np.einsum("...m,...mij->...ij", w, np.eye(3) - b[..., :, None] * b[..., None, :])

@@ -2,62 +2,26 @@
 
 from __future__ import annotations
 
-import numpy as np
+from collections.abc import Mapping
 
-from adcs_toolbox.core import compiled
-from adcs_toolbox.core.attitude import _cross, _dcm_to_quat
+import numpy as np
+from numpy.typing import ArrayLike
+
+from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.core.validation import as_array
 from adcs_toolbox.errors import ValidationError
-from adcs_toolbox.estimation._compiled_triad import triad_estimate
+from adcs_toolbox.estimation._kernels import triad_rows
 from adcs_toolbox.sensors.ports import VALIDITY_PORTS, VECTOR_OBSERVATION_PORTS
-from adcs_toolbox.sim.block import Block, Port
+from adcs_toolbox.sim.block import Block, Port, StateLayout, StepContext
 
 __all__ = ["triad", "TriadEstimator"]
 
-_MIN_SINE = 1e-6  # |v1 × v2| below which two unit vectors are treated as parallel
+_MIN_SINE = 1e-6  # |v1 × v2| / (|v1| |v2|) below which two directions are treated as parallel
+_ALWAYS = np.ones((1, 1))  # validity flag of an observation given to triad()
+_IDENTITY = np.array([[0.0, 0.0, 0.0, 1.0]])
 
 
-def _norm(v: np.ndarray) -> np.ndarray:
-    return np.sqrt(np.einsum("...i,...i->...", v, v))[..., None]
-
-
-def _frame(v1: np.ndarray, v2: np.ndarray) -> tuple:
-    """Orthonormal triad [t1 t2 t3] (as columns) and the sine between v1 and v2.
-
-    ``t2 = t1 × v2 / |t1 × v2|`` and ``t3 = t1 × t2 = ((t1·v2) t1 - v2) / |t1 × v2|``
-    (the double cross product expanded: one cross product instead of two).
-    """
-    t1 = v1 / _norm(v1)
-    cross = _cross(t1, v2)
-    size = _norm(cross)
-    sine = size / _norm(v2)
-    inverse = 1.0 / np.where(size > 0, size, 1.0)
-    t3 = np.einsum("...i,...i->...", t1, v2)[..., None] * t1
-    t3 -= v2
-    return np.stack((t1, cross * inverse, t3 * inverse), axis=-1), sine[..., 0]
-
-
-def _shared_rows(v: np.ndarray) -> bool:
-    """True for a zero-stride ``(B, 3)`` view: one vector common to all runs."""
-    return v.ndim == 2 and v.strides[0] == 0
-
-
-def _triad(b1, b2, r1, r2):
-    """Quaternions and validity (no argument checks); invalid rows get the identity."""
-    with np.errstate(invalid="ignore", divide="ignore"):
-        mb, sb = _frame(b1, b2)
-        if _shared_rows(r1) and _shared_rows(r2):  # the environment's vectors: one inertial triad for all runs
-            mr, sr = _frame(r1[:1], r2[:1])
-        else:
-            mr, sr = _frame(r1, r2)
-    valid = (sb > _MIN_SINE) & (sr > _MIN_SINE) & np.isfinite(sb) & np.isfinite(sr)
-    c = mb @ np.swapaxes(mr, -1, -2)  # inertial -> body
-    if not valid.all():
-        c = np.where(valid[..., None, None], c, np.eye(3))
-    return _dcm_to_quat(c), valid
-
-
-def triad(b1, b2, r1, r2) -> np.ndarray:
+def triad(b1: ArrayLike, b2: ArrayLike, r1: ArrayLike, r2: ArrayLike) -> np.ndarray:
     """Attitude from two body-frame observations of two known inertial directions.
 
     Parameters
@@ -83,13 +47,16 @@ def triad(b1, b2, r1, r2) -> np.ndarray:
     for v, n in zip(arrays, ("b1", "b2", "r1", "r2")):
         if np.any(np.linalg.norm(v, axis=-1) == 0):
             raise ValidationError(f"Expected `{n}` to be non-zero vectors.")
-    q, valid = _triad(*np.broadcast_arrays(*arrays))
+    lead = np.broadcast_shapes(*(v.shape for v in arrays))[:-1]
+    v1, v2, w1, w2 = (np.ascontiguousarray(np.broadcast_to(v, (*lead, 3))).reshape(-1, 3) for v in arrays)
+    q, valid = np.empty((v1.shape[0], 4)), np.empty((v1.shape[0], 1))
+    triad_rows(v1, v2, w1, w2, False, _ALWAYS, _ALWAYS, _IDENTITY, _MIN_SINE, q, valid)
     if not np.all(valid):
         raise ValidationError(
             "Expected non-parallel vector pairs (b1, b2) and (r1, r2); a pair is parallel or anti-parallel, "
             "so the attitude is not determined."
         )
-    return q
+    return q.reshape(*lead, 4)
 
 
 class TriadEstimator(Block):
@@ -117,42 +84,82 @@ class TriadEstimator(Block):
         Port("q_est", (4,), "-", "estimated attitude quaternion, body w.r.t. inertial"),
         Port("att_valid", (1,), "-", "1 when this sample gave the estimate"),
     )
-    n_states = 4
+    state = StateLayout(q_held=4)  # the last valid estimate
 
-    def __init__(self, *, name: str = "triad"):
+    def __init__(self, *, name: str = "triad") -> None:
         super().__init__(name)
 
-    def initial_state(self, batch, rng):
-        """Last valid estimate; identity until the first valid sample."""
-        x = np.zeros((batch, 4))
-        x[:, 3] = 1.0
-        return x
+    def initial_state(self, batch: int, rng: BatchGenerator) -> np.ndarray:
+        """The held estimate: the identity until the first valid sample.
 
-    def output(self, t, x, u):
-        """Estimate of this sample, or the held one."""
-        if compiled.enabled():
-            q, valid = np.empty_like(x), np.empty((x.shape[0], 1))
-            r1, r2 = u["sun_eci"], u["mag_eci"]
-            triad_estimate(
-                u["sun_body"],
-                u["mag_dir"],
-                r1,
-                r2,
-                _shared_rows(r1) and _shared_rows(r2),
-                u["sun_valid"],
-                u["mag_valid"],
-                x,
-                _MIN_SINE,
-                q,
-                valid,
-            )
-            return {"q_est": q, "att_valid": valid}
-        q, valid = _triad(u["sun_body"], u["mag_dir"], u["sun_eci"], u["mag_eci"])
-        valid = valid & (u["sun_valid"][:, 0] > 0.5) & (u["mag_valid"][:, 0] > 0.5)
-        return {"q_est": np.where(valid[:, None], q, x), "att_valid": valid[:, None].astype(float)}
+        Parameters
+        ----------
+        batch : int
+            Number of runs B.
+        rng : BatchGenerator
+            Unused.
 
-    update_uses_output = True
+        Returns
+        -------
+        numpy.ndarray, shape (B, 4)
+        """
+        return self.state.pack(batch, q_held=_IDENTITY)
 
-    def update(self, t, x, u, dt, y=None):
-        """Remember the latest valid estimate (this step's output)."""
-        return y["q_est"]
+    def output(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], ctx: StepContext) -> dict:
+        """Estimate of this sample, or the held one.
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        x : numpy.ndarray, shape (B, 4)
+            The held estimate.
+        u : mapping of str to numpy.ndarray
+            The observations, references and validity flags (see the port table).
+        ctx : StepContext
+            Which inputs are common to all runs (the references along one orbit: one
+            inertial triad for every run).
+
+        Returns
+        -------
+        dict
+            ``q_est`` (B, 4) and ``att_valid`` (B, 1).
+        """
+        q, valid = np.empty((x.shape[0], 4)), np.empty((x.shape[0], 1))
+        triad_rows(
+            u["sun_body"],
+            u["mag_dir"],
+            u["sun_eci"],
+            u["mag_eci"],
+            "sun_eci" in ctx.shared and "mag_eci" in ctx.shared,
+            u["sun_valid"],
+            u["mag_valid"],
+            self.state.get(x, "q_held"),
+            _MIN_SINE,
+            q,
+            valid,
+        )
+        return {"q_est": q, "att_valid": valid}
+
+    def update(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], dt: float, ctx: StepContext) -> np.ndarray:
+        """Hold the latest estimate (this step's output).
+
+        Parameters
+        ----------
+        t : float
+            Time of this sample, s.
+        x : numpy.ndarray, shape (B, 4)
+            The held estimate.
+        u : mapping of str to numpy.ndarray
+            Inputs (unused).
+        dt : float
+            Time to the next sample, s.
+        ctx : StepContext
+            This step's outputs.
+
+        Returns
+        -------
+        numpy.ndarray, shape (B, 4)
+        """
+        assert ctx.outputs is not None  # set by the engine before update()
+        return ctx.outputs["q_est"]  # the state is the held estimate alone

@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 import numpy as np
+from numpy.typing import ArrayLike
 
+from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.core.validation import nonnegative_float, positive_float
 from adcs_toolbox.sensors._common import vector3
-from adcs_toolbox.sim.block import Block, Port
+from adcs_toolbox.sim.block import Block, Port, StateLayout, StepContext
 
 __all__ = ["RateGyro"]
 
@@ -57,21 +60,20 @@ class RateGyro(Block):
         Port("omega_meas", (3,), "rad/s", "measured body angular rate"),
         Port("gyro_bias", (3,), "rad/s", "true gyro bias"),
     )
-    n_states = 3
-    uses_rng = True
+    state = StateLayout(bias=3)
 
     def __init__(
         self,
         *,
         noise_std_radps: float = 5e-4,
-        bias_radps=(0.0, 0.0, 0.0),
+        bias_radps: ArrayLike = (0.0, 0.0, 0.0),
         bias_std_radps: float = 0.0,
         bias_walk_radps_per_sqrt_s: float = 1e-6,
-        bias_jump_radps=(0.0, 0.0, 0.0),
+        bias_jump_radps: ArrayLike = (0.0, 0.0, 0.0),
         bias_jump_s: float = 0.0,
         sample_time: float | None = None,
         name: str = "gyro",
-    ):
+    ) -> None:
         super().__init__(name)
         self.noise_std_radps = nonnegative_float(noise_std_radps, "noise_std_radps")
         self.bias_radps = vector3(bias_radps, "bias_radps")
@@ -81,24 +83,74 @@ class RateGyro(Block):
         self.bias_jump_s = nonnegative_float(bias_jump_s, "bias_jump_s")
         self.sample_time = None if sample_time is None else positive_float(sample_time, "sample_time")
 
-    def initial_state(self, batch, rng):
-        """Initial bias per run, ``(B, 3)`` rad/s."""
+    def initial_state(self, batch: int, rng: BatchGenerator) -> np.ndarray:
+        """Initial bias per run.
+
+        Parameters
+        ----------
+        batch : int
+            Number of runs B.
+        rng : BatchGenerator
+            The block's random streams (for ``bias_std_radps``).
+
+        Returns
+        -------
+        numpy.ndarray, shape (B, 3)
+            The bias β, rad/s.
+        """
         bias = np.broadcast_to(self.bias_radps, (batch, 3)).copy()
         if self.bias_std_radps:
             bias += rng.normal((3,), self.bias_std_radps)
-        return bias
+        return self.state.pack(batch, bias=bias)
 
-    def output(self, t, x, u, rng):
-        """Measured rate."""
-        w = u["omega"] + x
+    def output(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], ctx: StepContext) -> dict:
+        """Measured rate ``ω_m = ω + β + n_v``.
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        x : numpy.ndarray, shape (B, 3)
+            The bias β, rad/s.
+        u : mapping of str to numpy.ndarray
+            ``omega`` (B, 3), rad/s.
+        ctx : StepContext
+            The block's random streams.
+
+        Returns
+        -------
+        dict
+            ``omega_meas`` and ``gyro_bias``, (B, 3) rad/s each.
+        """
+        bias = self.state.get(x, "bias")
+        w = u["omega"] + bias
         if self.noise_std_radps:
-            w += rng.normal((3,), self.noise_std_radps)
-        return {"omega_meas": w, "gyro_bias": x}
+            w += ctx.rng.normal((3,), self.noise_std_radps)
+        return {"omega_meas": w, "gyro_bias": bias}
 
-    def update(self, t, x, u, dt, rng=None):
-        """Bias random walk over one sample of ``dt`` seconds (plus the injected jump, if due)."""
+    def update(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], dt: float, ctx: StepContext) -> np.ndarray:
+        """Bias random walk over one sample of ``dt`` seconds (plus the injected jump, if due).
+
+        Parameters
+        ----------
+        t : float
+            Time of this sample, s.
+        x : numpy.ndarray, shape (B, 3)
+            The bias β at ``t``, rad/s.
+        u : mapping of str to numpy.ndarray
+            Inputs (unused).
+        dt : float
+            Time to the next sample, s.
+        ctx : StepContext
+            The block's random streams.
+
+        Returns
+        -------
+        numpy.ndarray, shape (B, 3)
+            The bias at ``t + dt``, rad/s.
+        """
         if t < self.bias_jump_s <= t + dt and np.any(self.bias_jump_radps):
             x = x + self.bias_jump_radps
         if not self.bias_walk_radps_per_sqrt_s:
             return x
-        return x + rng.normal((3,), self.bias_walk_radps_per_sqrt_s * math.sqrt(dt))
+        return x + ctx.rng.normal((3,), self.bias_walk_radps_per_sqrt_s * math.sqrt(dt))

@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
-import numpy as np
+from collections.abc import Mapping
 
-from adcs_toolbox.core.attitude import _rotate
+import numpy as np
+from numpy.typing import ArrayLike
+
 from adcs_toolbox.core.validation import nonnegative_float, positive_float
-from adcs_toolbox.sensors._common import check_fault, constant_column, probability, unit_rows, vector3
-from adcs_toolbox.sim.block import Block, Port, StateLayout
+from adcs_toolbox.sensors._common import check_fault, probability, vector3
+from adcs_toolbox.sensors._kernels import magnetometer_sample
+from adcs_toolbox.sim.block import Block, Port, StateLayout, StepContext
 
 __all__ = ["Magnetometer"]
 
@@ -45,6 +48,9 @@ class Magnetometer(Block):
     out mag_dir    (3,)   -     unit direction of the measured field (Eq. 6)
     out mag_valid  (1,)   -     1 when the sample is valid, else 0
     =============  =====  ====  ============================================
+
+    The sample is computed for every run by one kernel,
+    :func:`adcs_toolbox.sensors._kernels.magnetometer_sample`.
     """
 
     inputs = (
@@ -64,44 +70,87 @@ class Magnetometer(Block):
         self,
         *,
         noise_std_nT: float = 100.0,
-        bias_nT=(0.0, 0.0, 0.0),
+        bias_nT: ArrayLike = (0.0, 0.0, 0.0),
         dropout_probability: float = 0.0,
         fault: str | None = None,
         fault_start_s: float = 0.0,
         sample_time: float | None = None,
         name: str = "magnetometer",
-    ):
+    ) -> None:
         super().__init__(name)
         self.noise_std_nT = nonnegative_float(noise_std_nT, "noise_std_nT")
         self.bias_nT = vector3(bias_nT, "bias_nT")
         self.dropout_probability = probability(dropout_probability, "dropout_probability")
-        self._biased = bool(np.any(self.bias_nT))
+        self._bias_row = self.bias_nT.reshape(1, 3)
+        self._no_noise = np.zeros((1, 3))  # the noise row of a noise-free sensor
+        self._no_draw = np.ones((1, 1))  # the dropout draw of a sensor that never drops a sample
         self.fault, self.fault_start_s = check_fault(fault, fault_start_s)
-        self._may_drop = bool(self.dropout_probability) or self.fault == "dropout"  # zero readings possible
         self.sample_time = None if sample_time is None else positive_float(sample_time, "sample_time")
 
-    def output(self, t, x, u, ctx):
-        """Measured field, its direction and validity."""
-        b = _rotate(u["q"], u["mag_eci"])
-        if self._biased:
-            b += self.bias_nT
-        if self.noise_std_nT:
-            b += ctx.rng.normal((3,), self.noise_std_nT)
-        valid = constant_column(1.0, b.shape[0])
-        if self.dropout_probability:
-            valid = (ctx.rng.uniform((1,)) >= self.dropout_probability).astype(float)
-            b = b * valid
-        if self.fault is not None and t >= self.fault_start_s:
-            if self.fault == "dropout":
-                b, valid = np.zeros_like(b), constant_column(0.0, b.shape[0])
-            else:  # stuck at the last reading before the fault, in the runs that took one
-                b = np.where(self.state.get(x, "taken") > 0.5, self.state.get(x, "reading"), b)
-        return {"mag_body": b, "mag_dir": unit_rows(b, self._may_drop), "mag_valid": valid}
+    def output(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], ctx: StepContext) -> dict:
+        """Measured field, its direction and validity.
 
-    def update(self, t, x, u, dt, ctx):
-        """Remember the last reading and that one was taken (only with a stuck fault); frozen once stuck."""
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        x : numpy.ndarray, shape (B, 4)
+            The last reading (nT) and whether one was taken (used by the stuck fault).
+        u : mapping of str to numpy.ndarray
+            ``q`` (B, 4) and ``mag_eci`` (B, 3), nT.
+        ctx : StepContext
+            The block's random streams.
+
+        Returns
+        -------
+        dict
+            ``mag_body`` (B, 3) nT, ``mag_dir`` (B, 3) and ``mag_valid`` (B, 1).
+        """
+        batch = x.shape[0]
+        noise = ctx.rng.normal((3,), self.noise_std_nT) if self.noise_std_nT else self._no_noise
+        draw = ctx.rng.uniform((1,)) if self.dropout_probability else self._no_draw
+        faulty = self.fault is not None and t >= self.fault_start_s
+        reading, direction, valid = np.empty((batch, 3)), np.empty((batch, 3)), np.empty((batch, 1))
+        magnetometer_sample(
+            u["q"],
+            u["mag_eci"],
+            self._bias_row,
+            noise,
+            draw,
+            self.dropout_probability,
+            self.state.get(x, "reading"),
+            self.state.get(x, "taken"),
+            faulty and self.fault == "dropout",
+            faulty and self.fault == "stuck",  # stuck at the last reading before the fault, in the runs that took one
+            reading,
+            direction,
+            valid,
+        )
+        return {"mag_body": reading, "mag_dir": direction, "mag_valid": valid}
+
+    def update(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], dt: float, ctx: StepContext) -> np.ndarray:
+        """Remember the last reading and that one was taken (only with a stuck fault); frozen once stuck.
+
+        Parameters
+        ----------
+        t : float
+            Time of this sample, s.
+        x : numpy.ndarray, shape (B, 4)
+            The last reading (nT) and its flag.
+        u : mapping of str to numpy.ndarray
+            Inputs at ``t`` (unused).
+        dt : float
+            Time to the next sample, s.
+        ctx : StepContext
+            This step's outputs (``ctx.outputs["mag_body"]``).
+
+        Returns
+        -------
+        numpy.ndarray, shape (B, 4)
+        """
         if self.fault != "stuck":
             return x
+        assert ctx.outputs is not None  # set by the engine before update()
         taken = self.state.pack(x.shape[0], reading=ctx.outputs["mag_body"], taken=1.0)
         if t >= self.fault_start_s:
             return np.where(self.state.get(x, "taken") > 0.5, x, taken)

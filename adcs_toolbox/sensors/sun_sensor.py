@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
-import numpy as np
+from collections.abc import Mapping
 
-from adcs_toolbox.core.attitude import _rotate
+import numpy as np
+from numpy.typing import ArrayLike
+
 from adcs_toolbox.core.validation import nonnegative_float, positive_float
 from adcs_toolbox.errors import ValidationError
-from adcs_toolbox.sensors._common import check_fault, constant_column, perturb_direction, probability, vector3
-from adcs_toolbox.sim.block import Block, Port
+from adcs_toolbox.sensors._common import check_fault, probability, vector3
+from adcs_toolbox.sensors._kernels import sun_sensor_sample
+from adcs_toolbox.sim.block import Block, Port, StepContext
 
 __all__ = ["SunSensor"]
 
@@ -42,7 +45,8 @@ class SunSensor(Block):
     -----
     The sample is invalid (output zero, ``sun_valid = 0``) in eclipse, outside the field
     of view, or on a dropout. The noise is drawn every sample whatever its validity, so
-    the random stream does not depend on the geometry.
+    the random stream does not depend on the geometry. The sample is computed for every
+    run by one kernel, :func:`adcs_toolbox.sensors._kernels.sun_sensor_sample`.
 
     =============  =====  ====  =====================================================
     port           shape  unit  meaning
@@ -64,20 +68,19 @@ class SunSensor(Block):
         Port("sun_body", (3,), "-", "measured unit sun vector, body axes; zero when invalid"),
         Port("sun_valid", (1,), "-", "1 for a valid sample, else 0"),
     )
-    uses_rng = True
 
     def __init__(
         self,
         *,
         noise_std_deg: float = 0.1,
         fov_half_angle_deg: float = 180.0,
-        boresight=(0.0, 0.0, 1.0),
+        boresight: ArrayLike = (0.0, 0.0, 1.0),
         dropout_probability: float = 0.0,
         fault: str | None = None,
         fault_start_s: float = 0.0,
         sample_time: float | None = None,
         name: str = "sun_sensor",
-    ):
+    ) -> None:
         super().__init__(name)
         self.noise_std_deg = nonnegative_float(noise_std_deg, "noise_std_deg")
         self._sigma_rad = float(np.deg2rad(self.noise_std_deg))
@@ -91,24 +94,49 @@ class SunSensor(Block):
         self.boresight = axis / np.linalg.norm(axis)
         self.dropout_probability = probability(dropout_probability, "dropout_probability")
         self.sample_time = None if sample_time is None else positive_float(sample_time, "sample_time")
-        self._cos_fov = np.cos(np.deg2rad(fov))
+        self._cos_fov = float(np.cos(np.deg2rad(fov)))
+        self._no_draw = np.ones((1, 1))  # the dropout draw of a sensor that never drops a sample
         self.fault, self.fault_start_s = check_fault(fault, fault_start_s)
         if self.fault == "stuck":
             raise ValidationError("`fault` 'stuck' is not modelled for the sun sensor; use 'dropout'.")
 
-    def output(self, t, x, u, rng):
-        """Measured sun direction and validity."""
-        s = _rotate(u["q"], u["sun_eci"])
-        noise = rng.normal((3,), self._sigma_rad)  # drawn even when σ = 0: the stream does not depend on it
-        if self._sigma_rad:
-            s = perturb_direction(s, noise)
-        eclipse = u["eclipse"]
-        valid = (eclipse[:1] if eclipse.strides[0] == 0 else eclipse) < 0.5  # one row when shared by all runs
-        if self.fov_half_angle_deg < 180.0:
-            valid = valid & ((s @ self.boresight)[:, None] >= self._cos_fov)
-        if self.dropout_probability:
-            valid = valid & (rng.uniform((1,)) >= self.dropout_probability)
-        if self.fault == "dropout" and t >= self.fault_start_s:
-            valid = valid & False
-        valid = constant_column(float(valid[0, 0]), s.shape[0]) if valid.shape[0] == 1 else valid.astype(float)
-        return {"sun_body": s if valid.all() else s * valid, "sun_valid": valid}
+    def output(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], ctx: StepContext) -> dict:
+        """Measured sun direction and validity.
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        x : numpy.ndarray, shape (B, 0)
+            No state.
+        u : mapping of str to numpy.ndarray
+            ``q`` (B, 4), ``sun_eci`` (B, 3) and ``eclipse`` (B, 1).
+        ctx : StepContext
+            The block's random streams; whether ``eclipse`` is common to all runs.
+
+        Returns
+        -------
+        dict
+            ``sun_body`` (B, 3) and ``sun_valid`` (B, 1).
+        """
+        batch = x.shape[0]
+        noise = ctx.rng.normal((3,), self._sigma_rad)  # drawn even when σ = 0: the stream does not depend on it
+        draw = ctx.rng.uniform((1,)) if self.dropout_probability else self._no_draw
+        eclipse = u["eclipse"][:1] if "eclipse" in ctx.shared else u["eclipse"]
+        out, valid = np.empty((batch, 3)), np.empty((batch, 1))
+        sun_sensor_sample(
+            u["q"],
+            u["sun_eci"],
+            noise,
+            bool(self._sigma_rad),
+            eclipse,
+            self.boresight,
+            self.fov_half_angle_deg < 180.0,
+            self._cos_fov,
+            draw,
+            self.dropout_probability,
+            self.fault == "dropout" and t >= self.fault_start_s,
+            out,
+            valid,
+        )
+        return {"sun_body": out, "sun_valid": valid}
