@@ -295,7 +295,19 @@ def simulate(
     )
     failures = _Failures(batch, on_nonfinite == "raise", runs)
     run = _Run(diagram, dt, batch, seed, runs, failures)
-    wanted = _logged(diagram, log)
+    logs = _step_loop(run, _logged(diagram, log), n_steps, dt, log_every, substeps, progress)
+    time = np.arange(0, n_steps + 1, log_every) * dt
+    return SimulationResult(
+        time,
+        SignalMap(logs.batch_first(run.failures, log_every), diagram.aliases()),
+        failed=failures.step >= 0,
+        failures=failures.records,
+        scenario=scenario,
+    )
+
+
+def _step_loop(run: _Run, wanted: set, n_steps: int, dt: float, log_every: int, substeps: int, progress: bool):
+    """The engine's steps (see the module docs); returns the filled logs."""
     bar = tqdm(total=n_steps, desc="simulate", unit="step", disable=not progress, leave=False)
     report_every = max(1, n_steps // 100)
     logs = None
@@ -313,14 +325,7 @@ def simulate(
         if k % report_every == 0:
             bar.update(min(report_every, n_steps - bar.n))
     bar.close()
-    time = np.arange(0, n_steps + 1, log_every) * dt
-    return SimulationResult(
-        time,
-        SignalMap(logs.batch_first(failures, log_every), diagram.aliases()),
-        failed=failures.step >= 0,
-        failures=failures.records,
-        scenario=scenario,
-    )
+    return logs
 
 
 def _ticks(block, dt: float) -> int:

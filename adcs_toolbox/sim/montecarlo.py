@@ -71,7 +71,20 @@ class MonteCarloResult:
 
 
 def summary_statistics(table: pd.DataFrame, columns: Sequence[str]) -> pd.DataFrame:
-    """Mean, std, 3σ, worst (largest absolute value) and 50/95/99 % percentiles of ``columns`` over successful runs."""
+    """Mean, std, 3σ, worst (largest absolute value) and 50/95/99 % percentiles over successful runs.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        A Monte Carlo table (one row per run; a boolean ``failed`` column excludes runs).
+    columns : sequence of str
+        The numeric columns to summarise (their units carry over to the statistics).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per column: ``mean``, ``std``, ``3sigma`` (3 std), ``worst``, ``p50``, ``p95``, ``p99``.
+    """
     ok = table[~table["failed"]] if "failed" in table else table
     rows = {}
     for c in columns:
