@@ -158,7 +158,7 @@ class Diagram:
     def _order(self) -> tuple:
         """Topological order in which outputs are computed within a step."""
         n = len(self.blocks)
-        deps = [set() for _ in range(n)]
+        deps: list[set[int]] = [set() for _ in range(n)]
         for i, block in enumerate(self.blocks):
             if block.feedthrough:
                 deps[i] = {w.source_block for w in self.wiring[i].values() if w.source_block is not None}

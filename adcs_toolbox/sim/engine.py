@@ -29,7 +29,7 @@ from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.core.validation import positive_int, time_grid
 from adcs_toolbox.errors import InputTypeError, NonFiniteSignalError, ValidationError
 from adcs_toolbox.sim._legacy import output_function, update_function
-from adcs_toolbox.sim.block import StepContext
+from adcs_toolbox.sim.block import ContinuousBlock, StepContext
 from adcs_toolbox.sim.diagram import Diagram
 from adcs_toolbox.sim.result import SignalMap, SimulationResult
 
@@ -115,7 +115,9 @@ def _check_options(t_final, dt, batch, substeps, log_every, on_nonfinite, runs) 
 class _Run:
     """One batched simulation of a diagram: the blocks' states, contexts, wiring and logs."""
 
-    def __init__(self, diagram: Diagram, dt: float, batch: int, seed: int, runs: list, failures: _Failures) -> None:
+    def __init__(
+        self, diagram: Diagram, dt: float, batch: int, seed: int, runs: Sequence[int], failures: _Failures
+    ) -> None:
         self.blocks = diagram.blocks
         self.batch = batch
         self.failures = failures
@@ -135,7 +137,7 @@ class _Run:
             )
         self.order = diagram.order
         self.discrete = [i for i, b in enumerate(self.blocks) if not b.continuous and b.n_states]
-        self.continuous = [i for i, b in enumerate(self.blocks) if b.continuous]
+        self.continuous = [(i, b) for i, b in enumerate(self.blocks) if isinstance(b, ContinuousBlock)]
         self.outs: list = [None] * len(self.blocks)
         self.inputs: list = [None] * len(self.blocks)
 
@@ -190,8 +192,7 @@ class _Run:
     def integrate(self, k: int, t: float, dt: float, substeps: int) -> None:
         """Continuous blocks advance to ``t + dt`` by RK4 with their inputs held, then project."""
         h = dt / substeps
-        for i in self.continuous:
-            block = self.blocks[i]
+        for i, block in self.continuous:
             step = block.held_step(self.gather(i))
             x = self.states[i]
             for s in range(substeps):

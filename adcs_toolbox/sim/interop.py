@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import control
 import numpy as np
 
 from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.core.validation import positive_float
 from adcs_toolbox.sim._legacy import output_function, update_function
-from adcs_toolbox.sim.block import Block, StepContext, require_block
+from adcs_toolbox.sim.block import Block, ContinuousBlock, StepContext, require_block
 
 __all__ = ["to_nlsys"]
 
@@ -68,14 +70,16 @@ def to_nlsys(block: Block, *, dt: float | None = None, seed: int = 0) -> control
         ctx.outputs = None
         return _join(block.outputs, output(float(t), x, inputs, ctx))
 
-    if block.continuous:
+    updfcn: Callable | None
+    sys_dt: float
+    if isinstance(block, ContinuousBlock):
         sys_dt = 0
 
         def updfcn(t, x, u, params):
             inputs = _split(block.inputs, np.asarray(u, float).reshape(-1))
             return block.derivative(float(t), np.asarray(x, float).reshape(1, -1), inputs).reshape(-1)
     elif block.n_states:
-        sys_dt = positive_float(dt if dt is not None else block.sample_time, "dt")
+        sys_dt = positive_float(dt if dt is not None else block.sample_time, "dt")  # type: ignore[arg-type]
 
         def updfcn(t, x, u, params):
             inputs = _split(block.inputs, np.asarray(u, float).reshape(-1))
