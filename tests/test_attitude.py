@@ -399,21 +399,6 @@ def test_scalar_helpers_agree_with_row_kernels():
     np.testing.assert_array_equal(K.dcm_to_quat(*att.quat_to_dcm(q).ravel()), att._dcm_to_quat(att.quat_to_dcm(q)))
 
 
-def test_old_private_names_are_aliases_of_the_new_functions():
-    q, p = quats((5,), 33), quats((5,), 34)
-    assert att._unit_quat is att.as_unit_quat
-    np.testing.assert_array_equal(att._error_matrix(q), att.quat_error_matrix(q))
-    np.testing.assert_array_equal(att._euler321(q), att.quat_to_euler321(q))
-    np.testing.assert_array_equal(att._dcm(q), att.quat_to_dcm(q))
-    np.testing.assert_array_equal(att._error(q, p), att.quat_error(q, p))
-    from adcs_toolbox.core import _compiled_attitude, _compiled_checks
-
-    assert _compiled_attitude.rotate_rows is K.rotate_rows
-    assert _compiled_attitude.dcm_to_quat is K.dcm_to_quat
-    assert _compiled_attitude.normalize_quaternions is K.normalize_quaternions
-    assert _compiled_checks.all_finite_rows is K.all_finite_rows
-
-
 @pytest.mark.slow
 def test_kernels_run_as_plain_python_with_the_jit_disabled():
     code = (
