@@ -5,8 +5,17 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Sequence
+from typing import Any
 
 from adcs_toolbox.errors import ADCSError
+
+# the command line's vocabulary (kept here so that `--help` does not import the engine); each
+# command maps its strings to a SystemSpec in one table: experiments.closed_loop.loop_spec
+# (simulate) and experiments.montecarlo_job.SYSTEM_CHOICES (montecarlo)
+_FEEDBACKS = ("truth", "sensors")
+_MODULATORS = ("none", "pwpf")
+_CONTROLLERS = ("pid", "anfis", "integrated")
+_OBSERVERS = ("triad", "ekf", "anfis", "none")
 
 __all__ = ["main"]
 
@@ -19,8 +28,8 @@ def _simulate(args: argparse.Namespace) -> int:
     gains = load_gains(args.gains) if args.gains else None
     report = simulate_job(
         args.out,
-        t_final=args.t_final,
-        dt=args.dt,
+        t_final_s=args.t_final_s,
+        dt_s=args.dt_s,
         seed=args.seed,
         scenario=scenario,
         feedback=args.feedback,
@@ -87,8 +96,8 @@ def _estimate(args: argparse.Namespace) -> int:
     for name, r in report.items():
         if isinstance(r, dict):
             print(
-                f"{name:36s} {r['attitude_rms_deg']:10.4f} {r['attitude_max_deg']:10.4f} {r['attitude_final_deg']:12.4f} "
-                f"{r['rate_rms_radps']:17.2e}"
+                f"{name:36s} {r['attitude_rms_deg']:10.4f} {r['attitude_max_deg']:10.4f} "
+                f"{r['attitude_final_deg']:12.4f} {r['rate_rms_radps']:17.2e}"
             )
     print(f"wrote {args.out}/estimate.json and estimate.png")
     return 0
@@ -107,7 +116,7 @@ def _montecarlo(args: argparse.Namespace) -> int:
     backend = "dask" if args.scheduler else args.backend
     summary = montecarlo_job(
         args.out,
-        system=SYSTEM_CHOICES[key],
+        system=SYSTEM_CHOICES[key],  # the one table from the command line's strings to a SystemSpec
         runs=args.runs,
         models_dir=args.models,
         scenario=scenario,
@@ -147,49 +156,74 @@ def _reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of ``adcs-toolbox``."""
-    parser = argparse.ArgumentParser(
-        prog="adcs-toolbox",
-        description="Spacecraft attitude determination and control: simulate, tune, reproduce.",
+class _RenamedFlag(argparse.Action):
+    """Store the value; an old spelling of the flag (the aliases after the first) still works, with a note."""
+
+    def __call__(
+        self,
+        parser: argparse.ArgumentParser,
+        namespace: argparse.Namespace,
+        values: Any,
+        option_string: str | None = None,
+    ) -> None:
+        if option_string is not None and option_string != self.option_strings[0]:
+            print(
+                f"adcs-toolbox: {option_string} is deprecated since 0.2.0; use {self.option_strings[0]}",
+                file=sys.stderr,
+            )
+        setattr(namespace, self.dest, values)
+
+
+def _add_scenario_and_quiet(p: argparse.ArgumentParser, quiet_help: str = "no progress bar") -> None:
+    p.add_argument(
+        "--scenario",
+        metavar="FILE",
+        default=None,
+        help="scenario TOML file (keys of adcs_toolbox.experiments.Scenario; tables [orbit], [sensors])",
     )
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    p.add_argument("--quiet", action="store_true", help=quiet_help)
+
+
+def _add_simulate(sub: argparse._SubParsersAction) -> None:
     sim = sub.add_parser(
         "simulate",
         help="simulate the paper's Table 2 case with a quaternion PD controller",
         description=(
             "Simulate the paper's Table 1 spacecraft from the Table 2 initial state to the "
             "desired attitude with a quaternion PD controller and torque saturation, on true "
-            "states or through the sensors (magnetometer, sun sensor, gyro, TRIAD). Writes timeseries.csv (one row per sample), metrics.json (fuel, "
-            "settling time, overshoot, final error, smoothness) and closed_loop.png."
+            "states or through the sensors (magnetometer, sun sensor, gyro, TRIAD). Writes timeseries.csv "
+            "(one row per sample), metrics.json (fuel, settling time, overshoot, final error, smoothness) "
+            "and closed_loop.png."
         ),
     )
     sim.add_argument(
-        "--scenario",
-        metavar="FILE",
-        default=None,
-        help="scenario TOML file (keys of adcs_toolbox.experiments.Scenario; tables [orbit], [sensors])",
-    )
-    sim.add_argument(
         "--feedback",
-        choices=("truth", "sensors"),
+        choices=_FEEDBACKS,
         default="truth",
         help="controller reads true states (default) or TRIAD + gyro measurements",
     )
     sim.add_argument("--gains", metavar="FILE", default=None, help="PID gains JSON (from tune-pid)")
     sim.add_argument(
         "--modulator",
-        choices=("none", "pwpf"),
+        choices=_MODULATORS,
         default="none",
         help="continuous torque (default) or PWPF modulator + ON/OFF thrusters",
     )
-    sim.add_argument("--t-final", type=float, default=None, metavar="S", help="run length in s (default 20)")
-    sim.add_argument("--dt", type=float, default=None, metavar="S", help="step in s (default 0.01)")
+    sim.add_argument(
+        "--t-final-s", "--t-final", type=float, default=None, metavar="S", action=_RenamedFlag,
+        dest="t_final_s", help="run length in s (the scenario's t_final_s; default 20)",
+    )  # fmt: skip
+    sim.add_argument(
+        "--dt-s", "--dt", type=float, default=None, metavar="S", action=_RenamedFlag,
+        dest="dt_s", help="step in s (the scenario's dt_s; default 0.01)",
+    )  # fmt: skip
     sim.add_argument("--seed", type=int, default=0, help="master random seed (default 0)")
     sim.add_argument("--out", default="out/simulate", metavar="DIR", help="output folder (default out/simulate)")
-    sim.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_scenario_and_quiet(sim)
     sim.set_defaults(run=_simulate)
 
+
+def _add_tune(sub: argparse._SubParsersAction) -> None:
     tune = sub.add_parser(
         "tune-pid",
         help="tune the quaternion PID with casadi + IPOPT under the torque limit",
@@ -199,13 +233,14 @@ def build_parser() -> argparse.ArgumentParser:
         ),
     )
     tune.add_argument("--out", default="gains.json", metavar="FILE", help="gains file to write (default gains.json)")
-    tune.add_argument("--scenario", metavar="FILE", default=None, help="scenario TOML file")
     tune.add_argument("--conditions", type=int, default=15, help="number of initial conditions (default 15)")
     tune.add_argument("--seed", type=int, default=1, help="seed of the initial conditions (default 1)")
     tune.add_argument("--pd", action="store_true", help="tune a PD (integral gains fixed at 0)")
-    tune.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_scenario_and_quiet(tune)
     tune.set_defaults(run=_tune)
 
+
+def _add_estimate(sub: argparse._SubParsersAction) -> None:
     est = sub.add_parser(
         "estimate",
         help="compare QUEST, the MEKF and the ANFIS observer on the same noisy sensor stream",
@@ -218,10 +253,11 @@ def build_parser() -> argparse.ArgumentParser:
     est.add_argument("--model", default=None, metavar="FILE", help="saved ANFIS observer (default: train one here)")
     est.add_argument("--runs", type=int, default=20, help="noise realisations (default 20)")
     est.add_argument("--seed", type=int, default=0, help="master seed (default 0)")
-    est.add_argument("--scenario", metavar="FILE", default=None, help="scenario TOML file")
-    est.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_scenario_and_quiet(est)
     est.set_defaults(run=_estimate)
 
+
+def _add_montecarlo(sub: argparse._SubParsersAction) -> None:
     mc = sub.add_parser(
         "montecarlo",
         help="the §5.3 Monte Carlo for one system: dispersed attitude, inertia and noise",
@@ -232,8 +268,8 @@ def build_parser() -> argparse.ArgumentParser:
         ),
     )
     mc.add_argument("--runs", type=int, default=200, help="number of runs (default 200)")
-    mc.add_argument("--controller", choices=("pid", "anfis", "integrated"), default="pid")
-    mc.add_argument("--observer", choices=("triad", "ekf", "anfis", "none"), default="triad")
+    mc.add_argument("--controller", choices=_CONTROLLERS, default="pid")
+    mc.add_argument("--observer", choices=_OBSERVERS, default="triad")
     mc.add_argument("--models", metavar="DIR", default=None, help="reproduce folder with gains and ANFIS models")
     mc.add_argument("--out", default="out/montecarlo", metavar="DIR", help="output folder (default out/montecarlo)")
     mc.add_argument("--backend", choices=("inprocess", "processes", "dask"), default="inprocess")
@@ -245,10 +281,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="runs per batched simulation (default 500; larger is faster per run, uses more memory)",
     )
     mc.add_argument("--seed", type=int, default=1, help="master seed (default 1)")
-    mc.add_argument("--scenario", metavar="FILE", default=None, help="scenario TOML file")
-    mc.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_scenario_and_quiet(mc)
     mc.set_defaults(run=_montecarlo)
 
+
+def _add_reproduce(sub: argparse._SubParsersAction) -> None:
     rep = sub.add_parser(
         "reproduce",
         help="run the paper's experiments end to end and write DIR/REPORT.md",
@@ -265,14 +302,42 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--seed", type=int, default=None, help="master seed (default 1)")
     rep.add_argument("--runs", type=int, default=None, help="Monte Carlo runs (default 200, quick 20)")
     rep.add_argument("--epochs", type=int, default=None, help="ANFIS training epochs (default 30, quick 6)")
-    rep.add_argument("--scenario", metavar="FILE", default=None, help="scenario TOML file")
-    rep.add_argument("--quiet", action="store_true", help="no progress bars")
+    _add_scenario_and_quiet(rep, "no progress bars")
     rep.set_defaults(run=_reproduce)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``adcs-toolbox``.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        With the subcommands ``simulate``, ``tune-pid``, ``estimate``, ``montecarlo`` and
+        ``reproduce``; each sets ``run`` to its handler.
+    """
+    parser = argparse.ArgumentParser(
+        prog="adcs-toolbox",
+        description="Spacecraft attitude determination and control: simulate, tune, reproduce.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for add in (_add_simulate, _add_tune, _add_estimate, _add_montecarlo, _add_reproduce):
+        add(sub)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit status."""
+    """Run the command line.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit status: 0 success, 1 a failed reproduction step, 2 a usage or input error.
+    """
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

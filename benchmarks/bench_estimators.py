@@ -16,8 +16,9 @@ from scipy.spatial.transform import Rotation
 from adcs_toolbox.anfis import ANFISRegressor
 from adcs_toolbox.core.attitude import inertial_to_body
 from adcs_toolbox.core.rng import BatchGenerator
-from adcs_toolbox.estimation import ANFISObserver, MEKFEstimator, TriadEstimator, generate_observer_data, q_method
+from adcs_toolbox.estimation import ANFISObserver, MEKFEstimator, TriadEstimator, q_method
 from adcs_toolbox.experiments import Scenario
+from adcs_toolbox.experiments.datasets import generate_observer_data
 
 
 def per_step(func, steps: int) -> float:

@@ -9,7 +9,7 @@ from adcs_toolbox.cli import main
 
 
 def test_simulate_writes_files(tmp_path, capsys):
-    assert main(["simulate", "--t-final", "2", "--dt", "0.01", "--out", str(tmp_path), "--quiet"]) == 0
+    assert main(["simulate", "--t-final-s", "2", "--dt-s", "0.01", "--out", str(tmp_path), "--quiet"]) == 0
     frame = pd.read_csv(tmp_path / "timeseries.csv")
     assert len(frame) == 201 and "torque[2]" in frame.columns
     report = json.loads((tmp_path / "metrics.json").read_text())
@@ -63,3 +63,22 @@ def test_estimate_compares_three_observers(tmp_path, capsys):
     for r in (report[n] for n in names):
         assert r["attitude_rms_deg"] > 0 and r["attitude_max_deg"] >= r["attitude_rms_deg"]
     assert (tmp_path / "estimate.png").exists()
+
+
+def test_old_flag_spellings_still_work_with_a_note(tmp_path, capsys):
+    from adcs_toolbox.cli import build_parser
+
+    args = build_parser().parse_args(["simulate", "--t-final", "2", "--dt", "0.02"])
+    assert (args.t_final_s, args.dt_s) == (2.0, 0.02)
+    err = capsys.readouterr().err
+    assert "--t-final is deprecated" in err and "use --t-final-s" in err and "--dt is deprecated" in err
+
+
+def test_simulate_job_old_keywords_are_deprecated_aliases(tmp_path):
+    import pytest
+
+    from adcs_toolbox.experiments.simulate_job import simulate_job
+
+    with pytest.warns(DeprecationWarning, match="t_final_s"):
+        report = simulate_job(tmp_path, t_final=0.5, progress=False)
+    assert report["scenario"]["t_final_s"] == 0.5

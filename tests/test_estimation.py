@@ -22,13 +22,13 @@ from adcs_toolbox.estimation import (
     MEKFEstimator,
     TriadEstimator,
     from_rotation_vector,
-    generate_observer_data,
     q_method,
     quest_covariance,
     rotation_vector,
     triad,
 )
 from adcs_toolbox.experiments import Scenario, sensor_blocks
+from adcs_toolbox.experiments.datasets import generate_observer_data
 from adcs_toolbox.sensors import RateGyro, SunSensor
 from adcs_toolbox.sim import Constant, Diagram, simulate
 from adcs_toolbox.sim.block import StepContext

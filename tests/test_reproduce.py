@@ -6,6 +6,7 @@ import re
 import pandas as pd
 import pytest
 
+from adcs_toolbox.errors import ValidationError
 from adcs_toolbox.experiments import Scenario
 from adcs_toolbox.experiments.reproduce import ReproConfig, StepFailed, pipeline, reproduce
 
@@ -100,3 +101,64 @@ def test_a_failed_step_keeps_earlier_ones_and_the_next_run_resumes(tmp_path, mon
     monkeypatch.setattr(pipeline, "STEPS", tuple(steps))
     resumed = reproduce(tmp_path, TINY, progress=False, log=lambda _: None)
     assert resumed["steps"]["train_integrated"]["cached"] and not resumed["steps"]["evaluate"]["cached"]
+
+
+def test_catalogue_specs_build_the_compared_systems():
+    from adcs_toolbox.experiments import PAPER_SYSTEMS, SystemSpec, build_system, paper_system
+    from adcs_toolbox.experiments.systems import ekf_for_scenario
+
+    sc = Scenario()
+    assert tuple(PAPER_SYSTEMS) == ("PID", "ANFIS", "EKF + PID", "combined ANFIS", "integrated ANFIS")
+    quiet = paper_system("PID", noisy=False)
+    assert (quiet.observer, quiet.sensor_noise, quiet.name) == ("truth", False, "PID")
+    assert paper_system("EKF + PID", noisy=False).observer == "ekf"  # noise-free sensors, still filtered
+    names = {b.name for b in build_system(paper_system("EKF + PID", modulator="pwpf"), sc).blocks}
+    assert {
+        "plant",
+        "environment",
+        "magnetometer",
+        "sun_sensor",
+        "gyro",
+        "ekf",
+        "controller",
+        "pwpf",
+        "thrusters",
+    } <= names
+    truth = build_system(SystemSpec("pid", "truth"), sc)
+    assert [b.name for b in truth.blocks] == ["plant", "controller"]
+    assert truth.connections["controller.q"] == "plant.q"
+    assert isinstance(ekf_for_scenario(sc), type(build_system(SystemSpec("pid", "ekf"), sc).blocks[-2]))
+    for bad in (dict(controller="integrated", observer="triad"), dict(observer="none"), dict(modulator="x")):
+        with pytest.raises(ValidationError):
+            SystemSpec(**bad)
+    with pytest.raises(ValidationError, match="'observer'"):
+        build_system(SystemSpec("anfis", "anfis"), sc)  # needs the fitted models
+
+
+def test_old_builders_are_deprecated_aliases_of_the_catalogue():
+    from adcs_toolbox.controllers import PIDGains
+    from adcs_toolbox.experiments import build_system, paper_system
+    from adcs_toolbox.experiments.closed_loop import build_loop, loop_spec
+    from adcs_toolbox.experiments.reproduce.systems import system_diagram
+
+    sc = Scenario()
+    gains = PIDGains.from_natural_frequency(sc.inertia_kgm2, 0.7, 0.9)
+    with pytest.warns(DeprecationWarning, match="build_system"):
+        old = system_diagram("PID", sc, gains=gains, models={}, noisy=True, modulator=True)
+    new = build_system(paper_system("PID", modulator="pwpf"), sc, gains=gains)
+    assert [b.name for b in old.blocks] == [b.name for b in new.blocks] and old.connections == new.connections
+    with pytest.warns(DeprecationWarning, match="build_system"):
+        loop = build_loop(sc, feedback="sensors")
+    assert loop.connections == build_system(loop_spec("sensors"), sc).connections
+
+
+def test_typed_results_read_back_what_the_steps_wrote(tiny_run):
+    from adcs_toolbox.experiments.reproduce.results import Evaluation, PWPFComparison
+
+    out = tiny_run[0]
+    ev, pw = Evaluation.load(out), PWPFComparison.load(out)
+    raw = json.loads((out / "evaluation.json").read_text())
+    assert ev.metrics("noise", "PID").fuel_total_Nms == raw["noise|PID"]["fuel_total_Nms"][0]
+    assert ev[("noise", "PID")].q.shape == (ev.time.size, 4)
+    assert {k: r.metrics.to_json() for k, r in ev.runs.items()} == {tuple(k.split("|")): v for k, v in raw.items()}
+    assert pw["PID"].pulses >= 0 and pw["ANFIS"].thruster_cmd.shape == (pw.time.size, 3)

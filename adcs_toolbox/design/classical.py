@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from adcs_toolbox.controllers.gains import PIDGains
 from adcs_toolbox.design.cost import closed_loop_cost
@@ -43,22 +44,40 @@ class ClassicalDesign:
 
 
 def best_classical_design(
-    inertia,
-    q_cmd,
-    q0,
-    omega0,
+    inertia: ArrayLike,
+    q_cmd: ArrayLike,
+    q0: ArrayLike,
+    omega0: ArrayLike,
     torque_max: float,
     *,
     t_final: float = 20.0,
     dt: float = 0.01,
-    zetas=(0.7, 0.9, 1.1),
+    zetas: tuple = (0.7, 0.9, 1.1),
     bisections: int = 7,
 ) -> ClassicalDesign:
     """Search pole-placement and LQR PD designs for the lowest feasible Eq. 11 cost.
 
+    Parameters
+    ----------
+    inertia : array_like, shape (3,)
+        Principal moments, kg·m².
+    q_cmd : array_like, shape (4,)
+        Commanded attitude (unit quaternion, scalar last).
+    q0, omega0 : array_like, shape (n, 4) and (n, 3)
+        Initial attitudes and rates (rad/s) the designs must respect the limit on.
+    torque_max : float
+        ``M_c,max`` per axis, N·m.
+    t_final, dt : float, keyword-only
+        Horizon and step, s.
+    zetas : sequence of float, keyword-only
+        Damping ratios tried for pole placement.
+    bisections : int, keyword-only
+        Bisection steps on the natural frequency (LQR scale: two more).
+
     Returns
     -------
     ClassicalDesign
+        The design with the lowest mean Eq. 11 cost (rad·s + s) among the feasible ones.
     """
     moments = np.asarray(inertia, dtype=float)
 

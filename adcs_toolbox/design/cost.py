@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from adcs_toolbox.controllers.gains import PIDGains
 from adcs_toolbox.controllers.pid import QuaternionPID
@@ -24,6 +25,17 @@ def training_conditions(
     ``±rate_range_radps`` per axis (the Table 2 rates lie inside). The Table 2 case is not
     among them: its exact values have probability zero under these draws.
 
+    Parameters
+    ----------
+    n : int
+        Number of initial conditions.
+    seed : int, keyword-only
+        Seed of the draws.
+    euler_range_deg : float, keyword-only
+        Euler angles uniform in ± this per axis, degrees.
+    rate_range_radps : float, keyword-only
+        Rates uniform in ± this per axis, rad/s.
+
     Returns
     -------
     tuple of numpy.ndarray
@@ -37,12 +49,35 @@ def training_conditions(
 
 
 def closed_loop_cost(
-    gains: PIDGains, inertia, q_cmd, q0, omega0, torque_max: float, *, t_final: float = 20.0, dt: float = 0.01
+    gains: PIDGains,
+    inertia: ArrayLike,
+    q_cmd: ArrayLike,
+    q0: ArrayLike,
+    omega0: ArrayLike,
+    torque_max: float,
+    *,
+    t_final: float = 20.0,
+    dt: float = 0.01,
 ) -> dict:
     """Eq. 11 cost and Eq. 12 peak torque of the PID loop, simulated for every initial condition.
 
     ``J = Σ_k (Σ_i |ω_i| + Σ_i |q_e,i|) dt`` over the samples ``k < N`` (rectangle rule,
     the same discretisation as the casadi model), in rad·s + s.
+
+    Parameters
+    ----------
+    gains : PIDGains
+        The PID's gains.
+    inertia : array_like, shape (3,) or (3, 3)
+        Inertia, kg·m².
+    q_cmd : array_like, shape (4,)
+        Commanded attitude (unit quaternion, scalar last).
+    q0, omega0 : array_like, shape (n, 4) and (n, 3)
+        Initial attitudes and rates (rad/s).
+    torque_max : float
+        ``M_c,max`` per axis, N·m (only checked against; the command is not clipped).
+    t_final, dt : float, keyword-only
+        Horizon and step, s.
 
     Returns
     -------

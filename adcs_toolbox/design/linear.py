@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import control
 import numpy as np
+from numpy.typing import ArrayLike
 
 from adcs_toolbox.controllers.gains import PIDGains
 from adcs_toolbox.core.validation import as_array, positive_float
@@ -39,13 +40,39 @@ def _moment(inertia, axis: int) -> float:
     return positive_float(float(moments[_axis(axis)]), "inertia")
 
 
-def axis_plant(inertia, axis: int) -> control.TransferFunction:
-    """``P(s) = 1 / (2 I s²)``: torque (N·m) to error-quaternion component, one axis."""
+def axis_plant(inertia: ArrayLike, axis: int) -> control.TransferFunction:
+    """``P(s) = 1 / (2 I s²)``: torque (N·m) to error-quaternion component, one axis.
+
+    Parameters
+    ----------
+    inertia : array_like, shape (3,)
+        Principal moments, kg·m².
+    axis : int
+        0, 1 or 2 (x, y, z).
+
+    Returns
+    -------
+    control.TransferFunction
+        Input ``M`` (N·m), output ``q_e`` (dimensionless).
+    """
     return control.tf([1.0], [2.0 * _moment(inertia, axis), 0.0, 0.0], inputs="M", outputs="q_e")
 
 
 def axis_controller(gains: PIDGains, axis: int) -> control.TransferFunction:
-    """``C(s) = K_p + 2 K_ω + 2 K_d s + K_q / s`` on one axis (acting on ``q_e``, negative feedback)."""
+    """``C(s) = K_p + 2 K_ω + 2 K_d s + K_q / s`` on one axis (acting on ``q_e``, negative feedback).
+
+    Parameters
+    ----------
+    gains : PIDGains
+        The PID's gains.
+    axis : int
+        0, 1 or 2 (x, y, z).
+
+    Returns
+    -------
+    control.TransferFunction
+        Input ``q_e``, output ``M`` (N·m).
+    """
     if not isinstance(gains, PIDGains):
         raise InputTypeError(f"Expected `gains` to be PIDGains, got {type(gains).__name__}.")
     a = _axis(axis)
@@ -55,18 +82,55 @@ def axis_controller(gains: PIDGains, axis: int) -> control.TransferFunction:
     return control.tf([2.0 * kd, kp + 2.0 * kw, kq], [1.0, 0.0], inputs="q_e", outputs="M")
 
 
-def loop_transfer(gains: PIDGains, inertia, axis: int) -> control.TransferFunction:
-    """Open loop ``L(s) = C(s) P(s)`` of one axis."""
+def loop_transfer(gains: PIDGains, inertia: ArrayLike, axis: int) -> control.TransferFunction:
+    """Open loop ``L(s) = C(s) P(s)`` of one axis.
+
+    Parameters
+    ----------
+    gains : PIDGains
+        The PID's gains.
+    inertia : array_like, shape (3,)
+        Principal moments, kg·m².
+    axis : int
+        0, 1 or 2 (x, y, z).
+
+    Returns
+    -------
+    control.TransferFunction
+    """
     return control.series(axis_plant(inertia, axis), axis_controller(gains, axis))
 
 
-def closed_loop(gains: PIDGains, inertia, axis: int) -> control.TransferFunction:
-    """``T(s) = L / (1 + L)``: commanded to actual error-quaternion component, one axis."""
+def closed_loop(gains: PIDGains, inertia: ArrayLike, axis: int) -> control.TransferFunction:
+    """``T(s) = L / (1 + L)``: commanded to actual error-quaternion component, one axis.
+
+    Parameters
+    ----------
+    gains : PIDGains
+        The PID's gains.
+    inertia : array_like, shape (3,)
+        Principal moments, kg·m².
+    axis : int
+        0, 1 or 2 (x, y, z).
+
+    Returns
+    -------
+    control.TransferFunction
+    """
     return control.feedback(loop_transfer(gains, inertia, axis), 1)
 
 
-def loop_analysis(gains: PIDGains, inertia, axis: int) -> dict:
+def loop_analysis(gains: PIDGains, inertia: ArrayLike, axis: int) -> dict:
     """Margins, bandwidth, closed-loop poles and step response figures of one axis.
+
+    Parameters
+    ----------
+    gains : PIDGains
+        The PID's gains.
+    inertia : array_like, shape (3,)
+        Principal moments, kg·m².
+    axis : int
+        0, 1 or 2 (x, y, z).
 
     Returns
     -------
@@ -95,12 +159,26 @@ def loop_analysis(gains: PIDGains, inertia, axis: int) -> dict:
     }
 
 
-def pole_placement_gains(inertia, omega_n: float, zeta: float) -> PIDGains:
+def pole_placement_gains(inertia: ArrayLike, omega_n: float, zeta: float) -> PIDGains:
     """PD gains that place every linearised axis at ``ω_n`` (rad/s) and damping ``ζ``.
 
     From ``2 I s² + 2 K_d s + K_p = 0``: ``K_p = 2 I ω_n²``, ``K_d = 2 ζ ω_n I``; computed
     with :func:`control.place` on the axis state-space model ``[q_e, ω]`` and checked
     against that closed form by the tests.
+
+    Parameters
+    ----------
+    inertia : array_like, shape (3,)
+        Principal moments, kg·m².
+    omega_n : float
+        Natural frequency, rad/s.
+    zeta : float
+        Damping ratio.
+
+    Returns
+    -------
+    PIDGains
+        ``K_p`` (N·m), ``K_d`` (N·m·s); integral gains zero.
     """
     moments = as_array(inertia, "inertia", tail=(3,))
     omega_n = positive_float(omega_n, "omega_n")
@@ -118,10 +196,26 @@ def pole_placement_gains(inertia, omega_n: float, zeta: float) -> PIDGains:
     return PIDGains(kp=kp, kd=kd)
 
 
-def lqr_gains(inertia, *, q_weight: float = 1.0, w_weight: float = 1.0, r_weight: float = 1.0) -> PIDGains:
+def lqr_gains(inertia: ArrayLike, *, q_weight: float = 1.0, w_weight: float = 1.0, r_weight: float = 1.0) -> PIDGains:
     """PD gains of the per-axis LQR on ``[q_e, ω]`` (:func:`control.lqr`).
 
     Minimises ``∫ (q_weight q_e² + w_weight ω² + r_weight M²) dt`` on each linearised axis.
+
+    Parameters
+    ----------
+    inertia : array_like, shape (3,)
+        Principal moments, kg·m².
+    q_weight : float, keyword-only
+        Weight on ``q_e²`` (dimensionless error).
+    w_weight : float, keyword-only
+        Weight on ``ω²``, per (rad/s)².
+    r_weight : float, keyword-only
+        Weight on ``M²``, per (N·m)².
+
+    Returns
+    -------
+    PIDGains
+        ``K_p``, ``K_d`` (integral gains zero).
     """
     moments = as_array(inertia, "inertia", tail=(3,))
     kp, kd = np.zeros(3), np.zeros(3)

@@ -31,6 +31,7 @@ import tempfile
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass, field
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -224,11 +225,12 @@ def _solve(problem: _Problem, ipopt: dict, jit: bool) -> tuple:
 
     casadi's JIT writes its ``jit_tmp*.c`` source and the compiled objects into the
     working directory, so the solve runs inside a fresh temporary directory, removed with
-    everything in it afterwards (the loaded library stays mapped). Without a working C compiler the problem is interpreted instead.
+    everything in it afterwards (the loaded library stays mapped). Without a working C
+    compiler the problem is interpreted instead.
     """
     opti = problem.opti
     # the files stay until the directory goes (casadi would remove them when the solver is freed, later)
-    compiled = {
+    compiled: dict[str, Any] = {
         "jit": True,
         "jit_cleanup": False,
         "compiler": "shell",
@@ -236,7 +238,8 @@ def _solve(problem: _Problem, ipopt: dict, jit: bool) -> tuple:
     }
     jit_dir = tempfile.TemporaryDirectory(prefix="adcs_toolbox_jit_", ignore_cleanup_errors=True)
     with jit_dir as tmp, _working_directory(tmp):
-        opti.solver("ipopt", {"print_time": False, **(compiled if jit else {})}, ipopt)
+        options: dict[str, Any] = {"print_time": False, **(compiled if jit else {})}
+        opti.solver("ipopt", options, ipopt)
         try:
             try:
                 sol = opti.solve()
@@ -289,6 +292,13 @@ def _result(
         solve_time_s=times[1],
         stats={k: v for k, v in stats.items() if isinstance(v, (int, float, str, bool))},
     )
+
+
+def _progress_bar(opti: ca.Opti, max_iter: int, progress: bool) -> tqdm:
+    """A progress bar advanced by every IPOPT iteration (disabled unless ``progress``)."""
+    bar = tqdm(total=max_iter, desc="tune_pid (IPOPT)", unit="it", disable=not progress, leave=False)
+    opti.callback(lambda i: bar.update(1))
+    return bar
 
 
 def _usable(result: TuningResult, torque_max: float) -> bool:
@@ -368,8 +378,7 @@ def tune_pid(
         initial = _feasible_start(tensor, torque_max, lambda g: np.asarray(problem.evaluate(g)[2]).max())
     p_init = _initial_vector(initial, integral)
     problem.opti.set_initial(problem.gains, p_init)
-    bar = tqdm(total=max_iter, desc="tune_pid (IPOPT)", unit="it", disable=not progress, leave=False)
-    problem.opti.callback(lambda i: bar.update(1))
+    bar = _progress_bar(problem.opti, max_iter, progress)
     build_time = time.perf_counter() - start
 
     start = time.perf_counter()

@@ -4,7 +4,6 @@ MEKF baseline (the only filterpy importer) and the ANFIS observer."""
 from adcs_toolbox.estimation.anfis_observer import (
     ANFISObserver,
     from_rotation_vector,
-    generate_observer_data,
     observer_features,
     rotation_vector,
 )
@@ -24,7 +23,6 @@ __all__ = [
     "error_dynamics",
     "MEKFEstimator",
     "ANFISObserver",
-    "generate_observer_data",
     "observer_features",
     "rotation_vector",
     "from_rotation_vector",

@@ -21,7 +21,6 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from adcs_toolbox.core.attitude import (
-    _unit_quat,
     as_unit_quat,
     inertial_to_body,
     quat_error,
@@ -29,33 +28,20 @@ from adcs_toolbox.core.attitude import (
     quat_multiply,
     unit_vectors,
 )
-from adcs_toolbox.core.validation import as_vector_batch, positive_int
-from adcs_toolbox.environment.block import EnvironmentTable
+from adcs_toolbox.core.validation import as_vector_batch
 from adcs_toolbox.errors import InputTypeError, ShapeError
-from adcs_toolbox.sensors.gyro import RateGyro
-from adcs_toolbox.sensors.magnetometer import Magnetometer
 from adcs_toolbox.sensors.ports import GYRO_PORT, VECTOR_OBSERVATION_PORTS
-from adcs_toolbox.sensors.sun_sensor import SunSensor
 from adcs_toolbox.sim.block import Block, Port, StepContext
-from adcs_toolbox.sim.blocks import Constant
-from adcs_toolbox.sim.diagram import Diagram
-from adcs_toolbox.sim.engine import simulate
 
 __all__ = [
     "observer_features",
     "rotation_vector",
     "from_rotation_vector",
-    "generate_observer_data",
     "ANFISObserver",
     "N_FEATURES",
 ]
 
 N_FEATURES = 15
-
-
-def _unit(v):  # used by generate_observer_data, which moves to adcs_toolbox.experiments.datasets
-    norm = np.linalg.norm(v, axis=-1, keepdims=True)
-    return v / np.where(norm > 0, norm, 1.0)
 
 
 def rotation_vector(q: ArrayLike, q_cmd: ArrayLike) -> np.ndarray:
@@ -139,78 +125,13 @@ def observer_features(
     )
 
 
-def generate_observer_data(
-    orbit,
-    epoch,
-    q_cmd,
-    *,
-    n_times: int = 24,
-    per_time: int = 400,
-    max_angle_deg: float = 25.0,
-    max_rate_radps: float = 0.1,
-    mag_noise_nT: float = 100.0,
-    sun_noise_deg: float = 0.1,
-    gyro_noise_radps: float = 5e-4,
-    noise_levels=(0.0, 0.5, 1.0, 1.5),
-    seed: int = 0,
-) -> tuple:
-    """Training data for the observer from many simulated situations.
-
-    ``n_times`` instants spread over one orbit (so the sun and field directions, and the
-    angle between them, vary as along the orbit) × ``per_time`` attitudes within
-    ``max_angle_deg`` of the command and rates within ``±max_rate_radps``. The samples are
-    split evenly over ``noise_levels`` (multiples of the given sensor noise), so the model
-    sees quiet and noisy readings. The sensors are the toolbox's sensor blocks, run by the
-    engine (one step, every sample a run).
-
-    Returns
-    -------
-    tuple of numpy.ndarray
-        ``(X (n, 15), y (n, 6) = [δθ (rad), ω (rad/s)])`` with ``n = n_times · per_time``.
-    """
-    n_times = positive_int(n_times, "n_times")
-    per_time = positive_int(per_time, "per_time")
-    q_cmd = _unit_quat(as_vector_batch(q_cmd, "q_cmd", 4), "q_cmd")[0]
-    rng = np.random.default_rng(seed)
-    table = EnvironmentTable(orbit, epoch, orbit.period_s, step_s=orbit.period_s / n_times)
-    idx = np.repeat(np.arange(n_times), per_time)
-    n = idx.size
-    direction = _unit(rng.normal(size=(n, 3)))
-    dtheta = direction * np.deg2rad(max_angle_deg) * rng.uniform(0, 1, size=(n, 1)) ** (1 / 3)
-    q = from_rotation_vector(dtheta, q_cmd)
-    omega = rng.uniform(-max_rate_radps, max_rate_radps, size=(n, 3))
-    level = np.arange(n) % len(noise_levels)
-    features = np.empty((n, N_FEATURES))
-    for k, factor in enumerate(noise_levels):
-        rows = np.flatnonzero(level == k)
-        blocks = [
-            Constant("att", "q", q[rows]),
-            Constant("rate", "omega", omega[rows]),
-            Constant("sun", "sun_eci", table.sun_eci[idx[rows]]),
-            Constant("field", "mag_eci", table.mag_eci_nT[idx[rows]]),
-            Magnetometer(noise_std_nT=mag_noise_nT * factor),
-            SunSensor(noise_std_deg=sun_noise_deg * factor),
-            RateGyro(noise_std_radps=gyro_noise_radps * factor, bias_walk_radps_per_sqrt_s=0.0),
-        ]
-        s = simulate(Diagram(blocks), 0.01, 0.01, batch=rows.size, seed=seed + k).signals
-        features[rows] = observer_features(
-            s["sun_body"][:, 0],
-            s["mag_dir"][:, 0],
-            table.sun_eci[idx[rows]],
-            table.mag_eci_nT[idx[rows]],
-            s["omega_meas"][:, 0],
-            q_cmd,
-        )
-    return features, np.concatenate((dtheta, omega), axis=1)
-
-
 class ANFISObserver(Block):
     """A fitted ANFIS (15 inputs, 6 outputs) as an attitude and rate observer block.
 
     Parameters
     ----------
     model : ANFISRegressor or any regressor
-        Trained on :func:`generate_observer_data` (15 features, outputs ``[δθ, ω]``).
+        Trained on :func:`adcs_toolbox.experiments.datasets.generate_observer_data` (15 features, outputs ``[δθ, ω]``).
     q_cmd : array_like, shape (4,)
         The commanded attitude the model was trained around.
     name : str

@@ -1,6 +1,32 @@
-"""The paper's experiments: scenarios, closed loops, comparisons and reports."""
+"""The paper's experiments: scenarios, the catalogue of systems, data sets, jobs and the reproduction."""
 
-from adcs_toolbox.experiments.closed_loop import pd_loop, run_pd_loop, sensor_blocks, sensor_loop
+from adcs_toolbox.experiments.closed_loop import (
+    build_loop,
+    loop_spec,
+    pd_loop,
+    run_pd_loop,
+    sensor_blocks,
+    sensor_loop,
+)
+from adcs_toolbox.experiments.datasets import generate_observer_data, held_out_seed, pid_teacher_data
 from adcs_toolbox.experiments.scenario import Scenario, SensorNoise
+from adcs_toolbox.experiments.systems import PAPER_SYSTEMS, SystemSpec, build_system, ekf_for_scenario, paper_system
 
-__all__ = ["Scenario", "SensorNoise", "pd_loop", "sensor_loop", "sensor_blocks", "run_pd_loop"]
+__all__ = [
+    "Scenario",
+    "SensorNoise",
+    "SystemSpec",
+    "build_system",
+    "PAPER_SYSTEMS",
+    "paper_system",
+    "ekf_for_scenario",
+    "loop_spec",
+    "pd_loop",
+    "sensor_loop",
+    "sensor_blocks",
+    "run_pd_loop",
+    "build_loop",
+    "generate_observer_data",
+    "pid_teacher_data",
+    "held_out_seed",
+]

@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
+from dataclasses import replace
 from functools import partial
+from os import PathLike
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -12,32 +16,73 @@ from adcs_toolbox import metrics
 from adcs_toolbox.controllers.gains import PIDGains
 from adcs_toolbox.core.attitude import euler321_to_quat
 from adcs_toolbox.core.io import write_atomic, write_text_atomic
+from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.dynamics.dispersion import first_physical
-from adcs_toolbox.errors import ValidationError
-from adcs_toolbox.experiments.reproduce.systems import SYSTEMS, system_diagram
+from adcs_toolbox.errors import InputTypeError, ValidationError
+from adcs_toolbox.experiments.models import load_models
 from adcs_toolbox.experiments.scenario import Scenario
+from adcs_toolbox.experiments.systems import PAPER_SYSTEMS, SystemSpec, build_system, paper_system
+from adcs_toolbox.sim.diagram import Diagram
 from adcs_toolbox.sim.montecarlo import MonteCarlo, MonteCarloResult, summary_statistics
+from adcs_toolbox.sim.result import SimulationResult
 
-__all__ = ["paper_study", "sample_paper_dispersions", "montecarlo_job", "SYSTEM_CHOICES"]
+__all__ = ["paper_study", "sample_paper_dispersions", "montecarlo_job", "SYSTEM_CHOICES", "monte_carlo_spec"]
 
 _CANDIDATES = 64  # inertia candidates per run; the first physical one is used
+_FINAL_DEG = 0.02  # the paper's §5.3 claim: every final Euler error below 0.02°
 
-# (controller, observer) of the command line -> compared system
-SYSTEM_CHOICES = {
-    ("pid", "triad"): "PID",
-    ("pid", "ekf"): "EKF + PID",
-    ("anfis", "triad"): "ANFIS",
-    ("anfis", "anfis"): "combined ANFIS",
-    ("integrated", "none"): "integrated ANFIS",
-}
+# (--controller, --observer) of the command line -> the compared system it is
+SYSTEM_CHOICES: Mapping[tuple, SystemSpec] = {(s.controller, s.observer): s for s in PAPER_SYSTEMS.values()}
 
 
-def sample_paper_dispersions(runs, rng, *, nominal, euler_deg: float, inertia_kgm2: float) -> dict:
+def monte_carlo_spec(system: str | SystemSpec, *, modulator: str = "none") -> SystemSpec:
+    """The system of a Monte Carlo study (sensor noise on, as in §5.3).
+
+    Parameters
+    ----------
+    system : str or SystemSpec
+        A name of :data:`~adcs_toolbox.experiments.systems.PAPER_SYSTEMS`, or a spec.
+    modulator : {"none", "pwpf"}, keyword-only
+        Overrides the spec's modulator when ``"pwpf"``.
+
+    Returns
+    -------
+    SystemSpec
+    """
+    if isinstance(system, SystemSpec):
+        return replace(system, modulator=modulator) if modulator != "none" else system
+    if not isinstance(system, str):
+        raise InputTypeError(f"Expected `system` to be a name or a SystemSpec, got {type(system).__name__}.")
+    return paper_system(system, noisy=True, modulator=modulator)
+
+
+def sample_paper_dispersions(
+    runs: int, rng: BatchGenerator, *, nominal: Any, euler_deg: float, inertia_kgm2: float
+) -> dict:
     """Per-run draws: Euler angles uniform in ±``euler_deg`` and physical inertias ±``inertia_kgm2``.
 
     Every run draws 64 inertia candidates from its own stream and keeps the first that
     satisfies the triangle inequality, so the draws do not depend on the chunking;
     ``inertia_redraws`` counts the refused candidates of each run.
+
+    Parameters
+    ----------
+    runs : int
+        Runs of this chunk (the rows ``rng`` draws).
+    rng : BatchGenerator
+        Per-run random streams.
+    nominal : array_like, shape (3,)
+        Nominal principal moments, kg·m².
+    euler_deg : float, keyword-only
+        Initial Euler angles uniform in ± this, degrees.
+    inertia_kgm2 : float, keyword-only
+        Principal moments uniform in nominal ± this, kg·m².
+
+    Returns
+    -------
+    dict
+        ``euler0_deg`` (runs, 3) degrees, ``q0`` (runs, 4), ``inertia`` (runs, 3) kg·m²,
+        ``inertia_redraws`` (runs,).
     """
     euler = rng.uniform((3,), -euler_deg, euler_deg)
     inertia, first = first_physical(np.asarray(nominal) + rng.uniform((_CANDIDATES, 3), -inertia_kgm2, inertia_kgm2))
@@ -49,20 +94,11 @@ def sample_paper_dispersions(runs, rng, *, nominal, euler_deg: float, inertia_kg
     }
 
 
-def _build(draws, *, system, scenario, gains, models, modulator=False):
-    return system_diagram(
-        system,
-        scenario,
-        gains=gains,
-        models=models,
-        noisy=True,
-        inertia=draws["inertia"],
-        q0=draws["q0"],
-        modulator=modulator,
-    )
+def _build(draws: Mapping, *, spec: SystemSpec, scenario: Scenario, gains: PIDGains, models: Mapping) -> Diagram:
+    return build_system(spec, scenario, gains=gains, models=models, inertia=draws["inertia"], q0=draws["q0"])
 
 
-def _summarize(result, draws, *, scenario):
+def _summarize(result: SimulationResult, draws: Mapping, *, scenario: Scenario) -> dict:
     err = metrics.euler_error(result.signals["plant.q"][:, -2:], scenario.q_cmd)  # only the final sample is used
     final = np.rad2deg(metrics.final_error(err))
     fuel = metrics.fuel(result.signals["controller.torque"], scenario.dt_s).sum(axis=1)
@@ -75,27 +111,49 @@ def _summarize(result, draws, *, scenario):
 
 
 def paper_study(
-    system: str,
+    system: str | SystemSpec,
     scenario: Scenario,
     gains: PIDGains,
-    models: dict | None = None,
+    models: Mapping[str, Any] | None = None,
     *,
     seed: int = 1,
     euler_deg: float = 15.0,
     inertia_kgm2: float = 1.0,
     modulator: bool = False,
 ) -> MonteCarlo:
-    """The §5.3 study for one compared system (see :data:`~adcs_toolbox.experiments.reproduce.SYSTEMS`).
+    """The §5.3 study for one system: dispersed attitude and inertia, sensor noise.
 
-    ``modulator`` puts the PWPF modulator and thrusters between controller and plant.
+    Parameters
+    ----------
+    system : str or SystemSpec
+        A name of :data:`~adcs_toolbox.experiments.systems.PAPER_SYSTEMS`, or any spec.
+    scenario : Scenario
+        Nominal case, run length, step, sensors.
+    gains : PIDGains
+        The PID's gains.
+    models : mapping, optional
+        Fitted ANFIS models, as the system needs them.
+    seed : int, keyword-only
+        Master seed of the study.
+    euler_deg : float, keyword-only
+        Initial Euler angles uniform in ± this, degrees.
+    inertia_kgm2 : float, keyword-only
+        Principal moments uniform in nominal ± this, kg·m².
+    modulator : bool, keyword-only
+        Put the PWPF modulator and thrusters between controller and plant.
+
+    Returns
+    -------
+    MonteCarlo
+        Its table has ``final_phi_deg``, ``final_theta_deg``, ``final_psi_deg``, ``fuel_Nms``
+        and the draws.
     """
-    if system not in SYSTEMS:
-        raise ValidationError(f"Expected `system` in {SYSTEMS}, got {system!r}.")
+    spec = monte_carlo_spec(system, modulator="pwpf" if modulator else "none")
     return MonteCarlo(
         sample=partial(
             sample_paper_dispersions, nominal=scenario.inertia_kgm2, euler_deg=euler_deg, inertia_kgm2=inertia_kgm2
         ),
-        build=partial(_build, system=system, scenario=scenario, gains=gains, models=models or {}, modulator=modulator),
+        build=partial(_build, spec=spec, scenario=scenario, gains=gains, models=models or {}),
         summarize=partial(_summarize, scenario=scenario),
         t_final=scenario.t_final_s,
         dt=scenario.dt_s,
@@ -104,12 +162,33 @@ def paper_study(
     )
 
 
+def _study_inputs(spec: SystemSpec, scenario: Scenario, models_dir: str | PathLike | None) -> tuple:
+    """``(gains, models)``: from a reproduction folder, or the scenario's PD for a PID system."""
+    if models_dir is not None:
+        return PIDGains.load(Path(models_dir) / "gains.json"), (load_models(models_dir) if spec.needs_models else {})
+    if spec.needs_models:
+        raise ValidationError(f"System {spec.name!r} needs trained models: pass `models_dir` (a reproduce folder).")
+    return PIDGains.from_natural_frequency(scenario.inertia_kgm2, scenario.omega_n_radps, scenario.zeta), {}
+
+
+def _summary(table: Any, spec: SystemSpec, runs: int) -> dict:
+    columns = ["final_phi_deg", "final_theta_deg", "final_psi_deg", "fuel_Nms"]
+    return {
+        "system": spec.name,
+        "runs": runs,
+        "failed": int(table["failed"].sum()),
+        "inertia_redraws": int(table["inertia_redraws"].sum()),
+        "below_0.02_deg": float(np.mean(np.all(table[columns[:3]].to_numpy() < _FINAL_DEG, axis=1))),
+        "statistics": summary_statistics(table, columns).to_dict(orient="index"),
+    }
+
+
 def montecarlo_job(
-    out_dir,
+    out_dir: str | PathLike,
     *,
-    system: str,
+    system: str | SystemSpec,
     runs: int,
-    models_dir=None,
+    models_dir: str | PathLike | None = None,
     scenario: Scenario | None = None,
     seed: int = 1,
     chunk_size: int = 500,
@@ -117,36 +196,50 @@ def montecarlo_job(
     scheduler: str | None = None,
     progress: bool = True,
 ) -> dict:
-    """Run one system's §5.3 Monte Carlo; write ``montecarlo.csv``, ``summary.json``, ``montecarlo.png``."""
-    from adcs_toolbox.experiments.reproduce.steps import load_models
+    """Run one system's §5.3 Monte Carlo; write ``montecarlo.csv``, ``summary.json``, ``montecarlo.png``.
+
+    Parameters
+    ----------
+    out_dir : path-like
+        Output folder (created).
+    system : str or SystemSpec, keyword-only
+        A name of :data:`~adcs_toolbox.experiments.systems.PAPER_SYSTEMS`, or a spec.
+    runs : int, keyword-only
+        Number of runs.
+    models_dir : path-like, optional, keyword-only
+        A reproduction folder with ``gains.json`` and the ANFIS models (needed for ANFIS
+        systems; default for PID systems: the scenario's PD design).
+    scenario : Scenario, optional, keyword-only
+        Default: the paper's Table 1/Table 2 case.
+    seed : int, keyword-only
+        Master seed.
+    chunk_size : int, keyword-only
+        Runs per batched simulation.
+    backend : {"inprocess", "processes", "dask"}, keyword-only
+        Where the chunks run.
+    scheduler : str, optional, keyword-only
+        Dask scheduler address.
+    progress : bool, keyword-only
+        Show a progress bar.
+
+    Returns
+    -------
+    dict
+        The summary written to ``summary.json``: runs, failures, share below 0.02°,
+        statistics per column (degrees; fuel N·m·s).
+    """
     from adcs_toolbox.plotting import plot_monte_carlo
 
     sc = Scenario() if scenario is None else scenario
-    models = {}
-    if models_dir is not None:
-        gains = PIDGains.load(Path(models_dir) / "gains.json")
-        if system in ("ANFIS", "combined ANFIS", "integrated ANFIS"):
-            models = load_models(Path(models_dir))
-    elif system in ("PID", "EKF + PID"):
-        gains = PIDGains.from_natural_frequency(sc.inertia_kgm2, sc.omega_n_radps, sc.zeta)
-    else:
-        raise ValidationError(f"System {system!r} needs trained models: pass `models_dir` (a reproduce folder).")
-    study = paper_study(system, sc, gains, models, seed=seed)
+    spec = monte_carlo_spec(system)
+    gains, models = _study_inputs(spec, sc, models_dir)
+    study = paper_study(spec, sc, gains, models, seed=seed)
     result = study.run(runs, chunk_size=chunk_size, backend=backend, scheduler=scheduler, progress=progress)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    table = result.table.assign(system=system)
+    table = result.table.assign(system=spec.name)
     MonteCarloResult(table).save(out / "montecarlo.csv")
-    columns = ["final_phi_deg", "final_theta_deg", "final_psi_deg", "fuel_Nms"]
-    stats = summary_statistics(table, columns)
-    summary = {
-        "system": system,
-        "runs": runs,
-        "failed": int(table["failed"].sum()),
-        "inertia_redraws": int(table["inertia_redraws"].sum()),
-        "below_0.02_deg": float(np.mean(np.all(table[columns[:3]].to_numpy() < 0.02, axis=1))),
-        "statistics": stats.to_dict(orient="index"),
-    }
+    summary = _summary(table, spec, runs)
     write_text_atomic(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     import matplotlib.pyplot as plt
 

@@ -200,10 +200,8 @@ class Scenario:
                 sub = values[name]
                 sub_known = {f.name for f in fields(kind)}
                 if not isinstance(sub, dict) or set(sub) - sub_known:
-                    raise ValidationError(
-                        f"Unknown [{name}] setting(s) {sorted(set(sub) - sub_known) if isinstance(sub, dict) else sub!r}; "
-                        f"known: {sorted(sub_known)}."
-                    )
+                    what = sorted(set(sub) - sub_known) if isinstance(sub, dict) else repr(sub)
+                    raise ValidationError(f"Unknown [{name}] setting(s) {what}; known: {sorted(sub_known)}.")
                 values[name] = kind(**sub)
         for name in ("inertia_kgm2", "euler0_deg", "omega0_radps", "euler_cmd_deg"):
             if name in values and isinstance(values[name], list):

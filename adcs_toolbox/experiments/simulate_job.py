@@ -3,68 +3,122 @@
 from __future__ import annotations
 
 import json
+import warnings
 from dataclasses import replace
+from os import PathLike
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+import pandas as pd
 
 from adcs_toolbox import metrics
 from adcs_toolbox.controllers.gains import PIDGains
 from adcs_toolbox.core.attitude import quat_to_euler321
 from adcs_toolbox.core.io import write_atomic, write_text_atomic
-from adcs_toolbox.experiments.closed_loop import run_pd_loop
+from adcs_toolbox.experiments.closed_loop import loop_spec
 from adcs_toolbox.experiments.scenario import Scenario
+from adcs_toolbox.experiments.systems import SystemSpec, build_system
 from adcs_toolbox.plotting import plot_euler_and_torque
+from adcs_toolbox.sim.engine import simulate
+from adcs_toolbox.sim.result import SimulationResult
 
 __all__ = ["simulate_job"]
 
 
+def _write_plot(out: Path, result: SimulationResult, scenario: Scenario, spec: SystemSpec, feedback: str) -> None:
+    q, torque = result.signals["plant.q"], result.signals["controller.torque"]
+    if spec.modulator == "pwpf":
+        runs = {"command": (q[0], torque[0]), "thrusters": (q[0], result.signals["thrusters.torque"][0])}
+    else:
+        runs = {"PD": (q[0], torque[0])}
+    fig = plot_euler_and_torque(
+        result.time,
+        runs,
+        euler_cmd_deg=scenario.euler_cmd_deg,
+        torque_limit=scenario.torque_max_nm,
+        title=f"Quaternion PID on {feedback}, modulator {spec.modulator}, Table 2 case",
+    )
+    write_atomic(out / "closed_loop.png", lambda tmp: fig.savefig(tmp, dpi=120, format="png"))
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+
+
+def _timeseries(result: SimulationResult, spec: SystemSpec) -> pd.DataFrame:
+    frame = result.to_dataframe(
+        ["plant.q", "plant.omega", "controller.torque"]
+        + (["thrusters.torque", "pwpf.thruster_cmd"] if spec.modulator == "pwpf" else [])
+    )
+    euler = np.rad2deg(quat_to_euler321(result.signals["plant.q"][0]))
+    for i, name in enumerate(("phi_deg", "theta_deg", "psi_deg")):
+        frame[name] = euler[:, i]
+    return frame
+
+
+def _renamed(new: float | None, old: float | None, old_name: str, new_name: str) -> float | None:
+    """A deprecated keyword's value, with a warning (the new keyword wins when both are given)."""
+    if old is None:
+        return new
+    warnings.warn(f"`{old_name}` is deprecated since 0.2.0; use `{new_name}`.", DeprecationWarning, stacklevel=3)
+    return old if new is None else new
+
+
 def simulate_job(
-    out_dir,
+    out_dir: str | PathLike,
     *,
-    t_final: float | None = None,
-    dt: float | None = None,
+    t_final_s: float | None = None,
+    dt_s: float | None = None,
     seed: int = 0,
     scenario: Scenario | None = None,
     feedback: str = "truth",
     modulator: str = "none",
     gains: PIDGains | None = None,
     progress: bool = True,
+    t_final: float | None = None,
+    dt: float | None = None,
 ) -> dict:
-    """Run the default closed loop and write ``timeseries.csv``, ``metrics.json``, ``closed_loop.png``.
+    """Run the PID closed loop and write ``timeseries.csv``, ``metrics.json``, ``closed_loop.png``.
 
     Parameters
     ----------
     out_dir : path-like
         Output folder (created).
-    t_final, dt : float, optional
-        Override the scenario's duration and step, s.
-    seed : int
+    t_final_s, dt_s : float, optional, keyword-only
+        Override the scenario's duration and step (its ``t_final_s``, ``dt_s``), s.
+    seed : int, keyword-only
         Master seed.
-    scenario : Scenario, optional
+    scenario : Scenario, optional, keyword-only
         Default: the paper's Table 1/Table 2 case.
-    feedback : {"truth", "sensors"}
+    feedback : {"truth", "sensors"}, keyword-only
         The controller reads true states, or TRIAD + gyro measurements.
-    modulator : {"none", "pwpf"}
+    modulator : {"none", "pwpf"}, keyword-only
         Continuous torque, or PWPF + ON/OFF thrusters.
-    gains : PIDGains, optional
+    gains : PIDGains, optional, keyword-only
         Controller gains (e.g. from ``tune-pid``); default the scenario's PD design.
-    progress : bool
+    progress : bool, keyword-only
         Show a progress bar.
+    t_final, dt : float, optional, keyword-only
+        Deprecated (0.2.0) spellings of ``t_final_s`` and ``dt_s``.
 
     Returns
     -------
     dict
-        The metrics written to ``metrics.json``.
+        The metrics written to ``metrics.json`` (fuel N·m·s, settling time s, overshoot,
+        final error degrees, total variation N·m).
     """
+    t_final_s = _renamed(t_final_s, t_final, "t_final", "t_final_s")
+    dt_s = _renamed(dt_s, dt, "dt", "dt_s")
     scenario = Scenario() if scenario is None else scenario
-    changes = {k: v for k, v in (("t_final_s", t_final), ("dt_s", dt)) if v is not None}
+    changes: dict[str, Any] = {k: v for k, v in (("t_final_s", t_final_s), ("dt_s", dt_s)) if v is not None}
     scenario = replace(scenario, **changes) if changes else scenario
+    spec = loop_spec(feedback, modulator)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    result = run_pd_loop(scenario, gains=gains, feedback=feedback, modulator=modulator, seed=seed, progress=progress)
+    diagram = build_system(spec, scenario, gains=gains)
+    result = simulate(diagram, scenario.t_final_s, scenario.dt_s, seed=seed, progress=progress, scenario=scenario)
     q, torque = result.signals["plant.q"], result.signals["controller.torque"]
-    applied = result.signals["thrusters.torque"] if modulator == "pwpf" else torque
+    applied = result.signals["thrusters.torque"] if spec.modulator == "pwpf" else torque
     summary = metrics.closed_loop_summary(q, torque, result.time, scenario.q_cmd)
     report = {
         "scenario": scenario.to_dict(),
@@ -77,27 +131,8 @@ def simulate_job(
         "fuel_total_Nms": float(summary["fuel_Nms"][0].sum()),
         "applied_fuel_Nms": metrics.fuel(applied, scenario.dt_s)[0].tolist(),
     }
-    frame = result.to_dataframe(
-        ["plant.q", "plant.omega", "controller.torque"]
-        + (["thrusters.torque", "pwpf.thruster_cmd"] if modulator == "pwpf" else [])
-    )
-    euler = np.rad2deg(quat_to_euler321(q[0]))
-    for i, name in enumerate(("phi_deg", "theta_deg", "psi_deg")):
-        frame[name] = euler[:, i]
+    frame = _timeseries(result, spec)
     write_atomic(out / "timeseries.csv", lambda tmp: frame.to_csv(tmp, index=False))
     write_text_atomic(out / "metrics.json", json.dumps(report, indent=2) + "\n")
-    runs = {"command": (q[0], torque[0])} if modulator == "pwpf" else {"PD": (q[0], torque[0])}
-    if modulator == "pwpf":
-        runs["thrusters"] = (q[0], applied[0])
-    fig = plot_euler_and_torque(
-        result.time,
-        runs,
-        euler_cmd_deg=scenario.euler_cmd_deg,
-        torque_limit=scenario.torque_max_nm,
-        title=f"Quaternion PID on {feedback}, modulator {modulator}, Table 2 case",
-    )
-    write_atomic(out / "closed_loop.png", lambda tmp: fig.savefig(tmp, dpi=120, format="png"))
-    import matplotlib.pyplot as plt
-
-    plt.close(fig)
+    _write_plot(out, result, scenario, spec, feedback)
     return report

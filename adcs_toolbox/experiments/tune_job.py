@@ -3,14 +3,16 @@
 from __future__ import annotations
 
 import json
+from os import PathLike
 from pathlib import Path
 
 import numpy as np
 
-from adcs_toolbox.design.classical import best_classical_design
+from adcs_toolbox.core.io import write_text_atomic
+from adcs_toolbox.design.classical import ClassicalDesign, best_classical_design
 from adcs_toolbox.design.cost import closed_loop_cost, training_conditions
 from adcs_toolbox.design.tuning import TuningResult, tune_pid
-from adcs_toolbox.core.io import write_text_atomic
+from adcs_toolbox.experiments.datasets import held_out_seed
 from adcs_toolbox.experiments.scenario import Scenario
 
 __all__ = ["tune_job", "tune_for_scenario"]
@@ -19,7 +21,25 @@ __all__ = ["tune_job", "tune_for_scenario"]
 def tune_for_scenario(
     scenario: Scenario, *, n_conditions: int = 15, seed: int = 1, integral: bool = True, progress: bool = False
 ) -> TuningResult:
-    """Tune the PID on ``n_conditions`` seeded initial conditions (the Table 2 case excluded)."""
+    """Tune the PID on ``n_conditions`` seeded initial conditions (the Table 2 case excluded).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Inertia, command, torque limit, run length and step.
+    n_conditions : int, keyword-only
+        Initial conditions optimised together (:func:`~adcs_toolbox.design.cost.training_conditions`).
+    seed : int, keyword-only
+        Seed of the initial conditions.
+    integral : bool, keyword-only
+        Tune the integral gains too (false: a PD).
+    progress : bool, keyword-only
+        Show a progress bar over IPOPT iterations.
+
+    Returns
+    -------
+    TuningResult
+    """
     q0, w0 = training_conditions(n_conditions, seed=seed)
     return tune_pid(
         scenario.inertia_kgm2,
@@ -34,40 +54,8 @@ def tune_for_scenario(
     )
 
 
-def tune_job(
-    out_path,
-    *,
-    scenario: Scenario | None = None,
-    n_conditions: int = 15,
-    seed: int = 1,
-    integral: bool = True,
-    progress: bool = True,
-) -> dict:
-    """Tune, check in the engine against the best classical PD, and write the gains file.
-
-    Writes ``out_path`` (the gains, JSON) and ``<out_path stem>.report.json`` beside it.
-
-    Returns
-    -------
-    dict
-        The report: solver status, times, costs of the tuned and classical designs on the
-        training and on held-out initial conditions (engine-measured), peak torques.
-    """
-    scenario = Scenario() if scenario is None else scenario
-    result = tune_for_scenario(scenario, n_conditions=n_conditions, seed=seed, integral=integral, progress=progress)
-    out = Path(out_path)
-    result.gains.save(out)
-    train = training_conditions(n_conditions, seed=seed)
-    held_out = training_conditions(n_conditions, seed=seed + 1000)
-    classical = best_classical_design(
-        scenario.inertia_kgm2,
-        scenario.q_cmd,
-        *train,
-        scenario.torque_max_nm,
-        t_final=scenario.t_final_s,
-        dt=scenario.dt_s,
-    )
-    report = {
+def _solver_report(result: TuningResult, classical: ClassicalDesign) -> dict:
+    return {
         "solver": {
             "status": result.status,
             "success": result.success,
@@ -80,14 +68,19 @@ def tune_job(
         "classical_method": classical.method,
         "classical_gains": classical.gains.to_dict(),
     }
-    for label, (q0, w0) in (("training", train), ("held_out", held_out)):
+
+
+def _engine_costs(scenario: Scenario, result: TuningResult, classical: ClassicalDesign, train, held_out) -> dict:
+    """Eq. 11 cost (engine), peak torque and feasibility of both designs on both sets of runs."""
+    report = {}
+    for label, (q0, omega0) in (("training", train), ("held_out", held_out)):
         for name, gains in (("tuned", result.gains), ("classical", classical.gains)):
             c = closed_loop_cost(
                 gains,
                 scenario.inertia_kgm2,
                 scenario.q_cmd,
                 q0,
-                w0,
+                omega0,
                 scenario.torque_max_nm,
                 t_final=scenario.t_final_s,
                 dt=scenario.dt_s,
@@ -97,5 +90,60 @@ def tune_job(
                 "peak_torque_nm": float(np.max(c["peak_torque_nm"])),
                 "feasible": c["feasible"],
             }
+    return report
+
+
+def tune_job(
+    out_path: str | PathLike,
+    *,
+    scenario: Scenario | None = None,
+    n_conditions: int = 15,
+    seed: int = 1,
+    integral: bool = True,
+    progress: bool = True,
+) -> dict:
+    """Tune, check in the engine against the best classical PD, and write the gains file.
+
+    Writes ``out_path`` (the gains, JSON) and ``<out_path stem>.report.json`` beside it.
+
+    Parameters
+    ----------
+    out_path : path-like
+        The gains file to write.
+    scenario : Scenario, optional, keyword-only
+        Default: the paper's Table 1/Table 2 case.
+    n_conditions : int, keyword-only
+        Training initial conditions; as many held-out ones are drawn with
+        :func:`~adcs_toolbox.experiments.datasets.held_out_seed`.
+    seed : int, keyword-only
+        Seed of the training initial conditions.
+    integral : bool, keyword-only
+        Tune the integral gains too (false: a PD).
+    progress : bool, keyword-only
+        Show a progress bar.
+
+    Returns
+    -------
+    dict
+        The report: solver status, times, costs of the tuned and classical designs on the
+        training and on held-out initial conditions (engine-measured), peak torques.
+    """
+    scenario = Scenario() if scenario is None else scenario
+    result = tune_for_scenario(scenario, n_conditions=n_conditions, seed=seed, integral=integral, progress=progress)
+    out = Path(out_path)
+    result.gains.save(out)
+    train = training_conditions(n_conditions, seed=seed)
+    held_out = training_conditions(n_conditions, seed=held_out_seed(seed))
+    classical = best_classical_design(
+        scenario.inertia_kgm2,
+        scenario.q_cmd,
+        train[0],
+        train[1],
+        scenario.torque_max_nm,
+        t_final=scenario.t_final_s,
+        dt=scenario.dt_s,
+    )
+    report = _solver_report(result, classical)
+    report.update(_engine_costs(scenario, result, classical, train, held_out))
     write_text_atomic(out.with_suffix(".report.json"), json.dumps(report, indent=2) + "\n")
     return report

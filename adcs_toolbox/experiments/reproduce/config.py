@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field, replace
+from typing import Any
 
 from adcs_toolbox.experiments.scenario import Scenario
 
-__all__ = ["ReproConfig", "PAPER_UNCERTAIN_INERTIA"]
+__all__ = ["ReproConfig", "PAPER_UNCERTAIN_INERTIA", "MONTE_CARLO_SEED_OFFSET"]
 
 PAPER_UNCERTAIN_INERTIA = (2.5, 4.0, 3.3)  # Table 1, "in case of uncertainty", kg·m²
+MONTE_CARLO_SEED_OFFSET = 7  # the Monte Carlo step's seed is the master seed + 7 (its own streams)
 
 
 @dataclass(frozen=True)
@@ -54,9 +56,24 @@ class ReproConfig:
     mc_inertia_kgm2: float = 1.0
 
     @classmethod
-    def quick(cls, **changes) -> ReproConfig:
-        """The README's first command: few epochs, 20 Monte Carlo runs (a few minutes on 2 cores)."""
+    def quick(cls, **changes: Any) -> ReproConfig:
+        """The README's first command: few epochs, 20 Monte Carlo runs (a few minutes on 2 cores).
+
+        Parameters
+        ----------
+        **changes
+            Fields to set besides the quick preset (``dataclasses.replace``).
+
+        Returns
+        -------
+        ReproConfig
+        """
         return replace(cls(epochs=6, observer_times=12, observer_per_time=250, mc_runs=20), **changes)
+
+    @property
+    def monte_carlo_seed(self) -> int:
+        """The seed of the Monte Carlo step, ``seed + MONTE_CARLO_SEED_OFFSET``."""
+        return self.seed + MONTE_CARLO_SEED_OFFSET
 
     def to_dict(self) -> dict:
         """JSON-ready settings (the manifest's configuration)."""

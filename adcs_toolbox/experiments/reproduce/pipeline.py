@@ -8,7 +8,9 @@ import platform
 import time
 from collections.abc import Callable
 from importlib import metadata
+from os import PathLike
 from pathlib import Path
+from typing import Any
 
 from adcs_toolbox.core.io import write_text_atomic
 from adcs_toolbox.errors import ADCSError
@@ -51,7 +53,7 @@ def _fingerprint(cfg: ReproConfig) -> str:
 
 
 def _versions() -> dict:
-    out = {"python": platform.python_version()}
+    out: dict[str, str | None] = {"python": platform.python_version()}
     for name in _PACKAGES:
         try:
             out[name] = metadata.version(name)
@@ -61,7 +63,7 @@ def _versions() -> dict:
 
 
 def reproduce(
-    out_dir,
+    out_dir: str | PathLike,
     cfg: ReproConfig | None = None,
     *,
     force: bool = False,
@@ -75,6 +77,19 @@ def reproduce(
     A failing step raises :class:`StepFailed` naming it; the earlier steps stay cached, so
     the next call resumes there.
 
+    Parameters
+    ----------
+    out_dir : path-like
+        The reproduction folder (created).
+    cfg : ReproConfig, optional
+        The settings (default: the full preset, ``ReproConfig()``).
+    force : bool, keyword-only
+        Recompute every step.
+    progress : bool, keyword-only
+        Show progress bars.
+    log : callable, keyword-only
+        Receives one line per step event (default ``print``).
+
     Returns
     -------
     dict
@@ -86,7 +101,7 @@ def reproduce(
     marks = out / ".steps"
     marks.mkdir(parents=True, exist_ok=True)
     fingerprint = _fingerprint(cfg)
-    manifest = {
+    manifest: dict[str, Any] = {
         "configuration": cfg.to_dict(),
         "fingerprint": fingerprint,
         "seed": cfg.seed,

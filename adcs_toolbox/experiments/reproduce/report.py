@@ -10,7 +10,9 @@ import pandas as pd
 
 from adcs_toolbox.core.io import write_atomic, write_text_atomic
 from adcs_toolbox.experiments.reproduce.config import PAPER_UNCERTAIN_INERTIA, ReproConfig
-from adcs_toolbox.experiments.reproduce.systems import SYSTEMS
+from adcs_toolbox.experiments.reproduce.results import Evaluation, PWPFComparison
+from adcs_toolbox.experiments.scenario import Scenario
+from adcs_toolbox.experiments.systems import PAPER_SYSTEMS
 from adcs_toolbox.plotting import plot_euler_and_torque, plot_monte_carlo, plot_pwpf
 
 __all__ = ["write_report", "PAPER_TABLE3", "PAPER_TABLE4"]
@@ -44,19 +46,19 @@ def _save_fig(fig, path: Path) -> None:
     plt.close(fig)
 
 
-def _table3(ev: dict) -> list:
+def _table3(ev: Evaluation) -> list:
     lines = [
         "| condition | system | x | y | z | total | paper total | ours − paper |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for cond, paper in PAPER_TABLE3.items():
-        for system in SYSTEMS:
-            r = ev[f"{cond}|{system}"]
-            fuel = r["fuel_Nms"][0]
+        for system in PAPER_SYSTEMS:
+            r = ev.metrics(cond, system)
+            fuel = r.fuel_Nms
             ref = paper.get(system)
             ref_total = sum(ref) if ref else None
             lines.append(
-                f"| {cond} | {system}{' (failed)' if r['failed'] else ''} | {fuel[0]:.4f} | {fuel[1]:.4f} | "
+                f"| {cond} | {system}{' (failed)' if r.failed else ''} | {fuel[0]:.4f} | {fuel[1]:.4f} | "
                 f"{fuel[2]:.4f} | {sum(fuel):.4f} | {'' if ref is None else f'{ref_total:.4f}'} | "
                 f"{'' if ref is None else f'{sum(fuel) - ref_total:+.4f}'} |"
             )
@@ -67,11 +69,11 @@ def _table3(ev: dict) -> list:
     return lines
 
 
-def _table4(ev: dict) -> list:
+def _table4(ev: Evaluation) -> list:
     lines = ["| condition | system | φ | θ | ψ | paper φ, θ, ψ |", "|---|---|---|---|---|---|"]
     for cond, paper in PAPER_TABLE4.items():
-        for system in SYSTEMS:
-            ts = ev[f"{cond}|{system}"]["settling_time_s"][0]
+        for system in PAPER_SYSTEMS:
+            ts = ev.metrics(cond, system).settling_time_s
             ref = paper.get(system)
             lines.append(
                 f"| {cond} | {system} | {_fmt(ts[0], 2)} | {_fmt(ts[1], 2)} | {_fmt(ts[2], 2)} | "
@@ -80,37 +82,38 @@ def _table4(ev: dict) -> list:
     return lines
 
 
-def _other_metrics(ev: dict) -> list:
+def _other_metrics(ev: Evaluation) -> list:
     lines = [
         "| condition | system | overshoot φ, θ, ψ [%] | final error φ, θ, ψ [deg] | torque total variation [N·m] |",
         "|---|---|---|---|---|",
     ]
-    for key, r in ev.items():
-        cond, system = key.split("|")
-        over = ", ".join(f"{100 * v:.1f}" for v in r["overshoot"][0])
-        final = ", ".join(f"{v:.2e}" for v in r["final_error_deg"][0])
-        lines.append(f"| {cond} | {system} | {over} | {final} | {sum(r['total_variation_Nm'][0]):.3f} |")
+    for (cond, system), record in ev.runs.items():
+        r = record.metrics
+        over = ", ".join(f"{100 * v:.1f}" for v in r.overshoot)
+        final = ", ".join(f"{v:.2e}" for v in r.final_error_deg)
+        lines.append(f"| {cond} | {system} | {over} | {final} | {sum(r.total_variation_Nm):.3f} |")
     return lines
 
 
-def _discussion(ev: dict, mc: pd.DataFrame, pw: dict) -> list:
+def _discussion(ev: Evaluation, mc: pd.DataFrame, pw: PWPFComparison) -> list:
     text = []
     paper_fuel = sum(sum(t["ANFIS"]) < sum(t["PID"]) for t in PAPER_TABLE3.values())
-    fuel_wins = [c for c in PAPER_TABLE3 if ev[f"{c}|ANFIS"]["fuel_total_Nms"][0] < ev[f"{c}|PID"]["fuel_total_Nms"][0]]
+    fuel_wins = [c for c in PAPER_TABLE3 if ev.metrics(c, "ANFIS").fuel_total_Nms < ev.metrics(c, "PID").fuel_total_Nms]
     text.append(
         f"* **Fuel (Table 3).** The ANFIS controller used less fuel than the PID in {len(fuel_wins)} of 3 "
         f"conditions ({', '.join(fuel_wins) or 'none'}); the paper reports ANFIS lower in {paper_fuel} of 3."
     )
     settle_wins, paper_wins, cells = 0, 0, 0
     for c, paper in PAPER_TABLE4.items():
-        a = np.array(ev[f"{c}|ANFIS"]["settling_time_s"][0])
-        p = np.array(ev[f"{c}|PID"]["settling_time_s"][0])
+        a = np.array(ev.metrics(c, "ANFIS").settling_time_s)
+        p = np.array(ev.metrics(c, "PID").settling_time_s)
         settle_wins += int(np.sum(a < p))
         paper_wins += int(np.sum(np.array(paper["ANFIS"]) < np.array(paper["PID"])))
         cells += 3
     text.append(
         f"* **Settling (Table 4).** ANFIS settled faster than the PID in {settle_wins} of {cells} cells "
-        f"(the paper: {paper_wins} of {cells}). The ANFIS controller sees only q_e and ω, as in the paper's Figure 2, while "
+        f"(the paper: {paper_wins} of {cells}). The ANFIS controller sees only q_e and ω, as in the paper's "
+        "Figure 2, while "
         "the tuned PID also uses its integrators; a static map cannot reproduce a law with memory, so it "
         "is a smooth approximation of the PID's average action, with a small offset where the PID's "
         "integrators would hold a torque."
@@ -118,37 +121,37 @@ def _discussion(ev: dict, mc: pd.DataFrame, pw: dict) -> list:
     smooth = [
         c
         for c in PAPER_TABLE3
-        if sum(ev[f"{c}|ANFIS"]["total_variation_Nm"][0]) < sum(ev[f"{c}|PID"]["total_variation_Nm"][0])
+        if sum(ev.metrics(c, "ANFIS").total_variation_Nm) < sum(ev.metrics(c, "PID").total_variation_Nm)
     ]
     text.append(
         f"* **Smoothness.** ANFIS torque had the lower total variation in {len(smooth)} of 3 conditions "
         f"({', '.join(smooth) or 'none'}); with noise the paper's claim that the PID is the noisier one is "
         f"{'confirmed' if 'noise' in smooth else 'not confirmed'} here."
     )
-    pid_noise = ev["noise|PID"]["fuel_total_Nms"][0]
-    ekf_noise = ev["noise|EKF + PID"]["fuel_total_Nms"][0]
+    pid_noise = ev.metrics("noise", "PID").fuel_total_Nms
+    ekf_noise = ev.metrics("noise", "EKF + PID").fuel_total_Nms
     text.append(
         f"* **Observers.** With noise, PID on TRIAD + gyro spent {pid_noise:.4f} N·m·s and EKF + PID "
         f"{ekf_noise:.4f} N·m·s; the combined ANFIS (observer + controller) spent "
-        f"{ev['noise|combined ANFIS']['fuel_total_Nms'][0]:.4f} and the integrated ANFIS "
-        f"{ev['noise|integrated ANFIS']['fuel_total_Nms'][0]:.4f}. Final errors are in the table above."
+        f"{ev.metrics('noise', 'combined ANFIS').fuel_total_Nms:.4f} and the integrated ANFIS "
+        f"{ev.metrics('noise', 'integrated ANFIS').fuel_total_Nms:.4f}. Final errors are in the table above."
     )
     for system in ("PID", "ANFIS"):
         text.append(
-            f"* **PWPF, {system}.** Commanded fuel {pw[system]['commanded']['fuel_total_Nms'][0]:.4f} N·m·s, "
-            f"spent by the thrusters {pw[system]['applied']['fuel_total_Nms'][0]:.4f} N·m·s in "
-            f"{pw[system]['pulses']} pulses."
+            f"* **PWPF, {system}.** Commanded fuel {pw[system].commanded.fuel_total_Nms:.4f} N·m·s, "
+            f"spent by the thrusters {pw[system].applied.fuel_total_Nms:.4f} N·m·s in "
+            f"{pw[system].pulses} pulses."
         )
-    for system, group in mc.groupby("system", sort=False):
+    for mc_system, group in mc.groupby("system", sort=False):
         worst = group[["final_phi_deg", "final_theta_deg", "final_psi_deg"]].to_numpy()
         below = float(np.mean(np.all(worst < 0.02, axis=1)))
         verdict = (
             f"the paper's claim of < 0.02° for the integrated ANFIS is {'met' if below == 1.0 else 'not met'} here"
-            if system == "integrated ANFIS"
+            if mc_system == "integrated ANFIS"
             else "the paper gives no figure for this baseline"
         )
         text.append(
-            f"* **Monte Carlo, {system}.** {100 * below:.0f} % of {len(group)} runs end with all three Euler "
+            f"* **Monte Carlo, {mc_system}.** {100 * below:.0f} % of {len(group)} runs end with all three Euler "
             f"errors below 0.02° at t = 20 s (largest {worst.max():.3g}°); {verdict}."
         )
     return text
@@ -169,58 +172,34 @@ def _mc_table(mc: pd.DataFrame) -> list:
     return lines
 
 
-def write_report(out: Path, cfg: ReproConfig, manifest: dict) -> Path:
-    """Write ``out/REPORT.md`` and the figures from the step outputs in ``out``."""
-    ev = json.loads((out / "evaluation.json").read_text())
-    pw = json.loads((out / "pwpf.json").read_text())
-    mc = pd.read_csv(out / "monte_carlo.csv")
-    tune = json.loads((out / "gains.report.json").read_text())
-    sc = cfg.scenario
-    with np.load(out / "evaluation_series.npz", allow_pickle=False) as s:
-        t = s["time"]
-        for number, cond in ((7, "noise"), (9, "uncertainty")):
-            runs = {name: (s[f"{cond}|{name}|q"], s[f"{cond}|{name}|torque"]) for name in ("PID", "ANFIS")}
-            _save_fig(
-                plot_euler_and_torque(
-                    t,
-                    runs,
-                    euler_cmd_deg=sc.euler_cmd_deg,
-                    torque_limit=sc.torque_max_nm,
-                    title=f"Figures {number}–{number + 1}: PID vs ANFIS {CONDITION_TEXT[cond]}",
-                ),
-                out / f"figure_{number}_{number + 1}_{cond}.png",
-            )
-        runs = {name: (s[f"noise|{name}|q"], s[f"noise|{name}|torque"]) for name in SYSTEMS}
-        _save_fig(
-            plot_euler_and_torque(
-                t,
-                runs,
-                euler_cmd_deg=sc.euler_cmd_deg,
-                torque_limit=sc.torque_max_nm,
-                title="All systems with sensor noise",
-            ),
-            out / "figure_all_systems_noise.png",
+def _figures(out: Path, ev: Evaluation, pw: PWPFComparison, mc: pd.DataFrame, sc: Scenario) -> None:
+    """Figures 7–13 and the all-systems figure, as PNG files in ``out``."""
+
+    def euler_and_torque(systems, cond: str, title: str, path: str) -> None:
+        runs = {name: (ev[(cond, name)].q, ev[(cond, name)].torque) for name in systems}
+        fig = plot_euler_and_torque(
+            ev.time, runs, euler_cmd_deg=sc.euler_cmd_deg, torque_limit=sc.torque_max_nm, title=title
         )
-    with np.load(out / "pwpf_series.npz", allow_pickle=False) as s:
-        _save_fig(
-            plot_pwpf(
-                s["time"],
-                {k: (s[f"{k}|q"], s[f"{k}|thruster_cmd"]) for k in ("PID", "ANFIS")},
-                euler_cmd_deg=sc.euler_cmd_deg,
-            ),
-            out / "figure_11_12_pwpf.png",
-        )
+        _save_fig(fig, out / path)
+
+    for number, cond in ((7, "noise"), (9, "uncertainty")):
+        title = f"Figures {number}–{number + 1}: PID vs ANFIS {CONDITION_TEXT[cond]}"
+        euler_and_torque(("PID", "ANFIS"), cond, title, f"figure_{number}_{number + 1}_{cond}.png")
+    euler_and_torque(PAPER_SYSTEMS, "noise", "All systems with sensor noise", "figure_all_systems_noise.png")
+    pwpf_runs = {k: (pw[k].q, pw[k].thruster_cmd) for k in ("PID", "ANFIS")}
+    _save_fig(plot_pwpf(pw.time, pwpf_runs, euler_cmd_deg=sc.euler_cmd_deg), out / "figure_11_12_pwpf.png")
     _save_fig(plot_monte_carlo(mc), out / "figure_13_monte_carlo.png")
 
-    steps = manifest["steps"]
-    total = sum(v.get("wall_time_s", 0.0) for v in steps.values())
-    fits = {
-        name: steps.get(f"train_{name}", {}).get("summary", {}) for name in ("controller", "observer", "integrated")
-    }
-    lines = [
+
+def _header_lines(cfg: ReproConfig, manifest: dict) -> list:
+    """Title, provenance and the setup paragraph."""
+    sc = cfg.scenario
+    total = sum(v.get("wall_time_s", 0.0) for v in manifest["steps"].values())
+    return [
         '# Reproduction of Wang et al., "An adaptive neuro-fuzzy model for attitude estimation and control"',
         "",
-        f"Produced by `adcs-toolbox reproduce` (configuration fingerprint `{manifest['fingerprint']}`, seed {cfg.seed}, "
+        "Produced by `adcs-toolbox reproduce` "
+        f"(configuration fingerprint `{manifest['fingerprint']}`, seed {cfg.seed}, "
         f"{cfg.epochs} ANFIS epochs, {cfg.mc_runs} Monte Carlo runs). Every number below was computed by this run; "
         f"steps took {total:.0f} s in all (see `manifest.json`). The paper's numbers stand beside ours; where the two "
         "disagree, this report says so.",
@@ -231,15 +210,27 @@ def write_report(out: Path, cfg: ReproConfig, manifest: dict) -> Path:
         f"{sc.euler0_deg}° and rates {sc.omega0_radps} rad/s, desired {sc.euler_cmd_deg}°, 20 s at {sc.dt_s} s. Torque "
         f"limit {sc.torque_max_nm} N·m (not given in the paper). Orbit {sc.orbit.altitude_km:.0f} km, "
         f"{sc.orbit.inclination_deg}°, epoch {sc.epoch}, IGRF {sc.field_model}. Sensor noise: magnetometer "
-        f"{sc.sensors.mag_noise_nT} nT, sun sensor {sc.sensors.sun_noise_deg}°, gyro {sc.sensors.gyro_noise_radps} rad/s. "
+        f"{sc.sensors.mag_noise_nT} nT, sun sensor {sc.sensors.sun_noise_deg}°, "
+        f"gyro {sc.sensors.gyro_noise_radps} rad/s. "
         "See `docs/errata.md` for every choice the paper leaves open.",
         "",
+    ]
+
+
+def _design_lines(tune: dict, manifest: dict) -> list:
+    """Steps 1–3: the tuned gains, their costs, and the ANFIS fits."""
+    steps = manifest["steps"]
+    fits = {
+        name: steps.get(f"train_{name}", {}).get("summary", {}) for name in ("controller", "observer", "integrated")
+    }
+    g = {k: np.round(tune["gains"][k], 4).tolist() for k in ("kp", "kd", "kq", "kw")}
+    observer_rms = fits["observer"].get("validation_attitude_error_deg_rms", float("nan"))
+    return [
         "## Step 1–3: optimal PID and the ANFIS models",
         "",
         f"casadi/IPOPT: {tune['solver']['status']} in {tune['solver']['iterations']} iterations "
-        f"({tune['solver']['solve_time_s']:.1f} s). Gains K_p = {np.round(tune['gains']['kp'], 4).tolist()}, "
-        f"K_d = {np.round(tune['gains']['kd'], 4).tolist()}, K_q = {np.round(tune['gains']['kq'], 4).tolist()}, "
-        f"K_ω = {np.round(tune['gains']['kw'], 4).tolist()}.",
+        f"({tune['solver']['solve_time_s']:.1f} s). Gains K_p = {g['kp']}, "
+        f"K_d = {g['kd']}, K_q = {g['kq']}, K_ω = {g['kw']}.",
         f"Eq. 11 cost per run (engine): tuned {tune['tuned_training']['J_mean']:.4f} vs best classical PD "
         f"{tune['classical_training']['J_mean']:.4f} ({tune['classical_method']}) on the training runs, "
         f"{tune['tuned_held_out']['J_mean']:.4f} vs {tune['classical_held_out']['J_mean']:.4f} on held-out runs; "
@@ -248,13 +239,20 @@ def write_report(out: Path, cfg: ReproConfig, manifest: dict) -> Path:
         "| ANFIS model | rules | epochs | best epoch | train RMSE | validation RMSE |",
         "|---|---|---|---|---|---|",
         *[
-            f"| {name} | {f.get('rules')} | {f.get('epochs_run')} | {f.get('best_epoch')} | {f.get('train_rmse', float('nan')):.4g} | "
-            f"{f.get('validation_rmse', float('nan')):.4g} |"
+            f"| {name} | {f.get('rules')} | {f.get('epochs_run')} | {f.get('best_epoch')} | "
+            f"{f.get('train_rmse', float('nan')):.4g} | {f.get('validation_rmse', float('nan')):.4g} |"
             for name, f in fits.items()
         ],
         "",
-        f"The observer's attitude error on held-out situations: {fits['observer'].get('validation_attitude_error_deg_rms', float('nan')):.3f}° RMS.",
+        f"The observer's attitude error on held-out situations: {observer_rms:.3f}° RMS.",
         "",
+    ]
+
+
+def _results_lines(cfg: ReproConfig, manifest: dict, ev: Evaluation, pw: PWPFComparison, mc: pd.DataFrame) -> list:
+    """Tables 3–4, the other figures of merit, the figures, the Monte Carlo and the discussion."""
+    redrawn = manifest["steps"]["monte_carlo"]["summary"]["inertia_redrawn"]
+    return [
         "## Table 3: fuel ∫|M_c| dt [N·m·s]",
         "",
         *_table3(ev),
@@ -285,7 +283,7 @@ def write_report(out: Path, cfg: ReproConfig, manifest: dict) -> Path:
         "",
         f"{cfg.mc_runs} runs: initial Euler angles uniform in ±{cfg.mc_euler_deg}°, sensor noise, inertia "
         f"±{cfg.mc_inertia_kgm2} kg·m² per moment (draws breaking the triangle inequality redrawn: "
-        f"{steps['monte_carlo']['summary']['inertia_redrawn']}). Final error at t = 20 s per Euler angle:",
+        f"{redrawn}). Final error at t = 20 s per Euler angle:",
         "",
         *_mc_table(mc),
         "",
@@ -296,6 +294,30 @@ def write_report(out: Path, cfg: ReproConfig, manifest: dict) -> Path:
         *_discussion(ev, mc, pw),
         "",
     ]
+
+
+def write_report(out: Path, cfg: ReproConfig, manifest: dict) -> Path:
+    """Write ``out/REPORT.md`` and the figures from the step outputs in ``out``.
+
+    Parameters
+    ----------
+    out : pathlib.Path
+        The reproduction folder, with every step's output.
+    cfg : ReproConfig
+        The settings the steps ran with.
+    manifest : dict
+        The pipeline's manifest (fingerprint, per-step wall times and summaries).
+
+    Returns
+    -------
+    pathlib.Path
+        ``out / "REPORT.md"``.
+    """
+    ev, pw = Evaluation.load(out), PWPFComparison.load(out)
+    mc = pd.read_csv(out / "monte_carlo.csv")
+    tune = json.loads((out / "gains.report.json").read_text())
+    _figures(out, ev, pw, mc, cfg.scenario)
+    lines = [*_header_lines(cfg, manifest), *_design_lines(tune, manifest), *_results_lines(cfg, manifest, ev, pw, mc)]
     path = out / "REPORT.md"
     write_text_atomic(path, "\n".join(lines))
     return path

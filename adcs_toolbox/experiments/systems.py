@@ -1,0 +1,362 @@
+"""The one catalogue of closed-loop systems: a :class:`SystemSpec` value, built into a Diagram.
+
+A system is a controller (``"pid"``, ``"anfis"``, ``"integrated"``), the observer it reads
+(``"truth"``, ``"triad"``, ``"ekf"``, ``"anfis"``, or ``"none"`` for the integrated ANFIS,
+which reads the sensors itself), a modulator between controller and plant (``"none"`` or
+``"pwpf"``), and whether the sensors carry the scenario's noise. :func:`build_system` turns
+a spec and a :class:`~adcs_toolbox.experiments.scenario.Scenario` into a
+:class:`~adcs_toolbox.sim.diagram.Diagram`; every closed loop of the command line, the
+reproduction, the Monte Carlo studies and the notebooks is built here.
+
+:data:`PAPER_SYSTEMS` names the five systems the paper compares; :func:`paper_system`
+gives one of them in a noise condition.
+
+Block names (and so signal names): ``plant``, ``controller``; ``environment``,
+``magnetometer``, ``sun_sensor``, ``gyro`` with sensors; ``triad``, ``ekf`` or
+``anfis_observer`` for the observer; ``pwpf`` and ``thrusters`` with the modulator.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from adcs_toolbox.actuators.pwpf import PWPFModulator
+from adcs_toolbox.actuators.thrusters import Thrusters
+from adcs_toolbox.controllers.anfis_controller import ANFISController, IntegratedANFIS
+from adcs_toolbox.controllers.gains import PIDGains
+from adcs_toolbox.controllers.pid import QuaternionPID
+from adcs_toolbox.dynamics.rigid_body import RigidBody
+from adcs_toolbox.environment.block import OrbitEnvironment
+from adcs_toolbox.errors import InputTypeError, ValidationError
+from adcs_toolbox.estimation.anfis_observer import ANFISObserver
+from adcs_toolbox.estimation.ekf_block import MEKFEstimator
+from adcs_toolbox.estimation.triad import TriadEstimator
+from adcs_toolbox.experiments.scenario import Scenario, SensorNoise
+from adcs_toolbox.sensors.gyro import RateGyro
+from adcs_toolbox.sensors.magnetometer import Magnetometer
+from adcs_toolbox.sensors.sun_sensor import SunSensor
+from adcs_toolbox.sim.block import Block
+from adcs_toolbox.sim.diagram import Diagram
+
+__all__ = [
+    "SystemSpec",
+    "build_system",
+    "PAPER_SYSTEMS",
+    "paper_system",
+    "sensor_blocks",
+    "ekf_for_scenario",
+    "mag_direction_noise_rad",
+    "FIELD_STRENGTH_NT",
+    "CONTROLLERS",
+    "OBSERVERS",
+    "MODULATORS",
+]
+
+CONTROLLERS = ("pid", "anfis", "integrated")
+OBSERVERS = ("truth", "triad", "ekf", "anfis", "none")
+MODULATORS = ("none", "pwpf")
+
+# Typical field strength in low Earth orbit, nT: magnetometer noise (nT per axis) divided by it
+# is the noise of the measured field *direction*, rad (the EKF's and QUEST's weights)
+FIELD_STRENGTH_NT = 30_000.0
+_MIN_SIGMA_RAD = 1e-5  # the EKF's floor on a direction noise (a noise-free sensor is not perfect to it)
+
+# observer -> (attitude signal, rate signal) the controller reads
+_FEEDBACK = {
+    "truth": ("plant.q", "plant.omega"),
+    "triad": ("triad.q_est", "gyro.omega_meas"),
+    "ekf": ("ekf.q_est", "ekf.omega_est"),
+    "anfis": ("anfis_observer.q_est", "anfis_observer.omega_est"),
+}
+
+
+@dataclass(frozen=True)
+class SystemSpec:
+    """What a closed loop is made of.
+
+    Attributes
+    ----------
+    controller : {"pid", "anfis", "integrated"}
+        Quaternion PID, the ANFIS controller (q_e, ω -> torque), or the integrated ANFIS
+        (sensor readings -> torque, no separate observer).
+    observer : {"truth", "triad", "ekf", "anfis", "none"}
+        What the controller reads: the true state, TRIAD + gyro, the MEKF, or the ANFIS
+        observer; ``"none"`` (only with the integrated ANFIS) for no observer.
+    modulator : {"none", "pwpf"}
+        Continuous torque, or a PWPF modulator and ON/OFF thrusters of torque
+        ``M_c,max`` between the controller and the plant.
+    sensor_noise : bool
+        The sensors carry the scenario's noise (default) or none of it.
+    monitors : tuple of str
+        Observers (``"triad"``, ``"ekf"``, ``"anfis"``) that run on the sensors alongside
+        without being fed back, e.g. to compare estimators on one stream.
+    record_sensors : bool
+        Fly the sensors even when nothing reads them (their readings are logged), e.g.
+        for training data recorded under a controller on true states.
+    name : str
+        A label for tables and plots (default: built from the fields).
+    """
+
+    controller: str = "pid"
+    observer: str = "truth"
+    modulator: str = "none"
+    sensor_noise: bool = True
+    monitors: tuple = ()
+    record_sensors: bool = False
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        for field_name, allowed in (
+            ("controller", CONTROLLERS),
+            ("observer", OBSERVERS),
+            ("modulator", MODULATORS),
+        ):
+            if getattr(self, field_name) not in allowed:
+                raise ValidationError(f"Expected `{field_name}` in {allowed}, got {getattr(self, field_name)!r}.")
+        if (self.controller == "integrated") != (self.observer == "none"):
+            raise ValidationError(
+                "The integrated ANFIS reads the sensors itself: use it with observer 'none', and "
+                f"observer 'none' only with it (got controller {self.controller!r}, observer {self.observer!r})."
+            )
+        monitors = tuple(self.monitors)
+        bad = [m for m in monitors if m not in ("triad", "ekf", "anfis") or m == self.observer]
+        if bad or len(set(monitors)) != len(monitors):
+            raise ValidationError(
+                f"Expected distinct `monitors` among 'triad', 'ekf', 'anfis' besides the observer, got {monitors}."
+            )
+        object.__setattr__(self, "monitors", monitors)
+        if not self.name:
+            object.__setattr__(self, "name", self._default_name())
+
+    def _default_name(self) -> str:
+        base = self.controller if self.observer in ("truth", "none") else f"{self.controller} on {self.observer}"
+        return base + (" + pwpf" if self.modulator == "pwpf" else "")
+
+    @property
+    def uses_sensors(self) -> bool:
+        """Whether the loop carries the environment and sensor blocks."""
+        return self.observer != "truth" or bool(self.monitors) or self.record_sensors
+
+    @property
+    def needs_models(self) -> bool:
+        """Whether building it needs fitted ANFIS models."""
+        return self.controller != "pid" or "anfis" in (self.observer, *self.monitors)
+
+    def noise_free(self) -> SystemSpec:
+        """The same system with noise-free sensors.
+
+        A TRIAD + gyro feedback on perfect readings is the true state, so it becomes
+        ``observer="truth"`` (the paper's noise-free cases feed the true state); the other
+        observers keep their (noise-free) sensors.
+
+        Returns
+        -------
+        SystemSpec
+            The noise-free variant (same name).
+        """
+        return replace(self, sensor_noise=False, observer="truth" if self.observer == "triad" else self.observer)
+
+
+# The systems the paper compares (its Tables 3-4 and Figures 7-13), with sensor noise
+PAPER_SYSTEMS: Mapping[str, SystemSpec] = {
+    "PID": SystemSpec("pid", "triad", name="PID"),
+    "ANFIS": SystemSpec("anfis", "triad", name="ANFIS"),
+    "EKF + PID": SystemSpec("pid", "ekf", name="EKF + PID"),
+    "combined ANFIS": SystemSpec("anfis", "anfis", name="combined ANFIS"),
+    "integrated ANFIS": SystemSpec("integrated", "none", name="integrated ANFIS"),
+}
+
+
+def paper_system(name: str, *, noisy: bool = True, modulator: str = "none") -> SystemSpec:
+    """One of the paper's compared systems in a noise condition.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`PAPER_SYSTEMS` (``"PID"``, ``"ANFIS"``, ``"EKF + PID"``,
+        ``"combined ANFIS"``, ``"integrated ANFIS"``).
+    noisy : bool, keyword-only
+        With the scenario's sensor noise (default), or noise-free (see
+        :meth:`SystemSpec.noise_free`).
+    modulator : {"none", "pwpf"}, keyword-only
+        Continuous torque, or PWPF + thrusters.
+
+    Returns
+    -------
+    SystemSpec
+    """
+    if name not in PAPER_SYSTEMS:
+        raise ValidationError(f"Expected a system in {tuple(PAPER_SYSTEMS)}, got {name!r}.")
+    spec = replace(PAPER_SYSTEMS[name], modulator=modulator)
+    return spec if noisy else spec.noise_free()
+
+
+def mag_direction_noise_rad(mag_noise_nT: float) -> float:
+    """Direction noise of a magnetometer reading in a typical LEO field.
+
+    Parameters
+    ----------
+    mag_noise_nT : float
+        Magnetometer white noise per axis, nT.
+
+    Returns
+    -------
+    float
+        ``mag_noise_nT / FIELD_STRENGTH_NT``, rad.
+    """
+    return mag_noise_nT / FIELD_STRENGTH_NT
+
+
+def sensor_blocks(scenario: Scenario, noise: SensorNoise | None = None) -> list:
+    """Environment and sensor blocks of a scenario (environment, magnetometer, sun sensor, gyro).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Orbit, epoch, run length, field model and sensor errors.
+    noise : SensorNoise, optional
+        Overrides ``scenario.sensors`` (e.g. ``scenario.sensors.noise_free()``).
+
+    Returns
+    -------
+    list of Block
+        ``[OrbitEnvironment, Magnetometer, SunSensor, RateGyro]``.
+    """
+    scenario = _check(scenario)
+    n = scenario.sensors if noise is None else noise
+    return [
+        OrbitEnvironment(scenario.orbit, scenario.epoch, scenario.t_final_s, model=scenario.field_model),
+        Magnetometer(noise_std_nT=n.mag_noise_nT, bias_nT=n.mag_bias_nT),
+        SunSensor(noise_std_deg=n.sun_noise_deg, fov_half_angle_deg=n.sun_fov_half_angle_deg),
+        RateGyro(
+            noise_std_radps=n.gyro_noise_radps,
+            bias_radps=n.gyro_bias_radps,
+            bias_std_radps=n.gyro_bias_std_radps,
+            bias_walk_radps_per_sqrt_s=n.gyro_bias_walk_radps_per_sqrt_s,
+        ),
+    ]
+
+
+def ekf_for_scenario(scenario: Scenario) -> MEKFEstimator:
+    """The MEKF tuned to the scenario's sensor noise, started at the commanded attitude (σ 20°).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Its sensor noise sets the filter's measurement and process noise; its command the
+        initial estimate.
+
+    Returns
+    -------
+    MEKFEstimator
+        Block ``ekf``.
+    """
+    n = scenario.sensors
+    return MEKFEstimator(
+        sun_sigma_rad=max(np.deg2rad(n.sun_noise_deg), _MIN_SIGMA_RAD),
+        mag_sigma_rad=max(mag_direction_noise_rad(n.mag_noise_nT), _MIN_SIGMA_RAD),
+        gyro_noise_radps=n.gyro_noise_radps,
+        gyro_bias_walk=n.gyro_bias_walk_radps_per_sqrt_s,
+        q0=scenario.q_cmd,
+        attitude_sigma0_rad=np.deg2rad(20.0),
+    )
+
+
+def _check(scenario: Any) -> Scenario:
+    if not isinstance(scenario, Scenario):
+        raise InputTypeError(f"Expected `scenario` to be a Scenario, got {type(scenario).__name__}.")
+    return scenario
+
+
+def _model(models: Mapping[str, Any] | None, key: str) -> Any:
+    if not models or key not in models:
+        raise ValidationError(f"This system needs a fitted {key!r} ANFIS model: pass `models` with that key.")
+    return models[key]
+
+
+def _plant(scenario: Scenario, inertia: ArrayLike | None, q0: ArrayLike | None, omega0: ArrayLike | None) -> RigidBody:
+    moments = np.asarray(scenario.inertia_kgm2 if inertia is None else inertia, dtype=float)
+    if moments.ndim == 2:  # per-run moments as diagonal tensors: no (3, 3) ambiguity for 3 runs
+        moments = moments[:, :, None] * np.eye(3)
+    return RigidBody(moments, scenario.q0 if q0 is None else q0, scenario.omega0_radps if omega0 is None else omega0)
+
+
+_Builder = Callable[[Scenario, PIDGains, "Mapping[str, Any] | None"], Block]
+
+_CONTROLLER_BLOCKS: dict[str, _Builder] = {
+    "pid": lambda sc, gains, models: QuaternionPID(gains, sc.q_cmd, sc.torque_max_nm),
+    "anfis": lambda sc, gains, models: ANFISController(_model(models, "controller"), sc.q_cmd, sc.torque_max_nm),
+    "integrated": lambda sc, gains, models: IntegratedANFIS(_model(models, "integrated"), sc.q_cmd, sc.torque_max_nm),
+}
+_OBSERVER_BLOCKS: dict[str, Callable[[Scenario, Mapping[str, Any] | None], Block]] = {
+    "triad": lambda sc, models: TriadEstimator(),
+    "ekf": lambda sc, models: ekf_for_scenario(sc),
+    "anfis": lambda sc, models: ANFISObserver(_model(models, "observer"), sc.q_cmd),
+}
+
+
+def build_system(
+    spec: SystemSpec,
+    scenario: Scenario,
+    *,
+    gains: PIDGains | None = None,
+    models: Mapping[str, Any] | None = None,
+    inertia: ArrayLike | None = None,
+    q0: ArrayLike | None = None,
+    omega0: ArrayLike | None = None,
+    noise: SensorNoise | None = None,
+) -> Diagram:
+    """The closed loop a spec describes, for a scenario.
+
+    Parameters
+    ----------
+    spec : SystemSpec
+        Controller, observer, modulator, sensor noise.
+    scenario : Scenario
+        Inertia, initial and commanded states, torque limit, orbit and sensors.
+    gains : PIDGains, optional
+        The PID's gains (default: the scenario's PD design, ``omega_n_radps`` and ``zeta``).
+    models : mapping, optional
+        Fitted ANFIS models under ``"controller"``, ``"observer"``, ``"integrated"``, as the
+        spec needs them.
+    inertia : array_like, optional
+        Principal moments, kg·m², ``(3,)`` or per run ``(B, 3)`` — rows are always moments
+        here, even for B = 3 (default the scenario's).
+    q0 : array_like, optional
+        Initial attitudes, ``(4,)`` or ``(B, 4)`` unit quaternions (default the scenario's).
+    omega0 : array_like, optional
+        Initial rates, rad/s, ``(3,)`` or ``(B, 3)`` (default the scenario's).
+    noise : SensorNoise, optional
+        Sensor errors; overrides ``spec.sensor_noise`` (which picks the scenario's or none).
+
+    Returns
+    -------
+    Diagram
+        Blocks named as in the module docstring.
+    """
+    if not isinstance(spec, SystemSpec):
+        raise InputTypeError(f"Expected `spec` to be a SystemSpec, got {type(spec).__name__}.")
+    scenario = _check(scenario)
+    if gains is None:
+        gains = PIDGains.from_natural_frequency(scenario.inertia_kgm2, scenario.omega_n_radps, scenario.zeta)
+    if noise is None:
+        noise = scenario.sensors if spec.sensor_noise else scenario.sensors.noise_free()
+    blocks = [_plant(scenario, inertia, q0, omega0), *(sensor_blocks(scenario, noise) if spec.uses_sensors else [])]
+    blocks += [
+        _OBSERVER_BLOCKS[name](scenario, models) for name in (spec.observer, *spec.monitors) if name in _OBSERVER_BLOCKS
+    ]
+    blocks.append(_CONTROLLER_BLOCKS[spec.controller](scenario, gains, models))
+    connections = {}
+    if spec.observer in _FEEDBACK:
+        connections = dict(zip(("controller.q", "controller.omega"), _FEEDBACK[spec.observer]))
+    if spec.modulator == "pwpf":
+        blocks += [PWPFModulator(scenario.torque_max_nm), Thrusters(scenario.torque_max_nm)]
+        connections.update({"plant.torque": "thrusters.torque", "pwpf.torque_cmd": "controller.torque"})
+    else:
+        connections["plant.torque"] = "controller.torque"
+    return Diagram(blocks, connections=connections)
