@@ -448,39 +448,40 @@ def quat_from_rotation(rotation: Rotation) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------------------
-# Unchecked batched forms (no validation): the old private names, kept as aliases while
-# the other packages move to the public functions above (or, inside their own numba
-# kernels, to the scalar and row kernels of ``core._kernels``). To be removed.
+# Unchecked batched forms: each public function above validates, then calls one of these,
+# which flattens the leading axes to rows and runs one kernel of ``core._kernels``.
+# Private to core: other packages call the public functions (or, inside their own numba
+# kernels, the scalar and row kernels of ``core._kernels``).
 # --------------------------------------------------------------------------------------
 
 
 def _multiply(p: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Hamilton product ``p ⊗ q`` (no checks); alias of :func:`quat_multiply` without validation."""
+    """Hamilton product ``p ⊗ q`` (no checks); the unchecked form of :func:`quat_multiply`."""
     return _rows(_kernels.multiply_rows, ((np.asarray(p, float), 4), (np.asarray(q, float), 4)), (4,))
 
 
 def _error(q: np.ndarray, q_cmd: np.ndarray) -> np.ndarray:
-    """Shorter-rotation error ``±(q_cmd* ⊗ q)`` (no checks); alias of :func:`quat_error`."""
+    """Shorter-rotation error ``±(q_cmd* ⊗ q)`` (no checks); the unchecked form of :func:`quat_error`."""
     return _rows(_kernels.error_rows, ((np.asarray(q, float), 4), (np.asarray(q_cmd, float), 4)), (4,))
 
 
 def _error_matrix(q_cmd: np.ndarray) -> np.ndarray:
-    """``E(q_cmd)`` of Eq. 10 (no checks); alias of :func:`quat_error_matrix`."""
+    """``E(q_cmd)`` of Eq. 10 (no checks); the unchecked form of :func:`quat_error_matrix`."""
     return _rows(_kernels.error_matrix_rows, ((np.asarray(q_cmd, float), 4),), (4, 4))
 
 
 def _rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """``C(q) v`` (no checks); alias of :func:`inertial_to_body`. Zero-stride ``v`` is fine."""
+    """``C(q) v`` (no checks); the unchecked form of :func:`inertial_to_body`. Zero-stride ``v`` is fine."""
     return _rows(_kernels.rotate_rows, ((np.asarray(q, float), 4), (np.asarray(v, float), 3)), (3,))
 
 
 def _dcm(q: np.ndarray) -> np.ndarray:
-    """``C(q)`` of Eq. 5 (no checks); alias of :func:`quat_to_dcm`."""
+    """``C(q)`` of Eq. 5 (no checks); the unchecked form of :func:`quat_to_dcm`."""
     return _rows(_kernels.dcm_rows, ((np.asarray(q, float), 4),), (3, 3))
 
 
 def _dcm_to_quat(c: np.ndarray) -> np.ndarray:
-    """Shepperd's method, ``q4 >= 0`` (no checks); alias of :func:`dcm_to_quat`."""
+    """Shepperd's method, ``q4 >= 0`` (no checks); the unchecked form of :func:`dcm_to_quat`."""
     c = np.asarray(c, float)
     rows = c.reshape(-1, 3, 3)
     out = np.empty((rows.shape[0], 4))
@@ -489,23 +490,20 @@ def _dcm_to_quat(c: np.ndarray) -> np.ndarray:
 
 
 def _euler321(q: np.ndarray) -> np.ndarray:
-    """3-2-1 Euler angles in rad (no checks); alias of :func:`quat_to_euler321`."""
+    """3-2-1 Euler angles in rad (no checks); the unchecked form of :func:`quat_to_euler321`."""
     return _rows(_kernels.euler321_rows, ((np.asarray(q, float), 4),), (3,))
 
 
 def _quat_exp(omega: np.ndarray, dt: float) -> np.ndarray:
-    """Quaternion exponential (no checks); alias of :func:`quat_exp`."""
+    """Quaternion exponential (no checks); the unchecked form of :func:`quat_exp`."""
     return _rows(_kernels.quat_exp_rows, ((np.asarray(omega, float), 3),), (4,), float(dt))
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
-    """Unit 3-vectors, zero stays zero (no checks); alias of :func:`unit_vectors`."""
+    """Unit 3-vectors, zero stays zero (no checks); the unchecked form of :func:`unit_vectors`."""
     return _rows(_kernels.unit_rows, ((np.asarray(v, float), 3),), (3,))
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``a × b`` (no checks); alias of :func:`cross_product`."""
+    """``a × b`` (no checks); the unchecked form of :func:`cross_product`."""
     return _rows(_kernels.cross_rows, ((np.asarray(a, float), 3), (np.asarray(b, float), 3)), (3,))
-
-
-_unit_quat = as_unit_quat  # old private name of the validator

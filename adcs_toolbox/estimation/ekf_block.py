@@ -70,24 +70,24 @@ class MEKFEstimator(Block):
     posterior, propagation to the next sample with the gyro. In eclipse or a sun outage
     the magnetometer alone updates; the bias keeps the attitude observable over time.
 
-    ==============  =====  =====  ================================================
-    port            shape  unit   meaning
-    ==============  =====  =====  ================================================
-    in  sun_body    (3,)   -      measured sun direction, body axes
-    in  mag_dir     (3,)   -      measured field direction, body axes
-    in  sun_eci     (3,)   -      sun direction, inertial axes
-    in  mag_eci     (3,)   nT     field, inertial axes
-    in  sun_valid   (1,)   -      sun validity (default 1)
-    in  mag_valid   (1,)   -      magnetometer validity (default 1)
-    in  omega_meas  (3,)   rad/s  gyro reading
-    out q_est       (4,)   -      attitude estimate
-    out omega_est   (3,)   rad/s  rate estimate ``ω_m - β̂``
-    out bias_est    (3,)   rad/s  gyro-bias estimate
-    out att_sigma   (3,)   rad    1-σ attitude uncertainty per body axis
-    out covariance  (6, 6) -      error covariance of ``[δθ (rad), δβ (rad/s)]``
-    out time_since_update (1,) s  time since the last vector update
-    out observable  (1,)   -      0 when no vector update came for ``max_dead_time_s`` or a σ exceeds the limit
-    ==============  =====  =====  ================================================
+    ======================  ======  =====  =================================================================
+    port                    shape   unit   meaning
+    ======================  ======  =====  =================================================================
+    in  sun_body            (3,)    -      measured sun direction, body axes
+    in  mag_dir             (3,)    -      measured field direction, body axes
+    in  sun_eci             (3,)    -      sun direction, inertial axes
+    in  mag_eci             (3,)    nT     field, inertial axes
+    in  sun_valid           (1,)    -      sun validity (default 1)
+    in  mag_valid           (1,)    -      magnetometer validity (default 1)
+    in  omega_meas          (3,)    rad/s  gyro reading
+    out q_est              (4,)    -      attitude estimate
+    out omega_est          (3,)    rad/s  rate estimate ``ω_m - β̂``
+    out bias_est           (3,)    rad/s  gyro-bias estimate
+    out att_sigma          (3,)    rad    1-σ attitude uncertainty per body axis
+    out covariance         (6, 6)  -      error covariance of ``[δθ (rad), δβ (rad/s)]``
+    out time_since_update  (1,)    s      time since the last vector update
+    out observable         (1,)    -      0: no vector update for ``max_dead_time_s``, or a σ over its limit
+    ======================  ======  =====  =================================================================
 
     State (:attr:`state`): the prior of the next sample, ``q`` (4), ``bias`` (3, rad/s),
     ``covariance`` (6 x 6) and ``time_since_update`` (1, s). :meth:`output` applies this

@@ -18,6 +18,9 @@ __all__ = ["Magnetometer"]
 class Magnetometer(Block):
     """``B_B = C(q) B_I + b + n`` and its direction ``u_B = B_B / |B_B|``.
 
+    The sample is computed for every run by one kernel,
+    :func:`adcs_toolbox.sensors._kernels.magnetometer_sample`.
+
     Parameters
     ----------
     noise_std_nT : float
@@ -48,9 +51,6 @@ class Magnetometer(Block):
     out mag_dir    (3,)   -     unit direction of the measured field (Eq. 6)
     out mag_valid  (1,)   -     1 when the sample is valid, else 0
     =============  =====  ====  ============================================
-
-    The sample is computed for every run by one kernel,
-    :func:`adcs_toolbox.sensors._kernels.magnetometer_sample`.
     """
 
     inputs = (
