@@ -80,13 +80,13 @@ class MEKFEstimator(Block):
     in  sun_valid           (1,)    -      sun validity (default 1)
     in  mag_valid           (1,)    -      magnetometer validity (default 1)
     in  omega_meas          (3,)    rad/s  gyro reading
-    out q_est              (4,)    -      attitude estimate
-    out omega_est          (3,)    rad/s  rate estimate ``ω_m - β̂``
-    out bias_est           (3,)    rad/s  gyro-bias estimate
-    out att_sigma          (3,)    rad    1-σ attitude uncertainty per body axis
-    out covariance         (6, 6)  -      error covariance of ``[δθ (rad), δβ (rad/s)]``
-    out time_since_update  (1,)    s      time since the last vector update
-    out observable         (1,)    -      0: no vector update for ``max_dead_time_s``, or a σ over its limit
+    out q_est               (4,)    -      attitude estimate
+    out omega_est           (3,)    rad/s  rate estimate ``ω_m - β̂``
+    out bias_est            (3,)    rad/s  gyro-bias estimate
+    out att_sigma           (3,)    rad    1-σ attitude uncertainty per body axis
+    out covariance          (6, 6)  -      error covariance of ``[δθ (rad), δβ (rad/s)]``
+    out time_since_update   (1,)    s      time since the last vector update
+    out observable          (1,)    -      0: no vector update for ``max_dead_time_s``, or a σ over its limit
     ======================  ======  =====  =================================================================
 
     State (:attr:`state`): the prior of the next sample, ``q`` (4), ``bias`` (3, rad/s),
