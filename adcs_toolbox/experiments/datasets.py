@@ -14,7 +14,7 @@ from numpy.typing import ArrayLike
 
 from adcs_toolbox.controllers.anfis_controller import controller_features
 from adcs_toolbox.controllers.gains import PIDGains
-from adcs_toolbox.core.attitude import as_unit_quat
+from adcs_toolbox.core.attitude import as_unit_quat, unit_vectors
 from adcs_toolbox.core.validation import as_vector_batch, positive_int
 from adcs_toolbox.design.cost import training_conditions
 from adcs_toolbox.environment.block import EnvironmentTable
@@ -48,11 +48,6 @@ def held_out_seed(seed: int) -> int:
         ``seed + HELD_OUT_SEED_OFFSET``.
     """
     return seed + HELD_OUT_SEED_OFFSET
-
-
-def _unit(v: np.ndarray) -> np.ndarray:
-    norm = np.linalg.norm(v, axis=-1, keepdims=True)
-    return v / np.where(norm > 0, norm, 1.0)
 
 
 def _readings(table, idx, q, omega, q_cmd, noise: tuple, noise_levels: tuple, seed: int) -> np.ndarray:
@@ -141,7 +136,7 @@ def generate_observer_data(
     table = EnvironmentTable(orbit, epoch, orbit.period_s, step_s=orbit.period_s / n_times)
     idx = np.repeat(np.arange(n_times), per_time)
     n = idx.size
-    direction = _unit(rng.normal(size=(n, 3)))
+    direction = unit_vectors(rng.normal(size=(n, 3)))
     dtheta = direction * np.deg2rad(max_angle_deg) * rng.uniform(0, 1, size=(n, 1)) ** (1 / 3)
     q = from_rotation_vector(dtheta, q_cmd)
     omega = rng.uniform(-max_rate_radps, max_rate_radps, size=(n, 3))

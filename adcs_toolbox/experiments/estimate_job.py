@@ -11,6 +11,7 @@ import numpy as np
 
 from adcs_toolbox import metrics
 from adcs_toolbox.anfis.model import ANFISRegressor
+from adcs_toolbox.core.attitude import unit_vectors
 from adcs_toolbox.core.io import write_atomic, write_text_atomic
 from adcs_toolbox.estimation.quest import q_method
 from adcs_toolbox.experiments.datasets import generate_observer_data
@@ -19,10 +20,6 @@ from adcs_toolbox.experiments.systems import SystemSpec, build_system, mag_direc
 from adcs_toolbox.sim.engine import simulate
 
 __all__ = ["estimate_job"]
-
-
-def _unit(v):
-    return v / np.linalg.norm(v, axis=-1, keepdims=True)
 
 
 # the PD flies the Table 2 manoeuvre on true states; the MEKF and the ANFIS observer ride along
@@ -109,7 +106,7 @@ def estimate_job(
     s = res.signals
     truth, rate = s["plant.q"], s["plant.omega"]
     body = np.stack((s["sun_body"], s["mag_dir"]), axis=-2)
-    ref = np.stack((_unit(s["sun_eci"]), _unit(s["mag_eci"])), axis=-2)
+    ref = np.stack((unit_vectors(s["sun_eci"]), unit_vectors(s["mag_eci"])), axis=-2)
     weights = (
         1.0 / np.array([np.deg2rad(sc.sensors.sun_noise_deg), mag_direction_noise_rad(sc.sensors.mag_noise_nT)]) ** 2
     )
