@@ -343,3 +343,14 @@ def test_triad_loop_runs_through_magnetometer_dropouts():
     valid = result.signals["triad.att_valid"]
     assert 0.2 < valid.mean() < 0.8  # about half the samples lost, the others used
     assert np.isfinite(result.signals["plant.q"]).all()
+
+
+def test_mekf_old_bias_walk_keyword_is_a_deprecated_alias():
+    from adcs_toolbox.estimation import MEKFEstimator
+
+    with pytest.warns(DeprecationWarning, match="gyro_bias_walk_radps_per_sqrt_s"):
+        old = MEKFEstimator(gyro_bias_walk=3e-6)
+    assert (
+        old.gyro_bias_walk_radps_per_sqrt_s
+        == MEKFEstimator(gyro_bias_walk_radps_per_sqrt_s=3e-6).gyro_bias_walk_radps_per_sqrt_s
+    )

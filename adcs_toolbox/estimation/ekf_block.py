@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping
 
 import numpy as np
@@ -51,8 +52,9 @@ class MEKFEstimator(Block):
         0.1° and about 100 nT / 30 μT ≈ 0.2°).
     gyro_noise_radps : float
         Gyro white noise per sample, rad/s (as :class:`~adcs_toolbox.sensors.RateGyro`).
-    gyro_bias_walk : float
-        Bias random walk, rad/s/√s.
+    gyro_bias_walk_radps_per_sqrt_s : float
+        Bias random walk, rad/s/√s (the name of :class:`~adcs_toolbox.experiments.SensorNoise`;
+        0.1's ``gyro_bias_walk`` is accepted with a :class:`DeprecationWarning` until 0.3).
     q0, bias0 : array_like, shapes (4,)/(B, 4) and (3,)/(B, 3)
         Initial estimates.
     attitude_sigma0_rad, bias_sigma0_radps : float
@@ -113,7 +115,7 @@ class MEKFEstimator(Block):
         sun_sigma_rad: float = np.deg2rad(0.1),
         mag_sigma_rad: float = np.deg2rad(0.25),
         gyro_noise_radps: float = 5e-4,
-        gyro_bias_walk: float = 1e-6,
+        gyro_bias_walk_radps_per_sqrt_s: float = 1e-6,
         q0: ArrayLike = (0.0, 0.0, 0.0, 1.0),
         bias0: ArrayLike = (0.0, 0.0, 0.0),
         attitude_sigma0_rad: float = np.deg2rad(20.0),
@@ -124,12 +126,23 @@ class MEKFEstimator(Block):
         backend: str = "batched",
         sample_time: float | None = None,
         name: str = "ekf",
+        gyro_bias_walk: float | None = None,
     ) -> None:
         super().__init__(name)
+        if gyro_bias_walk is not None:
+            warnings.warn(
+                "MEKFEstimator(gyro_bias_walk=...) is renamed gyro_bias_walk_radps_per_sqrt_s; "
+                "the old keyword goes in 0.3.",
+                DeprecationWarning,
+                stacklevel=2,
+            )
+            gyro_bias_walk_radps_per_sqrt_s = gyro_bias_walk
         self.sun_sigma_rad = positive_float(sun_sigma_rad, "sun_sigma_rad")
         self.mag_sigma_rad = positive_float(mag_sigma_rad, "mag_sigma_rad")
         self.gyro_noise_radps = nonnegative_float(gyro_noise_radps, "gyro_noise_radps")
-        self.gyro_bias_walk = nonnegative_float(gyro_bias_walk, "gyro_bias_walk")
+        self.gyro_bias_walk_radps_per_sqrt_s = nonnegative_float(
+            gyro_bias_walk_radps_per_sqrt_s, "gyro_bias_walk_radps_per_sqrt_s"
+        )
         self.q0 = as_unit_quat(as_vector_batch(q0, "q0", 4), "q0")
         self.bias0 = as_vector_batch(bias0, "bias0", 3)
         self.p0 = np.diag(
@@ -242,7 +255,7 @@ class MEKFEstimator(Block):
         post = ctx.outputs
         assert post is not None  # set by the engine before update()
         q, bias, p = post["q_est"], post["bias_est"], post["covariance"]
-        sv, su = self._sigma_v(dt), self.gyro_bias_walk
+        sv, su = self._sigma_v(dt), self.gyro_bias_walk_radps_per_sqrt_s
         if self.backend == "batched":
             q, bias, p = batched_propagate(q, bias, p, u["omega_meas"], dt, sv, su)
         else:

@@ -261,7 +261,7 @@ def ekf_for_scenario(scenario: Scenario) -> MEKFEstimator:
         sun_sigma_rad=max(np.deg2rad(n.sun_noise_deg), _MIN_SIGMA_RAD),
         mag_sigma_rad=max(mag_direction_noise_rad(n.mag_noise_nT), _MIN_SIGMA_RAD),
         gyro_noise_radps=n.gyro_noise_radps,
-        gyro_bias_walk=n.gyro_bias_walk_radps_per_sqrt_s,
+        gyro_bias_walk_radps_per_sqrt_s=n.gyro_bias_walk_radps_per_sqrt_s,
         q0=scenario.q_cmd,
         attitude_sigma0_rad=np.deg2rad(20.0),
     )
