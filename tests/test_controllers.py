@@ -226,7 +226,7 @@ def test_pid_without_integral_gains_keeps_its_state_and_nan_passes_the_saturatio
 def test_pid_kernels_run_the_same_as_plain_python():
     """``NUMBA_DISABLE_JIT=1`` runs the same source: the Python function gives the same bits."""
     q_cmd = quaternions(seed=9)
-    gains = np.stack((GAINS.kp, GAINS.kd, GAINS.kq, GAINS.kw))
+    gains = np.stack((GAINS.kp, GAINS.kd, GAINS.kq, GAINS.kw))[None]
     x, u = pid_inputs()
     args = (u["q"], u["omega"], x[:, :3], x[:, 3:], q_cmd, gains)
     for fn, extra in ((kernels.pid_output_rows, (True, 0.3)), (kernels.pid_update_rows, (0.3, 0.01))):
@@ -379,3 +379,22 @@ def test_controller_blocks_run_on_the_new_protocol_without_the_legacy_adapter():
     for block in blocks:  # the engine calls the block's own methods, not a 0.1 adapter
         assert _legacy.output_function(block) == block.output
         assert _legacy.update_function(block) == block.update
+
+
+def test_per_run_gains_give_each_run_its_own_design_to_the_bit():
+    """A sweep of designs in one batch: run b under gain set b is run b alone under that set."""
+    q_cmd = quaternions(seed=9)[0]
+    x, u = pid_inputs()
+    designs = [PIDGains(kp=GAINS.kp * (1 + 0.1 * b), kd=GAINS.kd, kq=GAINS.kq * (b % 3), kw=GAINS.kw) for b in range(B)]
+    block = QuaternionPID(designs, q_cmd, 0.3)
+    assert block.initial_state(B, None).shape == (B, 6)
+    full = block.output(0.0, x, u, CTX), block.update(0.0, x, u, 0.01, CTX)
+    for b in (0, 1, 17):
+        one = QuaternionPID(designs[b], q_cmd, 0.3)
+        xb, ub = x[b : b + 1], {k: v[b : b + 1] for k, v in u.items()}
+        np.testing.assert_array_equal(one.output(0.0, xb, ub, CTX)["torque"], full[0]["torque"][b : b + 1])
+        np.testing.assert_array_equal(one.update(0.0, xb, ub, 0.01, CTX), full[1][b : b + 1])
+    with pytest.raises(ValidationError, match="`gains`"):
+        block.initial_state(B + 1, None)
+    with pytest.raises(InputTypeError, match="`gains`"):
+        QuaternionPID([], q_cmd, 0.3)

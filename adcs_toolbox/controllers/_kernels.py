@@ -76,8 +76,9 @@ def pid_output_rows(
         The integrators ``∫q_e dt`` (s) and ``∫ω dt`` (rad).
     q_cmd : numpy.ndarray, shape (1, 4) or (B, 4)
         Commanded attitude (one for all runs, or one per run).
-    gains : numpy.ndarray, shape (4, 3)
-        Rows ``K_p`` (N·m), ``K_d`` (N·m·s/rad), ``K_q`` (N·m/s), ``K_ω`` (N·m/rad).
+    gains : numpy.ndarray, shape (1, 4, 3) or (B, 4, 3)
+        Gain tables (one for all runs, or one per run), rows ``K_p`` (N·m), ``K_d``
+        (N·m·s/rad), ``K_q`` (N·m/s), ``K_ω`` (N·m/rad).
     integral : bool
         False when ``K_q = K_ω = 0`` (the integrators are then skipped).
     torque_max : float
@@ -88,14 +89,16 @@ def pid_output_rows(
         Out: ``q_e``.
     """
     per_run = q_cmd.shape[0] > 1
+    per_run_gains = gains.shape[0] > 1
     for b in range(q.shape[0]):
         q_e = _error_vector(q, q_cmd, b, b if per_run else 0)
+        g = b if per_run_gains else 0
         for i in range(3):
             m = _command(
-                gains[0, i],
-                gains[1, i],
-                gains[2, i],
-                gains[3, i],
+                gains[g, 0, i],
+                gains[g, 1, i],
+                gains[g, 2, i],
+                gains[g, 3, i],
                 q_e[i],
                 omega[b, i],
                 q_integral[b, i],
@@ -133,11 +136,15 @@ def pid_update_rows(
         ``-(K_q q_e,i + K_ω ω_i)``, has the sign of ``M_i``.
     """
     per_run = q_cmd.shape[0] > 1
+    per_run_gains = gains.shape[0] > 1
     for b in range(q.shape[0]):
         q_e = _error_vector(q, q_cmd, b, b if per_run else 0)
+        g = b if per_run_gains else 0
         for i in range(3):
-            kq, kw, w = gains[2, i], gains[3, i], omega[b, i]
-            m = _command(gains[0, i], gains[1, i], kq, kw, q_e[i], w, q_integral[b, i], omega_integral[b, i], True)
+            kq, kw, w = gains[g, 2, i], gains[g, 3, i], omega[b, i]
+            m = _command(
+                gains[g, 0, i], gains[g, 1, i], kq, kw, q_e[i], w, q_integral[b, i], omega_integral[b, i], True
+            )
             push = -(kq * q_e[i] + kw * w)
             freeze = abs(m) >= torque_max and _sign(push) == _sign(m)
             q_integral_next[b, i] = q_integral[b, i] + (0.0 if freeze else q_e[i] * dt)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -18,6 +18,18 @@ from adcs_toolbox.sim.block import Block, Port, StateLayout, StepContext, batch_
 __all__ = ["QuaternionPID"]
 
 
+def _gain_table(gains: PIDGains | Sequence[PIDGains]) -> np.ndarray:
+    """``(G, 4, 3)`` gain table, rows ``K_p, K_d, K_q, K_ω`` of each of the G sets (G = 1 for one PIDGains)."""
+    if isinstance(gains, PIDGains):
+        sets = [gains]
+    elif isinstance(gains, Sequence) and len(gains) > 0 and all(isinstance(g, PIDGains) for g in gains):
+        sets = list(gains)
+    else:
+        raise InputTypeError(f"Expected `gains` to be PIDGains or a non-empty sequence of them, got {gains!r:.80}.")
+    table = np.stack([np.stack((g.kp, g.kd, g.kq, g.kw)) for g in sets]).astype(float)
+    return np.ascontiguousarray(table)
+
+
 class QuaternionPID(Block):
     """Quaternion-feedback PID with saturation and anti-windup, a discrete block.
 
@@ -29,8 +41,9 @@ class QuaternionPID(Block):
 
     Parameters
     ----------
-    gains : PIDGains
-        Per-axis gains.
+    gains : PIDGains or sequence of PIDGains
+        Per-axis gains, one set for every run, or one per run (a sweep of designs simulated
+        in one batch: the batch must then have as many runs as there are gain sets).
     q_cmd : array_like, shape (4,) or (B, 4)
         Commanded attitude (unit quaternion, scalar last).
     torque_max : float
@@ -79,14 +92,13 @@ class QuaternionPID(Block):
         name: str = "controller",
     ) -> None:
         super().__init__(name)
-        if not isinstance(gains, PIDGains):
-            raise InputTypeError(f"Expected `gains` to be PIDGains, got {type(gains).__name__}.")
         self.gains = gains
+        table = _gain_table(gains)
         self.q_cmd = np.ascontiguousarray(as_unit_quat(as_vector_batch(q_cmd, "q_cmd", 4), "q_cmd"))
         self.torque_max = positive_float(torque_max, "torque_max")
         self.sample_time = None if sample_time is None else positive_float(sample_time, "sample_time")
-        self._integral = bool(np.any(gains.kq) or np.any(gains.kw))
-        self._gain_rows = np.stack((gains.kp, gains.kd, gains.kq, gains.kw)).astype(float)
+        self._integral = bool(np.any(table[:, 2:]))
+        self._gain_rows = table
 
     def initial_state(self, batch: int, rng: BatchGenerator) -> np.ndarray:
         """Zero integrators.
@@ -103,6 +115,7 @@ class QuaternionPID(Block):
         numpy.ndarray, shape (B, 6)
         """
         batch_parameter(self.q_cmd, "q_cmd", batch)
+        batch_parameter(self._gain_rows, "gains", batch)
         return self.state.pack(batch, q_integral=0.0, omega_integral=0.0)
 
     def output(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], ctx: StepContext) -> dict:
