@@ -158,6 +158,12 @@ def test_quat_error_is_eq10_with_shorter_rotation(q_shape, c_shape):
     q, q_cmd = quats(q_shape, 8), quats(c_shape, 9)
     err = att.quat_error(q, q_cmd)
     np.testing.assert_allclose(err, each(ref.error, q, q_cmd), atol=1e-15)
+    # independent of Eq. 10's matrix form: the Hamilton product q_cmd* ⊗ q, and scipy's composition
+    product = each(lambda a, b: ref.multiply(ref.conjugate(b), a), q, q_cmd)
+    np.testing.assert_allclose(err, product * np.where(product[..., 3:] < 0, -1.0, 1.0), atol=1e-15)
+    flat_q, flat_c = np.broadcast_arrays(q, q_cmd)
+    composed = (Rotation.from_quat(flat_c.reshape(-1, 4)).inv() * Rotation.from_quat(flat_q.reshape(-1, 4))).as_quat()
+    np.testing.assert_allclose(err, same_sign(err, composed.reshape(err.shape)), atol=1e-15)
     assert np.all(err[..., 3] >= 0)
     np.testing.assert_allclose(att.quat_error(-q, q_cmd), err, atol=0)
     np.testing.assert_allclose(att.quat_error(q, -q_cmd), err, atol=0)
@@ -240,14 +246,8 @@ def test_quat_exp_is_axis_angle_rotation(shape, dt):
     np.testing.assert_allclose(np.linalg.norm(e, axis=-1), 1.0, atol=1e-15)
 
 
-def test_quat_exp_of_zero_rate_is_identity_and_matches_mekf_formula():
+def test_quat_exp_of_zero_rate_is_identity():
     np.testing.assert_array_equal(att.quat_exp(np.zeros((3, 3)), 0.1), [[0, 0, 0, 1.0]] * 3)
-    w, dt = vectors((20,), 16), 0.01
-    angle = np.linalg.norm(w, axis=-1, keepdims=True) * dt  # the MEKF's numpy form (estimation/mekf.py)
-    axis = w / np.where(angle > 0, np.linalg.norm(w, axis=-1, keepdims=True), 1.0)
-    np.testing.assert_allclose(
-        att.quat_exp(w, dt), np.concatenate((np.sin(angle / 2) * axis, np.cos(angle / 2)), axis=-1), atol=1e-16
-    )
 
 
 @pytest.mark.parametrize("shape", SHAPES)
@@ -388,15 +388,6 @@ def test_all_finite_rows():
         b = a.copy()
         b[3, 2] = bad
         assert not K.all_finite_rows(b)
-
-
-def test_scalar_helpers_agree_with_row_kernels():
-    q, p, v = quats((1,), 30)[0], quats((1,), 31)[0], vectors((1,), 32)[0]
-    np.testing.assert_array_equal(K.multiply(*p, *q), att._multiply(p, q))
-    np.testing.assert_array_equal(K.error(*q, *p), att._error(q, p))
-    np.testing.assert_array_equal(K.rotate(*q, *v), att._rotate(q, v))
-    np.testing.assert_array_equal(K.cross(*v, *p[:3]), att._cross(v, p[:3]))
-    np.testing.assert_array_equal(K.dcm_to_quat(*att.quat_to_dcm(q).ravel()), att._dcm_to_quat(att.quat_to_dcm(q)))
 
 
 @pytest.mark.slow

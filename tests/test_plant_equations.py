@@ -17,19 +17,10 @@ from reference import pid as ref_pid
 from scipy.spatial.transform import Rotation
 
 from adcs_toolbox.controllers import PIDGains, QuaternionPID
+from adcs_toolbox.design.tuning import _step_function as step_function  # the casadi model of the closed loop
 from adcs_toolbox.dynamics import RigidBody
 from adcs_toolbox.dynamics._kernels import rk4_rows
 from adcs_toolbox.sim import Diagram, simulate
-
-pytest.importorskip("casadi")
-
-# the casadi model lives in design.tuning (after the layer move), before it in controllers.tuning
-try:
-    from adcs_toolbox.design.tuning import _step_function as step_function
-except ModuleNotFoundError as missing:
-    if not (missing.name or "").startswith("adcs_toolbox.design"):
-        raise
-    from adcs_toolbox.controllers.tuning import _step_function as step_function
 
 DT = 0.01
 GAINS = PIDGains(

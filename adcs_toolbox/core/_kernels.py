@@ -106,30 +106,45 @@ def multiply(p1, p2, p3, p4, q1, q2, q3, q4):
 
 
 @kernel
+def error_matrix(c1, c2, c3, c4):
+    """The 4x4 matrix ``E(q_c)`` of Eq. 10, ``q_c* ⊗ q = E(q_c) q``, as four row 4-tuples.
+
+    Markley & Crassidis (2014), ch. 2 (the matrix of left multiplication by ``q_c*``)::
+
+        E(q_c) = [[ c4,  c3, -c2, -c1],
+                  [-c3,  c4,  c1, -c2],
+                  [ c2, -c1,  c4, -c3],
+                  [ c1,  c2,  c3,  c4]]
+    """
+    return (c4, c3, -c2, -c1), (-c3, c4, c1, -c2), (c2, -c1, c4, -c3), (c1, c2, c3, c4)
+
+
+@kernel
 def error(q1, q2, q3, q4, c1, c2, c3, c4):
     """Error quaternion ``q_e = q_c* ⊗ q`` of the shorter rotation, as a 4-tuple.
 
     ``q_c* = [-c1, -c2, -c3, c4]`` (the conjugate, the inverse of a unit quaternion);
     ``q_e`` is the attitude of the body relative to the commanded frame (the paper's
-    Eq. 10; Wie 2008, ch. 7, quaternion feedback), written as Eq. 10's matrix product
-    ``q_e = E(q_c) q`` (see :func:`error_matrix_rows`), row by row, left to right. ``q_e``
-    and ``-q_e`` are the same attitude; the sign with ``q_e4 >= 0`` describes the rotation
-    of at most π (flip when ``q_e4 < 0``). This is the one source of the error quaternion:
-    the PID, the ANFIS features, the public :func:`~adcs_toolbox.core.attitude.quat_error`
-    and the metrics all call it.
+    Eq. 10; Wie 2008, ch. 7, quaternion feedback), computed as Eq. 10's matrix product
+    ``q_e = E(q_c) q`` (:func:`error_matrix`), row by row, left to right. ``q_e`` and
+    ``-q_e`` are the same attitude; the sign with ``q_e4 >= 0`` describes the rotation of
+    at most π (flip when ``q_e4 < 0``). This is the one source of the error quaternion:
+    the PID, the ANFIS features and the public
+    :func:`~adcs_toolbox.core.attitude.quat_error` call it.
     """
-    e1 = c4 * q1 + c3 * q2 - c2 * q3 - c1 * q4
-    e2 = -c3 * q1 + c4 * q2 + c1 * q3 - c2 * q4
-    e3 = c2 * q1 - c1 * q2 + c4 * q3 - c3 * q4
-    e4 = c1 * q1 + c2 * q2 + c3 * q3 + c4 * q4
+    r1, r2, r3, r4 = error_matrix(c1, c2, c3, c4)
+    e1 = r1[0] * q1 + r1[1] * q2 + r1[2] * q3 + r1[3] * q4
+    e2 = r2[0] * q1 + r2[1] * q2 + r2[2] * q3 + r2[3] * q4
+    e3 = r3[0] * q1 + r3[1] * q2 + r3[2] * q3 + r3[3] * q4
+    e4 = r4[0] * q1 + r4[1] * q2 + r4[2] * q3 + r4[3] * q4
     if e4 < 0.0:
         return -e1, -e2, -e3, -e4
     return e1, e2, e3, e4
 
 
 @kernel
-def rotate(q1, q2, q3, q4, v1, v2, v3):
-    """``v_B = C(q) v_I`` (inertial to body components) for one quaternion and vector.
+def dcm(q1, q2, q3, q4):
+    """The attitude matrix ``C(q)`` (inertial to body components) as nine entries, row by row.
 
     ``C(q)`` is the paper's Eq. 5 with the signs corrected (Markley & Crassidis 2014,
     ch. 2; Wie 2008, ch. 5)::
@@ -138,15 +153,23 @@ def rotate(q1, q2, q3, q4, v1, v2, v3):
                 [2(q1 q2 - q3 q4),  1 - 2(q1² + q3²), 2(q2 q3 + q1 q4)],
                 [2(q1 q3 + q2 q4),  2(q2 q3 - q1 q4), 1 - 2(q1² + q2²)]]
     """
-    c00 = 1.0 - 2.0 * (q2 * q2 + q3 * q3)
-    c01 = 2.0 * (q1 * q2 + q3 * q4)
-    c02 = 2.0 * (q1 * q3 - q2 * q4)
-    c10 = 2.0 * (q1 * q2 - q3 * q4)
-    c11 = 1.0 - 2.0 * (q1 * q1 + q3 * q3)
-    c12 = 2.0 * (q2 * q3 + q1 * q4)
-    c20 = 2.0 * (q1 * q3 + q2 * q4)
-    c21 = 2.0 * (q2 * q3 - q1 * q4)
-    c22 = 1.0 - 2.0 * (q1 * q1 + q2 * q2)
+    return (
+        1.0 - 2.0 * (q2 * q2 + q3 * q3),
+        2.0 * (q1 * q2 + q3 * q4),
+        2.0 * (q1 * q3 - q2 * q4),
+        2.0 * (q1 * q2 - q3 * q4),
+        1.0 - 2.0 * (q1 * q1 + q3 * q3),
+        2.0 * (q2 * q3 + q1 * q4),
+        2.0 * (q1 * q3 + q2 * q4),
+        2.0 * (q2 * q3 - q1 * q4),
+        1.0 - 2.0 * (q1 * q1 + q2 * q2),
+    )
+
+
+@kernel
+def rotate(q1, q2, q3, q4, v1, v2, v3):
+    """``v_B = C(q) v_I`` (inertial to body components) for one quaternion and vector (:func:`dcm`)."""
+    c00, c01, c02, c10, c11, c12, c20, c21, c22 = dcm(q1, q2, q3, q4)
     return (c00 * v1 + c01 * v2 + c02 * v3, c10 * v1 + c11 * v2 + c12 * v3, c20 * v1 + c21 * v2 + c22 * v3)
 
 
@@ -245,21 +268,12 @@ def error_rows(q: np.ndarray, q_cmd: np.ndarray, out: np.ndarray) -> None:
 
 @kernel
 def error_matrix_rows(q_cmd: np.ndarray, out: np.ndarray) -> None:
-    """The 4x4 matrix ``E(q_c)`` of Eq. 10, ``q_c* ⊗ q = E(q_c) q``; ``(N, 4)`` to ``(N, 4, 4)``.
-
-    Markley & Crassidis (2014), ch. 2 (the matrix of left multiplication by ``q_c*``)::
-
-        E(q_c) = [[ c4,  c3, -c2, -c1],
-                  [-c3,  c4,  c1, -c2],
-                  [ c2, -c1,  c4, -c3],
-                  [ c1,  c2,  c3,  c4]]
-    """
+    """``out[b] = E(q_cmd[b])``, the matrix of Eq. 10 (:func:`error_matrix`); ``(N, 4)`` to ``(N, 4, 4)``."""
     for b in range(q_cmd.shape[0]):
-        c1, c2, c3, c4 = q_cmd[b, 0], q_cmd[b, 1], q_cmd[b, 2], q_cmd[b, 3]
-        out[b, 0, 0], out[b, 0, 1], out[b, 0, 2], out[b, 0, 3] = c4, c3, -c2, -c1
-        out[b, 1, 0], out[b, 1, 1], out[b, 1, 2], out[b, 1, 3] = -c3, c4, c1, -c2
-        out[b, 2, 0], out[b, 2, 1], out[b, 2, 2], out[b, 2, 3] = c2, -c1, c4, -c3
-        out[b, 3, 0], out[b, 3, 1], out[b, 3, 2], out[b, 3, 3] = c1, c2, c3, c4
+        rows = error_matrix(q_cmd[b, 0], q_cmd[b, 1], q_cmd[b, 2], q_cmd[b, 3])
+        for i in range(4):
+            for j in range(4):
+                out[b, i, j] = rows[i][j]
 
 
 @kernel
@@ -280,21 +294,11 @@ def rotate_rows(q: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
 
 @kernel
 def dcm_rows(q: np.ndarray, out: np.ndarray) -> None:
-    """``out[b] = C(q[b])``, the inertial-to-body matrix of Eq. 5 (corrected), ``(N, 3, 3)``.
-
-    Markley & Crassidis (2014), ch. 2; see :func:`rotate` for the matrix.
-    """
+    """``out[b] = C(q[b])``, the inertial-to-body matrix of Eq. 5 (corrected, :func:`dcm`), ``(N, 3, 3)``."""
     for b in range(q.shape[0]):
-        q1, q2, q3, q4 = q[b, 0], q[b, 1], q[b, 2], q[b, 3]
-        out[b, 0, 0] = 1.0 - 2.0 * (q2 * q2 + q3 * q3)
-        out[b, 0, 1] = 2.0 * (q1 * q2 + q3 * q4)
-        out[b, 0, 2] = 2.0 * (q1 * q3 - q2 * q4)
-        out[b, 1, 0] = 2.0 * (q1 * q2 - q3 * q4)
-        out[b, 1, 1] = 1.0 - 2.0 * (q1 * q1 + q3 * q3)
-        out[b, 1, 2] = 2.0 * (q2 * q3 + q1 * q4)
-        out[b, 2, 0] = 2.0 * (q1 * q3 + q2 * q4)
-        out[b, 2, 1] = 2.0 * (q2 * q3 - q1 * q4)
-        out[b, 2, 2] = 1.0 - 2.0 * (q1 * q1 + q2 * q2)
+        c = dcm(q[b, 0], q[b, 1], q[b, 2], q[b, 3])
+        for k in range(9):
+            out[b, k // 3, k % 3] = c[k]
 
 
 @kernel
@@ -330,20 +334,13 @@ def euler321_rows(q: np.ndarray, out: np.ndarray) -> None:
     ``ψ = atan2(-C10, C11)``, which still reproduces ``q``.
     """
     for b in range(q.shape[0]):
-        q1, q2, q3, q4 = q[b, 0], q[b, 1], q[b, 2], q[b, 3]
-        c12 = 2.0 * (q2 * q3 + q1 * q4)
-        c22 = 1.0 - 2.0 * (q1 * q1 + q2 * q2)
-        c02 = 2.0 * (q1 * q3 - q2 * q4)
+        c00, c01, c02, c10, c11, c12, _, _, c22 = dcm(q[b, 0], q[b, 1], q[b, 2], q[b, 3])
         cos_theta = math.hypot(c12, c22)
         theta = math.atan2(-c02, cos_theta)
         if cos_theta < GIMBAL_LOCK:
-            c10 = 2.0 * (q1 * q2 - q3 * q4)
-            c11 = 1.0 - 2.0 * (q1 * q1 + q3 * q3)
             phi = 0.0
             psi = math.atan2(-c10, c11)
         else:
-            c01 = 2.0 * (q1 * q2 + q3 * q4)
-            c00 = 1.0 - 2.0 * (q2 * q2 + q3 * q3)
             phi = math.atan2(c12, c22)
             psi = math.atan2(c01, c00)
         out[b, 0] = phi

@@ -53,7 +53,6 @@ __all__ = [
 ]
 
 _NORM_TOL = 1e-6  # a "unit" quaternion may deviate this much before it is refused
-_GIMBAL_LOCK = _kernels.GIMBAL_LOCK  # cos θ below which 3-2-1 angles are treated as gimbal-locked
 
 
 def _rows(

@@ -1,10 +1,19 @@
-"""Atomic file writing: a crash leaves the old file or the new one, never a partial one."""
+"""Atomic file writing: a crash leaves the old file or the new one, never a partial one.
+
+The temporary file is removed when the writer fails, on Ctrl-C (SIGINT) and on SIGTERM
+(a ``kill``, a batch scheduler's time limit): while a write is under way in the main
+thread, SIGTERM with its default action raises :class:`SystemExit` (status 143), the
+temporary file is removed, and the process ends as it would have.
+"""
 
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
 import tempfile
-from collections.abc import Callable
+import threading
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 __all__ = ["write_atomic", "write_text_atomic"]
@@ -14,6 +23,23 @@ def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
     return mask
+
+
+def _terminate(signum: int, frame: object) -> None:
+    raise SystemExit(128 + signum)
+
+
+@contextlib.contextmanager
+def _sigterm_as_exit() -> Iterator[None]:
+    """SIGTERM raises SystemExit in the main thread (when it has its default action), so cleanup runs."""
+    if threading.current_thread() is not threading.main_thread() or signal.getsignal(signal.SIGTERM) != signal.SIG_DFL:
+        yield
+        return
+    signal.signal(signal.SIGTERM, _terminate)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def write_atomic(path: str | os.PathLike, writer: Callable[[str], None]) -> Path:
@@ -34,16 +60,17 @@ def write_atomic(path: str | os.PathLike, writer: Callable[[str], None]) -> Path
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
-        writer(tmp)
-        os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    with _sigterm_as_exit():
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+        os.close(fd)
+        try:
+            writer(tmp)
+            os.chmod(tmp, 0o666 & ~_umask())
+            os.replace(tmp, path)
+        except BaseException:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+            raise
     return path
 
 

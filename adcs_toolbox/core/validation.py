@@ -8,13 +8,16 @@ numpy.
 from __future__ import annotations
 
 import math
+import os
+import tempfile
 from collections.abc import Sequence
 from numbers import Real
+from pathlib import Path
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from adcs_toolbox.errors import InputTypeError, ShapeError, ValidationError
+from adcs_toolbox.errors import InputTypeError, OutputPathError, ResourceLimitError, ShapeError, ValidationError
 
 __all__ = [
     "as_array",
@@ -23,7 +26,17 @@ __all__ = [
     "nonnegative_float",
     "positive_int",
     "time_grid",
+    "writable_path",
+    "memory_budget_bytes",
+    "check_memory",
+    "MEMORY_BUDGET_ENV",
+    "MEMORY_FRACTION",
 ]
+
+MEMORY_BUDGET_ENV = "ADCS_TOOLBOX_MEMORY_BUDGET"
+"""Environment variable with the memory budget of logs: bytes, or a number with K/M/G/T (binary) suffix."""
+MEMORY_FRACTION = 0.5
+"""Default budget: this fraction of the memory available when the check runs."""
 
 
 def _shape_text(tail: Sequence[int]) -> str:
@@ -59,6 +72,8 @@ def as_array(value: ArrayLike, name: str, *, tail: Sequence[int] = (), finite: b
     ValidationError
         If ``finite`` and the array holds NaN or infinity.
     """
+    if value is None:
+        raise InputTypeError(f"Expected `{name}` to be a numeric array of shape {_shape_text(tail)}, got None.")
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -102,6 +117,8 @@ def as_vector_batch(value: ArrayLike, name: str, size: int) -> np.ndarray:
         return arr[None, :]
     if arr.ndim != 2:
         raise ShapeError(f"Expected `{name}` to have shape ({size},) or (B, {size}), got {arr.shape}.")
+    if arr.shape[0] == 0:
+        raise ShapeError(f"Expected `{name}` to hold at least one row of {size} values, got shape {arr.shape}.")
     return arr
 
 
@@ -227,3 +244,139 @@ def time_grid(t_final: float, dt: float) -> tuple[float, float, int]:
     if abs(n_steps * dt - t_final) > 1e-9 * max(t_final, 1.0):
         raise ValidationError(f"Expected `t_final` to be a whole multiple of dt = {dt!r} s, got {t_final!r}.")
     return t_final, dt, n_steps
+
+
+def _existing_ancestor(path: Path) -> Path:
+    for parent in (path, *path.parents):
+        if parent.exists():
+            return parent
+    return Path(".")
+
+
+def writable_path(path: str | os.PathLike, name: str, *, kind: str = "dir") -> Path:
+    """Check, before any work, that ``path`` can be created and written; return it.
+
+    Nothing is created: a trial file is made and removed in the nearest existing folder
+    (so a read-only or full file system is found, whatever the permissions say to root).
+
+    Parameters
+    ----------
+    path : path-like
+        An output folder (``kind="dir"``) or file (``kind="file"``).
+    name : str
+        The parameter or flag named in errors (e.g. ``"--out"``).
+    kind : {"dir", "file"}, keyword-only
+        What ``path`` is meant to be.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Raises
+    ------
+    InputTypeError
+        If ``path`` is not a string or path.
+    OutputPathError
+        If ``path`` (or a folder on the way) exists as the other kind, or the nearest
+        existing folder cannot be written.
+    """
+    if isinstance(path, bool) or not isinstance(path, (str, os.PathLike)) or str(path) == "":
+        raise InputTypeError(f"Expected `{name}` to be a path, got {path!r}.")
+    path = Path(path)
+    if kind == "dir" and path.exists() and not path.is_dir():
+        raise OutputPathError(f"`{name}` {str(path)!r} is an existing file; expected a folder.")
+    if kind == "file" and path.is_dir():
+        raise OutputPathError(f"`{name}` {str(path)!r} is an existing folder; expected a file name.")
+    folder = _existing_ancestor(path if kind == "dir" else path.parent)
+    if not folder.is_dir():
+        raise OutputPathError(f"`{name}` {str(path)!r} lies under {str(folder)!r}, which is a file, not a folder.")
+    try:
+        fd, trial = tempfile.mkstemp(dir=folder, prefix=".adcs-write-check.", suffix=".tmp")
+        os.close(fd)
+        os.unlink(trial)
+    except OSError as exc:
+        raise OutputPathError(
+            f"`{name}` {str(path)!r} cannot be written ({exc.strerror or exc} in {str(folder)!r})."
+        ) from None
+    return path
+
+
+def _parse_bytes(text: str) -> float:
+    units = {"": 1, "B": 1, "K": 2**10, "M": 2**20, "G": 2**30, "T": 2**40}
+    t = text.strip().upper().removesuffix("IB").removesuffix("B")
+    number, unit = (t[:-1], t[-1]) if t and t[-1] in units else (t, "")
+    try:
+        value = float(number) * units[unit]
+    except ValueError:
+        raise ValidationError(
+            f"Expected {MEMORY_BUDGET_ENV} to be a size such as 2000000000 or 4G, got {text!r}."
+        ) from None
+    if not math.isfinite(value) or value <= 0:
+        raise ValidationError(f"Expected {MEMORY_BUDGET_ENV} > 0, got {text!r}.")
+    return value
+
+
+def _available_bytes() -> float | None:
+    try:
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024
+    except OSError:
+        pass
+    try:
+        return float(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def memory_budget_bytes(budget: float | None = None) -> float | None:
+    """The memory budget of a simulation's logs, bytes.
+
+    Parameters
+    ----------
+    budget : float, optional
+        An explicit budget, bytes (wins over the rest).
+
+    Returns
+    -------
+    float or None
+        ``budget``; else :data:`MEMORY_BUDGET_ENV` if set; else :data:`MEMORY_FRACTION`
+        of the available memory; ``None`` when that is unknown (no check).
+    """
+    if budget is not None:
+        return positive_float(budget, "memory_budget")
+    text = os.environ.get(MEMORY_BUDGET_ENV)
+    if text:
+        return _parse_bytes(text)
+    available = _available_bytes()
+    return None if available is None else MEMORY_FRACTION * available
+
+
+def check_memory(estimate: float, what: str, advice: str, budget: float | None = None) -> None:
+    """Refuse, before allocating, what would need more than the memory budget.
+
+    Parameters
+    ----------
+    estimate : float
+        Bytes the work would allocate.
+    what : str
+        What needs them (e.g. ``"the logs of 200 runs x 2001 samples"``).
+    advice : str
+        What to change to need less (e.g. ``"log fewer signals (`log`) or every n-th step (`log_every`)"``).
+    budget : float, optional
+        Explicit budget, bytes (default :func:`memory_budget_bytes`).
+
+    Raises
+    ------
+    ResourceLimitError
+        If ``estimate`` exceeds the budget.
+    """
+    limit = memory_budget_bytes(budget)
+    if limit is not None and estimate > limit:
+        raise ResourceLimitError(
+            f"{what} would need {estimate / 2**30:.3g} GiB, over the memory budget of {limit / 2**30:.3g} GiB; "
+            f"{advice}, or raise the budget ({MEMORY_BUDGET_ENV}, e.g. 16G; default {MEMORY_FRACTION:.0%} of the "
+            "available memory)."
+        )
