@@ -64,12 +64,6 @@ def _rows(
     against each other. An operand whose leading size is 1 goes to the kernel as one
     shared ``(1, k)`` row; the others are flattened to ``(N, k)``.
     """
-    if all(arr.ndim == 2 for arr, _ in operands):  # already rows (the blocks' (B, k) signals): no copy
-        n = max(arr.shape[0] for arr, _ in operands)
-        if all(arr.shape[0] in (1, n) for arr, _ in operands):
-            out = np.empty((n, *out_tail))
-            kernel(*(arr for arr, _ in operands), *args, out)
-            return out
     lead = np.broadcast_shapes(*(arr.shape[:-1] for arr, _ in operands))
     n = int(np.prod(lead))
     rows = []
