@@ -53,8 +53,8 @@ def output_function(block) -> Callable:
     if _takes_context(method, 3):
         return method
     _warn(block)
-    if getattr(block, "uses_rng", False):
-        return lambda t, x, u, ctx: method(t, x, u, ctx.rng)
+    if getattr(block, "uses_rng", False):  # 0.1 passed the streams as the keyword rng=
+        return lambda t, x, u, ctx: method(t, x, u, rng=ctx.rng)
     return lambda t, x, u, ctx: method(t, x, u)
 
 
@@ -74,9 +74,8 @@ def update_function(block) -> Callable:
     if _takes_context(method, 4):
         return method
     _warn(block)
-    keywords = inspect.signature(method).parameters
-    wants_rng = "rng" in keywords and getattr(block, "uses_rng", False)
-    wants_y = "y" in keywords and getattr(block, "update_uses_output", False)
+    wants_rng = getattr(block, "uses_rng", False)  # as 0.1 did: keywords rng= and y=, by the block's flags
+    wants_y = getattr(block, "update_uses_output", False)
 
     def call(t, x, u, dt, ctx):
         extra = {}
