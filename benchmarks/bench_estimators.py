@@ -19,6 +19,7 @@ from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.estimation import ANFISObserver, MEKFEstimator, TriadEstimator, q_method
 from adcs_toolbox.experiments import Scenario
 from adcs_toolbox.experiments.datasets import generate_observer_data
+from adcs_toolbox.sim import StepContext
 
 
 def per_step(func, steps: int) -> float:
@@ -58,12 +59,13 @@ def main() -> None:
             ("ANFIS observer", ANFISObserver(model, sc.q_cmd)),
         ):
             state = block.initial_state(batch, rng)
+            ctx = StepContext(rng, frozenset({"sun_eci", "mag_eci"}))  # the environment's vectors: one for all runs
 
             def step():
-                yv = block.output(0.0, state, u)
+                ctx.outputs = None
+                ctx.outputs = block.output(0.0, state, u, ctx)
                 if block.n_states:
-                    kw = {"y": yv} if block.update_uses_output else {}
-                    block.update(0.0, state, u, 0.01, **kw)
+                    block.update(0.0, state, u, 0.01, ctx)
 
             steps = 20 if "filterpy" in label and batch > 1 else 300
             rows.setdefault(label, {})[batch] = per_step(step, steps)
