@@ -18,6 +18,10 @@ __all__ = [
     "SimulationError",
     "NonFiniteSignalError",
     "TuningError",
+    "OutputPathError",
+    "ResourceLimitError",
+    "BackendError",
+    "StepSizeWarning",
 ]
 
 
@@ -114,3 +118,26 @@ class TuningError(ADCSError, RuntimeError):
     def __init__(self, message: str, status: str = "") -> None:
         self.status = status
         super().__init__(message)
+
+
+class OutputPathError(ADCSError, OSError):
+    """An output path cannot be written (read-only, full, not a folder, a folder where a file is meant).
+
+    Raised before any work, naming the parameter or command-line flag that gave the path.
+    """
+
+
+class ResourceLimitError(ADCSError, MemoryError):
+    """A simulation or Monte Carlo would need more memory than its budget.
+
+    The message gives the estimate, the budget and what to change (``log_every``, ``log``,
+    ``keep``, ``chunk_size``, ``batch`` or the budget itself).
+    """
+
+
+class BackendError(ADCSError, RuntimeError):
+    """A parallel backend cannot be used (an unreachable Dask scheduler, a missing package)."""
+
+
+class StepSizeWarning(UserWarning):
+    """The integration step is too coarse for the body rate: ``|ω| dt`` above the documented limit."""

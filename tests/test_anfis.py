@@ -156,7 +156,7 @@ def test_save_load_round_trip_and_refusals(tmp_path):
     np.testing.assert_array_equal(loaded.predict(x), model.predict(x))
     assert loaded.get_params() == {**model.get_params(), "validation_data": None}
     (tmp_path / "junk.npz").write_bytes(b"not a zip")
-    with pytest.raises(ValidationError, match="Cannot read"):
+    with pytest.raises(ValidationError, match="junk.npz' is not an ANFIS model file"):
         ANFISRegressor.load(tmp_path / "junk.npz")
     np.savez(tmp_path / "foreign.npz", a=np.zeros(3))
     with pytest.raises(ValidationError, match="no header"):
@@ -227,3 +227,43 @@ def test_write_fis_writes_fis_text(tmp_path):
     model = ANFISRegressor(epochs=0).fit(x, x.sum(axis=1))
     path = io.write_fis(model, tmp_path / "m.fis", name="sum")
     assert path.read_text() == io.fis_text(model, name="sum") == model.to_fis(name="sum")
+
+
+def _tampered(tmp_path, model, name, change):
+    """A copy of ``model``'s file with array ``name`` replaced by ``change(array)``."""
+    path = model.save(tmp_path / "good.npz")
+    with np.load(path) as data:
+        arrays = {k: data[k] for k in data.files}
+    arrays[name] = change(arrays[name])
+    np.savez(tmp_path / f"bad_{name}.npz", **arrays)
+    return tmp_path / f"bad_{name}.npz"
+
+
+@pytest.mark.parametrize(
+    ("name", "change", "message"),
+    [
+        ("premises_", lambda a: a[:1], "premises_"),
+        ("rule_mfs_", lambda a: a[:1], "consequents_"),  # one rule left: the consequents no longer match
+        ("mf_input_", lambda a: a[:1], "mf_input_"),
+        ("premises_", lambda a: np.full_like(a, np.nan), "NaN"),
+        ("consequents_", lambda a: np.where(a == a, np.inf, a), "NaN or infinity"),
+        ("rule_mfs_", lambda a: a + 100, "rule_mfs_"),
+        ("consequents_", lambda a: a[..., :1, :], "consequents_"),
+        ("train_bounds_", lambda a: a[:1], "train_bounds_"),
+    ],
+)
+def test_model_file_that_loads_but_lies_is_refused(tmp_path, name, change, message):
+    x, y = sinc_data()
+    model = ANFISRegressor(n_mfs=3, epochs=1).fit(x, y)
+    with pytest.raises(ValidationError, match=message):
+        ANFISRegressor.load(_tampered(tmp_path, model, name, change))
+
+
+def test_text_file_as_model_is_refused_by_name_without_pickle_hint(tmp_path):
+    path = tmp_path / "notes.txt"
+    path.write_text("kp = 1\n")
+    with pytest.raises(ValidationError, match="notes.txt' is not an ANFIS model file") as info:
+        ANFISRegressor.load(path)
+    assert "pickle" not in str(info.value)
+    with pytest.raises(ValidationError, match="Cannot read ANFIS model file"):
+        ANFISRegressor.load(tmp_path / "missing.npz")

@@ -105,9 +105,12 @@ def test_batched_mekf_matches_filterpy_to_1e9():
     posterior = ["q_est", "bias_est", "covariance", "time_since_update"]
     for backend in ("batched", "filterpy"):
         d, _ = ekf_diagram(backend, q0, [0.002, -0.001, 0.003], sun_outage=(2.0, 3.0))
-        runs[backend] = simulate(d, 5.0, 0.01, batch=3, log=posterior).signals
+        runs[backend] = simulate(d, 5.0, 0.01, batch=3, log=[*posterior, "nis"]).signals
     for name in posterior:
         assert np.abs(runs["batched"][name] - runs["filterpy"][name]).max() < 1e-9, name
+    # the innovation test's statistic: filterpy's own y and S against the batched yᵀ S⁻¹ y
+    np.testing.assert_allclose(runs["batched"]["nis"], runs["filterpy"]["nis"], rtol=1e-7, atol=1e-9)
+    assert np.all(runs["batched"]["nis"] > 0) and np.all(runs["batched"]["nis"][:, 1:] > 0)
     np.testing.assert_array_equal(runs["batched"]["time_since_update"], 0.0)  # the magnetometer updates in the outage
 
 
@@ -289,7 +292,16 @@ def test_q_method_matches_davenport_and_scipy():
 
 def test_mekf_state_layout_and_posterior_outputs():
     block = MEKFEstimator()
-    assert block.state.fields == {"q": (4,), "bias": (3,), "covariance": (6, 6), "time_since_update": (1,)}
+    assert block.state.fields == {
+        "q": (4,),
+        "bias": (3,),
+        "covariance": (6, 6),
+        "time_since_update": (1,),
+        "nis_sum": (1,),
+        "nis_dof": (1,),
+        "window_s": (1,),
+        "healthy": (1,),
+    }
     x = block.initial_state(2, None)
     np.testing.assert_array_equal(block.state.get(x, "covariance")[1], block.p0)
     np.testing.assert_array_equal(block.state.get(x, "q"), np.tile([0.0, 0.0, 0.0, 1.0], (2, 1)))
@@ -354,3 +366,15 @@ def test_mekf_old_bias_walk_keyword_is_a_deprecated_alias():
         old.gyro_bias_walk_radps_per_sqrt_s
         == MEKFEstimator(gyro_bias_walk_radps_per_sqrt_s=3e-6).gyro_bias_walk_radps_per_sqrt_s
     )
+
+
+def test_mekf_health_parameters_are_validated_by_name():
+    for kwargs, name in (
+        ({"health_window_s": 0.0}, "health_window_s"),
+        ({"health_false_alarm": 1.0}, "health_false_alarm"),
+        ({"health_false_alarm": -0.1}, "health_false_alarm"),
+        ({"health_margin": float("nan")}, "health_margin"),
+        ({"health_start_s": -1.0}, "health_start_s"),
+    ):
+        with pytest.raises(ValidationError, match=f"`{name}`"):
+            MEKFEstimator(**kwargs)

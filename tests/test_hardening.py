@@ -20,7 +20,7 @@ from adcs_toolbox.dynamics import RigidBody
 from adcs_toolbox.errors import ADCSError, ValidationError
 from adcs_toolbox.estimation import TriadEstimator
 from adcs_toolbox.experiments import Scenario, sensor_blocks
-from adcs_toolbox.experiments.reproduce.systems import ekf_for_scenario
+from adcs_toolbox.experiments.systems import ekf_for_scenario
 from adcs_toolbox.sensors import Magnetometer, RateGyro, SunSensor
 from adcs_toolbox.sim import Diagram, simulate
 
@@ -137,29 +137,56 @@ def _sensors(**faults):
     return [env, faults.get("mag", mag), faults.get("sun", sun), faults.get("gyro", gyro)]
 
 
-@pytest.mark.parametrize("fault", ["sun dropout", "magnetometer stuck", "gyro bias jump", "both vector sensors lost"])
-def test_faults_keep_the_simulation_running_without_nan(fault):
-    blocks = {
-        "sun dropout": _sensors(sun=SunSensor(fault="dropout", fault_start_s=5.0)),
-        "magnetometer stuck": _sensors(mag=Magnetometer(fault="stuck", fault_start_s=5.0)),
-        "gyro bias jump": _sensors(gyro=RateGyro(bias_jump_radps=[0.01, 0, 0], bias_jump_s=8.0)),
-        "both vector sensors lost": _sensors(
+SEEDS = 20  # the robustness bounds of docs/robustness.md hold over this many noise realisations (one batch)
+
+# fault -> (blocks, bound on the final error over the seeds in deg, latest time the health flag may flip in s)
+FAULTS = {
+    "sun dropout": (lambda: _sensors(sun=SunSensor(fault="dropout", fault_start_s=5.0)), 0.5, None),
+    "magnetometer stuck": (lambda: _sensors(mag=Magnetometer(fault="stuck", fault_start_s=5.0)), 5.0, 10.0),
+    "gyro bias jump": (
+        lambda: _sensors(gyro=RateGyro(bias_jump_radps=[0.01, 0, 0], bias_jump_s=8.0)),
+        1.0,
+        12.0,
+    ),
+    "both vector sensors lost": (
+        lambda: _sensors(
             sun=SunSensor(fault="dropout", fault_start_s=5.0), mag=Magnetometer(fault="dropout", fault_start_s=5.0)
         ),
-    }[fault]
-    res = simulate(_loop(blocks, SC), SC.t_final_s, SC.dt_s)
+        None,
+        None,
+    ),
+}
+
+
+@pytest.mark.parametrize("fault", list(FAULTS))
+def test_faults_over_seeds_keep_running_and_the_health_flag_tells_the_truth(fault):
+    blocks, bound_deg, flagged_by_s = FAULTS[fault]
+    res = simulate(_loop(blocks(), SC), SC.t_final_s, SC.dt_s, batch=SEEDS, seed=0)
     assert res.success
     for name in ("plant.q", "ekf.q_est", "controller.torque"):
         assert np.isfinite(res.signals[name]).all()
-    error = att.attitude_angle(res.signals["plant.q"][0], res.signals["ekf.q_est"][0])
-    observable = res.signals["observable"][0, :, 0]
+    error = np.rad2deg(att.attitude_angle(res.signals["plant.q"], res.signals["ekf.q_est"]))
+    observable = res.signals["observable"][:, :, 0]
+    healthy = res.signals["ekf.healthy"][:, :, 0]
     if fault == "both vector sensors lost":
-        assert observable[1400] == 1.0 and observable[-1] == 0.0  # coasts on the gyro, then flags the loss
-    else:
-        assert observable[-1] == 1.0
-        # degraded, not broken: a stuck field vector or a 0.01 rad/s bias jump the filter's 1e-6 rad/s/√s
-        # walk model adapts to only slowly
-        assert np.rad2deg(error[-1]) < (2.0 if fault in ("magnetometer stuck", "gyro bias jump") else 0.5)
+        assert np.all(observable[:, 1400] == 1.0) and np.all(observable[:, -1] == 0.0)  # coasts, then flags the loss
+        return
+    assert np.all(error[:, -1] < bound_deg), error[:, -1].max()
+    if flagged_by_s is None:  # a fault the filter's model covers: healthy and observable throughout
+        assert np.all(healthy == 1.0) and np.all(observable[:, -1] == 1.0)
+        return
+    first = np.array([res.time[np.flatnonzero(h < 0.5)[0]] if np.any(h < 0.5) else np.inf for h in healthy])
+    assert np.all(first <= flagged_by_s), first  # the innovation test flips within the stated time ...
+    assert np.all(observable[:, -1] == 0.0)  # ... and `observable` no longer claims a lying filter is fine
+
+
+def test_health_flag_stays_up_on_healthy_runs_and_catches_a_stuck_magnetometer_at_once():
+    healthy = simulate(_loop(_sensors(), SC), SC.t_final_s, SC.dt_s, batch=SEEDS, seed=1, log=("ekf.healthy",))
+    assert np.all(healthy.signals["ekf.healthy"] == 1.0)  # no false alarm over 20 seeds x 10 windows
+    stuck = _sensors(mag=Magnetometer(fault="stuck", fault_start_s=0.0))  # the case: 56-151 deg off
+    res = simulate(_loop(stuck, SC), SC.t_final_s, SC.dt_s, batch=SEEDS, seed=1, log=("ekf.healthy", "observable"))
+    assert np.all(res.signals["ekf.healthy"][:, res.time >= 2.0] == 0.0)  # flagged from the first window on
+    assert np.all(res.signals["observable"][:, -1] == 0.0)
 
 
 def test_stuck_magnetometer_holds_its_last_reading():

@@ -13,10 +13,11 @@ from typing import Any
 
 import numpy as np
 
+from adcs_toolbox.anfis.membership import get_family
 from adcs_toolbox.core.io import write_atomic, write_text_atomic
 from adcs_toolbox.errors import ValidationError
 
-__all__ = ["save_model", "load_model", "fis_text", "write_fis", "FORMAT", "VERSION"]
+__all__ = ["save_model", "load_model", "check_model_arrays", "fis_text", "write_fis", "FORMAT", "VERSION"]
 
 FORMAT = "adcs_toolbox.anfis.ANFISRegressor"
 VERSION = 1
@@ -105,6 +106,7 @@ def load_model(cls: type, path: str | os.PathLike) -> Any:
     ValidationError
         If the file is unreadable, damaged, not an ANFIS model or of another format version.
     """
+    _check_is_npz(path)
     try:
         with np.load(path, allow_pickle=False) as data:
             arrays = {name: data[name] for name in data.files}
@@ -125,7 +127,8 @@ def load_model(cls: type, path: str | os.PathLike) -> Any:
     missing = [name for name in _ARRAYS if name not in arrays]
     if missing:
         raise ValidationError(f"{str(path)!r} lacks {', '.join(missing)}.")
-    model = cls(**header["params"])
+    model = _model_from_header(cls, header, path)
+    check_model_arrays(arrays, header, path)
     for name in _ARRAYS:
         setattr(model, name, arrays[name])
     model.n_features_in_ = header["n_features_in"]
@@ -139,6 +142,103 @@ def load_model(cls: type, path: str | os.PathLike) -> Any:
     model._restore_structure()
     model.mf_param_names_ = model._structure.family.param_names
     return model
+
+
+def _check_is_npz(path: str | os.PathLike) -> None:
+    """Refuse, by name, a file that is not an ``.npz`` archive (before numpy suggests ``allow_pickle``)."""
+    try:
+        with open(path, "rb") as fh:
+            magic = fh.read(4)
+    except OSError as exc:
+        raise ValidationError(f"Cannot read ANFIS model file {str(path)!r}: {exc.strerror or exc}.") from None
+    if magic != b"PK\x03\x04":
+        raise ValidationError(
+            f"{str(path)!r} is not an ANFIS model file (expected an .npz written by ANFISRegressor.save)."
+        )
+
+
+def _model_from_header(cls: type, header: dict, path: str | os.PathLike) -> Any:
+    """The unfitted estimator of the header's parameters, or a ValidationError naming the file."""
+    keys = ("params", "n_features_in", "n_outputs", "y_1d", "best_epoch", "feature_names_in")
+    missing = [k for k in keys if k not in header]
+    if missing or not isinstance(header["params"], dict):
+        raise ValidationError(f"{str(path)!r} has a damaged header (missing {', '.join(missing) or 'params'}).")
+    for key in ("n_features_in", "n_outputs"):
+        value = header[key]
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise ValidationError(f"{str(path)!r} has a damaged header: `{key}` = {value!r}.")
+    try:
+        model = cls(**header["params"])
+        get_family(model.mf)
+    except (TypeError, ValueError) as exc:
+        raise ValidationError(f"{str(path)!r} has a damaged header: {exc}") from None
+    return model
+
+
+def _expect(ok: bool, path: str | os.PathLike, text: str) -> None:
+    if not ok:
+        raise ValidationError(f"{str(path)!r} is not a consistent ANFIS model: {text}.")
+
+
+def check_model_arrays(arrays: dict, header: dict, path: str | os.PathLike) -> None:
+    """Check the fitted arrays of a model file against each other and the header.
+
+    Parameters
+    ----------
+    arrays : dict of str to numpy.ndarray
+        The file's arrays (``premises_``, ``consequents_``, ``mf_input_``, ``rule_mfs_``, ...).
+    header : dict
+        The file's header (``params``, ``n_features_in``, ``n_outputs``, ...).
+    path : path-like
+        The file, named in errors.
+
+    Raises
+    ------
+    ValidationError
+        If a shape disagrees with another (rules, MFs per input, parameters per MF,
+        consequents per rule), an index is out of range or a parameter is not finite.
+    """
+    d, k = header["n_features_in"], header["n_outputs"]
+    n_params = len(get_family(header["params"].get("mf", "gbell")).param_names)
+    prem, cons = arrays["premises_"], arrays["consequents_"]
+    mf_input, rule_mfs = arrays["mf_input_"], arrays["rule_mfs_"]
+    _expect(
+        prem.ndim == 2 and prem.shape[1] == n_params and prem.shape[0] >= d,
+        path,
+        f"`premises_` has shape {prem.shape}, expected (n_mfs >= {d}, {n_params})",
+    )
+    _expect(
+        mf_input.shape == (prem.shape[0],) and mf_input.dtype.kind in "iu",
+        path,
+        f"`mf_input_` has shape {mf_input.shape} ({mf_input.dtype}), expected ({prem.shape[0]},) integers",
+    )
+    _expect(
+        bool(np.all((mf_input >= 0) & (mf_input < d))) and np.unique(mf_input).size == d,
+        path,
+        f"`mf_input_` must give every one of the {d} inputs its MFs",
+    )
+    _expect(
+        rule_mfs.ndim == 2 and rule_mfs.shape[0] >= 1 and rule_mfs.shape[1] == d and rule_mfs.dtype.kind in "iu",
+        path,
+        f"`rule_mfs_` has shape {rule_mfs.shape}, expected (n_rules, {d}) integers",
+    )
+    n_rules = rule_mfs.shape[0]
+    in_range = bool(np.all((rule_mfs >= 0) & (rule_mfs < prem.shape[0])))
+    _expect(
+        in_range and bool(np.all(mf_input[np.clip(rule_mfs, 0, prem.shape[0] - 1)] == np.arange(d))),
+        path,
+        "`rule_mfs_` must pick, for input j, one of input j's MFs",
+    )
+    width = d + 1 if header["params"].get("order", 1) == 1 else 1
+    _expect(
+        cons.shape == (n_rules, width, k),
+        path,
+        f"`consequents_` has shape {cons.shape}, expected ({n_rules}, {width}, {k})",
+    )
+    _expect(arrays["input_range_"].shape == (d,), path, f"`input_range_` has shape {arrays['input_range_'].shape}")
+    _expect(arrays["train_bounds_"].shape == (d, 2), path, f"`train_bounds_` has shape {arrays['train_bounds_'].shape}")
+    for name in ("premises_", "consequents_", "input_range_", "train_bounds_"):
+        _expect(bool(np.isfinite(arrays[name]).all()), path, f"`{name}` holds NaN or infinity")
 
 
 def fis_text(

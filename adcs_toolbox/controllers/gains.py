@@ -11,7 +11,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from adcs_toolbox.core.io import write_text_atomic
-from adcs_toolbox.core.validation import as_array
+from adcs_toolbox.core.validation import as_array, nonnegative_float, positive_float
 from adcs_toolbox.errors import ValidationError
 
 __all__ = ["PIDGains"]
@@ -89,8 +89,19 @@ class PIDGains:
         -------
         PIDGains
             ``kp`` in N·m, ``kd`` in N·m·s/rad; no integral gains.
+
+        Raises
+        ------
+        ValidationError
+            If a moment is not > 0, ``omega_n`` is not > 0 or ``zeta`` is not >= 0 (each by name).
+        InputTypeError
+            If ``inertia`` is not numeric or ``omega_n``/``zeta`` is not a real number.
         """
         moments = as_array(inertia, "inertia", tail=(3,))
+        if not np.all(moments > 0):
+            raise ValidationError(f"Expected `inertia` to be 3 principal moments > 0 kg·m², got {moments.tolist()}.")
+        omega_n = positive_float(omega_n, "omega_n")
+        zeta = nonnegative_float(zeta, "zeta")
         return cls(kp=2.0 * moments * omega_n**2, kd=2.0 * zeta * omega_n * moments)
 
     def to_dict(self) -> dict:

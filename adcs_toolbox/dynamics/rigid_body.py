@@ -153,6 +153,22 @@ class RigidBody(ContinuousBlock):
         """
         return partial(_step, u["torque"], u["disturbance"], self.inertia, self._inverse)
 
+    def rotation_rate(self, x: np.ndarray) -> float:
+        """``max |ω|`` over the runs, rad/s (the engine warns when ``|ω| h`` exceeds its limit).
+
+        Parameters
+        ----------
+        x : numpy.ndarray, shape (B, 7)
+            The states.
+
+        Returns
+        -------
+        float
+            The largest body-rate norm among the runs, rad/s (NaN rows ignored).
+        """
+        omega = self.state.get(x, "omega")
+        return float(np.nanmax(np.sqrt(np.einsum("bi,bi->b", omega, omega)), initial=0.0))
+
     def project(self, x: np.ndarray) -> np.ndarray:
         """Renormalise the quaternion part of the state, in place.
 

@@ -7,13 +7,14 @@ from collections.abc import Mapping
 
 import numpy as np
 from numpy.typing import ArrayLike
+from scipy.stats import chi2
 
 from adcs_toolbox.core._kernels import unit_rows
 from adcs_toolbox.core.attitude import as_unit_quat
 from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.core.validation import as_array, as_vector_batch, nonnegative_float, positive_float
 from adcs_toolbox.errors import ValidationError
-from adcs_toolbox.estimation.mekf import FilterpyMEKF, batched_propagate, batched_update
+from adcs_toolbox.estimation.mekf import VECTOR_DOF, FilterpyMEKF, batched_propagate, batched_update_with_nis
 from adcs_toolbox.sensors.ports import GYRO_PORT, VALIDITY_PORTS, VECTOR_OBSERVATION_PORTS
 from adcs_toolbox.sim.block import Block, Port, StateLayout, StepContext, batch_parameter
 
@@ -32,6 +33,13 @@ def _covariance(p0: ArrayLike) -> np.ndarray:
     except np.linalg.LinAlgError as exc:
         raise ValidationError("Expected `p0` to be positive definite (all eigenvalues > 0).") from exc
     return p.copy()
+
+
+def _valid(u: Mapping[str, np.ndarray]) -> tuple:
+    """Per-run flags ``(sun_ok, mag_ok)``: the sample is flagged valid and is not a zero vector."""
+    sun_ok = (u["sun_valid"][:, 0] > 0.5) & (np.linalg.norm(u["sun_body"], axis=1) > 0)
+    mag_ok = (u["mag_valid"][:, 0] > 0.5) & (np.linalg.norm(u["mag_dir"], axis=1) > 0)
+    return sun_ok, mag_ok
 
 
 def _directions(u: Mapping[str, np.ndarray], port: str, shared: frozenset) -> np.ndarray:
@@ -59,6 +67,21 @@ class MEKFEstimator(Block):
         Initial estimates.
     attitude_sigma0_rad, bias_sigma0_radps : float
         Initial 1-σ uncertainties.
+    observability_limit_rad : float
+        Largest 1-σ attitude uncertainty still called observable, rad.
+    max_dead_time_s : float
+        Longest time without a vector update still called observable, s.
+    health_window_s : float
+        Length of the innovation test's windows, s (default 2).
+    health_false_alarm : float
+        Probability that a consistent filter fails one window's test (default 1e-4).
+    health_start_s : float
+        The test starts after this time, s (default 10: the convergence from the prior's
+        20° uncertainty is not judged).
+    health_margin : float
+        The bound is this multiple of the χ² quantile (default 2: the sensors' noise may
+        be up to √2 times the σ the filter assumes; in the Table 2 case the mean ν per
+        vector update is 2.6 healthy, 36 to 1300 with a stuck magnetometer or a bias jump).
     backend : {"batched", "filterpy"}
         numpy over the batch (default), or one ``filterpy`` filter per run (the reference).
     sample_time : float, optional
@@ -71,6 +94,15 @@ class MEKFEstimator(Block):
     At each sample: sun update (if valid), magnetometer update (if valid), output of the
     posterior, propagation to the next sample with the gyro. In eclipse or a sun outage
     the magnetometer alone updates; the bias keeps the attitude observable over time.
+
+    Health: each vector update's normalised innovation squared ``ν = yᵀ S⁻¹ y`` is χ²(2)
+    for a filter whose model holds (:data:`~adcs_toolbox.estimation.mekf.VECTOR_DOF`).
+    Over each window of ``health_window_s`` the sum of the ``ν`` is compared with the
+    χ² bound of its degrees of freedom at ``1 - health_false_alarm`` (``scipy.stats.chi2``);
+    ``healthy`` is the last window's verdict, and ``observable`` is 0 while it fails. A
+    sensor that lies (a stuck magnetometer, a gyro bias jump the bias walk cannot follow)
+    makes the innovations too large for their covariance and fails the test within two
+    windows of the test's start or of the fault (tested over 20 seeds, ``tests/test_hardening.py``).
 
     ======================  ======  =====  =================================================================
     port                    shape   unit   meaning
@@ -88,12 +120,15 @@ class MEKFEstimator(Block):
     out att_sigma           (3,)    rad    1-σ attitude uncertainty per body axis
     out covariance          (6, 6)  -      error covariance of ``[δθ (rad), δβ (rad/s)]``
     out time_since_update   (1,)    s      time since the last vector update
-    out observable          (1,)    -      0: no vector update for ``max_dead_time_s``, or a σ over its limit
+    out nis                 (1,)    -      this sample's normalised innovation squared (sum over its updates)
+    out healthy             (1,)    -      1 while the last window's innovations pass the χ² test
+    out observable          (1,)    -      0: no recent vector update, a σ over its limit, or not healthy
     ======================  ======  =====  =================================================================
 
     State (:attr:`state`): the prior of the next sample, ``q`` (4), ``bias`` (3, rad/s),
-    ``covariance`` (6 x 6) and ``time_since_update`` (1, s). :meth:`output` applies this
-    sample's measurements; :meth:`update` propagates that posterior (this step's outputs,
+    ``covariance`` (6 x 6) and ``time_since_update`` (1, s); the health test's window,
+    ``nis_sum`` (1), ``nis_dof`` (1), ``window_s`` (1, s), and its last verdict ``healthy`` (1).
+    :meth:`output` applies this sample's measurements; :meth:`update` propagates that posterior (this step's outputs,
     ``ctx.outputs``) to the next sample.
     """
 
@@ -105,9 +140,13 @@ class MEKFEstimator(Block):
         Port("att_sigma", (3,), "rad", "1-sigma attitude uncertainty per body axis"),
         Port("covariance", (6, 6), "rad^2, rad^2/s, (rad/s)^2", "posterior error covariance of [dtheta, dbias]"),
         Port("time_since_update", (1,), "s", "time since the last vector update"),
-        Port("observable", (1,), "-", "1 while vector updates are recent and the attitude uncertainty small"),
+        Port("nis", (1,), "-", "normalised innovation squared of this sample's vector updates"),
+        Port("healthy", (1,), "-", "1 while the last window's innovations pass the chi-square test"),
+        Port("observable", (1,), "-", "1 while updates are recent, the uncertainty small and the filter healthy"),
     )
-    state = StateLayout(q=4, bias=3, covariance=(6, 6), time_since_update=1)
+    state = StateLayout(
+        q=4, bias=3, covariance=(6, 6), time_since_update=1, nis_sum=1, nis_dof=1, window_s=1, healthy=1
+    )
 
     def __init__(
         self,
@@ -122,6 +161,10 @@ class MEKFEstimator(Block):
         bias_sigma0_radps: float = 0.01,
         observability_limit_rad: float = np.deg2rad(5.0),
         max_dead_time_s: float = 10.0,
+        health_window_s: float = 2.0,
+        health_false_alarm: float = 1e-4,
+        health_start_s: float = 0.0,
+        health_margin: float = 2.0,
         p0: ArrayLike | None = None,
         backend: str = "batched",
         sample_time: float | None = None,
@@ -153,6 +196,12 @@ class MEKFEstimator(Block):
             self.p0 = _covariance(p0)
         self.observability_limit_rad = positive_float(observability_limit_rad, "observability_limit_rad")
         self.max_dead_time_s = positive_float(max_dead_time_s, "max_dead_time_s")
+        self.health_window_s = positive_float(health_window_s, "health_window_s")
+        self.health_false_alarm = positive_float(health_false_alarm, "health_false_alarm")
+        if self.health_false_alarm >= 1.0:
+            raise ValidationError(f"Expected `health_false_alarm` in (0, 1), got {health_false_alarm!r}.")
+        self.health_start_s = nonnegative_float(health_start_s, "health_start_s")
+        self.health_margin = positive_float(health_margin, "health_margin")
         if backend not in BACKENDS:
             raise ValidationError(f"Expected `backend` in {BACKENDS}, got {backend!r}.")
         self.backend = backend
@@ -170,11 +219,21 @@ class MEKFEstimator(Block):
 
         Returns
         -------
-        numpy.ndarray, shape (B, 44)
+        numpy.ndarray, shape (B, 48)
         """
         batch_parameter(self.q0, "q0", batch)
         batch_parameter(self.bias0, "bias0", batch)
-        return self.state.pack(batch, q=self.q0, bias=self.bias0, covariance=self.p0, time_since_update=0.0)
+        return self.state.pack(
+            batch,
+            q=self.q0,
+            bias=self.bias0,
+            covariance=self.p0,
+            time_since_update=0.0,
+            nis_sum=0.0,
+            nis_dof=0.0,
+            window_s=0.0,
+            healthy=1.0,
+        )
 
     def _sigma_v(self, dt: float) -> float:
         return self.gyro_noise_radps * np.sqrt(dt)  # per-sample σ -> density
@@ -186,7 +245,7 @@ class MEKFEstimator(Block):
         ----------
         t : float
             Time, s.
-        x : numpy.ndarray, shape (B, 44)
+        x : numpy.ndarray, shape (B, 48)
             The prior (see :attr:`state`).
         u : mapping of str to numpy.ndarray
             Observations, references, validity flags and the gyro reading (port table).
@@ -202,24 +261,29 @@ class MEKFEstimator(Block):
         q, bias, p = layout.get(x, "q"), layout.get(x, "bias"), layout.get(x, "covariance")
         sun, mag = u["sun_body"], u["mag_dir"]
         sun_ref, mag_ref = _directions(u, "sun_eci", ctx.shared), _directions(u, "mag_eci", ctx.shared)
-        sun_ok = (u["sun_valid"][:, 0] > 0.5) & (np.linalg.norm(sun, axis=1) > 0)
-        mag_ok = (u["mag_valid"][:, 0] > 0.5) & (np.linalg.norm(mag, axis=1) > 0)
+        sun_ok, mag_ok = _valid(u)
         if self.backend == "batched":
-            q, bias, p = batched_update(q, bias, p, sun, sun_ref, self.sun_sigma_rad, sun_ok)
-            q, bias, p = batched_update(q, bias, p, mag, mag_ref, self.mag_sigma_rad, mag_ok)
+            q, bias, p, nis_sun = batched_update_with_nis(q, bias, p, sun, sun_ref, self.sun_sigma_rad, sun_ok)
+            q, bias, p, nis_mag = batched_update_with_nis(q, bias, p, mag, mag_ref, self.mag_sigma_rad, mag_ok)
+            nis = nis_sun + nis_mag
         else:
-            q, bias, p = q.copy(), bias.copy(), p.copy()
+            q, bias, p, nis = q.copy(), bias.copy(), p.copy(), np.zeros(x.shape[0])
             for i in range(x.shape[0]):  # the reference: one filterpy filter per run
                 kf = FilterpyMEKF(q[i], bias[i], p[i])
                 if sun_ok[i]:
                     kf.update(sun[i], sun_ref[i], self.sun_sigma_rad)
+                    nis[i] += kf.nis
                 if mag_ok[i]:
                     kf.update(mag[i], mag_ref[i], self.mag_sigma_rad)
+                    nis[i] += kf.nis
                 q[i], bias[i], p[i] = kf.q, kf.bias, kf.covariance
+        healthy = layout.get(x, "healthy")
         dead = np.where(sun_ok | mag_ok, 0.0, layout.get(x, "time_since_update")[:, 0])[:, None]
         sigma = np.sqrt(np.clip(np.diagonal(p, axis1=1, axis2=2)[:, :3], 0.0, None))
         observable = (
-            (sigma.max(axis=1, keepdims=True) < self.observability_limit_rad) & (dead < self.max_dead_time_s)
+            (sigma.max(axis=1, keepdims=True) < self.observability_limit_rad)
+            & (dead < self.max_dead_time_s)
+            & (healthy > 0.5)
         ).astype(float)
         return {
             "q_est": q,
@@ -228,6 +292,8 @@ class MEKFEstimator(Block):
             "att_sigma": sigma,
             "covariance": p,
             "time_since_update": dead,
+            "nis": nis[:, None],
+            "healthy": healthy,
             "observable": observable,
         }
 
@@ -238,7 +304,7 @@ class MEKFEstimator(Block):
         ----------
         t : float
             Time of this sample, s.
-        x : numpy.ndarray, shape (B, 44)
+        x : numpy.ndarray, shape (B, 48)
             The prior of this sample (unused: the posterior is in ``ctx.outputs``).
         u : mapping of str to numpy.ndarray
             Inputs at ``t`` (the gyro reading ``omega_meas``, rad/s).
@@ -249,7 +315,7 @@ class MEKFEstimator(Block):
 
         Returns
         -------
-        numpy.ndarray, shape (B, 44)
+        numpy.ndarray, shape (B, 48)
             The prior of the next sample.
         """
         post = ctx.outputs
@@ -266,5 +332,33 @@ class MEKFEstimator(Block):
                 q[i], bias[i], p[i] = kf.q, kf.bias, kf.covariance
         p = 0.5 * (p + np.swapaxes(p, -1, -2))  # keep P symmetric against rounding
         return self.state.pack(
-            x.shape[0], q=q, bias=bias, covariance=p, time_since_update=post["time_since_update"] + dt
+            x.shape[0],
+            q=q,
+            bias=bias,
+            covariance=p,
+            time_since_update=post["time_since_update"] + dt,
+            **self._health(t, x, u, post["nis"][:, 0], dt),
         )
+
+    def _health(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], nis: np.ndarray, dt: float) -> dict:
+        """The innovation test's window sums and verdict after this sample (see the class notes)."""
+        layout = self.state
+        sun_ok, mag_ok = _valid(u)
+        judged = t + 1e-9 >= self.health_start_s
+        total = layout.get(x, "nis_sum")[:, 0] + np.where(judged, nis, 0.0)
+        dof = layout.get(x, "nis_dof")[:, 0] + np.where(judged, VECTOR_DOF * (sun_ok.astype(float) + mag_ok), 0.0)
+        elapsed = layout.get(x, "window_s")[:, 0] + (dt if judged else 0.0)
+        healthy = layout.get(x, "healthy")[:, 0]
+        done = elapsed >= self.health_window_s - 1e-9
+        if np.any(done):
+            bound = np.where(
+                dof > 0, self.health_margin * chi2.ppf(1.0 - self.health_false_alarm, np.maximum(dof, 1.0)), np.inf
+            )
+            healthy = np.where(done, (total <= bound).astype(float), healthy)
+            total, dof, elapsed = (np.where(done, 0.0, v) for v in (total, dof, elapsed))
+        return {
+            "nis_sum": total[:, None],
+            "nis_dof": dof[:, None],
+            "window_s": elapsed[:, None],
+            "healthy": healthy[:, None],
+        }

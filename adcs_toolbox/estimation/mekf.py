@@ -31,7 +31,20 @@ from numpy.typing import ArrayLike
 from adcs_toolbox.core._kernels import multiply_rows, quat_exp_rows, rotate_rows
 from adcs_toolbox.core.attitude import inertial_to_body, quat_exp, quat_multiply
 
-__all__ = ["error_dynamics", "FilterpyMEKF", "batched_propagate", "batched_update", "reset"]
+__all__ = [
+    "error_dynamics",
+    "FilterpyMEKF",
+    "batched_propagate",
+    "batched_update",
+    "batched_update_with_nis",
+    "reset",
+    "VECTOR_DOF",
+]
+
+VECTOR_DOF = 2
+"""Degrees of freedom of one unit-vector measurement's innovation: the component along the
+predicted direction is second order (both are unit vectors), so ``S`` has one direction of
+pure ``σ²`` that the innovation does not reach and the NIS of a consistent filter is χ²(2)."""
 
 
 def _skew(v: np.ndarray) -> np.ndarray:
@@ -129,6 +142,7 @@ class FilterpyMEKF:
         self.kf = ExtendedKalmanFilter(dim_x=6, dim_z=3)
         self.kf.x = np.zeros((6, 1))
         self.kf.P = np.asarray(p0, float).copy()
+        self.nis = 0.0
 
     def propagate(self, omega_meas: ArrayLike, dt: float, sigma_v: float, sigma_u: float) -> None:
         """Advance attitude and covariance by ``dt`` with the gyro reading.
@@ -174,10 +188,12 @@ class FilterpyMEKF:
         )
         self.q, self.bias = reset(self.q, self.bias, self.kf.x[:, 0])
         self.kf.x = np.zeros((6, 1))
+        y = self.kf.y.reshape(3)
+        self.nis = float(y @ np.linalg.solve(self.kf.S, y))
 
     @property
     def covariance(self) -> np.ndarray:
-        """Error covariance ``(6, 6)``."""
+        """Error covariance ``(6, 6)``, rad², rad²/s, (rad/s)² (``nis``: the last update's ``yᵀ S⁻¹ y``)."""
         return self.kf.P
 
 
@@ -223,7 +239,7 @@ def batched_propagate(
     return q / np.linalg.norm(q, axis=-1, keepdims=True), bias, p
 
 
-def batched_update(
+def batched_update_with_nis(
     q_hat: np.ndarray,
     bias: np.ndarray,
     p: np.ndarray,
@@ -232,7 +248,11 @@ def batched_update(
     sigma: float,
     valid: np.ndarray,
 ) -> tuple:
-    """:meth:`FilterpyMEKF.update` for B runs at once, applied where ``valid`` is true.
+    """:meth:`FilterpyMEKF.update` for B runs at once, applied where ``valid`` is true, with the NIS.
+
+    The normalised innovation squared ``ν = yᵀ S⁻¹ y`` (``y = b - C(q̂) r``) of a consistent
+    filter is χ² with :data:`VECTOR_DOF` degrees of freedom; the block's health test sums it
+    over a window.
 
     Joseph form ``P = (I - K H) P (I - K H)ᵀ + K R Kᵀ``, which keeps ``P`` symmetric and
     positive definite under rounding (the short form ``(I - K H) P`` does not); the gain is
@@ -258,7 +278,8 @@ def batched_update(
     Returns
     -------
     tuple of numpy.ndarray
-        The posterior ``(q̂ (B, 4), β̂ (B, 3), P (B, 6, 6))``.
+        The posterior ``(q̂ (B, 4), β̂ (B, 3), P (B, 6, 6))`` and ``ν`` ``(B,)``
+        (dimensionless; 0 where not ``valid``).
     """
     predicted = np.empty((q_hat.shape[0], 3))
     rotate_rows(q_hat, ref, predicted)  # C(q̂) r
@@ -268,13 +289,52 @@ def batched_update(
     pht = p @ np.swapaxes(h, -1, -2)
     s = h @ pht + r
     k = np.swapaxes(np.linalg.solve(s, np.swapaxes(pht, -1, -2)), -1, -2)
-    dx = (k @ (body - predicted)[:, :, None])[:, :, 0]
+    innovation = body - predicted
+    dx = (k @ innovation[:, :, None])[:, :, 0]
     ikh = np.eye(6) - k @ h
     p_new = ikh @ p @ np.swapaxes(ikh, -1, -2) + k @ r @ np.swapaxes(k, -1, -2)
     q_new, b_new = reset(q_hat, bias, dx)
     keep = np.asarray(valid, bool)
+    nis = np.einsum("bi,bi->b", innovation, np.linalg.solve(s, innovation[:, :, None])[:, :, 0])
     return (
         np.where(keep[:, None], q_new, q_hat),
         np.where(keep[:, None], b_new, bias),
         np.where(keep[:, None, None], p_new, p),
+        np.where(keep, nis, 0.0),
     )
+
+
+def batched_update(
+    q_hat: np.ndarray,
+    bias: np.ndarray,
+    p: np.ndarray,
+    body: np.ndarray,
+    ref: np.ndarray,
+    sigma: float,
+    valid: np.ndarray,
+) -> tuple:
+    """:meth:`FilterpyMEKF.update` for B runs at once (:func:`batched_update_with_nis` without the NIS).
+
+    Parameters
+    ----------
+    q_hat : numpy.ndarray, shape (B, 4)
+        Attitude estimates, scalar last.
+    bias : numpy.ndarray, shape (B, 3)
+        Gyro-bias estimates, rad/s.
+    p : numpy.ndarray, shape (B, 6, 6)
+        Error covariances (rad², (rad/s)²).
+    body : numpy.ndarray, shape (B, 3)
+        Measured unit directions, body axes.
+    ref : numpy.ndarray, shape (B, 3) or (1, 3)
+        The same directions, inertial axes (unit).
+    sigma : float
+        Angular noise of the measurement, rad.
+    valid : numpy.ndarray of bool, shape (B,)
+        Runs that take the measurement.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        The posterior ``(q̂ (B, 4), β̂ (B, 3), P (B, 6, 6))``.
+    """
+    return batched_update_with_nis(q_hat, bias, p, body, ref, sigma, valid)[:3]

@@ -329,6 +329,21 @@ class ContinuousBlock(Block):
     feedthrough = False
     continuous = True
 
+    def rotation_rate(self, x: np.ndarray) -> float | None:
+        """The largest rotation rate among the runs, rad/s, for the engine's step-size guard.
+
+        Parameters
+        ----------
+        x : numpy.ndarray, shape (B, n)
+            The states.
+
+        Returns
+        -------
+        float or None
+            ``max |ω|`` over the runs, rad/s; ``None`` (the default) when the block does not rotate.
+        """
+        return None
+
     def derivative(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray]) -> np.ndarray:
         """State derivative ``dx/dt``, units of x per second.
 

@@ -13,11 +13,22 @@ One step at ``t_k = k dt``:
 
 Every output and state is checked for NaN and infinity when it is produced; the error
 names the block, the signal, the runs and the time.
+
+Before anything is allocated the memory of the logs (and of the states and one step's
+outputs) is estimated and refused past a budget (:func:`estimate_memory_bytes`,
+``memory_budget``; default half the available memory, environment variable
+``ADCS_TOOLBOX_MEMORY_BUDGET``). Every 50 steps the engine checks the rotation of each
+continuous block against the step: when ``|ω| h`` exceeds :data:`STEP_ANGLE_LIMIT_RAD`
+(``h = dt / substeps``) it warns once (:class:`~adcs_toolbox.errors.StepSizeWarning`) and
+notes it in ``SimulationResult.notes``. At 0.1 rad per step the RK4 attitude of a torque-free
+spin is 3e-4° off the exact one after 100 rad of rotation (16 turns); at 1 rad (100 rad/s
+at dt = 0.01 s) it is 2.7° off after one second (``tests/test_rigid_body.py``).
 """
 
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Sequence
 from typing import Any
 
@@ -26,16 +37,61 @@ from tqdm.auto import tqdm
 
 from adcs_toolbox.core._kernels import all_finite_rows
 from adcs_toolbox.core.rng import BatchGenerator
-from adcs_toolbox.core.validation import positive_int, time_grid
-from adcs_toolbox.errors import InputTypeError, NonFiniteSignalError, ValidationError
+from adcs_toolbox.core.validation import check_memory, positive_int, time_grid
+from adcs_toolbox.errors import (
+    DiagramError,
+    InputTypeError,
+    NonFiniteSignalError,
+    ResourceLimitError,
+    StepSizeWarning,
+    ValidationError,
+)
 from adcs_toolbox.sim._legacy import output_function, update_function
 from adcs_toolbox.sim.block import ContinuousBlock, StepContext
 from adcs_toolbox.sim.diagram import Diagram
 from adcs_toolbox.sim.result import SignalMap, SimulationResult
 
-__all__ = ["simulate"]
+__all__ = ["simulate", "estimate_memory_bytes", "STEP_ANGLE_LIMIT_RAD"]
 
 _EMPTY: dict = {}
+STEP_ANGLE_LIMIT_RAD = 0.1
+"""Largest rotation per RK4 step, ``|ω| h`` in rad, before the engine warns (see the module docs)."""
+_GUARD_EVERY = 50  # steps between two step-size checks
+
+
+def _port_floats(block, port) -> int:
+    return int(np.prod(port.shape, dtype=np.int64)) if port.shape else 1
+
+
+def estimate_memory_bytes(diagram: Diagram, n_samples: int, batch: int, log: Sequence[str] | None = None) -> int:
+    """Bytes a simulation allocates: its logs, plus twice the states and one step's outputs.
+
+    Parameters
+    ----------
+    diagram : Diagram
+        The wired blocks.
+    n_samples : int
+        Logged samples per run (``n_steps / log_every + 1``).
+    batch : int
+        Runs simulated together.
+    log : sequence of str, optional
+        The logged signals (default every output).
+
+    Returns
+    -------
+    int
+        Bytes (float64 everywhere): the log buffers exactly, the rest as an upper estimate.
+    """
+    wanted = _logged(diagram, log)
+    logged = step = states = 0
+    for block in diagram.blocks:
+        states += block.n_states
+        for port in block.outputs:
+            size = _port_floats(block, port)
+            step += size
+            if f"{block.name}.{port.name}" in wanted:
+                logged += size
+    return 8 * batch * (logged * n_samples + 2 * (states + step))
 
 
 class _Failures:
@@ -85,6 +141,25 @@ def _check_outputs(y, x, block, k, t, failures):
         if not _finite(arr[:1] if port.name in block.shared_outputs else arr):
             y[port.name] = failures.scrub(arr, block.name, port.name, t, k)
     return y
+
+
+def _input_error(block, exc: KeyError, method: str) -> Exception:
+    """A block author's KeyError on its inputs, as an error naming the block and the port."""
+    key = exc.args[0] if exc.args else None
+    names = [p.name for p in block.inputs]
+    if not isinstance(key, str):
+        return exc
+    if key not in names:
+        return DiagramError(
+            f"Block {block.name!r} {method}() read input {key!r}, which it does not declare; its input ports are "
+            f"{', '.join(names) or 'none'} (add a Port to `inputs`)."
+        )
+    if method == "output" and not block.feedthrough:
+        return DiagramError(
+            f"Block {block.name!r} output() read input {key!r}, but the block has feedthrough = False, so output() "
+            "receives no inputs (set feedthrough = True, or read it in update())."
+        )
+    return exc
 
 
 def _checked_state(x, block, k, t, failures, checked=()):
@@ -140,6 +215,9 @@ class _Run:
         self.continuous = [(i, b) for i, b in enumerate(self.blocks) if isinstance(b, ContinuousBlock)]
         self.outs: list = [None] * len(self.blocks)
         self.inputs: list = [None] * len(self.blocks)
+        self.warned: set = set()
+        self.notes: list = []
+        self.substeps = 1
 
     def _initial_state(self, block, rng) -> np.ndarray:
         x = np.asarray(block.initial_state(self.batch, rng), dtype=float)
@@ -173,7 +251,11 @@ class _Run:
             x = self.states[i]
             ctx = self.contexts[i]
             ctx.outputs = None
-            self.outs[i] = _check_outputs(self.output_fns[i](t, x, u, ctx), x, block, k, t, self.failures)
+            try:
+                y = self.output_fns[i](t, x, u, ctx)
+            except KeyError as exc:
+                raise _input_error(block, exc, "output") from exc
+            self.outs[i] = _check_outputs(y, x, block, k, t, self.failures)
 
     def update(self, k: int, t: float, dt: float) -> None:
         """Discrete blocks sampled at step ``k`` update their states."""
@@ -186,12 +268,33 @@ class _Run:
             ctx.outputs = self.outs[i]
             x = self.states[i]
             # an unchanged state, or one that is this step's output (TRIAD's held estimate), is checked already
-            new = self.update_fns[i](t, x, u, self.ticks[i] * dt, ctx)
+            try:
+                new = self.update_fns[i](t, x, u, self.ticks[i] * dt, ctx)
+            except KeyError as exc:
+                raise _input_error(block, exc, "update") from exc
             self.states[i] = _checked_state(new, block, k, t, self.failures, (x, *self.outs[i].values()))
+
+    def guard(self, t: float, h: float) -> None:
+        """Warn (once per block) when a continuous block turns more than the limit in one RK4 step."""
+        for i, block in self.continuous:
+            rate = block.rotation_rate(self.states[i])
+            if rate is None or rate * h <= STEP_ANGLE_LIMIT_RAD or block.name in self.warned:
+                continue
+            self.warned.add(block.name)
+            needed = math.ceil(rate * h * self.substeps / STEP_ANGLE_LIMIT_RAD)
+            note = (
+                f"Block {block.name!r} turns |ω| h = {rate * h:.3g} rad per RK4 step at t = {t:.6g} s "
+                f"(|ω| = {rate:.3g} rad/s, h = {h:.3g} s), over the {STEP_ANGLE_LIMIT_RAD} rad limit: the attitude "
+                f"drifts from the exact motion; use substeps >= {needed} or a smaller dt."
+            )
+            self.notes.append(note)
+            warnings.warn(note, StepSizeWarning, stacklevel=5)
 
     def integrate(self, k: int, t: float, dt: float, substeps: int) -> None:
         """Continuous blocks advance to ``t + dt`` by RK4 with their inputs held, then project."""
         h = dt / substeps
+        if k % _GUARD_EVERY == 0:
+            self.guard(t, h)
         for i, block in self.continuous:
             step = block.held_step(self.gather(i))
             x = self.states[i]
@@ -248,6 +351,7 @@ def simulate(
     progress: bool = False,
     runs: Sequence[int] | None = None,
     scenario: Any = None,
+    memory_budget: float | None = None,
 ) -> SimulationResult:
     """Simulate a diagram for a batch of runs on a fixed time grid.
 
@@ -283,6 +387,9 @@ def simulate(
         passes its slice so that its random streams match an unchunked run.
     scenario : object, optional
         Stored on the result for reports.
+    memory_budget : float, optional, keyword-only
+        Bytes the simulation may allocate (default: ``ADCS_TOOLBOX_MEMORY_BUDGET``, else half
+        the available memory); past it the run is refused before it starts.
 
     Returns
     -------
@@ -294,9 +401,9 @@ def simulate(
     t_final, dt, n_steps, batch, substeps, log_every, runs = _check_options(
         t_final, dt, batch, substeps, log_every, on_nonfinite, runs
     )
-    failures = _Failures(batch, on_nonfinite == "raise", runs)
-    run = _Run(diagram, dt, batch, seed, runs, failures)
-    logs = _step_loop(run, _logged(diagram, log), n_steps, dt, log_every, substeps, progress)
+    grid = (n_steps, dt, log_every, substeps)
+    run, logs = _run_checked(diagram, grid, batch, seed, runs, on_nonfinite, log, progress, memory_budget)
+    failures = run.failures
     time = np.arange(0, n_steps + 1, log_every) * dt
     return SimulationResult(
         time,
@@ -304,7 +411,33 @@ def simulate(
         failed=failures.step >= 0,
         failures=failures.records,
         scenario=scenario,
+        notes=run.notes,
     )
+
+
+def _run_checked(diagram, grid, batch, seed, runs, on_nonfinite, log, progress, memory_budget) -> tuple:
+    """The memory check, then the run: ``(run, logs)``; running out of memory anyway is said in one line."""
+    n_steps, dt, log_every, substeps = grid
+    n_samples = n_steps // log_every + 1
+    check_memory(
+        estimate_memory_bytes(diagram, n_samples, batch, log),
+        f"simulate: {batch} run(s) x {n_samples} logged samples",
+        "log fewer signals (`log`) or every n-th step (`log_every`), shorten `t_final`, or simulate fewer runs "
+        "at once (`batch`)",
+        memory_budget,
+    )
+    failures = _Failures(batch, on_nonfinite == "raise", runs)
+    try:
+        run = _Run(diagram, dt, batch, seed, runs, failures)
+        run.substeps = substeps
+        return run, _step_loop(run, _logged(diagram, log), n_steps, dt, log_every, substeps, progress)
+    except MemoryError as exc:
+        if isinstance(exc, ResourceLimitError):
+            raise
+        raise ResourceLimitError(
+            f"simulate: out of memory with {batch} run(s) x {n_samples} logged samples; log fewer signals (`log`) "
+            "or every n-th step (`log_every`), or simulate fewer runs at once (`batch`)."
+        ) from None
 
 
 def _step_loop(run: _Run, wanted: set, n_steps: int, dt: float, log_every: int, substeps: int, progress: bool):

@@ -68,6 +68,9 @@ class SimulationResult:
         For each failed run: ``run``, ``block``, ``signal``, ``time`` (s).
     scenario : object
         What was simulated (a scenario object or ``None``), kept for reports.
+    notes : tuple of str
+        What the engine warned about during the run (e.g. a step too coarse for the
+        body rate, :class:`~adcs_toolbox.errors.StepSizeWarning`).
     """
 
     def __init__(
@@ -78,8 +81,10 @@ class SimulationResult:
         failed: np.ndarray | None = None,
         failures: Sequence[dict] = (),
         scenario: Any = None,
+        notes: Sequence[str] = (),
     ) -> None:
         self.time = time
+        self.notes = tuple(notes)
         self.signals = signals
         self.batch = next(iter(signals.values())).shape[0] if len(signals) else 0
         self.failed = np.zeros(self.batch, bool) if failed is None else failed
