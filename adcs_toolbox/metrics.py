@@ -2,7 +2,13 @@
 
 Every function takes arrays with a leading batch axis ``(B, T, ...)`` (time second) and
 returns one value per run and component. Nothing here is NaN for finite input: a run
-that never settles has settling time ``inf``.
+that never settles has settling time ``inf`` (written as JSON ``null`` by :func:`json_ready`).
+
+Two settling bands stand side by side: the paper's 1 % of the initial error (Table 4), and
+an absolute band, :data:`SETTLING_BAND_DEG` = 0.1° by default, chosen above the TRIAD
+attitude noise (about 0.2° RMS per axis is what TRIAD + the default sensors deliver; the
+noise-free loops settle far inside it). The relative band of a small initial error can be
+narrower than the sensor noise, so one band alone can decide a comparison by itself.
 """
 
 from __future__ import annotations
@@ -14,8 +20,14 @@ from adcs_toolbox.core.attitude import as_unit_quat, attitude_angle, quat_to_eul
 from adcs_toolbox.core.validation import as_array, positive_float
 from adcs_toolbox.errors import ShapeError, ValidationError
 
+SETTLING_BAND_DEG = 0.1  # absolute settling band, degrees (documented default, above the TRIAD noise)
+
 __all__ = [
+    "SETTLING_BAND_DEG",
     "fuel",
+    "fuel_until",
+    "peak_torque",
+    "json_ready",
     "settling_time",
     "overshoot",
     "final_error",
@@ -56,14 +68,99 @@ def fuel(torque: ArrayLike, dt: float) -> np.ndarray:
     return np.abs(m[:, :-1]).sum(axis=1) * positive_float(dt, "dt")
 
 
+def fuel_until(torque: ArrayLike, dt: float, until: ArrayLike) -> np.ndarray:
+    """Control effort up to a time per run, ``∫_0^{t_s} |M_c| dt`` per axis, N·m·s.
+
+    Fuel summed over a fixed horizon rewards a controller that never settles (it stops
+    spending when the run ends); fuel up to settling does not.
+
+    Parameters
+    ----------
+    torque : array_like, shape (B, T, 3)
+        Torque samples, N·m, each held for ``dt``.
+    dt : float
+        Sample interval, s.
+    until : array_like, shape (B,)
+        End time per run, s (e.g. the settling time); ``inf`` (not settled) counts the
+        whole horizon.
+
+    Returns
+    -------
+    numpy.ndarray, shape (B, 3)
+        ``Σ_{k : k dt < until} |M_k| dt`` (samples up to the last one, as :func:`fuel`).
+    """
+    m = np.abs(_series(torque, "torque")[:, :-1])
+    dt = positive_float(dt, "dt")
+    limit = np.asarray(until, dtype=float)
+    if np.isnan(limit).any():
+        raise ValidationError("Expected `until` to be times or inf, got NaN.")
+    if limit.shape != (m.shape[0],):
+        raise ShapeError(f"Expected `until` to have shape ({m.shape[0]},), got {limit.shape}.")
+    times = np.arange(m.shape[1]) * dt
+    keep = times[None, :] < limit[:, None]
+    return (m * keep[:, :, None]).sum(axis=1) * dt
+
+
+def peak_torque(torque: ArrayLike) -> np.ndarray:
+    """Largest ``|M_c|`` per run and axis, N·m.
+
+    Parameters
+    ----------
+    torque : array_like, shape (B, T, 3)
+        Torque samples, N·m.
+
+    Returns
+    -------
+    numpy.ndarray, shape (B, 3)
+    """
+    return np.abs(_series(torque, "torque")).max(axis=1)
+
+
+def json_ready(value: object) -> object:
+    """A copy of nested dicts, lists, tuples and arrays for strict JSON: non-finite numbers as ``None``.
+
+    ``json.dumps`` writes ``inf`` as ``Infinity``, which is not JSON; a run that did not
+    settle is written ``null`` ("not settled") instead.
+
+    Parameters
+    ----------
+    value : object
+        Numbers, arrays, and dicts/lists/tuples of them.
+
+    Returns
+    -------
+    object
+        The same structure with lists for arrays, Python floats, and ``None`` for NaN/inf.
+    """
+    if isinstance(value, dict):
+        return {k: json_ready(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_ready(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return json_ready(value.tolist())
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value) if np.isfinite(value) else None
+    return value
+
+
 def settling_time(
-    error: ArrayLike, time: ArrayLike, *, tol: float = 0.01, reference: ArrayLike | None = None
+    error: ArrayLike,
+    time: ArrayLike,
+    *,
+    tol: float = 0.01,
+    reference: ArrayLike | None = None,
+    band: float | None = None,
 ) -> np.ndarray:
-    """Time after which an error stays within ``tol`` of its initial magnitude.
+    """Time after which an error stays within a band: ``tol`` of its initial magnitude, or ``band``.
 
     Definition: ``t_s = min{t_k : |e(t_j)| <= tol · |e_ref| for every j >= k}`` with
-    ``e_ref = e(0)`` by default (the paper's "1 % settling time"). ``t_s = 0`` if the
-    error never leaves the band; ``inf`` if it is outside the band at the final sample.
+    ``e_ref = e(0)`` by default (the paper's "1 % settling time"), or ``|e(t_j)| <= band``
+    for an absolute band. ``t_s = 0`` if the error never leaves the band; ``inf`` if it is
+    outside the band at the final sample.
 
     Parameters
     ----------
@@ -76,6 +173,9 @@ def settling_time(
     reference : array_like, shape (B, n), optional
         Reference magnitudes; default ``|e(0)|``. A zero reference (no initial error)
         uses the largest ``|e|`` of the run instead, so the band is never empty.
+    band : float, optional, keyword-only
+        An absolute band in the unit of ``error`` (e.g. ``np.deg2rad(SETTLING_BAND_DEG)``
+        for angles in rad); replaces ``tol`` and ``reference``.
 
     Returns
     -------
@@ -86,12 +186,15 @@ def settling_time(
     t = as_array(time, "time")
     if t.shape != (e.shape[1],):
         raise ShapeError(f"Expected `time` to have shape ({e.shape[1]},), got {t.shape}.")
-    tol = positive_float(tol, "tol")
-    ref = e[:, 0] if reference is None else np.abs(as_array(reference, "reference"))
-    if ref.shape != e[:, 0].shape:
-        raise ShapeError(f"Expected `reference` to have shape {e[:, 0].shape}, got {ref.shape}.")
-    ref = np.where(ref > 0, ref, e.max(axis=1))
-    outside = e > tol * ref[:, None, :]
+    if band is not None:
+        outside = e > positive_float(band, "band")
+    else:
+        tol = positive_float(tol, "tol")
+        ref = e[:, 0] if reference is None else np.abs(as_array(reference, "reference"))
+        if ref.shape != e[:, 0].shape:
+            raise ShapeError(f"Expected `reference` to have shape {e[:, 0].shape}, got {ref.shape}.")
+        ref = np.where(ref > 0, ref, e.max(axis=1))
+        outside = e > tol * ref[:, None, :]
     # index of the last sample outside the band; settled from the next one on
     any_out = outside.any(axis=1)
     last_out = e.shape[1] - 1 - np.argmax(outside[:, ::-1], axis=1)
@@ -183,7 +286,13 @@ def euler_error(q: ArrayLike, q_cmd: ArrayLike) -> np.ndarray:
 
 
 def closed_loop_summary(
-    q: ArrayLike, torque: ArrayLike, time: ArrayLike, q_cmd: ArrayLike, *, tol: float = 0.01
+    q: ArrayLike,
+    torque: ArrayLike,
+    time: ArrayLike,
+    q_cmd: ArrayLike,
+    *,
+    tol: float = 0.01,
+    band_deg: float = SETTLING_BAND_DEG,
 ) -> dict[str, np.ndarray]:
     """The paper's comparison criteria for a batch of closed-loop runs.
 
@@ -198,20 +307,29 @@ def closed_loop_summary(
     q_cmd : array_like, shape (4,) or (B, 4)
         Commanded attitude.
     tol : float, keyword-only
-        Settling band (default 1 %).
+        Relative settling band (default 1 %, the paper's).
+    band_deg : float, keyword-only
+        Absolute settling band, degrees (default :data:`SETTLING_BAND_DEG`).
 
     Returns
     -------
     dict of numpy.ndarray
-        ``fuel_Nms`` (B, 3), ``settling_time_s`` (B, 3), ``overshoot`` (B, 3, fraction),
-        ``final_error_deg`` (B, 3), ``total_variation_Nm`` (B, 3); the angle metrics are
-        per 3-2-1 Euler angle (φ, θ, ψ).
+        ``fuel_Nms`` (B, 3), ``settling_time_s`` (B, 3, relative band), ``settling_band_s``
+        (B, 3, absolute band), ``fuel_to_settle_Nms`` (B, 3, fuel until the slowest angle
+        settles in the absolute band; the whole horizon if it does not), ``peak_torque_Nm``
+        (B, 3), ``overshoot`` (B, 3, fraction), ``final_error_deg`` (B, 3),
+        ``total_variation_Nm`` (B, 3); the angle metrics are per 3-2-1 Euler angle (φ, θ, ψ).
     """
     t = as_array(time, "time")
     err = euler_error(q, q_cmd)
+    dt = float(t[1] - t[0])
+    in_band = settling_time(err, t, band=np.deg2rad(positive_float(band_deg, "band_deg")))
     return {
-        "fuel_Nms": fuel(torque, float(t[1] - t[0])),
+        "fuel_Nms": fuel(torque, dt),
+        "fuel_to_settle_Nms": fuel_until(torque, dt, in_band.max(axis=1)),
+        "peak_torque_Nm": peak_torque(torque),
         "settling_time_s": settling_time(err, t, tol=tol),
+        "settling_band_s": in_band,
         "overshoot": overshoot(err),
         "final_error_deg": np.rad2deg(final_error(err)),
         "total_variation_Nm": total_variation(torque),

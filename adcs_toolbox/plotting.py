@@ -11,7 +11,7 @@ from numpy.typing import ArrayLike
 from adcs_toolbox.core.attitude import quat_to_euler321
 from adcs_toolbox.core.validation import as_array
 
-__all__ = ["plot_euler_and_torque", "plot_pwpf", "plot_monte_carlo"]
+__all__ = ["plot_euler_and_torque", "plot_pwpf", "plot_monte_carlo", "plot_tradeoff"]
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -156,5 +156,47 @@ def plot_monte_carlo(frame: Any, *, threshold_deg: float = 0.02) -> Figure:
     axes[0].legend(fontsize="x-small", ncol=2)
     axes[-1].set_xlabel("run")
     fig.suptitle("Figure 13: Monte Carlo final errors, running mean and 3σ")
+    fig.tight_layout()
+    return fig
+
+
+def plot_tradeoff(frame: Any) -> Figure:
+    """Fuel against settling time of every design and system (the trade-off front).
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        ``tradeoff.csv``: columns ``name``, ``kind`` (design or system), ``family``,
+        ``on_front``, ``fuel_mean_Nms`` (N·m·s) and ``settling_mean_s`` (s).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Designs as points by family, the non-dominated front as a line, systems as
+        labelled stars; a design or system some run of which did not settle is left out
+        (its mean settling time is infinite).
+    """
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 5.5))
+    finite = np.isfinite(frame["settling_mean_s"].to_numpy(dtype=float))
+    designs = frame[(frame["kind"] == "design") & finite]
+    for family, group in designs.groupby("family", sort=False):
+        ax.plot(group["settling_mean_s"], group["fuel_mean_Nms"], "o", ms=4, alpha=0.7, label=family)
+    front = designs[designs["on_front"].astype(bool)].sort_values("settling_mean_s")
+    ax.plot(front["settling_mean_s"], front["fuel_mean_Nms"], "k-", lw=1, label="non-dominated front")
+    for _, row in frame[(frame["kind"] == "system") & finite].iterrows():
+        ax.plot(row["settling_mean_s"], row["fuel_mean_Nms"], "*", ms=11)
+        ax.annotate(
+            row["name"],
+            (row["settling_mean_s"], row["fuel_mean_Nms"]),
+            fontsize=8,
+            xytext=(4, 4),
+            textcoords="offset points",
+        )
+    ax.set_xlabel("mean settling time, slowest Euler angle [s]")
+    ax.set_ylabel("mean fuel ∫|M_c| dt [N·m·s]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
     fig.tight_layout()
     return fig

@@ -17,7 +17,8 @@ from adcs_toolbox.design import (
     training_conditions,
     tune_pid,
 )
-from adcs_toolbox.errors import TuningError, ValidationError
+from adcs_toolbox.design.tuning import TuningCost
+from adcs_toolbox.errors import InputTypeError, TuningError, ValidationError
 from adcs_toolbox.experiments import Scenario
 
 INERTIA = np.array([1.5, 2.6, 3.0])
@@ -113,7 +114,7 @@ def test_tuned_gains_beat_the_best_feasible_classical_design(small_problem):
 def test_infeasible_torque_limit_is_a_clear_error():
     sc = Scenario()
     q0, w0 = training_conditions(2, seed=3)
-    with pytest.raises(TuningError, match="torque limit is too small|failed"):
+    with pytest.raises(TuningError, match="torque limit is too small"):
         tune_pid(sc.inertia_kgm2, sc.q_cmd, q0, w0, 1e-9, t_final=2.0, dt=0.05, max_iter=20)
 
 
@@ -133,16 +134,72 @@ def test_limit_clause_states_the_comparison_that_holds():
     assert "<=" in limit_clause(0.3, 0.3)
 
 
-def test_tuning_message_says_when_the_torque_limit_is_broken():
-    """IPOPT stopped early at a point over the limit: the message must not claim '<='."""
+def _issue_cases():
+    from adcs_toolbox.core.attitude import euler321_to_quat
+
+    g = np.random.default_rng(14)
+    euler = g.uniform(-15, 15, (15, 3))
+    rates = g.uniform(-0.08, 0.08, (15, 3))
+    return {
+        "5 starts, seed 0": training_conditions(5, seed=0),
+        "15 starts, rng 14": (euler321_to_quat(np.deg2rad(euler)), rates),
+    }
+
+
+@pytest.mark.parametrize("case", ["5 starts, seed 0", "15 starts, rng 14"])
+@pytest.mark.parametrize("structure", ["full", "paper"])
+def test_tuning_answers_within_the_limit_on_the_issue_cases(case, structure):
+    """Issue 16: these raised or stopped over the limit; now an answer within the limit, always."""
     sc = Scenario()
-    q0, w0 = training_conditions(5, seed=0)
-    result = tune_pid(
-        sc.inertia_kgm2, sc.q_cmd, q0, w0, sc.torque_max_nm, t_final=10.0, dt=0.02, max_iter=10, raise_on_failure=False
+    q0, w0 = _issue_cases()[case]
+    result = tune_pid(sc.inertia_kgm2, sc.q_cmd, q0, w0, sc.torque_max_nm, structure=structure, max_iter=15)
+    engine = closed_loop_cost(result.gains, sc.inertia_kgm2, sc.q_cmd, q0, w0, sc.torque_max_nm)
+    assert result.feasible and engine["feasible"]
+    assert engine["peak_torque_nm"].max() <= sc.torque_max_nm
+    assert result.source in ("solver", "best iterate", "start") and result.status
+    assert "<= 0.3 N·m (within the limit)" in result.message
+    if structure == "paper":
+        assert not np.any(result.gains.kw)
+
+
+def test_best_feasible_iterate_is_returned_when_ipopts_last_point_is_not():
+    from adcs_toolbox.design import tuning
+
+    sc = Scenario()
+    q0, w0 = training_conditions(3, seed=3)
+    args = tuning._checked_inputs(sc.inertia_kgm2, sc.q_cmd, q0, w0, 0.3, 4.0, 0.05, 10)
+    tensor, q_cmd, q0, w0, limit, dt, n_steps, _ = args
+    problem = tuning._build_problem(tensor, q_cmd, q0, w0, limit, dt, n_steps, 1e-4, "pd", tuning.TuningCost())
+    start = tuning._largest_feasible_pd(problem, tensor, limit)
+    better = start.values * np.r_[np.full(3, 0.5), np.full(3, 1.2), np.zeros(6)]  # slower, more damped
+    greedy = start.values * 3.0  # over the limit
+    points = [tuning._measure(problem, v) for v in (start.values, better, greedy)]
+    assert points[2].peak > limit and points[1].peak <= limit
+    stats = {"iterations": {"obj": [np.nan] + [p.objective for p in points[1:]], "inf_pr": [0.0, 0.0, 1.0]}}
+    iterates = {i: p.values for i, p in enumerate(points) if i > 0}
+    chosen, source = tuning._choose(problem, points[2], start, stats, iterates, limit)
+    best = min(points[:2], key=lambda p: p.objective)
+    assert chosen.objective == best.objective and source == ("best iterate" if best is points[1] else "start")
+    assert chosen.peak <= limit
+
+
+def test_structures_and_cost_options():
+    sc = Scenario()
+    q0, w0 = training_conditions(2, seed=3)
+    common = dict(t_final=4.0, dt=0.05, max_iter=30)
+    pd = tune_pid(sc.inertia_kgm2, sc.q_cmd, q0, w0, 0.3, structure="pd", **common)
+    assert not np.any(pd.gains.kq) and not np.any(pd.gains.kw) and pd.feasible
+    frugal = tune_pid(
+        sc.inertia_kgm2, sc.q_cmd, q0, w0, 0.3, structure="pd", cost=TuningCost(fuel_weight=5.0), **common
     )
-    peak = result.peak_torque_nm.max()
-    assert peak > sc.torque_max_nm  # this early iterate breaks the limit (the case the issue reports)
-    assert f"{peak:.4f} N·m > {sc.torque_max_nm} N·m" in result.message and "<=" not in result.message
+    assert frugal.objective > frugal.cost  # the fuel term is counted
+    assert frugal.gains.kp.sum() < pd.gains.kp.sum()  # paying for fuel: softer gains
+    with pytest.warns(DeprecationWarning, match="structure"):
+        tune_pid(sc.inertia_kgm2, sc.q_cmd, q0, w0, 0.3, integral=False, **common)
+    with pytest.raises(InputTypeError, match="`structure`"):
+        tune_pid(sc.inertia_kgm2, sc.q_cmd, q0, w0, 0.3, structure="pid", **common)
+    with pytest.raises(InputTypeError, match="`fuel_weight`"):
+        TuningCost(fuel_weight=-1.0)
 
 
 @pytest.mark.parametrize(

@@ -21,6 +21,11 @@ TINY = ReproConfig(
     observer_times=4,
     observer_per_time=40,
     mc_runs=4,
+    tradeoff_omega_ns=(0.5, 0.9),
+    tradeoff_zetas=(0.9,),
+    tradeoff_lqr_weights=((1.0, 1.0),),
+    tradeoff_fuel_weights=(1.0,),
+    tradeoff_tuned_pid=False,
 )
 
 
@@ -162,3 +167,112 @@ def test_typed_results_read_back_what_the_steps_wrote(tiny_run):
     assert ev[("noise", "PID")].q.shape == (ev.time.size, 4)
     assert {k: r.metrics.to_json() for k, r in ev.runs.items()} == {tuple(k.split("|")): v for k, v in raw.items()}
     assert pw["PID"].pulses >= 0 and pw["ANFIS"].thruster_cmd.shape == (pw.time.size, 3)
+
+
+def test_tradeoff_csv_has_designs_systems_and_a_front(tiny_run):
+    out, manifest, _ = tiny_run
+    trade = pd.read_csv(out / "tradeoff.csv")
+    designs = trade[trade.kind == "design"]
+    assert len(designs) == TINY.n_designs == manifest["steps"]["tradeoff"]["summary"]["designs"]
+    assert {"PID", "ANFIS", "PD baseline"} <= set(trade[trade.kind == "system"].name)
+    for column in (
+        "fuel_mean_Nms",
+        "fuel_p90_Nms",
+        "settling_mean_s",
+        "settling_p50_s",
+        "table2_fuel_Nms",
+        "table2_settling_s",
+        "on_front",
+    ):
+        assert column in trade.columns
+    settled = designs.settling_mean_s < float("inf")  # a 4 s run may settle nowhere: then no front
+    assert designs.on_front.any() == settled.any() and not trade[trade.kind == "system"].on_front.any()
+    assert not designs[~settled].on_front.any()
+    assert (designs.runs == TINY.mc_runs).all()
+    report = (out / "REPORT.md").read_text()
+    assert "figure_tradeoff.png" in report and (out / "figure_tradeoff.png").exists()
+    assert "Teacher and baseline" in report
+
+
+def test_report_prints_the_paper_totals_as_printed(tiny_run):
+    out, _, _ = tiny_run
+    report = (out / "REPORT.md").read_text()
+    assert "| noise | paper PID | 0.1983 | 0.4719 | 0.8126 | 1.4830 |" in report
+    assert "1.4828" not in report
+
+
+def test_evaluation_json_is_strict_json(tiny_run):
+    out, _, _ = tiny_run
+    text = (out / "evaluation.json").read_text()
+    assert "Infinity" not in text and "NaN" not in text
+    json.loads(text, parse_constant=lambda c: pytest.fail(f"non-JSON constant {c}"))
+
+
+def test_discussion_sentences_follow_the_numbers(tiny_run):
+    from dataclasses import replace
+
+    from adcs_toolbox.experiments.reproduce.report import discussion, tradeoff_lines
+    from adcs_toolbox.experiments.reproduce.results import Evaluation, PWPFComparison, RunRecord
+
+    out, _, _ = tiny_run
+    ev, pw = Evaluation.load(out), PWPFComparison.load(out)
+    mc = pd.read_csv(out / "monte_carlo.csv")
+    gains = json.loads((out / "gains.json").read_text())
+
+    def with_anfis(settling, fuel):
+        runs = dict(ev.runs)
+        for cond in ("nominal", "noise", "uncertainty"):
+            rec = runs[(cond, "ANFIS")]
+            m = replace(rec.metrics, settling_time_s=(settling,) * 3, fuel_total_Nms=fuel)
+            runs[(cond, "ANFIS")] = RunRecord(m, rec.q, rec.torque)
+        return discussion(Evaluation(ev.time, runs), mc, pw, gains)
+
+    best, worst = with_anfis(0.0, 0.0), with_anfis(float("inf"), 1e3)
+    assert "in 3 of 3 conditions" in best[0] and "in 0 of 3 conditions" in worst[0]
+    assert "in 9 of 9 cells in the 1 % band" in best[1] and "in 0 of 9 cells in the 1 % band" in worst[1]
+    memoryless = {**gains, "kq": [0, 0, 0], "kw": [0, 0, 0]}
+    assert "K_q = K_ω = 0" in discussion(ev, mc, pw, memoryless)[1]
+    with_memory = {**gains, "kq": [1.0, 0, 0], "kw": [0, 2.0, 0]}
+    assert "integrators" in discussion(ev, mc, pw, with_memory)[1]
+    trade = pd.read_csv(out / "tradeoff.csv")
+    row = trade.index[trade.name == "ANFIS"][0]
+    trade.loc[row, ["dominated_by", "dominates", "settling_mean_s"]] = [7, 0, 3.0]
+    assert any("ANFIS**" in line and "dominated by 7 " in line for line in tradeoff_lines(trade, 0.1))
+
+
+def test_damaged_or_missing_cached_output_is_recomputed(tiny_run):
+    out, _, _ = tiny_run
+    good = (out / "tradeoff.csv").read_text()
+    (out / "tradeoff.csv").write_text(good + "damage\n")
+    logs = []
+    again = reproduce(out, TINY, progress=False, log=logs.append)
+    assert not again["steps"]["tradeoff"]["cached"] and again["steps"]["monte_carlo"]["cached"]
+    assert any("tradeoff.csv missing or changed" in line for line in logs)
+    assert (out / "tradeoff.csv").read_text() == good
+    (out / "pwpf.json").unlink()
+    logs = []
+    again = reproduce(out, TINY, progress=False, log=logs.append)
+    assert not again["steps"]["pwpf"]["cached"] and not again["steps"]["monte_carlo"]["cached"]
+    assert any("pwpf.json missing" in line for line in logs)
+
+
+@pytest.mark.parametrize(
+    "changes, name",
+    [
+        ({"epochs": -1}, "epochs"),
+        ({"mc_runs": 0}, "mc_runs"),
+        ({"n_training": 0}, "n_training"),
+        ({"seed": -3}, "seed"),
+        ({"mc_euler_deg": 0.0}, "mc_euler_deg"),
+        ({"teacher_structure": "x"}, "teacher_structure"),
+        ({"tradeoff_zetas": (0.9, -1.0)}, "tradeoff_zetas"),
+        ({"settling_band_deg": 0}, "settling_band_deg"),
+    ],
+)
+def test_config_refuses_bad_fields_by_name(changes, name):
+    from adcs_toolbox.errors import ADCSError
+
+    with pytest.raises(ADCSError, match=f"`{name}`"):
+        ReproConfig(**changes)
+    with pytest.raises(ADCSError, match=f"`{name}`"):
+        ReproConfig.quick(**changes)

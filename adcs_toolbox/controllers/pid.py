@@ -84,7 +84,7 @@ class QuaternionPID(Block):
 
     def __init__(
         self,
-        gains: PIDGains,
+        gains: PIDGains | Sequence[PIDGains],
         q_cmd: ArrayLike,
         torque_max: float,
         *,

@@ -29,6 +29,7 @@ import contextlib
 import os
 import tempfile
 import time
+import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any
@@ -45,7 +46,7 @@ from adcs_toolbox.design.linear import pole_placement_gains
 from adcs_toolbox.dynamics.inertia import inertia_matrix
 from adcs_toolbox.errors import InputTypeError, TuningError
 
-__all__ = ["TuningResult", "tune_pid", "limit_clause"]
+__all__ = ["TuningResult", "TuningCost", "STRUCTURES", "tune_pid", "limit_clause"]
 
 _BETA = 400.0
 
@@ -77,6 +78,15 @@ class TuningResult:
         IPOPT iterations.
     build_time_s, solve_time_s : float
         Wall time to build the symbolic problem and to solve it.
+    stats : dict
+        IPOPT's scalar statistics.
+    source : {"solver", "best iterate", "start"}
+        Where the gains come from: IPOPT's last point, the best iterate whose torque
+        constraint held (IPOPT ended worse or infeasible), or the feasible starting point.
+    feasible : bool
+        The unsaturated peak torque respects the limit on every run, axis and step.
+    objective : float
+        The exact objective per initial condition (Eq. 11 plus the fuel and settling terms).
     """
 
     gains: PIDGains
@@ -92,6 +102,9 @@ class TuningResult:
     build_time_s: float
     solve_time_s: float
     stats: dict = field(default_factory=dict, repr=False)
+    source: str = "solver"
+    feasible: bool = True
+    objective: float = float("nan")
 
 
 def _step_function(inertia: np.ndarray, q_cmd: np.ndarray, dt: float, eps: float) -> ca.Function:
@@ -123,7 +136,43 @@ def _step_function(inertia: np.ndarray, q_cmd: np.ndarray, dt: float, eps: float
     x_next = ca.vertcat(q_next, w_next, iq + dt * q_e, iw + dt * w)
     smooth = ca.sum1(ca.sqrt(w * w + eps**2)) + ca.sum1(ca.sqrt(q_e * q_e + eps**2))
     exact = ca.sum1(ca.fabs(w)) + ca.sum1(ca.fabs(q_e))
-    return ca.Function("pid_step", [x, p], [x_next, dt * smooth, dt * exact, ca.sqrt(m * m + 1e-12)])
+    fuel_smooth = ca.sum1(ca.sqrt(m * m + eps**2))
+    error_smooth = ca.sum1(ca.sqrt(q_e * q_e + eps**2))
+    outputs = [x_next, dt * smooth, dt * exact, ca.sqrt(m * m + 1e-12), dt * fuel_smooth, dt * error_smooth]
+    return ca.Function("pid_step", [x, p], outputs)
+
+
+STRUCTURES = {
+    # structure -> which of the 12 decision variables [K_p, K_d, K_q, K_ω] are free
+    "paper": (True, True, True, False),  # §3.4 read literally: (K_p, K_d, K_q) tuned, K_ω = 0
+    "full": (True, True, True, True),
+    "pd": (True, True, False, False),
+}
+
+
+@dataclass(frozen=True)
+class TuningCost:
+    """The objective: Eq. 11 plus optional fuel and settling terms, per initial condition.
+
+    ``J = ∫ (Σ|ω_i| + Σ|q_e,i|) dt + λ ∫ Σ|M_c,i| dt + μ ∫ t Σ|q_e,i| dt``.
+
+    Attributes
+    ----------
+    fuel_weight : float
+        λ, rad/(N·m) (a unit of fuel costs λ units of Eq. 11). 0: the paper's Eq. 11.
+    settling_weight : float
+        μ, 1/s: the time-weighted error ∫ t |q_e| dt (ITAE), a smooth surrogate of the
+        settling time (late error costs more than early error). 0: none.
+    """
+
+    fuel_weight: float = 0.0
+    settling_weight: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("fuel_weight", "settling_weight"):
+            value = getattr(self, name)
+            if not isinstance(value, (int, float)) or not np.isfinite(value) or value < 0:
+                raise InputTypeError(f"Expected `{name}` to be a finite float >= 0, got {value!r}.")
 
 
 @dataclass(frozen=True)
@@ -133,9 +182,10 @@ class _Problem:
     opti: ca.Opti
     gains: ca.MX
     limit: ca.MX
-    evaluate: ca.Function  # gains -> (smoothed J, exact J, per-run-axis limit values)
+    evaluate: ca.Function  # gains -> (smoothed objective, exact Eq. 11, per-run-axis limit values, exact objective)
     peak: ca.Function  # (x0, gains) -> peak |M| per axis, mapped over the runs
     x0_all: ca.DM  # initial states, (13, n)
+    free: np.ndarray  # (12,) bool: the structure's free gains (the others are exactly 0)
 
 
 def _checked_inputs(inertia, q_cmd, q0, omega0, torque_max, t_final, dt, max_iter) -> tuple:
@@ -153,24 +203,33 @@ def _checked_inputs(inertia, q_cmd, q0, omega0, torque_max, t_final, dt, max_ite
     return tensor[0], q_cmd, q0, omega0, torque_max, dt, n_steps, positive_int(max_iter, "max_iter")
 
 
-def _build_problem(tensor, q_cmd, q0, omega0, torque_max, dt, n_steps, smoothing, integral) -> _Problem:
-    """Single shooting over every run: the objective (Eq. 11) and the one torque constraint (Eq. 12)."""
-    n_runs = q0.shape[0]
-    step = _step_function(tensor, q_cmd, dt, positive_float(smoothing, "smoothing")).expand()  # SX: 4x faster
+def _run_function(step: ca.Function, n_steps: int, dt: float, torque_max: float, cost: TuningCost) -> ca.Function:
+    """One run: (x0, gains) -> (smoothed objective, exact Eq. 11, limit values (3,), exact objective)."""
     trajectory = step.mapaccum("trajectory", n_steps)
     x0 = ca.MX.sym("x0", 13)
     p = ca.MX.sym("p", 12)
-    _, smooth, exact, m = trajectory(x0, p)
+    _, smooth, exact, m, fuel, err = trajectory(x0, p)
+    times = ca.DM(np.arange(n_steps) * dt).T  # t_k of each sample, s (row)
+    extra = cost.fuel_weight * ca.sum2(fuel) + cost.settling_weight * ca.sum2(err * times)
+    exact_extra = cost.fuel_weight * ca.sum2(ca.sum1(ca.fabs(m))) * dt  # |M| exact up to 1e-6 N·m
     z = _BETA * (m / torque_max - 1.0)
     top = ca.vertcat(*[ca.mmax(z[i, :]) for i in range(3)])
     lse = (top + ca.log(ca.sum2(ca.exp(z - ca.repmat(top, 1, n_steps))))) / _BETA  # overflow-free log-sum-exp
-    run = ca.Function("run", [x0, p], [ca.sum2(smooth), ca.sum2(exact), lse, ca.mmax(m) * ca.DM.ones(1)])
-    runs = run.map(n_runs, "serial")
+    objective = ca.sum2(smooth) + extra
+    exact_objective = ca.sum2(exact) + exact_extra + cost.settling_weight * ca.sum2(err * times)
+    return ca.Function("run", [x0, p], [objective, ca.sum2(exact), lse, exact_objective])
+
+
+def _build_problem(tensor, q_cmd, q0, omega0, torque_max, dt, n_steps, smoothing, structure, cost) -> _Problem:
+    """Single shooting over every run: the objective (Eq. 11 and options) and the one torque constraint (Eq. 12)."""
+    n_runs = q0.shape[0]
+    step = _step_function(tensor, q_cmd, dt, positive_float(smoothing, "smoothing")).expand()  # SX: 4x faster
+    runs = _run_function(step, n_steps, dt, torque_max, cost).map(n_runs, "serial")
     x0_all = ca.DM(np.hstack((q0, omega0, np.zeros((n_runs, 6)))).T)
 
     opti = ca.Opti()
     gains = opti.variable(12)
-    j_smooth, j_exact, limit, _ = runs(x0_all, gains)
+    j_smooth, j_exact, limit, j_objective = runs(x0_all, gains)
     opti.minimize(ca.sum2(j_smooth) / n_runs)
     # one scalar constraint: log-sum-exp over runs and axes of the per-run-axis values, so the
     # constraint Jacobian is one reverse sweep instead of 3 n forward ones
@@ -179,11 +238,19 @@ def _build_problem(tensor, q_cmd, q0, omega0, torque_max, dt, n_steps, smoothing
     opti.subject_to(peak + ca.log(ca.sum1(ca.exp(_BETA * (flat - peak)))) / _BETA <= 0)
     opti.subject_to(gains >= 0)
     opti.subject_to(gains <= 1e3)
-    if not integral:
-        opti.subject_to(gains[6:12] == 0)
-    evaluate = ca.Function("evaluate", [gains], [ca.sum2(j_smooth) / n_runs, ca.sum2(j_exact) / n_runs, limit])
+    for k, tuned in enumerate(STRUCTURES[structure]):
+        if not tuned:
+            opti.subject_to(gains[3 * k : 3 * k + 3] == 0)
+    evaluate = ca.Function(
+        "evaluate",
+        [gains],
+        [ca.sum2(j_smooth) / n_runs, ca.sum2(j_exact) / n_runs, limit, ca.sum2(j_objective) / n_runs],
+    )
+    x0, p = ca.MX.sym("x0", 13), ca.MX.sym("p", 12)
+    m = step.mapaccum("trajectory", n_steps)(x0, p)[3]
     peak_fn = ca.Function("peak", [x0, p], [ca.mmax(m[0, :]), ca.mmax(m[1, :]), ca.mmax(m[2, :])]).map(n_runs)
-    return _Problem(opti, gains, limit, evaluate, peak_fn, x0_all)
+    free = np.repeat(np.array(STRUCTURES[structure]), 3)
+    return _Problem(opti, gains, limit, evaluate, peak_fn, x0_all, free)
 
 
 def _ipopt_options(max_iter: int, tol: float) -> dict:
@@ -220,15 +287,24 @@ def _working_directory(path: str) -> Iterator[None]:
         os.chdir(previous)
 
 
-def _solve(problem: _Problem, ipopt: dict, jit: bool) -> tuple:
-    """Run IPOPT; ``(gains found, solver statistics)``, also when it stops without success.
+def _solve(problem: _Problem, ipopt: dict, jit: bool, bar: tqdm) -> tuple:
+    """Run IPOPT; ``(gains found, solver statistics, iterates)``, also when it stops without success.
 
-    casadi's JIT writes its ``jit_tmp*.c`` source and the compiled objects into the
-    working directory, so the solve runs inside a fresh temporary directory, removed with
-    everything in it afterwards (the loaded library stays mapped). Without a working C
-    compiler the problem is interpreted instead.
+    Every iterate's gains are recorded (IPOPT's statistics hold its objective and primal
+    infeasibility per iteration), so the best feasible one can be returned whatever IPOPT's
+    last point is. casadi's JIT writes its ``jit_tmp*.c`` source and the compiled objects
+    into the working directory, so the solve runs inside a fresh temporary directory,
+    removed with everything in it afterwards (the loaded library stays mapped). Without a
+    working C compiler the problem is interpreted instead.
     """
     opti = problem.opti
+    iterates: dict[int, np.ndarray] = {}
+
+    def record(i: int) -> None:
+        iterates[int(i)] = np.asarray(opti.debug.value(problem.gains), dtype=float).reshape(-1)
+        bar.update(1)
+
+    opti.callback(record)
     # the files stay until the directory goes (casadi would remove them when the solver is freed, later)
     compiled: dict[str, Any] = {
         "jit": True,
@@ -247,67 +323,126 @@ def _solve(problem: _Problem, ipopt: dict, jit: bool) -> tuple:
                 if not jit or "compil" not in str(exc).lower():
                     raise
                 opti.solver("ipopt", {"print_time": False}, ipopt)  # no working C compiler: interpret
+                iterates.clear()
                 sol = opti.solve()
             values, stats = sol.value(problem.gains), sol.stats()
             del sol
         except RuntimeError:
             values, stats = opti.debug.value(problem.gains), opti.stats()
-    return values, stats
+    return values, stats, iterates
 
 
-def _initial_vector(initial: PIDGains, integral: bool) -> np.ndarray:
-    """The starting point as the 12 decision variables ``[K_p, K_d, K_q, K_ω]``."""
+def _initial_vector(initial: PIDGains, structure: str) -> np.ndarray:
+    """The starting point as the 12 decision variables ``[K_p, K_d, K_q, K_ω]`` (fixed ones at 0)."""
     if not isinstance(initial, PIDGains):
         raise InputTypeError(f"Expected `initial` to be PIDGains, got {type(initial).__name__}.")
-    return np.concatenate(
-        (initial.kp, initial.kd, initial.kq if integral else np.zeros(3), initial.kw if integral else np.zeros(3))
+    rows = (initial.kp, initial.kd, initial.kq, initial.kw)
+    return np.concatenate([row if free else np.zeros(3) for row, free in zip(rows, STRUCTURES[structure])])
+
+
+@dataclass(frozen=True)
+class _Point:
+    """A candidate answer measured in the casadi model."""
+
+    values: np.ndarray  # the 12 gains
+    objective: float  # smoothed objective IPOPT minimises, per run
+    cost: float  # exact Eq. 11, per run
+    exact_objective: float  # exact objective (Eq. 11 + options), per run
+    peaks: np.ndarray  # (n, 3) largest unsaturated |M| per run and axis, N·m
+    smooth_limit: float  # the largest log-sum-exp constraint value (<= 0: IPOPT's constraint holds)
+
+    @property
+    def peak(self) -> float:
+        return float(self.peaks.max())
+
+
+def _measure(problem: _Problem, values) -> _Point:
+    """The objective, Eq. 11 cost and peak torques of a gain vector (negative entries clipped to 0)."""
+    values = np.where(problem.free, np.maximum(np.asarray(values, dtype=float).reshape(-1), 0.0), 0.0)
+    smooth, exact, limit, objective = problem.evaluate(values)
+    peaks = np.hstack([np.asarray(v).reshape(-1, 1) for v in problem.peak(problem.x0_all, values)])
+    return _Point(values, float(smooth), float(exact), float(objective), peaks, float(np.max(np.asarray(limit))))
+
+
+def _within(point: _Point, torque_max: float) -> bool:
+    return point.peak <= torque_max
+
+
+def _best_feasible(problem: _Problem, stats: dict, iterates: dict, torque_max: float, tries: int = 6):
+    """The iterate of lowest objective whose constraints held (by IPOPT's record), checked exactly; or None."""
+    record = stats.get("iterations") or {}
+    objective, infeasibility = record.get("obj", []), record.get("inf_pr", [])
+    order = sorted(
+        (f, i) for i, (f, v) in enumerate(zip(objective, infeasibility)) if i in iterates and v <= 1e-6 and f == f
     )
+    for _, i in order[:tries]:
+        point = _measure(problem, iterates[i])
+        if _within(point, torque_max):
+            return point
+    return None
+
+
+def _choose(problem: _Problem, final: _Point, start: _Point, stats: dict, iterates: dict, torque_max: float) -> tuple:
+    """``(point, source)``: the lowest-objective feasible point among IPOPT's last, its iterates and the start."""
+    candidates = [(final, "solver")] if _within(final, torque_max) else []
+    best = _best_feasible(problem, stats, iterates, torque_max)
+    if best is not None:
+        candidates.append((best, "best iterate"))
+    if _within(start, torque_max):
+        candidates.append((start, "start"))
+    if not candidates:
+        return final, "solver"
+    return min(candidates, key=lambda c: (c[0].objective, c[1] != "solver"))
 
 
 def _result(
-    problem: _Problem, values, stats: dict, p_init: np.ndarray, initial: PIDGains, torque_max: float, times: tuple
+    point: _Point, source: str, start: _Point, initial: PIDGains, stats: dict, torque_max, times
 ) -> TuningResult:
-    """Evaluate the found gains in the casadi model and assemble the :class:`TuningResult`."""
+    """Assemble the :class:`TuningResult` of the chosen point."""
     status = str(stats.get("return_status", "unknown"))
-    values = np.maximum(np.asarray(values, dtype=float).reshape(-1), 0.0)
-    smooth_cost, exact_cost, _ = problem.evaluate(values)
-    peaks = np.hstack([np.asarray(v).reshape(-1, 1) for v in problem.peak(problem.x0_all, values)])
-    init_cost = float(problem.evaluate(p_init)[1])
+    iterations = int(stats.get("iter_count", 0))
+    feasible = _within(point, torque_max)
+    origin = "" if source == "solver" else f", returning its {source} (IPOPT's last point was not the best feasible)"
     message = (
-        f"IPOPT {status} after {stats.get('iter_count', 0)} iterations: J = {float(exact_cost):.4f} per run "
-        f"(start {init_cost:.4f}), {limit_clause(peaks.max(), torque_max)}"
+        f"IPOPT {status} after {iterations} iterations{origin}: J = {point.cost:.4f} per run "
+        f"(start {start.cost:.4f}), {limit_clause(point.peak, torque_max)}"
     )
+    v = point.values
     return TuningResult(
-        gains=PIDGains(kp=values[0:3], kd=values[3:6], kq=values[6:9], kw=values[9:12]),
-        cost=float(exact_cost),
-        cost_smoothed=float(smooth_cost),
+        gains=PIDGains(kp=v[0:3], kd=v[3:6], kq=v[6:9], kw=v[9:12]),
+        cost=point.cost,
+        cost_smoothed=point.objective,
         initial_gains=initial,
-        initial_cost=init_cost,
-        peak_torque_nm=peaks,
+        initial_cost=start.cost,
+        peak_torque_nm=point.peaks,
         success=bool(stats.get("success", False)),
         status=status,
         message=message,
-        iterations=int(stats.get("iter_count", 0)),
+        iterations=iterations,
         build_time_s=times[0],
         solve_time_s=times[1],
-        stats={k: v for k, v in stats.items() if isinstance(v, (int, float, str, bool))},
+        stats={k: val for k, val in stats.items() if isinstance(val, (int, float, str, bool))},
+        source=source,
+        feasible=feasible,
+        objective=point.exact_objective,
     )
 
 
-def _progress_bar(opti: ca.Opti, max_iter: int, progress: bool) -> tqdm:
-    """A progress bar advanced by every IPOPT iteration (disabled unless ``progress``)."""
-    bar = tqdm(total=max_iter, desc="tune_pid (IPOPT)", unit="it", disable=not progress, leave=False)
-    opti.callback(lambda i: bar.update(1))
-    return bar
-
-
-def _usable(result: TuningResult, torque_max: float) -> bool:
-    """Out of iterations at a feasible point better than the start: returned, not raised."""
-    return (
-        result.status == "Maximum_Iterations_Exceeded"
-        and result.cost <= result.initial_cost
-        and result.peak_torque_nm.max() <= torque_max * (1 + 1e-6)
-    )
+def _structure(structure: str | None, integral: bool | None) -> str:
+    """The structure name from ``structure`` or the 0.1 keyword ``integral`` (True: "full", False: "pd")."""
+    if integral is not None:
+        if structure is not None:
+            raise InputTypeError("Give `structure` or the deprecated `integral`, not both.")
+        warnings.warn(
+            "tune_pid(integral=...) is deprecated since 0.3.0; use structure='full' (integral=True) or 'pd'.",
+            DeprecationWarning,
+            stacklevel=3,
+        )
+        return "full" if integral else "pd"
+    structure = "paper" if structure is None else structure
+    if structure not in STRUCTURES:
+        raise InputTypeError(f"Expected `structure` in {tuple(STRUCTURES)}, got {structure!r}.")
+    return structure
 
 
 def tune_pid(
@@ -320,7 +455,9 @@ def tune_pid(
     t_final: float = 20.0,
     dt: float = 0.01,
     initial: PIDGains | None = None,
-    integral: bool = True,
+    structure: str | None = None,
+    cost: TuningCost | None = None,
+    integral: bool | None = None,
     max_iter: int = 300,
     tol: float = 1e-6,
     smoothing: float = 1e-4,
@@ -328,68 +465,96 @@ def tune_pid(
     progress: bool = False,
     raise_on_failure: bool = True,
 ) -> TuningResult:
-    """Minimise Eq. 11 over the PID gains subject to Eq. 12, over several initial conditions at once.
+    """Minimise Eq. 11 (and options) over the PID gains subject to Eq. 12, over several initial conditions.
+
+    Always answers when a feasible point exists: the lowest-objective point among IPOPT's
+    last iterate, its best feasible iterate and the feasible start (``result.source``).
 
     Parameters
     ----------
-    inertia : array_like, shape (3,) or (3, 3)
-        The (nominal) inertia, kg·m².
-    q_cmd : array_like, shape (4,)
-        Commanded attitude (unit quaternion, scalar last).
+    inertia, q_cmd : array_like, shape (3,) or (3, 3), and (4,)
+        The (nominal) inertia, kg·m², and the commanded attitude (unit quaternion, scalar last).
     q0, omega0 : array_like, shape (n, 4) and (n, 3)
-        Initial attitudes (unit quaternions) and rates (rad/s) of the runs optimised together.
-    torque_max : float
-        ``M_c,max`` per axis, N·m.
-    t_final, dt : float, keyword-only
-        Horizon and controller sample time, s (the engine's step).
+        Initial attitudes and rates (rad/s) of the runs optimised together.
+    torque_max, t_final, dt : float
+        ``M_c,max`` per axis, N·m; horizon and controller sample time, s (keyword-only).
     initial : PIDGains, optional
-        Starting gains; default the pole-placement PD with ω_n = 0.5 rad/s, ζ = 0.9 scaled
-        down until it respects the limit on these runs.
-    integral : bool, keyword-only
-        Tune ``K_q`` and ``K_ω`` too (default); if false they are fixed at 0 (a PD).
-    max_iter : int, keyword-only
-        IPOPT iteration limit.
-    tol : float, keyword-only
-        IPOPT convergence tolerance (on the cost, rad·s + s).
+        Starting gains if they respect the limit; else the largest feasible PD (ζ = 0.9).
+    structure : {"paper", "full", "pd"}, keyword-only
+        Free gains: ``"paper"`` (default, §3.4) K_p, K_d, K_q; ``"full"`` all four; ``"pd"``.
+    cost : TuningCost, optional, keyword-only
+        Fuel weight λ (rad/(N·m)) and settling weight μ (1/s); default the paper's Eq. 11.
+    integral : bool, optional, keyword-only
+        Deprecated: True is ``structure="full"``, False ``"pd"``.
+    max_iter, tol : int and float, keyword-only
+        IPOPT's iteration limit and convergence tolerance (on the cost, rad·s + s).
     smoothing : float, keyword-only
-        ε of the smoothed absolute value (rad/s for rates, dimensionless for ``q_e``).
-    jit : bool, keyword-only
-        Compile the problem's functions to C with the system compiler (casadi's JIT,
-        ``gcc -O2``, in a temporary directory): about 10x faster evaluations for ~2 s of
-        compiling. Falls back to casadi's virtual machine when no compiler works.
-    progress : bool, keyword-only
-        Show a progress bar over IPOPT iterations.
+        ε of the smoothed ``|x|`` (rad/s for rates, dimensionless for ``q_e``, N·m for torques).
+    jit, progress : bool, keyword-only
+        Compile to C (casadi's JIT, ``gcc -O2`` in a temporary directory, ~10x faster; casadi's
+        virtual machine when no compiler works); show a progress bar over the iterations.
     raise_on_failure : bool, keyword-only
-        Raise :class:`TuningError` when IPOPT fails (default) — except when it only ran out
-        of iterations at a feasible point better than the start, which is returned with
-        ``success=False`` and its status; with false, every outcome is returned.
+        Raise :class:`TuningError` when no feasible point was found (default); with false,
+        IPOPT's last point is returned with ``feasible=False``.
 
     Returns
     -------
     TuningResult
-        The gains, predicted costs (rad·s + s), peak torques (N·m) and solver report.
+        Gains, predicted costs (rad·s + s), peak torques (N·m), source, solver report.
+
+    Raises
+    ------
+    TuningError
+        No gains respect the torque limit on these runs (not even a slow PD).
     """
     tensor, q_cmd, q0, omega0, torque_max, dt, n_steps, max_iter = _checked_inputs(
         inertia, q_cmd, q0, omega0, torque_max, t_final, dt, max_iter
     )
-    start = time.perf_counter()
-    problem = _build_problem(tensor, q_cmd, q0, omega0, torque_max, dt, n_steps, smoothing, integral)
-    if initial is None:
-        initial = _feasible_start(tensor, torque_max, lambda g: np.asarray(problem.evaluate(g)[2]).max())
-    p_init = _initial_vector(initial, integral)
-    problem.opti.set_initial(problem.gains, p_init)
-    bar = _progress_bar(problem.opti, max_iter, progress)
-    build_time = time.perf_counter() - start
+    structure, cost = _structure(structure, integral), _cost(cost)
+    result = _tune(
+        (tensor, q_cmd, q0, omega0, torque_max, dt, n_steps),
+        smoothing,
+        structure,
+        cost,
+        initial,
+        max_iter,
+        tol,
+        jit,
+        progress,
+    )
+    if not result.feasible and raise_on_failure:
+        raise TuningError(f"PID tuning found no feasible gains: {result.message}", result.status)
+    return result
 
-    start = time.perf_counter()
+
+def _cost(cost: TuningCost | None) -> TuningCost:
+    """The objective's options (default: Eq. 11 alone), checked."""
+    if cost is None:
+        return TuningCost()
+    if not isinstance(cost, TuningCost):
+        raise InputTypeError(f"Expected `cost` to be a TuningCost, got {type(cost).__name__}.")
+    return cost
+
+
+def _tune(problem_args, smoothing, structure, cost, initial, max_iter, tol, jit, progress) -> TuningResult:
+    """Build, start, solve and choose the answer (see :func:`tune_pid`)."""
+    tensor, q_cmd, q0, omega0, torque_max, dt, n_steps = problem_args
+    start_time = time.perf_counter()
+    problem = _build_problem(tensor, q_cmd, q0, omega0, torque_max, dt, n_steps, smoothing, structure, cost)
+    start = _starting_point(problem, tensor, torque_max, initial, structure)
+    problem.opti.set_initial(problem.gains, start.values)
+    bar = tqdm(total=max_iter, desc="tune_pid (IPOPT)", unit="it", disable=not progress, leave=False)
+    build_time = time.perf_counter() - start_time
+
+    start_time = time.perf_counter()
     try:
-        values, stats = _solve(problem, _ipopt_options(max_iter, tol), jit)
+        values, stats, iterates = _solve(problem, _ipopt_options(max_iter, tol), jit, bar)
     finally:
         bar.close()
-    result = _result(problem, values, stats, p_init, initial, torque_max, (build_time, time.perf_counter() - start))
-    if not result.success and raise_on_failure and not _usable(result, torque_max):
-        raise TuningError(f"PID tuning failed: {result.message}", result.status)
-    return result
+    point, source = _choose(problem, _measure(problem, values), start, stats, iterates, torque_max)
+    start_gains = PIDGains(kp=start.values[0:3], kd=start.values[3:6], kq=start.values[6:9], kw=start.values[9:12])
+    times = (build_time, time.perf_counter() - start_time)
+    return _result(point, source, start, start_gains if initial is None else initial, stats, torque_max, times)
 
 
 def limit_clause(peak: float, torque_max: float) -> str:
@@ -413,15 +578,49 @@ def limit_clause(peak: float, torque_max: float) -> str:
     return f"peak |M| = {peak:.4f} N·m > {torque_max} N·m (limit broken)"
 
 
-def _feasible_start(tensor: np.ndarray, torque_max: float, worst_limit) -> PIDGains:
-    """Pole placement (ω_n = 0.5 rad/s, ζ = 0.9) scaled by halves until the limit holds."""
-    base = pole_placement_gains(np.diag(tensor), 0.5, 0.9)
-    scale = 1.0
-    for _ in range(30):
-        g = np.concatenate((scale * base.kp, scale * base.kd, np.zeros(6)))
-        if worst_limit(g) <= 0:
-            return PIDGains(kp=g[0:3], kd=g[3:6])
-        scale *= 0.7
-    raise TuningError(
-        "No feasible starting gains: the torque limit is too small for these initial conditions.", "infeasible_start"
-    )
+def _largest_feasible_pd(problem: _Problem, tensor: np.ndarray, torque_max: float, zeta: float = 0.9) -> _Point:
+    """The largest pole-placement PD (ζ = 0.9) that respects the limit, with IPOPT's smooth constraint holding.
+
+    Bisection on ω_n (geometric, between 1e-3 and 3 rad/s): the peak grows with ω_n. The
+    smooth (log-sum-exp) constraint bounds the peak from above, so the start is feasible for
+    IPOPT too, not only in fact.
+
+    Raises
+    ------
+    TuningError
+        If even ω_n = 1e-3 rad/s breaks the limit.
+    """
+    moments = np.diag(tensor)
+
+    def point(omega_n: float) -> _Point:
+        g = pole_placement_gains(moments, omega_n, zeta)
+        return _measure(problem, np.concatenate((g.kp, g.kd, np.zeros(6))))
+
+    lo, hi = 1e-3, 3.0
+    best = point(lo)
+    if not _within(best, torque_max):
+        raise TuningError(
+            "No feasible gains: even the slowest PD tried (ω_n = 0.001 rad/s, ζ = 0.9) asks for "
+            f"{limit_clause(best.peak, torque_max)} on these initial conditions; the torque limit is too small.",
+            "infeasible_start",
+        )
+    top = point(hi)
+    if top.smooth_limit <= 0:
+        return top
+    for _ in range(12):
+        mid = np.sqrt(lo * hi)
+        candidate = point(mid)
+        if candidate.smooth_limit <= 0:
+            best, lo = candidate, mid
+        else:
+            hi = mid
+    return best
+
+
+def _starting_point(problem: _Problem, tensor, torque_max: float, initial: PIDGains | None, structure: str) -> _Point:
+    """The given ``initial`` gains if they respect the limit, else the largest feasible PD."""
+    if initial is not None:
+        given = _measure(problem, _initial_vector(initial, structure))
+        if _within(given, torque_max):
+            return given
+    return _largest_feasible_pd(problem, tensor, torque_max)

@@ -18,8 +18,21 @@ from adcs_toolbox.experiments.scenario import Scenario
 __all__ = ["tune_job", "tune_for_scenario"]
 
 
+def _structure(structure: str | None, integral: bool | None) -> str:
+    """The tuned structure: ``structure``, else from the job's ``integral`` flag (True "full", False "pd")."""
+    if structure is not None:
+        return structure
+    return "full" if integral is None or integral else "pd"
+
+
 def tune_for_scenario(
-    scenario: Scenario, *, n_conditions: int = 15, seed: int = 1, integral: bool = True, progress: bool = False
+    scenario: Scenario,
+    *,
+    n_conditions: int = 15,
+    seed: int = 1,
+    integral: bool | None = None,
+    structure: str | None = None,
+    progress: bool = False,
 ) -> TuningResult:
     """Tune the PID on ``n_conditions`` seeded initial conditions (the Table 2 case excluded).
 
@@ -31,8 +44,10 @@ def tune_for_scenario(
         Initial conditions optimised together (:func:`~adcs_toolbox.design.cost.training_conditions`).
     seed : int, keyword-only
         Seed of the initial conditions.
-    integral : bool, keyword-only
-        Tune the integral gains too (false: a PD).
+    integral : bool, optional, keyword-only
+        Without ``structure``: true (default) tunes all four gains (``"full"``), false a PD.
+    structure : {"paper", "full", "pd"}, optional, keyword-only
+        The tuned gains (:func:`~adcs_toolbox.design.tuning.tune_pid`); overrides ``integral``.
     progress : bool, keyword-only
         Show a progress bar over IPOPT iterations.
 
@@ -49,7 +64,7 @@ def tune_for_scenario(
         scenario.torque_max_nm,
         t_final=scenario.t_final_s,
         dt=scenario.dt_s,
-        integral=integral,
+        structure=_structure(structure, integral),
         progress=progress,
     )
 
@@ -60,6 +75,9 @@ def _solver_report(result: TuningResult, classical: ClassicalDesign) -> dict:
             "status": result.status,
             "success": result.success,
             "iterations": result.iterations,
+            "source": result.source,
+            "feasible": result.feasible,
+            "message": result.message,
             "build_time_s": result.build_time_s,
             "solve_time_s": result.solve_time_s,
         },
@@ -99,7 +117,8 @@ def tune_job(
     scenario: Scenario | None = None,
     n_conditions: int = 15,
     seed: int = 1,
-    integral: bool = True,
+    integral: bool | None = None,
+    structure: str | None = None,
     progress: bool = True,
 ) -> dict:
     """Tune, check in the engine against the best classical PD, and write the gains file.
@@ -117,8 +136,10 @@ def tune_job(
         :func:`~adcs_toolbox.experiments.datasets.held_out_seed`.
     seed : int, keyword-only
         Seed of the training initial conditions.
-    integral : bool, keyword-only
-        Tune the integral gains too (false: a PD).
+    integral : bool, optional, keyword-only
+        Without ``structure``: true (default) tunes all four gains, false a PD.
+    structure : {"paper", "full", "pd"}, optional, keyword-only
+        The tuned gains; overrides ``integral``.
     progress : bool, keyword-only
         Show a progress bar.
 
@@ -129,7 +150,9 @@ def tune_job(
         training and on held-out initial conditions (engine-measured), peak torques.
     """
     scenario = Scenario() if scenario is None else scenario
-    result = tune_for_scenario(scenario, n_conditions=n_conditions, seed=seed, integral=integral, progress=progress)
+    result = tune_for_scenario(
+        scenario, n_conditions=n_conditions, seed=seed, integral=integral, structure=structure, progress=progress
+    )
     out = Path(out_path)
     result.gains.save(out)
     train = training_conditions(n_conditions, seed=seed)
@@ -144,6 +167,7 @@ def tune_job(
         dt=scenario.dt_s,
     )
     report = _solver_report(result, classical)
+    report["structure"] = _structure(structure, integral)
     report.update(_engine_costs(scenario, result, classical, train, held_out))
     write_text_atomic(out.with_suffix(".report.json"), json.dumps(report, indent=2) + "\n")
     return report

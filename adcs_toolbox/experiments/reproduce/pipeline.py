@@ -18,7 +18,7 @@ from adcs_toolbox.experiments.reproduce import steps
 from adcs_toolbox.experiments.reproduce.config import ReproConfig
 from adcs_toolbox.experiments.reproduce.report import write_report
 
-__all__ = ["STEPS", "reproduce", "StepFailed"]
+__all__ = ["STEPS", "OUTPUTS", "reproduce", "StepFailed"]
 
 STEPS: tuple = (
     ("tune", steps.tune),
@@ -29,7 +29,20 @@ STEPS: tuple = (
     ("evaluate", steps.evaluate),
     ("pwpf", steps.pwpf),
     ("monte_carlo", steps.monte_carlo),
+    ("tradeoff", steps.tradeoff),
 )
+# the files each step writes: their content hashes are kept in its marker and checked before reuse
+OUTPUTS: dict = {
+    "tune": ("gains.json", "gains.report.json"),
+    "controller_data": ("pid_data.npz",),
+    "train_controller": ("anfis_controller.npz",),
+    "train_observer": ("anfis_observer.npz",),
+    "train_integrated": ("anfis_integrated.npz",),
+    "evaluate": ("evaluation.json", "evaluation_series.npz"),
+    "pwpf": ("pwpf.json", "pwpf_series.npz"),
+    "monte_carlo": ("monte_carlo.csv",),
+    "tradeoff": ("tradeoff.csv",),
+}
 _PACKAGES = (
     "adcs_toolbox",
     "numpy",
@@ -52,6 +65,30 @@ def _fingerprint(cfg: ReproConfig) -> str:
     return hashlib.sha256(json.dumps(cfg.to_dict(), sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
+def _hashes(out: Path, name: str) -> dict:
+    """SHA-256 of each output file of a step (``None`` for a missing one)."""
+    found = {}
+    for file in OUTPUTS.get(name, ()):
+        path = out / file
+        found[file] = hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() else None
+    return found
+
+
+def _reusable(cached: dict | None, fingerprint: str, out: Path, name: str, log: Callable[[str], None]) -> bool:
+    """A marker of this configuration whose output files are all present and unchanged."""
+    if not cached or cached.get("fingerprint") != fingerprint:
+        return False
+    recorded = cached.get("outputs")
+    if not isinstance(recorded, dict):
+        log(f"[{name}] cached result has no content hashes: recomputing")
+        return False
+    bad = [f for f, h in _hashes(out, name).items() if h is None or recorded.get(f) != h]
+    if bad:
+        log(f"[{name}] cached output {', '.join(bad)} missing or changed since computed: recomputing")
+        return False
+    return True
+
+
 def _versions() -> dict:
     out: dict[str, str | None] = {"python": platform.python_version()}
     for name in _PACKAGES:
@@ -60,6 +97,15 @@ def _versions() -> dict:
         except metadata.PackageNotFoundError:
             out[name] = None
     return out
+
+
+def _read_mark(mark: Path) -> dict | None:
+    """A step marker, or ``None`` if it cannot be read (then the step is recomputed)."""
+    try:
+        data = json.loads(mark.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        return None
+    return data if isinstance(data, dict) else None
 
 
 def reproduce(
@@ -73,7 +119,9 @@ def reproduce(
     """Run (or resume) the whole reproduction into ``out_dir`` and write ``REPORT.md``.
 
     A step whose marker ``out_dir/.steps/<name>.json`` carries the same configuration
-    fingerprint is reused unless ``force``; a changed configuration reruns everything.
+    fingerprint and whose output files still have the content hashes recorded there is
+    reused unless ``force``; a changed configuration, or a missing or damaged output
+    (said in the log), reruns that step and everything after it.
     A failing step raises :class:`StepFailed` naming it; the earlier steps stay cached, so
     the next call resumes there.
 
@@ -112,8 +160,9 @@ def reproduce(
     invalid = force
     for name, func in STEPS:
         mark = marks / f"{name}.json"
-        cached = None if invalid or not mark.exists() else json.loads(mark.read_text())
-        if cached and cached.get("fingerprint") == fingerprint:
+        cached = None if invalid or not mark.exists() else _read_mark(mark)
+        if _reusable(cached, fingerprint, out, name, log):
+            assert cached is not None
             manifest["steps"][name] = {**cached, "cached": True}
             log(f"[{name}] cached ({cached['wall_time_s']:.1f} s when computed)")
             continue
@@ -126,7 +175,12 @@ def reproduce(
             manifest["steps"][name] = {"failed": f"{type(exc).__name__}: {exc}"}
             write_text_atomic(out / "manifest.json", json.dumps(manifest, indent=2, default=str) + "\n")
             raise StepFailed(f"step {name!r} failed: {type(exc).__name__}: {exc}") from exc
-        record = {"fingerprint": fingerprint, "wall_time_s": time.perf_counter() - start, "summary": summary}
+        record = {
+            "fingerprint": fingerprint,
+            "wall_time_s": time.perf_counter() - start,
+            "summary": summary,
+            "outputs": _hashes(out, name),
+        }
         write_text_atomic(mark, json.dumps(record, indent=2, default=str) + "\n")
         manifest["steps"][name] = {**record, "cached": False}
         log(f"[{name}] done in {record['wall_time_s']:.1f} s")

@@ -13,9 +13,9 @@ from adcs_toolbox.experiments.reproduce.config import PAPER_UNCERTAIN_INERTIA, R
 from adcs_toolbox.experiments.reproduce.results import Evaluation, PWPFComparison
 from adcs_toolbox.experiments.scenario import Scenario
 from adcs_toolbox.experiments.systems import PAPER_SYSTEMS
-from adcs_toolbox.plotting import plot_euler_and_torque, plot_monte_carlo, plot_pwpf
+from adcs_toolbox.plotting import plot_euler_and_torque, plot_monte_carlo, plot_pwpf, plot_tradeoff
 
-__all__ = ["write_report", "PAPER_TABLE3", "PAPER_TABLE4"]
+__all__ = ["write_report", "PAPER_TABLE3", "PAPER_TABLE3_TOTALS", "PAPER_TABLE4", "discussion", "tradeoff_lines"]
 
 # The paper's Tables 3 and 4 (fuel N·m·s per axis; 1 % settling time s per Euler angle)
 PAPER_TABLE3 = {
@@ -27,6 +27,12 @@ PAPER_TABLE4 = {
     "nominal": {"ANFIS": (7.23, 4.87, 8.88), "PID": (9.62, 8.82, 9.51)},
     "noise": {"ANFIS": (6.4, 6.62, 4.94), "PID": (9.34, 8.68, 9.46)},
     "uncertainty": {"ANFIS": (4.59, 11.38, 10.9), "PID": (9.84, 10.65, 10.0)},
+}
+# the totals as the paper prints them (its noise-case PID row sums to 1.4828 but prints 1.4830)
+PAPER_TABLE3_TOTALS = {
+    "nominal": {"ANFIS": 1.2475, "PID": 1.3054},
+    "noise": {"ANFIS": 1.2774, "PID": 1.4830},
+    "uncertainty": {"ANFIS": 1.5831, "PID": 1.7383},
 }
 CONDITION_TEXT = {
     "nominal": "without noise and uncertainty",
@@ -52,27 +58,26 @@ def _table3(ev: Evaluation) -> list:
         "|---|---|---|---|---|---|---|---|",
     ]
     for cond, paper in PAPER_TABLE3.items():
-        for system in PAPER_SYSTEMS:
+        for system in _systems(ev):
             r = ev.metrics(cond, system)
             fuel = r.fuel_Nms
             ref = paper.get(system)
-            ref_total = sum(ref) if ref else None
+            ref_total = PAPER_TABLE3_TOTALS[cond].get(system)
             lines.append(
                 f"| {cond} | {system}{' (failed)' if r.failed else ''} | {fuel[0]:.4f} | {fuel[1]:.4f} | "
                 f"{fuel[2]:.4f} | {sum(fuel):.4f} | {'' if ref is None else f'{ref_total:.4f}'} | "
                 f"{'' if ref is None else f'{sum(fuel) - ref_total:+.4f}'} |"
             )
         for system, ref in paper.items():
-            lines.append(
-                f"| {cond} | paper {system} | {ref[0]:.4f} | {ref[1]:.4f} | {ref[2]:.4f} | {sum(ref):.4f} | | |"
-            )
+            total = PAPER_TABLE3_TOTALS[cond][system]
+            lines.append(f"| {cond} | paper {system} | {ref[0]:.4f} | {ref[1]:.4f} | {ref[2]:.4f} | {total:.4f} | | |")
     return lines
 
 
 def _table4(ev: Evaluation) -> list:
     lines = ["| condition | system | φ | θ | ψ | paper φ, θ, ψ |", "|---|---|---|---|---|---|"]
     for cond, paper in PAPER_TABLE4.items():
-        for system in PAPER_SYSTEMS:
+        for system in _systems(ev):
             ts = ev.metrics(cond, system).settling_time_s
             ref = paper.get(system)
             lines.append(
@@ -82,41 +87,87 @@ def _table4(ev: Evaluation) -> list:
     return lines
 
 
+def _systems(ev: Evaluation) -> list:
+    """The systems of the tables, in the order run."""
+    return list(dict.fromkeys(system for _, system in ev.runs))
+
+
 def _other_metrics(ev: Evaluation) -> list:
     lines = [
-        "| condition | system | overshoot φ, θ, ψ [%] | final error φ, θ, ψ [deg] | torque total variation [N·m] |",
-        "|---|---|---|---|---|",
+        "| condition | system | settling in band φ, θ, ψ [s] | fuel to settle [N·m·s] | peak |M_c| [N·m] "
+        "| overshoot φ, θ, ψ [%] | final error φ, θ, ψ [deg] | torque total variation [N·m] |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for (cond, system), record in ev.runs.items():
         r = record.metrics
+        band = ", ".join(_fmt(v, 2) for v in r.settling_band_s)
         over = ", ".join(f"{100 * v:.1f}" for v in r.overshoot)
         final = ", ".join(f"{v:.2e}" for v in r.final_error_deg)
-        lines.append(f"| {cond} | {system} | {over} | {final} | {sum(r.total_variation_Nm):.3f} |")
+        lines.append(
+            f"| {cond} | {system} | {band} | {sum(r.fuel_to_settle_Nms):.4f} | {max(r.peak_torque_Nm, default=0):.4f} "
+            f"| {over} | {final} | {sum(r.total_variation_Nm):.3f} |"
+        )
     return lines
 
 
-def _discussion(ev: Evaluation, mc: pd.DataFrame, pw: PWPFComparison) -> list:
+def _count_faster(ev: Evaluation, field: str) -> tuple:
+    """``(cells where ANFIS settles faster than the PID, cells)`` over the conditions and angles."""
+    wins, cells = 0, 0
+    for c in PAPER_TABLE4:
+        a = np.array(getattr(ev.metrics(c, "ANFIS"), field), dtype=float)
+        p = np.array(getattr(ev.metrics(c, "PID"), field), dtype=float)
+        wins += int(np.sum(a < p))
+        cells += a.size
+    return wins, cells
+
+
+def _memory_sentence(gains: dict) -> str:
+    """What the teacher's integral gains say about what the ANFIS (inputs q_e, ω) can imitate."""
+    kq, kw = np.asarray(gains["kq"], dtype=float), np.asarray(gains["kw"], dtype=float)
+    if not np.any(kq) and not np.any(kw):
+        return (
+            "The teacher PID has K_q = K_ω = 0 after tuning, so its torque is a function of (q_e, ω), "
+            "the ANFIS controller's inputs."
+        )
+    return (
+        f"The teacher PID has integral gains (largest K_q {kq.max():.3g} N·m/s, K_ω {kw.max():.3g} N·m/rad), so "
+        "its torque also depends on its integrators, which the ANFIS controller's inputs (q_e, ω) do not contain."
+    )
+
+
+def discussion(ev: Evaluation, mc: pd.DataFrame, pw: PWPFComparison, teacher_gains: dict) -> list:
+    """The discussion: every sentence computed from the run's numbers.
+
+    Parameters
+    ----------
+    ev : Evaluation
+        Step 4's results.
+    mc : pandas.DataFrame
+        ``monte_carlo.csv``.
+    pw : PWPFComparison
+        Step 5's results.
+    teacher_gains : dict
+        The teacher PID's gains (``PIDGains.to_dict()``).
+
+    Returns
+    -------
+    list of str
+        Markdown bullet lines.
+    """
     text = []
-    paper_fuel = sum(sum(t["ANFIS"]) < sum(t["PID"]) for t in PAPER_TABLE3.values())
+    paper_fuel = sum(PAPER_TABLE3_TOTALS[c]["ANFIS"] < PAPER_TABLE3_TOTALS[c]["PID"] for c in PAPER_TABLE3)
     fuel_wins = [c for c in PAPER_TABLE3 if ev.metrics(c, "ANFIS").fuel_total_Nms < ev.metrics(c, "PID").fuel_total_Nms]
     text.append(
         f"* **Fuel (Table 3).** The ANFIS controller used less fuel than the PID in {len(fuel_wins)} of 3 "
         f"conditions ({', '.join(fuel_wins) or 'none'}); the paper reports ANFIS lower in {paper_fuel} of 3."
     )
-    settle_wins, paper_wins, cells = 0, 0, 0
-    for c, paper in PAPER_TABLE4.items():
-        a = np.array(ev.metrics(c, "ANFIS").settling_time_s)
-        p = np.array(ev.metrics(c, "PID").settling_time_s)
-        settle_wins += int(np.sum(a < p))
-        paper_wins += int(np.sum(np.array(paper["ANFIS"]) < np.array(paper["PID"])))
-        cells += 3
+    wins, cells = _count_faster(ev, "settling_time_s")
+    band_wins, band_cells = _count_faster(ev, "settling_band_s")
+    paper_wins = sum(int(np.sum(np.array(t["ANFIS"]) < np.array(t["PID"]))) for t in PAPER_TABLE4.values())
     text.append(
-        f"* **Settling (Table 4).** ANFIS settled faster than the PID in {settle_wins} of {cells} cells "
-        f"(the paper: {paper_wins} of {cells}). The ANFIS controller sees only q_e and ω, as in the paper's "
-        "Figure 2, while "
-        "the tuned PID also uses its integrators; a static map cannot reproduce a law with memory, so it "
-        "is a smooth approximation of the PID's average action, with a small offset where the PID's "
-        "integrators would hold a torque."
+        f"* **Settling (Table 4).** ANFIS settled faster than the PID in {wins} of {cells} cells in the 1 % band "
+        f"(the paper: {paper_wins} of {cells}) and in {band_wins} of {band_cells} in the absolute band. "
+        + _memory_sentence(teacher_gains)
     )
     smooth = [
         c
@@ -128,13 +179,11 @@ def _discussion(ev: Evaluation, mc: pd.DataFrame, pw: PWPFComparison) -> list:
         f"({', '.join(smooth) or 'none'}); with noise the paper's claim that the PID is the noisier one is "
         f"{'confirmed' if 'noise' in smooth else 'not confirmed'} here."
     )
-    pid_noise = ev.metrics("noise", "PID").fuel_total_Nms
-    ekf_noise = ev.metrics("noise", "EKF + PID").fuel_total_Nms
+    noise = {name: ev.metrics("noise", name).fuel_total_Nms for name in _systems(ev)}
     text.append(
-        f"* **Observers.** With noise, PID on TRIAD + gyro spent {pid_noise:.4f} N·m·s and EKF + PID "
-        f"{ekf_noise:.4f} N·m·s; the combined ANFIS (observer + controller) spent "
-        f"{ev.metrics('noise', 'combined ANFIS').fuel_total_Nms:.4f} and the integrated ANFIS "
-        f"{ev.metrics('noise', 'integrated ANFIS').fuel_total_Nms:.4f}. Final errors are in the table above."
+        "* **Observers.** With noise, "
+        + ", ".join(f"{name} spent {value:.4f} N·m·s" for name, value in noise.items())
+        + "; final errors are in the table above."
     )
     for system in ("PID", "ANFIS"):
         text.append(
@@ -142,6 +191,12 @@ def _discussion(ev: Evaluation, mc: pd.DataFrame, pw: PWPFComparison) -> list:
             f"spent by the thrusters {pw[system].applied.fuel_total_Nms:.4f} N·m·s in "
             f"{pw[system].pulses} pulses."
         )
+    text += _monte_carlo_sentences(mc)
+    return text
+
+
+def _monte_carlo_sentences(mc: pd.DataFrame) -> list:
+    text = []
     for mc_system, group in mc.groupby("system", sort=False):
         worst = group[["final_phi_deg", "final_theta_deg", "final_psi_deg"]].to_numpy()
         below = float(np.mean(np.all(worst < 0.02, axis=1)))
@@ -155,6 +210,48 @@ def _discussion(ev: Evaluation, mc: pd.DataFrame, pw: PWPFComparison) -> list:
             f"errors below 0.02° at t = 20 s (largest {worst.max():.3g}°); {verdict}."
         )
     return text
+
+
+def tradeoff_lines(frame: pd.DataFrame, band_deg: float) -> list:
+    """The trade-off section's sentences, from ``tradeoff.csv``.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        ``tradeoff.csv``.
+    band_deg : float
+        The absolute settling band, degrees.
+
+    Returns
+    -------
+    list of str
+        Markdown lines: what was swept, the front, and each system's wins against it.
+    """
+    designs = frame[frame["kind"] == "design"]
+    front = designs[designs["on_front"].astype(bool)].sort_values("settling_mean_s")
+    runs = int(designs["runs"].iloc[0]) if len(designs) else 0
+    families = ", ".join(f"{n} {fam}" for fam, n in designs.groupby("family", sort=False).size().items())
+    lines = [
+        f"{len(designs)} designs ({families}) flew the same {runs} Monte Carlo starts (true-state feedback, "
+        f"noise-free) as one batch with per-run gains; settling is the slowest Euler angle's, in the {band_deg}° "
+        f"band. {len(front)} designs are on the non-dominated front of mean fuel and mean settling time: "
+        + ", ".join(
+            f"{r['name']} ({r['fuel_mean_Nms']:.3f} N·m·s, {r['settling_mean_s']:.2f} s)" for _, r in front.iterrows()
+        )
+        + ".",
+        "",
+    ]
+    for _, r in frame[frame["kind"] == "system"].iterrows():
+        if not np.isfinite(r["settling_mean_s"]):
+            where = f"did not settle in {100 * (1 - r['settled_fraction']):.0f} % of the runs, so it has no point"
+        else:
+            where = (
+                f"is dominated by {r['dominated_by']} of the {len(front)} front designs and dominates {r['dominates']}"
+            )
+        lines.append(
+            f"* **{r['name']}**: {r['fuel_mean_Nms']:.3f} N·m·s, {r['settling_mean_s']:.2f} s on average; it {where}."
+        )
+    return lines
 
 
 def _mc_table(mc: pd.DataFrame) -> list:
@@ -249,6 +346,48 @@ def _design_lines(tune: dict, manifest: dict) -> list:
     ]
 
 
+def _teacher_lines(cfg: ReproConfig, tune: dict, trade: pd.DataFrame) -> list:
+    """Which PID teaches the ANFIS and which baseline the tables use, and where both sit on the front."""
+    rows = trade.set_index("name")
+    teacher = next((n for n in rows.index if n.startswith("PID teacher")), None)
+    sc = cfg.scenario
+
+    def place(name: str | None) -> str:
+        if name is None or name not in rows.index:
+            return ""
+        r = rows.loc[name]
+        return " (on the front)" if bool(r["on_front"]) else f" (dominated by {r['dominated_by']} front designs)"
+
+    baseline = f"PD ω_n={sc.omega_n_radps:.2f} ζ={sc.zeta:.2f}"
+    structure = {"paper": "K_p, K_d, K_q as §3.4 prints them, K_ω = 0", "full": "all four gains", "pd": "K_p, K_d"}
+    return [
+        "## Teacher and baseline",
+        "",
+        f"The ANFIS teacher, and the tables' **PID**, is the casadi tuning of Eq. 11 with structure "
+        f"`{cfg.teacher_structure}` ({structure[cfg.teacher_structure]}): the paper-literal tuning"
+        f"{place(teacher)}. The tables' classical baseline, **PD baseline**, is the scenario's PD "
+        f"(ω_n = {sc.omega_n_radps} rad/s, ζ = {sc.zeta}), chosen before any tuning{place(baseline)}."
+        f" IPOPT answered {tune['solver']['status']}; the gains come from its {tune['solver'].get('source', 'solver')}"
+        f" point. Peak unsaturated |M_c| {tune['tuned_training']['peak_torque_nm']:.4f} N·m on the training runs and "
+        f"{tune['tuned_held_out']['peak_torque_nm']:.4f} N·m on held-out runs (the limit is {sc.torque_max_nm} N·m; "
+        "the block saturates). See `docs/errata.md`.",
+        "",
+    ]
+
+
+def _tradeoff_section(cfg: ReproConfig, trade: pd.DataFrame) -> list:
+    return [
+        "## Trade-off: fuel against settling time",
+        "",
+        *tradeoff_lines(trade, cfg.settling_band_deg),
+        "",
+        "![Trade-off](figure_tradeoff.png)",
+        "",
+        "Every design's row (mean and percentiles over the starts, the Table 2 case) is in `tradeoff.csv`.",
+        "",
+    ]
+
+
 def _results_lines(cfg: ReproConfig, manifest: dict, ev: Evaluation, pw: PWPFComparison, mc: pd.DataFrame) -> list:
     """Tables 3–4, the other figures of merit, the figures, the Monte Carlo and the discussion."""
     redrawn = manifest["steps"]["monte_carlo"]["summary"]["inertia_redrawn"]
@@ -259,11 +398,14 @@ def _results_lines(cfg: ReproConfig, manifest: dict, ev: Evaluation, pw: PWPFCom
         "",
         "## Table 4: 1 % settling time [s]",
         "",
-        "Settling time: the time after which the Euler-angle error stays within 1 % of its initial value.",
+        "Settling time: the time after which the Euler-angle error stays within 1 % of its initial value "
+        f'("not settled" when outside it at t = {cfg.scenario.t_final_s:g} s). The next table has the '
+        f"absolute {cfg.settling_band_deg}° band beside it.",
         "",
         *_table4(ev),
         "",
-        "## Overshoot, final error, smoothness",
+        f"## Settling in the {cfg.settling_band_deg}° band, fuel to settling, peak torque, overshoot, final error, "
+        "smoothness",
         "",
         *_other_metrics(ev),
         "",
@@ -291,7 +433,7 @@ def _results_lines(cfg: ReproConfig, manifest: dict, ev: Evaluation, pw: PWPFCom
         "",
         "## Discussion",
         "",
-        *_discussion(ev, mc, pw),
+        *discussion(ev, mc, pw, manifest["teacher_gains"]),
         "",
     ]
 
@@ -316,8 +458,17 @@ def write_report(out: Path, cfg: ReproConfig, manifest: dict) -> Path:
     ev, pw = Evaluation.load(out), PWPFComparison.load(out)
     mc = pd.read_csv(out / "monte_carlo.csv")
     tune = json.loads((out / "gains.report.json").read_text())
+    trade = pd.read_csv(out / "tradeoff.csv")
     _figures(out, ev, pw, mc, cfg.scenario)
-    lines = [*_header_lines(cfg, manifest), *_design_lines(tune, manifest), *_results_lines(cfg, manifest, ev, pw, mc)]
+    _save_fig(plot_tradeoff(trade), out / "figure_tradeoff.png")
+    manifest = {**manifest, "teacher_gains": tune["gains"]}
+    lines = [
+        *_header_lines(cfg, manifest),
+        *_design_lines(tune, manifest),
+        *_teacher_lines(cfg, tune, trade),
+        *_tradeoff_section(cfg, trade),
+        *_results_lines(cfg, manifest, ev, pw, mc),
+    ]
     path = out / "REPORT.md"
     write_text_atomic(path, "\n".join(lines))
     return path

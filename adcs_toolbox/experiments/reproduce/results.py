@@ -9,23 +9,54 @@ code outside this module spells a file key.
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
 from adcs_toolbox import metrics
 from adcs_toolbox.core.io import write_atomic, write_text_atomic
+from adcs_toolbox.design.tradeoff import dominance_counts, non_dominated, summarize
 from adcs_toolbox.sim.result import SimulationResult
 
-__all__ = ["RunMetrics", "RunRecord", "Evaluation", "PWPFRun", "PWPFComparison", "CONDITIONS"]
+__all__ = [
+    "RunMetrics",
+    "RunRecord",
+    "Evaluation",
+    "PWPFRun",
+    "PWPFComparison",
+    "CONDITIONS",
+    "tradeoff_table",
+    "save_npz",
+]
 
 CONDITIONS = ("nominal", "noise", "uncertainty")
+_FIGURES = (
+    "fuel_Nms",
+    "settling_time_s",
+    "overshoot",
+    "final_error_deg",
+    "total_variation_Nm",
+    "settling_band_s",
+    "fuel_to_settle_Nms",
+    "peak_torque_Nm",
+)
 _SEP = "|"  # the files' key separator: "<condition>|<system>[|<signal>]"
 
 
-def _save_npz(path: Path, arrays: Mapping[str, np.ndarray]) -> None:
+def save_npz(path: Path, arrays: Mapping[str, np.ndarray]) -> None:
+    """Write arrays to an ``.npz`` file atomically.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        Destination.
+    arrays : mapping
+        Name -> array.
+    """
+
     def writer(tmp):
         with open(tmp, "wb") as fh:
             np.savez(fh, **arrays)
@@ -57,6 +88,14 @@ class RunMetrics:
         Fuel over the three axes, N·m·s.
     failed : bool
         The run was marked non-finite by the engine.
+    settling_band_s : tuple of float
+        Settling time in the absolute band (``metrics.SETTLING_BAND_DEG``) per Euler angle, s.
+    fuel_to_settle_Nms : tuple of float
+        Fuel per axis until the slowest angle settles in the absolute band, N·m·s.
+    peak_torque_Nm : tuple of float
+        Largest ``|M_c|`` per axis, N·m.
+
+    Not settled is ``inf`` here and ``null`` in the files (strict JSON).
     """
 
     fuel_Nms: tuple
@@ -66,6 +105,9 @@ class RunMetrics:
     total_variation_Nm: tuple
     fuel_total_Nms: float
     failed: bool = False
+    settling_band_s: tuple = ()
+    fuel_to_settle_Nms: tuple = ()
+    peak_torque_Nm: tuple = ()
 
     @classmethod
     def of(cls, result: SimulationResult, q_cmd: np.ndarray, torque_signal: str) -> RunMetrics:
@@ -85,7 +127,7 @@ class RunMetrics:
         RunMetrics
         """
         s = metrics.closed_loop_summary(result.signals["plant.q"], result.signals[torque_signal], result.time, q_cmd)
-        row = {k: tuple(v[0].tolist()) for k, v in s.items()}
+        row = {k: tuple(v[0].tolist()) for k, v in s.items() if k in _FIGURES}
         failed = bool(result.failed[0])
         return cls(**row, fuel_total_Nms=float(s["fuel_Nms"].sum(axis=1)[0]), failed=failed)
 
@@ -103,10 +145,10 @@ class RunMetrics:
             JSON-ready.
         """
         out: dict = {"failed": self.failed} if with_failed else {}
-        for name in ("fuel_Nms", "settling_time_s", "overshoot", "final_error_deg", "total_variation_Nm"):
+        for name in _FIGURES:
             out[name] = [list(getattr(self, name))]
         out["fuel_total_Nms"] = [self.fuel_total_Nms]
-        return out
+        return metrics.json_ready(out)  # type: ignore[return-value]
 
     @classmethod
     def from_json(cls, data: Mapping) -> RunMetrics:
@@ -121,8 +163,7 @@ class RunMetrics:
         -------
         RunMetrics
         """
-        names = ("fuel_Nms", "settling_time_s", "overshoot", "final_error_deg", "total_variation_Nm")
-        row = {k: tuple(data[k][0]) for k in names}
+        row = {k: tuple(np.inf if v is None else v for v in data[k][0]) for k in _FIGURES if k in data}
         return cls(**row, fuel_total_Nms=float(data["fuel_total_Nms"][0]), failed=bool(data.get("failed", False)))
 
 
@@ -194,7 +235,7 @@ class Evaluation:
             series[f"{c}{_SEP}{s}{_SEP}torque"] = r.torque
         series["time"] = self.time
         _save_json(out / "evaluation.json", table)
-        _save_npz(out / "evaluation_series.npz", series)
+        save_npz(out / "evaluation_series.npz", series)
 
     @classmethod
     def load(cls, out: Path) -> Evaluation:
@@ -285,7 +326,7 @@ class PWPFComparison:
             series[f"{name}{_SEP}torque_cmd"] = r.torque_cmd
         series["time"] = self.time
         _save_json(out / "pwpf.json", table)
-        _save_npz(out / "pwpf_series.npz", series)
+        save_npz(out / "pwpf_series.npz", series)
 
     @classmethod
     def load(cls, out: Path) -> PWPFComparison:
@@ -314,3 +355,53 @@ class PWPFComparison:
                 for name, v in table.items()
             }
             return cls(time=s["time"], runs=runs)
+
+
+def tradeoff_table(
+    designs: Sequence, design_runs: pd.DataFrame, system_runs: pd.DataFrame, table2_run: int
+) -> pd.DataFrame:
+    """``tradeoff.csv``: one row per design and per system, over the Monte Carlo starts and on Table 2.
+
+    Parameters
+    ----------
+    designs : sequence of Design
+        The swept designs (their family and parameters are written).
+    design_runs, system_runs : pandas.DataFrame
+        Per-run tables of :func:`~adcs_toolbox.design.tradeoff.evaluate_designs` and of the
+        systems, with the same columns.
+    table2_run : int
+        The run index of the Table 2 case (the Monte Carlo starts are the runs before it).
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``name``, ``kind`` (design or system), ``family``, ``parameters`` (JSON), the
+        :func:`~adcs_toolbox.design.tradeoff.summarize` columns over the Monte Carlo starts,
+        ``table2_fuel_Nms``, ``table2_settling_s`` (absolute band), ``table2_settling_1pct_s``,
+        ``on_front`` (designs only), ``dominated_by`` and ``dominates`` (front designs).
+    """
+    families = {d.name: (d.family, json.dumps(dict(d.parameters), sort_keys=True)) for d in designs}
+    rows = []
+    for kind, runs in (("design", design_runs), ("system", system_runs)):
+        mc = summarize(runs, runs=range(table2_run))
+        t2 = runs[runs["run"] == table2_run].set_index("design")
+        part = mc.assign(
+            kind=kind,
+            family=[families.get(n, ("system", "{}"))[0] for n in mc.index],
+            parameters=[families.get(n, ("system", "{}"))[1] for n in mc.index],
+            table2_fuel_Nms=t2["fuel_Nms"].reindex(mc.index).to_numpy(),
+            table2_settling_s=t2["settling_band_s"].reindex(mc.index).to_numpy(),
+            table2_settling_1pct_s=t2["settling_1pct_s"].reindex(mc.index).to_numpy(),
+        )
+        rows.append(part)
+    frame = pd.concat(rows).rename_axis("name").reset_index()
+    is_design = (frame["kind"] == "design").to_numpy()
+    front = np.zeros(len(frame), dtype=bool)
+    front[is_design] = non_dominated(frame.loc[is_design, "fuel_mean_Nms"], frame.loc[is_design, "settling_mean_s"])
+    frame["on_front"] = front
+    ff, fs = frame.loc[front, "fuel_mean_Nms"].to_numpy(), frame.loc[front, "settling_mean_s"].to_numpy()
+    counts = [dominance_counts(f, s, ff, fs) for f, s in zip(frame["fuel_mean_Nms"], frame["settling_mean_s"])]
+    frame["dominated_by"] = [c[0] for c in counts]
+    frame["dominates"] = [c[1] for c in counts]
+    first = ["name", "kind", "family", "on_front", "dominated_by", "dominates"]
+    return frame[first + [c for c in frame.columns if c not in first]]

@@ -19,6 +19,7 @@ dict
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -28,6 +29,8 @@ import pandas as pd
 from adcs_toolbox.anfis.model import ANFISRegressor
 from adcs_toolbox.controllers.gains import PIDGains
 from adcs_toolbox.core.io import write_atomic
+from adcs_toolbox.design.cost import training_conditions
+from adcs_toolbox.design.tradeoff import Design, evaluate_designs, lqr_family, pd_grid, run_metrics, tuned_family
 from adcs_toolbox.experiments.datasets import generate_observer_data, held_out_seed, pid_teacher_data
 from adcs_toolbox.experiments.models import load_models, model_path
 from adcs_toolbox.experiments.montecarlo_job import paper_study
@@ -39,7 +42,8 @@ from adcs_toolbox.experiments.reproduce.results import (
     PWPFRun,
     RunMetrics,
     RunRecord,
-    _save_npz,
+    save_npz,
+    tradeoff_table,
 )
 from adcs_toolbox.experiments.systems import PAPER_SYSTEMS, build_system, paper_system
 from adcs_toolbox.experiments.tune_job import tune_job
@@ -57,9 +61,15 @@ __all__ = [
     "CONDITIONS",
     "load_models",
     "MONTE_CARLO_SYSTEMS",
+    "BASELINE",
+    "TABLE_SYSTEMS",
+    "tradeoff",
+    "baseline_gains",
 ]
 
 MONTE_CARLO_SYSTEMS = ("integrated ANFIS", "PID", "EKF + PID")  # §5.3 reports the first; the others as baselines
+BASELINE = "PD baseline"  # the tables' classical baseline beside the paper-literal PID (docs/errata.md)
+TABLE_SYSTEMS = (*PAPER_SYSTEMS, BASELINE)
 _PWPF_SYSTEMS = ("PID", "ANFIS")  # Figures 11-12
 
 
@@ -69,7 +79,12 @@ def tune(cfg: ReproConfig, out: Path, progress: bool) -> dict:
     Parameters and returns as in the module docstring; writes ``gains.json`` and ``gains.report.json``.
     """
     return tune_job(
-        out / "gains.json", scenario=cfg.scenario, n_conditions=cfg.n_training, seed=cfg.seed, progress=progress
+        out / "gains.json",
+        scenario=cfg.scenario,
+        n_conditions=cfg.n_training,
+        seed=cfg.seed,
+        structure=cfg.teacher_structure,
+        progress=progress,
     )
 
 
@@ -88,7 +103,7 @@ def controller_data(cfg: ReproConfig, out: Path, progress: bool) -> dict:
         arrays[f"X_{label}"] = data.controller_features
         arrays[f"Y_{label}"] = data.torque
         arrays[f"F_{label}"] = data.sensor_features
-    _save_npz(out / "pid_data.npz", arrays)
+    save_npz(out / "pid_data.npz", arrays)
     return {"samples_train": int(arrays["X_train"].shape[0]), "samples_val": int(arrays["X_val"].shape[0])}
 
 
@@ -172,6 +187,29 @@ def _condition_inertia(cfg: ReproConfig, condition: str) -> tuple:
     return PAPER_UNCERTAIN_INERTIA if condition == "uncertainty" else cfg.scenario.inertia_kgm2
 
 
+def baseline_gains(cfg: ReproConfig) -> PIDGains:
+    """The tables' classical baseline: the scenario's PD (ω_n, ζ of the Scenario, 0.7 rad/s and 0.9 by default).
+
+    Parameters
+    ----------
+    cfg : ReproConfig
+        The settings.
+
+    Returns
+    -------
+    PIDGains
+    """
+    sc = cfg.scenario
+    return PIDGains.from_natural_frequency(sc.inertia_kgm2, sc.omega_n_radps, sc.zeta)
+
+
+def _table_system(name: str, noisy: bool, gains: PIDGains, cfg: ReproConfig) -> tuple:
+    """``(spec, gains)`` of a table row: a paper system with the teacher's gains, or the PD baseline."""
+    if name == BASELINE:
+        return replace(paper_system("PID", noisy=noisy), name=BASELINE), baseline_gains(cfg)
+    return paper_system(name, noisy=noisy), gains
+
+
 def evaluate(cfg: ReproConfig, out: Path, progress: bool) -> dict:
     """Step 4: Table 2 case, three conditions, every system: metrics and time histories (Tables 3–4, Figs 7–10).
 
@@ -181,9 +219,10 @@ def evaluate(cfg: ReproConfig, out: Path, progress: bool) -> dict:
     sc = cfg.scenario
     runs = {}
     for condition in CONDITIONS:
-        for system in PAPER_SYSTEMS:
-            spec = paper_system(system, noisy=condition == "noise")
-            diagram = build_system(spec, sc, gains=gains, models=models, inertia=_condition_inertia(cfg, condition))
+        for system in TABLE_SYSTEMS:
+            spec, system_gains = _table_system(system, condition == "noise", gains, cfg)
+            inertia = _condition_inertia(cfg, condition)
+            diagram = build_system(spec, sc, gains=system_gains, models=models, inertia=inertia)
             res = simulate(diagram, sc.t_final_s, sc.dt_s, seed=cfg.seed, on_nonfinite="mark")
             runs[(condition, system)] = RunRecord(
                 RunMetrics.of(res, sc.q_cmd, "controller.torque"),
@@ -245,3 +284,75 @@ def monte_carlo(cfg: ReproConfig, out: Path, progress: bool) -> dict:
     frame = pd.concat(tables, ignore_index=True)
     write_atomic(out / "monte_carlo.csv", lambda tmp: frame.to_csv(tmp, index=False))
     return {"runs": cfg.mc_runs, "inertia_redrawn": int(tables[0]["inertia_redraws"].sum())}
+
+
+def _monte_carlo_starts(cfg: ReproConfig, out: Path) -> tuple:
+    """The Monte Carlo's initial attitudes and inertias (from ``monte_carlo.csv``), then the Table 2 case.
+
+    Returns ``(inertia (n+1, 3), q0 (n+1, 4), omega0 (n+1, 3))``; row ``n`` is Table 2.
+    """
+    mc = pd.read_csv(out / "monte_carlo.csv")
+    mc = mc[mc["system"] == mc["system"].iloc[0]].sort_values("run")
+    sc = cfg.scenario
+    inertia = np.vstack((mc[[f"inertia[{i}]" for i in range(3)]].to_numpy(), sc.inertia_kgm2))
+    q0 = np.vstack((mc[[f"q0[{i}]" for i in range(4)]].to_numpy(), sc.q0))
+    return inertia, q0, np.tile(sc.omega0_radps, (q0.shape[0], 1))
+
+
+def _designs(cfg: ReproConfig, out: Path) -> list:
+    """The sweep: the teacher, the PD grid (with the baseline), LQR, and casadi tunings at the fuel weights."""
+    sc = cfg.scenario
+    teacher = Design(f"PID teacher ({cfg.teacher_structure}, λ=0)", "tuned PID", PIDGains.load(out / "gains.json"))
+    designs = [teacher, *pd_grid(sc.inertia_kgm2, cfg.tradeoff_omega_ns, cfg.tradeoff_zetas)]
+    designs += lqr_family(sc.inertia_kgm2, cfg.tradeoff_lqr_weights)
+    q0, w0 = training_conditions(cfg.n_training, seed=cfg.seed)
+    common: dict[str, Any] = dict(t_final=sc.t_final_s, dt=sc.dt_s, fuel_weights=cfg.tradeoff_fuel_weights)
+    args = (sc.inertia_kgm2, sc.q_cmd, q0, w0, sc.torque_max_nm)
+    designs += tuned_family(*args, structure="pd", **common)
+    if cfg.tradeoff_tuned_pid:
+        designs += tuned_family(*args, structure=cfg.teacher_structure, **common)
+        designs += tuned_family(*args, structure="full", **{**common, "fuel_weights": (0.0,)})
+    return designs
+
+
+def _system_runs(cfg: ReproConfig, out: Path, starts: tuple) -> pd.DataFrame:
+    """Every table system (noise-free sensors, as Table 3's nominal case) on the same starts."""
+    gains, models = PIDGains.load(out / "gains.json"), load_models(out)
+    sc = cfg.scenario
+    frames = []
+    for name in TABLE_SYSTEMS:
+        spec, system_gains = _table_system(name, False, gains, cfg)
+        diagram = build_system(spec, sc, gains=system_gains, models=models, inertia=starts[0], q0=starts[1])
+        res = simulate(diagram, sc.t_final_s, sc.dt_s, batch=starts[1].shape[0], seed=cfg.seed, on_nonfinite="mark")
+        values = run_metrics(
+            res.signals["plant.q"], res.signals["controller.torque"], res.time, sc.q_cmd, cfg.settling_band_deg
+        )
+        frames.append(pd.DataFrame({"design": name, "run": np.arange(starts[1].shape[0]), **values}))
+    return pd.concat(frames, ignore_index=True)
+
+
+def tradeoff(cfg: ReproConfig, out: Path, progress: bool) -> dict:
+    """Step 7: every classical design and every system on the Monte Carlo starts; the fuel–settling front.
+
+    Parameters and returns as in the module docstring; writes ``tradeoff.csv`` (one row per
+    design or system: fuel and settling over the Monte Carlo starts and on the Table 2 case,
+    whether it is on the non-dominated front of the designs).
+    """
+    sc = cfg.scenario
+    starts = _monte_carlo_starts(cfg, out)
+    designs = _designs(cfg, out)
+    runs = evaluate_designs(
+        designs,
+        starts[0],
+        starts[1],
+        starts[2],
+        sc.q_cmd,
+        sc.torque_max_nm,
+        t_final=sc.t_final_s,
+        dt=sc.dt_s,
+        band_deg=cfg.settling_band_deg,
+    )
+    frame = tradeoff_table(designs, runs, _system_runs(cfg, out, starts), starts[1].shape[0] - 1)
+    write_atomic(out / "tradeoff.csv", lambda tmp: frame.to_csv(tmp, index=False))
+    front = frame[frame["on_front"]]
+    return {"designs": len(designs), "runs_per_design": int(starts[1].shape[0]), "front": int(len(front))}

@@ -1,0 +1,397 @@
+"""A fuel–settling trade-off front of classical designs, simulated as one batch with per-run gains.
+
+One design is not a yardstick: a learned controller that beats one PID may be beaten by a
+plain PD that spends less fuel and settles sooner. This module sweeps families of
+classical designs — PD over a grid of natural frequency and damping
+(:func:`pd_grid`), LQR over weights (:func:`lqr_family`), casadi-tuned PID/PD at several
+fuel weights (:func:`tuned_family`) — simulates every design on the same initial
+conditions in one batch (:class:`~adcs_toolbox.controllers.QuaternionPID` with one gain
+set per run, :func:`evaluate_designs`), reduces each design to fuel and settling over the
+runs (:func:`summarize`), and marks the non-dominated ones (:func:`non_dominated`).
+
+The loops read the true state (no sensors): the front compares control laws, not estimators.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from functools import partial
+
+import numpy as np
+import pandas as pd
+from numpy.typing import ArrayLike
+
+from adcs_toolbox import metrics
+from adcs_toolbox.controllers.gains import PIDGains
+from adcs_toolbox.controllers.pid import QuaternionPID
+from adcs_toolbox.core.validation import as_vector_batch, positive_float, positive_int
+from adcs_toolbox.design.linear import lqr_gains
+from adcs_toolbox.design.tuning import TuningCost, tune_pid
+from adcs_toolbox.dynamics.rigid_body import RigidBody
+from adcs_toolbox.errors import InputTypeError, ShapeError
+from adcs_toolbox.sim.diagram import Diagram
+from adcs_toolbox.sim.engine import simulate
+
+__all__ = [
+    "Design",
+    "pd_grid",
+    "lqr_family",
+    "tuned_family",
+    "evaluate_designs",
+    "run_metrics",
+    "summarize",
+    "non_dominated",
+    "dominance_counts",
+    "PERCENTILES",
+]
+
+PERCENTILES = (50, 90)  # the percentiles of fuel and settling over the runs reported per design
+
+
+@dataclass(frozen=True)
+class Design:
+    """One classical design of the sweep.
+
+    Attributes
+    ----------
+    name : str
+        A unique label, e.g. ``"PD ω_n=0.70 ζ=0.90"``.
+    family : str
+        ``"PD grid"``, ``"LQR"``, ``"tuned PD"``, ``"tuned PID"`` (or any label).
+    gains : PIDGains
+        Its gains.
+    parameters : dict
+        What defines it within its family (ω_n rad/s and ζ; LQR weights; fuel weight λ).
+    """
+
+    name: str
+    family: str
+    gains: PIDGains
+    parameters: Mapping = field(default_factory=dict)
+
+
+def pd_grid(inertia: ArrayLike, omega_ns: Sequence[float], zetas: Sequence[float]) -> list:
+    """PD designs ``K_p = 2 I ω_n²``, ``K_d = 2 ζ ω_n I`` over a grid.
+
+    Parameters
+    ----------
+    inertia : array_like, shape (3,)
+        Principal moments, kg·m².
+    omega_ns : sequence of float
+        Natural frequencies, rad/s.
+    zetas : sequence of float
+        Damping ratios (dimensionless).
+
+    Returns
+    -------
+    list of Design
+        ``len(omega_ns) * len(zetas)`` designs, family ``"PD grid"``.
+    """
+    return [
+        Design(
+            f"PD ω_n={wn:.2f} ζ={z:.2f}",
+            "PD grid",
+            PIDGains.from_natural_frequency(inertia, wn, z),
+            {"omega_n_radps": float(wn), "zeta": float(z)},
+        )
+        for wn in omega_ns
+        for z in zetas
+    ]
+
+
+def lqr_family(inertia: ArrayLike, weights: Sequence[tuple]) -> list:
+    """LQR PD designs of the linearised axes for several ``(q_weight, w_weight)`` pairs (R = 1).
+
+    Parameters
+    ----------
+    inertia : array_like, shape (3,)
+        Principal moments, kg·m².
+    weights : sequence of (float, float)
+        State weights on ``q_e`` (dimensionless) and on ω (s²/rad²).
+
+    Returns
+    -------
+    list of Design
+        Family ``"LQR"``.
+    """
+    return [
+        Design(
+            f"LQR Q=diag({q:g}, {w:g})",
+            "LQR",
+            lqr_gains(inertia, q_weight=q, w_weight=w, r_weight=1.0),
+            {"q_weight": float(q), "w_weight": float(w)},
+        )
+        for q, w in weights
+    ]
+
+
+def tuned_family(
+    inertia: ArrayLike,
+    q_cmd: ArrayLike,
+    q0: ArrayLike,
+    omega0: ArrayLike,
+    torque_max: float,
+    *,
+    fuel_weights: Sequence[float],
+    structure: str = "pd",
+    t_final: float = 20.0,
+    dt: float = 0.01,
+    max_iter: int = 300,
+) -> list:
+    """casadi-tuned designs (:func:`~adcs_toolbox.design.tuning.tune_pid`) at several fuel weights.
+
+    Parameters
+    ----------
+    inertia : array_like, shape (3,)
+        Nominal principal moments, kg·m².
+    q_cmd : array_like, shape (4,)
+        Commanded attitude.
+    q0, omega0 : array_like, shape (n, 4) and (n, 3)
+        Training initial conditions (rad/s for the rates).
+    torque_max : float
+        ``M_c,max``, N·m.
+    fuel_weights : sequence of float, keyword-only
+        λ of each tuning, rad/(N·m).
+    structure : {"paper", "full", "pd"}, keyword-only
+        The tuned gains.
+    t_final, dt : float, keyword-only
+        Tuning horizon and step, s.
+    max_iter : int, keyword-only
+        IPOPT iterations per tuning.
+
+    Returns
+    -------
+    list of Design
+        Family ``"tuned PD"`` (structure ``"pd"``) or ``"tuned PID"``; parameters record
+        λ, IPOPT's status and where the answer came from.
+    """
+    family = "tuned PD" if structure == "pd" else "tuned PID"
+    out = []
+    for lam in fuel_weights:
+        r = tune_pid(
+            inertia,
+            q_cmd,
+            q0,
+            omega0,
+            torque_max,
+            t_final=t_final,
+            dt=dt,
+            structure=structure,
+            cost=TuningCost(fuel_weight=float(lam)),
+            max_iter=max_iter,
+        )
+        params = {"fuel_weight": float(lam), "structure": structure, "status": r.status, "source": r.source}
+        out.append(Design(f"{family} ({structure}) λ={lam:g}", family, r.gains, params))
+    return out
+
+
+def _check_designs(designs: Sequence[Design]) -> list:
+    designs = list(designs)
+    if not designs or not all(isinstance(d, Design) for d in designs):
+        raise InputTypeError("Expected `designs` to be a non-empty sequence of Design.")
+    names = [d.name for d in designs]
+    if len(set(names)) != len(names):
+        raise InputTypeError(f"Expected distinct design names, got duplicates in {names}.")
+    return designs
+
+
+def run_metrics(q: np.ndarray, torque: np.ndarray, time: np.ndarray, q_cmd: ArrayLike, band_deg: float) -> dict:
+    """Per-run fuel and settling of closed-loop histories (the slowest Euler angle decides settling).
+
+    Parameters
+    ----------
+    q : numpy.ndarray, shape (B, T, 4)
+        Attitudes.
+    torque : numpy.ndarray, shape (B, T, 3)
+        Commanded torques, N·m.
+    time : numpy.ndarray, shape (T,)
+        Sample times, s.
+    q_cmd : array_like, shape (4,)
+        Commanded attitude.
+    band_deg : float
+        Absolute settling band, degrees.
+
+    Returns
+    -------
+    dict of numpy.ndarray, shape (B,)
+        ``fuel_Nms`` (fixed horizon), ``fuel_to_settle_Nms``, ``settling_band_s`` (absolute
+        band, slowest angle, ``inf`` if not settled), ``settling_1pct_s`` (the paper's 1 %
+        band, slowest angle), ``peak_torque_Nm``, ``overshoot`` (largest over the angles,
+        fraction of the initial error).
+    """
+    s = metrics.closed_loop_summary(q, torque, time, q_cmd, band_deg=band_deg)
+    return {
+        "fuel_Nms": s["fuel_Nms"].sum(axis=1),
+        "fuel_to_settle_Nms": s["fuel_to_settle_Nms"].sum(axis=1),
+        "settling_band_s": s["settling_band_s"].max(axis=1),
+        "settling_1pct_s": s["settling_time_s"].max(axis=1),
+        "peak_torque_Nm": s["peak_torque_Nm"].max(axis=1),
+        "overshoot": s["overshoot"].max(axis=1),
+    }
+
+
+def evaluate_designs(
+    designs: Sequence[Design],
+    inertia: ArrayLike,
+    q0: ArrayLike,
+    omega0: ArrayLike,
+    q_cmd: ArrayLike,
+    torque_max: float,
+    *,
+    t_final: float = 20.0,
+    dt: float = 0.01,
+    band_deg: float = metrics.SETTLING_BAND_DEG,
+    max_batch: int = 2000,
+) -> pd.DataFrame:
+    """Simulate every design on every initial condition, in batches with one gain set per run.
+
+    Run ``d · n + k`` flies design ``d`` from initial condition ``k``; a batch holds up to
+    ``max_batch`` runs (whole designs), so a sweep of 50 designs x 200 runs is five batches.
+    The PID saturates at ``torque_max`` (Eq. 12).
+
+    Parameters
+    ----------
+    designs : sequence of Design
+        The designs (distinct names).
+    inertia : array_like, shape (n, 3)
+        Principal moments per initial condition, kg·m².
+    q0 : array_like, shape (n, 4)
+        Initial attitudes (unit quaternions).
+    omega0 : array_like, shape (n, 3)
+        Initial rates, rad/s.
+    q_cmd : array_like, shape (4,)
+        Commanded attitude.
+    torque_max : float
+        ``M_c,max``, N·m.
+    t_final, dt : float, keyword-only
+        Horizon and step, s.
+    band_deg : float, keyword-only
+        Absolute settling band, degrees.
+    max_batch : int, keyword-only
+        Runs per simulated batch (memory: about 112 kB per run of 2000 steps).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per design and initial condition: ``design``, ``run`` and the columns of
+        :func:`run_metrics`.
+    """
+    designs = _check_designs(designs)
+    moments, q0, omega0 = (
+        as_vector_batch(v, n, k) for v, n, k in ((inertia, "inertia", 3), (q0, "q0", 4), (omega0, "omega0", 3))
+    )
+    n = moments.shape[0]
+    if q0.shape[0] != n or omega0.shape[0] != n:
+        raise ShapeError(
+            f"Expected `inertia`, `q0`, `omega0` with one row per run, got {n}, {q0.shape[0]}, {omega0.shape[0]}."
+        )
+    per_batch = max(1, positive_int(max_batch, "max_batch") // n)
+    frames = []
+    for first in range(0, len(designs), per_batch):
+        group = designs[first : first + per_batch]
+        m = len(group)
+        gains = [d.gains for d in group for _ in range(n)]
+        plant = RigidBody(
+            np.tile(moments, (m, 1))[:, :, None] * np.eye(3), np.tile(q0, (m, 1)), np.tile(omega0, (m, 1))
+        )
+        loop = Diagram([plant, QuaternionPID(gains, q_cmd, positive_float(torque_max, "torque_max"))])
+        res = simulate(loop, t_final, dt, batch=m * n, log=["plant.q", "controller.torque"])
+        values = run_metrics(res.signals["plant.q"], res.signals["controller.torque"], res.time, q_cmd, band_deg)
+        frames.append(
+            pd.DataFrame({"design": np.repeat([d.name for d in group], n), "run": np.tile(np.arange(n), m), **values})
+        )
+    return pd.concat(frames, ignore_index=True)
+
+
+def summarize(table: pd.DataFrame, runs: Sequence[int] | None = None) -> pd.DataFrame:
+    """One row per design: mean and percentiles of fuel and settling over its runs.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        :func:`evaluate_designs`' table (or any with ``design`` and its metric columns).
+    runs : sequence of int, optional
+        Keep only these ``run`` indices (default all).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Indexed by design: ``runs``, ``settled_fraction`` (absolute band), ``fuel_mean_Nms``,
+        ``fuel_p50_Nms``, ``fuel_p90_Nms``, ``fuel_to_settle_mean_Nms``, ``settling_mean_s``,
+        ``settling_p50_s``, ``settling_p90_s`` (absolute band; ``inf`` when a run did not
+        settle), ``settling_1pct_mean_s``, ``peak_torque_Nm``, ``overshoot_max``.
+    """
+    if runs is not None:
+        table = table[table["run"].isin(list(runs))]
+    groups = table.groupby("design", sort=False)
+    out = pd.DataFrame(
+        {
+            "runs": groups.size(),
+            "settled_fraction": groups["settling_band_s"].apply(lambda v: float(np.isfinite(v).mean())),
+            "fuel_mean_Nms": groups["fuel_Nms"].mean(),
+            **{f"fuel_p{p}_Nms": groups["fuel_Nms"].quantile(p / 100) for p in PERCENTILES},
+            "fuel_to_settle_mean_Nms": groups["fuel_to_settle_Nms"].mean(),
+            "settling_mean_s": groups["settling_band_s"].mean(),
+            **{f"settling_p{p}_s": groups["settling_band_s"].apply(partial(_percentile, p=p)) for p in PERCENTILES},
+            "settling_1pct_mean_s": groups["settling_1pct_s"].mean(),
+            "peak_torque_Nm": groups["peak_torque_Nm"].max(),
+            "overshoot_max": groups["overshoot"].max(),
+        }
+    )
+    return out
+
+
+def _percentile(values: pd.Series, p: float) -> float:
+    """Percentile of observed values (no interpolation), so ``inf`` (not settled) stays inf, not NaN."""
+    v = values.to_numpy(dtype=float)
+    return float(np.percentile(v, p, method="inverted_cdf")) if v.size else float("nan")
+
+
+def non_dominated(fuel: ArrayLike, settling: ArrayLike) -> np.ndarray:
+    """Which points are on the non-dominated (Pareto) front of fuel and settling, both minimised.
+
+    A point is dominated when another is no worse in both and better in one. Points with a
+    non-finite value (a design some run of which did not settle) are never on the front.
+
+    Parameters
+    ----------
+    fuel : array_like, shape (n,)
+        Fuel, N·m·s.
+    settling : array_like, shape (n,)
+        Settling time, s.
+
+    Returns
+    -------
+    numpy.ndarray of bool, shape (n,)
+    """
+    f = np.asarray(fuel, dtype=float)
+    s = np.asarray(settling, dtype=float)
+    if f.shape != s.shape or f.ndim != 1:
+        raise ShapeError(f"Expected `fuel` and `settling` of one shape (n,), got {f.shape} and {s.shape}.")
+    ok = np.isfinite(f) & np.isfinite(s)
+    no_worse = (f[None, :] <= f[:, None]) & (s[None, :] <= s[:, None])
+    better = (f[None, :] < f[:, None]) | (s[None, :] < s[:, None])
+    dominated = (no_worse & better & ok[None, :]).any(axis=1)
+    return ok & ~dominated
+
+
+def dominance_counts(fuel: float, settling: float, front_fuel: ArrayLike, front_settling: ArrayLike) -> tuple:
+    """How many front points dominate a point, and how many it dominates.
+
+    Parameters
+    ----------
+    fuel, settling : float
+        The point (N·m·s, s).
+    front_fuel, front_settling : array_like, shape (k,)
+        The front's points.
+
+    Returns
+    -------
+    tuple of int
+        ``(dominated_by, dominates)``.
+    """
+    ff, fs = np.asarray(front_fuel, dtype=float), np.asarray(front_settling, dtype=float)
+    by = (ff <= fuel) & (fs <= settling) & ((ff < fuel) | (fs < settling))
+    over = (fuel <= ff) & (settling <= fs) & ((fuel < ff) | (settling < fs))
+    return int(by.sum()), int(over.sum())
