@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import math
+import os
 import sys
+import traceback
 from collections.abc import Sequence
 from typing import Any
 
@@ -17,14 +20,70 @@ _MODULATORS = ("none", "pwpf")
 _CONTROLLERS = ("pid", "anfis", "integrated")
 _OBSERVERS = ("triad", "ekf", "anfis", "none")
 
-__all__ = ["main"]
+__all__ = ["main", "DEBUG_ENV"]
+
+DEBUG_ENV = "ADCS_TOOLBOX_DEBUG"  # set to 1 for tracebacks instead of one-line errors (as --debug)
+
+
+def _count(text: str) -> int:
+    """argparse type: an integer >= 1 (argparse names the flag in its error)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
+    return value
+
+
+def _seed(text: str) -> int:
+    """argparse type: a seed, an integer >= 0."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}")
+    return value
+
+
+def _seconds(text: str) -> float:
+    """argparse type: a finite time > 0, s."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds > 0, got {text!r}") from None
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a finite number of seconds > 0, got {text!r}")
+    return value
+
+
+class _UsageError(Exception):
+    """A combination of flags that cannot work, found before any work (exit status 2)."""
+
+
+def _check_grid(args: argparse.Namespace, scenario: Any) -> None:
+    """``--t-final-s`` a whole multiple of ``--dt-s`` (each defaulting to the scenario's)."""
+    t_final = args.t_final_s if args.t_final_s is not None else scenario.t_final_s
+    dt = args.dt_s if args.dt_s is not None else scenario.dt_s
+    steps = round(t_final / dt)
+    if t_final < dt or abs(steps * dt - t_final) > 1e-9 * max(t_final, 1.0):
+        raise _UsageError(f"--t-final-s {t_final:g} must be a whole multiple (>= 1) of --dt-s {dt:g}")
+
+
+def _load_scenario(args: argparse.Namespace) -> Any:
+    from adcs_toolbox.experiments.scenario import Scenario
+
+    return Scenario.from_toml(args.scenario) if args.scenario else Scenario()
 
 
 def _simulate(args: argparse.Namespace) -> int:
-    from adcs_toolbox.experiments.scenario import Scenario, load_gains
+    from adcs_toolbox.experiments.scenario import check_output_path, load_gains
     from adcs_toolbox.experiments.simulate_job import simulate_job
 
-    scenario = Scenario.from_toml(args.scenario) if args.scenario else None
+    check_output_path(args.out, "--out")
+    scenario = _load_scenario(args)
+    _check_grid(args, scenario)
     gains = load_gains(args.gains) if args.gains else None
     report = simulate_job(
         args.out,
@@ -39,11 +98,11 @@ def _simulate(args: argparse.Namespace) -> int:
     )
     print(f"wrote {args.out}/timeseries.csv, metrics.json, closed_loop.png")
     axes = ("x", "y", "z")
-    print(
-        "fuel [N·m·s]:      "
-        + "  ".join(f"{a}={v:.4f}" for a, v in zip(axes, report["fuel_Nms"]))
-        + f"  total={report['fuel_total_Nms']:.4f}"
-    )
+    fuels = [("fuel [N·m·s]:      ", report["fuel_Nms"])]
+    if args.modulator == "pwpf":  # the thrusters burn the fuel; the commanded torque's integral only compares
+        fuels = [("thruster fuel [N·m·s]:", report["applied_fuel_Nms"]), ("commanded [N·m·s]: ", report["fuel_Nms"])]
+    for label, fuel in fuels:
+        print(label + "  ".join(f"{a}={v:.4f}" for a, v in zip(axes, fuel)) + f"  total={sum(fuel):.4f}")
     print(
         "1% settling [s]:   "
         + "  ".join(f"{a}={v:.2f}" for a, v in zip(("phi", "theta", "psi"), report["settling_time_s"]))
@@ -56,10 +115,12 @@ def _simulate(args: argparse.Namespace) -> int:
 
 
 def _tune(args: argparse.Namespace) -> int:
-    from adcs_toolbox.experiments.scenario import Scenario
+    from adcs_toolbox.experiments.scenario import check_output_path
     from adcs_toolbox.experiments.tune_job import tune_job
 
-    scenario = Scenario.from_toml(args.scenario) if args.scenario else None
+    check_output_path(args.out, "--out", kind="file")
+    check_output_path(args.out.rsplit(".", 1)[0] + ".report.json", "--out", kind="file")
+    scenario = _load_scenario(args)
     report = tune_job(
         args.out,
         scenario=scenario,
@@ -86,9 +147,12 @@ def _tune(args: argparse.Namespace) -> int:
 
 def _estimate(args: argparse.Namespace) -> int:
     from adcs_toolbox.experiments.estimate_job import estimate_job
-    from adcs_toolbox.experiments.scenario import Scenario
+    from adcs_toolbox.experiments.scenario import check_output_path
 
-    scenario = Scenario.from_toml(args.scenario) if args.scenario else None
+    check_output_path(args.out, "--out")
+    scenario = _load_scenario(args)
+    if args.model is not None and not os.path.isfile(args.model):
+        raise _UsageError(f"--model {args.model!r} is not a file (a saved ANFIS observer .npz)")
     report = estimate_job(
         args.out, scenario=scenario, model_path=args.model, runs=args.runs, seed=args.seed, progress=not args.quiet
     )
@@ -105,14 +169,18 @@ def _estimate(args: argparse.Namespace) -> int:
 
 def _montecarlo(args: argparse.Namespace) -> int:
     from adcs_toolbox.experiments.montecarlo_job import SYSTEM_CHOICES, montecarlo_job
-    from adcs_toolbox.experiments.scenario import Scenario
+    from adcs_toolbox.experiments.scenario import check_output_path
 
     key = (args.controller, args.observer)
     if key not in SYSTEM_CHOICES:
         choices = ", ".join(f"--controller {c} --observer {o}" for c, o in SYSTEM_CHOICES)
-        print(f"adcs-toolbox montecarlo: error: unsupported combination; use one of: {choices}", file=sys.stderr)
-        return 2
-    scenario = Scenario.from_toml(args.scenario) if args.scenario else None
+        raise _UsageError(f"unsupported combination; use one of: {choices}")
+    check_output_path(args.out, "--out")
+    if args.models is not None and not os.path.isfile(os.path.join(args.models, "gains.json")):
+        raise _UsageError(f"--models {args.models!r} is not a reproduce folder (no gains.json in it)")
+    if SYSTEM_CHOICES[key].needs_models and args.models is None:
+        raise _UsageError(f"--controller {args.controller} --observer {args.observer} needs --models DIR")
+    scenario = _load_scenario(args)
     backend = "dask" if args.scheduler else args.backend
     summary = montecarlo_job(
         args.out,
@@ -130,9 +198,12 @@ def _montecarlo(args: argparse.Namespace) -> int:
         f"{summary['system']}: {summary['runs']} runs, {summary['failed']} failed, "
         f"{100 * summary['below_0.02_deg']:.0f} % with all final Euler errors < 0.02 deg"
     )
-    print(f"{'metric':18s} {'mean':>9s} {'std':>9s} {'3sigma':>9s} {'worst':>9s} {'p95':>9s}")
+    print(f"{'metric':18s} {'mean':>9s} {'std':>9s} {'mean+3σ':>9s} {'worst':>9s} {'p95':>9s}")
     for name, s in summary["statistics"].items():
-        print(f"{name:18s} {s['mean']:9.4f} {s['std']:9.4f} {s['3sigma']:9.4f} {s['worst']:9.4f} {s['p95']:9.4f}")
+        print(
+            f"{name:18s} {s['mean']:9.4f} {s['std']:9.4f} {s['mean_plus_3sigma']:9.4f} {s['worst']:9.4f} "
+            f"{s['p95']:9.4f}"
+        )
     print(f"wrote {args.out}/montecarlo.csv, summary.json, montecarlo.png")
     return 0
 
@@ -141,8 +212,9 @@ def _reproduce(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
     from adcs_toolbox.experiments.reproduce import ReproConfig, StepFailed, reproduce
-    from adcs_toolbox.experiments.scenario import Scenario
+    from adcs_toolbox.experiments.scenario import Scenario, check_output_path
 
+    check_output_path(args.out, "--out")
     cfg = ReproConfig.quick() if args.quick else ReproConfig()
     changes = {k: v for k, v in (("seed", args.seed), ("mc_runs", args.runs), ("epochs", args.epochs)) if v is not None}
     if args.scenario:
@@ -182,6 +254,12 @@ def _add_scenario_and_quiet(p: argparse.ArgumentParser, quiet_help: str = "no pr
         help="scenario TOML file (keys of adcs_toolbox.experiments.Scenario; tables [orbit], [sensors])",
     )
     p.add_argument("--quiet", action="store_true", help=quiet_help)
+    p.add_argument(
+        "--debug",
+        action="store_true",
+        default=argparse.SUPPRESS,
+        help=f"show the traceback of an error instead of one line (or set {DEBUG_ENV}=1)",
+    )
 
 
 def _add_simulate(sub: argparse._SubParsersAction) -> None:
@@ -210,14 +288,14 @@ def _add_simulate(sub: argparse._SubParsersAction) -> None:
         help="continuous torque (default) or PWPF modulator + ON/OFF thrusters",
     )
     sim.add_argument(
-        "--t-final-s", "--t-final", type=float, default=None, metavar="S", action=_RenamedFlag,
+        "--t-final-s", "--t-final", type=_seconds, default=None, metavar="S", action=_RenamedFlag,
         dest="t_final_s", help="run length in s (the scenario's t_final_s; default 20)",
     )  # fmt: skip
     sim.add_argument(
-        "--dt-s", "--dt", type=float, default=None, metavar="S", action=_RenamedFlag,
+        "--dt-s", "--dt", type=_seconds, default=None, metavar="S", action=_RenamedFlag,
         dest="dt_s", help="step in s (the scenario's dt_s; default 0.01)",
     )  # fmt: skip
-    sim.add_argument("--seed", type=int, default=0, help="master random seed (default 0)")
+    sim.add_argument("--seed", type=_seed, default=0, help="master random seed (default 0)")
     sim.add_argument("--out", default="out/simulate", metavar="DIR", help="output folder (default out/simulate)")
     _add_scenario_and_quiet(sim)
     sim.set_defaults(run=_simulate)
@@ -233,8 +311,8 @@ def _add_tune(sub: argparse._SubParsersAction) -> None:
         ),
     )
     tune.add_argument("--out", default="gains.json", metavar="FILE", help="gains file to write (default gains.json)")
-    tune.add_argument("--conditions", type=int, default=15, help="number of initial conditions (default 15)")
-    tune.add_argument("--seed", type=int, default=1, help="seed of the initial conditions (default 1)")
+    tune.add_argument("--conditions", type=_count, default=15, help="number of initial conditions (default 15)")
+    tune.add_argument("--seed", type=_seed, default=1, help="seed of the initial conditions (default 1)")
     tune.add_argument("--pd", action="store_true", help="tune a PD (integral gains fixed at 0)")
     _add_scenario_and_quiet(tune)
     tune.set_defaults(run=_tune)
@@ -251,8 +329,8 @@ def _add_estimate(sub: argparse._SubParsersAction) -> None:
     )
     est.add_argument("--out", default="out/estimate", metavar="DIR", help="output folder (default out/estimate)")
     est.add_argument("--model", default=None, metavar="FILE", help="saved ANFIS observer (default: train one here)")
-    est.add_argument("--runs", type=int, default=20, help="noise realisations (default 20)")
-    est.add_argument("--seed", type=int, default=0, help="master seed (default 0)")
+    est.add_argument("--runs", type=_count, default=20, help="noise realisations (default 20)")
+    est.add_argument("--seed", type=_seed, default=0, help="master seed (default 0)")
     _add_scenario_and_quiet(est)
     est.set_defaults(run=_estimate)
 
@@ -267,7 +345,7 @@ def _add_montecarlo(sub: argparse._SubParsersAction) -> None:
             "ANFIS systems need --models DIR (an `adcs-toolbox reproduce` folder)."
         ),
     )
-    mc.add_argument("--runs", type=int, default=200, help="number of runs (default 200)")
+    mc.add_argument("--runs", type=_count, default=200, help="number of runs (default 200)")
     mc.add_argument("--controller", choices=_CONTROLLERS, default="pid")
     mc.add_argument("--observer", choices=_OBSERVERS, default="triad")
     mc.add_argument("--models", metavar="DIR", default=None, help="reproduce folder with gains and ANFIS models")
@@ -276,11 +354,11 @@ def _add_montecarlo(sub: argparse._SubParsersAction) -> None:
     mc.add_argument("--scheduler", metavar="ADDR", default=None, help="Dask scheduler address (implies --backend dask)")
     mc.add_argument(
         "--chunk-size",
-        type=int,
+        type=_count,
         default=500,
         help="runs per batched simulation (default 500; larger is faster per run, uses more memory)",
     )
-    mc.add_argument("--seed", type=int, default=1, help="master seed (default 1)")
+    mc.add_argument("--seed", type=_seed, default=1, help="master seed (default 1)")
     _add_scenario_and_quiet(mc)
     mc.set_defaults(run=_montecarlo)
 
@@ -319,14 +397,40 @@ def build_parser() -> argparse.ArgumentParser:
         prog="adcs-toolbox",
         description="Spacecraft attitude determination and control: simulate, tune, reproduce.",
     )
+    parser.add_argument(
+        "--debug", action="store_true", help=f"show the traceback of an error instead of one line (or {DEBUG_ENV}=1)"
+    )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for add in (_add_simulate, _add_tune, _add_estimate, _add_montecarlo, _add_reproduce):
         add(sub)
     return parser
 
 
+def _operational(exc: BaseException) -> tuple[str, int] | None:
+    """A one-line message and exit status for an error a user can act on; ``None`` for a bug."""
+    if isinstance(exc, (ADCSError, _UsageError)):
+        return str(exc), 2
+    if isinstance(exc, MemoryError):
+        return (
+            f"out of memory{': ' + str(exc) if str(exc) else ''}; use a shorter or coarser run (--t-final-s, "
+            "--dt-s), fewer runs or a smaller --chunk-size",
+            1,
+        )
+    if isinstance(exc, OSError):
+        where = f" ({exc.filename})" if getattr(exc, "filename", None) else ""
+        return f"{exc.strerror or exc}{where}", 1
+    if isinstance(exc, KeyboardInterrupt):
+        return "interrupted; finished files are kept, no partial file is left", 130
+    return None
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line.
+
+    Every argument is checked before any work (flag values, files read, output path
+    writable), and every error a user can act on (a bad value, a read-only or full disk,
+    an unreachable Dask scheduler, memory) is one line on stderr naming the flag; ``--debug``
+    (or ``ADCS_TOOLBOX_DEBUG=1``) shows the traceback instead.
 
     Parameters
     ----------
@@ -336,15 +440,30 @@ def main(argv: Sequence[str] | None = None) -> int:
     Returns
     -------
     int
-        The exit status: 0 success, 1 a failed reproduction step, 2 a usage or input error.
+        The exit status: 0 success, 1 a failed step or an operational error (disk, memory),
+        2 a usage or input error, 130 interrupted.
     """
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse has printed its usage line and error (or the help)
+        return int(exc.code or 0) if not isinstance(exc.code, str) else 2
+    debug = bool(getattr(args, "debug", False)) or os.environ.get(DEBUG_ENV, "") not in ("", "0")
     try:
         return args.run(args)
-    except ADCSError as exc:
-        print(f"adcs-toolbox {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+    except (Exception, KeyboardInterrupt) as exc:
+        found = _operational(exc)
+        if debug:
+            traceback.print_exc()
+        if found is None:
+            print(
+                f"adcs-toolbox {args.command}: internal error: {type(exc).__name__}: {exc} "
+                f"(rerun with --debug for the traceback, and please report it)",
+                file=sys.stderr,
+            )
+            return 1
+        print(f"adcs-toolbox {args.command}: error: {found[0]}", file=sys.stderr)
+        return found[1]
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -20,7 +20,7 @@ def test_simulate_writes_files(tmp_path, capsys):
 
 def test_bad_argument_is_a_clean_error(tmp_path, capsys):
     assert main(["simulate", "--dt", "-1", "--out", str(tmp_path), "--quiet"]) == 2
-    assert "`dt`" in capsys.readouterr().err
+    assert "--dt-s" in capsys.readouterr().err
 
 
 def test_simulate_with_scenario_file_and_sensors(tmp_path):
@@ -82,3 +82,114 @@ def test_simulate_job_old_keywords_are_deprecated_aliases(tmp_path):
     with pytest.warns(DeprecationWarning, match="t_final_s"):
         report = simulate_job(tmp_path, t_final=0.5, progress=False)
     assert report["scenario"]["t_final_s"] == 0.5
+
+
+# --- #18: checks before work, one-line operational errors, --debug -------------------------------------------------
+
+import errno  # noqa: E402
+import time  # noqa: E402
+
+import pytest  # noqa: E402
+
+
+def _err_line(capsys):
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    return err
+
+
+@pytest.mark.parametrize(
+    ("argv", "flag"),
+    [
+        (["estimate", "--runs", "0"], "--runs"),
+        (["tune-pid", "--conditions", "0"], "--conditions"),
+        (["montecarlo", "--runs", "0"], "--runs"),
+        (["montecarlo", "--chunk-size", "0"], "--chunk-size"),
+        (["simulate", "--seed", "-1"], "--seed"),
+    ],
+)
+def test_counts_are_refused_by_flag_before_any_work(tmp_path, capsys, argv, flag):
+    start = time.perf_counter()
+    assert main([*argv, "--out", str(tmp_path / "o"), "--quiet"]) == 2
+    assert flag in _err_line(capsys)
+    assert time.perf_counter() - start < 2.0  # 13-18 s of training before the fix
+    assert not (tmp_path / "o").exists()
+
+
+def test_read_only_or_full_output_is_refused_before_tuning(tmp_path, capsys, monkeypatch):
+    import tempfile
+
+    def refuse(*args, **kwargs):
+        raise PermissionError(errno.EACCES, "Permission denied")
+
+    monkeypatch.setattr(tempfile, "mkstemp", refuse)  # root ignores chmod: simulate a read-only folder
+    start = time.perf_counter()
+    assert main(["tune-pid", "--out", str(tmp_path / "g.json"), "--quiet"]) == 2
+    assert "`--out`" in _err_line(capsys) and time.perf_counter() - start < 2.0
+
+
+def test_disk_full_while_writing_is_one_line_and_leaves_no_partial_file(tmp_path, capsys, monkeypatch):
+    import adcs_toolbox.core.io as core_io
+
+    def full(src, dst):
+        raise OSError(errno.ENOSPC, "No space left on device", str(dst))
+
+    monkeypatch.setattr(core_io.os, "replace", full)
+    assert main(["simulate", "--t-final-s", "0.1", "--out", str(tmp_path), "--quiet"]) == 1
+    err = _err_line(capsys)
+    assert "No space left on device" in err and len(err.strip().splitlines()) == 1
+    assert list(tmp_path.iterdir()) == []  # no partial or temporary file
+
+
+def test_out_naming_an_existing_file_and_unreachable_scheduler(tmp_path, capsys):
+    afile = tmp_path / "f.txt"
+    afile.write_text("keep me")
+    assert main(["simulate", "--out", str(afile), "--quiet"]) == 2
+    assert "`--out`" in _err_line(capsys) and afile.read_text() == "keep me"
+    argv = ["montecarlo", "--runs", "4", "--scheduler", "tcp://127.0.0.1:1", "--out", str(tmp_path / "mc"), "--quiet"]
+    assert main(argv) == 2
+    assert "Dask scheduler" in _err_line(capsys) and not (tmp_path / "mc").exists()
+
+
+def test_memory_is_refused_before_allocating_with_what_to_change(tmp_path, capsys, monkeypatch):
+    assert main(["simulate", "--t-final-s", "1e7", "--out", str(tmp_path / "s"), "--quiet"]) == 2
+    assert "log_every" in _err_line(capsys) and not (tmp_path / "s").exists()
+    monkeypatch.setenv("ADCS_TOOLBOX_MEMORY_BUDGET", "50M")
+    assert main(["montecarlo", "--runs", "100000", "--chunk-size", "100000", "--out", str(tmp_path), "--quiet"]) == 2
+    err = _err_line(capsys)
+    assert "chunk_size" in err and "--chunk-size" in err and "GiB" in err
+
+
+def test_debug_shows_the_traceback_and_a_bug_is_one_line_without_it(tmp_path, capsys, monkeypatch):
+    import adcs_toolbox.experiments.simulate_job as job
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("boom")
+
+    monkeypatch.setattr(job, "simulate_job", broken)
+    assert main(["simulate", "--out", str(tmp_path), "--quiet"]) == 1
+    err = _err_line(capsys)
+    assert "internal error: RuntimeError: boom" in err and "--debug" in err
+    assert main(["simulate", "--out", str(tmp_path), "--quiet", "--debug"]) == 1
+    assert "Traceback" in capsys.readouterr().err
+    monkeypatch.setenv("ADCS_TOOLBOX_DEBUG", "1")
+    assert main(["simulate", "--out", str(tmp_path), "--quiet"]) == 1
+    assert "Traceback" in capsys.readouterr().err
+
+
+def test_pwpf_prints_the_thrusters_fuel(tmp_path, capsys):
+    argv = ["simulate", "--modulator", "pwpf", "--t-final-s", "2", "--out", str(tmp_path), "--quiet"]
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    report = json.loads((tmp_path / "metrics.json").read_text())
+    line = next(x for x in out.splitlines() if x.startswith("thruster fuel"))
+    assert f"total={sum(report['applied_fuel_Nms']):.4f}" in line
+    assert "commanded" in out
+
+
+def test_montecarlo_table_names_mean_plus_3_sigma(tmp_path, capsys):
+    assert main(["montecarlo", "--runs", "3", "--chunk-size", "3", "--out", str(tmp_path), "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert "mean+3σ" in out and "3sigma" not in out
+    stats = json.loads((tmp_path / "summary.json").read_text())["statistics"]["fuel_Nms"]
+    assert stats["mean_plus_3sigma"] == pytest.approx(stats["mean"] + 3 * stats["std"])

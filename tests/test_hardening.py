@@ -214,3 +214,34 @@ def test_bad_fault_parameters():
         Magnetometer(fault="melted")
     with pytest.raises(ValidationError, match="`fault_start_s`"):
         SunSensor(fault="dropout", fault_start_s=-1.0)
+
+
+def test_sigterm_during_a_write_removes_the_temporary_file(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    child = f"""
+import time
+from adcs_toolbox.core.io import write_atomic
+
+def slow(tmp):
+    with open(tmp, "w") as fh:
+        fh.write("x" * 1_000_000)
+        fh.flush()
+        time.sleep(30)
+
+write_atomic({str(tmp_path / "timeseries.csv")!r}, slow)
+"""
+    proc = subprocess.Popen([sys.executable, "-c", child])
+    try:
+        deadline = time.monotonic() + 30
+        while not list(tmp_path.glob(".timeseries.csv.*.tmp")) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert list(tmp_path.glob(".timeseries.csv.*.tmp")), "the child never started writing"
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(timeout=20) == 128 + signal.SIGTERM
+    finally:
+        proc.kill() if proc.poll() is None else None
+    assert list(tmp_path.iterdir()) == []  # neither the partial file nor the destination

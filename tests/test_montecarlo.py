@@ -97,3 +97,28 @@ def test_montecarlo_command(tmp_path, capsys):
     assert "4 runs" in out and "final_phi_deg" in out
     assert len(pd.read_csv(tmp_path / "montecarlo.csv")) == 4
     assert main(["montecarlo", "--controller", "integrated", "--observer", "triad", "--out", str(tmp_path)]) == 2
+
+
+def test_summary_statistics_name_the_spread_and_the_bound():
+    from adcs_toolbox.sim import summary_statistics
+
+    table = pd.DataFrame({"x": [1.0, 2.0, 3.0, 10.0], "failed": [False, False, False, True]})
+    row = summary_statistics(table, ["x"]).loc["x"]
+    v = np.array([1.0, 2.0, 3.0])
+    assert row["3std"] == pytest.approx(3 * v.std())
+    assert row["mean_plus_3sigma"] == pytest.approx(v.mean() + 3 * v.std())  # what the Monte Carlo figure draws
+    assert "3sigma" not in row.index
+
+
+def test_monte_carlo_memory_is_checked_before_the_first_chunk():
+    from adcs_toolbox.errors import ResourceLimitError
+
+    sc = Scenario()
+    gains = PIDGains.from_natural_frequency(sc.inertia_kgm2, sc.omega_n_radps, sc.zeta)
+    study = paper_study("PID", sc, gains)
+    per_chunk = study.estimate_memory_bytes(100, 100)
+    assert per_chunk == 100 * study.estimate_memory_bytes(1, 1)  # linear in the chunk
+    budgeted = MonteCarlo(**{**study.__dict__, "memory_budget": per_chunk / 2})
+    with pytest.raises(ResourceLimitError, match="chunk_size"):
+        budgeted.run(100, chunk_size=100, progress=False)
+    assert len(budgeted.run(4, chunk_size=2, progress=False).table) == 4  # smaller chunks fit

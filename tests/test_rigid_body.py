@@ -297,3 +297,29 @@ def test_first_physical_takes_the_first_valid_candidate_and_counts_refusals():
         first_physical([[bad, bad]])
     draws, refused = sample_inertia(PAPER_INERTIA, 1.0, 600, np.random.default_rng(0))
     assert is_physical_inertia(draws).all() and 0.1 < refused / (600 + refused) < 0.25
+
+
+def _spin(dt, substeps=1):
+    import warnings
+
+    from adcs_toolbox.errors import StepSizeWarning
+
+    diagram = Diagram([RigidBody([1.0, 2.0, 3.0], omega0=[100.0, 0.0, 0.0]), Constant("zero", "torque", np.zeros(3))])
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        res = simulate(diagram, 1.0, dt, substeps=substeps)
+    exact = Rotation.from_rotvec([100.0, 0.0, 0.0])  # torque-free spin about a principal axis: exp of ω t
+    error = np.rad2deg((Rotation.from_quat(res.signals["plant.q"][0, -1]) * exact.inv()).magnitude())
+    return error, [w for w in caught if issubclass(w.category, StepSizeWarning)], res
+
+
+def test_step_size_guard_warns_where_rk4_leaves_the_exact_spin():
+    from adcs_toolbox.sim.engine import STEP_ANGLE_LIMIT_RAD
+
+    error, warned, res = _spin(0.01)  # |ω| dt = 1 rad per step
+    assert error > 2.0  # 2.7° off the exact spin after 1 s: the silent inaccuracy of #18
+    assert len(warned) == 1 and "substeps >= 10" in str(warned[0].message)
+    assert res.notes and "over the 0.1 rad limit" in res.notes[0]
+    error, warned, res = _spin(0.01, substeps=10)  # |ω| h = 0.1 rad: at the limit, no warning, and accurate
+    assert STEP_ANGLE_LIMIT_RAD == 0.1 and not warned and res.notes == ()
+    assert error < 1e-3

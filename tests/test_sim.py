@@ -390,3 +390,48 @@ def test_a_missing_output_key_names_the_block_and_the_port():
 
     with pytest.raises(InputTypeError, match=r"Block 'bad' output\(\) returned no 'b'"):
         simulate(Diagram([ForgetsAPort("bad")]), 0.1, 0.01)
+
+
+def test_block_author_key_errors_name_block_and_port():
+    from adcs_toolbox.errors import DiagramError
+    from adcs_toolbox.sim import Block, Port
+
+    class Reads(Block):
+        outputs = (Port("y", (1,)),)
+        inputs = (Port("u", (1,), default=0.0),)
+
+        def output(self, t, x, u, ctx):
+            return {"y": u["missing"]}
+
+    with pytest.raises(DiagramError, match=r"'reads' output\(\) read input 'missing'.*input ports are u"):
+        simulate(Diagram([Reads("reads")]), 0.1, 0.1)
+
+    class Lagging(Block):
+        outputs = (Port("y", (1,)),)
+        inputs = (Port("u", (1,), default=0.0),)
+        feedthrough = False
+
+        def output(self, t, x, u, ctx):
+            return {"y": u["u"]}
+
+    with pytest.raises(DiagramError, match="feedthrough = False"):
+        simulate(Diagram([Lagging("lag")]), 0.1, 0.1)
+    with pytest.raises(DiagramError, match="not an input of the diagram"):
+        Diagram([Reads("reads")], connections={"reads.nope": "reads.y"})
+
+
+def test_memory_estimate_is_exact_for_the_logs_and_refuses_past_the_budget():
+    from adcs_toolbox.errors import ResourceLimitError
+    from adcs_toolbox.sim.engine import estimate_memory_bytes
+
+    d = Diagram([RigidBody([1.0, 2.0, 3.0], omega0=[0.1, 0, 0]), Constant("zero", "torque", np.zeros(3))])
+    res = simulate(d, 1.0, 0.01, batch=4)
+    logs = sum(v.nbytes for v in (res.signals[k] for k in res.signals))
+    estimate = estimate_memory_bytes(d, 101, 4)
+    overhead = 8 * 4 * 2 * (7 + 7 + 3)  # twice the states and one step's outputs
+    assert estimate - overhead == logs  # the logs exactly
+    with pytest.raises(ResourceLimitError, match="log_every") as info:
+        simulate(d, 1.0, 0.01, batch=4, memory_budget=logs / 2)
+    assert isinstance(info.value, MemoryError)
+    with pytest.raises(ResourceLimitError, match="`batch`"):
+        simulate(d, 1.0, 0.01, batch=10**9)  # 10^9 runs: refused in a line, not a bare MemoryError

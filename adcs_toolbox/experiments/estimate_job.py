@@ -13,6 +13,7 @@ from adcs_toolbox import metrics
 from adcs_toolbox.anfis.model import ANFISRegressor
 from adcs_toolbox.core.attitude import unit_vectors
 from adcs_toolbox.core.io import write_atomic, write_text_atomic
+from adcs_toolbox.core.validation import positive_int, writable_path
 from adcs_toolbox.estimation.quest import q_method
 from adcs_toolbox.experiments.datasets import generate_observer_data
 from adcs_toolbox.experiments.scenario import Scenario
@@ -98,6 +99,8 @@ def estimate_job(
         Per observer: attitude error (deg) RMS / max / final, averaged over runs, the
         first second skipped (filter convergence), and the rate error RMS (rad/s).
     """
+    runs = positive_int(runs, "runs")
+    out = writable_path(out_dir, "out_dir")
     sc = Scenario() if scenario is None else scenario
     models = {"observer": _observer_model(sc, model_path, seed)}
     res = simulate(
@@ -126,7 +129,6 @@ def estimate_job(
         report[name]["rate_rms_radps"] = float(metrics.error_summary(w_est - rate, skip=skip)["rms"].mean())
     best = min(report, key=lambda k: report[k]["attitude_rms_deg"])
     report["best_attitude_rms"] = best
-    out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     write_text_atomic(out / "estimate.json", json.dumps(report, indent=2) + "\n")
     _plot(out, res.time, errors, runs)

@@ -17,6 +17,7 @@ from adcs_toolbox.controllers.gains import PIDGains
 from adcs_toolbox.core.attitude import euler321_to_quat
 from adcs_toolbox.core.io import write_atomic, write_text_atomic
 from adcs_toolbox.core.rng import BatchGenerator
+from adcs_toolbox.core.validation import positive_int, writable_path
 from adcs_toolbox.dynamics.dispersion import first_physical
 from adcs_toolbox.errors import InputTypeError, ValidationError
 from adcs_toolbox.experiments.models import load_models
@@ -230,12 +231,14 @@ def montecarlo_job(
     """
     from adcs_toolbox.plotting import plot_monte_carlo
 
+    runs = positive_int(runs, "runs")
+    chunk_size = positive_int(chunk_size, "chunk_size")
+    out = writable_path(out_dir, "out_dir")
     sc = Scenario() if scenario is None else scenario
     spec = monte_carlo_spec(system)
     gains, models = _study_inputs(spec, sc, models_dir)
     study = paper_study(spec, sc, gains, models, seed=seed)
     result = study.run(runs, chunk_size=chunk_size, backend=backend, scheduler=scheduler, progress=progress)
-    out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     table = result.table.assign(system=spec.name)
     MonteCarloResult(table).save(out / "montecarlo.csv")

@@ -7,6 +7,7 @@ loads from TOML (``Scenario.from_toml``): top-level keys, ``[orbit]`` and ``[sen
 
 from __future__ import annotations
 
+import os
 import sys
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
@@ -14,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from adcs_toolbox.core.attitude import euler321_to_quat
-from adcs_toolbox.core.validation import as_array, nonnegative_float, positive_float, time_grid
+from adcs_toolbox.core.validation import as_array, nonnegative_float, positive_float, time_grid, writable_path
 from adcs_toolbox.dynamics.inertia import inertia_matrix
 from adcs_toolbox.environment.magnetic import MODELS, coefficient_file
 from adcs_toolbox.environment.orbit import KeplerOrbit
@@ -26,7 +27,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-__all__ = ["Scenario", "SensorNoise", "load_gains"]
+__all__ = ["Scenario", "SensorNoise", "load_gains", "check_output_path"]
 
 
 def _vector3(obj, name: str) -> None:
@@ -226,3 +227,28 @@ def load_gains(path):
     from adcs_toolbox.controllers.gains import PIDGains
 
     return PIDGains.load(path)
+
+
+def check_output_path(path: str | os.PathLike, flag: str, *, kind: str = "dir") -> Path:
+    """Check, before any work, that an output path can be written, for the command line.
+
+    Parameters
+    ----------
+    path : path-like
+        The output folder or file.
+    flag : str
+        The flag that gave it (``"--out"``), named in the error.
+    kind : {"dir", "file"}, keyword-only
+        What the path is meant to be.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path`` (nothing is created).
+
+    Raises
+    ------
+    OutputPathError
+        If it exists as the other kind, or its nearest existing folder cannot be written.
+    """
+    return writable_path(path, flag, kind=kind)

@@ -16,6 +16,7 @@ from adcs_toolbox import metrics
 from adcs_toolbox.controllers.gains import PIDGains
 from adcs_toolbox.core.attitude import quat_to_euler321
 from adcs_toolbox.core.io import write_atomic, write_text_atomic
+from adcs_toolbox.core.validation import writable_path
 from adcs_toolbox.experiments.closed_loop import loop_spec
 from adcs_toolbox.experiments.scenario import Scenario
 from adcs_toolbox.experiments.systems import SystemSpec, build_system
@@ -113,10 +114,10 @@ def simulate_job(
     changes: dict[str, Any] = {k: v for k, v in (("t_final_s", t_final_s), ("dt_s", dt_s)) if v is not None}
     scenario = replace(scenario, **changes) if changes else scenario
     spec = loop_spec(feedback, modulator)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    out = writable_path(out_dir, "out_dir")
     diagram = build_system(spec, scenario, gains=gains)
     result = simulate(diagram, scenario.t_final_s, scenario.dt_s, seed=seed, progress=progress, scenario=scenario)
+    out.mkdir(parents=True, exist_ok=True)
     q, torque = result.signals["plant.q"], result.signals["controller.torque"]
     applied = result.signals["thrusters.torque"] if spec.modulator == "pwpf" else torque
     summary = metrics.closed_loop_summary(q, torque, result.time, scenario.q_cmd)

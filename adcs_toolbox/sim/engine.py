@@ -181,7 +181,7 @@ def _check_options(t_final, dt, batch, substeps, log_every, on_nonfinite, runs) 
         raise ValidationError(f"Expected `log_every` to divide the {n_steps} steps, got {log_every}.")
     if on_nonfinite not in ("raise", "mark"):
         raise ValidationError(f"Expected `on_nonfinite` to be 'raise' or 'mark', got {on_nonfinite!r}.")
-    runs = list(range(batch)) if runs is None else [int(r) for r in runs]
+    runs = range(batch) if runs is None else [int(r) for r in runs]  # lazy: the memory check comes first
     if len(runs) != batch:
         raise ValidationError(f"Expected `runs` to hold {batch} indices (the batch), got {len(runs)}.")
     return t_final, dt, n_steps, batch, substeps, log_every, runs
@@ -421,7 +421,7 @@ def _run_checked(diagram, grid, batch, seed, runs, on_nonfinite, log, progress, 
     n_samples = n_steps // log_every + 1
     check_memory(
         estimate_memory_bytes(diagram, n_samples, batch, log),
-        f"simulate: {batch} run(s) x {n_samples} logged samples",
+        f"The simulation's logs ({batch} run(s) x {n_samples} samples)",
         "log fewer signals (`log`) or every n-th step (`log_every`), shorten `t_final`, or simulate fewer runs "
         "at once (`batch`)",
         memory_budget,
@@ -435,7 +435,7 @@ def _run_checked(diagram, grid, batch, seed, runs, on_nonfinite, log, progress, 
         if isinstance(exc, ResourceLimitError):
             raise
         raise ResourceLimitError(
-            f"simulate: out of memory with {batch} run(s) x {n_samples} logged samples; log fewer signals (`log`) "
+            f"Out of memory simulating {batch} run(s) x {n_samples} logged samples; log fewer signals (`log`) "
             "or every n-th step (`log_every`), or simulate fewer runs at once (`batch`)."
         ) from None
 

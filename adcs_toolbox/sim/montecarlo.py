@@ -29,9 +29,9 @@ from tqdm.auto import tqdm
 
 from adcs_toolbox.core.io import write_atomic
 from adcs_toolbox.core.rng import BatchGenerator
-from adcs_toolbox.core.validation import positive_int, time_grid
-from adcs_toolbox.errors import InputTypeError, ValidationError
-from adcs_toolbox.sim.engine import simulate
+from adcs_toolbox.core.validation import check_memory, positive_int, time_grid
+from adcs_toolbox.errors import BackendError, InputTypeError, ValidationError
+from adcs_toolbox.sim.engine import estimate_memory_bytes, simulate
 
 __all__ = ["MonteCarlo", "MonteCarloResult", "BACKENDS", "summary_statistics"]
 
@@ -71,7 +71,7 @@ class MonteCarloResult:
 
 
 def summary_statistics(table: pd.DataFrame, columns: Sequence[str]) -> pd.DataFrame:
-    """Mean, std, 3σ, worst (largest absolute value) and 50/95/99 % percentiles over successful runs.
+    """Mean, std, 3 std, mean + 3σ, worst (largest absolute value) and 50/95/99 % percentiles over successful runs.
 
     Parameters
     ----------
@@ -83,7 +83,9 @@ def summary_statistics(table: pd.DataFrame, columns: Sequence[str]) -> pd.DataFr
     Returns
     -------
     pandas.DataFrame
-        One row per column: ``mean``, ``std``, ``3sigma`` (3 std), ``worst``, ``p50``, ``p95``, ``p99``.
+        One row per column: ``mean``, ``std``, ``3std`` (3 std, the spread), ``mean_plus_3sigma``
+        (mean + 3 std, the bound the Monte Carlo figure draws), ``worst``, ``p50``, ``p95``, ``p99``.
+        (0.2's ``3sigma`` was ``3std`` under a name that read as the bound.)
     """
     ok = table[~table["failed"]] if "failed" in table else table
     rows = {}
@@ -92,13 +94,36 @@ def summary_statistics(table: pd.DataFrame, columns: Sequence[str]) -> pd.DataFr
         rows[c] = {
             "mean": v.mean(),
             "std": v.std(),
-            "3sigma": 3 * v.std(),
+            "3std": 3 * v.std(),
+            "mean_plus_3sigma": v.mean() + 3 * v.std(),
             "worst": np.abs(v).max(),
             "p50": np.percentile(v, 50),
             "p95": np.percentile(v, 95),
             "p99": np.percentile(v, 99),
         }
     return pd.DataFrame(rows).T
+
+
+def _check_scheduler(address: str) -> None:
+    """Refuse, before any work, a Dask scheduler address that nothing answers (2 s to connect)."""
+    import socket
+    from urllib.parse import urlsplit
+
+    if not isinstance(address, str):
+        raise InputTypeError(f"Expected `scheduler` to be an address such as tcp://host:8786, got {address!r}.")
+    parts = urlsplit(address if "://" in address else f"tcp://{address}")
+    try:
+        host, port = parts.hostname, parts.port or 8786
+    except ValueError:
+        host = port = None
+    if not host or not port:
+        raise ValidationError(f"Expected `scheduler` to be an address such as tcp://host:8786, got {address!r}.")
+    try:
+        socket.create_connection((host, port), timeout=2.0).close()
+    except OSError as exc:
+        raise BackendError(
+            f"Cannot reach the Dask scheduler at {address!r} ({exc.strerror or exc}); start it, or check `scheduler`."
+        ) from None
 
 
 def _run_chunk(study: MonteCarlo, runs: Sequence[int]) -> tuple:
@@ -116,6 +141,7 @@ def _run_chunk(study: MonteCarlo, runs: Sequence[int]) -> tuple:
         on_nonfinite="mark",
         log=study.log,
         log_every=study.log_every,
+        memory_budget=study.memory_budget,
     )
     summary = study.summarize(res, draws)
     columns = {"run": np.asarray(runs)}
@@ -153,6 +179,9 @@ class MonteCarlo:
         (a final value), and much less memory to touch at large chunks.
     keep : sequence of str
         Signals whose full histories are returned (default none).
+    memory_budget : float, optional
+        Bytes the study may hold at once (default: ``ADCS_TOOLBOX_MEMORY_BUDGET``, else half
+        the available memory); checked before the first chunk (:meth:`estimate_memory_bytes`).
     """
 
     sample: Callable
@@ -164,6 +193,7 @@ class MonteCarlo:
     log: tuple | None = None
     log_every: int = 1
     keep: tuple = ()
+    memory_budget: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("sample", "build", "summarize"):
@@ -206,6 +236,17 @@ class MonteCarlo:
         chunk_size = positive_int(chunk_size, "chunk_size")
         if backend not in BACKENDS:
             raise ValidationError(f"Expected `backend` in {BACKENDS}, got {backend!r}.")
+        if backend == "dask" and scheduler:
+            _check_scheduler(scheduler)
+        if backend != "dask":  # on Dask each worker's simulate() checks its own chunk against its memory
+            at_once = 1 if backend == "inprocess" else (workers or os.cpu_count() or 1)
+            check_memory(
+                self.estimate_memory_bytes(n_runs, chunk_size, at_once=at_once),
+                f"The Monte Carlo of {n_runs} runs in chunks of {min(chunk_size, n_runs)} ({at_once} at once)",
+                "use a smaller `chunk_size` (--chunk-size), log every n-th step (`log_every`) or keep fewer "
+                "signals (`keep`)",
+                self.memory_budget,
+            )
         chunks = [range(a, min(a + chunk_size, n_runs)) for a in range(0, n_runs, chunk_size)]
         bar = tqdm(total=n_runs, desc="monte carlo", unit="run", disable=not progress)
         parts = []
@@ -229,8 +270,42 @@ class MonteCarlo:
         series = {name: np.concatenate([p[1][name] for p in parts]) for name in self.keep}
         return MonteCarloResult(table.reset_index(drop=True), series)
 
+    def estimate_memory_bytes(self, n_runs: int, chunk_size: int, *, at_once: int = 1) -> int:
+        """Bytes the study holds at once: ``at_once`` chunks' simulations and the kept histories.
+
+        One run's diagram is built here (its draws sampled) to size the logs; nothing is
+        simulated. :meth:`run` checks this against the budget for the in-process and process
+        backends; on Dask each worker's ``simulate`` checks its chunk.
+
+        Parameters
+        ----------
+        n_runs : int
+            Runs in all.
+        chunk_size : int
+            Runs per batched simulation.
+        at_once : int, keyword-only
+            Chunks simulated at the same time in this machine (the process pool's workers).
+
+        Returns
+        -------
+        int
+            Bytes: per chunk, the logs, states and outputs of :func:`~adcs_toolbox.sim.engine.estimate_memory_bytes`;
+            plus ``keep``'s histories of every run, which stay until the end.
+        """
+        n_steps = time_grid(self.t_final, self.dt)[2]
+        n_samples = n_steps // self.log_every + 1
+        diagram = self.build(self.sample([0], BatchGenerator(self.seed, "monte_carlo.dispersions", [0])))
+        per_run = estimate_memory_bytes(diagram, n_samples, 1, self.log)
+        kept = estimate_memory_bytes(diagram, n_samples, 1, self.keep) if self.keep else 0
+        return per_run * min(chunk_size, n_runs) * at_once + kept * n_runs
+
     def _run_dask(self, chunks, workers, scheduler, retries, bar) -> list:
-        from dask.distributed import Client, LocalCluster, as_completed
+        try:
+            from dask.distributed import Client, LocalCluster, as_completed
+        except ImportError as exc:
+            raise BackendError(
+                f"The dask backend needs dask.distributed ({exc}); pip install 'dask[distributed]'."
+            ) from None
 
         cluster = (
             None
