@@ -160,6 +160,9 @@ class Scenario:
             object.__setattr__(self, name, positive_float(getattr(self, name), name))
         if not isinstance(self.orbit, KeplerOrbit):
             raise InputTypeError(f"Expected `orbit` to be a KeplerOrbit, got {type(self.orbit).__name__}.")
+        for f in fields(self.orbit):  # KeplerOrbit checks ranges; a NaN angle would only fail mid-simulation
+            if not np.isfinite(getattr(self.orbit, f.name)):
+                raise ValidationError(f"Expected [orbit] `{f.name}` to be finite, got {getattr(self.orbit, f.name)!r}.")
         if not isinstance(self.sensors, SensorNoise):
             raise InputTypeError(f"Expected `sensors` to be a SensorNoise, got {type(self.sensors).__name__}.")
         if self.field_model not in MODELS:
