@@ -1,7 +1,9 @@
 """``tune_pid`` on the paper's problem: 15 initial conditions, 20 s at 0.01 s (2000 steps each).
 
-Measures build time, solve time and IPOPT iterations for the PID (4 gain vectors) and
-the PD (integral gains fixed at 0), with casadi's JIT (default) and, for the PD, without.
+Measures build time, solve time and IPOPT iterations for the structures of ``tune_pid``: the
+paper's PID (K_p, K_d, K_q), the full PID (with K_ω) and the PD, with casadi's JIT (default)
+and, for the PD, without; ``source`` says where the answer came from (IPOPT's last point, its
+best feasible iterate, or the feasible start).
 Usage: ``python benchmarks/bench_tuning.py [--write]``.
 """
 
@@ -12,7 +14,7 @@ import time
 
 from _common import machine, write_section
 
-from adcs_toolbox.controllers import closed_loop_cost, training_conditions, tune_pid
+from adcs_toolbox.design import closed_loop_cost, training_conditions, tune_pid
 from adcs_toolbox.experiments import Scenario
 
 
@@ -23,14 +25,20 @@ def main() -> None:
     sc = Scenario()
     q0, w0 = training_conditions(15, seed=1)
     rows = []
-    for label, integral, jit in (("PID, JIT", True, True), ("PD, JIT", False, True), ("PD, no JIT", False, False)):
+    cases = (
+        ("PID (paper: K_p, K_d, K_q), JIT", "paper", True),
+        ("PID (full, with K_ω), JIT", "full", True),
+        ("PD, JIT", "pd", True),
+        ("PD, no JIT", "pd", False),
+    )
+    for label, structure, jit in cases:
         start = time.perf_counter()
-        r = tune_pid(sc.inertia_kgm2, sc.q_cmd, q0, w0, sc.torque_max_nm, integral=integral, jit=jit)
+        r = tune_pid(sc.inertia_kgm2, sc.q_cmd, q0, w0, sc.torque_max_nm, structure=structure, jit=jit)
         total = time.perf_counter() - start
         engine = closed_loop_cost(r.gains, sc.inertia_kgm2, sc.q_cmd, q0, w0, sc.torque_max_nm)
         rows.append(
             f"| {label} | {r.build_time_s:.2f} | {r.solve_time_s:.2f} | {total:.2f} | {r.iterations} | "
-            f"{r.status} | {r.cost:.4f} | {engine['J_mean']:.4f} | {engine['peak_torque_nm'].max():.4f} |"
+            f"{r.status} | {r.source} | {r.cost:.4f} | {engine['J_mean']:.4f} | {engine['peak_torque_nm'].max():.4f} |"
         )
     table = "\n".join(
         [
@@ -38,9 +46,9 @@ def main() -> None:
             "",
             f"Machine: {machine()}. One run of `python benchmarks/bench_tuning.py --write`.",
             "",
-            "| problem | build [s] | solve [s] | total [s] | iterations | status | predicted J | engine J "
+            "| problem | build [s] | solve [s] | total [s] | iterations | status | source | predicted J | engine J "
             "| peak |M| [N·m] |",
-            "|---|---|---|---|---|---|---|---|---|",
+            "|---|---|---|---|---|---|---|---|---|---|",
             *rows,
             "",
             "Predicted J is casadi's model at the optimum; engine J is the batched simulator on the same runs "

@@ -9,10 +9,15 @@ import pytest
 
 from adcs_toolbox.controllers import PIDGains
 from adcs_toolbox.design import (
+    Design,
     best_classical_design,
     closed_loop_cost,
+    design_sweep,
+    dominance_counts,
+    evaluate_designs,
     loop_analysis,
     lqr_gains,
+    non_dominated,
     pole_placement_gains,
     training_conditions,
     tune_pid,
@@ -188,7 +193,7 @@ def test_structures_and_cost_options():
     q0, w0 = training_conditions(2, seed=3)
     common = dict(t_final=4.0, dt=0.05, max_iter=30)
     pd = tune_pid(sc.inertia_kgm2, sc.q_cmd, q0, w0, 0.3, structure="pd", **common)
-    assert not np.any(pd.gains.kq) and not np.any(pd.gains.kw) and pd.feasible
+    assert not np.any(pd.gains.kq) and not np.any(pd.gains.kw) and pd.feasible and pd.structure == "pd"
     frugal = tune_pid(
         sc.inertia_kgm2, sc.q_cmd, q0, w0, 0.3, structure="pd", cost=TuningCost(fuel_weight=5.0), **common
     )
@@ -228,3 +233,40 @@ def test_moved_names_still_reachable_from_controllers_with_a_warning(name):
     assert obj is getattr(design, name)
     with pytest.raises(AttributeError):
         controllers.no_such_name  # noqa: B018
+
+
+def test_tradeoff_overshoot_is_the_excursion_in_degrees_of_an_underdamped_pd():
+    # one axis, small angle, no saturation: the PD is I θ'' = -K_p θ/2 - K_d θ', overshoot exp(-ζπ/√(1-ζ²)) θ0
+    zeta, theta0 = 0.5, 2.0
+    design = Design("PD", "PD grid", PIDGains.from_natural_frequency(INERTIA, 0.7, zeta))
+    q0 = np.array([[np.sin(np.deg2rad(theta0) / 2), 0.0, 0.0, np.cos(np.deg2rad(theta0) / 2)]])
+    runs = evaluate_designs(
+        [design], INERTIA[None], q0, np.zeros((1, 3)), [0.0, 0.0, 0.0, 1.0], 1e3, t_final=10.0, dt=0.01
+    )
+    expected = theta0 * np.exp(-zeta * np.pi / np.sqrt(1 - zeta**2))
+    assert runs["overshoot_deg"].iloc[0] == pytest.approx(expected, rel=0.02)
+
+
+def test_non_dominated_front_and_dominance_counts():
+    fuel = np.array([1.0, 2.0, 1.5, 3.0, 0.5])
+    settling = np.array([5.0, 3.0, 4.0, 3.0, np.inf])
+    np.testing.assert_array_equal(non_dominated(fuel, settling), [True, True, True, False, False])
+    assert dominance_counts(2.5, 6.0, fuel[:3], settling[:3]) == (3, 0)
+    assert dominance_counts(0.9, 2.0, fuel[:3], settling[:3]) == (0, 3)
+
+
+def test_design_sweep_order_and_count_without_tunings():
+    first = Design("teacher", "tuned PID", PIDGains(kp=1.0, kd=2.0))
+    designs = design_sweep(
+        INERTIA,
+        [0.0, 0.0, 0.0, 1.0],
+        np.array([[0.0, 0.0, 0.0, 1.0]]),
+        np.zeros((1, 3)),
+        0.3,
+        omega_ns=(0.5, 0.7),
+        zetas=(0.9,),
+        lqr_weights=((1.0, 1.0),),
+        fuel_weights=(),
+        first=(first,),
+    )
+    assert [d.family for d in designs] == ["tuned PID", "PD grid", "PD grid", "LQR"]

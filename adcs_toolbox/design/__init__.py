@@ -1,5 +1,6 @@
 """Offline design tools: casadi optimal PID tuning (the only casadi importer), python-control
-linear analysis, the best feasible classical PD, and the Eq. 11 cost measured in the engine.
+linear analysis, the best feasible classical PD, the Eq. 11 cost measured in the engine, and
+the fuel–settling trade-off front of classical designs (:mod:`adcs_toolbox.design.tradeoff`).
 
 These run the engine or an optimiser themselves; the blocks they design live in
 :mod:`adcs_toolbox.controllers`.
@@ -16,7 +17,18 @@ from adcs_toolbox.design.linear import (
     lqr_gains,
     pole_placement_gains,
 )
-from adcs_toolbox.design.tuning import TuningResult, limit_clause, tune_pid
+from adcs_toolbox.design.tradeoff import (
+    Design,
+    design_sweep,
+    dominance_counts,
+    evaluate_designs,
+    lqr_family,
+    non_dominated,
+    pd_grid,
+    summarize,
+    tuned_family,
+)
+from adcs_toolbox.design.tuning import TuningCost, TuningResult, limit_clause, tune_pid
 
 __all__ = [
     "axis_plant",
@@ -30,7 +42,17 @@ __all__ = [
     "best_classical_design",
     "closed_loop_cost",
     "training_conditions",
+    "TuningCost",
     "TuningResult",
     "limit_clause",
     "tune_pid",
+    "Design",
+    "pd_grid",
+    "lqr_family",
+    "tuned_family",
+    "design_sweep",
+    "evaluate_designs",
+    "summarize",
+    "non_dominated",
+    "dominance_counts",
 ]

@@ -8,6 +8,7 @@ fuel weights (:func:`tuned_family`) — simulates every design on the same initi
 conditions in one batch (:class:`~adcs_toolbox.controllers.QuaternionPID` with one gain
 set per run, :func:`evaluate_designs`), reduces each design to fuel and settling over the
 runs (:func:`summarize`), and marks the non-dominated ones (:func:`non_dominated`).
+:func:`design_sweep` builds the whole list the reproduction sweeps.
 
 The loops read the true state (no sensors): the front compares control laws, not estimators.
 """
@@ -38,6 +39,7 @@ __all__ = [
     "pd_grid",
     "lqr_family",
     "tuned_family",
+    "design_sweep",
     "evaluate_designs",
     "run_metrics",
     "summarize",
@@ -186,6 +188,67 @@ def tuned_family(
     return out
 
 
+def design_sweep(
+    inertia: ArrayLike,
+    q_cmd: ArrayLike,
+    q0: ArrayLike,
+    omega0: ArrayLike,
+    torque_max: float,
+    *,
+    omega_ns: Sequence[float],
+    zetas: Sequence[float],
+    lqr_weights: Sequence[tuple],
+    fuel_weights: Sequence[float],
+    tuned_pid_structure: str | None = None,
+    first: Sequence[Design] = (),
+    t_final: float = 20.0,
+    dt: float = 0.01,
+) -> list:
+    """The reproduction's sweep: given designs, the PD grid, LQR, casadi-tuned PD (and PID) designs.
+
+    Order: ``first`` (e.g. the ANFIS teacher), :func:`pd_grid`, :func:`lqr_family`, tuned PD
+    at each fuel weight, then, with ``tuned_pid_structure``, tuned PID of that structure at
+    each fuel weight and one ``"full"`` PID (with K_ω) at λ = 0. Count:
+    ``len(first) + len(omega_ns)·len(zetas) + len(lqr_weights) + len(fuel_weights)``, plus
+    ``len(fuel_weights) + 1`` with ``tuned_pid_structure``.
+
+    Parameters
+    ----------
+    inertia : array_like, shape (3,)
+        Nominal principal moments, kg·m².
+    q_cmd : array_like, shape (4,)
+        Commanded attitude.
+    q0, omega0 : array_like, shape (n, 4) and (n, 3)
+        Training initial conditions of the tunings (rad/s for the rates).
+    torque_max : float
+        ``M_c,max``, N·m.
+    omega_ns, zetas : sequence of float, keyword-only
+        The PD grid: natural frequencies (rad/s) and damping ratios.
+    lqr_weights : sequence of (float, float), keyword-only
+        LQR state weights (on ``q_e``, on ω in s²/rad²), R = 1.
+    fuel_weights : sequence of float, keyword-only
+        λ of the tunings, rad/(N·m).
+    tuned_pid_structure : {"paper", "full"}, optional, keyword-only
+        Also tune PIDs of this structure (default: PD tunings only).
+    first : sequence of Design, keyword-only
+        Designs put first (the reproduction's teacher).
+    t_final, dt : float, keyword-only
+        Tuning horizon and step, s.
+
+    Returns
+    -------
+    list of Design
+    """
+    designs = [*first, *pd_grid(inertia, omega_ns, zetas), *lqr_family(inertia, lqr_weights)]
+    args = (inertia, q_cmd, q0, omega0, torque_max)
+    common: dict = dict(t_final=t_final, dt=dt, fuel_weights=fuel_weights)
+    designs += tuned_family(*args, structure="pd", **common)
+    if tuned_pid_structure is not None:
+        designs += tuned_family(*args, structure=tuned_pid_structure, **common)
+        designs += tuned_family(*args, structure="full", **{**common, "fuel_weights": (0.0,)})
+    return designs
+
+
 def _check_designs(designs: Sequence[Design]) -> list:
     designs = list(designs)
     if not designs or not all(isinstance(d, Design) for d in designs):
@@ -217,17 +280,19 @@ def run_metrics(q: np.ndarray, torque: np.ndarray, time: np.ndarray, q_cmd: Arra
     dict of numpy.ndarray, shape (B,)
         ``fuel_Nms`` (fixed horizon), ``fuel_to_settle_Nms``, ``settling_band_s`` (absolute
         band, slowest angle, ``inf`` if not settled), ``settling_1pct_s`` (the paper's 1 %
-        band, slowest angle), ``peak_torque_Nm``, ``overshoot`` (largest over the angles,
-        fraction of the initial error).
+        band, slowest angle), ``peak_torque_Nm``, ``overshoot_deg`` (the largest excursion
+        past the command over the angles, degrees).
     """
     s = metrics.closed_loop_summary(q, torque, time, q_cmd, band_deg=band_deg)
+    # the summary's overshoot is a fraction of |e(0)|; times |e(0)| it is the excursion itself
+    initial = np.abs(metrics.euler_error(np.asarray(q)[:, :1], q_cmd)[:, 0])
     return {
         "fuel_Nms": s["fuel_Nms"].sum(axis=1),
         "fuel_to_settle_Nms": s["fuel_to_settle_Nms"].sum(axis=1),
         "settling_band_s": s["settling_band_s"].max(axis=1),
         "settling_1pct_s": s["settling_time_s"].max(axis=1),
         "peak_torque_Nm": s["peak_torque_Nm"].max(axis=1),
-        "overshoot": s["overshoot"].max(axis=1),
+        "overshoot_deg": np.rad2deg(s["overshoot"] * initial).max(axis=1),
     }
 
 
@@ -320,7 +385,8 @@ def summarize(table: pd.DataFrame, runs: Sequence[int] | None = None) -> pd.Data
         Indexed by design: ``runs``, ``settled_fraction`` (absolute band), ``fuel_mean_Nms``,
         ``fuel_p50_Nms``, ``fuel_p90_Nms``, ``fuel_to_settle_mean_Nms``, ``settling_mean_s``,
         ``settling_p50_s``, ``settling_p90_s`` (absolute band; ``inf`` when a run did not
-        settle), ``settling_1pct_mean_s``, ``peak_torque_Nm``, ``overshoot_max``.
+        settle), ``settling_1pct_mean_s``, ``peak_torque_Nm``, ``overshoot_max_deg`` (largest
+        excursion past the command, degrees).
     """
     if runs is not None:
         table = table[table["run"].isin(list(runs))]
@@ -336,7 +402,7 @@ def summarize(table: pd.DataFrame, runs: Sequence[int] | None = None) -> pd.Data
             **{f"settling_p{p}_s": groups["settling_band_s"].apply(partial(_percentile, p=p)) for p in PERCENTILES},
             "settling_1pct_mean_s": groups["settling_1pct_s"].mean(),
             "peak_torque_Nm": groups["peak_torque_Nm"].max(),
-            "overshoot_max": groups["overshoot"].max(),
+            "overshoot_max_deg": groups["overshoot_deg"].max(),
         }
     )
     return out

@@ -31,7 +31,7 @@ import tempfile
 import time
 import warnings
 from collections.abc import Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass, replace
 from typing import Any
 
 import casadi as ca
@@ -43,68 +43,13 @@ from adcs_toolbox.controllers.gains import PIDGains
 from adcs_toolbox.core.attitude import as_unit_quat, quat_error_matrix
 from adcs_toolbox.core.validation import as_vector_batch, positive_float, positive_int, time_grid
 from adcs_toolbox.design.linear import pole_placement_gains
+from adcs_toolbox.design.tuning_types import TuningCost, TuningResult
 from adcs_toolbox.dynamics.inertia import inertia_matrix
 from adcs_toolbox.errors import InputTypeError, TuningError
 
 __all__ = ["TuningResult", "TuningCost", "STRUCTURES", "tune_pid", "limit_clause"]
 
 _BETA = 400.0
-
-
-@dataclass(frozen=True)
-class TuningResult:
-    """What :func:`tune_pid` found.
-
-    Attributes
-    ----------
-    gains : PIDGains
-        Optimal gains.
-    cost : float
-        Predicted mean Eq. 11 cost per initial condition with exact ``|x|`` (the casadi
-        model evaluated at the optimum), rad·s + s.
-    cost_smoothed : float
-        The objective IPOPT minimised (smoothed ``|x|``), per initial condition.
-    initial_gains : PIDGains
-        The starting point (pole placement unless given).
-    initial_cost : float
-        Predicted mean cost of the starting point.
-    peak_torque_nm : numpy.ndarray, shape (n, 3)
-        Predicted largest ``|M_c|`` per run and axis.
-    success : bool
-        IPOPT reported success.
-    status, message : str
-        IPOPT's return status, and a one-line summary.
-    iterations : int
-        IPOPT iterations.
-    build_time_s, solve_time_s : float
-        Wall time to build the symbolic problem and to solve it.
-    stats : dict
-        IPOPT's scalar statistics.
-    source : {"solver", "best iterate", "start"}
-        Where the gains come from: IPOPT's last point, the best iterate whose torque
-        constraint held (IPOPT ended worse or infeasible), or the feasible starting point.
-    feasible : bool
-        The unsaturated peak torque respects the limit on every run, axis and step.
-    objective : float
-        The exact objective per initial condition (Eq. 11 plus the fuel and settling terms).
-    """
-
-    gains: PIDGains
-    cost: float
-    cost_smoothed: float
-    initial_gains: PIDGains
-    initial_cost: float
-    peak_torque_nm: np.ndarray
-    success: bool
-    status: str
-    message: str
-    iterations: int
-    build_time_s: float
-    solve_time_s: float
-    stats: dict = field(default_factory=dict, repr=False)
-    source: str = "solver"
-    feasible: bool = True
-    objective: float = float("nan")
 
 
 def _step_function(inertia: np.ndarray, q_cmd: np.ndarray, dt: float, eps: float) -> ca.Function:
@@ -148,31 +93,6 @@ STRUCTURES = {
     "full": (True, True, True, True),
     "pd": (True, True, False, False),
 }
-
-
-@dataclass(frozen=True)
-class TuningCost:
-    """The objective: Eq. 11 plus optional fuel and settling terms, per initial condition.
-
-    ``J = ∫ (Σ|ω_i| + Σ|q_e,i|) dt + λ ∫ Σ|M_c,i| dt + μ ∫ t Σ|q_e,i| dt``.
-
-    Attributes
-    ----------
-    fuel_weight : float
-        λ, rad/(N·m) (a unit of fuel costs λ units of Eq. 11). 0: the paper's Eq. 11.
-    settling_weight : float
-        μ, 1/s: the time-weighted error ∫ t |q_e| dt (ITAE), a smooth surrogate of the
-        settling time (late error costs more than early error). 0: none.
-    """
-
-    fuel_weight: float = 0.0
-    settling_weight: float = 0.0
-
-    def __post_init__(self) -> None:
-        for name in ("fuel_weight", "settling_weight"):
-            value = getattr(self, name)
-            if not isinstance(value, (int, float)) or not np.isfinite(value) or value < 0:
-                raise InputTypeError(f"Expected `{name}` to be a finite float >= 0, got {value!r}.")
 
 
 @dataclass(frozen=True)
@@ -511,17 +431,9 @@ def tune_pid(
         inertia, q_cmd, q0, omega0, torque_max, t_final, dt, max_iter
     )
     structure, cost = _structure(structure, integral), _cost(cost)
-    result = _tune(
-        (tensor, q_cmd, q0, omega0, torque_max, dt, n_steps),
-        smoothing,
-        structure,
-        cost,
-        initial,
-        max_iter,
-        tol,
-        jit,
-        progress,
-    )
+    problem = (tensor, q_cmd, q0, omega0, torque_max, dt, n_steps)
+    result = _tune(problem, smoothing, structure, cost, initial, max_iter, tol, jit, progress)
+    result = replace(result, structure=structure)
     if not result.feasible and raise_on_failure:
         raise TuningError(f"PID tuning found no feasible gains: {result.message}", result.status)
     return result

@@ -30,7 +30,7 @@ from adcs_toolbox.anfis.model import ANFISRegressor
 from adcs_toolbox.controllers.gains import PIDGains
 from adcs_toolbox.core.io import write_atomic
 from adcs_toolbox.design.cost import training_conditions
-from adcs_toolbox.design.tradeoff import Design, evaluate_designs, lqr_family, pd_grid, run_metrics, tuned_family
+from adcs_toolbox.design.tradeoff import Design, design_sweep, evaluate_designs, run_metrics
 from adcs_toolbox.experiments.datasets import generate_observer_data, held_out_seed, pid_teacher_data
 from adcs_toolbox.experiments.models import load_models, model_path
 from adcs_toolbox.experiments.montecarlo_job import paper_study
@@ -303,16 +303,22 @@ def _designs(cfg: ReproConfig, out: Path) -> list:
     """The sweep: the teacher, the PD grid (with the baseline), LQR, and casadi tunings at the fuel weights."""
     sc = cfg.scenario
     teacher = Design(f"PID teacher ({cfg.teacher_structure}, λ=0)", "tuned PID", PIDGains.load(out / "gains.json"))
-    designs = [teacher, *pd_grid(sc.inertia_kgm2, cfg.tradeoff_omega_ns, cfg.tradeoff_zetas)]
-    designs += lqr_family(sc.inertia_kgm2, cfg.tradeoff_lqr_weights)
     q0, w0 = training_conditions(cfg.n_training, seed=cfg.seed)
-    common: dict[str, Any] = dict(t_final=sc.t_final_s, dt=sc.dt_s, fuel_weights=cfg.tradeoff_fuel_weights)
-    args = (sc.inertia_kgm2, sc.q_cmd, q0, w0, sc.torque_max_nm)
-    designs += tuned_family(*args, structure="pd", **common)
-    if cfg.tradeoff_tuned_pid:
-        designs += tuned_family(*args, structure=cfg.teacher_structure, **common)
-        designs += tuned_family(*args, structure="full", **{**common, "fuel_weights": (0.0,)})
-    return designs
+    return design_sweep(
+        sc.inertia_kgm2,
+        sc.q_cmd,
+        q0,
+        w0,
+        sc.torque_max_nm,
+        omega_ns=cfg.tradeoff_omega_ns,
+        zetas=cfg.tradeoff_zetas,
+        lqr_weights=cfg.tradeoff_lqr_weights,
+        fuel_weights=cfg.tradeoff_fuel_weights,
+        tuned_pid_structure=cfg.teacher_structure if cfg.tradeoff_tuned_pid else None,
+        first=(teacher,),
+        t_final=sc.t_final_s,
+        dt=sc.dt_s,
+    )
 
 
 def _system_runs(cfg: ReproConfig, out: Path, starts: tuple) -> pd.DataFrame:
