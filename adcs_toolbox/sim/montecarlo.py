@@ -289,13 +289,15 @@ class MonteCarlo:
         Returns
         -------
         int
-            Bytes: per chunk, the logs, states and outputs of :func:`~adcs_toolbox.sim.engine.estimate_memory_bytes`;
-            plus ``keep``'s histories of every run, which stay until the end.
+            Bytes: per chunk, the logs, states and outputs of :func:`~adcs_toolbox.sim.engine.estimate_memory_bytes`
+            and one more copy of the logs (the summaries' temporaries); plus ``keep``'s histories of
+            every run, which stay until the end.
         """
         n_steps = time_grid(self.t_final, self.dt)[2]
         n_samples = n_steps // self.log_every + 1
         diagram = self.build(self.sample([0], BatchGenerator(self.seed, "monte_carlo.dispersions", [0])))
         per_run = estimate_memory_bytes(diagram, n_samples, 1, self.log)
+        per_run += per_run - estimate_memory_bytes(diagram, 0, 1, self.log)  # summaries may copy what they read
         kept = estimate_memory_bytes(diagram, n_samples, 1, self.keep) if self.keep else 0
         return per_run * min(chunk_size, n_runs) * at_once + kept * n_runs
 
