@@ -121,6 +121,7 @@ class MEKFEstimator(Block):
     out covariance          (6, 6)  -      error covariance of ``[δθ (rad), δβ (rad/s)]``
     out time_since_update   (1,)    s      time since the last vector update
     out nis                 (1,)    -      this sample's normalised innovation squared (sum over its updates)
+    out nis_dof             (1,)    -      its degrees of freedom (2 per vector update, 0 without one)
     out healthy             (1,)    -      1 while the last window's innovations pass the χ² test
     out observable          (1,)    -      0: no recent vector update, a σ over its limit, or not healthy
     ======================  ======  =====  =================================================================
@@ -141,6 +142,7 @@ class MEKFEstimator(Block):
         Port("covariance", (6, 6), "rad^2, rad^2/s, (rad/s)^2", "posterior error covariance of [dtheta, dbias]"),
         Port("time_since_update", (1,), "s", "time since the last vector update"),
         Port("nis", (1,), "-", "normalised innovation squared of this sample's vector updates"),
+        Port("nis_dof", (1,), "-", "degrees of freedom of this sample's nis (2 per vector update)"),
         Port("healthy", (1,), "-", "1 while the last window's innovations pass the chi-square test"),
         Port("observable", (1,), "-", "1 while updates are recent, the uncertainty small and the filter healthy"),
     )
@@ -293,6 +295,7 @@ class MEKFEstimator(Block):
             "covariance": p,
             "time_since_update": dead,
             "nis": nis[:, None],
+            "nis_dof": (VECTOR_DOF * (sun_ok.astype(float) + mag_ok))[:, None],
             "healthy": healthy,
             "observable": observable,
         }
@@ -337,28 +340,18 @@ class MEKFEstimator(Block):
             bias=bias,
             covariance=p,
             time_since_update=post["time_since_update"] + dt,
-            **self._health(t, x, u, post["nis"][:, 0], dt),
+            **self._health(t, x, post, dt),
         )
 
-    def _health(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], nis: np.ndarray, dt: float) -> dict:
+    def _health(self, t: float, x: np.ndarray, post: Mapping[str, np.ndarray], dt: float) -> dict:
         """The innovation test's window sums and verdict after this sample (see the class notes)."""
         layout = self.state
-        sun_ok, mag_ok = _valid(u)
-        judged = t + 1e-9 >= self.health_start_s
-        total = layout.get(x, "nis_sum")[:, 0] + np.where(judged, nis, 0.0)
-        dof = layout.get(x, "nis_dof")[:, 0] + np.where(judged, VECTOR_DOF * (sun_ok.astype(float) + mag_ok), 0.0)
-        elapsed = layout.get(x, "window_s")[:, 0] + (dt if judged else 0.0)
-        healthy = layout.get(x, "healthy")[:, 0]
-        done = elapsed >= self.health_window_s - 1e-9
-        if np.any(done):
-            bound = np.where(
-                dof > 0, self.health_margin * chi2.ppf(1.0 - self.health_false_alarm, np.maximum(dof, 1.0)), np.inf
-            )
-            healthy = np.where(done, (total <= bound).astype(float), healthy)
-            total, dof, elapsed = (np.where(done, 0.0, v) for v in (total, dof, elapsed))
-        return {
-            "nis_sum": total[:, None],
-            "nis_dof": dof[:, None],
-            "window_s": elapsed[:, None],
-            "healthy": healthy[:, None],
-        }
+        total, dof = layout.get(x, "nis_sum"), layout.get(x, "nis_dof")
+        elapsed, healthy = layout.get(x, "window_s"), layout.get(x, "healthy")
+        if t + 1e-9 >= self.health_start_s:
+            total, dof, elapsed = total + post["nis"], dof + post["nis_dof"], elapsed + dt
+        if elapsed[0, 0] >= self.health_window_s - 1e-9:  # every run's window ends at the same sample
+            bound = self.health_margin * chi2.ppf(1.0 - self.health_false_alarm, np.maximum(dof, 1.0))
+            healthy = np.where(dof > 0, total <= bound, healthy > 0.5).astype(float)
+            total, dof, elapsed = np.zeros_like(total), np.zeros_like(dof), np.zeros_like(elapsed)
+        return {"nis_sum": total, "nis_dof": dof, "window_s": elapsed, "healthy": healthy}

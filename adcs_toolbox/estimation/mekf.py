@@ -295,7 +295,8 @@ def batched_update_with_nis(
     p_new = ikh @ p @ np.swapaxes(ikh, -1, -2) + k @ r @ np.swapaxes(k, -1, -2)
     q_new, b_new = reset(q_hat, bias, dx)
     keep = np.asarray(valid, bool)
-    nis = np.einsum("bi,bi->b", innovation, np.linalg.solve(s, innovation[:, :, None])[:, :, 0])
+    # S⁻¹ y without a second solve: H δx = H P Hᵀ S⁻¹ y = (S - R) S⁻¹ y and R = σ² I give S⁻¹ y = (y - H δx) / σ²
+    nis = np.einsum("bi,bi->b", innovation, innovation - (h @ dx[:, :, None])[:, :, 0]) / sigma**2
     return (
         np.where(keep[:, None], q_new, q_hat),
         np.where(keep[:, None], b_new, bias),
