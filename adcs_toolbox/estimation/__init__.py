@@ -8,7 +8,13 @@ from adcs_toolbox.estimation.anfis_observer import (
     rotation_vector,
 )
 from adcs_toolbox.estimation.ekf_block import MEKFEstimator
-from adcs_toolbox.estimation.mekf import FilterpyMEKF, batched_propagate, batched_update, error_dynamics
+from adcs_toolbox.estimation.mekf import (
+    FilterpyMEKF,
+    batched_propagate,
+    batched_update,
+    batched_update_with_nis,
+    error_dynamics,
+)
 from adcs_toolbox.estimation.quest import q_method, quest_covariance
 from adcs_toolbox.estimation.triad import TriadEstimator, triad
 
@@ -20,6 +26,7 @@ __all__ = [
     "FilterpyMEKF",
     "batched_propagate",
     "batched_update",
+    "batched_update_with_nis",
     "error_dynamics",
     "MEKFEstimator",
     "ANFISObserver",
