@@ -10,7 +10,7 @@ import traceback
 from collections.abc import Sequence
 from typing import Any
 
-from adcs_toolbox.errors import ADCSError
+from adcs_toolbox.errors import ADCSError, ValidationError
 
 # the command line's vocabulary (kept here so that `--help` does not import the engine); each
 # command maps its strings to a SystemSpec in one table: experiments.closed_loop.loop_spec
@@ -103,10 +103,10 @@ def _simulate(args: argparse.Namespace) -> int:
         fuels = [("thruster fuel [N·m·s]:", report["applied_fuel_Nms"]), ("commanded [N·m·s]: ", report["fuel_Nms"])]
     for label, fuel in fuels:
         print(label + "  ".join(f"{a}={v:.4f}" for a, v in zip(axes, fuel)) + f"  total={sum(fuel):.4f}")
-    print(
-        "1% settling [s]:   "
-        + "  ".join(f"{a}={v:.2f}" for a, v in zip(("phi", "theta", "psi"), report["settling_time_s"]))
-    )
+    band = f"{report['settling_band_deg']:g}° band [s]:"
+    for label, key in (("1% settling [s]:   ", "settling_time_s"), (f"{band:19s}", "settling_band_s")):
+        times = (f"{v:.2f}" if math.isfinite(v) else "not settled" for v in report[key])
+        print(label + "  ".join(f"{a}={v}" for a, v in zip(("phi", "theta", "psi"), times)))
     print(
         "final error [deg]: "
         + "  ".join(f"{a}={v:.2e}" for a, v in zip(("phi", "theta", "psi"), report["final_error_deg"]))
@@ -126,7 +126,7 @@ def _tune(args: argparse.Namespace) -> int:
         scenario=scenario,
         n_conditions=args.conditions,
         seed=args.seed,
-        integral=not args.pd,
+        structure="pd" if args.pd else args.structure,
         progress=not args.quiet,
     )
     solver = report["solver"]
@@ -216,10 +216,17 @@ def _reproduce(args: argparse.Namespace) -> int:
 
     check_output_path(args.out, "--out")
     cfg = ReproConfig.quick() if args.quick else ReproConfig()
+    flags = {"seed": "--seed", "mc_runs": "--runs", "epochs": "--epochs"}  # ReproConfig field -> the flag typed
     changes = {k: v for k, v in (("seed", args.seed), ("mc_runs", args.runs), ("epochs", args.epochs)) if v is not None}
     if args.scenario:
         changes["scenario"] = Scenario.from_toml(args.scenario)
-    cfg = replace(cfg, **changes)
+    try:
+        cfg = replace(cfg, **changes)
+    except ValidationError as exc:  # name the flag, not the field
+        message = str(exc)
+        for field, flag in flags.items():
+            message = message.replace(f"`{field}`", f"`{flag}`")
+        raise _UsageError(message) from None
     try:
         reproduce(args.out, cfg, force=args.force, progress=not args.quiet)
     except StepFailed as exc:
@@ -313,7 +320,13 @@ def _add_tune(sub: argparse._SubParsersAction) -> None:
     tune.add_argument("--out", default="gains.json", metavar="FILE", help="gains file to write (default gains.json)")
     tune.add_argument("--conditions", type=_count, default=15, help="number of initial conditions (default 15)")
     tune.add_argument("--seed", type=_seed, default=1, help="seed of the initial conditions (default 1)")
-    tune.add_argument("--pd", action="store_true", help="tune a PD (integral gains fixed at 0)")
+    tune.add_argument(
+        "--structure",
+        choices=("paper", "full", "pd"),
+        default="paper",
+        help="gains tuned: paper (K_p, K_d, K_q, as the paper's §3.4; default), full (with K_omega), pd",
+    )
+    tune.add_argument("--pd", action="store_true", help="same as --structure pd")
     _add_scenario_and_quiet(tune)
     tune.set_defaults(run=_tune)
 

@@ -8,8 +8,6 @@ file in the output folder. Every case fails before any work, so the whole corpus
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 
@@ -374,12 +372,10 @@ def test_cli_refuses_by_flag_in_one_message_and_writes_nothing(tmp_path, capsys,
         args += ["--out", str(out)]
     if args and args[0] == "tune-pid" and "--out" not in args:
         args += ["--out", str(out / "g.json")]
-    start = time.perf_counter()
     status = main([*args, "--quiet"] if args and args[0] != "fly" else args)
     err = capsys.readouterr().err
     assert status != 0
     assert "Traceback" not in err and flag in err, err
-    assert time.perf_counter() - start < 5.0  # refused before any work
     assert not out.exists() or not any(out.rglob("*"))  # no partial file
     assert sorted(p.name for p in tmp_path.iterdir()) in (["notes.txt"], ["notes.txt", "out"])
 

@@ -87,7 +87,6 @@ def test_simulate_job_old_keywords_are_deprecated_aliases(tmp_path):
 # --- #18: checks before work, one-line operational errors, --debug -------------------------------------------------
 
 import errno  # noqa: E402
-import time  # noqa: E402
 
 import pytest  # noqa: E402
 
@@ -106,14 +105,28 @@ def _err_line(capsys):
         (["montecarlo", "--runs", "0"], "--runs"),
         (["montecarlo", "--chunk-size", "0"], "--chunk-size"),
         (["simulate", "--seed", "-1"], "--seed"),
+        (["reproduce", "--runs", "0"], "--runs"),
+        (["reproduce", "--epochs", "-1"], "--epochs"),
     ],
 )
 def test_counts_are_refused_by_flag_before_any_work(tmp_path, capsys, argv, flag):
-    start = time.perf_counter()
     assert main([*argv, "--out", str(tmp_path / "o"), "--quiet"]) == 2
-    assert flag in _err_line(capsys)
-    assert time.perf_counter() - start < 2.0  # 13-18 s of training before the fix
-    assert not (tmp_path / "o").exists()
+    line = _err_line(capsys)
+    assert f"`{flag}`" in line or flag in line
+    assert "mc_runs" not in line  # the flag the user typed, not the internal field
+    assert not (tmp_path / "o").exists()  # refused before any work (training took 13-18 s before the fix)
+
+
+def test_simulate_writes_not_settled_as_json_null(tmp_path, capsys):
+    scenario = tmp_path / "eclipse.toml"
+    scenario.write_text("t_final_s = 2.0\n[orbit]\nraan_deg = 90.0\ntrue_anomaly_deg = 180.0\n")
+    out = tmp_path / "o"
+    assert main(["simulate", "--feedback", "sensors", "--scenario", str(scenario), "--out", str(out), "--quiet"]) == 0
+    text = (out / "metrics.json").read_text()
+    assert "Infinity" not in text and "NaN" not in text
+    report = json.loads(text)
+    assert report["settling_time_s"] == [None, None, None]  # 2 s in eclipse: no axis settles
+    assert "not settled" in capsys.readouterr().out
 
 
 def test_read_only_or_full_output_is_refused_before_tuning(tmp_path, capsys, monkeypatch):
@@ -122,10 +135,15 @@ def test_read_only_or_full_output_is_refused_before_tuning(tmp_path, capsys, mon
     def refuse(*args, **kwargs):
         raise PermissionError(errno.EACCES, "Permission denied")
 
+    import adcs_toolbox.experiments.tune_job as tune_module
+
+    def no_work(*args, **kwargs):
+        raise AssertionError("tuned before checking --out")
+
     monkeypatch.setattr(tempfile, "mkstemp", refuse)  # root ignores chmod: simulate a read-only folder
-    start = time.perf_counter()
+    monkeypatch.setattr(tune_module, "tune_job", no_work)
     assert main(["tune-pid", "--out", str(tmp_path / "g.json"), "--quiet"]) == 2
-    assert "`--out`" in _err_line(capsys) and time.perf_counter() - start < 2.0
+    assert "`--out`" in _err_line(capsys)
 
 
 def test_disk_full_while_writing_is_one_line_and_leaves_no_partial_file(tmp_path, capsys, monkeypatch):

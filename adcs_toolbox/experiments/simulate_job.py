@@ -130,10 +130,12 @@ def simulate_job(
         "axes": ["x/phi", "y/theta", "z/psi"],
         **{k: v[0].tolist() for k, v in summary.items()},
         "fuel_total_Nms": float(summary["fuel_Nms"][0].sum()),
+        "settling_band_deg": metrics.SETTLING_BAND_DEG,
         "applied_fuel_Nms": metrics.fuel(applied, scenario.dt_s)[0].tolist(),
     }
     frame = _timeseries(result, spec)
     write_atomic(out / "timeseries.csv", lambda tmp: frame.to_csv(tmp, index=False))
-    write_text_atomic(out / "metrics.json", json.dumps(report, indent=2) + "\n")
+    # strict JSON: a run that did not settle is null ("not settled"), never Infinity
+    write_text_atomic(out / "metrics.json", json.dumps(metrics.json_ready(report), indent=2, allow_nan=False) + "\n")
     _write_plot(out, result, scenario, spec, feedback)
     return report

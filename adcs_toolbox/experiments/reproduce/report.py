@@ -256,7 +256,7 @@ def tradeoff_lines(frame: pd.DataFrame, band_deg: float) -> list:
 
 def _mc_table(mc: pd.DataFrame) -> list:
     lines = [
-        "| system | angle | mean [deg] | std [deg] | 3σ [deg] | worst [deg] | p95 [deg] | runs < 0.02° | failed |",
+        "| system | angle | mean [deg] | std [deg] | 3 std [deg] | worst [deg] | p95 [deg] | runs < 0.02° | failed |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for system, group in mc.groupby("system", sort=False):
