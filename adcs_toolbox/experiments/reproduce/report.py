@@ -243,13 +243,15 @@ def tradeoff_lines(frame: pd.DataFrame, band_deg: float) -> list:
     ]
     for _, r in frame[frame["kind"] == "system"].iterrows():
         if not np.isfinite(r["settling_mean_s"]):
-            where = f"did not settle in {100 * (1 - r['settled_fraction']):.0f} % of the runs, so it has no point"
-        else:
-            where = (
-                f"is dominated by {r['dominated_by']} of the {len(front)} front designs and dominates {r['dominates']}"
+            unsettled = 100 * (1 - r["settled_fraction"])
+            lines.append(
+                f"* **{r['name']}**: {r['fuel_mean_Nms']:.3f} N·m·s on average; it did not settle in "
+                f"{unsettled:.0f} % of the runs, so it has no point on the front."
             )
+            continue
         lines.append(
-            f"* **{r['name']}**: {r['fuel_mean_Nms']:.3f} N·m·s, {r['settling_mean_s']:.2f} s on average; it {where}."
+            f"* **{r['name']}**: {r['fuel_mean_Nms']:.3f} N·m·s, {r['settling_mean_s']:.2f} s on average; it is "
+            f"dominated by {r['dominated_by']} of the {len(front)} front designs and dominates {r['dominates']}."
         )
     return lines
 
