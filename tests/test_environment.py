@@ -180,3 +180,12 @@ def test_environment_outputs_are_flagged_shared_and_broadcast():
     # the engine tells the readers: the sun sensor's inputs from the environment are run-shared
     diagram = Diagram([env, Constant("att", "q", [0.0, 0.0, 0.0, 1.0]), SunSensor()])
     assert {"sun_eci", "eclipse"} <= diagram.shared_inputs(2)
+
+
+@pytest.mark.parametrize("element", ["inclination_deg", "raan_deg", "arg_perigee_deg", "true_anomaly_deg"])
+def test_kepler_orbit_refuses_a_non_finite_angle_by_name(element):
+    from adcs_toolbox.environment import KeplerOrbit
+    from adcs_toolbox.errors import ValidationError
+
+    with pytest.raises(ValidationError, match=f"`{element}`"):
+        KeplerOrbit(**{element: float("nan")})

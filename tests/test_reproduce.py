@@ -144,7 +144,7 @@ def test_old_builders_are_deprecated_aliases_of_the_catalogue():
     from adcs_toolbox.controllers import PIDGains
     from adcs_toolbox.experiments import build_system, paper_system
     from adcs_toolbox.experiments.closed_loop import build_loop, loop_spec
-    from adcs_toolbox.experiments.reproduce.systems import system_diagram
+    from adcs_toolbox.experiments.reproduce.systems import system_diagram  # the deprecated 0.1 name, on purpose
 
     sc = Scenario()
     gains = PIDGains.from_natural_frequency(sc.inertia_kgm2, 0.7, 0.9)

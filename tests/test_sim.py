@@ -272,7 +272,7 @@ def test_output_of_the_wrong_shape_names_block_and_port():
         simulate(Diagram([WrongShape("bad")]), 0.1, 0.01, batch=2)
 
 
-def test_component_major_signals_are_logged_like_run_major_ones():
+def test_plant_signals_are_logged_batch_first_with_unit_quaternions():
     q0 = np.array([[0.0, 0.0, 0.0, 1.0], [0.1, 0.0, 0.0, np.sqrt(0.99)]])
     res = simulate(
         Diagram([RigidBody([1.0, 2.0, 3.0], q0, [0.1, 0.2, 0.3]), Constant("m", "torque", np.zeros(3))]),

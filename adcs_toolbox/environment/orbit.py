@@ -48,6 +48,8 @@ class KeplerOrbit:
             value = getattr(self, f.name)
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
                 raise InputTypeError(f"Expected `{f.name}` to be a number, got {value!r}.")
+            if not np.isfinite(value):
+                raise ValidationError(f"Expected `{f.name}` to be finite, got {value!r}.")
             object.__setattr__(self, f.name, float(value))
         e = nonnegative_float(self.eccentricity, "eccentricity")
         if e >= 1.0:

@@ -12,7 +12,7 @@ import warnings
 from adcs_toolbox.controllers.gains import PIDGains
 from adcs_toolbox.errors import ValidationError
 from adcs_toolbox.experiments.scenario import Scenario, SensorNoise
-from adcs_toolbox.experiments.systems import SystemSpec, build_system, sensor_blocks
+from adcs_toolbox.experiments.systems import MODULATORS, SystemSpec, build_system, sensor_blocks
 from adcs_toolbox.sim.diagram import Diagram
 from adcs_toolbox.sim.engine import simulate
 from adcs_toolbox.sim.result import SimulationResult
@@ -31,7 +31,6 @@ __all__ = [
 # the command line's --feedback choice -> the observer the PID reads
 FEEDBACK_OBSERVERS = {"truth": "truth", "sensors": "triad"}
 FEEDBACKS = tuple(FEEDBACK_OBSERVERS)
-MODULATORS = ("none", "pwpf")
 
 
 def loop_spec(feedback: str = "truth", modulator: str = "none") -> SystemSpec:
