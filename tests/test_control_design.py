@@ -12,6 +12,7 @@ from adcs_toolbox.design import (
     Design,
     best_classical_design,
     closed_loop_cost,
+    compare,
     design_sweep,
     dominance_counts,
     evaluate_designs,
@@ -251,8 +252,17 @@ def test_non_dominated_front_and_dominance_counts():
     fuel = np.array([1.0, 2.0, 1.5, 3.0, 0.5])
     settling = np.array([5.0, 3.0, 4.0, 3.0, np.inf])
     np.testing.assert_array_equal(non_dominated(fuel, settling), [True, True, True, False, False])
-    assert dominance_counts(2.5, 6.0, fuel[:3], settling[:3]) == (3, 0)
-    assert dominance_counts(0.9, 2.0, fuel[:3], settling[:3]) == (0, 3)
+    assert dominance_counts(2.5, 6.0, fuel[:3], settling[:3])[:2] == (3, 0)
+    assert dominance_counts(0.9, 2.0, fuel[:3], settling[:3])[:2] == (0, 3)
+
+
+def test_points_differing_by_floating_point_noise_tie():
+    # an ANFIS fitted to its teacher to RMSE ~1e-9 spends 1e-9 less: equal, not dominating
+    teacher, student = (1.0, 8.0), (1.0 * (1 - 1e-9), 8.0)
+    assert dominance_counts(*student, [teacher[0]], [teacher[1]]) == (0, 0, 1)
+    np.testing.assert_array_equal(non_dominated([teacher[0], student[0]], [8.0, 8.0]), [True, True])
+    np.testing.assert_array_equal(compare([1.0, 1.0, 1.0, np.inf], [1.0 + 1e-9, 1.1, 0.9, np.inf]), [0, -1, 1, 0])
+    assert dominance_counts(0.99, 8.0, [1.0], [8.0]) == (0, 1, 0)  # 1 % less fuel is a real difference
 
 
 def test_design_sweep_order_and_count_without_tunings():

@@ -276,3 +276,33 @@ def test_config_refuses_bad_fields_by_name(changes, name):
         ReproConfig(**changes)
     with pytest.raises(ADCSError, match=f"`{name}`"):
         ReproConfig.quick(**changes)
+
+
+def test_anfis_equal_to_its_teacher_within_noise_is_a_tie_not_a_win(tiny_run):
+    from dataclasses import replace
+
+    from adcs_toolbox.experiments.reproduce.report import discussion
+    from adcs_toolbox.experiments.reproduce.results import Evaluation, RunRecord
+
+    out, _, _ = tiny_run
+    ev = Evaluation.load(out)
+    mc = pd.read_csv(out / "monte_carlo.csv")
+    gains = json.loads((out / "gains.json").read_text())
+    from adcs_toolbox.experiments.reproduce.results import PWPFComparison
+
+    pw = PWPFComparison.load(out)
+    runs = dict(ev.runs)
+    for cond in ("nominal", "noise", "uncertainty"):
+        pid, rec = runs[(cond, "PID")].metrics, runs[(cond, "ANFIS")]
+        m = replace(
+            rec.metrics,
+            fuel_total_Nms=pid.fuel_total_Nms * (1 - 1e-9),
+            settling_time_s=tuple(v * (1 - 1e-9) for v in pid.settling_time_s),
+            settling_band_s=tuple(v * (1 - 1e-9) for v in pid.settling_band_s),
+            total_variation_Nm=tuple(v * (1 - 1e-9) for v in pid.total_variation_Nm),
+        )
+        runs[(cond, "ANFIS")] = RunRecord(m, rec.q, rec.torque)
+    text = discussion(Evaluation(ev.time, runs), mc, pw, gains)
+    assert "in 0 of 3 conditions (none), equal within 0.001 relative in 3" in text[0]
+    assert "in 0 of 9 cells in the 1 % band (equal within 0.001 relative in 9;" in text[1]
+    assert "undecided" in text[2] and "confirmed here" not in text[2]

@@ -18,7 +18,9 @@ from adcs_toolbox.design.linear import (
     pole_placement_gains,
 )
 from adcs_toolbox.design.tradeoff import (
+    TIE_RTOL,
     Design,
+    compare,
     design_sweep,
     dominance_counts,
     evaluate_designs,
@@ -55,4 +57,6 @@ __all__ = [
     "summarize",
     "non_dominated",
     "dominance_counts",
+    "compare",
+    "TIE_RTOL",
 ]

@@ -45,10 +45,16 @@ __all__ = [
     "summarize",
     "non_dominated",
     "dominance_counts",
+    "compare",
     "PERCENTILES",
+    "TIE_RTOL",
 ]
 
 PERCENTILES = (50, 90)  # the percentiles of fuel and settling over the runs reported per design
+# Two values (fuel, settling time, torque variation) closer than this fraction of the larger one
+# are equal: a student fitted to its teacher to RMSE ~1e-9 differs from it by floating-point
+# noise (~1e-8 N·m·s), which must not count as a win or as dominance.
+TIE_RTOL = 1e-3
 
 
 @dataclass(frozen=True)
@@ -414,10 +420,37 @@ def _percentile(values: pd.Series, p: float) -> float:
     return float(np.percentile(v, p, method="inverted_cdf")) if v.size else float("nan")
 
 
-def non_dominated(fuel: ArrayLike, settling: ArrayLike) -> np.ndarray:
+def compare(a: ArrayLike, b: ArrayLike, rtol: float = TIE_RTOL) -> np.ndarray:
+    """Three-way comparison with a relative tolerance: -1 where ``a < b``, 0 where equal, +1 where ``a > b``.
+
+    ``a`` and ``b`` are equal (a tie) when ``|a − b| <= rtol · max(|a|, |b|)``, or when both
+    are the same infinity (neither settled).
+
+    Parameters
+    ----------
+    a, b : array_like
+        Values in the same unit (N·m·s, s, N·m, ...), broadcast together.
+    rtol : float
+        Relative tolerance, dimensionless (default :data:`TIE_RTOL`).
+
+    Returns
+    -------
+    numpy.ndarray of int
+        -1, 0 or +1 per element.
+    """
+    x, y = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    with np.errstate(invalid="ignore"):
+        finite = np.isfinite(x) & np.isfinite(y)
+        tie = (x == y) | (finite & (np.abs(x - y) <= rtol * np.maximum(np.abs(x), np.abs(y))))
+    return np.where(tie, 0, np.where(x < y, -1, 1)).astype(int)
+
+
+def non_dominated(fuel: ArrayLike, settling: ArrayLike, rtol: float = TIE_RTOL) -> np.ndarray:
     """Which points are on the non-dominated (Pareto) front of fuel and settling, both minimised.
 
-    A point is dominated when another is no worse in both and better in one. Points with a
+    A point is dominated when another is no worse in both and better in one, where "better"
+    means by more than ``rtol`` of the larger value (:func:`compare`): points equal within the
+    tolerance (ties) do not dominate each other, and are both on the front. Points with a
     non-finite value (a design some run of which did not settle) are never on the front.
 
     Parameters
@@ -426,6 +459,8 @@ def non_dominated(fuel: ArrayLike, settling: ArrayLike) -> np.ndarray:
         Fuel, N·m·s.
     settling : array_like, shape (n,)
         Settling time, s.
+    rtol : float
+        Relative tolerance of a tie, dimensionless.
 
     Returns
     -------
@@ -436,28 +471,37 @@ def non_dominated(fuel: ArrayLike, settling: ArrayLike) -> np.ndarray:
     if f.shape != s.shape or f.ndim != 1:
         raise ShapeError(f"Expected `fuel` and `settling` of one shape (n,), got {f.shape} and {s.shape}.")
     ok = np.isfinite(f) & np.isfinite(s)
-    no_worse = (f[None, :] <= f[:, None]) & (s[None, :] <= s[:, None])
-    better = (f[None, :] < f[:, None]) | (s[None, :] < s[:, None])
-    dominated = (no_worse & better & ok[None, :]).any(axis=1)
+    # [i, j]: how point j compares with point i
+    cf, cs = compare(f[None, :], f[:, None], rtol), compare(s[None, :], s[:, None], rtol)
+    dominated = ((cf <= 0) & (cs <= 0) & ((cf < 0) | (cs < 0)) & ok[None, :]).any(axis=1)
     return ok & ~dominated
 
 
-def dominance_counts(fuel: float, settling: float, front_fuel: ArrayLike, front_settling: ArrayLike) -> tuple:
-    """How many front points dominate a point, and how many it dominates.
+def dominance_counts(
+    fuel: float, settling: float, front_fuel: ArrayLike, front_settling: ArrayLike, rtol: float = TIE_RTOL
+) -> tuple:
+    """How many front points dominate a point, how many it dominates, and how many it ties.
+
+    Comparisons use :func:`compare` (relative tolerance ``rtol``): a front point equal to the
+    point within the tolerance in both fuel and settling is a tie, neither dominating.
 
     Parameters
     ----------
     fuel, settling : float
         The point (N·m·s, s).
     front_fuel, front_settling : array_like, shape (k,)
-        The front's points.
+        The front's points (N·m·s, s).
+    rtol : float
+        Relative tolerance of a tie, dimensionless.
 
     Returns
     -------
     tuple of int
-        ``(dominated_by, dominates)``.
+        ``(dominated_by, dominates, ties)``.
     """
-    ff, fs = np.asarray(front_fuel, dtype=float), np.asarray(front_settling, dtype=float)
-    by = (ff <= fuel) & (fs <= settling) & ((ff < fuel) | (fs < settling))
-    over = (fuel <= ff) & (settling <= fs) & ((fuel < ff) | (settling < fs))
-    return int(by.sum()), int(over.sum())
+    cf = compare(np.asarray(front_fuel, dtype=float), fuel, rtol)
+    cs = compare(np.asarray(front_settling, dtype=float), settling, rtol)
+    by = (cf <= 0) & (cs <= 0) & ((cf < 0) | (cs < 0))
+    over = (cf >= 0) & (cs >= 0) & ((cf > 0) | (cs > 0))
+    tie = (cf == 0) & (cs == 0)
+    return int(by.sum()), int(over.sum()), int(tie.sum())

@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 
 from adcs_toolbox.core.io import write_atomic, write_text_atomic
+from adcs_toolbox.design.tradeoff import TIE_RTOL, compare
 from adcs_toolbox.experiments.reproduce.config import PAPER_UNCERTAIN_INERTIA, ReproConfig
 from adcs_toolbox.experiments.reproduce.results import Evaluation, PWPFComparison
 from adcs_toolbox.experiments.scenario import Scenario
@@ -111,14 +112,26 @@ def _other_metrics(ev: Evaluation) -> list:
 
 
 def _count_faster(ev: Evaluation, field: str) -> tuple:
-    """``(cells where ANFIS settles faster than the PID, cells)`` over the conditions and angles."""
-    wins, cells = 0, 0
+    """``(ANFIS faster, equal within TIE_RTOL, cells)`` over the conditions and angles."""
+    wins, ties, cells = 0, 0, 0
     for c in PAPER_TABLE4:
         a = np.array(getattr(ev.metrics(c, "ANFIS"), field), dtype=float)
         p = np.array(getattr(ev.metrics(c, "PID"), field), dtype=float)
-        wins += int(np.sum(a < p))
+        order = compare(a, p)
+        wins += int(np.sum(order < 0))
+        ties += int(np.sum(order == 0))
         cells += a.size
-    return wins, cells
+    return wins, ties, cells
+
+
+def _split(values: dict) -> tuple:
+    """``(conditions where ANFIS is lower, conditions where equal within TIE_RTOL)`` of ``{cond: (anfis, pid)}``."""
+    order = {c: int(compare(a, p)) for c, (a, p) in values.items()}
+    return [c for c, o in order.items() if o < 0], [c for c, o in order.items() if o == 0]
+
+
+def _ties_text(ties: list) -> str:
+    return f", equal within {TIE_RTOL:g} relative in {len(ties)} ({', '.join(ties)})" if ties else ""
 
 
 def _memory_sentence(gains: dict) -> str:
@@ -132,6 +145,27 @@ def _memory_sentence(gains: dict) -> str:
     return (
         f"The teacher PID has integral gains (largest K_q {kq.max():.3g} N·m/s, K_ω {kw.max():.3g} N·m/rad), so "
         "its torque also depends on its integrators, which the ANFIS controller's inputs (q_e, ω) do not contain."
+    )
+
+
+def _smoothness_sentence(ev: Evaluation) -> str:
+    """Total variation of the torque, ANFIS against the PID, with ties said as ties."""
+    smooth, ties = _split(
+        {
+            c: (sum(ev.metrics(c, "ANFIS").total_variation_Nm), sum(ev.metrics(c, "PID").total_variation_Nm))
+            for c in PAPER_TABLE3
+        }
+    )
+    if "noise" in smooth:
+        verdict = "confirmed"
+    elif "noise" in ties:
+        verdict = f"undecided (the two are equal within {TIE_RTOL:g} relative)"
+    else:
+        verdict = "not confirmed"
+    return (
+        f"* **Smoothness.** ANFIS torque had the lower total variation in {len(smooth)} of 3 conditions "
+        f"({', '.join(smooth) or 'none'}){_ties_text(ties)}; with noise the paper's claim that the PID is the "
+        f"noisier one is {verdict} here."
     )
 
 
@@ -156,29 +190,23 @@ def discussion(ev: Evaluation, mc: pd.DataFrame, pw: PWPFComparison, teacher_gai
     """
     text = []
     paper_fuel = sum(PAPER_TABLE3_TOTALS[c]["ANFIS"] < PAPER_TABLE3_TOTALS[c]["PID"] for c in PAPER_TABLE3)
-    fuel_wins = [c for c in PAPER_TABLE3 if ev.metrics(c, "ANFIS").fuel_total_Nms < ev.metrics(c, "PID").fuel_total_Nms]
+    fuel_wins, fuel_ties = _split(
+        {c: (ev.metrics(c, "ANFIS").fuel_total_Nms, ev.metrics(c, "PID").fuel_total_Nms) for c in PAPER_TABLE3}
+    )
     text.append(
         f"* **Fuel (Table 3).** The ANFIS controller used less fuel than the PID in {len(fuel_wins)} of 3 "
-        f"conditions ({', '.join(fuel_wins) or 'none'}); the paper reports ANFIS lower in {paper_fuel} of 3."
+        f"conditions ({', '.join(fuel_wins) or 'none'}){_ties_text(fuel_ties)}; the paper reports ANFIS lower in "
+        f"{paper_fuel} of 3."
     )
-    wins, cells = _count_faster(ev, "settling_time_s")
-    band_wins, band_cells = _count_faster(ev, "settling_band_s")
+    wins, ties, cells = _count_faster(ev, "settling_time_s")
+    band_wins, band_ties, band_cells = _count_faster(ev, "settling_band_s")
     paper_wins = sum(int(np.sum(np.array(t["ANFIS"]) < np.array(t["PID"]))) for t in PAPER_TABLE4.values())
     text.append(
         f"* **Settling (Table 4).** ANFIS settled faster than the PID in {wins} of {cells} cells in the 1 % band "
-        f"(the paper: {paper_wins} of {cells}) and in {band_wins} of {band_cells} in the absolute band. "
-        + _memory_sentence(teacher_gains)
+        f"(equal within {TIE_RTOL:g} relative in {ties}; the paper: {paper_wins} of {cells}) and in {band_wins} of "
+        f"{band_cells} in the absolute band (equal in {band_ties}). " + _memory_sentence(teacher_gains)
     )
-    smooth = [
-        c
-        for c in PAPER_TABLE3
-        if sum(ev.metrics(c, "ANFIS").total_variation_Nm) < sum(ev.metrics(c, "PID").total_variation_Nm)
-    ]
-    text.append(
-        f"* **Smoothness.** ANFIS torque had the lower total variation in {len(smooth)} of 3 conditions "
-        f"({', '.join(smooth) or 'none'}); with noise the paper's claim that the PID is the noisier one is "
-        f"{'confirmed' if 'noise' in smooth else 'not confirmed'} here."
-    )
+    text.append(_smoothness_sentence(ev))
     noise = {name: ev.metrics("noise", name).fuel_total_Nms for name in _systems(ev)}
     text.append(
         "* **Observers.** With noise, "
@@ -251,9 +279,16 @@ def tradeoff_lines(frame: pd.DataFrame, band_deg: float) -> list:
             continue
         lines.append(
             f"* **{r['name']}**: {r['fuel_mean_Nms']:.3f} N·m·s, {r['settling_mean_s']:.2f} s on average; it is "
-            f"dominated by {r['dominated_by']} of the {len(front)} front designs and dominates {r['dominates']}."
+            f"dominated by {r['dominated_by']} of the {len(front)} front designs, dominates {r['dominates']} and "
+            f"is equal to {_ties(r)} within {TIE_RTOL:g} relative (a tie, neither better)."
         )
     return lines
+
+
+def _ties(row: pd.Series) -> int:
+    """The ``ties`` column of a ``tradeoff.csv`` row (0 in a table written before it existed)."""
+    value = row.get("ties", 0)
+    return 0 if pd.isna(value) else int(value)
 
 
 def _mc_table(mc: pd.DataFrame) -> list:

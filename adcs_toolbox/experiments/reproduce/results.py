@@ -378,7 +378,8 @@ def tradeoff_table(
         ``name``, ``kind`` (design or system), ``family``, ``parameters`` (JSON), the
         :func:`~adcs_toolbox.design.tradeoff.summarize` columns over the Monte Carlo starts,
         ``table2_fuel_Nms``, ``table2_settling_s`` (absolute band), ``table2_settling_1pct_s``,
-        ``on_front`` (designs only), ``dominated_by`` and ``dominates`` (front designs).
+        ``on_front`` (designs only), ``dominated_by``, ``dominates`` and ``ties`` (front designs equal within
+        :data:`~adcs_toolbox.design.tradeoff.TIE_RTOL` in both).
     """
     families = {d.name: (d.family, json.dumps(dict(d.parameters), sort_keys=True)) for d in designs}
     rows = []
@@ -403,5 +404,6 @@ def tradeoff_table(
     counts = [dominance_counts(f, s, ff, fs) for f, s in zip(frame["fuel_mean_Nms"], frame["settling_mean_s"])]
     frame["dominated_by"] = [c[0] for c in counts]
     frame["dominates"] = [c[1] for c in counts]
-    first = ["name", "kind", "family", "on_front", "dominated_by", "dominates"]
+    frame["ties"] = [c[2] for c in counts]
+    first = ["name", "kind", "family", "on_front", "dominated_by", "dominates", "ties"]
     return frame[first + [c for c in frame.columns if c not in first]]
