@@ -386,7 +386,9 @@ def test_mekf_innovations_are_chi_square_with_two_dof_per_vector_when_the_model_
     n = 40
     truth = euler321_to_quat(np.deg2rad([10.0, 5.0, 10.0]))
     d, _ = ekf_diagram("batched", quat_multiply(truth, initial_errors(n)), [0.002, -0.001, 0.003])
-    res = simulate(d, 10.0, 0.01, batch=n, seed=3, log=["nis", "healthy"])
-    per_update = res.signals["nis"][:, 300:, 0] / 2  # sun and magnetometer each update every sample
-    assert abs(per_update.mean() - VECTOR_DOF) < 0.1  # E[chi2(2)] = 2: the component along b is second order
+    res = simulate(d, 10.0, 0.01, batch=n, seed=3, log=["nis", "nis_dof", "healthy"])
+    nis, dof = res.signals["nis"][:, 300:, 0], res.signals["nis_dof"][:, 300:, 0]
+    assert np.all(dof > 0)  # every sample has at least one vector update
+    per_update = VECTOR_DOF * nis.sum() / dof.sum()  # divided by the degrees of freedom the block reports
+    assert abs(per_update - VECTOR_DOF) < 0.1  # E[chi2(2)] = 2: the component along b is second order
     assert np.all(res.signals["healthy"] == 1.0)  # and the health test raises no false alarm

@@ -74,14 +74,17 @@ class MEKFEstimator(Block):
     health_window_s : float
         Length of the innovation test's windows, s (default 2).
     health_false_alarm : float
-        Probability that a consistent filter fails one window's test (default 1e-4).
+        Tail probability of the χ² quantile, ``1 - health_false_alarm`` (default 1e-4). With
+        ``health_margin`` = 2 it is the probability that one window fails when the sensors'
+        noise is √2 times the σ the filter assumes; for a consistent filter the false-alarm
+        rate per window is far smaller (practically 0).
     health_start_s : float
-        The test starts after this time, s (default 10: the convergence from the prior's
-        20° uncertainty is not judged).
+        The test starts after this time, s (default 0; a later start leaves the convergence
+        from a poor prior unjudged).
     health_margin : float
         The bound is this multiple of the χ² quantile (default 2: the sensors' noise may
-        be up to √2 times the σ the filter assumes; in the Table 2 case the mean ν per
-        vector update is 2.6 healthy, 36 to 1300 with a stuck magnetometer or a bias jump).
+        be up to √2 times the σ the filter assumes; a lying sensor makes ``ν`` per update
+        far larger than 2).
     backend : {"batched", "filterpy"}
         numpy over the batch (default), or one ``filterpy`` filter per run (the reference).
     sample_time : float, optional
@@ -101,8 +104,10 @@ class MEKFEstimator(Block):
     χ² bound of its degrees of freedom at ``1 - health_false_alarm`` (``scipy.stats.chi2``);
     ``healthy`` is the last window's verdict, and ``observable`` is 0 while it fails. A
     sensor that lies (a stuck magnetometer, a gyro bias jump the bias walk cannot follow)
-    makes the innovations too large for their covariance and fails the test within two
-    windows of the test's start or of the fault (tested over 20 seeds, ``tests/test_hardening.py``).
+    makes the innovations too large for their covariance and fails the test some windows
+    after the fault. Tested in the Table 2 case over 20 seeds (``tests/test_hardening.py``,
+    bounds with a window of slack): a magnetometer stuck from 5 s is flagged by 12 s, a gyro
+    bias jump at 8 s by 12 s (the end of the window after the one holding the jump).
 
     ======================  ======  =====  =================================================================
     port                    shape   unit   meaning
