@@ -280,3 +280,16 @@ def test_design_sweep_order_and_count_without_tunings():
         first=(first,),
     )
     assert [d.family for d in designs] == ["tuned PID", "PD grid", "PD grid", "LQR"]
+
+
+def test_tune_job_defaults_to_the_paper_structure_like_tune_pid(monkeypatch):
+    import adcs_toolbox.experiments.tune_job as job
+
+    seen = []
+    monkeypatch.setattr(job, "tune_pid", lambda *a, **kw: seen.append(kw["structure"]))
+    sc = Scenario()
+    job.tune_for_scenario(sc, n_conditions=2)
+    job.tune_for_scenario(sc, n_conditions=2, integral=True)
+    job.tune_for_scenario(sc, n_conditions=2, integral=False)
+    job.tune_for_scenario(sc, n_conditions=2, structure="pd")
+    assert seen == ["paper", "full", "pd", "pd"]

@@ -267,6 +267,13 @@ def test_damaged_or_missing_cached_output_is_recomputed(tiny_run):
         ({"teacher_structure": "x"}, "teacher_structure"),
         ({"tradeoff_zetas": (0.9, -1.0)}, "tradeoff_zetas"),
         ({"settling_band_deg": 0}, "settling_band_deg"),
+        ({"tradeoff_fuel_weights": 1.0}, "tradeoff_fuel_weights"),
+        ({"tradeoff_fuel_weights": ()}, "tradeoff_fuel_weights"),
+        ({"tradeoff_zetas": None}, "tradeoff_zetas"),
+        ({"tradeoff_zetas": ()}, "tradeoff_zetas"),
+        ({"tradeoff_omega_ns": ()}, "tradeoff_omega_ns"),
+        ({"tradeoff_lqr_weights": (1.0,)}, "tradeoff_lqr_weights"),
+        ({"tradeoff_lqr_weights": ()}, "tradeoff_lqr_weights"),
     ],
 )
 def test_config_refuses_bad_fields_by_name(changes, name):

@@ -19,10 +19,16 @@ __all__ = ["tune_job", "tune_for_scenario"]
 
 
 def _structure(structure: str | None, integral: bool | None) -> str:
-    """The tuned structure: ``structure``, else from the job's ``integral`` flag (True "full", False "pd")."""
+    """The tuned structure: ``structure``, else the deprecated ``integral`` (True "full", False "pd"), else "paper".
+
+    The default is the paper's (K_p, K_d, K_q), as in :func:`~adcs_toolbox.design.tuning.tune_pid`
+    and the CLI.
+    """
     if structure is not None:
         return structure
-    return "full" if integral is None or integral else "pd"
+    if integral is None:
+        return "paper"
+    return "full" if integral else "pd"
 
 
 def tune_for_scenario(
@@ -45,9 +51,11 @@ def tune_for_scenario(
     seed : int, keyword-only
         Seed of the initial conditions.
     integral : bool, optional, keyword-only
-        Without ``structure``: true (default) tunes all four gains (``"full"``), false a PD.
+        Without ``structure``: true tunes all four gains (``"full"``), false a PD; neither
+        given: ``"paper"``.
     structure : {"paper", "full", "pd"}, optional, keyword-only
-        The tuned gains (:func:`~adcs_toolbox.design.tuning.tune_pid`); overrides ``integral``.
+        The tuned gains (:func:`~adcs_toolbox.design.tuning.tune_pid`; default ``"paper"``,
+        K_p, K_d, K_q); overrides ``integral``.
     progress : bool, keyword-only
         Show a progress bar over IPOPT iterations.
 
@@ -137,9 +145,9 @@ def tune_job(
     seed : int, keyword-only
         Seed of the training initial conditions.
     integral : bool, optional, keyword-only
-        Without ``structure``: true (default) tunes all four gains, false a PD.
+        Without ``structure``: true tunes all four gains, false a PD; neither given: ``"paper"``.
     structure : {"paper", "full", "pd"}, optional, keyword-only
-        The tuned gains; overrides ``integral``.
+        The tuned gains (default ``"paper"``: K_p, K_d, K_q); overrides ``integral``.
     progress : bool, keyword-only
         Show a progress bar.
 

@@ -29,6 +29,15 @@ _COUNTS = (
 )
 
 
+def _nonempty_tuple(value: Any, name: str) -> tuple:
+    """``value`` as a non-empty tuple, or an error naming the field ``name``."""
+    if isinstance(value, (str, bytes)) or not isinstance(value, (tuple, list)):
+        raise InputTypeError(f"Expected `{name}` to be a tuple of values, got {type(value).__name__} {value!r}.")
+    if not value:
+        raise ValidationError(f"Expected `{name}` to hold at least one value, got an empty {type(value).__name__}.")
+    return tuple(value)
+
+
 @dataclass(frozen=True)
 class ReproConfig:
     """What the pipeline does and how much.
@@ -111,19 +120,18 @@ class ReproConfig:
             raise ValidationError(
                 f"Expected `teacher_structure` in ('paper', 'full', 'pd'), got {self.teacher_structure!r}."
             )
-        for name in ("tradeoff_omega_ns", "tradeoff_zetas"):
-            values = tuple(getattr(self, name))
+        for name in ("tradeoff_omega_ns", "tradeoff_zetas", "tradeoff_fuel_weights"):
+            check = nonnegative_float if name == "tradeoff_fuel_weights" else positive_float
+            values = _nonempty_tuple(getattr(self, name), name)
             for v in values:
-                positive_float(v, name)
+                check(v, name)
             object.__setattr__(self, name, values)
-        for v in self.tradeoff_fuel_weights:
-            nonnegative_float(v, "tradeoff_fuel_weights")
-        object.__setattr__(self, "tradeoff_fuel_weights", tuple(self.tradeoff_fuel_weights))
-        pairs = tuple(tuple(p) for p in self.tradeoff_lqr_weights)
-        if any(len(p) != 2 for p in pairs):
+        pairs = _nonempty_tuple(self.tradeoff_lqr_weights, "tradeoff_lqr_weights")
+        if any(not isinstance(p, (tuple, list)) or len(p) != 2 for p in pairs):
             raise ValidationError(
                 f"Expected `tradeoff_lqr_weights` to be (q, ω) pairs, got {self.tradeoff_lqr_weights!r}."
             )
+        pairs = tuple(tuple(p) for p in pairs)
         for q, w in pairs:
             positive_float(q, "tradeoff_lqr_weights")
             positive_float(w, "tradeoff_lqr_weights")
