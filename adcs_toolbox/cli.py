@@ -10,7 +10,7 @@ import traceback
 from collections.abc import Sequence
 from typing import Any
 
-from adcs_toolbox.errors import ADCSError, ValidationError
+from adcs_toolbox.errors import ADCSError, ResourceLimitError, ValidationError
 
 # the command line's vocabulary (kept here so that `--help` does not import the engine); each
 # command maps its strings to a SystemSpec in one table: experiments.closed_loop.loop_spec
@@ -77,6 +77,34 @@ def _load_scenario(args: argparse.Namespace) -> Any:
     return Scenario.from_toml(args.scenario) if args.scenario else Scenario()
 
 
+def _in_flags(exc: ADCSError, flags: dict[str, str], memory_advice: str) -> _UsageError:
+    """The package's error in the command line's words: its backticked parameters as the flags typed.
+
+    Parameters
+    ----------
+    exc : ADCSError
+        The error a job raised (a :class:`~adcs_toolbox.errors.ResourceLimitError` or a refused value).
+    flags : dict of str to str
+        Parameter name -> the flag that sets it (``{"scheduler": "--scheduler"}``).
+    memory_advice : str
+        What to change, in flags, when the error is a memory refusal: it replaces the package's
+        advice (which names parameters the command line does not expose, such as ``log_every``).
+
+    Returns
+    -------
+    _UsageError
+        The one-line message to raise (exit status 2).
+    """
+    from adcs_toolbox.core.validation import MEMORY_BUDGET_ENV
+
+    message = str(exc)
+    if isinstance(exc, MemoryError):  # "<what> would need N GiB, over the budget of M GiB; <advice>, or raise ..."
+        message = f"{message.split('; ', 1)[0]}; {memory_advice}, or raise the budget ({MEMORY_BUDGET_ENV}, e.g. 16G)"
+    for name, flag in flags.items():
+        message = message.replace(f"`{name}`", f"`{flag}`")
+    return _UsageError(message)
+
+
 def _simulate(args: argparse.Namespace) -> int:
     from adcs_toolbox.experiments.scenario import check_output_path, load_gains
     from adcs_toolbox.experiments.simulate_job import simulate_job
@@ -85,17 +113,20 @@ def _simulate(args: argparse.Namespace) -> int:
     scenario = _load_scenario(args)
     _check_grid(args, scenario)
     gains = load_gains(args.gains) if args.gains else None
-    report = simulate_job(
-        args.out,
-        t_final_s=args.t_final_s,
-        dt_s=args.dt_s,
-        seed=args.seed,
-        scenario=scenario,
-        feedback=args.feedback,
-        modulator=args.modulator,
-        gains=gains,
-        progress=not args.quiet,
-    )
+    try:
+        report = simulate_job(
+            args.out,
+            t_final_s=args.t_final_s,
+            dt_s=args.dt_s,
+            seed=args.seed,
+            scenario=scenario,
+            feedback=args.feedback,
+            modulator=args.modulator,
+            gains=gains,
+            progress=not args.quiet,
+        )
+    except ResourceLimitError as exc:
+        raise _in_flags(exc, {}, "use a shorter run (`--t-final-s`) or a coarser step (`--dt-s`)") from None
     print(f"wrote {args.out}/timeseries.csv, metrics.json, closed_loop.png")
     axes = ("x", "y", "z")
     fuels = [("fuel [N·m·s]:      ", report["fuel_Nms"])]
@@ -182,18 +213,22 @@ def _montecarlo(args: argparse.Namespace) -> int:
         raise _UsageError(f"--controller {args.controller} --observer {args.observer} needs --models DIR")
     scenario = _load_scenario(args)
     backend = "dask" if args.scheduler else args.backend
-    summary = montecarlo_job(
-        args.out,
-        system=SYSTEM_CHOICES[key],  # the one table from the command line's strings to a SystemSpec
-        runs=args.runs,
-        models_dir=args.models,
-        scenario=scenario,
-        seed=args.seed,
-        chunk_size=args.chunk_size,
-        backend=backend,
-        scheduler=args.scheduler,
-        progress=not args.quiet,
-    )
+    try:
+        summary = montecarlo_job(
+            args.out,
+            system=SYSTEM_CHOICES[key],  # the one table from the command line's strings to a SystemSpec
+            runs=args.runs,
+            models_dir=args.models,
+            scenario=scenario,
+            seed=args.seed,
+            chunk_size=args.chunk_size,
+            backend=backend,
+            scheduler=args.scheduler,
+            progress=not args.quiet,
+        )
+    except ADCSError as exc:  # name the flags, not the parameters
+        flags = {"scheduler": "--scheduler", "chunk_size": "--chunk-size", "runs": "--runs", "n_runs": "--runs"}
+        raise _in_flags(exc, flags, "use a smaller `--chunk-size` or fewer `--runs`") from None
     print(
         f"{summary['system']}: {summary['runs']} runs, {summary['failed']} failed, "
         f"{100 * summary['below_0.02_deg']:.0f} % with all final Euler errors < 0.02 deg"

@@ -321,7 +321,7 @@ def _cli_cases() -> list:
         (["simulate", "--modulator", "laser"], "--modulator"),
         (["simulate", "--gains", "{text}"], "notes.txt"),
         (["simulate", "--gains", "{missing}"], "nope"),
-        (["simulate", "--t-final-s", "1e7"], "log_every"),
+        (["simulate", "--t-final-s", "1e7"], "`--t-final-s`"),
         (["estimate", "--runs", "0"], "--runs"),
         (["estimate", "--runs", "-3"], "--runs"),
         (["estimate", "--runs", "many"], "--runs"),
@@ -338,7 +338,7 @@ def _cli_cases() -> list:
         (["montecarlo", "--controller", "anfis", "--observer", "anfis"], "--models"),
         (["montecarlo", "--models", "{missing}"], "--models"),
         (["montecarlo", "--scheduler", "tcp://127.0.0.1:1"], "Dask scheduler"),
-        (["montecarlo", "--scheduler", "nowhere:"], "scheduler"),
+        (["montecarlo", "--scheduler", "nowhere:"], "`--scheduler`"),
         (["tune-pid", "--conditions", "0"], "--conditions"),
         (["tune-pid", "--conditions", "-1"], "--conditions"),
         (["tune-pid", "--conditions", "x"], "--conditions"),
@@ -358,7 +358,8 @@ CLI_CASES = _cli_cases()
 
 
 @pytest.mark.parametrize(("argv", "flag"), CLI_CASES, ids=[" ".join(a) or "no-arguments" for a, _ in CLI_CASES])
-def test_cli_refuses_by_flag_in_one_message_and_writes_nothing(tmp_path, capsys, argv, flag):
+def test_cli_refuses_by_flag_in_one_message_and_writes_nothing(tmp_path, capsys, monkeypatch, argv, flag):
+    monkeypatch.setenv("ADCS_TOOLBOX_MEMORY_BUDGET", "1G")  # a memory refusal must not depend on the host
     text = tmp_path / "notes.txt"
     text.write_text("not what you think\n")
     out = tmp_path / "out"

@@ -169,13 +169,25 @@ def test_out_naming_an_existing_file_and_unreachable_scheduler(tmp_path, capsys)
     assert "Dask scheduler" in _err_line(capsys) and not (tmp_path / "mc").exists()
 
 
-def test_memory_is_refused_before_allocating_with_what_to_change(tmp_path, capsys, monkeypatch):
+def test_memory_is_refused_before_allocating_with_the_flags_to_change(tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("ADCS_TOOLBOX_MEMORY_BUDGET", "1G")  # not the host's memory: the refusal must not depend on it
     assert main(["simulate", "--t-final-s", "1e7", "--out", str(tmp_path / "s"), "--quiet"]) == 2
-    assert "log_every" in _err_line(capsys) and not (tmp_path / "s").exists()
+    err = _err_line(capsys)
+    assert "`--t-final-s`" in err and "`--dt-s`" in err and not (tmp_path / "s").exists()
+    assert "log_every" not in err and "`batch`" not in err and "`t_final`" not in err  # no internal parameter
     monkeypatch.setenv("ADCS_TOOLBOX_MEMORY_BUDGET", "50M")
     assert main(["montecarlo", "--runs", "100000", "--chunk-size", "100000", "--out", str(tmp_path), "--quiet"]) == 2
     err = _err_line(capsys)
-    assert "chunk_size" in err and "--chunk-size" in err and "GiB" in err
+    assert "`--chunk-size`" in err and "`--runs`" in err and "GiB" in err
+    assert "log_every" not in err and "`keep`" not in err and "`chunk_size`" not in err
+
+
+def test_unreachable_or_malformed_scheduler_names_the_flag(tmp_path, capsys):
+    for address in ("tcp://127.0.0.1:1", "nowhere:"):
+        argv = ["montecarlo", "--runs", "4", "--scheduler", address, "--out", str(tmp_path / "mc"), "--quiet"]
+        assert main(argv) == 2
+        err = _err_line(capsys)
+        assert "`--scheduler`" in err and "`scheduler`" not in err, err
 
 
 def test_debug_shows_the_traceback_and_a_bug_is_one_line_without_it(tmp_path, capsys, monkeypatch):
