@@ -177,15 +177,17 @@ def test_best_feasible_iterate_is_returned_when_ipopts_last_point_is_not():
     tensor, q_cmd, q0, w0, limit, dt, n_steps, _ = args
     problem = tuning._build_problem(tensor, q_cmd, q0, w0, limit, dt, n_steps, 1e-4, "pd", tuning.TuningCost())
     start = tuning._largest_feasible_pd(problem, tensor, limit)
-    better = start.values * np.r_[np.full(3, 0.5), np.full(3, 1.2), np.zeros(6)]  # slower, more damped
-    greedy = start.values * 3.0  # over the limit
+    # a softer, more damped PD than the largest feasible one at ζ = 0.9: within the limit and cheaper
+    better = start.values * np.r_[np.full(3, 0.7), np.full(3, 1.4), np.zeros(6)]
+    greedy = start.values * 3.0  # over the limit: IPOPT's (infeasible) last point
     points = [tuning._measure(problem, v) for v in (start.values, better, greedy)]
-    assert points[2].peak > limit and points[1].peak <= limit
+    assert points[1].peak <= limit and points[1].objective < start.objective  # the branch's precondition
+    assert points[2].peak > limit
     stats = {"iterations": {"obj": [np.nan] + [p.objective for p in points[1:]], "inf_pr": [0.0, 0.0, 1.0]}}
     iterates = {i: p.values for i, p in enumerate(points) if i > 0}
     chosen, source = tuning._choose(problem, points[2], start, stats, iterates, limit)
-    best = min(points[:2], key=lambda p: p.objective)
-    assert chosen.objective == best.objective and source == ("best iterate" if best is points[1] else "start")
+    assert source == "best iterate"
+    np.testing.assert_array_equal(chosen.values, points[1].values)
     assert chosen.peak <= limit
 
 
