@@ -313,3 +313,19 @@ def test_anfis_equal_to_its_teacher_within_noise_is_a_tie_not_a_win(tiny_run):
     assert "in 0 of 3 conditions (none), equal within 0.001 relative in 3" in text[0]
     assert "in 0 of 9 cells in the 1 % band (equal within 0.001 relative in 9;" in text[1]
     assert "undecided" in text[2] and "confirmed here" not in text[2]
+
+
+def test_teacher_sentence_follows_the_configured_structure(tiny_run):
+    from dataclasses import replace
+
+    from adcs_toolbox.experiments.reproduce.report import _teacher_lines
+
+    out, _, _ = tiny_run
+    tune = json.loads((out / "gains.report.json").read_text())
+    trade = pd.read_csv(out / "tradeoff.csv")
+    pd_text = "\n".join(_teacher_lines(replace(TINY, teacher_structure="pd"), tune, trade))
+    assert "structure `pd`" in pd_text and "memoryless teacher" in pd_text and "paper-literal tuning" not in pd_text
+    paper_text = "\n".join(_teacher_lines(TINY, tune, trade))
+    assert "paper-literal tuning" in paper_text and "integrator states the ANFIS" in paper_text
+    full_text = "\n".join(_teacher_lines(replace(TINY, teacher_structure="full"), tune, trade))
+    assert "structure `full`" in full_text and "paper-literal tuning" not in full_text

@@ -397,11 +397,19 @@ def _teacher_lines(cfg: ReproConfig, tune: dict, trade: pd.DataFrame) -> list:
 
     baseline = f"PD ω_n={sc.omega_n_radps:.2f} ζ={sc.zeta:.2f}"
     structure = {"paper": "K_p, K_d, K_q as §3.4 prints them, K_ω = 0", "full": "all four gains", "pd": "K_p, K_d"}
+    why = {
+        "paper": "the paper-literal tuning; with K_ω free IPOPT moves the attitude feedback into K_ω ∫ω, so the "
+        "torque would depend on integrator states the ANFIS (inputs q_e, ω) cannot see",
+        "full": "all four gains free, as IPOPT prefers: its torque also depends on the integrator states "
+        "(K_ω ∫ω, K_q ∫q_e), which the ANFIS (inputs q_e, ω) cannot see",
+        "pd": "a memoryless teacher: its torque is a function of (q_e, ω) alone, the ANFIS's inputs, which the "
+        "paper-literal K_q term is not",
+    }
     return [
         "## Teacher and baseline",
         "",
         f"The ANFIS teacher, and the tables' **PID**, is the casadi tuning of Eq. 11 with structure "
-        f"`{cfg.teacher_structure}` ({structure[cfg.teacher_structure]}): the paper-literal tuning"
+        f"`{cfg.teacher_structure}` ({structure[cfg.teacher_structure]}): {why[cfg.teacher_structure]}"
         f"{place(teacher)}. The tables' classical baseline, **PD baseline**, is the scenario's PD "
         f"(ω_n = {sc.omega_n_radps} rad/s, ζ = {sc.zeta}), chosen before any tuning{place(baseline)}."
         f" IPOPT answered {tune['solver']['status']}; the gains come from its {tune['solver'].get('source', 'solver')}"
