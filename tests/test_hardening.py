@@ -224,6 +224,25 @@ def test_bad_fault_parameters():
         SunSensor(fault="dropout", fault_start_s=-1.0)
 
 
+def test_a_signal_just_after_the_temporary_file_is_created_removes_it(tmp_path, monkeypatch):
+    import os
+
+    from adcs_toolbox.core.io import write_atomic
+
+    real_open = os.open
+
+    def open_then_interrupted(*args, **kwargs):  # the file exists, then SIGTERM/Ctrl-C lands
+        real_open_fd = real_open(*args, **kwargs)
+        os.close(real_open_fd)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(os, "open", open_then_interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        write_atomic(tmp_path / "out.csv", lambda tmp: None)
+    monkeypatch.undo()
+    assert list(tmp_path.iterdir()) == []  # before: mkstemp's file was left behind, outside the guarded region
+
+
 def test_sigterm_during_a_write_removes_the_temporary_file(tmp_path):
     import signal
     import subprocess

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import contextlib
 import os
+import secrets
 import signal
-import tempfile
 import threading
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -61,14 +61,20 @@ def write_atomic(path: str | os.PathLike, writer: Callable[[str], None]) -> Path
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     with _sigterm_as_exit():
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-        os.close(fd)
+        # the temporary name is chosen before the file exists, so a signal at any point (even
+        # just after the file is created) finds the name it must remove in the guarded region
+        tmp, ours = str(path.parent / f".{path.name}.{secrets.token_hex(8)}.tmp"), True
         try:
+            try:
+                os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600))
+            except FileExistsError:  # another file of that name (2**-64): never remove it
+                ours = False
+                raise
             writer(tmp)
             os.chmod(tmp, 0o666 & ~_umask())
             os.replace(tmp, path)
         except BaseException:
-            if os.path.exists(tmp):
+            if ours and os.path.exists(tmp):
                 os.unlink(tmp)
             raise
     return path
