@@ -128,21 +128,38 @@ def _simulate(args: argparse.Namespace) -> int:
     except ResourceLimitError as exc:
         raise _in_flags(exc, {}, "use a shorter run (`--t-final-s`) or a coarser step (`--dt-s`)") from None
     print(f"wrote {args.out}/timeseries.csv, metrics.json, closed_loop.png")
-    axes = ("x", "y", "z")
-    fuels = [("fuel [N·m·s]:      ", report["fuel_Nms"])]
+    axes, errors = ("x", "y", "z"), report["final_error_deg"]
+    fuels = [("fuel [N·m·s]:", report["fuel_Nms"])]
     if args.modulator == "pwpf":  # the thrusters burn the fuel; the commanded torque's integral only compares
-        fuels = [("thruster fuel [N·m·s]:", report["applied_fuel_Nms"]), ("commanded [N·m·s]: ", report["fuel_Nms"])]
-    for label, fuel in fuels:
-        print(label + "  ".join(f"{a}={v:.4f}" for a, v in zip(axes, fuel)) + f"  total={sum(fuel):.4f}")
+        fuels = [("thrusters [N·m·s]:", report["applied_fuel_Nms"]), ("commanded [N·m·s]:", report["fuel_Nms"])]
+    for label, fuel in fuels:  # every label padded to the same 19 columns
+        print(f"{label:19s}" + "  ".join(f"{a}={v:.4f}" for a, v in zip(axes, fuel)) + f"  total={sum(fuel):.4f}")
     band = f"{report['settling_band_deg']:g}° band [s]:"
     for label, key in (("1% settling [s]:   ", "settling_time_s"), (f"{band:19s}", "settling_band_s")):
         times = (f"{v:.2f}" if math.isfinite(v) else "not settled" for v in report[key])
         print(label + "  ".join(f"{a}={v}" for a, v in zip(("phi", "theta", "psi"), times)))
-    print(
-        "final error [deg]: "
-        + "  ".join(f"{a}={v:.2e}" for a, v in zip(("phi", "theta", "psi"), report["final_error_deg"]))
-    )
+    print("final error [deg]: " + "  ".join(f"{a}={_small(v)}" for a, v in zip(("phi", "theta", "psi"), errors)))
+    if "attitude_valid_fraction" in report:  # sensors: say when TRIAD had no attitude (an eclipse, dropouts)
+        share = report["attitude_valid_fraction"]
+        note = "; the controller flew on held estimates" if share < 1.0 else ""
+        print(f"valid attitude:    {100 * share:.1f} % of samples (TRIAD: sun and field both valid){note}")
     return 0
+
+
+def _small(value: float) -> str:
+    """``value`` in ``.2e``, with anything below 1e-12 (a denormal such as 1.42e-320) printed as 0.
+
+    Parameters
+    ----------
+    value : float
+        A non-negative error, any unit.
+
+    Returns
+    -------
+    str
+        The printed number.
+    """
+    return "0" if abs(value) < 1e-12 else f"{value:.2e}"
 
 
 def _tune(args: argparse.Namespace) -> int:

@@ -212,9 +212,42 @@ def test_pwpf_prints_the_thrusters_fuel(tmp_path, capsys):
     assert main(argv) == 0
     out = capsys.readouterr().out
     report = json.loads((tmp_path / "metrics.json").read_text())
-    line = next(x for x in out.splitlines() if x.startswith("thruster fuel"))
+    line = next(x for x in out.splitlines() if x.startswith("thrusters [N·m·s]:"))
     assert f"total={sum(report['applied_fuel_Nms']):.4f}" in line
     assert "commanded" in out
+    rows = [x for x in out.splitlines() if "[N·m·s]:" in x or x.startswith(("1% settling", "final"))]
+    assert len(rows) == 4 and {x.find("x=") if "x=" in x else x.find("phi=") for x in rows} == {19}  # aligned
+
+
+def test_sensors_through_an_eclipse_say_that_triad_never_had_an_attitude(tmp_path, capsys):
+    scenario = tmp_path / "eclipse.toml"
+    scenario.write_text("t_final_s = 2.0\n\n[orbit]\nraan_deg = 90.0\ntrue_anomaly_deg = 180.0\n")
+    out_dir = tmp_path / "out"
+    argv = ["simulate", "--scenario", str(scenario), "--feedback", "sensors", "--out", str(out_dir), "--quiet"]
+    assert main(argv) == 0
+    report = json.loads((out_dir / "metrics.json").read_text())
+    assert report["attitude_valid_fraction"] == 0.0  # the sun is never visible: no TRIAD sample is valid
+    assert "valid attitude:    0.0 % of samples" in capsys.readouterr().out
+    assert main(["simulate", "--t-final-s", "1", "--feedback", "sensors", "--out", str(out_dir), "--quiet"]) == 0
+    assert json.loads((out_dir / "metrics.json").read_text())["attitude_valid_fraction"] == 1.0  # in the sun
+    capsys.readouterr()
+    assert main(["simulate", "--t-final-s", "1", "--out", str(out_dir), "--quiet"]) == 0
+    assert "attitude_valid_fraction" not in json.loads((out_dir / "metrics.json").read_text())  # truth feedback
+    assert "valid attitude" not in capsys.readouterr().out
+
+
+def test_denormal_final_errors_print_as_zero(tmp_path, capsys, monkeypatch):
+    import adcs_toolbox.experiments.simulate_job as job
+
+    def fake(*args, **kwargs):
+        nan3 = [float("nan")] * 3
+        return {"fuel_Nms": [0.0] * 3, "settling_time_s": nan3, "settling_band_s": nan3, "settling_band_deg": 0.1,
+                "final_error_deg": [1.42e-320, 0.0, 3.5e-3]}  # fmt: skip
+
+    monkeypatch.setattr(job, "simulate_job", fake)
+    assert main(["simulate", "--out", str(tmp_path), "--quiet"]) == 0
+    line = next(x for x in capsys.readouterr().out.splitlines() if x.startswith("final error"))
+    assert "phi=0 " in line and "theta=0 " in line and "psi=3.50e-03" in line and "e-320" not in line
 
 
 def test_montecarlo_table_names_mean_plus_3_sigma(tmp_path, capsys):

@@ -106,7 +106,8 @@ def simulate_job(
     -------
     dict
         The metrics written to ``metrics.json`` (fuel N·m·s, settling time s, overshoot,
-        final error degrees, total variation N·m).
+        final error degrees, total variation N·m; with ``feedback="sensors"`` also
+        ``attitude_valid_fraction``, the fraction of samples with a valid TRIAD estimate, 0-1).
     """
     t_final_s = _renamed(t_final_s, t_final, "t_final", "t_final_s")
     dt_s = _renamed(dt_s, dt, "dt", "dt_s")
@@ -133,6 +134,8 @@ def simulate_job(
         "settling_band_deg": metrics.SETTLING_BAND_DEG,
         "applied_fuel_Nms": metrics.fuel(applied, scenario.dt_s)[0].tolist(),
     }
+    if spec.observer == "triad":  # the share of samples TRIAD had an attitude (0 all through an eclipse)
+        report["attitude_valid_fraction"] = float(np.mean(result.signals["triad.att_valid"][0] > 0.5))
     frame = _timeseries(result, spec)
     write_atomic(out / "timeseries.csv", lambda tmp: frame.to_csv(tmp, index=False))
     # strict JSON: a run that did not settle is null ("not settled"), never Infinity
