@@ -329,3 +329,31 @@ def test_teacher_sentence_follows_the_configured_structure(tiny_run):
     assert "paper-literal tuning" in paper_text and "integrator states the ANFIS" in paper_text
     full_text = "\n".join(_teacher_lines(replace(TINY, teacher_structure="full"), tune, trade))
     assert "structure `full`" in full_text and "paper-literal tuning" not in full_text
+
+
+def test_tradeoff_lines_say_batches_feedback_and_unsettled_from_the_table(tiny_run):
+    from adcs_toolbox.experiments.reproduce.report import tradeoff_lines
+
+    out, _, _ = tiny_run
+    trade = pd.read_csv(out / "tradeoff.csv")
+    designs, systems = trade.index[trade.kind == "design"], trade.set_index("name")
+    assert (trade.loc[designs, "batch"] == 0).all() and (trade.loc[designs, "feedback"] == "true state").all()
+    assert systems.loc["EKF + PID", "feedback"] == "noise-free sensors"
+    assert systems.loc["PID", "feedback"] == "true state"
+    text = tradeoff_lines(trade, 0.1, 4.0)
+    assert "as 1 batch with per-run gains" in text[0] and "EKF + PID" in text[0].split("noise-free sensors:")[1]
+    changed = trade.copy()
+    changed.loc[designs[-1], "batch"] = 1
+    changed.loc[designs[0], ["settling_mean_s", "settled_fraction", "on_front"]] = [float("inf"), 0.5, False]
+    row = changed.index[changed.name == "ANFIS"][0]
+    changed.loc[row, ["settling_mean_s", "settled_fraction"]] = [float("inf"), 0.75]
+    text = tradeoff_lines(changed, 0.1, 4.0)
+    assert "as 2 batches with per-run gains" in text[0]
+    unsettled = int((~(changed.loc[designs, "settling_mean_s"] < float("inf"))).sum())
+    assert f"{unsettled} of {len(designs)} designs did not settle in every run within the 4 s horizon" in text[0]
+    anfis = next(line for line in text if "**ANFIS**" in line)
+    assert "settled in 75 % of the runs (did not settle in 25 %), so it has no point on the front" in anfis
+
+
+def test_full_and_quick_runs_sweep_enough_designs():
+    assert ReproConfig().n_designs >= 50 and ReproConfig.quick().n_designs >= 10

@@ -345,8 +345,9 @@ def evaluate_designs(
     Returns
     -------
     pandas.DataFrame
-        One row per design and initial condition: ``design``, ``run`` and the columns of
-        :func:`run_metrics`.
+        One row per design and initial condition: ``design``, ``run``, the columns of
+        :func:`run_metrics`, ``batch`` (which simulated batch flew the run, 0, 1, ...) and
+        ``feedback`` (``"true state"``: the loops read no sensors).
     """
     designs = _check_designs(designs)
     moments, q0, omega0 = (
@@ -369,8 +370,11 @@ def evaluate_designs(
         loop = Diagram([plant, QuaternionPID(gains, q_cmd, positive_float(torque_max, "torque_max"))])
         res = simulate(loop, t_final, dt, batch=m * n, log=["plant.q", "controller.torque"])
         values = run_metrics(res.signals["plant.q"], res.signals["controller.torque"], res.time, q_cmd, band_deg)
+        names = np.repeat([d.name for d in group], n)
         frames.append(
-            pd.DataFrame({"design": np.repeat([d.name for d in group], n), "run": np.tile(np.arange(n), m), **values})
+            pd.DataFrame({"design": names, "run": np.tile(np.arange(n), m), **values}).assign(
+                batch=first // per_batch, feedback="true state"
+            )
         )
     return pd.concat(frames, ignore_index=True)
 

@@ -240,7 +240,62 @@ def _monte_carlo_sentences(mc: pd.DataFrame) -> list:
     return text
 
 
-def tradeoff_lines(frame: pd.DataFrame, band_deg: float) -> list:
+def _feedback_text(frame: pd.DataFrame) -> str:
+    """Which rows read the true state and which fly sensors, from ``tradeoff.csv``'s ``feedback`` column."""
+    if "feedback" not in frame:
+        return "what each row's loop reads is not recorded in this table"
+    parts = []
+    for feedback, group in frame.groupby("feedback", sort=False):
+        designs = int((group["kind"] == "design").sum())
+        systems = list(group.loc[group["kind"] == "system", "name"])
+        who = ([f"{designs} designs"] if designs else []) + systems
+        parts.append(f"{feedback}: {', '.join(who)}")
+    return "; ".join(parts)
+
+
+def _sweep_sentence(designs: pd.DataFrame, frame: pd.DataFrame, band_deg: float, horizon: str) -> str:
+    """What was swept, in how many batches, on what feedback."""
+    runs = int(designs["runs"].iloc[0]) if len(designs) else 0
+    families = ", ".join(f"{n} {fam}" for fam, n in designs.groupby("family", sort=False).size().items())
+    if "batch" in designs:
+        batches = int(designs["batch"].nunique())
+        batched = f"as {batches} batch{'es' if batches != 1 else ''} with per-run gains"
+    else:
+        batched = "with per-run gains"
+    return (
+        f"{len(designs)} designs ({families}) flew the same {runs} Monte Carlo starts{horizon} {batched}; "
+        f"the loops read ({_feedback_text(frame)}). Settling is the slowest Euler angle's, in the {band_deg}° band."
+    )
+
+
+def _unsettled_sentence(designs: pd.DataFrame, horizon: str) -> str:
+    """How many designs some run of which did not settle (no mean settling time, so no point on the front)."""
+    unsettled = designs[~np.isfinite(designs["settling_mean_s"].to_numpy(dtype=float))]
+    if unsettled.empty:
+        return f"Every design settled in all its runs{horizon}."
+    worst = unsettled.sort_values("settled_fraction").iloc[0]
+    return (
+        f"{len(unsettled)} of {len(designs)} designs did not settle in every run{horizon}, so they have no mean "
+        f"settling time and no point on the front (they may still spend the least fuel); the fewest settled: "
+        f"{worst['name']}, {100 * worst['settled_fraction']:.0f} % of its runs."
+    )
+
+
+def _system_line(r: pd.Series, n_front: int) -> str:
+    settled = f"settled in {100 * r['settled_fraction']:.0f} % of the runs"
+    if not np.isfinite(r["settling_mean_s"]):
+        return (
+            f"* **{r['name']}**: {r['fuel_mean_Nms']:.3f} N·m·s on average; it {settled} (did not settle in "
+            f"{100 * (1 - r['settled_fraction']):.0f} %), so it has no point on the front."
+        )
+    return (
+        f"* **{r['name']}**: {r['fuel_mean_Nms']:.3f} N·m·s, {r['settling_mean_s']:.2f} s on average ({settled}); "
+        f"it is dominated by {r['dominated_by']} of the {n_front} front designs, dominates {r['dominates']} and "
+        f"is equal to {_ties(r)} within {TIE_RTOL:g} relative (a tie, neither better)."
+    )
+
+
+def tradeoff_lines(frame: pd.DataFrame, band_deg: float, horizon_s: float | None = None) -> list:
     """The trade-off section's sentences, from ``tradeoff.csv``.
 
     Parameters
@@ -249,39 +304,29 @@ def tradeoff_lines(frame: pd.DataFrame, band_deg: float) -> list:
         ``tradeoff.csv``.
     band_deg : float
         The absolute settling band, degrees.
+    horizon_s : float, optional
+        The simulated horizon, s (said in the sentences when given).
 
     Returns
     -------
     list of str
-        Markdown lines: what was swept, the front, and each system's wins against it.
+        Markdown lines: what was swept (designs, batches, feedback), the front, how many
+        designs have no point on it, and each system's wins against it.
     """
     designs = frame[frame["kind"] == "design"]
     front = designs[designs["on_front"].astype(bool)].sort_values("settling_mean_s")
-    runs = int(designs["runs"].iloc[0]) if len(designs) else 0
-    families = ", ".join(f"{n} {fam}" for fam, n in designs.groupby("family", sort=False).size().items())
+    horizon = "" if horizon_s is None else f" within the {horizon_s:g} s horizon"
     lines = [
-        f"{len(designs)} designs ({families}) flew the same {runs} Monte Carlo starts (true-state feedback, "
-        f"noise-free) as one batch with per-run gains; settling is the slowest Euler angle's, in the {band_deg}° "
-        f"band. {len(front)} designs are on the non-dominated front of mean fuel and mean settling time: "
+        _sweep_sentence(designs, frame, band_deg, "" if horizon_s is None else f" over {horizon_s:g} s")
+        + f" {len(front)} designs are on the non-dominated front of mean fuel and mean settling time: "
         + ", ".join(
             f"{r['name']} ({r['fuel_mean_Nms']:.3f} N·m·s, {r['settling_mean_s']:.2f} s)" for _, r in front.iterrows()
         )
-        + ".",
+        + ". "
+        + _unsettled_sentence(designs, horizon),
         "",
     ]
-    for _, r in frame[frame["kind"] == "system"].iterrows():
-        if not np.isfinite(r["settling_mean_s"]):
-            unsettled = 100 * (1 - r["settled_fraction"])
-            lines.append(
-                f"* **{r['name']}**: {r['fuel_mean_Nms']:.3f} N·m·s on average; it did not settle in "
-                f"{unsettled:.0f} % of the runs, so it has no point on the front."
-            )
-            continue
-        lines.append(
-            f"* **{r['name']}**: {r['fuel_mean_Nms']:.3f} N·m·s, {r['settling_mean_s']:.2f} s on average; it is "
-            f"dominated by {r['dominated_by']} of the {len(front)} front designs, dominates {r['dominates']} and "
-            f"is equal to {_ties(r)} within {TIE_RTOL:g} relative (a tie, neither better)."
-        )
+    lines += [_system_line(r, len(front)) for _, r in frame[frame["kind"] == "system"].iterrows()]
     return lines
 
 
@@ -424,7 +469,7 @@ def _tradeoff_section(cfg: ReproConfig, trade: pd.DataFrame) -> list:
     return [
         "## Trade-off: fuel against settling time",
         "",
-        *tradeoff_lines(trade, cfg.settling_band_deg),
+        *tradeoff_lines(trade, cfg.settling_band_deg, cfg.scenario.t_final_s),
         "",
         "![Trade-off](figure_tradeoff.png)",
         "",

@@ -357,6 +357,17 @@ class PWPFComparison:
             return cls(time=s["time"], runs=runs)
 
 
+def _run_columns(runs: pd.DataFrame, names: pd.Index) -> dict:
+    """Per-name ``batch`` (first simulated batch, -1 when not batched) and ``feedback`` of a per-run table."""
+    groups = runs.groupby("design", sort=False)
+    batch = groups["batch"].min() if "batch" in runs else pd.Series(-1, index=names)
+    feedback = groups["feedback"].first() if "feedback" in runs else pd.Series("unknown", index=names)
+    return {
+        "batch": batch.reindex(names).fillna(-1).astype(int).to_numpy(),
+        "feedback": feedback.reindex(names).fillna("unknown").to_numpy(),
+    }
+
+
 def tradeoff_table(
     designs: Sequence, design_runs: pd.DataFrame, system_runs: pd.DataFrame, table2_run: int
 ) -> pd.DataFrame:
@@ -378,7 +389,9 @@ def tradeoff_table(
         ``name``, ``kind`` (design or system), ``family``, ``parameters`` (JSON), the
         :func:`~adcs_toolbox.design.tradeoff.summarize` columns over the Monte Carlo starts,
         ``table2_fuel_Nms``, ``table2_settling_s`` (absolute band), ``table2_settling_1pct_s``,
-        ``on_front`` (designs only), ``dominated_by``, ``dominates`` and ``ties`` (front designs equal within
+        ``batch`` (the simulated batch of a design, -1 for a system), ``feedback`` (``"true
+        state"`` or ``"noise-free sensors"``: what the loop reads), ``on_front`` (designs
+        only), ``dominated_by``, ``dominates`` and ``ties`` (front designs equal within
         :data:`~adcs_toolbox.design.tradeoff.TIE_RTOL` in both).
     """
     families = {d.name: (d.family, json.dumps(dict(d.parameters), sort_keys=True)) for d in designs}
@@ -393,6 +406,7 @@ def tradeoff_table(
             table2_fuel_Nms=t2["fuel_Nms"].reindex(mc.index).to_numpy(),
             table2_settling_s=t2["settling_band_s"].reindex(mc.index).to_numpy(),
             table2_settling_1pct_s=t2["settling_1pct_s"].reindex(mc.index).to_numpy(),
+            **_run_columns(runs, mc.index),
         )
         rows.append(part)
     frame = pd.concat(rows).rename_axis("name").reset_index()

@@ -333,7 +333,10 @@ def _system_runs(cfg: ReproConfig, out: Path, starts: tuple) -> pd.DataFrame:
         values = run_metrics(
             res.signals["plant.q"], res.signals["controller.torque"], res.time, sc.q_cmd, cfg.settling_band_deg
         )
-        frames.append(pd.DataFrame({"design": name, "run": np.arange(starts[1].shape[0]), **values}))
+        feedback = "noise-free sensors" if spec.uses_sensors else "true state"
+        frames.append(
+            pd.DataFrame({"design": name, "run": np.arange(starts[1].shape[0]), **values}).assign(feedback=feedback)
+        )
     return pd.concat(frames, ignore_index=True)
 
 
