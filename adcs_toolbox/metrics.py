@@ -5,10 +5,12 @@ returns one value per run and component. Nothing here is NaN for finite input: a
 that never settles has settling time ``inf`` (written as JSON ``null`` by :func:`json_ready`).
 
 Two settling bands stand side by side: the paper's 1 % of the initial error (Table 4), and
-an absolute band, :data:`SETTLING_BAND_DEG` = 0.1° by default, chosen above the TRIAD
-attitude noise (about 0.2° RMS per axis is what TRIAD + the default sensors deliver; the
-noise-free loops settle far inside it). The relative band of a small initial error can be
-narrower than the sensor noise, so one band alone can decide a comparison by itself.
+an absolute band, :data:`SETTLING_BAND_DEG` = 0.1° by default. Settling is measured on the
+*true* attitude (the plant's quaternion), not on a sensor's estimate, so the band need not
+clear the sensor noise; it is chosen above the closed loop's residual jitter on the true
+attitude (the reproduction's final-error columns show about 0.01–0.02° with noise) and well
+below the errors that matter (degrees). The 1 % band of a small initial error (0.05° for the
+Table 2 angles) is at that jitter's level, so one band alone can decide a comparison.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from adcs_toolbox.core.attitude import as_unit_quat, attitude_angle, quat_to_eul
 from adcs_toolbox.core.validation import as_array, positive_float
 from adcs_toolbox.errors import ShapeError, ValidationError
 
-SETTLING_BAND_DEG = 0.1  # absolute settling band, degrees (documented default, above the TRIAD noise)
+SETTLING_BAND_DEG = 0.1  # absolute band on the true attitude, degrees: above the loop's residual jitter (~0.01-0.02°)
 
 __all__ = [
     "SETTLING_BAND_DEG",

@@ -89,3 +89,11 @@ def test_euler_error_is_the_difference_of_3_2_1_angles():
         metrics.euler_error(q_cmd, q_cmd)
     with pytest.raises(ValidationError, match="`q_cmd`"):
         metrics.euler_error(euler321_to_quat(angles), np.tile(q_cmd, (3, 1)))
+
+
+def test_settling_band_rationale_is_the_true_attitude_jitter_not_the_sensor_noise():
+    import adcs_toolbox.metrics as m
+
+    doc = " ".join(m.__doc__.split())
+    assert "above the TRIAD" not in doc and "true* attitude" in doc and "residual jitter" in doc
+    assert m.SETTLING_BAND_DEG == 0.1
