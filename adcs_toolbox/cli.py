@@ -95,11 +95,11 @@ def _in_flags(exc: ADCSError, flags: dict[str, str], memory_advice: str) -> _Usa
     _UsageError
         The one-line message to raise (exit status 2).
     """
-    from adcs_toolbox.core.validation import MEMORY_BUDGET_ENV
-
     message = str(exc)
     if isinstance(exc, MemoryError):  # "<what> would need N GiB, over the budget of M GiB; <advice>, or raise ..."
-        message = f"{message.split('; ', 1)[0]}; {memory_advice}, or raise the budget ({MEMORY_BUDGET_ENV}, e.g. 16G)"
+        head, _, rest = message.partition("; ")
+        raise_budget = rest[rest.find("or raise the budget") :] if "or raise the budget" in rest else ""
+        message = f"{head}; {memory_advice}" + (f", {raise_budget}" if raise_budget else "")
     for name, flag in flags.items():
         message = message.replace(f"`{name}`", f"`{flag}`")
     return _UsageError(message)
