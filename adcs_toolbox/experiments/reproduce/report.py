@@ -288,10 +288,12 @@ def _system_line(r: pd.Series, n_front: int) -> str:
             f"* **{r['name']}**: {r['fuel_mean_Nms']:.3f} N·m·s on average; it {settled} (did not settle in "
             f"{100 * (1 - r['settled_fraction']):.0f} %), so it has no point on the front."
         )
+    ties = _ties(r)
+    tie_clause = f" and ties {ties} (equal within {TIE_RTOL:g} relative: neither is better)" if ties else ""
     return (
         f"* **{r['name']}**: {r['fuel_mean_Nms']:.3f} N·m·s, {r['settling_mean_s']:.2f} s on average ({settled}); "
-        f"it is dominated by {r['dominated_by']} of the {n_front} front designs, dominates {r['dominates']} and "
-        f"is equal to {_ties(r)} within {TIE_RTOL:g} relative (a tie, neither better)."
+        f"it is dominated by {r['dominated_by']} of the {n_front} front designs, dominates {r['dominates']}"
+        f"{tie_clause}."
     )
 
 
