@@ -47,9 +47,52 @@ from adcs_toolbox.design.tuning_types import TuningCost, TuningResult
 from adcs_toolbox.dynamics.inertia import inertia_matrix
 from adcs_toolbox.errors import InputTypeError, TuningError
 
-__all__ = ["TuningResult", "TuningCost", "STRUCTURES", "tune_pid", "limit_clause"]
+__all__ = ["TuningResult", "TuningCost", "STRUCTURES", "tune_pid", "limit_clause", "rk4_attitude_step"]
 
 _BETA = 400.0
+
+
+def rk4_attitude_step(q: Any, omega: Any, torque: Any, inertia: np.ndarray, dt: float) -> tuple:
+    """One engine step of the rigid body as a casadi expression: RK4 with the torque held, then ``|q| = 1``.
+
+    Euler's equations ``I dω/dt = M - ω × (I ω)`` (Eq. 1) and ``dq/dt = ½ Ω(ω) q`` (Eq. 3),
+    one RK4 step of ``dt`` with ``M`` held (the engine's zero-order hold), the quaternion
+    renormalised after the step as the engine's projection does. The casadi models of the
+    loop (the PID tuning here, :mod:`adcs_toolbox.design.optimal_control`) all step with it.
+
+    Parameters
+    ----------
+    q : casadi.SX or casadi.MX, shape (4, 1)
+        Attitude quaternion (scalar last).
+    omega : casadi.SX or casadi.MX, shape (3, 1)
+        Body rate, rad/s.
+    torque : casadi.SX or casadi.MX, shape (3, 1)
+        Control torque held over the step, N·m, body axes.
+    inertia : numpy.ndarray, shape (3, 3)
+        Inertia tensor, kg·m².
+    dt : float
+        Step, s.
+
+    Returns
+    -------
+    tuple
+        ``(q_next (4, 1), omega_next (3, 1))``, casadi expressions of the same type as ``q``.
+    """
+    tensor = ca.DM(inertia)
+    inverse = ca.DM(np.linalg.inv(inertia))
+
+    def f(qq, ww):
+        qv, q4 = qq[0:3], qq[3]
+        dq = ca.vertcat(0.5 * (q4 * ww + ca.cross(qv, ww)), -0.5 * ca.dot(qv, ww))
+        dw = ca.mtimes(inverse, torque - ca.cross(ww, ca.mtimes(tensor, ww)))
+        return dq, dw
+
+    k1q, k1w = f(q, omega)
+    k2q, k2w = f(q + 0.5 * dt * k1q, omega + 0.5 * dt * k1w)
+    k3q, k3w = f(q + 0.5 * dt * k2q, omega + 0.5 * dt * k2w)
+    k4q, k4w = f(q + dt * k3q, omega + dt * k3w)
+    q_next = q + dt / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
+    return q_next / ca.norm_2(q_next), omega + dt / 6 * (k1w + 2 * k2w + 2 * k3w + k4w)
 
 
 def _step_function(inertia: np.ndarray, q_cmd: np.ndarray, dt: float, eps: float) -> ca.Function:
@@ -57,27 +100,12 @@ def _step_function(inertia: np.ndarray, q_cmd: np.ndarray, dt: float, eps: float
     x = ca.MX.sym("x", 13)
     p = ca.MX.sym("p", 12)
     kp, kd, kq, kw = p[0:3], p[3:6], p[6:9], p[9:12]
-    tensor = ca.DM(inertia)
-    inverse = ca.DM(np.linalg.inv(inertia))
     e_matrix = ca.DM(quat_error_matrix(q_cmd))
     q, w, iq, iw = x[0:4], x[4:7], x[7:10], x[10:13]
     err = ca.mtimes(e_matrix, q)
     q_e = err[0:3] * ca.sign(err[3])  # shorter rotation
     m = -(kp * q_e + kd * w + kq * iq + kw * iw)
-
-    def f(qq, ww):
-        qv, q4 = qq[0:3], qq[3]
-        dq = ca.vertcat(0.5 * (q4 * ww + ca.cross(qv, ww)), -0.5 * ca.dot(qv, ww))
-        dw = ca.mtimes(inverse, m - ca.cross(ww, ca.mtimes(tensor, ww)))
-        return dq, dw
-
-    k1q, k1w = f(q, w)
-    k2q, k2w = f(q + 0.5 * dt * k1q, w + 0.5 * dt * k1w)
-    k3q, k3w = f(q + 0.5 * dt * k2q, w + 0.5 * dt * k2w)
-    k4q, k4w = f(q + dt * k3q, w + dt * k3w)
-    q_next = q + dt / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
-    q_next = q_next / ca.norm_2(q_next)
-    w_next = w + dt / 6 * (k1w + 2 * k2w + 2 * k3w + k4w)
+    q_next, w_next = rk4_attitude_step(q, w, m, inertia, dt)
     x_next = ca.vertcat(q_next, w_next, iq + dt * q_e, iw + dt * w)
     smooth = ca.sum1(ca.sqrt(w * w + eps**2)) + ca.sum1(ca.sqrt(q_e * q_e + eps**2))
     exact = ca.sum1(ca.fabs(w)) + ca.sum1(ca.fabs(q_e))
