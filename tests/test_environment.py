@@ -189,3 +189,124 @@ def test_kepler_orbit_refuses_a_non_finite_angle_by_name(element):
 
     with pytest.raises(ValidationError, match=f"`{element}`"):
         KeplerOrbit(**{element: float("nan")})
+
+
+# ---- per-run starts (OrbitStarts) ------------------------------------------------------------------------------
+
+EPOCH = "2025-06-21T12:00:00"
+
+
+def _outputs(env, t, batch):
+    from adcs_toolbox.sim.block import StepContext
+
+    return env.output(t, np.zeros((batch, 0)), {}, StepContext(None))
+
+
+@pytest.mark.parametrize("orbit", [KeplerOrbit(), KeplerOrbit(raan_deg=90.0, eccentricity=0.02)])
+def test_per_run_environment_with_zero_offsets_is_the_shared_one(orbit):
+    from adcs_toolbox.environment import OrbitStarts
+
+    shared = OrbitEnvironment(orbit, EPOCH, 20.0)
+    per_run = OrbitEnvironment(orbit, EPOCH, 20.0, starts=OrbitStarts(np.zeros(3), np.zeros(3)))
+    assert per_run.shared_outputs == frozenset() and per_run.table is None
+    for t in (0.0, 3.25, 11.5, 19.999, 20.0):
+        a, b = _outputs(shared, t, 3), _outputs(per_run, t, 3)
+        for name in ("r_eci", "mag_eci", "eclipse"):
+            np.testing.assert_array_equal(b[name], a[name])
+        np.testing.assert_allclose(b["sun_eci"], a["sun_eci"], rtol=0, atol=4e-16)  # normalised in another order
+
+
+def test_each_run_sees_the_orbit_shifted_along_and_in_time():
+    """Run b is the shared environment of the orbit advanced by its anomaly offset, at its own epoch."""
+    from dataclasses import replace
+
+    from adcs_toolbox.environment import OrbitStarts
+
+    orbit = KeplerOrbit(eccentricity=0.05, true_anomaly_deg=10.0)
+    epoch_offsets, anomaly_offsets = np.array([0.0, 86400.0 * 91.3, -3600.5]), np.array([120.0, 0.0, 359.0])
+    env = OrbitEnvironment(orbit, EPOCH, 20.0, step_s=2.0, starts=OrbitStarts(epoch_offsets, anomaly_offsets))
+    for b in range(3):
+        shifted = replace(orbit, true_anomaly_deg=10.0 + anomaly_offsets[b])
+        epoch = dt.datetime(2025, 6, 21, 12) + dt.timedelta(seconds=epoch_offsets[b])
+        reference = EnvironmentTable(shifted, epoch, 20.0, step_s=2.0)
+        for t in (0.0, 7.3, 20.0):
+            y = _outputs(env, t, 3)
+            np.testing.assert_allclose(y["r_eci"][b], reference.at(t)[0], rtol=1e-15)
+            np.testing.assert_allclose(y["sun_eci"][b], reference.at(t)[1], atol=4e-16)
+            np.testing.assert_allclose(y["mag_eci"][b], reference.at(t)[2], rtol=1e-15)
+    # the position at t = 0 is the orbit's at the shifted anomaly: anomaly 120° further is 120° around
+    r0 = _outputs(env, 0.0, 3)["r_eci"]
+    base, _ = orbit.state([0.0])
+    angle = np.rad2deg(np.arccos(r0[0] @ base[0] / np.linalg.norm(r0[0]) / np.linalg.norm(base[0])))
+    assert angle == pytest.approx(120.0, abs=1e-9)
+    # 91.3 days later the sun has moved along the ecliptic, a little under 90° (aphelion is in early July)
+    sun = _outputs(env, 0.0, 3)["sun_eci"]
+    assert 86.0 < np.rad2deg(np.arccos(sun[0] @ sun[1])) < 90.0
+
+
+def test_per_run_interpolation_and_shadow_match_numpy_and_in_eclipse():
+    """Over a noon-midnight orbit with runs spread in time: np.interp per column and in_eclipse per row."""
+    from dataclasses import replace
+
+    from adcs_toolbox.environment import OrbitStarts
+
+    orbit = KeplerOrbit(raan_deg=90.0)
+    starts = OrbitStarts(np.array([0.0, 40 * 86400.0, 200 * 86400.0, 13.0]), np.array([0.0, 90.0, 200.0, 300.0]))
+    env = OrbitEnvironment(orbit, EPOCH, orbit.period_s, step_s=10.0, starts=starts)
+    times = np.linspace(0.0, orbit.period_s, 457)
+    rows = np.stack([np.concatenate([v for v in _outputs(env, t, 4).values()], axis=1) for t in times], axis=1)
+    flags = rows[..., 9]
+    assert 0 < flags.mean() < 1  # every run crosses the shadow here
+    np.testing.assert_array_equal(flags == 1.0, in_eclipse(rows[..., 0:3], rows[..., 3:6]))
+    for b in range(4):  # position and field: linear between the rows of the run's own table
+        shifted = replace(orbit, true_anomaly_deg=starts.anomaly_offset_deg[b])
+        epoch = dt.datetime(2025, 6, 21, 12) + dt.timedelta(seconds=starts.epoch_offset_s[b])
+        table = EnvironmentTable(shifted, epoch, orbit.period_s, step_s=10.0)
+        for c in range(3):
+            np.testing.assert_allclose(rows[b, :, c], np.interp(times, table.time, table.r_eci_km[:, c]), atol=1e-9)
+            np.testing.assert_allclose(
+                rows[b, :, 6 + c], np.interp(times, table.time, table.mag_eci_nT[:, c]), atol=1e-8
+            )
+    np.testing.assert_allclose(np.linalg.norm(rows[..., 3:6], axis=-1), 1.0, atol=1e-15)
+
+
+def test_one_start_serves_every_run_and_a_wrong_batch_is_refused():
+    from adcs_toolbox.environment import OrbitStarts
+
+    one = OrbitEnvironment(KeplerOrbit(), EPOCH, 20.0, starts=OrbitStarts([86400.0], [45.0]))
+    res = simulate(Diagram([one]), 2.0, 0.5, batch=3)
+    np.testing.assert_array_equal(res.signals["mag_eci"][0], res.signals["mag_eci"][2])
+    two = OrbitEnvironment(KeplerOrbit(), EPOCH, 20.0, starts=OrbitStarts([0.0, 1.0], [0.0, 1.0]))
+    with pytest.raises(ValidationError, match="`starts` to hold 1 or 3 runs"):
+        simulate(Diagram([two]), 2.0, 0.5, batch=3)
+
+
+@pytest.mark.parametrize(
+    "epoch, anomaly, error, match",
+    [
+        ([0.0, 1.0], [0.0], "ShapeError", "one value per run each"),
+        ([[0.0, 1.0]], [[0.0, 1.0]], "ShapeError", r"`epoch_offset_s` to have shape \(B,\)"),
+        ([], [], "ShapeError", "B >= 1"),
+        ([0.0], [np.nan], "ValidationError", "`anomaly_offset_deg` to be finite"),
+        ([1e10], [0.0], "ValidationError", "within ±"),
+        (["soon"], [0.0], "InputTypeError", "`epoch_offset_s`"),
+    ],
+)
+def test_bad_orbit_starts_are_refused_by_name(epoch, anomaly, error, match):
+    from adcs_toolbox import errors
+    from adcs_toolbox.environment import OrbitStarts
+
+    with pytest.raises(getattr(errors, error), match=match):
+        OrbitStarts(epoch, anomaly)
+
+
+def test_orbit_starts_are_read_only_copies_and_typed():
+    from adcs_toolbox.environment import OrbitStarts
+    from adcs_toolbox.errors import InputTypeError
+
+    offsets = np.array([1.0, 2.0])
+    starts = OrbitStarts(offsets, [3.0, 4.0])
+    offsets[0] = 99.0
+    assert starts.batch == 2 and starts.epoch_offset_s[0] == 1.0 and not starts.anomaly_offset_deg.flags.writeable
+    with pytest.raises(InputTypeError, match="`starts` to be an OrbitStarts"):
+        OrbitEnvironment(KeplerOrbit(), EPOCH, 20.0, starts=[0.0])

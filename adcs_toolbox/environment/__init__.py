@@ -1,6 +1,6 @@
 """Space environment: time scales, frames, orbit, sun, geomagnetic field (IGRF via ppigrf)."""
 
-from adcs_toolbox.environment.block import EnvironmentTable, OrbitEnvironment
+from adcs_toolbox.environment.block import EnvironmentTable, OrbitEnvironment, OrbitStarts
 from adcs_toolbox.environment.frames import (
     R_EARTH_KM,
     ecef_to_eci,
@@ -32,4 +32,5 @@ __all__ = [
     "field_eci",
     "EnvironmentTable",
     "OrbitEnvironment",
+    "OrbitStarts",
 ]

@@ -1,24 +1,46 @@
-"""The environment as a block: orbit position, sun direction, field and eclipse along one orbit."""
+"""The environment as a block: orbit position, sun direction, field and eclipse along one orbit.
+
+Every run of a batch sees the same orbit from the scenario's epoch (one shared table), or,
+with :class:`OrbitStarts`, each run starts at its own epoch and orbit position (one table
+per run).
+"""
 
 from __future__ import annotations
 
 import datetime as _dt
 import math
 from collections.abc import Mapping
+from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from adcs_toolbox.core.validation import positive_float
+from adcs_toolbox.core.rng import BatchGenerator
+from adcs_toolbox.core.validation import as_array, positive_float
+from adcs_toolbox.environment._kernels import environment_rows
 from adcs_toolbox.environment.frames import R_EARTH_KM
 from adcs_toolbox.environment.magnetic import MODELS, field_eci
 from adcs_toolbox.environment.orbit import KeplerOrbit
 from adcs_toolbox.environment.sun import sun_direction_jd
 from adcs_toolbox.environment.time import julian_date, to_datetime
-from adcs_toolbox.errors import InputTypeError, ValidationError
-from adcs_toolbox.sim.block import Block, Port, StepContext
+from adcs_toolbox.errors import InputTypeError, ShapeError, ValidationError
+from adcs_toolbox.sim.block import Block, Port, StepContext, batch_parameter
 
-__all__ = ["OrbitEnvironment", "EnvironmentTable"]
+__all__ = ["OrbitEnvironment", "EnvironmentTable", "OrbitStarts"]
+
+_MAX_EPOCH_OFFSET_S = 100 * 365.25 * 86400.0  # a century either way (the Julian date and IGRF spans are shorter)
+
+
+def _table_step(t: float, step_s: float, n: int) -> tuple:
+    """``(k, w)``: time ``t`` lies ``w`` table steps after row ``k`` of an ``n``-row table of spacing ``step_s``."""
+    x = t / step_s
+    if x < 0 or x > n - 1 + 1e-9:
+        raise ValidationError(
+            f"Time {t} s is outside the environment table (0 to {(n - 1) * step_s} s); raise `duration_s`."
+        )
+    k = min(int(x), n - 2)
+    return k, x - k
 
 
 class EnvironmentTable:
@@ -106,13 +128,8 @@ class EnvironmentTable:
         numpy.ndarray, shape (10,)
             Position (km), unit sun vector, field (nT), 0.
         """
-        x = t / self.step_s
-        if x < 0 or x > self.time.size - 1 + 1e-9:
-            raise ValidationError(
-                f"Time {t} s is outside the environment table (0 to {self.time[-1]} s); raise `duration_s`."
-            )
-        k = min(int(x), self.time.size - 2)
-        row = self._stacked[k] + (x - k) * self._slope[k]
+        k, w = _table_step(t, self.step_s, self.time.size)
+        row = self._stacked[k] + w * self._slope[k]
         row[3:6] /= math.sqrt(row[3:6] @ row[3:6])
         return row
 
@@ -129,8 +146,90 @@ def _shared_table(
     return EnvironmentTable(orbit, epoch, duration_s, step_s, model)
 
 
+def _run_vector(value: ArrayLike, name: str) -> np.ndarray:
+    """A read-only copy of ``value`` as a finite ``(B,)`` float array, B >= 1."""
+    arr = np.array(as_array(value, name), dtype=float)
+    if arr.ndim != 1 or arr.size == 0:
+        raise ShapeError(f"Expected `{name}` to have shape (B,) with B >= 1 (one value per run), got {arr.shape}.")
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class OrbitStarts:
+    """Where on the orbit, and when, each run of a batch starts.
+
+    Run ``b`` sees the environment's orbit with its true anomaly at ``t = 0`` advanced by
+    ``anomaly_offset_deg[b]``, at the epoch moved by ``epoch_offset_s[b]``: the sun
+    direction moves with the season, the Earth under the orbit turns, and the orbit plane
+    stays where it is in inertial space (:class:`KeplerOrbit` has no J2, so no nodal
+    precession). The shadow flag and the IGRF field follow.
+
+    Attributes
+    ----------
+    epoch_offset_s : numpy.ndarray, shape (B,)
+        Seconds added to the epoch for each run (resolved to 1 µs), s; within ± a century.
+    anomaly_offset_deg : numpy.ndarray, shape (B,)
+        Degrees added to the orbit's true anomaly at each run's epoch, deg.
+
+    Raises
+    ------
+    ShapeError
+        Offsets that are not two ``(B,)`` arrays of one length.
+    ValidationError
+        Non-finite offsets, or an epoch offset beyond a century.
+    """
+
+    epoch_offset_s: np.ndarray
+    anomaly_offset_deg: np.ndarray
+
+    def __post_init__(self) -> None:
+        epoch = _run_vector(self.epoch_offset_s, "epoch_offset_s")
+        anomaly = _run_vector(self.anomaly_offset_deg, "anomaly_offset_deg")
+        if epoch.shape != anomaly.shape:
+            raise ShapeError(
+                f"Expected `epoch_offset_s` and `anomaly_offset_deg` to have one value per run each, got "
+                f"{epoch.size} and {anomaly.size}."
+            )
+        if np.any(np.abs(epoch) > _MAX_EPOCH_OFFSET_S):
+            raise ValidationError(
+                f"Expected `epoch_offset_s` within ±{_MAX_EPOCH_OFFSET_S:.3g} s (a century), got up to "
+                f"{np.abs(epoch).max():.3g} s."
+            )
+        object.__setattr__(self, "epoch_offset_s", epoch)
+        object.__setattr__(self, "anomaly_offset_deg", anomaly)
+
+    @property
+    def batch(self) -> int:
+        """Number of runs B the starts are given for."""
+        return int(self.epoch_offset_s.size)
+
+
+@lru_cache(maxsize=256)
+def _run_rows(
+    orbit: KeplerOrbit,
+    epoch: _dt.datetime,
+    duration_s: float,
+    step_s: float,
+    model: str,
+    epoch_offset_s: float,
+    anomaly_offset_deg: float,
+) -> tuple:
+    """One run's table rows and slopes, ``(N, 10)`` each: the table of its shifted orbit and epoch.
+
+    Each run's IGRF evaluation is its own ppigrf call (about 15 ms, most of it ppigrf
+    reading and interpolating the coefficients): evaluating several runs in one call is
+    faster, but BLAS then rounds a run's field differently with its neighbours in the
+    call, and a Monte Carlo's runs would depend on their chunk. Cached, so that studies
+    of several systems on the same draws build each run's table once per process.
+    """
+    shifted = replace(orbit, true_anomaly_deg=orbit.true_anomaly_deg + anomaly_offset_deg)
+    table = EnvironmentTable(shifted, epoch + _dt.timedelta(seconds=epoch_offset_s), duration_s, step_s, model)
+    return table._stacked, table._slope
+
+
 class OrbitEnvironment(Block):
-    """Source block of the environment seen along one orbit (shared by all runs).
+    """Source block of the environment seen along the orbit: shared by all runs, or per run.
 
     Parameters
     ----------
@@ -144,8 +243,18 @@ class OrbitEnvironment(Block):
         Table spacing, s (default 1).
     model : str
         IGRF generation (default ``"IGRF14"``).
+    starts : OrbitStarts, optional
+        Each run's epoch and orbit position (for 1 run, or one per simulated run). Default
+        none: every run sees the orbit from ``epoch`` and the outputs are run-shared.
     name : str
         Block name (default ``"environment"``).
+
+    Attributes
+    ----------
+    table : EnvironmentTable or None
+        The table all runs read, or ``None`` with ``starts``.
+    starts : OrbitStarts or None
+        The per-run starts, if any.
 
     ===========  =====  ====  ===========================================
     port         shape  unit  meaning
@@ -155,6 +264,10 @@ class OrbitEnvironment(Block):
     out mag_eci  (3,)   nT    geomagnetic field (IGRF), inertial (MOD)
     out eclipse  (1,)   -     1 in the Earth's cylindrical shadow, else 0
     ===========  =====  ====  ===========================================
+
+    With ``starts``, run ``b`` reads its own table (see :class:`OrbitStarts`): built per
+    run, about 15 ms each (the IGRF evaluation), and interpolated for all runs at each step
+    by one kernel; the outputs are then per run (no ``shared_outputs``).
     """
 
     outputs = (
@@ -174,6 +287,7 @@ class OrbitEnvironment(Block):
         *,
         step_s: float = 1.0,
         model: str = "IGRF14",
+        starts: OrbitStarts | None = None,
         name: str = "environment",
     ) -> None:
         super().__init__(name)
@@ -181,17 +295,46 @@ class OrbitEnvironment(Block):
             raise InputTypeError(f"Expected `orbit` to be a KeplerOrbit, got {type(orbit).__name__}.")
         if model not in MODELS:
             raise ValidationError(f"Expected `model` in {sorted(MODELS)}, got {model!r}.")
-        self.table = _shared_table(
-            orbit, to_datetime(epoch), positive_float(duration_s, "duration_s"), positive_float(step_s, "step_s"), model
-        )
+        if starts is not None and not isinstance(starts, OrbitStarts):
+            raise InputTypeError(f"Expected `starts` to be an OrbitStarts or None, got {type(starts).__name__}.")
+        key = (orbit, to_datetime(epoch), positive_float(duration_s, "duration_s"), positive_float(step_s, "step_s"))
+        self.starts = starts
+        self.table = None if starts is not None else _shared_table(*key, model)
+        if starts is not None:
+            rows = [
+                _run_rows(*key, model, float(e), float(a))
+                for e, a in zip(starts.epoch_offset_s, starts.anomaly_offset_deg, strict=True)
+            ]
+            self._step_s = key[3]
+            self._stacked = np.stack([r for r, _ in rows], axis=1)  # (N, runs, 10): one step's rows contiguous
+            self._slope = np.stack([d for _, d in rows], axis=1)
+            self.shared_outputs = frozenset()
+
+    def initial_state(self, batch: int, rng: BatchGenerator) -> np.ndarray:
+        """No state; checks that the per-run starts, if any, fit the batch.
+
+        Parameters
+        ----------
+        batch : int
+            Number of runs B.
+        rng : BatchGenerator
+            Unused (the block draws nothing).
+
+        Returns
+        -------
+        numpy.ndarray, shape (B, 0)
+        """
+        if self.starts is not None:
+            batch_parameter(self.starts.epoch_offset_s, "starts", batch)
+        return np.zeros((batch, 0))
 
     def output(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], ctx: StepContext) -> dict:
-        """Interpolated environment at ``t``, the same for every run.
+        """Interpolated environment at ``t``: the same for every run, or each run's own.
 
         Parameters
         ----------
         t : float
-            Time after epoch, s.
+            Time after epoch (after each run's own epoch with ``starts``), s.
         x : numpy.ndarray, shape (B, 0)
             No state (gives the batch size).
         u : mapping of str to numpy.ndarray
@@ -203,9 +346,15 @@ class OrbitEnvironment(Block):
         -------
         dict
             ``r_eci`` (B, 3) km, ``sun_eci`` (B, 3), ``mag_eci`` (B, 3) nT and ``eclipse``
-            (B, 1): one row broadcast to the batch (read-only, no copies; the engine tells
-            the readers through ``ctx.shared``).
+            (B, 1). Without ``starts``: one row broadcast to the batch (read-only, no copies;
+            the engine tells the readers through ``ctx.shared``); with ``starts``: one row
+            per run.
         """
+        if self.table is None:
+            k, w = _table_step(t, self._step_s, self._stacked.shape[0])
+            rows = np.empty((x.shape[0], 10))
+            environment_rows(self._stacked, self._slope, k, w, R_EARTH_KM, rows)
+            return {"r_eci": rows[:, 0:3], "sun_eci": rows[:, 3:6], "mag_eci": rows[:, 6:9], "eclipse": rows[:, 9:]}
         row = self.table.row(t)
         r, sun = row[:3], row[3:6]
         along = float(r @ sun)
