@@ -125,14 +125,15 @@ class ANFISController(RegressorBlock):
 class IntegratedANFIS(RegressorBlock):
     """The integrated estimator-controller (Figures 5–6): sensor readings in, torque out.
 
-    Inputs are what the spacecraft measures and knows: the measured sun and field
-    directions, the same reference directions in the commanded frame and the gyro (the
-    15 features of :func:`~adcs_toolbox.estimation.observer_features`).
+    Inputs are what the spacecraft measures and knows: the errors between the measured sun
+    and field directions and where they would be seen at the command, the gyro, the
+    reference directions in the commanded frame and whether the sun is seen (the 16
+    features of :func:`~adcs_toolbox.estimation.observer_features`).
 
     Parameters
     ----------
     model : object
-        A fitted regressor with ``predict``, 15 inputs and 3 outputs (torque, N·m).
+        A fitted regressor with ``predict``, 16 inputs and 3 outputs (torque, N·m).
     q_cmd : array_like, shape (4,)
         Commanded attitude (unit quaternion, scalar last).
     torque_max : float
@@ -162,7 +163,7 @@ class IntegratedANFIS(RegressorBlock):
         self.torque_max = limit
 
     def features(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], ctx: StepContext) -> np.ndarray:
-        """The 15 observer features of this sample's readings (see ``observer_features``).
+        """The 16 sensor features of this sample's readings (see ``observer_features``).
 
         Parameters
         ----------
@@ -177,6 +178,6 @@ class IntegratedANFIS(RegressorBlock):
 
         Returns
         -------
-        numpy.ndarray, shape (B, 15)
+        numpy.ndarray, shape (B, 16)
         """
         return observer_features(u["sun_body"], u["mag_dir"], u["sun_eci"], u["mag_eci"], u["omega_meas"], self.q_cmd)

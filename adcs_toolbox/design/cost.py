@@ -13,7 +13,7 @@ from adcs_toolbox.dynamics.rigid_body import RigidBody
 from adcs_toolbox.sim.diagram import Diagram
 from adcs_toolbox.sim.engine import simulate
 
-__all__ = ["training_conditions", "closed_loop_cost"]
+__all__ = ["training_conditions", "closed_loop_cost", "eq11_cost"]
 
 
 def training_conditions(
@@ -46,6 +46,31 @@ def training_conditions(
     euler = rng.uniform(-1, 1, size=(n, 3)) * np.deg2rad(positive_float(euler_range_deg, "euler_range_deg"))
     omega = rng.uniform(-1, 1, size=(n, 3)) * positive_float(rate_range_radps, "rate_range_radps")
     return euler321_to_quat(euler), omega
+
+
+def eq11_cost(omega: ArrayLike, q_error: ArrayLike, dt: float) -> np.ndarray:
+    """The paper's Eq. 11, ``J = Σ_k (Σ_i |ω_i| + Σ_i |q_e,i|) dt`` over the samples ``k < N``.
+
+    The rectangle rule, as the casadi tuning model discretises it. A run with a
+    non-finite sample costs ``inf``.
+
+    Parameters
+    ----------
+    omega : array_like, shape (B, N + 1, 3)
+        Body rates, rad/s.
+    q_error : array_like, shape (B, N + 1, 3)
+        Error-quaternion vector parts (dimensionless).
+    dt : float
+        Sample period, s.
+
+    Returns
+    -------
+    numpy.ndarray, shape (B,)
+        ``J`` per run, rad + s (the paper adds rad/s·s and s).
+    """
+    w, qe = np.asarray(omega, dtype=float), np.asarray(q_error, dtype=float)
+    j = (np.abs(w[:, :-1]).sum(axis=(1, 2)) + np.abs(qe[:, :-1]).sum(axis=(1, 2))) * positive_float(dt, "dt")
+    return np.where(np.isfinite(j), j, np.inf)
 
 
 def closed_loop_cost(
@@ -93,7 +118,7 @@ def closed_loop_cost(
         Diagram([RigidBody(inertia, q0, omega0), loose]), t_final, dt, batch=batch, log=["omega", "q_error", "torque"]
     )
     w, qe, m = res.signals["omega"], res.signals["q_error"], res.signals["torque"]
-    j = (np.abs(w[:, :-1]).sum(axis=(1, 2)) + np.abs(qe[:, :-1]).sum(axis=(1, 2))) * dt
+    j = eq11_cost(w, qe, dt)
     peak = np.abs(m).max(axis=1)
     return {
         "J": j,

@@ -6,10 +6,22 @@ point this is smooth and one-to-one: no quaternion sign ambiguity (``q`` and ``-
 would be two targets for one input) and no Euler-angle singularity; rates are the
 body rates (rad/s).
 
-Inputs (15): the measured sun and field directions in body axes (6), the same reference
-directions rotated into the commanded frame, ``C(q_cmd) r`` (6) — so the model sees how
-far each measurement is from where it would be at the commanded attitude, which is
-nearly linear in ``δθ`` and suits first-order Takagi–Sugeno rules — and the gyro (3).
+Inputs (16, :func:`observer_features`), all computed from what the spacecraft measures
+and knows:
+
+* the *direction errors* ``C(q_cmd) r × b`` of the sun and the field (6): the cross
+  product of where a reference direction would be seen at the commanded attitude with
+  where it is seen. To first order it is ``-(I - r̂ r̂ᵀ) δθ``, linear in the attitude
+  error and exactly zero at the command (the gradient of Wahba's cost);
+* the gyro reading (3);
+* the reference directions in the commanded frame, ``C(q_cmd) r`` (6), which say where
+  on the orbit the spacecraft is, and so how the direction errors map to ``δθ``;
+* whether the sun is seen (1: the sensor reads zero in eclipse).
+
+:data:`ERROR_FEATURES` are the first nine: zero at rest at the command. A Takagi–Sugeno
+model whose rules read all 16 (scheduling on the geometry) and whose consequents are
+linear in those nine without a constant (``ANFISRegressor(consequent_inputs=
+ERROR_FEATURES, fit_intercept=False)``) outputs exactly zero at rest.
 """
 
 from __future__ import annotations
@@ -22,6 +34,7 @@ from numpy.typing import ArrayLike
 
 from adcs_toolbox.core.attitude import (
     as_unit_quat,
+    cross_product,
     inertial_to_body,
     quat_error,
     quat_exp,
@@ -39,9 +52,20 @@ __all__ = [
     "from_rotation_vector",
     "ANFISObserver",
     "N_FEATURES",
+    "ERROR_FEATURES",
+    "FEATURE_NAMES",
 ]
 
-N_FEATURES = 15
+FEATURE_NAMES = (
+    *(f"sun_error[{i}]" for i in range(3)),
+    *(f"mag_error[{i}]" for i in range(3)),
+    *(f"omega_meas[{i}]" for i in range(3)),
+    *(f"sun_ref[{i}]" for i in range(3)),
+    *(f"mag_ref[{i}]" for i in range(3)),
+    "sun_seen",
+)
+N_FEATURES = len(FEATURE_NAMES)
+ERROR_FEATURES = tuple(range(9))  # zero at rest at the command: the consequent inputs
 
 
 def rotation_vector(q: ArrayLike, q_cmd: ArrayLike) -> np.ndarray:
@@ -92,12 +116,13 @@ def observer_features(
     omega_meas: ArrayLike,
     q_cmd: ArrayLike,
 ) -> np.ndarray:
-    """The 15 observer inputs from sensor readings and reference vectors.
+    """The 16 inputs of the sensor-fed ANFIS models from readings and reference vectors.
 
     Parameters
     ----------
     sun_body, mag_dir : array_like, shape (B, 3)
-        Measured sun and field directions, body axes (unit).
+        Measured sun and field directions, body axes (unit; the sun reading is zero when
+        the sun is not seen).
     sun_eci : array_like, shape (B, 3)
         Sun direction, inertial axes.
     mag_eci : array_like, shape (B, 3)
@@ -109,29 +134,38 @@ def observer_features(
 
     Returns
     -------
-    numpy.ndarray, shape (B, 15)
-        ``[sun_body, mag_dir, C(q_cmd) sun_eci/|.|, C(q_cmd) mag_eci/|.|, omega_meas]``.
+    numpy.ndarray, shape (B, 16)
+        ``[s_c × sun_body, m_c × mag_dir, omega_meas, s_c, m_c, sun seen]`` (see
+        :data:`FEATURE_NAMES`) with ``s_c = C(q_cmd) sun_eci/|.|`` and
+        ``m_c = C(q_cmd) mag_eci/|.|``; dimensionless but for the rates (rad/s).
     """
-    qc = np.broadcast_to(q_cmd, (np.shape(sun_body)[0], 4))
+    sun_body = np.asarray(sun_body, dtype=float)
+    mag_dir = np.asarray(mag_dir, dtype=float)
+    qc = np.broadcast_to(q_cmd, (sun_body.shape[0], 4))
+    sun_ref = inertial_to_body(qc, unit_vectors(sun_eci))
+    mag_ref = inertial_to_body(qc, unit_vectors(mag_eci))
+    seen = (np.einsum("ij,ij->i", sun_body, sun_body) > 0.5)[:, None]
     return np.concatenate(
         (
-            sun_body,
-            mag_dir,
-            inertial_to_body(qc, unit_vectors(sun_eci)),
-            inertial_to_body(qc, unit_vectors(mag_eci)),
+            cross_product(sun_ref, sun_body),
+            cross_product(mag_ref, mag_dir),
             omega_meas,
+            sun_ref,
+            mag_ref,
+            seen.astype(float),
         ),
         axis=1,
     )
 
 
 class ANFISObserver(Block):
-    """A fitted ANFIS (15 inputs, 6 outputs) as an attitude and rate observer block.
+    """A fitted ANFIS (16 inputs, 6 outputs) as an attitude and rate observer block.
 
     Parameters
     ----------
     model : ANFISRegressor or any regressor
-        Trained on :func:`adcs_toolbox.experiments.datasets.generate_observer_data` (15 features, outputs ``[δθ, ω]``).
+        Trained on :func:`adcs_toolbox.experiments.datasets.generate_observer_data`
+        (:data:`N_FEATURES` features, outputs ``[δθ, ω]``).
     q_cmd : array_like, shape (4,)
         The commanded attitude the model was trained around.
     name : str

@@ -8,7 +8,8 @@ from adcs_toolbox.experiments.closed_loop import (
     sensor_blocks,
     sensor_loop,
 )
-from adcs_toolbox.experiments.datasets import generate_observer_data, held_out_seed, pid_teacher_data
+from adcs_toolbox.experiments.datasets import generate_observer_data, held_out_seed
+from adcs_toolbox.experiments.imitation import PolicyTeacher, Starts, dagger, draw_starts
 from adcs_toolbox.experiments.scenario import Scenario, SensorNoise
 from adcs_toolbox.experiments.systems import PAPER_SYSTEMS, SystemSpec, build_system, ekf_for_scenario, paper_system
 
@@ -27,6 +28,9 @@ __all__ = [
     "run_pd_loop",
     "build_loop",
     "generate_observer_data",
-    "pid_teacher_data",
     "held_out_seed",
+    "PolicyTeacher",
+    "Starts",
+    "draw_starts",
+    "dagger",
 ]

@@ -1,4 +1,6 @@
-"""Training data sets: the ANFIS observer's sensor situations and the PID teacher's closed loops.
+"""Training data of the ANFIS observer: sensor situations along the orbit and over the year.
+
+The controllers' data are closed-loop flights (:mod:`adcs_toolbox.experiments.imitation`).
 
 Data generation runs the engine, so it lives here in the experiments layer, not in the
 block packages whose models it trains. Held-out (validation) sets are drawn with
@@ -7,21 +9,18 @@ block packages whose models it trains. Held-out (validation) sets are drawn with
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import datetime as _dt
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from adcs_toolbox.controllers.anfis_controller import controller_features
-from adcs_toolbox.controllers.gains import PIDGains
 from adcs_toolbox.core.attitude import as_unit_quat, unit_vectors
-from adcs_toolbox.core.validation import as_vector_batch, positive_int
-from adcs_toolbox.design.cost import training_conditions
+from adcs_toolbox.core.validation import as_vector_batch, positive_float, positive_int
 from adcs_toolbox.environment.block import EnvironmentTable
 from adcs_toolbox.environment.orbit import KeplerOrbit
+from adcs_toolbox.environment.sun import in_eclipse
+from adcs_toolbox.environment.time import to_datetime
 from adcs_toolbox.estimation.anfis_observer import N_FEATURES, from_rotation_vector, observer_features
-from adcs_toolbox.experiments.scenario import Scenario
-from adcs_toolbox.experiments.systems import SystemSpec, build_system
 from adcs_toolbox.sensors.gyro import RateGyro
 from adcs_toolbox.sensors.magnetometer import Magnetometer
 from adcs_toolbox.sensors.sun_sensor import SunSensor
@@ -29,7 +28,7 @@ from adcs_toolbox.sim.blocks import Constant
 from adcs_toolbox.sim.diagram import Diagram
 from adcs_toolbox.sim.engine import simulate
 
-__all__ = ["generate_observer_data", "pid_teacher_data", "TeacherData", "held_out_seed", "HELD_OUT_SEED_OFFSET"]
+__all__ = ["generate_observer_data", "held_out_seed", "HELD_OUT_SEED_OFFSET"]
 
 HELD_OUT_SEED_OFFSET = 1000  # a held-out set of seed s is drawn with seed s + 1000
 
@@ -50,10 +49,10 @@ def held_out_seed(seed: int) -> int:
     return seed + HELD_OUT_SEED_OFFSET
 
 
-def _readings(table, idx, q, omega, q_cmd, noise: tuple, noise_levels: tuple, seed: int) -> np.ndarray:
+def _readings(refs: dict, q, omega, q_cmd, noise: tuple, noise_levels: tuple, seed: int) -> np.ndarray:
     """The observer features of every sample, its sensors run by the engine at its noise level."""
     mag_noise_nT, sun_noise_deg, gyro_noise_radps = noise
-    n = idx.size
+    n = q.shape[0]
     level = np.arange(n) % len(noise_levels)
     features = np.empty((n, N_FEATURES))
     for k, factor in enumerate(noise_levels):
@@ -61,8 +60,9 @@ def _readings(table, idx, q, omega, q_cmd, noise: tuple, noise_levels: tuple, se
         blocks = [
             Constant("att", "q", q[rows]),
             Constant("rate", "omega", omega[rows]),
-            Constant("sun", "sun_eci", table.sun_eci[idx[rows]]),
-            Constant("field", "mag_eci", table.mag_eci_nT[idx[rows]]),
+            Constant("sun", "sun_eci", refs["sun_eci"][rows]),
+            Constant("field", "mag_eci", refs["mag_eci"][rows]),
+            Constant("shadow", "eclipse", refs["eclipse"][rows]),
             Magnetometer(noise_std_nT=mag_noise_nT * factor),
             SunSensor(noise_std_deg=sun_noise_deg * factor),
             RateGyro(noise_std_radps=gyro_noise_radps * factor, bias_walk_radps_per_sqrt_s=0.0),
@@ -71,12 +71,26 @@ def _readings(table, idx, q, omega, q_cmd, noise: tuple, noise_levels: tuple, se
         features[rows] = observer_features(
             s["sun_body"][:, 0],
             s["mag_dir"][:, 0],
-            table.sun_eci[idx[rows]],
-            table.mag_eci_nT[idx[rows]],
+            refs["sun_eci"][rows],
+            refs["mag_eci"][rows],
             s["omega_meas"][:, 0],
             q_cmd,
         )
     return features
+
+
+def _references(orbit: KeplerOrbit, epoch: str, n_times: int, n_epochs: int, span_days: float) -> dict:
+    """Sun, field and shadow at ``n_times`` instants over one orbit, for each of ``n_epochs`` epochs."""
+    start = to_datetime(epoch)
+    parts: dict[str, list] = {"sun_eci": [], "mag_eci": [], "eclipse": []}
+    for k in range(n_epochs):
+        when = start + _dt.timedelta(days=span_days * k / n_epochs)
+        table = EnvironmentTable(orbit, when, orbit.period_s, step_s=orbit.period_s / n_times)
+        sl = slice(0, n_times)
+        parts["sun_eci"].append(table.sun_eci[sl])
+        parts["mag_eci"].append(table.mag_eci_nT[sl])
+        parts["eclipse"].append(in_eclipse(table.r_eci_km[sl], table.sun_eci[sl])[:, None].astype(float))
+    return {key: np.concatenate(value) for key, value in parts.items()}
 
 
 def generate_observer_data(
@@ -86,6 +100,8 @@ def generate_observer_data(
     *,
     n_times: int = 24,
     per_time: int = 400,
+    n_epochs: int = 1,
+    epoch_span_days: float = 365.25,
     max_angle_deg: float = 25.0,
     max_rate_radps: float = 0.1,
     mag_noise_nT: float = 100.0,
@@ -94,14 +110,16 @@ def generate_observer_data(
     noise_levels: tuple = (0.0, 0.5, 1.0, 1.5),
     seed: int = 0,
 ) -> tuple:
-    """Training data for the ANFIS observer from many simulated situations.
+    """Training data for the sensor-fed ANFIS models from many simulated situations.
 
     ``n_times`` instants spread over one orbit (so the sun and field directions, and the
-    angle between them, vary as along the orbit) × ``per_time`` attitudes within
-    ``max_angle_deg`` of the command and rates within ``±max_rate_radps``. The samples are
-    split evenly over ``noise_levels`` (multiples of the given sensor noise), so the model
-    sees quiet and noisy readings. The sensors are the toolbox's sensor blocks, run by the
-    engine (one step, every sample a run).
+    angle between them, vary as along the orbit), at each of ``n_epochs`` epochs spread
+    over ``epoch_span_days`` from ``epoch`` (the season moves the sun against the orbit
+    plane, so some instants fall in the Earth's shadow, where the sun sensor reads zero),
+    × ``per_time`` attitudes within ``max_angle_deg`` of the command and rates within
+    ``±max_rate_radps``. The samples are split evenly over ``noise_levels`` (multiples of
+    the given sensor noise), so the model sees quiet and noisy readings. The sensors are
+    the toolbox's sensor blocks, run by the engine (one step, every sample a run).
 
     Parameters
     ----------
@@ -113,6 +131,10 @@ def generate_observer_data(
         Commanded attitude the observer is trained around (unit quaternion, scalar last).
     n_times, per_time : int, keyword-only
         Instants along the orbit, and attitudes per instant.
+    n_epochs : int, keyword-only
+        Epochs (default 1: ``epoch`` only).
+    epoch_span_days : float, keyword-only
+        The epochs are ``epoch + k · epoch_span_days / n_epochs``, days (default a year).
     max_angle_deg : float, keyword-only
         Largest attitude offset from the command, degrees (uniform in the ball).
     max_rate_radps : float, keyword-only
@@ -127,77 +149,21 @@ def generate_observer_data(
     Returns
     -------
     tuple of numpy.ndarray
-        ``(X (n, 15), y (n, 6) = [δθ (rad), ω (rad/s)])`` with ``n = n_times · per_time``.
+        ``(X (n, 16), y (n, 6) = [δθ (rad), ω (rad/s)])`` with
+        ``n = n_epochs · n_times · per_time``.
     """
     n_times = positive_int(n_times, "n_times")
     per_time = positive_int(per_time, "per_time")
+    n_epochs = positive_int(n_epochs, "n_epochs")
+    span = positive_float(epoch_span_days, "epoch_span_days")
     q_cmd = as_unit_quat(as_vector_batch(q_cmd, "q_cmd", 4), "q_cmd")[0]
     rng = np.random.default_rng(seed)
-    table = EnvironmentTable(orbit, epoch, orbit.period_s, step_s=orbit.period_s / n_times)
-    idx = np.repeat(np.arange(n_times), per_time)
-    n = idx.size
+    refs = {k: np.repeat(v, per_time, axis=0) for k, v in _references(orbit, epoch, n_times, n_epochs, span).items()}
+    n = refs["sun_eci"].shape[0]
     direction = unit_vectors(rng.normal(size=(n, 3)))
     dtheta = direction * np.deg2rad(max_angle_deg) * rng.uniform(0, 1, size=(n, 1)) ** (1 / 3)
     q = from_rotation_vector(dtheta, q_cmd)
     omega = rng.uniform(-max_rate_radps, max_rate_radps, size=(n, 3))
     noise = (mag_noise_nT, sun_noise_deg, gyro_noise_radps)
-    features = _readings(table, idx, q, omega, q_cmd, noise, noise_levels, seed)
+    features = _readings(refs, q, omega, q_cmd, noise, noise_levels, seed)
     return features, np.concatenate((dtheta, omega), axis=1)
-
-
-@dataclass(frozen=True)
-class TeacherData:
-    """Samples of PID closed loops, flattened over runs and time.
-
-    Attributes
-    ----------
-    controller_features : numpy.ndarray, shape (n, 6)
-        The ANFIS controller's inputs ``[q_e, ω]`` (true states).
-    torque : numpy.ndarray, shape (n, 3)
-        The PID's torque command, N·m (the target).
-    sensor_features : numpy.ndarray, shape (n, 15)
-        The integrated ANFIS's inputs from the noisy sensors that flew along.
-    """
-
-    controller_features: np.ndarray
-    torque: np.ndarray
-    sensor_features: np.ndarray
-
-
-def pid_teacher_data(scenario: Scenario, gains: PIDGains, n_runs: int, *, seed: int) -> TeacherData:
-    """PID closed loops from seeded initial conditions, the teacher of the ANFIS models (§4.1).
-
-    The PID acts on true states while the (noisy) sensors record what it would see.
-
-    Parameters
-    ----------
-    scenario : Scenario
-        Case, run length and step, sensors.
-    gains : PIDGains
-        The teacher's gains.
-    n_runs : int
-        Initial conditions (:func:`~adcs_toolbox.design.cost.training_conditions`).
-    seed : int, keyword-only
-        Seed of the initial conditions and of the sensor noise.
-
-    Returns
-    -------
-    TeacherData
-        ``n_runs · (steps + 1)`` samples.
-    """
-    q0, omega0 = training_conditions(n_runs, seed=seed)
-    spec = SystemSpec("pid", "truth", record_sensors=True)
-    diagram = build_system(spec, scenario, gains=gains, q0=q0, omega0=omega0)
-    s = simulate(diagram, scenario.t_final_s, scenario.dt_s, batch=q0.shape[0], seed=seed).signals
-    return TeacherData(
-        controller_features=controller_features(s["plant.q"], s["plant.omega"], scenario.q_cmd).reshape(-1, 6),
-        torque=s["controller.torque"].reshape(-1, 3),
-        sensor_features=observer_features(
-            s["sun_body"].reshape(-1, 3),
-            s["mag_dir"].reshape(-1, 3),
-            s["sun_eci"].reshape(-1, 3),
-            s["mag_eci"].reshape(-1, 3),
-            s["omega_meas"].reshape(-1, 3),
-            scenario.q_cmd,
-        ),
-    )

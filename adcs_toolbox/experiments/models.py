@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from os import PathLike
 from pathlib import Path
 
 from adcs_toolbox.anfis.model import ANFISRegressor
+from adcs_toolbox.errors import ValidationError
 
-__all__ = ["MODEL_NAMES", "model_path", "load_models"]
+__all__ = ["MODEL_NAMES", "PAPER_MODEL_NAMES", "model_path", "load_models"]
 
-MODEL_NAMES = ("controller", "observer", "integrated")
+PAPER_MODEL_NAMES = ("controller", "observer", "integrated")  # the paper's three models
+# every model a reproduction fits: the paper's, and the ANFIS controller tuned in closed loop
+MODEL_NAMES = (*PAPER_MODEL_NAMES, "controller_tuned")
 
 
 def model_path(folder: str | PathLike, name: str) -> Path:
@@ -19,28 +23,32 @@ def model_path(folder: str | PathLike, name: str) -> Path:
     ----------
     folder : path-like
         The reproduction folder.
-    name : {"controller", "observer", "integrated"}
-        The model.
+    name : str
+        A name of :data:`MODEL_NAMES`.
 
     Returns
     -------
     pathlib.Path
         ``folder / f"anfis_{name}.npz"``.
     """
+    if name not in MODEL_NAMES:
+        raise ValidationError(f"Expected a model name in {MODEL_NAMES}, got {name!r}.")
     return Path(folder) / f"anfis_{name}.npz"
 
 
-def load_models(folder: str | PathLike) -> dict:
-    """The three fitted ANFIS models of a reproduction folder.
+def load_models(folder: str | PathLike, names: Sequence[str] = PAPER_MODEL_NAMES) -> dict:
+    """Fitted ANFIS models of a reproduction folder.
 
     Parameters
     ----------
     folder : path-like
         A folder written by ``adcs-toolbox reproduce``.
+    names : sequence of str
+        The models to load (default the paper's three).
 
     Returns
     -------
     dict
-        ``{"controller": ..., "observer": ..., "integrated": ...}`` of ANFISRegressor.
+        ``{name: ANFISRegressor}``.
     """
-    return {name: ANFISRegressor.load(model_path(folder, name)) for name in MODEL_NAMES}
+    return {name: ANFISRegressor.load(model_path(folder, name)) for name in names}

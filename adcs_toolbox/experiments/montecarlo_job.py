@@ -1,4 +1,9 @@
-"""The §5.3 Monte Carlo as a :class:`~adcs_toolbox.sim.montecarlo.MonteCarlo` study, and its command."""
+"""The §5.3 Monte Carlo as a :class:`~adcs_toolbox.sim.montecarlo.MonteCarlo` study, and its command.
+
+:func:`paper_study` starts every run at the scenario's epoch and orbit position, as the
+paper does; :func:`orbit_study` draws the same attitudes and inertias and also starts each
+run anywhere on the orbit, at any time of the year (:class:`~adcs_toolbox.environment.OrbitStarts`).
+"""
 
 from __future__ import annotations
 
@@ -17,8 +22,9 @@ from adcs_toolbox.controllers.gains import PIDGains
 from adcs_toolbox.core.attitude import euler321_to_quat
 from adcs_toolbox.core.io import write_atomic, write_text_atomic
 from adcs_toolbox.core.rng import BatchGenerator
-from adcs_toolbox.core.validation import positive_int, writable_path
+from adcs_toolbox.core.validation import positive_float, positive_int, writable_path
 from adcs_toolbox.dynamics.dispersion import first_physical
+from adcs_toolbox.environment import OrbitStarts
 from adcs_toolbox.errors import InputTypeError, ValidationError
 from adcs_toolbox.experiments.models import load_models
 from adcs_toolbox.experiments.scenario import Scenario
@@ -27,10 +33,19 @@ from adcs_toolbox.sim.diagram import Diagram
 from adcs_toolbox.sim.montecarlo import MonteCarlo, MonteCarloResult, summary_statistics
 from adcs_toolbox.sim.result import SimulationResult
 
-__all__ = ["paper_study", "sample_paper_dispersions", "montecarlo_job", "SYSTEM_CHOICES", "monte_carlo_spec"]
+__all__ = [
+    "paper_study",
+    "orbit_study",
+    "sample_paper_dispersions",
+    "sample_orbit_dispersions",
+    "montecarlo_job",
+    "SYSTEM_CHOICES",
+    "monte_carlo_spec",
+]
 
 _CANDIDATES = 64  # inertia candidates per run; the first physical one is used
 _FINAL_DEG = 0.02  # the paper's §5.3 claim: every final Euler error below 0.02°
+_DAY_S = 86400.0
 
 # (--controller, --observer) of the command line -> the compared system it is
 SYSTEM_CHOICES: Mapping[tuple, SystemSpec] = {(s.controller, s.observer): s for s in PAPER_SYSTEMS.values()}
@@ -95,8 +110,48 @@ def sample_paper_dispersions(
     }
 
 
-def _build(draws: Mapping, *, spec: SystemSpec, scenario: Scenario, gains: PIDGains, models: Mapping) -> Diagram:
-    return build_system(spec, scenario, gains=gains, models=models, inertia=draws["inertia"], q0=draws["q0"])
+def sample_orbit_dispersions(
+    runs: int, rng: BatchGenerator, *, nominal: Any, euler_deg: float, inertia_kgm2: float, epoch_span_s: float
+) -> dict:
+    """The draws of :func:`sample_paper_dispersions`, then where and when on the orbit each run starts.
+
+    The start is drawn after the attitude and the inertia from each run's stream, so run
+    ``k`` has the same attitude and inertia as run ``k`` of :func:`paper_study` with the
+    same seed.
+
+    Parameters
+    ----------
+    runs : int
+        Runs of this chunk (the rows ``rng`` draws).
+    rng : BatchGenerator
+        Per-run random streams.
+    nominal : array_like, shape (3,)
+        Nominal principal moments, kg·m².
+    euler_deg : float, keyword-only
+        Initial Euler angles uniform in ± this, degrees.
+    inertia_kgm2 : float, keyword-only
+        Principal moments uniform in nominal ± this, kg·m².
+    epoch_span_s : float, keyword-only
+        Epoch offsets uniform in [0, this), s.
+
+    Returns
+    -------
+    dict
+        The paper draws plus ``epoch_offset_s`` (runs,) s and ``anomaly_offset_deg`` (runs,)
+        uniform in [0, 360) degrees.
+    """
+    draws = sample_paper_dispersions(runs, rng, nominal=nominal, euler_deg=euler_deg, inertia_kgm2=inertia_kgm2)
+    start = rng.uniform((2,), 0.0, np.array([epoch_span_s, 360.0]))
+    return {**draws, "epoch_offset_s": start[:, 0], "anomaly_offset_deg": start[:, 1]}
+
+
+def _build(
+    draws: Mapping, *, spec: SystemSpec, scenario: Scenario, gains: PIDGains, models: Mapping, on_orbit: bool = False
+) -> Diagram:
+    starts = OrbitStarts(draws["epoch_offset_s"], draws["anomaly_offset_deg"]) if on_orbit else None
+    return build_system(
+        spec, scenario, gains=gains, models=models, inertia=draws["inertia"], q0=draws["q0"], starts=starts
+    )
 
 
 def _summarize(result: SimulationResult, draws: Mapping, *, scenario: Scenario) -> dict:
@@ -160,6 +215,84 @@ def paper_study(
         dt=scenario.dt_s,
         seed=seed,
         log=("plant.q", "controller.torque"),
+    )
+
+
+def _summarize_on_orbit(result: SimulationResult, draws: Mapping, *, scenario: Scenario) -> dict:
+    return {
+        **_summarize(result, draws, scenario=scenario),
+        "sunlit0": result.signals["environment.eclipse"][:, 0, 0] < 0.5,
+    }
+
+
+def orbit_study(
+    system: str | SystemSpec,
+    scenario: Scenario,
+    gains: PIDGains,
+    models: Mapping[str, Any] | None = None,
+    *,
+    seed: int = 1,
+    euler_deg: float = 15.0,
+    inertia_kgm2: float = 1.0,
+    epoch_span_days: float = 365.25,
+    modulator: bool = False,
+) -> MonteCarlo:
+    """The §5.3 study started anywhere on the orbit: each run at its own epoch and orbit position.
+
+    Run ``k`` has the attitude and inertia of run ``k`` of :func:`paper_study` (same seed),
+    and starts ``epoch_offset_s`` after the scenario's epoch (uniform over
+    ``epoch_span_days``) with the orbit's true anomaly advanced by ``anomaly_offset_deg``
+    (uniform in [0, 360) degrees); the orbit plane stays fixed in inertial space, so the
+    scenario's dawn-dusk orbit meets the Earth's shadow at other seasons. A system that
+    reads no sensor flies them anyway (``record_sensors``), so that every run sees its
+    environment.
+
+    Parameters
+    ----------
+    system : str or SystemSpec
+        A name of :data:`~adcs_toolbox.experiments.systems.PAPER_SYSTEMS`, or any spec.
+    scenario : Scenario
+        Nominal case, run length, step, sensors, orbit and epoch.
+    gains : PIDGains
+        The PID's gains.
+    models : mapping, optional
+        Fitted ANFIS models, as the system needs them.
+    seed : int, keyword-only
+        Master seed of the study.
+    euler_deg : float, keyword-only
+        Initial Euler angles uniform in ± this, degrees.
+    inertia_kgm2 : float, keyword-only
+        Principal moments uniform in nominal ± this, kg·m².
+    epoch_span_days : float, keyword-only
+        Epoch offsets uniform in [0, this) days (default a year).
+    modulator : bool, keyword-only
+        Put the PWPF modulator and thrusters between controller and plant.
+
+    Returns
+    -------
+    MonteCarlo
+        Its table has the columns of :func:`paper_study`'s, plus ``epoch_offset_s`` (s),
+        ``anomaly_offset_deg`` (degrees) and ``sunlit0`` (bool: the run starts outside the
+        Earth's shadow, the environment's eclipse flag at ``t = 0`` is 0).
+    """
+    spec = monte_carlo_spec(system, modulator="pwpf" if modulator else "none")
+    if not spec.uses_sensors:
+        spec = replace(spec, record_sensors=True)
+    span_s = positive_float(epoch_span_days, "epoch_span_days") * _DAY_S
+    return MonteCarlo(
+        sample=partial(
+            sample_orbit_dispersions,
+            nominal=scenario.inertia_kgm2,
+            euler_deg=euler_deg,
+            inertia_kgm2=inertia_kgm2,
+            epoch_span_s=span_s,
+        ),
+        build=partial(_build, spec=spec, scenario=scenario, gains=gains, models=models or {}, on_orbit=True),
+        summarize=partial(_summarize_on_orbit, scenario=scenario),
+        t_final=scenario.t_final_s,
+        dt=scenario.dt_s,
+        seed=seed,
+        log=("plant.q", "controller.torque", "environment.eclipse"),
     )
 
 

@@ -31,7 +31,7 @@ from adcs_toolbox.controllers.anfis_controller import ANFISController, Integrate
 from adcs_toolbox.controllers.gains import PIDGains
 from adcs_toolbox.controllers.pid import QuaternionPID
 from adcs_toolbox.dynamics.rigid_body import RigidBody
-from adcs_toolbox.environment.block import OrbitEnvironment
+from adcs_toolbox.environment.block import OrbitEnvironment, OrbitStarts
 from adcs_toolbox.errors import InputTypeError, ValidationError
 from adcs_toolbox.estimation.anfis_observer import ANFISObserver
 from adcs_toolbox.estimation.ekf_block import MEKFEstimator
@@ -100,6 +100,10 @@ class SystemSpec:
         for training data recorded under a controller on true states.
     name : str
         A label for tables and plots (default: built from the fields).
+    model : str
+        Key of the fitted model the ANFIS controller reads in ``models`` (default
+        ``"controller"`` for ``"anfis"``, ``"integrated"`` for ``"integrated"``), e.g.
+        ``"controller_tuned"`` for the closed-loop-tuned variant.
     """
 
     controller: str = "pid"
@@ -109,6 +113,7 @@ class SystemSpec:
     monitors: tuple = ()
     record_sensors: bool = False
     name: str = ""
+    model: str = ""
 
     def __post_init__(self) -> None:
         for field_name, allowed in (
@@ -130,6 +135,12 @@ class SystemSpec:
                 f"Expected distinct `monitors` among 'triad', 'ekf', 'anfis' besides the observer, got {monitors}."
             )
         object.__setattr__(self, "monitors", monitors)
+        if not isinstance(self.model, str):
+            raise InputTypeError(f"Expected `model` to be a model key (str), got {type(self.model).__name__}.")
+        if self.model and self.controller == "pid":
+            raise ValidationError(f"The PID reads no fitted model: `model` must be empty, got {self.model!r}.")
+        if not self.model and self.controller != "pid":
+            object.__setattr__(self, "model", "controller" if self.controller == "anfis" else "integrated")
         if not self.name:
             object.__setattr__(self, "name", self._default_name())
 
@@ -146,6 +157,12 @@ class SystemSpec:
     def needs_models(self) -> bool:
         """Whether building it needs fitted ANFIS models."""
         return self.controller != "pid" or "anfis" in (self.observer, *self.monitors)
+
+    @property
+    def model_keys(self) -> tuple:
+        """The keys of ``models`` building it reads."""
+        keys = (self.model,) if self.model else ()
+        return keys + (("observer",) if "anfis" in (self.observer, *self.monitors) else ())
 
     def noise_free(self) -> SystemSpec:
         """The same system with noise-free sensors.
@@ -212,7 +229,7 @@ def mag_direction_noise_rad(mag_noise_nT: float) -> float:
     return mag_noise_nT / FIELD_STRENGTH_NT
 
 
-def sensor_blocks(scenario: Scenario, noise: SensorNoise | None = None) -> list:
+def sensor_blocks(scenario: Scenario, noise: SensorNoise | None = None, *, starts: OrbitStarts | None = None) -> list:
     """Environment and sensor blocks of a scenario (environment, magnetometer, sun sensor, gyro).
 
     Parameters
@@ -221,6 +238,8 @@ def sensor_blocks(scenario: Scenario, noise: SensorNoise | None = None) -> list:
         Orbit, epoch, run length, field model and sensor errors.
     noise : SensorNoise, optional
         Overrides ``scenario.sensors`` (e.g. ``scenario.sensors.noise_free()``).
+    starts : OrbitStarts, optional, keyword-only
+        Each run's epoch and orbit position (default: every run starts at the scenario's).
 
     Returns
     -------
@@ -230,7 +249,7 @@ def sensor_blocks(scenario: Scenario, noise: SensorNoise | None = None) -> list:
     scenario = _check(scenario)
     n = scenario.sensors if noise is None else noise
     return [
-        OrbitEnvironment(scenario.orbit, scenario.epoch, scenario.t_final_s, model=scenario.field_model),
+        OrbitEnvironment(scenario.orbit, scenario.epoch, scenario.t_final_s, model=scenario.field_model, starts=starts),
         Magnetometer(noise_std_nT=n.mag_noise_nT, bias_nT=n.mag_bias_nT),
         SunSensor(noise_std_deg=n.sun_noise_deg, fov_half_angle_deg=n.sun_fov_half_angle_deg),
         RateGyro(
@@ -286,12 +305,12 @@ def _plant(scenario: Scenario, inertia: ArrayLike | None, q0: ArrayLike | None, 
     return RigidBody(moments, scenario.q0 if q0 is None else q0, scenario.omega0_radps if omega0 is None else omega0)
 
 
-_Builder = Callable[[Scenario, PIDGains, "Mapping[str, Any] | None"], Block]
+_Builder = Callable[[Scenario, PIDGains, Any], Block]
 
 _CONTROLLER_BLOCKS: dict[str, _Builder] = {
-    "pid": lambda sc, gains, models: QuaternionPID(gains, sc.q_cmd, sc.torque_max_nm),
-    "anfis": lambda sc, gains, models: ANFISController(_model(models, "controller"), sc.q_cmd, sc.torque_max_nm),
-    "integrated": lambda sc, gains, models: IntegratedANFIS(_model(models, "integrated"), sc.q_cmd, sc.torque_max_nm),
+    "pid": lambda sc, gains, model: QuaternionPID(gains, sc.q_cmd, sc.torque_max_nm),
+    "anfis": lambda sc, gains, model: ANFISController(model, sc.q_cmd, sc.torque_max_nm),
+    "integrated": lambda sc, gains, model: IntegratedANFIS(model, sc.q_cmd, sc.torque_max_nm),
 }
 _OBSERVER_BLOCKS: dict[str, Callable[[Scenario, Mapping[str, Any] | None], Block]] = {
     "triad": lambda sc, models: TriadEstimator(),
@@ -310,6 +329,7 @@ def build_system(
     q0: ArrayLike | None = None,
     omega0: ArrayLike | None = None,
     noise: SensorNoise | None = None,
+    starts: OrbitStarts | None = None,
 ) -> Diagram:
     """The closed loop a spec describes, for a scenario.
 
@@ -333,6 +353,8 @@ def build_system(
         Initial rates, rad/s, ``(3,)`` or ``(B, 3)`` (default the scenario's).
     noise : SensorNoise, optional
         Sensor errors; overrides ``spec.sensor_noise`` (which picks the scenario's or none).
+    starts : OrbitStarts, optional
+        Each run's epoch and orbit position for the environment (see :func:`sensor_blocks`).
 
     Returns
     -------
@@ -346,11 +368,13 @@ def build_system(
         gains = PIDGains.from_natural_frequency(scenario.inertia_kgm2, scenario.omega_n_radps, scenario.zeta)
     if noise is None:
         noise = scenario.sensors if spec.sensor_noise else scenario.sensors.noise_free()
-    blocks = [_plant(scenario, inertia, q0, omega0), *(sensor_blocks(scenario, noise) if spec.uses_sensors else [])]
+    sensors = sensor_blocks(scenario, noise, starts=starts) if spec.uses_sensors else []
+    blocks = [_plant(scenario, inertia, q0, omega0), *sensors]
     blocks += [
         _OBSERVER_BLOCKS[name](scenario, models) for name in (spec.observer, *spec.monitors) if name in _OBSERVER_BLOCKS
     ]
-    blocks.append(_CONTROLLER_BLOCKS[spec.controller](scenario, gains, models))
+    model = _model(models, spec.model) if spec.model else None
+    blocks.append(_CONTROLLER_BLOCKS[spec.controller](scenario, gains, model))
     connections = {}
     if spec.observer in _FEEDBACK:
         connections = dict(zip(("controller.q", "controller.omega"), _FEEDBACK[spec.observer]))

@@ -9,10 +9,26 @@ from adcs_toolbox.core.validation import nonnegative_float, positive_float, posi
 from adcs_toolbox.errors import InputTypeError, ValidationError
 from adcs_toolbox.experiments.scenario import Scenario
 
-__all__ = ["ReproConfig", "PAPER_UNCERTAIN_INERTIA", "MONTE_CARLO_SEED_OFFSET"]
+__all__ = ["ReproConfig", "PAPER_UNCERTAIN_INERTIA", "MONTE_CARLO_SEED_OFFSET", "SEED_OFFSETS", "ANFIS_TEACHERS"]
 
 PAPER_UNCERTAIN_INERTIA = (2.5, 4.0, 3.3)  # Table 1, "in case of uncertainty", kg·m²
 MONTE_CARLO_SEED_OFFSET = 7  # the Monte Carlo step's seed is the master seed + 7 (its own streams)
+ANFIS_TEACHERS = ("baseline", "tuned-pd")
+
+# Every random use of the reproduction has its own seed, master seed + offset; the Monte
+# Carlo studies' seeds are never used for training, tuning or model selection (a test
+# checks that the seeds below are distinct for every master seed).
+SEED_OFFSETS = {
+    "tuning": 0,  # the 15 tuning starts (training_conditions)
+    "monte_carlo": MONTE_CARLO_SEED_OFFSET,  # the §5.3 study
+    "monte_carlo_orbit": MONTE_CARLO_SEED_OFFSET + 1,  # the along-the-orbit study
+    "teacher_flights": 100,  # the teacher's closed loops the students first learn from
+    "dagger": 200,  # DAgger round k flies from seed + 200 + k (k < 100)
+    "observer_training": 300,  # the observer's training situations
+    "anfis_tuning": 400,  # the starts the casadi closed-loop tuning optimises over
+    "selection": 1000,  # held-out starts every candidate model is flown on (model selection)
+    "observer_held_out": 1300,  # held-out sensor streams the observers are compared on
+}
 
 
 # fields that count something: integers >= 1
@@ -26,6 +42,12 @@ _COUNTS = (
     "observer_times",
     "observer_per_time",
     "mc_runs",
+    "teacher_runs",
+    "dagger_runs",
+    "selection_runs",
+    "observer_epochs",
+    "sample_stride",
+    "anfis_tuning_runs",
 )
 
 
@@ -80,6 +102,28 @@ class ReproConfig:
         structure (with K_ω) at λ = 0.
     settling_band_deg : float
         Absolute settling band, degrees (beside the paper's 1 %).
+    anfis_teacher : {"baseline", "tuned-pd"}
+        The memoryless teacher of the ANFIS controllers: the tables' PD baseline (ω_n,
+        ζ of the scenario), or a PD casadi-tunes on the tuning starts. Without memory, the
+        teacher's torque is a function of what the student reads.
+    teacher_runs : int
+        Teacher closed loops the students first learn from (over the Monte Carlo
+        envelope: ±``mc_euler_deg``, rates ±0.08 rad/s, inertia ±``mc_inertia_kgm2``;
+        along the orbit: epoch and orbit position dispersed).
+    dagger_rounds : int
+        DAgger rounds after the imitation fit (0: imitation only).
+    dagger_runs : int
+        Student closed loops per DAgger round whose visited states the teacher labels.
+    selection_runs : int
+        Held-out starts every round's model is flown on; the best flyer is kept.
+    sample_stride : int
+        Keep every this-th step of a flight as a training sample.
+    observer_epochs : int
+        Epochs (spread over a year) of the observer's training situations.
+    anfis_tuning_runs : int
+        Starts the casadi closed-loop tuning of the ANFIS controller optimises over.
+    anfis_tuning_fuel_weight : float
+        Fuel weight λ of that tuning, rad/(N·m).
 
     Every field is checked at construction; a bad value raises
     :class:`~adcs_toolbox.errors.ValidationError` naming the field.
@@ -105,6 +149,15 @@ class ReproConfig:
     tradeoff_fuel_weights: tuple = (0.5, 1.0, 2.0)
     tradeoff_tuned_pid: bool = True
     settling_band_deg: float = 0.1
+    anfis_teacher: str = "baseline"
+    teacher_runs: int = 200
+    dagger_rounds: int = 3
+    dagger_runs: int = 100
+    selection_runs: int = 50
+    sample_stride: int = 10
+    observer_epochs: int = 6
+    anfis_tuning_runs: int = 40
+    anfis_tuning_fuel_weight: float = 0.5
 
     def __post_init__(self) -> None:
         if not isinstance(self.scenario, Scenario):
@@ -116,6 +169,13 @@ class ReproConfig:
         positive_float(self.mc_euler_deg, "mc_euler_deg")
         nonnegative_float(self.mc_inertia_kgm2, "mc_inertia_kgm2")
         positive_float(self.settling_band_deg, "settling_band_deg")
+        if isinstance(self.dagger_rounds, bool) or not isinstance(self.dagger_rounds, int) or self.dagger_rounds < 0:
+            raise ValidationError(f"Expected `dagger_rounds` to be an integer >= 0, got {self.dagger_rounds!r}.")
+        if self.dagger_rounds >= 100:
+            raise ValidationError(f"Expected `dagger_rounds` < 100 (its seeds), got {self.dagger_rounds!r}.")
+        nonnegative_float(self.anfis_tuning_fuel_weight, "anfis_tuning_fuel_weight")
+        if self.anfis_teacher not in ANFIS_TEACHERS:
+            raise ValidationError(f"Expected `anfis_teacher` in {ANFIS_TEACHERS}, got {self.anfis_teacher!r}.")
         if self.teacher_structure not in ("paper", "full", "pd"):
             raise ValidationError(
                 f"Expected `teacher_structure` in ('paper', 'full', 'pd'), got {self.teacher_structure!r}."
@@ -169,6 +229,12 @@ class ReproConfig:
             tradeoff_lqr_weights=((1.0, 1.0), (4.0, 1.0)),
             tradeoff_fuel_weights=(1.0,),
             tradeoff_tuned_pid=False,
+            teacher_runs=80,
+            dagger_rounds=1,
+            dagger_runs=40,
+            selection_runs=16,
+            observer_epochs=3,
+            anfis_tuning_runs=12,
         )
         return replace(quick, **changes)
 
@@ -176,6 +242,23 @@ class ReproConfig:
     def monte_carlo_seed(self) -> int:
         """The seed of the Monte Carlo step, ``seed + MONTE_CARLO_SEED_OFFSET``."""
         return self.seed + MONTE_CARLO_SEED_OFFSET
+
+    def seed_for(self, use: str) -> int:
+        """The seed of one random use of the reproduction (a key of :data:`SEED_OFFSETS`).
+
+        Parameters
+        ----------
+        use : str
+            E.g. ``"teacher_flights"``, ``"selection"``, ``"monte_carlo_orbit"``.
+
+        Returns
+        -------
+        int
+            ``seed + SEED_OFFSETS[use]``.
+        """
+        if use not in SEED_OFFSETS:
+            raise ValidationError(f"Expected a seed use in {tuple(SEED_OFFSETS)}, got {use!r}.")
+        return self.seed + SEED_OFFSETS[use]
 
     def to_dict(self) -> dict:
         """JSON-ready settings (the manifest's configuration)."""

@@ -7,6 +7,7 @@ import json
 import platform
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from importlib import metadata
 from os import PathLike
 from pathlib import Path
@@ -14,35 +15,159 @@ from typing import Any
 
 from adcs_toolbox.core.io import write_text_atomic
 from adcs_toolbox.errors import ADCSError
-from adcs_toolbox.experiments.reproduce import steps
+from adcs_toolbox.experiments.reproduce import learning, steps
 from adcs_toolbox.experiments.reproduce.config import ReproConfig
 from adcs_toolbox.experiments.reproduce.report import write_report
 
-__all__ = ["STEPS", "OUTPUTS", "reproduce", "StepFailed"]
+__all__ = [
+    "STEPS",
+    "OUTPUTS",
+    "Step",
+    "ConfigView",
+    "UndeclaredConfigRead",
+    "step_fingerprint",
+    "reproduce",
+    "StepFailed",
+]
+
+
+@dataclass(frozen=True)
+class Step:
+    """One step of the reproduction and what it depends on.
+
+    Attributes
+    ----------
+    name : str
+        The step's name (its marker is ``.steps/<name>.json``).
+    run : callable
+        ``run(cfg, out, progress) -> dict``.
+    config : tuple of str
+        The :class:`ReproConfig` fields it reads; reading any other raises (so the
+        declaration cannot go stale).
+    after : tuple of str
+        The earlier steps whose output files it reads.
+    outputs : tuple of str
+        The files it writes.
+    """
+
+    name: str
+    run: Callable[[Any, Path, bool], dict]
+    config: tuple
+    after: tuple
+    outputs: tuple
+
+
+_ENVELOPE = ("scenario", "seed", "mc_euler_deg", "mc_inertia_kgm2")
+_DAGGER = (*_ENVELOPE, "epochs", "teacher_runs", "dagger_rounds", "dagger_runs", "selection_runs", "sample_stride")
+_MODELS = ("train_controller", "train_observer", "train_integrated", "tune_anfis")
+_MONTE_CARLO = (*_ENVELOPE, "mc_runs")
+_TRADEOFF = (
+    "scenario",
+    "seed",
+    "n_training",
+    "teacher_structure",
+    "tradeoff_omega_ns",
+    "tradeoff_zetas",
+    "tradeoff_lqr_weights",
+    "tradeoff_fuel_weights",
+    "tradeoff_tuned_pid",
+    "settling_band_deg",
+)
 
 STEPS: tuple = (
-    ("tune", steps.tune),
-    ("controller_data", steps.controller_data),
-    ("train_controller", steps.train_controller),
-    ("train_observer", steps.train_observer),
-    ("train_integrated", steps.train_integrated),
-    ("evaluate", steps.evaluate),
-    ("pwpf", steps.pwpf),
-    ("monte_carlo", steps.monte_carlo),
-    ("tradeoff", steps.tradeoff),
+    Step(
+        "tune",
+        steps.tune,
+        ("scenario", "n_training", "seed", "teacher_structure"),
+        (),
+        ("gains.json", "gains.report.json"),
+    ),
+    Step("teacher", learning.teacher, ("scenario", "anfis_teacher", "n_training", "seed"), (), ("teacher.json",)),
+    Step(
+        "train_controller",
+        learning.train_controller,
+        (*_DAGGER, "controller_rules"),
+        ("teacher",),
+        ("anfis_controller.npz", "dagger_controller.json"),
+    ),
+    Step(
+        "train_observer",
+        learning.train_observer,
+        ("scenario", "seed", "epochs", "observer_rules", "observer_times", "observer_per_time", "observer_epochs"),
+        (),
+        ("anfis_observer.npz",),
+    ),
+    Step(
+        "train_integrated",
+        learning.train_integrated,
+        (*_DAGGER, "integrated_rules"),
+        ("teacher",),
+        ("anfis_integrated.npz", "dagger_integrated.json"),
+    ),
+    Step(
+        "compare_observers",
+        learning.compare_observers,
+        (*_ENVELOPE, "selection_runs"),
+        ("teacher", "train_observer"),
+        ("observers.json",),
+    ),
+    Step(
+        "tune_anfis",
+        learning.tune_anfis,
+        ("scenario", "seed", "anfis_tuning_runs", "anfis_tuning_fuel_weight"),
+        ("train_controller",),
+        ("anfis_controller_tuned.npz", "anfis_tuning.json"),
+    ),
+    Step(
+        "evaluate",
+        steps.evaluate,
+        ("scenario", "seed"),
+        ("tune", *_MODELS),
+        ("evaluation.json", "evaluation_series.npz"),
+    ),
+    Step("pwpf", steps.pwpf, ("scenario", "seed"), ("tune", *_MODELS), ("pwpf.json", "pwpf_series.npz")),
+    Step("monte_carlo", steps.monte_carlo, _MONTE_CARLO, ("tune", *_MODELS), ("monte_carlo.csv",)),
+    Step("monte_carlo_orbit", steps.monte_carlo_orbit, _MONTE_CARLO, ("tune", *_MODELS), ("monte_carlo_orbit.csv",)),
+    Step("tradeoff", steps.tradeoff, _TRADEOFF, ("tune", "monte_carlo", *_MODELS), ("tradeoff.csv",)),
 )
 # the files each step writes: their content hashes are kept in its marker and checked before reuse
-OUTPUTS: dict = {
-    "tune": ("gains.json", "gains.report.json"),
-    "controller_data": ("pid_data.npz",),
-    "train_controller": ("anfis_controller.npz",),
-    "train_observer": ("anfis_observer.npz",),
-    "train_integrated": ("anfis_integrated.npz",),
-    "evaluate": ("evaluation.json", "evaluation_series.npz"),
-    "pwpf": ("pwpf.json", "pwpf_series.npz"),
-    "monte_carlo": ("monte_carlo.csv",),
-    "tradeoff": ("tradeoff.csv",),
+OUTPUTS: dict = {step.name: step.outputs for step in STEPS}
+# what the config's derived members read
+_DERIVED = {
+    "seed_for": ("seed",),
+    "monte_carlo_seed": ("seed",),
+    "n_designs": ("tradeoff_omega_ns", "tradeoff_zetas", "tradeoff_lqr_weights", "tradeoff_fuel_weights"),
 }
+
+
+class ConfigView:
+    """The configuration as one step sees it: only the fields the step declares.
+
+    Parameters
+    ----------
+    cfg : ReproConfig
+        The whole configuration.
+    step : Step
+        The step reading it.
+    """
+
+    def __init__(self, cfg: ReproConfig, step: Step) -> None:
+        self._cfg, self._step = cfg, step
+
+    def __getattr__(self, name: str) -> Any:
+        needs = _DERIVED.get(name, (name,))
+        missing = [n for n in needs if n not in self._step.config]
+        if missing:
+            raise UndeclaredConfigRead(
+                f"step {self._step.name!r} reads `{name}` (needs {missing}) without declaring it in its `config`"
+            )
+        return getattr(self._cfg, name)
+
+
+class UndeclaredConfigRead(ADCSError, AttributeError):
+    """A step read a configuration field it does not declare (its cache key would miss it)."""
+
+
 _PACKAGES = (
     "adcs_toolbox",
     "numpy",
@@ -63,6 +188,32 @@ class StepFailed(ADCSError, RuntimeError):
 
 def _fingerprint(cfg: ReproConfig) -> str:
     return hashlib.sha256(json.dumps(cfg.to_dict(), sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def step_fingerprint(cfg: ReproConfig, step: Step, upstream: dict) -> str:
+    """The cache key of one step: its configuration fields, the package version and its inputs' content.
+
+    Parameters
+    ----------
+    cfg : ReproConfig
+        The configuration.
+    step : Step
+        The step.
+    upstream : dict
+        ``{step name: {file: sha256}}`` of the steps run before it.
+
+    Returns
+    -------
+    str
+        16 hex digits; equal fingerprints mean equal inputs.
+    """
+    full = cfg.to_dict()
+    key = {
+        "config": {name: full[name] for name in step.config},
+        "inputs": {name: upstream.get(name) for name in step.after},
+        "version": _versions().get("adcs_toolbox"),
+    }
+    return hashlib.sha256(json.dumps(key, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
 def _hashes(out: Path, name: str) -> dict:
@@ -118,10 +269,13 @@ def reproduce(
 ) -> dict:
     """Run (or resume) the whole reproduction into ``out_dir`` and write ``REPORT.md``.
 
-    A step whose marker ``out_dir/.steps/<name>.json`` carries the same configuration
-    fingerprint and whose output files still have the content hashes recorded there is
-    reused unless ``force``; a changed configuration, or a missing or damaged output
-    (said in the log), reruns that step and everything after it.
+    A step whose marker ``out_dir/.steps/<name>.json`` carries the same fingerprint —
+    of the configuration fields it reads, the package version and the content of the
+    files it reads from earlier steps (:func:`step_fingerprint`) — and whose output files
+    still have the content hashes recorded there is reused unless ``force``. A change of
+    configuration reruns only the steps that read the changed fields and, if their
+    outputs change, the steps that read those; a missing or damaged output (said in the
+    log) reruns its step.
     A failing step raises :class:`StepFailed` naming it; the earlier steps stay cached, so
     the next call resumes there.
 
@@ -157,32 +311,35 @@ def reproduce(
         "machine": f"{platform.machine()}, {platform.system()}",
         "steps": {},
     }
-    invalid = force
-    for name, func in STEPS:
+    upstream: dict = {}
+    for step in STEPS:
+        name = step.name
         mark = marks / f"{name}.json"
-        cached = None if invalid or not mark.exists() else _read_mark(mark)
-        if _reusable(cached, fingerprint, out, name, log):
+        key = step_fingerprint(cfg, step, upstream)
+        cached = None if force or not mark.exists() else _read_mark(mark)
+        if _reusable(cached, key, out, name, log):
             assert cached is not None
             manifest["steps"][name] = {**cached, "cached": True}
+            upstream[name] = cached["outputs"]
             log(f"[{name}] cached ({cached['wall_time_s']:.1f} s when computed)")
             continue
-        invalid = True  # everything after a recomputed step is recomputed too
         log(f"[{name}] running ...")
         start = time.perf_counter()
         try:
-            summary = func(cfg, out, progress)
+            summary = step.run(ConfigView(cfg, step), out, progress)
         except Exception as exc:
             manifest["steps"][name] = {"failed": f"{type(exc).__name__}: {exc}"}
             write_text_atomic(out / "manifest.json", json.dumps(manifest, indent=2, default=str) + "\n")
             raise StepFailed(f"step {name!r} failed: {type(exc).__name__}: {exc}") from exc
         record = {
-            "fingerprint": fingerprint,
+            "fingerprint": key,
             "wall_time_s": time.perf_counter() - start,
             "summary": summary,
             "outputs": _hashes(out, name),
         }
         write_text_atomic(mark, json.dumps(record, indent=2, default=str) + "\n")
         manifest["steps"][name] = {**record, "cached": False}
+        upstream[name] = record["outputs"]
         log(f"[{name}] done in {record['wall_time_s']:.1f} s")
     write_report(out, cfg, manifest)
     write_text_atomic(out / "manifest.json", json.dumps(manifest, indent=2, default=str) + "\n")

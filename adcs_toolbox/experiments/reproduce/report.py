@@ -11,6 +11,12 @@ import pandas as pd
 from adcs_toolbox.core.io import write_atomic, write_text_atomic
 from adcs_toolbox.design.tradeoff import TIE_RTOL, compare
 from adcs_toolbox.experiments.reproduce.config import PAPER_UNCERTAIN_INERTIA, ReproConfig
+from adcs_toolbox.experiments.reproduce.report_learning import (
+    front_lines,
+    learning_lines,
+    monte_carlo_lines,
+    orbit_lines,
+)
 from adcs_toolbox.experiments.reproduce.results import Evaluation, PWPFComparison
 from adcs_toolbox.experiments.scenario import Scenario
 from adcs_toolbox.experiments.systems import PAPER_SYSTEMS
@@ -398,16 +404,11 @@ def _header_lines(cfg: ReproConfig, manifest: dict) -> list:
     ]
 
 
-def _design_lines(tune: dict, manifest: dict) -> list:
-    """Steps 1–3: the tuned gains, their costs, and the ANFIS fits."""
-    steps = manifest["steps"]
-    fits = {
-        name: steps.get(f"train_{name}", {}).get("summary", {}) for name in ("controller", "observer", "integrated")
-    }
+def _design_lines(tune: dict) -> list:
+    """Step 1: the tuned gains and their costs."""
     g = {k: np.round(tune["gains"][k], 4).tolist() for k in ("kp", "kd", "kq", "kw")}
-    observer_rms = fits["observer"].get("validation_attitude_error_deg_rms", float("nan"))
     return [
-        "## Step 1–3: optimal PID and the ANFIS models",
+        "## Step 1: optimal PID",
         "",
         f"casadi/IPOPT: {tune['solver']['status']} in {tune['solver']['iterations']} iterations "
         f"({tune['solver']['solve_time_s']:.1f} s). Gains K_p = {g['kp']}, "
@@ -416,16 +417,6 @@ def _design_lines(tune: dict, manifest: dict) -> list:
         f"{tune['classical_training']['J_mean']:.4f} ({tune['classical_method']}) on the training runs, "
         f"{tune['tuned_held_out']['J_mean']:.4f} vs {tune['classical_held_out']['J_mean']:.4f} on held-out runs; "
         f"peak |M_c| {tune['tuned_training']['peak_torque_nm']:.4f} N·m.",
-        "",
-        "| ANFIS model | rules | epochs | best epoch | train RMSE | validation RMSE |",
-        "|---|---|---|---|---|---|",
-        *[
-            f"| {name} | {f.get('rules')} | {f.get('epochs_run')} | {f.get('best_epoch')} | "
-            f"{f.get('train_rmse', float('nan')):.4g} | {f.get('validation_rmse', float('nan')):.4g} |"
-            for name, f in fits.items()
-        ],
-        "",
-        f"The observer's attitude error on held-out situations: {observer_rms:.3f}° RMS.",
         "",
     ]
 
@@ -455,7 +446,7 @@ def _teacher_lines(cfg: ReproConfig, tune: dict, trade: pd.DataFrame) -> list:
     return [
         "## Teacher and baseline",
         "",
-        f"The ANFIS teacher, and the tables' **PID**, is the casadi tuning of Eq. 11 with structure "
+        f"The tables' **PID** is the casadi tuning of Eq. 11 with structure "
         f"`{cfg.teacher_structure}` ({structure[cfg.teacher_structure]}): {why[cfg.teacher_structure]}"
         f"{place(teacher)}. The tables' classical baseline, **PD baseline**, is the scenario's PD "
         f"(ω_n = {sc.omega_n_radps} rad/s, ζ = {sc.zeta}), chosen before any tuning{place(baseline)}."
@@ -521,6 +512,10 @@ def _results_lines(cfg: ReproConfig, manifest: dict, ev: Evaluation, pw: PWPFCom
         "",
         *_mc_table(mc),
         "",
+        "Every system, all three final Euler errors at once:",
+        "",
+        *monte_carlo_lines(mc),
+        "",
         "![Figure 13](figure_13_monte_carlo.png)",
         "",
         "## Discussion",
@@ -528,6 +523,12 @@ def _results_lines(cfg: ReproConfig, manifest: dict, ev: Evaluation, pw: PWPFCom
         *discussion(ev, mc, pw, manifest["teacher_gains"]),
         "",
     ]
+
+
+def _orbit_section(cfg: ReproConfig, out: Path) -> list:
+    """The along-the-orbit Monte Carlo (``monte_carlo_orbit.csv``)."""
+    orbit = pd.read_csv(out / "monte_carlo_orbit.csv")
+    return ["## Monte Carlo along the orbit", "", *orbit_lines(orbit), ""]
 
 
 def write_report(out: Path, cfg: ReproConfig, manifest: dict) -> Path:
@@ -556,10 +557,13 @@ def write_report(out: Path, cfg: ReproConfig, manifest: dict) -> Path:
     manifest = {**manifest, "teacher_gains": tune["gains"]}
     lines = [
         *_header_lines(cfg, manifest),
-        *_design_lines(tune, manifest),
+        *_design_lines(tune),
         *_teacher_lines(cfg, tune, trade),
+        *learning_lines(cfg, out, manifest),
         *_tradeoff_section(cfg, trade),
+        *front_lines(trade),
         *_results_lines(cfg, manifest, ev, pw, mc),
+        *_orbit_section(cfg, out),
     ]
     path = out / "REPORT.md"
     write_text_atomic(path, "\n".join(lines))

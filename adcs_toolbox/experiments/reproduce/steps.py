@@ -26,14 +26,12 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from adcs_toolbox.anfis.model import ANFISRegressor
 from adcs_toolbox.controllers.gains import PIDGains
 from adcs_toolbox.core.io import write_atomic
 from adcs_toolbox.design.cost import training_conditions
 from adcs_toolbox.design.tradeoff import Design, design_sweep, evaluate_designs, run_metrics
-from adcs_toolbox.experiments.datasets import generate_observer_data, held_out_seed, pid_teacher_data
-from adcs_toolbox.experiments.models import load_models, model_path
-from adcs_toolbox.experiments.montecarlo_job import paper_study
+from adcs_toolbox.experiments.models import MODEL_NAMES, load_models
+from adcs_toolbox.experiments.montecarlo_job import orbit_study, paper_study
 from adcs_toolbox.experiments.reproduce.config import PAPER_UNCERTAIN_INERTIA, ReproConfig
 from adcs_toolbox.experiments.reproduce.results import (
     CONDITIONS,
@@ -42,7 +40,6 @@ from adcs_toolbox.experiments.reproduce.results import (
     PWPFRun,
     RunMetrics,
     RunRecord,
-    save_npz,
     tradeoff_table,
 )
 from adcs_toolbox.experiments.systems import PAPER_SYSTEMS, build_system, paper_system
@@ -51,10 +48,6 @@ from adcs_toolbox.sim.engine import simulate
 
 __all__ = [
     "tune",
-    "controller_data",
-    "train_controller",
-    "train_observer",
-    "train_integrated",
     "evaluate",
     "pwpf",
     "monte_carlo",
@@ -67,9 +60,12 @@ __all__ = [
     "baseline_gains",
 ]
 
-MONTE_CARLO_SYSTEMS = ("integrated ANFIS", "PID", "EKF + PID")  # §5.3 reports the first; the others as baselines
 BASELINE = "PD baseline"  # the tables' classical baseline beside the paper-literal PID (docs/errata.md)
 TABLE_SYSTEMS = (*PAPER_SYSTEMS, BASELINE)
+TUNED_ANFIS = "ANFIS (closed-loop tuned)"
+# Every system of the Monte Carlo studies (sensor noise on): the paper's five, the PD baseline
+# (the students' default teacher) and the closed-loop-tuned ANFIS controller
+MONTE_CARLO_SYSTEMS = (*PAPER_SYSTEMS, BASELINE, TUNED_ANFIS)
 _PWPF_SYSTEMS = ("PID", "ANFIS")  # Figures 11-12
 
 
@@ -86,101 +82,6 @@ def tune(cfg: ReproConfig, out: Path, progress: bool) -> dict:
         structure=cfg.teacher_structure,
         progress=progress,
     )
-
-
-def controller_data(cfg: ReproConfig, out: Path, progress: bool) -> dict:
-    """Step 2: PID closed loops, 15 initial conditions x 20 s x 0.01 s: inputs (q_e, ω), output M_c (§4.1).
-
-    Parameters and returns as in the module docstring; writes ``pid_data.npz``.
-    """
-    gains = PIDGains.load(out / "gains.json")
-    arrays = {}
-    for label, seed, n in (
-        ("train", cfg.seed, cfg.n_training),
-        ("val", held_out_seed(cfg.seed), cfg.n_validation),
-    ):
-        data = pid_teacher_data(cfg.scenario, gains, n, seed=seed)
-        arrays[f"X_{label}"] = data.controller_features
-        arrays[f"Y_{label}"] = data.torque
-        arrays[f"F_{label}"] = data.sensor_features
-    save_npz(out / "pid_data.npz", arrays)
-    return {"samples_train": int(arrays["X_train"].shape[0]), "samples_val": int(arrays["X_val"].shape[0])}
-
-
-def _fit_and_save(x, y, xv, yv, rules: int, cfg: ReproConfig, path: Path) -> tuple:
-    """Fit an FCM-initialised Gaussian ANFIS with checking data, save it; ``(model, fit report)``."""
-    model = ANFISRegressor(
-        init="fcm", n_rules=rules, mf="gauss", epochs=cfg.epochs, validation_data=(xv, yv), random_state=cfg.seed
-    ).fit(x, y)
-    model.save(path)
-
-    def rmse(a, b):
-        return float(np.sqrt(np.mean((model.predict(a) - b) ** 2)))
-
-    return model, {
-        "rules": int(model.n_rules_),
-        "epochs_run": int(model.train_error_.size - 1),
-        "best_epoch": int(model.best_epoch_),
-        "train_rmse": rmse(x, y),
-        "validation_rmse": rmse(xv, yv),
-    }
-
-
-def _train_on_pid_data(cfg: ReproConfig, out: Path, features: str, rules: int, name: str) -> dict:
-    """Fit a torque model on the PID closed-loop data, from the feature set ``X`` or ``F``."""
-    with np.load(out / "pid_data.npz", allow_pickle=False) as d:
-        x, y, xv, yv = d[f"{features}_train"], d["Y_train"], d[f"{features}_val"], d["Y_val"]
-    return _fit_and_save(x, y, xv, yv, rules, cfg, model_path(out, name))[1]
-
-
-def train_controller(cfg: ReproConfig, out: Path, progress: bool) -> dict:
-    """Step 3a: the ANFIS controller (6 inputs q_e, ω -> 3 torques), held-out validation runs.
-
-    Parameters and returns as in the module docstring; writes ``anfis_controller.npz``.
-    """
-    return _train_on_pid_data(cfg, out, "X", cfg.controller_rules, "controller")
-
-
-def train_observer(cfg: ReproConfig, out: Path, progress: bool) -> dict:
-    """Step 3b: the ANFIS observer (15 sensor features -> δθ, ω) on many situations along the orbit.
-
-    Parameters and returns as in the module docstring; writes ``anfis_observer.npz``.
-    """
-    sc = cfg.scenario
-    n = sc.sensors
-    kwargs: dict[str, Any] = dict(
-        mag_noise_nT=n.mag_noise_nT, sun_noise_deg=n.sun_noise_deg, gyro_noise_radps=n.gyro_noise_radps
-    )
-    x, y = generate_observer_data(
-        sc.orbit,
-        sc.epoch,
-        sc.q_cmd,
-        n_times=cfg.observer_times,
-        per_time=cfg.observer_per_time,
-        seed=cfg.seed,
-        **kwargs,
-    )
-    xv, yv = generate_observer_data(
-        sc.orbit,
-        sc.epoch,
-        sc.q_cmd,
-        n_times=max(cfg.observer_times // 3, 2),
-        per_time=cfg.observer_per_time // 2,
-        seed=held_out_seed(cfg.seed),
-        **kwargs,
-    )
-    model, report = _fit_and_save(x, y, xv, yv, cfg.observer_rules, cfg, model_path(out, "observer"))
-    err = np.rad2deg(np.linalg.norm(model.predict(xv)[:, :3] - yv[:, :3], axis=1))
-    report["validation_attitude_error_deg_rms"] = float(np.sqrt(np.mean(err**2)))
-    return report
-
-
-def train_integrated(cfg: ReproConfig, out: Path, progress: bool) -> dict:
-    """Step 3c: the integrated ANFIS (15 noisy sensor features -> 3 torques) from the PID closed loops.
-
-    Parameters and returns as in the module docstring; writes ``anfis_integrated.npz``.
-    """
-    return _train_on_pid_data(cfg, out, "F", cfg.integrated_rules, "integrated")
 
 
 def _condition_inertia(cfg: ReproConfig, condition: str) -> tuple:
@@ -263,27 +164,71 @@ def pwpf(cfg: ReproConfig, out: Path, progress: bool) -> dict:
     return {"systems": len(runs)}
 
 
-def monte_carlo(cfg: ReproConfig, out: Path, progress: bool) -> dict:
-    """Step 6: §5.3 Monte Carlo: Euler angles ±15°, sensor noise, inertia ±1 kg·m² (physical draws only).
+def monte_carlo_spec(name: str) -> tuple:
+    """``(spec, gains key)`` of a Monte Carlo system (sensor noise on); the key is ``"paper"`` or ``"baseline"``.
 
-    Parameters and returns as in the module docstring; writes ``monte_carlo.csv``.
+    Parameters
+    ----------
+    name : str
+        A name of :data:`MONTE_CARLO_SYSTEMS`.
+
+    Returns
+    -------
+    tuple
+        The :class:`SystemSpec` and which PID gains it flies.
     """
-    gains, models = PIDGains.load(out / "gains.json"), load_models(out)
+    if name == BASELINE:
+        return replace(paper_system("PID"), name=BASELINE), "baseline"
+    if name == TUNED_ANFIS:
+        return replace(paper_system("ANFIS"), name=TUNED_ANFIS, model="controller_tuned"), "paper"
+    return paper_system(name), "paper"
+
+
+def _study_tables(cfg: ReproConfig, out: Path, progress: bool, make_study: Any, seed: int) -> pd.DataFrame:
+    """Every Monte Carlo system through one kind of study, the same draws for each."""
+    gains = {"paper": PIDGains.load(out / "gains.json"), "baseline": baseline_gains(cfg)}
+    models = load_models(out, MODEL_NAMES)
     tables = []
     for system in MONTE_CARLO_SYSTEMS:
-        study = paper_study(
-            system,
+        spec, key = monte_carlo_spec(system)
+        study = make_study(
+            spec,
             cfg.scenario,
-            gains,
+            gains[key],
             models,
-            seed=cfg.monte_carlo_seed,
+            seed=seed,
             euler_deg=cfg.mc_euler_deg,
             inertia_kgm2=cfg.mc_inertia_kgm2,
         )
         tables.append(study.run(cfg.mc_runs, chunk_size=cfg.mc_runs, progress=progress).table.assign(system=system))
-    frame = pd.concat(tables, ignore_index=True)
+    return pd.concat(tables, ignore_index=True)
+
+
+def monte_carlo(cfg: ReproConfig, out: Path, progress: bool) -> dict:
+    """Step: §5.3 Monte Carlo of every system: Euler angles ±15°, sensor noise, inertia ±1 kg·m² (physical draws only).
+
+    Parameters and returns as in the module docstring; writes ``monte_carlo.csv``.
+    """
+    frame = _study_tables(cfg, out, progress, paper_study, cfg.seed_for("monte_carlo"))
     write_atomic(out / "monte_carlo.csv", lambda tmp: frame.to_csv(tmp, index=False))
-    return {"runs": cfg.mc_runs, "inertia_redrawn": int(tables[0]["inertia_redraws"].sum())}
+    first = frame[frame["system"] == MONTE_CARLO_SYSTEMS[0]]
+    return {
+        "runs": cfg.mc_runs,
+        "systems": len(MONTE_CARLO_SYSTEMS),
+        "inertia_redrawn": int(first["inertia_redraws"].sum()),
+    }
+
+
+def monte_carlo_orbit(cfg: ReproConfig, out: Path, progress: bool) -> dict:
+    """Step: the same systems started anywhere on the orbit (epoch over a year and orbit position dispersed).
+
+    Parameters and returns as in the module docstring; writes ``monte_carlo_orbit.csv``
+    (the §5.3 columns plus the orbit draws and ``sunlit0``).
+    """
+    frame = _study_tables(cfg, out, progress, orbit_study, cfg.seed_for("monte_carlo_orbit"))
+    write_atomic(out / "monte_carlo_orbit.csv", lambda tmp: frame.to_csv(tmp, index=False))
+    first = frame[frame["system"] == MONTE_CARLO_SYSTEMS[0]]
+    return {"runs": cfg.mc_runs, "sunlit_at_start": int(first["sunlit0"].sum())}
 
 
 def _monte_carlo_starts(cfg: ReproConfig, out: Path) -> tuple:
@@ -322,13 +267,15 @@ def _designs(cfg: ReproConfig, out: Path) -> list:
 
 
 def _system_runs(cfg: ReproConfig, out: Path, starts: tuple) -> pd.DataFrame:
-    """Every table system (noise-free sensors, as Table 3's nominal case) on the same starts."""
-    gains, models = PIDGains.load(out / "gains.json"), load_models(out)
+    """Every Monte Carlo system (noise-free sensors, as Table 3's nominal case) on the same starts."""
+    gains = {"paper": PIDGains.load(out / "gains.json"), "baseline": baseline_gains(cfg)}
+    models = load_models(out, MODEL_NAMES)
     sc = cfg.scenario
     frames = []
-    for name in TABLE_SYSTEMS:
-        spec, system_gains = _table_system(name, False, gains, cfg)
-        diagram = build_system(spec, sc, gains=system_gains, models=models, inertia=starts[0], q0=starts[1])
+    for name in MONTE_CARLO_SYSTEMS:
+        noisy, key = monte_carlo_spec(name)
+        spec = noisy.noise_free()
+        diagram = build_system(spec, sc, gains=gains[key], models=models, inertia=starts[0], q0=starts[1])
         res = simulate(diagram, sc.t_final_s, sc.dt_s, batch=starts[1].shape[0], seed=cfg.seed, on_nonfinite="mark")
         values = run_metrics(
             res.signals["plant.q"], res.signals["controller.torque"], res.time, sc.q_cmd, cfg.settling_band_deg

@@ -1,0 +1,531 @@
+"""Imitation learning of the ANFIS controllers: teacher flights, DAgger, closed-loop model selection.
+
+A *teacher* is a memoryless policy under the torque limit that labels any state with its
+torque (:class:`PolicyTeacher`, a quaternion PD block). The student (the ANFIS controller
+on the true state, or the integrated ANFIS on the sensors) is fitted to the teacher's
+closed loops; then DAgger (Ross, Gordon & Bagnell 2011) flies the student, labels the
+states it visits with the teacher's action and refits on everything gathered, round by
+round. Every round's student is flown from held-out starts beside the teacher; the kept
+model is the one that flies best there (settles most often, then the lowest Eq. 11
+cost), not the one with the lowest regression error.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from adcs_toolbox import metrics
+from adcs_toolbox.controllers.anfis_controller import controller_features
+from adcs_toolbox.controllers.gains import PIDGains
+from adcs_toolbox.controllers.pid import QuaternionPID
+from adcs_toolbox.core.attitude import euler321_to_quat
+from adcs_toolbox.core.validation import nonnegative_float, positive_float, positive_int
+from adcs_toolbox.design.cost import eq11_cost
+from adcs_toolbox.dynamics.dispersion import first_physical
+from adcs_toolbox.environment.block import OrbitStarts
+from adcs_toolbox.errors import ValidationError
+from adcs_toolbox.estimation.anfis_observer import observer_features
+from adcs_toolbox.experiments.scenario import Scenario
+from adcs_toolbox.experiments.systems import SystemSpec, build_system
+from adcs_toolbox.sim.block import StepContext
+from adcs_toolbox.sim.engine import simulate
+
+__all__ = [
+    "Starts",
+    "draw_starts",
+    "PolicyTeacher",
+    "Flight",
+    "fly",
+    "closed_loop_score",
+    "DaggerRound",
+    "DaggerResult",
+    "dagger",
+    "mirrored",
+    "FEATURE_SETS",
+    "ImitationTask",
+    "along_the_orbit",
+]
+
+FEATURE_SETS = ("controller", "sensors")  # what the student reads: (q_e, ω) or the 16 sensor features
+_INERTIA_CANDIDATES = 64
+
+
+@dataclass(frozen=True)
+class Starts:
+    """Initial conditions of a batch of closed loops.
+
+    Attributes
+    ----------
+    q0 : numpy.ndarray, shape (n, 4)
+        Initial attitudes (unit quaternions, scalar last).
+    omega0 : numpy.ndarray, shape (n, 3)
+        Initial rates, rad/s.
+    inertia : numpy.ndarray, shape (n, 3)
+        Principal moments per run, kg·m².
+    orbit : OrbitStarts or None
+        Per-run epoch and orbit position (``build_system(..., starts=...)``), or ``None``
+        for the scenario's.
+    """
+
+    q0: np.ndarray
+    omega0: np.ndarray
+    inertia: np.ndarray
+    orbit: OrbitStarts | None = None
+
+    @property
+    def n(self) -> int:
+        """Number of runs."""
+        return int(self.q0.shape[0])
+
+
+YEAR_S = 365.25 * 86400.0
+
+
+def along_the_orbit(span_days: float = 365.25) -> Callable[[int, np.random.Generator], OrbitStarts]:
+    """A sampler of per-run orbit starts: epoch uniform over ``span_days``, orbit position uniform.
+
+    Parameters
+    ----------
+    span_days : float
+        The epochs are uniform in ``[0, span_days)`` days after the scenario's.
+
+    Returns
+    -------
+    callable
+        ``sampler(n, rng) -> OrbitStarts``, for :func:`draw_starts`.
+    """
+    span_s = positive_float(span_days, "span_days") * 86400.0
+
+    def sampler(n: int, rng: np.random.Generator) -> OrbitStarts:
+        return OrbitStarts(rng.uniform(0.0, span_s, n), rng.uniform(0.0, 360.0, n))
+
+    return sampler
+
+
+def draw_starts(
+    n: int,
+    seed: int,
+    nominal_inertia: ArrayLike,
+    *,
+    euler_deg: float = 15.0,
+    rate_radps: float = 0.08,
+    inertia_kgm2: float = 1.0,
+    orbit: Callable[[int, np.random.Generator], OrbitStarts] | None = None,
+) -> Starts:
+    """Seeded starts over the Monte Carlo envelope: Euler angles, rates, physical inertias.
+
+    Parameters
+    ----------
+    n : int
+        Number of runs.
+    seed : int
+        Seed of the draws.
+    nominal_inertia : array_like, shape (3,)
+        Nominal principal moments, kg·m².
+    euler_deg : float, keyword-only
+        3-2-1 Euler angles uniform in ± this per axis, degrees.
+    rate_radps : float, keyword-only
+        Rates uniform in ± this per axis, rad/s.
+    inertia_kgm2 : float, keyword-only
+        Moments uniform in nominal ± this (the first physical of 64 candidates), kg·m².
+    orbit : callable, optional, keyword-only
+        ``orbit(n, rng)`` returning per-run orbit starts (e.g. :func:`along_the_orbit`);
+        default none (the scenario's epoch and position).
+
+    Returns
+    -------
+    Starts
+    """
+    n = positive_int(n, "n")
+    rng = np.random.default_rng(seed)
+    euler = rng.uniform(-1, 1, size=(n, 3)) * np.deg2rad(positive_float(euler_deg, "euler_deg"))
+    omega = rng.uniform(-1, 1, size=(n, 3)) * nonnegative_float(rate_radps, "rate_radps")
+    spread = nonnegative_float(inertia_kgm2, "inertia_kgm2")
+    candidates = np.asarray(nominal_inertia, dtype=float) + rng.uniform(-spread, spread, (n, _INERTIA_CANDIDATES, 3))
+    inertia, _ = first_physical(candidates)
+    return Starts(euler321_to_quat(euler), omega, inertia, None if orbit is None else orbit(n, rng))
+
+
+class PolicyTeacher:
+    """A memoryless quaternion PD under the torque limit, as the teacher that labels states.
+
+    Parameters
+    ----------
+    gains : PIDGains
+        The teacher's gains; integral gains must be zero (a teacher with memory cannot
+        label a state by itself).
+    q_cmd : array_like, shape (4,)
+        Commanded attitude.
+    torque_max : float
+        Saturation per axis, N·m.
+    name : str
+        Label for reports.
+    """
+
+    def __init__(self, gains: PIDGains, q_cmd: ArrayLike, torque_max: float, *, name: str = "PD teacher") -> None:
+        if np.any(gains.kq) or np.any(gains.kw):
+            raise ValidationError(
+                "Expected a teacher without memory (`kq` = `kw` = 0): its torque must be a function of the "
+                f"state alone, got kq={gains.kq.tolist()}, kw={gains.kw.tolist()}."
+            )
+        self.gains = gains
+        self.name = name
+        self._block = QuaternionPID(gains, q_cmd, torque_max)
+
+    def label(self, q: np.ndarray, omega: np.ndarray) -> np.ndarray:
+        """The teacher's torque at given states (its block's own law).
+
+        Parameters
+        ----------
+        q : numpy.ndarray, shape (n, 4)
+            Attitudes.
+        omega : numpy.ndarray, shape (n, 3)
+            Rates, rad/s.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n, 3)
+            Saturated torque, N·m.
+        """
+        x = np.zeros((q.shape[0], self._block.n_states))
+        u = {"q": np.ascontiguousarray(q), "omega": np.ascontiguousarray(omega)}
+        return self._block.output(0.0, x, u, StepContext(None))["torque"]
+
+
+@dataclass(frozen=True)
+class Flight:
+    """Samples of closed loops, every ``stride``-th step of every run that stayed finite.
+
+    Attributes
+    ----------
+    q, omega : numpy.ndarray, shape (n, 4) and (n, 3)
+        True attitudes and rates (rad/s) visited.
+    features : numpy.ndarray, shape (n, d)
+        What the student reads there (controller or sensor features).
+    torque : numpy.ndarray, shape (n, 3)
+        The torque the flying controller commanded, N·m.
+    """
+
+    q: np.ndarray
+    omega: np.ndarray
+    features: np.ndarray
+    torque: np.ndarray
+
+
+def _diagram(spec: SystemSpec, scenario: Scenario, starts: Starts, gains: Any, models: Any) -> Any:
+    return build_system(
+        spec,
+        scenario,
+        gains=gains,
+        models=models,
+        inertia=starts.inertia,
+        q0=starts.q0,
+        omega0=starts.omega0,
+        starts=starts.orbit,
+    )
+
+
+def _features(signals: dict, feature_set: str, q_cmd: np.ndarray) -> np.ndarray:
+    if feature_set == "controller":
+        return controller_features(signals["plant.q"], signals["plant.omega"], q_cmd)
+    shape = signals["sun_body"].shape[:-1]
+    rows = [signals[k].reshape(-1, 3) for k in ("sun_body", "mag_dir", "sun_eci", "mag_eci", "omega_meas")]
+    return observer_features(*rows, q_cmd).reshape(*shape, -1)
+
+
+def fly(
+    spec: SystemSpec,
+    scenario: Scenario,
+    starts: Starts,
+    *,
+    feature_set: str,
+    gains: PIDGains | None = None,
+    models: dict | None = None,
+    seed: int,
+    stride: int = 10,
+) -> Flight:
+    """Fly a system from starts and sample what its controller (or a student) would read.
+
+    Parameters
+    ----------
+    spec : SystemSpec
+        The flying system (its sensors are recorded when the features are the sensors').
+    scenario : Scenario
+        Command, limit, run length, step, sensors.
+    starts : Starts
+        Initial conditions.
+    feature_set : {"controller", "sensors"}, keyword-only
+        The features sampled.
+    gains : PIDGains, optional, keyword-only
+        The PID's gains if the system flies one.
+    models : dict, optional, keyword-only
+        Fitted models if the system flies them.
+    seed : int, keyword-only
+        Seed of the sensor noise.
+    stride : int, keyword-only
+        Keep every ``stride``-th step (successive steps are strongly correlated).
+
+    Returns
+    -------
+    Flight
+    """
+    if feature_set not in FEATURE_SETS:
+        raise ValidationError(f"Expected `feature_set` in {FEATURE_SETS}, got {feature_set!r}.")
+    stride = positive_int(stride, "stride")
+    if feature_set == "sensors":
+        spec = replace(spec, record_sensors=True)
+    diagram = _diagram(spec, scenario, starts, gains, models)
+    res = simulate(diagram, scenario.t_final_s, scenario.dt_s, batch=starts.n, seed=seed, on_nonfinite="mark")
+    names = ("plant.q", "plant.omega", "controller.torque")
+    if feature_set == "sensors":
+        names += ("sun_body", "mag_dir", "sun_eci", "mag_eci", "omega_meas")
+    s = {k: res.signals[k][:, ::stride] for k in names}
+    features = _features(s, feature_set, scenario.q_cmd)
+    keep = np.isfinite(features).all(axis=-1) & np.isfinite(s["plant.q"]).all(axis=-1)
+    return Flight(s["plant.q"][keep], s["plant.omega"][keep], features[keep], s["controller.torque"][keep])
+
+
+def mirrored(x: np.ndarray, y: np.ndarray) -> tuple:
+    """Data with its mirror image ``(-x, -y)`` appended (an odd law: a PD under a symmetric limit).
+
+    Parameters
+    ----------
+    x, y : numpy.ndarray, shape (n, d) and (n, k)
+        Controller features and torques.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``(x (2n, d), y (2n, k))``.
+    """
+    return np.concatenate((x, -x)), np.concatenate((y, -y))
+
+
+def closed_loop_score(
+    spec: SystemSpec,
+    scenario: Scenario,
+    starts: Starts,
+    *,
+    gains: PIDGains | None = None,
+    models: dict | None = None,
+    seed: int,
+    band_deg: float = 0.1,
+) -> dict:
+    """How a system flies from starts: Eq. 11 cost, fuel, settling, final error.
+
+    Parameters
+    ----------
+    spec : SystemSpec
+        The system.
+    scenario : Scenario
+        Command, limit, run length, step, sensors.
+    starts : Starts
+        Initial conditions.
+    gains, models : optional, keyword-only
+        The PID's gains, the fitted models, as the system needs them.
+    seed : int, keyword-only
+        Seed of the sensor noise.
+    band_deg : float, keyword-only
+        Settling band, degrees.
+
+    Returns
+    -------
+    dict
+        Per run: ``J`` (Eq. 11, s), ``fuel_Nms``, ``settling_band_s`` (NaN if it never
+        settles), ``final_error_deg`` (largest final Euler error; 180 for a run that failed).
+    """
+    diagram = _diagram(spec, scenario, starts, gains, models)
+    res = simulate(diagram, scenario.t_final_s, scenario.dt_s, batch=starts.n, seed=seed, on_nonfinite="mark")
+    q, torque = res.signals["plant.q"], res.signals["controller.torque"]
+    summary = metrics.closed_loop_summary(q, torque, res.time, scenario.q_cmd, band_deg=band_deg)
+    q_e = controller_features(q, res.signals["plant.omega"], scenario.q_cmd)[..., :3]
+    final = summary["final_error_deg"].max(axis=1)
+    return {
+        "J": eq11_cost(res.signals["plant.omega"], q_e, scenario.dt_s),
+        "fuel_Nms": summary["fuel_Nms"].sum(axis=1),
+        "settling_band_s": summary["settling_band_s"].max(axis=1),
+        "final_error_deg": np.where(np.isfinite(final), final, 180.0),
+    }
+
+
+@dataclass(frozen=True)
+class DaggerRound:
+    """One round: data size, fit and closed-loop behaviour on the held-out starts.
+
+    Attributes
+    ----------
+    round : int
+        0 for the plain imitation fit (teacher's flights only).
+    samples : int
+        Training samples after this round's relabelling.
+    student_J, teacher_J : float
+        Mean Eq. 11 cost of student and teacher on the held-out starts, s.
+    imitation_gap : float
+        ``student_J / teacher_J - 1``.
+    settled_fraction : float
+        Share of held-out runs the student settles in the band.
+    worst_final_deg : float
+        Largest final Euler error of the student there, degrees.
+    fuel_Nms : float
+        Student's mean fuel there, N·m·s.
+    """
+
+    round: int
+    samples: int
+    student_J: float
+    teacher_J: float
+    imitation_gap: float
+    settled_fraction: float
+    worst_final_deg: float
+    fuel_Nms: float
+
+
+@dataclass
+class DaggerResult:
+    """The kept student and the rounds that led to it.
+
+    Attributes
+    ----------
+    model : object
+        The kept fitted model.
+    kept_round : int
+        Its round.
+    rounds : list of DaggerRound
+        Every round, in order.
+    teacher_score : dict
+        The teacher's :func:`closed_loop_score` on the held-out starts.
+    """
+
+    model: Any
+    kept_round: int
+    rounds: list = field(default_factory=list)
+    teacher_score: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        """JSON-ready rounds and the kept round."""
+        return {"kept_round": self.kept_round, "rounds": [vars(r) for r in self.rounds]}
+
+
+@dataclass(frozen=True)
+class ImitationTask:
+    """What DAgger trains: a student system, its features, its teacher and how it is fitted.
+
+    Attributes
+    ----------
+    student : SystemSpec
+        The student's closed loop (its ANFIS model under ``model_key``).
+    model_key : str
+        ``"controller"`` or ``"integrated"``.
+    feature_set : {"controller", "sensors"}
+        The student's features.
+    teacher : PolicyTeacher
+        Labels visited states.
+    fit : callable
+        ``fit(X, Y) -> model``.
+    scenario : Scenario
+        The case flown.
+    mirror : bool
+        Append mirrored samples (controller features only).
+    stride : int
+        Keep every ``stride``-th step of a flight.
+    """
+
+    student: SystemSpec
+    model_key: str
+    feature_set: str
+    teacher: PolicyTeacher
+    fit: Callable[[np.ndarray, np.ndarray], Any]
+    scenario: Scenario
+    mirror: bool = False
+    stride: int = 10
+
+
+def _round_record(k: int, samples: int, student: dict, teacher: dict) -> DaggerRound:
+    settled = np.isfinite(student["settling_band_s"])
+    return DaggerRound(
+        round=k,
+        samples=samples,
+        student_J=float(np.mean(student["J"])),
+        teacher_J=float(np.mean(teacher["J"])),
+        imitation_gap=float(np.mean(student["J"]) / np.mean(teacher["J"]) - 1.0),
+        settled_fraction=float(np.mean(settled)),
+        worst_final_deg=float(np.max(student["final_error_deg"])),
+        fuel_Nms=float(np.mean(student["fuel_Nms"])),
+    )
+
+
+def _better(a: DaggerRound, b: DaggerRound | None) -> bool:
+    """Closed-loop selection: more runs settled, then the lower cost."""
+    return b is None or (a.settled_fraction, -a.student_J) > (b.settled_fraction, -b.student_J)
+
+
+def dagger(
+    task: ImitationTask,
+    train: Starts,
+    held_out: Starts,
+    round_starts: Sequence[Starts],
+    *,
+    seed: int,
+    progress: Callable[[str], None] | None = None,
+) -> DaggerResult:
+    """Imitation fit on the teacher's flights, then DAgger rounds; keep the best flyer.
+
+    Parameters
+    ----------
+    task : ImitationTask
+        Student, teacher, features, fit.
+    train : Starts
+        Starts of the teacher's flights (round 0 data).
+    held_out : Starts
+        Starts every round's student and the teacher are scored on (never trained on).
+    round_starts : sequence of Starts
+        One set of starts per DAgger round, flown by the previous round's student.
+    seed : int, keyword-only
+        Seed of the sensor noise (round ``k`` flies with ``seed + k``).
+    progress : callable, optional, keyword-only
+        Receives one line per round.
+
+    Returns
+    -------
+    DaggerResult
+    """
+    sc, teacher = task.scenario, task.teacher
+    teacher_spec = SystemSpec("pid", "truth", sensor_noise=task.student.sensor_noise, name=teacher.name)
+    first = fly(
+        teacher_spec, sc, train, feature_set=task.feature_set, gains=teacher.gains, seed=seed, stride=task.stride
+    )
+    x, y = first.features, first.torque
+    teacher_score = closed_loop_score(teacher_spec, sc, held_out, gains=teacher.gains, seed=seed + 10_000)
+    result = DaggerResult(model=None, kept_round=0, teacher_score=teacher_score)
+    best: DaggerRound | None = None
+    model: Any = None  # the previous round's student, flown by the next round
+    for k in range(len(round_starts) + 1):
+        if k > 0:
+            visited = fly(
+                task.student,
+                sc,
+                round_starts[k - 1],
+                feature_set=task.feature_set,
+                models={task.model_key: model},
+                seed=seed + k,
+                stride=task.stride,
+            )
+            x = np.concatenate((x, visited.features))
+            y = np.concatenate((y, teacher.label(visited.q, visited.omega)))
+        model = task.fit(*(mirrored(x, y) if task.mirror else (x, y)))
+        score = closed_loop_score(task.student, sc, held_out, models={task.model_key: model}, seed=seed + 10_000)
+        record = _round_record(k, int(x.shape[0]), score, teacher_score)
+        result.rounds.append(record)
+        if progress is not None:
+            progress(
+                f"round {k}: {record.samples} samples, imitation gap {record.imitation_gap:+.3f}, "
+                f"settled {record.settled_fraction:.0%}, worst final {record.worst_final_deg:.3g}°"
+            )
+        if _better(record, best):
+            best, result.model, result.kept_round = record, model, k
+    return result

@@ -1,0 +1,324 @@
+"""The reproduction's learning steps: the teacher, the three ANFIS models and the observer comparison.
+
+Each step has the signature of :mod:`adcs_toolbox.experiments.reproduce.steps`
+(``step(cfg, out, progress) -> dict``). The learned side gets its best honest shot here:
+a memoryless teacher (its torque is a function of what the student reads), training
+flights over the whole Monte Carlo envelope and along the orbit, inputs that are zero at
+rest and consequents without a constant (zero torque at rest by construction), DAgger
+rounds, and models kept by how they fly on held-out starts. The seeds of every use are
+:data:`~adcs_toolbox.experiments.reproduce.config.SEED_OFFSETS`; none is a Monte Carlo seed.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+from adcs_toolbox import metrics
+from adcs_toolbox.anfis.model import ANFISRegressor
+from adcs_toolbox.controllers.gains import PIDGains
+from adcs_toolbox.core.attitude import unit_vectors
+from adcs_toolbox.core.io import write_text_atomic
+from adcs_toolbox.design.anfis_tuning import tune_anfis_controller
+from adcs_toolbox.design.cost import training_conditions
+from adcs_toolbox.design.tuning import tune_pid
+from adcs_toolbox.estimation.anfis_observer import ERROR_FEATURES
+from adcs_toolbox.estimation.quest import q_method
+from adcs_toolbox.experiments.datasets import generate_observer_data
+from adcs_toolbox.experiments.imitation import (
+    ImitationTask,
+    PolicyTeacher,
+    Starts,
+    along_the_orbit,
+    dagger,
+    draw_starts,
+)
+from adcs_toolbox.experiments.models import load_models, model_path
+from adcs_toolbox.experiments.reproduce.config import ReproConfig
+from adcs_toolbox.experiments.systems import SystemSpec, build_system, mag_direction_noise_rad
+from adcs_toolbox.sim.engine import simulate
+
+__all__ = [
+    "teacher",
+    "teacher_gains",
+    "train_controller",
+    "train_observer",
+    "train_integrated",
+    "compare_observers",
+    "tune_anfis",
+    "anfis_model",
+]
+
+
+def teacher(cfg: ReproConfig, out: Path, progress: bool) -> dict:
+    """Step: the ANFIS students' memoryless teacher (``cfg.anfis_teacher``), written to ``teacher.json``.
+
+    Parameters and returns as in :mod:`~adcs_toolbox.experiments.reproduce.steps`.
+    """
+    sc = cfg.scenario
+    if cfg.anfis_teacher == "baseline":
+        gains = PIDGains.from_natural_frequency(sc.inertia_kgm2, sc.omega_n_radps, sc.zeta)
+        summary: dict = {"teacher": "PD baseline", "omega_n_radps": sc.omega_n_radps, "zeta": sc.zeta}
+    else:
+        q0, w0 = training_conditions(cfg.n_training, seed=cfg.seed_for("tuning"))
+        result = tune_pid(
+            sc.inertia_kgm2, sc.q_cmd, q0, w0, sc.torque_max_nm, t_final=sc.t_final_s, dt=sc.dt_s, structure="pd"
+        )
+        gains = result.gains
+        summary = {"teacher": "tuned PD", "objective": float(result.objective), "feasible": bool(result.feasible)}
+    gains.save(out / "teacher.json")
+    return {**summary, "kp": gains.kp.tolist(), "kd": gains.kd.tolist()}
+
+
+def teacher_gains(out: Path) -> PIDGains:
+    """The teacher's gains written by :func:`teacher`.
+
+    Parameters
+    ----------
+    out : pathlib.Path
+        The reproduction folder.
+
+    Returns
+    -------
+    PIDGains
+    """
+    return PIDGains.load(out / "teacher.json")
+
+
+def anfis_model(cfg: ReproConfig, rules: int, consequent_inputs: tuple | None) -> ANFISRegressor:
+    """The ANFIS every learned system uses: FCM rules, Gaussian MFs, no constant in the consequents.
+
+    Parameters
+    ----------
+    cfg : ReproConfig
+        Epochs and seed.
+    rules : int
+        Number of rules.
+    consequent_inputs : tuple of int or None
+        Inputs the consequents are linear in (all if None); all of them are zero at rest.
+
+    Returns
+    -------
+    ANFISRegressor
+        Unfitted; 10 % of its samples are held out to pick the epoch.
+    """
+    return ANFISRegressor(
+        init="fcm",
+        n_rules=rules,
+        mf="gauss",
+        epochs=cfg.epochs,
+        optimizer="lbfgs",
+        fit_intercept=False,
+        consequent_inputs=consequent_inputs,
+        validation_fraction=0.1,
+        random_state=cfg.seed,
+    )
+
+
+def _envelope(cfg: ReproConfig, n: int, use: str, offset: int = 0, *, orbit: bool = False) -> Starts:
+    """Starts over the Monte Carlo envelope from the seed of ``use`` (+ ``offset``), along the orbit if asked."""
+    return draw_starts(
+        n,
+        cfg.seed_for(use) + offset,
+        cfg.scenario.inertia_kgm2,
+        euler_deg=cfg.mc_euler_deg,
+        inertia_kgm2=cfg.mc_inertia_kgm2,
+        orbit=along_the_orbit() if orbit else None,
+    )
+
+
+def _run_dagger(cfg: ReproConfig, out: Path, task: ImitationTask, name: str, progress: bool) -> dict:
+    """DAgger for one student; saves the kept model and ``dagger_<name>.json``.
+
+    A sensor-fed student flies along the whole orbit (epochs over a year, any orbit
+    position): the reference directions it reads then vary as in flight.
+    """
+    orbit = task.feature_set == "sensors"
+    rounds = [_envelope(cfg, cfg.dagger_runs, "dagger", k, orbit=orbit) for k in range(cfg.dagger_rounds)]
+    result = dagger(
+        task,
+        _envelope(cfg, cfg.teacher_runs, "teacher_flights", orbit=orbit),
+        _envelope(cfg, cfg.selection_runs, "selection", orbit=orbit),
+        rounds,
+        seed=cfg.seed_for("dagger") + 50,
+        progress=(lambda line: print(f"  [{name}] {line}")) if progress else None,
+    )
+    result.model.save(model_path(out, name))
+    record = {"teacher": task.teacher.name, **result.to_dict()}
+    write_text_atomic(out / f"dagger_{name}.json", json.dumps(record, indent=2) + "\n")
+    kept = result.rounds[result.kept_round]
+    return {
+        "kept_round": result.kept_round,
+        "imitation_gap": kept.imitation_gap,
+        "settled_fraction": kept.settled_fraction,
+        "samples": kept.samples,
+    }
+
+
+def train_controller(cfg: ReproConfig, out: Path, progress: bool) -> dict:
+    """Step: the ANFIS controller (q_e, ω -> torque) by imitation of the teacher, then DAgger.
+
+    Parameters and returns as in :mod:`~adcs_toolbox.experiments.reproduce.steps`;
+    writes ``anfis_controller.npz`` and ``dagger_controller.json``.
+    """
+    sc = cfg.scenario
+    task = ImitationTask(
+        student=SystemSpec("anfis", "truth", name="ANFIS (true state)"),
+        model_key="controller",
+        feature_set="controller",
+        teacher=PolicyTeacher(teacher_gains(out), sc.q_cmd, sc.torque_max_nm),
+        fit=lambda x, y: anfis_model(cfg, cfg.controller_rules, None).fit(x, y),
+        scenario=sc,
+        mirror=True,
+        stride=cfg.sample_stride,
+    )
+    return _run_dagger(cfg, out, task, "controller", progress)
+
+
+def train_integrated(cfg: ReproConfig, out: Path, progress: bool) -> dict:
+    """Step: the integrated ANFIS (16 sensor features -> torque) by imitation, then DAgger on its own flights.
+
+    Parameters and returns as in :mod:`~adcs_toolbox.experiments.reproduce.steps`;
+    writes ``anfis_integrated.npz`` and ``dagger_integrated.json``.
+    """
+    sc = cfg.scenario
+    task = ImitationTask(
+        student=SystemSpec("integrated", "none", name="integrated ANFIS"),
+        model_key="integrated",
+        feature_set="sensors",
+        teacher=PolicyTeacher(teacher_gains(out), sc.q_cmd, sc.torque_max_nm),
+        fit=lambda x, y: anfis_model(cfg, cfg.integrated_rules, ERROR_FEATURES).fit(x, y),
+        scenario=sc,
+        stride=cfg.sample_stride,
+    )
+    return _run_dagger(cfg, out, task, "integrated", progress)
+
+
+def train_observer(cfg: ReproConfig, out: Path, progress: bool) -> dict:
+    """Step: the ANFIS observer (16 sensor features -> δθ, ω), trained across the orbit and the year.
+
+    Parameters and returns as in :mod:`~adcs_toolbox.experiments.reproduce.steps`;
+    writes ``anfis_observer.npz``.
+    """
+    sc = cfg.scenario
+    n = sc.sensors
+    x, y = generate_observer_data(
+        sc.orbit,
+        sc.epoch,
+        sc.q_cmd,
+        n_times=cfg.observer_times,
+        per_time=cfg.observer_per_time,
+        n_epochs=cfg.observer_epochs,
+        mag_noise_nT=n.mag_noise_nT,
+        sun_noise_deg=n.sun_noise_deg,
+        gyro_noise_radps=n.gyro_noise_radps,
+        seed=cfg.seed_for("observer_training"),
+    )
+    model = anfis_model(cfg, cfg.observer_rules, ERROR_FEATURES).fit(x, y)
+    model.save(model_path(out, "observer"))
+    return {
+        "samples": int(x.shape[0]),
+        "rules": int(model.n_rules_),
+        "best_epoch": int(model.best_epoch_),
+        "train_rmse": float(model.train_error_[model.best_epoch_]),
+        "eclipse_fraction": float(1.0 - np.mean(x[:, -1])),
+    }
+
+
+def _quest(signals: dict, scenario) -> np.ndarray:
+    """QUEST (the q-method, weights 1/σ²) sample by sample; the sun's weight is 0 when it is not seen."""
+    seen = np.linalg.norm(signals["sun_body"], axis=-1) > 0.5
+    body = np.stack((np.where(seen[..., None], signals["sun_body"], signals["mag_dir"]), signals["mag_dir"]), axis=-2)
+    ref = np.stack((unit_vectors(signals["sun_eci"]), unit_vectors(signals["mag_eci"])), axis=-2)
+    ref[..., 0, :] = np.where(seen[..., None], ref[..., 0, :], ref[..., 1, :])
+    n = scenario.sensors
+    sigma = np.array([max(np.deg2rad(n.sun_noise_deg), 1e-5), max(mag_direction_noise_rad(n.mag_noise_nT), 1e-5)])
+    weights = np.broadcast_to(1.0 / sigma**2, (*seen.shape, 2)).copy()
+    weights[..., 0] = np.where(seen, weights[..., 0], 0.0)
+    return q_method(body, ref, weights)
+
+
+def compare_observers(cfg: ReproConfig, out: Path, progress: bool) -> dict:
+    """Step: the ANFIS observer beside TRIAD, QUEST and the MEKF on the same held-out sensor streams.
+
+    The teacher flies held-out starts (seeds never used in training) with the
+    scenario's sensor noise; every observer reads the same samples. Writes
+    ``observers.json``: attitude error RMS, 95th percentile and max per observer (the
+    MEKF's first 2 s, its convergence, left out for every observer), and the ratio of
+    the ANFIS observer's RMS to TRIAD's.
+
+    Parameters and returns as in :mod:`~adcs_toolbox.experiments.reproduce.steps`.
+    """
+    sc = cfg.scenario
+    starts = _envelope(cfg, cfg.selection_runs, "observer_held_out")
+    spec = SystemSpec("pid", "truth", monitors=("triad", "ekf", "anfis"), record_sensors=True)
+    diagram = build_system(
+        spec,
+        sc,
+        gains=teacher_gains(out),
+        models=load_models(out, ("observer",)),
+        inertia=starts.inertia,
+        q0=starts.q0,
+        omega0=starts.omega0,
+    )
+    s = simulate(diagram, sc.t_final_s, sc.dt_s, batch=starts.n, seed=cfg.seed_for("observer_held_out")).signals
+    skip = int(round(2.0 / sc.dt_s))
+    truth = s["plant.q"][:, skip:]
+    estimates = {
+        "ANFIS observer": s["anfis_observer.q_est"],
+        "TRIAD": s["triad.q_est"],
+        "QUEST": _quest(s, sc),
+        "MEKF": s["ekf.q_est"],
+    }
+    table = {}
+    for name, q_est in estimates.items():
+        err = metrics.attitude_error_deg(q_est[:, skip:], truth)
+        table[name] = {
+            "rms_deg": float(np.sqrt(np.mean(err**2))),
+            "p95_deg": float(np.percentile(err, 95)),
+            "max_deg": float(err.max()),
+        }
+    ratio = table["ANFIS observer"]["rms_deg"] / table["TRIAD"]["rms_deg"]
+    record = {"runs": starts.n, "skipped_s": 2.0, "observers": table, "anfis_to_triad_rms": ratio}
+    write_text_atomic(out / "observers.json", json.dumps(record, indent=2) + "\n")
+    return {"anfis_to_triad_rms": ratio}
+
+
+def tune_anfis(cfg: ReproConfig, out: Path, progress: bool) -> dict:
+    """Step: the ANFIS controller's consequents tuned on Eq. 11 + λ·fuel in closed loop (casadi + IPOPT).
+
+    Warm-started from the DAgger-kept controller, optimised over ``anfis_tuning_runs``
+    starts of their own seed, and kept only if it is better in the engine on those
+    starts (else the imitation fit is kept, and the report says so). Writes
+    ``anfis_controller_tuned.npz`` and ``anfis_tuning.json``.
+
+    Parameters and returns as in :mod:`~adcs_toolbox.experiments.reproduce.steps`.
+    """
+    sc = cfg.scenario
+    starts = draw_starts(cfg.anfis_tuning_runs, cfg.seed_for("anfis_tuning"), sc.inertia_kgm2, inertia_kgm2=0.0)
+    start_model = load_models(out, ("controller",))["controller"]
+    tuned, report = tune_anfis_controller(
+        start_model,
+        sc.inertia_kgm2,
+        sc.q_cmd,
+        starts.q0,
+        starts.omega0,
+        sc.torque_max_nm,
+        fuel_weight=cfg.anfis_tuning_fuel_weight,
+        t_final=sc.t_final_s,
+        engine_dt=sc.dt_s,
+        progress=progress,
+    )
+    improved = report.engine_cost_tuned < report.engine_cost_initial
+    (tuned if improved else start_model).save(model_path(out, "controller_tuned"))
+    record = {**metrics.json_ready(asdict(report)), "kept": "tuned" if improved else "imitation fit"}
+    write_text_atomic(out / "anfis_tuning.json", json.dumps(record, indent=2) + "\n")
+    return {
+        "kept": record["kept"],
+        "engine_cost_initial": report.engine_cost_initial,
+        "engine_cost_tuned": report.engine_cost_tuned,
+        "solve_time_s": report.solve_time_s,
+    }

@@ -1,0 +1,272 @@
+"""The report's sections on the learned side: teacher, data, DAgger, observers, tuning, both Monte Carlo studies.
+
+Every sentence is computed from the run's files (``dagger_*.json``, ``observers.json``,
+``anfis_tuning.json``, ``monte_carlo.csv``, ``monte_carlo_orbit.csv``, ``tradeoff.csv``).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from adcs_toolbox.experiments.reproduce.config import SEED_OFFSETS, ReproConfig
+
+__all__ = ["learning_lines", "monte_carlo_lines", "orbit_lines", "LEARNED_SYSTEMS"]
+
+_ANGLES = ["final_phi_deg", "final_theta_deg", "final_psi_deg"]
+LEARNED_SYSTEMS = ("ANFIS", "combined ANFIS", "integrated ANFIS", "ANFIS (closed-loop tuned)")
+_GOALS = {"integrated_below_0.1": 0.95, "orbit_sunlit_below_0.1": 0.90, "learned_worst_deg": 5.0, "observer": 1.5}
+
+
+def _read(out: Path, name: str) -> dict:
+    path = out / name
+    return json.loads(path.read_text()) if path.is_file() else {}
+
+
+def _verdict(met: bool) -> str:
+    return "met" if met else "**not met**"
+
+
+def _dagger_table(record: dict) -> list:
+    lines = [
+        "| round | samples | student J [s] | teacher J [s] | imitation gap | settled | worst final [deg] "
+        "| fuel [N·m·s] |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in record.get("rounds", []):
+        kept = " (kept)" if r["round"] == record["kept_round"] else ""
+        lines.append(
+            f"| {r['round']}{kept} | {r['samples']} | {r['student_J']:.4f} | {r['teacher_J']:.4f} | "
+            f"{r['imitation_gap']:+.2%} | {r['settled_fraction']:.0%} | {r['worst_final_deg']:.3g} | "
+            f"{r['fuel_Nms']:.4f} |"
+        )
+    return lines
+
+
+def _seed_line(cfg: ReproConfig) -> str:
+    seeds = ", ".join(f"{use} {cfg.seed_for(use)}" for use in SEED_OFFSETS)
+    return (
+        f"Seeds (master seed {cfg.seed} + offset): {seeds}. The Monte Carlo studies' starts come from seeds used for "
+        "nothing else (DAgger round k uses the DAgger seed + k)."
+    )
+
+
+def _observer_lines(obs: dict) -> list:
+    if not obs:
+        return []
+    table = obs["observers"]
+    ratio = obs["anfis_to_triad_rms"]
+    lines = [
+        f"**Observers on the same held-out readings** ({obs['runs']} teacher flights from held-out starts with the "
+        f"scenario's sensor noise, the first {obs['skipped_s']:g} s of each left out for every observer):",
+        "",
+        "| observer | RMS [deg] | p95 [deg] | max [deg] |",
+        "|---|---|---|---|",
+        *[f"| {k} | {v['rms_deg']:.4f} | {v['p95_deg']:.4f} | {v['max_deg']:.4f} |" for k, v in table.items()],
+        "",
+        f"The ANFIS observer's RMS attitude error is {ratio:.2f}× TRIAD's on these readings (goal ≤ "
+        f"{_GOALS['observer']}×: {_verdict(ratio <= _GOALS['observer'])}); the MEKF's is "
+        f"{table['MEKF']['rms_deg'] / table['TRIAD']['rms_deg']:.2f}× TRIAD's.",
+        "",
+    ]
+    return lines
+
+
+def _tuning_lines(tuning: dict) -> list:
+    if not tuning:
+        return []
+    t = {k: (v if v is not None else float("nan")) for k, v in tuning.items()}
+    return [
+        f"**Closed-loop tuning** (casadi + IPOPT on Eq. 11 + λ·fuel over {t.get('n_starts')} starts, "
+        f"{t.get('n_parameters')} {t.get('parameters')} parameters, {t.get('status')} after "
+        f"{t.get('iterations')} iterations in {t['solve_time_s']:.0f} s): in the engine the objective went from "
+        f"{t['engine_cost_initial']:.4f} to {t['engine_cost_tuned']:.4f} per start (Eq. 11 "
+        f"{t['engine_eq11_initial']:.4f} → {t['engine_eq11_tuned']:.4f}, fuel {t['engine_fuel_initial']:.4f} → "
+        f"{t['engine_fuel_tuned']:.4f} N·m·s); kept: the {t.get('kept')}.",
+        "",
+    ]
+
+
+def learning_lines(cfg: ReproConfig, out: Path, manifest: dict) -> list:
+    """The section on how the learned systems were trained, from the run's files.
+
+    Parameters
+    ----------
+    cfg : ReproConfig
+        The settings.
+    out : pathlib.Path
+        The reproduction folder.
+    manifest : dict
+        The pipeline's manifest.
+
+    Returns
+    -------
+    list of str
+        Markdown lines.
+    """
+    steps = manifest["steps"]
+    teacher = steps.get("teacher", {}).get("summary", {})
+    observer = steps.get("train_observer", {}).get("summary", {})
+    lines = [
+        "## The learned side: teacher, data, DAgger",
+        "",
+        f"**Teacher.** The ANFIS students learn from the {teacher.get('teacher', '?')} (K_p = "
+        f"{np.round(teacher.get('kp', []), 4).tolist()}, K_d = {np.round(teacher.get('kd', []), 4).tolist()}), a "
+        "teacher without memory: its torque is a function of the state alone, which is what the students read "
+        "(the paper-literal PID's K_q term integrates, and its torque depends on a state no input shows).",
+        "",
+        f"**Data.** {cfg.teacher_runs} teacher flights over the Monte Carlo envelope (Euler ±{cfg.mc_euler_deg}°, "
+        f"rates ±0.08 rad/s, inertia ±{cfg.mc_inertia_kgm2} kg·m²), every {cfg.sample_stride}th step; the "
+        "controller's samples are mirrored. Every model's consequents are linear in inputs that vanish at rest, "
+        "without a constant, so a learned controller commands exactly zero torque at rest at the command. The "
+        f"observer: {observer.get('samples', '?')} situations over {cfg.observer_epochs} epochs across a year and "
+        f"{cfg.observer_times} orbit positions, {observer.get('eclipse_fraction', float('nan')):.0%} in the Earth's "
+        "shadow. Models are kept by how they fly on held-out starts (settled share, then Eq. 11), not by RMSE.",
+        "",
+        _seed_line(cfg),
+        "",
+    ]
+    for name, title in (("controller", "ANFIS controller (q_e, ω → torque)"), ("integrated", "integrated ANFIS")):
+        record = _read(out, f"dagger_{name}.json")
+        if record:
+            lines += [
+                f"**DAgger, {title}.** Imitation gap = student's mean Eq. 11 cost over the teacher's − 1, on "
+                f"{cfg.selection_runs} held-out starts; round 0 is the plain imitation fit.",
+                "",
+                *_dagger_table(record),
+                "",
+            ]
+    return lines + _observer_lines(_read(out, "observers.json")) + _tuning_lines(_read(out, "anfis_tuning.json"))
+
+
+def _worst(group: pd.DataFrame) -> np.ndarray:
+    return np.abs(group[_ANGLES].to_numpy()).max(axis=1)
+
+
+def monte_carlo_lines(mc: pd.DataFrame) -> list:
+    """Every system of the §5.3 study: shares of runs below 0.1° and 1°, worst, fuel; the goals met or not.
+
+    Parameters
+    ----------
+    mc : pandas.DataFrame
+        ``monte_carlo.csv``.
+
+    Returns
+    -------
+    list of str
+        Markdown lines.
+    """
+    lines = [
+        "| system | runs | all 3 < 0.02° | all 3 < 0.1° | all 3 < 1° | worst [deg] | mean fuel [N·m·s] |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    worst = {}
+    for system, group in mc.groupby("system", sort=False):
+        w = _worst(group)
+        worst[system] = w
+        lines.append(
+            f"| {system} | {w.size} | {np.mean(w < 0.02):.0%} | {np.mean(w < 0.1):.0%} | {np.mean(w < 1.0):.0%} | "
+            f"{w.max():.3g} | {group['fuel_Nms'].mean():.4f} |"
+        )
+    lines.append("")
+    if "integrated ANFIS" in worst:
+        w = worst["integrated ANFIS"]
+        goal = _GOALS["integrated_below_0.1"]
+        lines.append(
+            f"* Integrated ANFIS: {np.mean(w < 0.1):.1%} of runs below 0.1° (goal ≥ {goal:.0%}: "
+            f"{_verdict(np.mean(w < 0.1) >= goal)}), {np.mean(w < 1.0):.1%} below 1° (goal all: "
+            f"{_verdict(bool(np.all(w < 1.0)))})."
+        )
+    learned = {k: v.max() for k, v in worst.items() if k in LEARNED_SYSTEMS}
+    if learned:
+        beyond = [k for k, v in learned.items() if v > _GOALS["learned_worst_deg"]]
+        lines.append(
+            f"* Worst final error of a learned system: {max(learned.values()):.3g}° "
+            f"({max(learned, key=lambda k: learned[k])}); runs beyond {_GOALS['learned_worst_deg']:g}°: "
+            f"{', '.join(beyond) or 'none'} (goal none: {_verdict(not beyond)})."
+        )
+    return lines
+
+
+def _percent_below(values: np.ndarray) -> float:
+    return 100.0 * float(np.mean(values < 0.1))
+
+
+def _cell(values: np.ndarray, mask: np.ndarray, fn) -> str:
+    """``fn`` of the masked values, 3 significant digits, or a dash for no runs."""
+    return f"{fn(values[mask]):.3g}" if mask.any() else "–"
+
+
+def orbit_lines(orbit: pd.DataFrame) -> list:
+    """The along-the-orbit study: per system, runs starting in sunlight against runs starting in the shadow.
+
+    Parameters
+    ----------
+    orbit : pandas.DataFrame
+        ``monte_carlo_orbit.csv`` (with ``sunlit0``).
+
+    Returns
+    -------
+    list of str
+        Markdown lines.
+    """
+    sunlit = orbit["sunlit0"].astype(bool)
+    n_sun = int(sunlit[orbit["system"] == orbit["system"].iloc[0]].sum())
+    n_all = int((orbit["system"] == orbit["system"].iloc[0]).sum())
+    lines = [
+        f"{n_all} runs per system, started at an epoch uniform over a year and anywhere on the orbit: {n_sun} start "
+        f"in sunlight, {n_all - n_sun} in the Earth's shadow (where the sun sensor is blind).",
+        "",
+        "| system | sunlit: < 0.1° [%] | sunlit: worst [deg] | shadow: < 0.1° [%] | shadow: worst [deg] "
+        "| shadow: median [deg] |",
+        "|---|---|---|---|---|---|",
+    ]
+    for system, group in orbit.groupby("system", sort=False):
+        w, lit = _worst(group), group["sunlit0"].astype(bool).to_numpy()
+        lines.append(
+            f"| {system} | {_cell(w, lit, _percent_below)} | {_cell(w, lit, np.max)} | "
+            f"{_cell(w, ~lit, _percent_below)} | {_cell(w, ~lit, np.max)} | {_cell(w, ~lit, np.median)} |"
+        )
+    group = orbit[orbit["system"] == "integrated ANFIS"]
+    if len(group):
+        w, lit = _worst(group), group["sunlit0"].astype(bool).to_numpy()
+        share = float(np.mean(w[lit] < 0.1)) if lit.any() else float("nan")
+        goal = _GOALS["orbit_sunlit_below_0.1"]
+        lines += [
+            "",
+            f"* Integrated ANFIS, runs starting in sunlight: {share:.1%} below 0.1° (goal ≥ {goal:.0%}: "
+            f"{_verdict(share >= goal)}).",
+        ]
+    return lines
+
+
+def front_lines(trade: pd.DataFrame) -> list:
+    """Whether any learned system beats the classical front, from ``tradeoff.csv``.
+
+    Parameters
+    ----------
+    trade : pandas.DataFrame
+        ``tradeoff.csv``.
+
+    Returns
+    -------
+    list of str
+        Markdown lines.
+    """
+    rows = trade[(trade["kind"] == "system") & trade["name"].isin(LEARNED_SYSTEMS)]
+    if not len(rows):
+        return []
+    beating = [r["name"] for _, r in rows.iterrows() if int(r["dominates"]) > 0]
+    undominated = [r["name"] for _, r in rows.iterrows() if int(r["dominated_by"]) == 0]
+    if beating:
+        verdict = f"{', '.join(beating)} dominate(s) at least one design of the classical front"
+    else:
+        verdict = "no learned system dominates any design of the classical front"
+    return [
+        f"**Learned systems against the front:** {verdict}; not dominated by any front design: "
+        f"{', '.join(undominated) or 'none'}.",
+        "",
+    ]

@@ -1,0 +1,94 @@
+"""Imitation learning of the controllers: the teacher's labels, the starts, DAgger's bookkeeping."""
+
+import numpy as np
+import pytest
+from sklearn.linear_model import LinearRegression
+
+from adcs_toolbox.controllers.gains import PIDGains
+from adcs_toolbox.core.attitude import quat_to_euler321
+from adcs_toolbox.design.cost import eq11_cost
+from adcs_toolbox.dynamics.dispersion import first_physical
+from adcs_toolbox.errors import ValidationError
+from adcs_toolbox.experiments import Scenario, SystemSpec
+from adcs_toolbox.experiments import imitation as im
+
+SC = Scenario(t_final_s=4.0)
+GAINS = PIDGains.from_natural_frequency(SC.inertia_kgm2, 0.7, 0.9)
+
+
+def teacher():
+    return im.PolicyTeacher(GAINS, SC.q_cmd, SC.torque_max_nm)
+
+
+def test_teacher_labels_are_the_torque_its_block_flew():
+    starts = im.draw_starts(6, 3, SC.inertia_kgm2)
+    flight = im.fly(SystemSpec("pid", "truth"), SC, starts, feature_set="controller", gains=GAINS, seed=0, stride=7)
+    np.testing.assert_array_equal(teacher().label(flight.q, flight.omega), flight.torque)
+    assert flight.features.shape == (flight.q.shape[0], 6)
+
+
+def test_a_teacher_with_memory_is_refused():
+    with pytest.raises(ValidationError, match="without memory"):
+        im.PolicyTeacher(PIDGains(1.0, 1.0, kq=0.1), SC.q_cmd, 0.3)
+
+
+def test_starts_cover_the_envelope_with_physical_inertias_and_repeat_by_seed():
+    a = im.draw_starts(300, 5, SC.inertia_kgm2, euler_deg=15.0, rate_radps=0.08, inertia_kgm2=1.0)
+    b = im.draw_starts(300, 5, SC.inertia_kgm2, euler_deg=15.0, rate_radps=0.08, inertia_kgm2=1.0)
+    np.testing.assert_array_equal(a.q0, b.q0)
+    euler = np.rad2deg(quat_to_euler321(a.q0))
+    assert np.abs(euler).max() <= 15.0 + 1e-9 and np.abs(euler).max() > 14.0
+    assert np.abs(a.omega0).max() <= 0.08
+    _, first = first_physical(a.inertia[:, None, :])
+    assert np.all(first == 0)  # every moment triple obeys the triangle inequality
+    assert np.abs(a.inertia - np.asarray(SC.inertia_kgm2)).max() <= 1.0
+
+
+def test_orbit_starts_spread_over_the_year_and_the_orbit():
+    starts = im.draw_starts(200, 2, SC.inertia_kgm2, orbit=im.along_the_orbit())
+    assert starts.orbit.epoch_offset_s.max() > 0.9 * im.YEAR_S
+    assert 0.0 <= starts.orbit.anomaly_offset_deg.min() and starts.orbit.anomaly_offset_deg.max() < 360.0
+
+
+def test_mirrored_samples_are_the_odd_image():
+    x, y = np.arange(12.0).reshape(2, 6), np.arange(6.0).reshape(2, 3)
+    xm, ym = im.mirrored(x, y)
+    np.testing.assert_array_equal(xm[2:], -x)
+    np.testing.assert_array_equal(ym[2:], -y)
+
+
+def test_a_linear_student_recovers_the_pd_law_below_saturation():
+    """Below the limit the PD torque is -K_p q_e - K_d ω: least squares must find the gains."""
+    starts = im.draw_starts(10, 1, SC.inertia_kgm2, euler_deg=3.0, rate_radps=0.005, inertia_kgm2=0.0)
+    flight = im.fly(SystemSpec("pid", "truth"), SC, starts, feature_set="controller", gains=GAINS, seed=0)
+    assert np.abs(flight.torque).max() < SC.torque_max_nm  # never saturated
+    coef = LinearRegression(fit_intercept=False).fit(flight.features, flight.torque).coef_
+    np.testing.assert_allclose(coef, -np.hstack((np.diag(GAINS.kp), np.diag(GAINS.kd))), atol=1e-9)
+
+
+def _linear_fit(x, y):
+    return LinearRegression(fit_intercept=False).fit(x, y)
+
+
+def test_dagger_records_every_round_and_keeps_the_best_flyer():
+    task = im.ImitationTask(
+        SystemSpec("anfis", "truth"), "controller", "controller", teacher(), _linear_fit, SC, mirror=True, stride=20
+    )
+    rounds = [im.draw_starts(4, 20 + k, SC.inertia_kgm2) for k in range(2)]
+    result = im.dagger(task, im.draw_starts(8, 1, SC.inertia_kgm2), im.draw_starts(5, 2, SC.inertia_kgm2), rounds, seed=3)
+    assert [r.round for r in result.rounds] == [0, 1, 2]
+    samples = [r.samples for r in result.rounds]
+    assert samples[0] < samples[1] < samples[2]
+    best = max(result.rounds, key=lambda r: (r.settled_fraction, -r.student_J))
+    assert result.kept_round == best.round
+    record = result.rounds[result.kept_round]
+    assert record.imitation_gap == pytest.approx(record.student_J / record.teacher_J - 1.0)
+    assert abs(record.imitation_gap) < 0.05  # a linear student of a PD flies like it
+
+
+def test_eq11_cost_is_the_rectangle_rule():
+    omega = np.full((2, 5, 3), 0.1)
+    q_error = np.full((2, 5, 3), -0.2)
+    np.testing.assert_allclose(eq11_cost(omega, q_error, 0.5), 4 * 0.5 * (0.3 + 0.6))
+    q_error[1, 2, 0] = np.nan
+    assert np.isinf(eq11_cost(omega, q_error, 0.5)[1])
