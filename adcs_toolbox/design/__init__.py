@@ -6,6 +6,8 @@ These run the engine or an optimiser themselves; the blocks they design live in
 :mod:`adcs_toolbox.controllers`.
 """
 
+from adcs_toolbox.design.anfis_casadi import anfis_expression, anfis_function
+from adcs_toolbox.design.anfis_tuning import ANFISTuningReport, anfis_closed_loop_cost, tune_anfis_controller
 from adcs_toolbox.design.classical import ClassicalDesign, best_classical_design
 from adcs_toolbox.design.cost import closed_loop_cost, training_conditions
 from adcs_toolbox.design.linear import (
@@ -59,4 +61,9 @@ __all__ = [
     "dominance_counts",
     "compare",
     "TIE_RTOL",
+    "anfis_expression",
+    "anfis_function",
+    "ANFISTuningReport",
+    "anfis_closed_loop_cost",
+    "tune_anfis_controller",
 ]

@@ -1,0 +1,144 @@
+"""A fitted :class:`~adcs_toolbox.anfis.ANFISRegressor` as a casadi expression, for optimisers.
+
+One function, :func:`anfis_expression`, mirrors the library's forward pass
+(``anfis._core.forward`` and ``rule_outputs``): log-memberships from the model's own
+membership family (its ``log_mu``, evaluated on casadi scalars, so the membership
+equations stay written once), firing strengths as sums of logs normalised by a softmax
+shifted by the largest (as the library does against underflow), and first- or zero-order
+consequents. The consequents and premises can be numbers (the fitted arrays) or casadi
+symbols (decision variables of :mod:`adcs_toolbox.design.anfis_tuning`). The tests hold
+it to ``model.predict`` on random inputs to 1e-12.
+
+Only the smooth families (``"gauss"``, ``"gbell"``) are accepted: an optimiser needs
+derivatives, and the piecewise-linear ones are floored and clipped.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from adcs_toolbox.anfis import ANFISRegressor
+from adcs_toolbox.anfis.membership import get_family
+from adcs_toolbox.errors import InputTypeError, ValidationError
+
+__all__ = ["SMOOTH_FAMILIES", "anfis_expression", "anfis_function", "checked_model"]
+
+SMOOTH_FAMILIES = ("gauss", "gbell")
+
+
+def checked_model(model: Any, name: str = "model") -> ANFISRegressor:
+    """``model`` if it is a fitted :class:`ANFISRegressor` of a smooth family, else a package error.
+
+    Parameters
+    ----------
+    model : object
+        The candidate.
+    name : str
+        The parameter's name in error messages.
+
+    Returns
+    -------
+    ANFISRegressor
+        The same model.
+
+    Raises
+    ------
+    InputTypeError
+        If ``model`` is not an ``ANFISRegressor``.
+    ValidationError
+        If it is not fitted or its membership family is not smooth.
+    """
+    if not isinstance(model, ANFISRegressor):
+        raise InputTypeError(f"Expected `{name}` to be a fitted ANFISRegressor, got {type(model).__name__}.")
+    if not hasattr(model, "premises_"):
+        raise ValidationError(f"Expected `{name}` to be fitted (call fit first), got an unfitted ANFISRegressor.")
+    if model.mf not in SMOOTH_FAMILIES:
+        raise ValidationError(
+            f"Expected `{name}` with a smooth membership family {SMOOTH_FAMILIES} (an optimiser needs "
+            f"derivatives), got mf={model.mf!r}."
+        )
+    return model
+
+
+def _scalars(values: Any, shape: tuple) -> np.ndarray:
+    """``values`` (numbers, or a casadi column of ``prod(shape)`` entries in C order) as an object array."""
+    if isinstance(values, (ca.SX, ca.MX)):
+        return np.array([values[i] for i in range(values.numel())], dtype=object).reshape(shape)
+    return np.asarray(values, dtype=float).reshape(shape).astype(object)
+
+
+def _consequent_basis(model: ANFISRegressor, x: ca.SX) -> ca.SX:
+    """What each rule's consequent is linear in (``_core.augmented``): ``[x, 1]`` (order 1) or ``[1]``."""
+    return ca.vertcat(x, 1.0) if model.order == 1 else ca.SX(ca.DM.ones(1, 1))
+
+
+def anfis_expression(model: ANFISRegressor, x: ca.SX, consequents: Any = None, premises: Any = None) -> ca.SX:
+    """The model's output at ``x`` as a casadi expression (``model.predict`` for one sample).
+
+    Parameters
+    ----------
+    model : ANFISRegressor
+        A fitted model of a smooth family (``"gauss"`` or ``"gbell"``).
+    x : casadi.SX, shape (d,)
+        The inputs, in the units of the training inputs.
+    consequents : casadi.SX or array_like, optional
+        The consequent coefficients, shaped like ``model.consequents_`` or flattened in C
+        order (symbols to optimise them); default the fitted ones.
+    premises : casadi.SX or array_like, optional
+        The membership parameters, shaped like ``model.premises_`` or flattened in C order;
+        default the fitted ones.
+
+    Returns
+    -------
+    casadi.SX, shape (k,)
+        The outputs, in the units of the training targets.
+    """
+    model = checked_model(model)
+    family = get_family(model.mf)
+    d = model.n_features_in_
+    if x.numel() != d:
+        raise InputTypeError(f"Expected `x` with {d} entries (the model's inputs), got {x.numel()}.")
+    theta = _scalars(model.consequents_ if consequents is None else consequents, model.consequents_.shape)
+    mf_params = _scalars(model.premises_ if premises is None else premises, model.premises_.shape)
+    inputs = np.array([[x[j] for j in range(d)]], dtype=object)  # one sample, (1, d)
+    log_mu = family.log_mu(inputs[:, model.mf_input_], mf_params)[0]  # layer 1, (M,)
+    log_w = ca.vertcat(*[ca.sum1(ca.vertcat(*log_mu[rule])) for rule in model.rule_mfs_])  # layer 2 (log)
+    w = ca.exp(log_w - ca.mmax(log_w))
+    w_bar = w / ca.sum1(w)  # layer 3
+    basis = _consequent_basis(model, x)
+    n_rules, n_terms, n_out = theta.shape
+    f = [
+        ca.vertcat(*[sum(basis[j] * theta[r, j, k] for j in range(n_terms)) for k in range(n_out)])
+        for r in range(n_rules)
+    ]  # layer 4: each rule's output f_r (k,)
+    return sum((w_bar[r] * f[r] for r in range(n_rules)), ca.SX.zeros(n_out))  # layer 5
+
+
+def anfis_function(model: ANFISRegressor, *, symbolic: str = "none") -> ca.Function:
+    """The model as a casadi Function, ``x (d,) [, consequents, premises] -> y (k,)``.
+
+    Parameters
+    ----------
+    model : ANFISRegressor
+        A fitted model of a smooth family.
+    symbolic : {"none", "consequents", "all"}, keyword-only
+        Which parameters are extra inputs of the function (flattened in C order):
+        none (the fitted values are constants), the consequents, or consequents and premises.
+
+    Returns
+    -------
+    casadi.Function
+        ``anfis(x)``, ``anfis(x, c)`` or ``anfis(x, c, p)``.
+    """
+    model = checked_model(model)
+    if symbolic not in ("none", "consequents", "all"):
+        raise ValidationError(f"Expected `symbolic` in ('none', 'consequents', 'all'), got {symbolic!r}.")
+    x = ca.SX.sym("x", model.n_features_in_)
+    c = ca.SX.sym("c", model.consequents_.size)
+    p = ca.SX.sym("p", model.premises_.size)
+    args = {"none": [x], "consequents": [x, c], "all": [x, c, p]}[symbolic]
+    y = anfis_expression(model, x, c if symbolic != "none" else None, p if symbolic == "all" else None)
+    return ca.Function("anfis", args, [y])
