@@ -310,3 +310,12 @@ def test_orbit_starts_are_read_only_copies_and_typed():
     assert starts.batch == 2 and starts.epoch_offset_s[0] == 1.0 and not starts.anomaly_offset_deg.flags.writeable
     with pytest.raises(InputTypeError, match="`starts` to be an OrbitStarts"):
         OrbitEnvironment(KeplerOrbit(), EPOCH, 20.0, starts=[0.0])
+
+
+def test_per_run_outputs_refuse_a_batch_the_starts_do_not_fit():
+    from adcs_toolbox.environment import OrbitStarts
+
+    env = OrbitEnvironment(KeplerOrbit(), EPOCH, 20.0, starts=OrbitStarts([0.0, 1.0], [0.0, 1.0]))
+    assert _outputs(env, 1.0, 2)["r_eci"].shape == (2, 3)
+    with pytest.raises(ValidationError, match="`starts` to hold 1 or 5 runs"):
+        _outputs(env, 1.0, 5)

@@ -351,6 +351,7 @@ class OrbitEnvironment(Block):
             per run.
         """
         if self.table is None:
+            batch_parameter(self._slope[0], "starts", x.shape[0])  # the kernel indexes the runs unchecked
             k, w = _table_step(t, self._step_s, self._stacked.shape[0])
             rows = np.empty((x.shape[0], 10))
             environment_rows(self._stacked, self._slope, k, w, R_EARTH_KM, rows)
