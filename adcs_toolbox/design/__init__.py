@@ -19,6 +19,15 @@ from adcs_toolbox.design.linear import (
     lqr_gains,
     pole_placement_gains,
 )
+from adcs_toolbox.design.optimal_control import (
+    OptimalActions,
+    OptimalTrajectories,
+    TrainingSamples,
+    optimal_action,
+    optimal_trajectories,
+    time_optimal_trajectory,
+    training_samples,
+)
 from adcs_toolbox.design.tradeoff import (
     TIE_RTOL,
     Design,
@@ -66,4 +75,11 @@ __all__ = [
     "ANFISTuningReport",
     "anfis_closed_loop_cost",
     "tune_anfis_controller",
+    "OptimalTrajectories",
+    "OptimalActions",
+    "TrainingSamples",
+    "optimal_trajectories",
+    "optimal_action",
+    "training_samples",
+    "time_optimal_trajectory",
 ]
