@@ -20,10 +20,12 @@ def teacher():
     return im.PolicyTeacher(GAINS, SC.q_cmd, SC.torque_max_nm)
 
 
-def test_teacher_labels_are_the_torque_its_block_flew():
+def test_teacher_labels_clipped_are_the_torque_its_block_flew():
     starts = im.draw_starts(6, 3, SC.inertia_kgm2)
     flight = im.fly(SystemSpec("pid", "truth"), SC, starts, feature_set="controller", gains=GAINS, seed=0, stride=7)
-    np.testing.assert_array_equal(teacher().label(flight.q, flight.omega), flight.torque)
+    labels = teacher().label(flight.q, flight.omega)
+    assert np.abs(labels).max() > SC.torque_max_nm  # the law before the limit
+    np.testing.assert_array_equal(np.clip(labels, -SC.torque_max_nm, SC.torque_max_nm), flight.torque)
     assert flight.features.shape == (flight.q.shape[0], 6)
 
 

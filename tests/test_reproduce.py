@@ -2,6 +2,7 @@
 
 import json
 import re
+from dataclasses import replace
 
 import pandas as pd
 import pytest
@@ -9,17 +10,24 @@ import pytest
 from adcs_toolbox.errors import ValidationError
 from adcs_toolbox.experiments import Scenario
 from adcs_toolbox.experiments.reproduce import ReproConfig, StepFailed, pipeline, reproduce
+from adcs_toolbox.experiments.reproduce.config import SEED_OFFSETS
+from adcs_toolbox.experiments.reproduce.steps import MONTE_CARLO_SYSTEMS
 
 TINY = ReproConfig(
     scenario=Scenario(t_final_s=4.0),
     n_training=3,
-    n_validation=2,
     epochs=1,
     controller_rules=3,
     observer_rules=3,
     integrated_rules=3,
     observer_times=4,
     observer_per_time=40,
+    observer_epochs=2,
+    teacher_runs=6,
+    dagger_rounds=1,
+    dagger_runs=3,
+    selection_runs=3,
+    anfis_tuning_runs=2,
     mc_runs=4,
     tradeoff_omega_ns=(0.5, 0.9),
     tradeoff_zetas=(0.9,),
@@ -67,7 +75,7 @@ def test_report_tables_agree_with_the_metrics_files(tiny_run):
     row = re.search(r"\| noise \| PID \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \|", report)
     assert [float(v) for v in row.groups()[:3]] == [round(v, 4) for v in fuel]
     mc = pd.read_csv(out / "monte_carlo.csv")
-    assert len(mc) == 3 * TINY.mc_runs
+    assert len(mc) == len(MONTE_CARLO_SYSTEMS) * TINY.mc_runs
     worst = mc[mc.system == "PID"]["final_phi_deg"].max()
     assert "| PID | phi |" in report and f"{worst:.4f}" in report
 
@@ -96,8 +104,9 @@ def test_a_failed_step_keeps_earlier_ones_and_the_next_run_resumes(tmp_path, mon
         raise RuntimeError("simulated crash")
 
     steps = list(pipeline.STEPS)
-    index = [name for name, _ in steps].index("evaluate")
-    monkeypatch.setattr(pipeline, "STEPS", tuple(steps[:index] + [("evaluate", broken)] + steps[index + 1 :]))
+    index = [step.name for step in steps].index("evaluate")
+    crashing = replace(steps[index], run=broken)
+    monkeypatch.setattr(pipeline, "STEPS", tuple(steps[:index] + [crashing] + steps[index + 1 :]))
     with pytest.raises(StepFailed, match="evaluate"):
         reproduce(tmp_path, TINY, progress=False, log=lambda _: None)
     assert (tmp_path / ".steps" / "train_integrated.json").exists()
@@ -106,6 +115,38 @@ def test_a_failed_step_keeps_earlier_ones_and_the_next_run_resumes(tmp_path, mon
     monkeypatch.setattr(pipeline, "STEPS", tuple(steps))
     resumed = reproduce(tmp_path, TINY, progress=False, log=lambda _: None)
     assert resumed["steps"]["train_integrated"]["cached"] and not resumed["steps"]["evaluate"]["cached"]
+
+
+def test_a_changed_field_reruns_only_the_steps_that_read_it(tiny_run, tmp_path):
+    out, _, _ = tiny_run
+    import shutil
+
+    shutil.copytree(out, tmp_path / "copy")
+    logs = []
+    again = reproduce(tmp_path / "copy", replace(TINY, mc_runs=3), progress=False, log=logs.append)
+    rerun = {name for name, step in again["steps"].items() if not step["cached"]}
+    readers = {s.name for s in pipeline.STEPS if "mc_runs" in s.config}
+    # the Monte Carlo steps, and the trade-off, which reads the Monte Carlo's starts
+    assert rerun == readers | {"tradeoff"}
+
+
+def test_a_step_reading_an_undeclared_field_is_refused(tmp_path):
+    step = pipeline.Step("probe", lambda cfg, out, progress: {"runs": cfg.mc_runs}, ("seed",), (), ())
+    view = pipeline.ConfigView(TINY, step)
+    assert view.seed_for("selection") == TINY.seed + SEED_OFFSETS["selection"]
+    with pytest.raises(pipeline.UndeclaredConfigRead, match="'probe' reads `mc_runs`"):
+        step.run(view, tmp_path, False)
+
+
+def test_the_monte_carlo_seeds_are_never_training_seeds():
+    """Every random use has its own seed; DAgger round k uses the DAgger seed + k (k < 100)."""
+    for master in (0, 1, 7, 123):
+        cfg = ReproConfig(seed=master)
+        training = {cfg.seed_for(u) for u in SEED_OFFSETS if not u.startswith("monte_carlo")}
+        training |= {cfg.seed_for("dagger") + k for k in range(100)}
+        studies = {cfg.seed_for("monte_carlo"), cfg.seed_for("monte_carlo_orbit"), cfg.monte_carlo_seed}
+        assert len(studies) == 2 and not studies & training
+        assert len(set(SEED_OFFSETS.values())) == len(SEED_OFFSETS)
 
 
 def test_catalogue_specs_build_the_compared_systems():

@@ -13,15 +13,19 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from adcs_toolbox.controllers._kernels import controller_feature_rows
+from adcs_toolbox.controllers.gains import PIDGains
+from adcs_toolbox.controllers.pid import QuaternionPID
 from adcs_toolbox.core.attitude import as_unit_quat
 from adcs_toolbox.core.validation import as_array, as_vector_batch, positive_float
-from adcs_toolbox.errors import ShapeError
+from adcs_toolbox.errors import ShapeError, ValidationError
 from adcs_toolbox.estimation.anfis_observer import N_FEATURES, observer_features
 from adcs_toolbox.sensors.ports import GYRO_PORT, VECTOR_OBSERVATION_PORTS
 from adcs_toolbox.sim.block import Port, StepContext
 from adcs_toolbox.sim.blocks import RegressorBlock
 
-__all__ = ["ANFISController", "IntegratedANFIS", "controller_features"]
+__all__ = ["ANFISController", "IntegratedANFIS", "SafeANFISController", "controller_features"]
+
+_UNLIMITED_NM = 1e9  # the PD law read before its limit
 
 TORQUE_PORT = Port("torque", (3,), "N·m", "saturated control torque command")
 
@@ -126,14 +130,14 @@ class IntegratedANFIS(RegressorBlock):
     """The integrated estimator-controller (Figures 5–6): sensor readings in, torque out.
 
     Inputs are what the spacecraft measures and knows: the errors between the measured sun
-    and field directions and where they would be seen at the command, the gyro, the
-    reference directions in the commanded frame and whether the sun is seen (the 16
-    features of :func:`~adcs_toolbox.estimation.observer_features`).
+    and field directions and where they would be seen at the command, their products with
+    the reference directions, the gyro, the sun–field angle and whether the sun is seen
+    (the 23 features of :func:`~adcs_toolbox.estimation.observer_features`).
 
     Parameters
     ----------
     model : object
-        A fitted regressor with ``predict``, 16 inputs and 3 outputs (torque, N·m).
+        A fitted regressor with ``predict``, 23 inputs and 3 outputs (torque, N·m).
     q_cmd : array_like, shape (4,)
         Commanded attitude (unit quaternion, scalar last).
     torque_max : float
@@ -163,7 +167,7 @@ class IntegratedANFIS(RegressorBlock):
         self.torque_max = limit
 
     def features(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], ctx: StepContext) -> np.ndarray:
-        """The 16 sensor features of this sample's readings (see ``observer_features``).
+        """The 23 sensor features of this sample's readings (see ``observer_features``).
 
         Parameters
         ----------
@@ -178,6 +182,82 @@ class IntegratedANFIS(RegressorBlock):
 
         Returns
         -------
-        numpy.ndarray, shape (B, 16)
+        numpy.ndarray, shape (B, 23)
         """
         return observer_features(u["sun_body"], u["mag_dir"], u["sun_eci"], u["mag_eci"], u["omega_meas"], self.q_cmd)
+
+
+class SafeANFISController(ANFISController):
+    """PD plus a bounded ANFIS correction: ``M_c = sat(-K_p q_e - K_d ω + sat_δ(f(q_e, ω)))``.
+
+    The PD keeps its stability argument: with ``V = ½ ωᵀJω + K_p-weighted attitude
+    energy``, the correction adds at most ``δ |ω|`` to ``V̇ = -ωᵀ K_d ω``, so the rates are
+    ultimately bounded by ``δ / min K_d`` whatever the model learned; a correction
+    without a constant term is zero at rest, so rest at the command stays an
+    equilibrium.
+
+    Parameters
+    ----------
+    model : object
+        The correction: a fitted regressor on :func:`controller_features` (6 inputs, 3
+        outputs, N·m), e.g. an ANFIS fitted to a better controller's torque minus the PD's.
+    gains : PIDGains
+        The PD's gains (integral gains must be zero).
+    q_cmd : array_like, shape (4,)
+        Commanded attitude (unit quaternion, scalar last).
+    torque_max : float
+        Saturation ``M_c,max`` of the sum per axis, N·m.
+    correction_max : float
+        Bound ``δ`` of the correction per axis, N·m.
+    name : str
+        Block name (default ``"controller"``).
+
+    Notes
+    -----
+    Ports as :class:`ANFISController`.
+    """
+
+    def __init__(
+        self,
+        model: Any,
+        gains: PIDGains,
+        q_cmd: ArrayLike,
+        torque_max: float,
+        *,
+        correction_max: float,
+        name: str = "controller",
+    ):
+        super().__init__(model, q_cmd, torque_max, name=name)
+        if np.any(gains.kq) or np.any(gains.kw):
+            raise ValidationError(
+                f"Expected PD gains (`kq` = `kw` = 0), got kq={gains.kq.tolist()}, kw={gains.kw.tolist()}."
+            )
+        self.gains = gains
+        self.correction_max = positive_float(correction_max, "correction_max")
+        self._pd = QuaternionPID(gains, q_cmd, _UNLIMITED_NM)
+
+    def output(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], ctx: StepContext) -> dict:
+        """The PD's command plus the bounded correction, saturated.
+
+        Parameters
+        ----------
+        t : float
+            Time, s (unused).
+        x : numpy.ndarray, shape (B, 0)
+            No state.
+        u : mapping
+            ``q`` (B, 4) and ``omega`` (B, 3), rad/s.
+        ctx : StepContext
+            Unused.
+
+        Returns
+        -------
+        dict
+            ``torque`` (B, 3), N·m.
+        """
+        batch = x.shape[0]
+        pd_torque = self._pd.output(t, np.zeros((batch, self._pd.n_states)), u, ctx)["torque"]
+        correction = np.asarray(self.model.predict(self.features(t, x, u, ctx))).reshape(batch, 3)
+        bound = self.correction_max
+        torque = pd_torque + np.clip(correction, -bound, bound)
+        return {"torque": np.clip(torque, -self.torque_max, self.torque_max)}

@@ -6,22 +6,28 @@ point this is smooth and one-to-one: no quaternion sign ambiguity (``q`` and ``-
 would be two targets for one input) and no Euler-angle singularity; rates are the
 body rates (rad/s).
 
-Inputs (16, :func:`observer_features`), all computed from what the spacecraft measures
-and knows:
+Inputs (23, :func:`observer_features`), all computed from what the spacecraft measures
+and knows. With ``s`` and ``m`` the sun and field reference directions in the commanded
+frame, ``C(q_cmd) r`` (``s = 0`` when the sun is not seen), and the *direction errors*
+``v_s = s × sun_body`` and ``v_m = m × mag_dir`` (zero at the command; to first order
+``v = -(I - r rᵀ) δθ``, the gradient of Wahba's cost):
 
-* the *direction errors* ``C(q_cmd) r × b`` of the sun and the field (6): the cross
-  product of where a reference direction would be seen at the commanded attitude with
-  where it is seen. To first order it is ``-(I - r̂ r̂ᵀ) δθ``, linear in the attitude
-  error and exactly zero at the command (the gradient of Wahba's cost);
+* the direction errors and their products with the geometry (18): ``v_s, m(m·v_s),
+  s(m·v_s), v_m, s(s·v_m), m(s·v_m)``;
 * the gyro reading (3);
-* the reference directions in the commanded frame, ``C(q_cmd) r`` (6), which say where
-  on the orbit the spacecraft is, and so how the direction errors map to ``δθ``;
-* whether the sun is seen (1: the sensor reads zero in eclipse).
+* the cosine of the sun–field angle ``s·m`` and whether the sun is seen (2).
 
-:data:`ERROR_FEATURES` are the first nine: zero at rest at the command. A Takagi–Sugeno
-model whose rules read all 16 (scheduling on the geometry) and whose consequents are
-linear in those nine without a constant (``ANFISRegressor(consequent_inputs=
-ERROR_FEATURES, fit_intercept=False)``) outputs exactly zero at rest.
+Why these: the small-angle attitude error is ``δθ = -W⁻¹(a_s v_s + a_m v_m)`` with
+``W = (a_s + a_m) I - a_s s sᵀ - a_m m mᵀ``. ``W`` and its inverse lie in the algebra
+spanned by ``I, s sᵀ, m mᵀ, s mᵀ, m sᵀ``, whose structure depends on ``s·m`` alone, so
+``δθ`` — and any PD torque of it — is *linear* in the 18 products with coefficients that
+are functions of ``s·m`` only. A first-order Takagi–Sugeno model whose rules read
+``s·m`` and the sun flag (:data:`PREMISE_FEATURES`) and whose consequents are linear in
+the products and the gyro without a constant (:data:`ERROR_FEATURES`) can therefore
+represent the estimator, the controller or both, at every orbit position and season,
+and outputs exactly zero at rest at the command. In the Earth's shadow the sun terms
+vanish and the rotation about the field line is not observable from one sample: the
+rules of the sun-not-seen region learn what the field and the gyro still tell.
 """
 
 from __future__ import annotations
@@ -53,19 +59,24 @@ __all__ = [
     "ANFISObserver",
     "N_FEATURES",
     "ERROR_FEATURES",
+    "PREMISE_FEATURES",
     "FEATURE_NAMES",
 ]
 
 FEATURE_NAMES = (
-    *(f"sun_error[{i}]" for i in range(3)),
-    *(f"mag_error[{i}]" for i in range(3)),
+    *(f"v_s[{i}]" for i in range(3)),
+    *(f"m(m·v_s)[{i}]" for i in range(3)),
+    *(f"s(m·v_s)[{i}]" for i in range(3)),
+    *(f"v_m[{i}]" for i in range(3)),
+    *(f"s(s·v_m)[{i}]" for i in range(3)),
+    *(f"m(s·v_m)[{i}]" for i in range(3)),
     *(f"omega_meas[{i}]" for i in range(3)),
-    *(f"sun_ref[{i}]" for i in range(3)),
-    *(f"mag_ref[{i}]" for i in range(3)),
+    "s·m",
     "sun_seen",
 )
 N_FEATURES = len(FEATURE_NAMES)
-ERROR_FEATURES = tuple(range(9))  # zero at rest at the command: the consequent inputs
+ERROR_FEATURES = tuple(range(21))  # zero at rest at the command: the consequent inputs
+PREMISE_FEATURES = (21, 22)  # the geometry the rules are scheduled on
 
 
 def rotation_vector(q: ArrayLike, q_cmd: ArrayLike) -> np.ndarray:
@@ -116,7 +127,7 @@ def observer_features(
     omega_meas: ArrayLike,
     q_cmd: ArrayLike,
 ) -> np.ndarray:
-    """The 16 inputs of the sensor-fed ANFIS models from readings and reference vectors.
+    """The 23 inputs of the sensor-fed ANFIS models from readings and reference vectors.
 
     Parameters
     ----------
@@ -134,32 +145,28 @@ def observer_features(
 
     Returns
     -------
-    numpy.ndarray, shape (B, 16)
-        ``[s_c × sun_body, m_c × mag_dir, omega_meas, s_c, m_c, sun seen]`` (see
-        :data:`FEATURE_NAMES`) with ``s_c = C(q_cmd) sun_eci/|.|`` and
-        ``m_c = C(q_cmd) mag_eci/|.|``; dimensionless but for the rates (rad/s).
+    numpy.ndarray, shape (B, 23)
+        The features of :data:`FEATURE_NAMES` (module docstring); dimensionless but for
+        the rates (rad/s).
     """
     sun_body = np.asarray(sun_body, dtype=float)
     mag_dir = np.asarray(mag_dir, dtype=float)
     qc = np.broadcast_to(q_cmd, (sun_body.shape[0], 4))
-    sun_ref = inertial_to_body(qc, unit_vectors(sun_eci))
-    mag_ref = inertial_to_body(qc, unit_vectors(mag_eci))
     seen = (np.einsum("ij,ij->i", sun_body, sun_body) > 0.5)[:, None]
-    return np.concatenate(
-        (
-            cross_product(sun_ref, sun_body),
-            cross_product(mag_ref, mag_dir),
-            omega_meas,
-            sun_ref,
-            mag_ref,
-            seen.astype(float),
-        ),
-        axis=1,
-    )
+    s = inertial_to_body(qc, unit_vectors(sun_eci)) * seen
+    m = inertial_to_body(qc, unit_vectors(mag_eci))
+    v_s, v_m = cross_product(s, sun_body), cross_product(m, mag_dir)
+
+    def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return np.einsum("ij,ij->i", a, b)[:, None]
+
+    m_vs, s_vm = dot(m, v_s), dot(s, v_m)
+    products = (v_s, m * m_vs, s * m_vs, v_m, s * dot(s, v_m), m * s_vm)
+    return np.concatenate((*products, omega_meas, dot(s, m), seen.astype(float)), axis=1)
 
 
 class ANFISObserver(Block):
-    """A fitted ANFIS (16 inputs, 6 outputs) as an attitude and rate observer block.
+    """A fitted ANFIS (23 inputs, 6 outputs) as an attitude and rate observer block.
 
     Parameters
     ----------

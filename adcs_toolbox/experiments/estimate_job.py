@@ -14,6 +14,7 @@ from adcs_toolbox.anfis.model import ANFISRegressor
 from adcs_toolbox.core.attitude import unit_vectors
 from adcs_toolbox.core.io import write_atomic, write_text_atomic
 from adcs_toolbox.core.validation import positive_int, writable_path
+from adcs_toolbox.estimation.anfis_observer import ERROR_FEATURES, PREMISE_FEATURES
 from adcs_toolbox.estimation.quest import q_method
 from adcs_toolbox.experiments.datasets import generate_observer_data
 from adcs_toolbox.experiments.scenario import Scenario
@@ -43,7 +44,18 @@ def _observer_model(sc: Scenario, model_path: str | PathLike | None, seed: int) 
         sun_noise_deg=n.sun_noise_deg,
         gyro_noise_radps=n.gyro_noise_radps,
     )
-    return ANFISRegressor(init="fcm", n_rules=12, mf="gauss", epochs=10, random_state=seed).fit(x, y)
+    model = ANFISRegressor(
+        init="fcm",
+        n_rules=12,
+        mf="gauss",
+        epochs=10,
+        optimizer="lbfgs",
+        fit_intercept=False,
+        consequent_inputs=ERROR_FEATURES,
+        premise_inputs=PREMISE_FEATURES,
+        random_state=seed,
+    )
+    return model.fit(x, y)
 
 
 def _plot(out: Path, time: np.ndarray, errors: dict, runs: int) -> None:

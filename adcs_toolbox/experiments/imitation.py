@@ -51,8 +51,9 @@ __all__ = [
     "along_the_orbit",
 ]
 
-FEATURE_SETS = ("controller", "sensors")  # what the student reads: (q_e, ω) or the 16 sensor features
+FEATURE_SETS = ("controller", "sensors")  # what the student reads: (q_e, ω) or the 23 sensor features
 _INERTIA_CANDIDATES = 64
+_UNLIMITED_NM = 1e9  # the teacher's law is read before its limit
 
 
 @dataclass(frozen=True)
@@ -152,7 +153,12 @@ def draw_starts(
 
 
 class PolicyTeacher:
-    """A memoryless quaternion PD under the torque limit, as the teacher that labels states.
+    """A memoryless quaternion PD as the teacher that labels states with its *unsaturated* command.
+
+    The student's block clips its output at ``±torque_max`` exactly as the teacher's does,
+    so the student learns the law before the limit (linear in the state for a PD) and
+    the clip reproduces the saturation; a fit to saturated torques would bend the law to
+    fit the corners of the clip.
 
     Parameters
     ----------
@@ -162,7 +168,7 @@ class PolicyTeacher:
     q_cmd : array_like, shape (4,)
         Commanded attitude.
     torque_max : float
-        Saturation per axis, N·m.
+        The limit its flights saturate at, N·m.
     name : str
         Label for reports.
     """
@@ -175,10 +181,11 @@ class PolicyTeacher:
             )
         self.gains = gains
         self.name = name
-        self._block = QuaternionPID(gains, q_cmd, torque_max)
+        self.torque_max = positive_float(torque_max, "torque_max")
+        self._law = QuaternionPID(gains, q_cmd, _UNLIMITED_NM)
 
     def label(self, q: np.ndarray, omega: np.ndarray) -> np.ndarray:
-        """The teacher's torque at given states (its block's own law).
+        """The teacher's command at given states, before the limit (its block's own law).
 
         Parameters
         ----------
@@ -190,11 +197,11 @@ class PolicyTeacher:
         Returns
         -------
         numpy.ndarray, shape (n, 3)
-            Saturated torque, N·m.
+            Torque command, N·m; clipped at ``±torque_max`` it is what the teacher flies.
         """
-        x = np.zeros((q.shape[0], self._block.n_states))
+        x = np.zeros((q.shape[0], self._law.n_states))
         u = {"q": np.ascontiguousarray(q), "omega": np.ascontiguousarray(omega)}
-        return self._block.output(0.0, x, u, StepContext(None))["torque"]
+        return self._law.output(0.0, x, u, StepContext(None))["torque"]
 
 
 @dataclass(frozen=True)
@@ -499,7 +506,7 @@ def dagger(
     first = fly(
         teacher_spec, sc, train, feature_set=task.feature_set, gains=teacher.gains, seed=seed, stride=task.stride
     )
-    x, y = first.features, first.torque
+    x, y = first.features, teacher.label(first.q, first.omega)
     teacher_score = closed_loop_score(teacher_spec, sc, held_out, gains=teacher.gains, seed=seed + 10_000)
     result = DaggerResult(model=None, kept_round=0, teacher_score=teacher_score)
     best: DaggerRound | None = None

@@ -155,14 +155,16 @@ def _build(
 
 
 def _summarize(result: SimulationResult, draws: Mapping, *, scenario: Scenario) -> dict:
-    err = metrics.euler_error(result.signals["plant.q"][:, -2:], scenario.q_cmd)  # only the final sample is used
+    err = metrics.euler_error(result.signals["plant.q"], scenario.q_cmd)
     final = np.rad2deg(metrics.final_error(err))
     fuel = metrics.fuel(result.signals["controller.torque"], scenario.dt_s).sum(axis=1)
+    band = metrics.settling_time(err, result.time, band=np.deg2rad(metrics.SETTLING_BAND_DEG))
     return {
         "final_phi_deg": final[:, 0],
         "final_theta_deg": final[:, 1],
         "final_psi_deg": final[:, 2],
         "fuel_Nms": fuel,
+        "settling_band_s": band.max(axis=1),
     }
 
 
@@ -201,8 +203,9 @@ def paper_study(
     Returns
     -------
     MonteCarlo
-        Its table has ``final_phi_deg``, ``final_theta_deg``, ``final_psi_deg``, ``fuel_Nms``
-        and the draws.
+        Its table has ``final_phi_deg``, ``final_theta_deg``, ``final_psi_deg``, ``fuel_Nms``,
+        ``settling_band_s`` (the slowest angle's settling time in the 0.1° band, s; ``inf``
+        if it never settles) and the draws.
     """
     spec = monte_carlo_spec(system, modulator="pwpf" if modulator else "none")
     return MonteCarlo(

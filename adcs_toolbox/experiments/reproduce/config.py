@@ -34,7 +34,6 @@ SEED_OFFSETS = {
 # fields that count something: integers >= 1
 _COUNTS = (
     "n_training",
-    "n_validation",
     "controller_rules",
     "observer_rules",
     "integrated_rules",
@@ -70,8 +69,6 @@ class ReproConfig:
         The Table 1/Table 2 case, orbit, epoch and sensors.
     n_training : int
         Initial conditions for tuning and ANFIS training data (paper: 15).
-    n_validation : int
-        Held-out initial conditions for the ANFIS validation sets.
     seed : int
         Master seed (initial conditions, noise, clustering, Monte Carlo).
     controller_rules, observer_rules, integrated_rules : int
@@ -131,7 +128,6 @@ class ReproConfig:
 
     scenario: Scenario = field(default_factory=Scenario)
     n_training: int = 15
-    n_validation: int = 5
     seed: int = 1
     controller_rules: int = 12
     observer_rules: int = 12

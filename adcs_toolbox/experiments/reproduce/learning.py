@@ -25,7 +25,7 @@ from adcs_toolbox.core.io import write_text_atomic
 from adcs_toolbox.design.anfis_tuning import tune_anfis_controller
 from adcs_toolbox.design.cost import training_conditions
 from adcs_toolbox.design.tuning import tune_pid
-from adcs_toolbox.estimation.anfis_observer import ERROR_FEATURES
+from adcs_toolbox.estimation.anfis_observer import ERROR_FEATURES, PREMISE_FEATURES
 from adcs_toolbox.estimation.quest import q_method
 from adcs_toolbox.experiments.datasets import generate_observer_data
 from adcs_toolbox.experiments.imitation import (
@@ -88,7 +88,9 @@ def teacher_gains(out: Path) -> PIDGains:
     return PIDGains.load(out / "teacher.json")
 
 
-def anfis_model(cfg: ReproConfig, rules: int, consequent_inputs: tuple | None) -> ANFISRegressor:
+def anfis_model(
+    cfg: ReproConfig, rules: int, consequent_inputs: tuple | None, premise_inputs: tuple | None = None
+) -> ANFISRegressor:
     """The ANFIS every learned system uses: FCM rules, Gaussian MFs, no constant in the consequents.
 
     Parameters
@@ -99,6 +101,8 @@ def anfis_model(cfg: ReproConfig, rules: int, consequent_inputs: tuple | None) -
         Number of rules.
     consequent_inputs : tuple of int or None
         Inputs the consequents are linear in (all if None); all of them are zero at rest.
+    premise_inputs : tuple of int or None
+        Inputs the rules read (all if None).
 
     Returns
     -------
@@ -113,6 +117,7 @@ def anfis_model(cfg: ReproConfig, rules: int, consequent_inputs: tuple | None) -
         optimizer="lbfgs",
         fit_intercept=False,
         consequent_inputs=consequent_inputs,
+        premise_inputs=premise_inputs,
         validation_fraction=0.1,
         random_state=cfg.seed,
     )
@@ -190,7 +195,7 @@ def train_integrated(cfg: ReproConfig, out: Path, progress: bool) -> dict:
         model_key="integrated",
         feature_set="sensors",
         teacher=PolicyTeacher(teacher_gains(out), sc.q_cmd, sc.torque_max_nm),
-        fit=lambda x, y: anfis_model(cfg, cfg.integrated_rules, ERROR_FEATURES).fit(x, y),
+        fit=lambda x, y: anfis_model(cfg, cfg.integrated_rules, ERROR_FEATURES, PREMISE_FEATURES).fit(x, y),
         scenario=sc,
         stride=cfg.sample_stride,
     )
@@ -217,7 +222,7 @@ def train_observer(cfg: ReproConfig, out: Path, progress: bool) -> dict:
         gyro_noise_radps=n.gyro_noise_radps,
         seed=cfg.seed_for("observer_training"),
     )
-    model = anfis_model(cfg, cfg.observer_rules, ERROR_FEATURES).fit(x, y)
+    model = anfis_model(cfg, cfg.observer_rules, ERROR_FEATURES, PREMISE_FEATURES).fit(x, y)
     model.save(model_path(out, "observer"))
     return {
         "samples": int(x.shape[0]),

@@ -259,6 +259,40 @@ def _read_mark(mark: Path) -> dict | None:
     return data if isinstance(data, dict) else None
 
 
+def _run_or_reuse(
+    step: Step,
+    cfg: ReproConfig,
+    out: Path,
+    manifest: dict,
+    upstream: dict,
+    force: bool,
+    progress: bool,
+    log: Callable[[str], None],
+) -> dict:
+    """One step: reused from its marker if its fingerprint and outputs match, else run and recorded."""
+    name = step.name
+    mark = out / ".steps" / f"{name}.json"
+    key = step_fingerprint(cfg, step, upstream)
+    cached = None if force or not mark.exists() else _read_mark(mark)
+    if _reusable(cached, key, out, name, log):
+        assert cached is not None
+        log(f"[{name}] cached ({cached['wall_time_s']:.1f} s when computed)")
+        return {**cached, "cached": True}
+    log(f"[{name}] running ...")
+    start = time.perf_counter()
+    try:
+        summary = step.run(ConfigView(cfg, step), out, progress)
+    except Exception as exc:
+        manifest["steps"][name] = {"failed": f"{type(exc).__name__}: {exc}"}
+        write_text_atomic(out / "manifest.json", json.dumps(manifest, indent=2, default=str) + "\n")
+        raise StepFailed(f"step {name!r} failed: {type(exc).__name__}: {exc}") from exc
+    record = {"fingerprint": key, "wall_time_s": time.perf_counter() - start, "summary": summary}
+    record["outputs"] = _hashes(out, name)
+    write_text_atomic(mark, json.dumps(record, indent=2, default=str) + "\n")
+    log(f"[{name}] done in {record['wall_time_s']:.1f} s")
+    return {**record, "cached": False}
+
+
 def reproduce(
     out_dir: str | PathLike,
     cfg: ReproConfig | None = None,
@@ -313,34 +347,8 @@ def reproduce(
     }
     upstream: dict = {}
     for step in STEPS:
-        name = step.name
-        mark = marks / f"{name}.json"
-        key = step_fingerprint(cfg, step, upstream)
-        cached = None if force or not mark.exists() else _read_mark(mark)
-        if _reusable(cached, key, out, name, log):
-            assert cached is not None
-            manifest["steps"][name] = {**cached, "cached": True}
-            upstream[name] = cached["outputs"]
-            log(f"[{name}] cached ({cached['wall_time_s']:.1f} s when computed)")
-            continue
-        log(f"[{name}] running ...")
-        start = time.perf_counter()
-        try:
-            summary = step.run(ConfigView(cfg, step), out, progress)
-        except Exception as exc:
-            manifest["steps"][name] = {"failed": f"{type(exc).__name__}: {exc}"}
-            write_text_atomic(out / "manifest.json", json.dumps(manifest, indent=2, default=str) + "\n")
-            raise StepFailed(f"step {name!r} failed: {type(exc).__name__}: {exc}") from exc
-        record = {
-            "fingerprint": key,
-            "wall_time_s": time.perf_counter() - start,
-            "summary": summary,
-            "outputs": _hashes(out, name),
-        }
-        write_text_atomic(mark, json.dumps(record, indent=2, default=str) + "\n")
-        manifest["steps"][name] = {**record, "cached": False}
-        upstream[name] = record["outputs"]
-        log(f"[{name}] done in {record['wall_time_s']:.1f} s")
+        manifest["steps"][step.name] = _run_or_reuse(step, cfg, out, manifest, upstream, force, progress, log)
+        upstream[step.name] = manifest["steps"][step.name]["outputs"]
     write_report(out, cfg, manifest)
     write_text_atomic(out / "manifest.json", json.dumps(manifest, indent=2, default=str) + "\n")
     log(f"wrote {out / 'REPORT.md'}")

@@ -160,18 +160,25 @@ def monte_carlo_lines(mc: pd.DataFrame) -> list:
         Markdown lines.
     """
     lines = [
-        "| system | runs | all 3 < 0.02° | all 3 < 0.1° | all 3 < 1° | worst [deg] | mean fuel [N·m·s] |",
-        "|---|---|---|---|---|---|---|",
+        "| system | runs | all 3 < 0.02° | all 3 < 0.1° | all 3 < 1° | worst [deg] | settled (0.1° band) "
+        "| mean fuel [N·m·s] |",
+        "|---|---|---|---|---|---|---|---|",
     ]
-    worst = {}
+    worst, settled = {}, {}
     for system, group in mc.groupby("system", sort=False):
         w = _worst(group)
         worst[system] = w
+        settled[system] = np.isfinite(group["settling_band_s"].to_numpy(dtype=float))
         lines.append(
             f"| {system} | {w.size} | {np.mean(w < 0.02):.0%} | {np.mean(w < 0.1):.0%} | {np.mean(w < 1.0):.0%} | "
-            f"{w.max():.3g} | {group['fuel_Nms'].mean():.4f} |"
+            f"{w.max():.3g} | {np.mean(settled[system]):.0%} | {group['fuel_Nms'].mean():.4f} |"
         )
     lines.append("")
+    if "ANFIS" in settled:
+        lines.append(
+            f"* ANFIS controller (on TRIAD): settles in the 0.1° band in {int(settled['ANFIS'].sum())} of "
+            f"{settled['ANFIS'].size} runs (goal every run: {_verdict(bool(settled['ANFIS'].all()))})."
+        )
     if "integrated ANFIS" in worst:
         w = worst["integrated ANFIS"]
         goal = _GOALS["integrated_below_0.1"]
