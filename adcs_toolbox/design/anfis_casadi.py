@@ -22,9 +22,16 @@ import numpy as np
 
 from adcs_toolbox.anfis import ANFISRegressor
 from adcs_toolbox.anfis.membership import get_family
-from adcs_toolbox.errors import InputTypeError, ValidationError
+from adcs_toolbox.errors import InputTypeError, ShapeError, ValidationError
 
-__all__ = ["SMOOTH_FAMILIES", "anfis_expression", "anfis_function", "checked_model"]
+__all__ = [
+    "SMOOTH_FAMILIES",
+    "anfis_expression",
+    "anfis_function",
+    "checked_model",
+    "consequent_mask",
+    "free_consequents",
+]
 
 SMOOTH_FAMILIES = ("gauss", "gbell")
 
@@ -63,16 +70,64 @@ def checked_model(model: Any, name: str = "model") -> ANFISRegressor:
     return model
 
 
-def _scalars(values: Any, shape: tuple) -> np.ndarray:
-    """``values`` (numbers, or a casadi column of ``prod(shape)`` entries in C order) as an object array."""
+def _scalars(values: Any) -> np.ndarray:
+    """``values`` (numbers, or the entries of a casadi matrix in C order) as a flat object array."""
     if isinstance(values, (ca.SX, ca.MX)):
-        return np.array([values[i] for i in range(values.numel())], dtype=object).reshape(shape)
-    return np.asarray(values, dtype=float).reshape(shape).astype(object)
+        return np.array([values[i] for i in range(values.numel())], dtype=object)
+    return np.asarray(values, dtype=float).ravel().astype(object)
 
 
-def _consequent_basis(model: ANFISRegressor, x: ca.SX) -> ca.SX:
-    """What each rule's consequent is linear in (``_core.augmented``): ``[x, 1]`` (order 1) or ``[1]``."""
-    return ca.vertcat(x, 1.0) if model.order == 1 else ca.SX(ca.DM.ones(1, 1))
+def consequent_mask(model: ANFISRegressor) -> np.ndarray:
+    """Which terms of ``[x_1 … x_d, 1]`` (or ``[1]``) the consequents have, ``(d + 1,)`` or ``(1,)`` bool.
+
+    Parameters
+    ----------
+    model : ANFISRegressor
+        A fitted model.
+
+    Returns
+    -------
+    numpy.ndarray of bool
+        True where ``model.consequents_`` holds a coefficient that ``predict`` uses.
+    """
+    return np.asarray(getattr(model, "consequent_mask_", np.ones(model.consequents_.shape[1], dtype=bool)))
+
+
+def free_consequents(model: ANFISRegressor) -> np.ndarray:
+    """The consequent coefficients ``predict`` uses, flattened: ``consequents_[:, mask, :]`` in C order.
+
+    Parameters
+    ----------
+    model : ANFISRegressor
+        A fitted model.
+
+    Returns
+    -------
+    numpy.ndarray, shape (R · q · k,)
+        ``q`` the number of terms of :func:`consequent_mask`, in the units of the targets per input unit.
+    """
+    return model.consequents_[:, consequent_mask(model), :].ravel()
+
+
+def _coefficients(model: ANFISRegressor, consequents: Any) -> np.ndarray:
+    """The rule coefficients ``(R, q, k)`` (object array) from the free vector or the full layout."""
+    mask = consequent_mask(model)
+    n_rules, width, n_out = model.consequents_.shape
+    values = _scalars(model.consequents_ if consequents is None else consequents)
+    if values.size == n_rules * int(mask.sum()) * n_out:
+        return values.reshape(n_rules, -1, n_out)
+    if values.size == n_rules * width * n_out:
+        return values.reshape(n_rules, width, n_out)[:, mask]
+    raise ShapeError(
+        f"Expected `consequents` shaped like the model's {model.consequents_.shape} or its "
+        f"{n_rules * int(mask.sum()) * n_out} free coefficients, got {values.size} values."
+    )
+
+
+def _consequent_basis(model: ANFISRegressor, x: ca.SX) -> list:
+    """What each rule's consequent is linear in (the library's ``augmented`` terms): ``[x, 1][mask]`` or ``[1]``."""
+    terms = [x[j] for j in range(x.numel())] + [ca.SX(1.0)] if model.order == 1 else [ca.SX(1.0)]
+    return [term for term, used in zip(terms, consequent_mask(model)) if used]
 
 
 def anfis_expression(model: ANFISRegressor, x: ca.SX, consequents: Any = None, premises: Any = None) -> ca.SX:
@@ -85,8 +140,9 @@ def anfis_expression(model: ANFISRegressor, x: ca.SX, consequents: Any = None, p
     x : casadi.SX, shape (d,)
         The inputs, in the units of the training inputs.
     consequents : casadi.SX or array_like, optional
-        The consequent coefficients, shaped like ``model.consequents_`` or flattened in C
-        order (symbols to optimise them); default the fitted ones.
+        The consequent coefficients (symbols to optimise them): shaped like
+        ``model.consequents_`` (entries without a term ignored, as ``predict`` does), or the
+        free ones of :func:`free_consequents`; default the fitted ones.
     premises : casadi.SX or array_like, optional
         The membership parameters, shaped like ``model.premises_`` or flattened in C order;
         default the fitted ones.
@@ -100,11 +156,13 @@ def anfis_expression(model: ANFISRegressor, x: ca.SX, consequents: Any = None, p
     family = get_family(model.mf)
     d = model.n_features_in_
     if x.numel() != d:
-        raise InputTypeError(f"Expected `x` with {d} entries (the model's inputs), got {x.numel()}.")
-    theta = _scalars(model.consequents_ if consequents is None else consequents, model.consequents_.shape)
-    mf_params = _scalars(model.premises_ if premises is None else premises, model.premises_.shape)
+        raise ShapeError(f"Expected `x` with {d} entries (the model's inputs), got {x.numel()}.")
+    theta = _coefficients(model, consequents)
+    mf_params = _scalars(model.premises_ if premises is None else premises)
+    if mf_params.size != model.premises_.size:
+        raise ShapeError(f"Expected `premises` with {model.premises_.size} values, got {mf_params.size}.")
     inputs = np.array([[x[j] for j in range(d)]], dtype=object)  # one sample, (1, d)
-    log_mu = family.log_mu(inputs[:, model.mf_input_], mf_params)[0]  # layer 1, (M,)
+    log_mu = family.log_mu(inputs[:, model.mf_input_], mf_params.reshape(model.premises_.shape))[0]  # layer 1
     log_w = ca.vertcat(*[ca.sum1(ca.vertcat(*log_mu[rule])) for rule in model.rule_mfs_])  # layer 2 (log)
     w = ca.exp(log_w - ca.mmax(log_w))
     w_bar = w / ca.sum1(w)  # layer 3
@@ -125,8 +183,9 @@ def anfis_function(model: ANFISRegressor, *, symbolic: str = "none") -> ca.Funct
     model : ANFISRegressor
         A fitted model of a smooth family.
     symbolic : {"none", "consequents", "all"}, keyword-only
-        Which parameters are extra inputs of the function (flattened in C order):
-        none (the fitted values are constants), the consequents, or consequents and premises.
+        Which parameters are extra inputs of the function: none (the fitted values are
+        constants), the free consequents (:func:`free_consequents`), or those and the premises
+        (flattened in C order).
 
     Returns
     -------
@@ -137,7 +196,7 @@ def anfis_function(model: ANFISRegressor, *, symbolic: str = "none") -> ca.Funct
     if symbolic not in ("none", "consequents", "all"):
         raise ValidationError(f"Expected `symbolic` in ('none', 'consequents', 'all'), got {symbolic!r}.")
     x = ca.SX.sym("x", model.n_features_in_)
-    c = ca.SX.sym("c", model.consequents_.size)
+    c = ca.SX.sym("c", free_consequents(model).size)
     p = ca.SX.sym("p", model.premises_.size)
     args = {"none": [x], "consequents": [x, c], "all": [x, c, p]}[symbolic]
     y = anfis_expression(model, x, c if symbolic != "none" else None, p if symbolic == "all" else None)

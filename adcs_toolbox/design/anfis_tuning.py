@@ -50,7 +50,7 @@ from adcs_toolbox.core.validation import (
     positive_int,
     time_grid,
 )
-from adcs_toolbox.design.anfis_casadi import anfis_expression, checked_model
+from adcs_toolbox.design.anfis_casadi import anfis_expression, checked_model, consequent_mask, free_consequents
 from adcs_toolbox.design.tuning import _checked_inputs, _working_directory, rk4_attitude_step
 from adcs_toolbox.dynamics.rigid_body import RigidBody
 from adcs_toolbox.errors import InputTypeError, ShapeError, ValidationError
@@ -60,7 +60,7 @@ from adcs_toolbox.sim.engine import simulate
 __all__ = ["PARAMETERS", "ANFISTuningReport", "tune_anfis_controller", "anfis_closed_loop_cost"]
 
 PARAMETERS = ("consequents", "all")
-_SMOOTH_ABS = 1e-4  # ε of the smoothed |x| (rad/s, dimensionless, N·m)
+_SMOOTH_ABS = 1e-3  # ε of the smoothed |x| (rad/s, dimensionless, N·m)
 _CLIP_WIDTH = 0.01  # softness s of the smooth clip, as a fraction of torque_max
 
 
@@ -163,7 +163,7 @@ class _Loop:
 
 def _split(loop: _Loop, theta: ca.SX) -> tuple:
     """``(consequents, premises)`` from the parameter vector (premises the fitted ones if not tuned)."""
-    n_c = loop.model.consequents_.size
+    n_c = free_consequents(loop.model).size
     return theta[:n_c], (theta[n_c:] if loop.parameters == "all" else None)
 
 
@@ -196,7 +196,7 @@ def _step_function(loop: _Loop) -> ca.Function:
 
 
 def _n_parameters(model: ANFISRegressor, parameters: str) -> int:
-    return model.consequents_.size + (model.premises_.size if parameters == "all" else 0)
+    return free_consequents(model).size + (model.premises_.size if parameters == "all" else 0)
 
 
 def _run_function(loop: _Loop, fuel_weight: float, settling_weight: float) -> ca.Function:
@@ -222,8 +222,9 @@ def _scales(model: ANFISRegressor, torque_max: float, parameters: str) -> np.nda
     changes by ``M / r``; a constant term by ``M``. A membership centre or width scales with
     its input's range; the bell's slope ``b`` is dimensionless.
     """
-    basis_range = np.append(model.input_range_, 1.0) if model.order == 1 else np.ones(1)
-    scale = np.broadcast_to((torque_max / basis_range)[None, :, None], model.consequents_.shape).ravel()
+    basis_range = (np.append(model.input_range_, 1.0) if model.order == 1 else np.ones(1))[consequent_mask(model)]
+    n_rules, _, n_out = model.consequents_.shape
+    scale = np.broadcast_to((torque_max / basis_range)[None, :, None], (n_rules, basis_range.size, n_out)).ravel()
     if parameters == "consequents":
         return scale
     premise_scale = np.repeat(model.input_range_[model.mf_input_][:, None], model.premises_.shape[1], axis=1)
@@ -253,7 +254,7 @@ def _build(loop: _Loop, x0: np.ndarray, costs: tuple, regularization: float, max
     """Single shooting over every start: the mean objective and the premise bounds."""
     n_starts = x0.shape[0]
     runs = _run_function(loop, *costs).map(n_starts, "serial")  # casadi's JIT compiles a map serially
-    theta0 = loop.model.consequents_.ravel()
+    theta0 = free_consequents(loop.model)
     if loop.parameters == "all":
         theta0 = np.concatenate((theta0, loop.model.premises_.ravel()))
     scale = _scales(loop.model, loop.torque_max, loop.parameters)
@@ -264,7 +265,7 @@ def _build(loop: _Loop, x0: np.ndarray, costs: tuple, regularization: float, max
     opti.minimize(ca.sum2(smooth) / n_starts + penalty)
     opti.subject_to(opti.bounded(-max_change, z, max_change))
     if loop.parameters == "all":
-        n_c = loop.model.consequents_.size
+        n_c = free_consequents(loop.model).size
         low, high = _premise_bounds(loop.model)
         for bound, sign in ((low, 1.0), (high, -1.0)):
             rows = np.flatnonzero(np.isfinite(bound))
@@ -344,8 +345,11 @@ def _choose(problem: _Problem, last: np.ndarray, stats: dict, iterates: dict) ->
 def _with_parameters(model: ANFISRegressor, theta: np.ndarray, parameters: str) -> ANFISRegressor:
     """A copy of ``model`` whose consequents (and premises) are ``theta``; ``model`` is left as it was."""
     tuned = copy.deepcopy(model)
-    n_c = model.consequents_.size
-    tuned.consequents_ = theta[:n_c].reshape(model.consequents_.shape).copy()
+    mask = consequent_mask(model)
+    n_c = free_consequents(model).size
+    consequents = model.consequents_.copy()  # zero where there is no term
+    consequents[:, mask] = theta[:n_c].reshape(consequents.shape[0], -1, consequents.shape[2])
+    tuned.consequents_ = consequents
     if parameters == "all":
         premises = theta[n_c:].reshape(model.premises_.shape).copy()
         tuned.premises_ = get_family(model.mf).project(premises, model.input_range_[model.mf_input_])
@@ -451,7 +455,7 @@ def tune_anfis_controller(
     substeps: int = 5,
     engine_dt: float = 0.01,
     parameters: str = "consequents",
-    max_iter: int = 100,
+    max_iter: int = 200,
     tol: float = 1e-6,
     regularization: float = 1e-3,
     max_change: float = 5.0,
