@@ -12,7 +12,11 @@ unrolled by **single shooting** (one step function, ``mapaccum`` over the steps,
 starts). The controller is sampled every ``dt`` (default 0.05 s) and held over ``substeps`` RK4
 steps (default 5, so the plant is integrated on the engine's 0.01 s grid); the engine itself runs
 the controller every 0.01 s, and that difference of sample rate is the model's main mismatch (the
-report gives both costs).
+report gives both costs). Measured (``benchmarks/bench_anfis_tuning.py``, 30 starts of ±15° and
+±0.08 rad/s, 6 rules, Eq. 11 + 0.5 fuel): the model's objective is 0.3 % below the engine's at the
+imitation fit and 0.06 % below at the tuned model; with ``dt = 0.01, substeps = 1`` the two agree to
+the fourth digit, at 2.6x the time per iteration (0.29 s instead of 0.11 s on one core of an Intel
+Xeon) and the same tuned cost. 200 iterations take 22 s for 30 starts and 42 s for 60.
 
 **Torque bound.** As in the block, by saturation: the model passes the ANFIS output through a
 smooth clip (a softplus minimum with ``M``, then maximum with ``-M``; ``s`` = 1 % of ``M``), inside
@@ -526,7 +530,7 @@ def _tune(loop: _Loop, x0: np.ndarray, options: dict, max_iter: int) -> tuple:
     problem.opti.set_initial(problem.z, np.zeros(problem.theta0.size))
     build_time = time.perf_counter() - started
     started = time.perf_counter()
-    bar = tqdm(total=max_iter, desc="tune_anfis_controller (IPOPT)", unit="it", disable=not options["progress"])
+    bar = tqdm(total=max_iter + 1, desc="tune_anfis_controller (IPOPT)", unit="it", disable=not options["progress"])
     try:
         last, stats, iterates = _solve(problem, _ipopt_options(max_iter, options["tol"]), options["jit"], bar)
     finally:
