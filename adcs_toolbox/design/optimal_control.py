@@ -17,6 +17,11 @@ to infinity). Each start is warm-started from the PD closed loop (ω_n = 0.7 rad
 saturated at ``M_max``) simulated in the engine on the same grid, a feasible point of the
 problem, or from a previous solution.
 
+With the L1 terms the optimum is bang-off-bang and arrives exactly: on the Table 1 body from
+±15°, ±0.08 rad/s starts at λ = 0.5, 96 % of the 0.1 s intervals carry zero torque and 3 % the
+bound, and the command is reached at rest after 3.6–5 s (the PD of the warm start settles
+in about 8 s). A student fitted to it learns a discontinuous map; it is zero at rest.
+
 :func:`optimal_action` is the receding-horizon policy (the first torque of the problem solved
 from a given state) for relabelling the states a student visits (DAgger);
 :func:`training_samples` resamples the trajectories onto the simulation step for fitting;
@@ -493,7 +498,8 @@ def time_optimal_trajectory(
     conditions ``q_e(t_f) = 0`` (vector part: either sign of ``q_cmd``) and ``ω(t_f) = 0``. For a
     rest-to-rest rotation by θ about a principal axis with only that axis actuated the answer is
     bang-bang, switching at ``t_f / 2`` with ``t_f = 2 √(θ J / M)``; with all three axes
-    actuated it can be faster (the eigen-axis rotation is not time-optimal in general).
+    actuated it can be faster (the eigen-axis rotation is not time-optimal in general: Bilimoria
+    and Wie 1993, J. Guid. Control Dyn. 16(3)).
 
     Parameters
     ----------
