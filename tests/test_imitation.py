@@ -72,17 +72,28 @@ def _linear_fit(x, y):
     return LinearRegression(fit_intercept=False).fit(x, y)
 
 
+def _rates_only(x, y):
+    """A poor candidate: a student blind to the attitude (it damps but never points)."""
+    model = LinearRegression(fit_intercept=False).fit(x * [0, 0, 0, 1, 1, 1], y)
+    model.coef_[:, :3] = 0.0
+    return model
+
+
 def test_dagger_records_every_round_and_keeps_the_best_flyer():
+    fits = {"linear": _linear_fit, "rates only": _rates_only}
     task = im.ImitationTask(
-        SystemSpec("anfis", "truth"), "controller", "controller", teacher(), _linear_fit, SC, mirror=True, stride=20
+        SystemSpec("anfis", "truth"), "controller", "controller", teacher(), fits, SC, mirror=True, stride=20
     )
     rounds = [im.draw_starts(4, 20 + k, SC.inertia_kgm2) for k in range(2)]
-    result = im.dagger(task, im.draw_starts(8, 1, SC.inertia_kgm2), im.draw_starts(5, 2, SC.inertia_kgm2), rounds, seed=3)
+    result = im.dagger(
+        task, im.draw_starts(8, 1, SC.inertia_kgm2), im.draw_starts(5, 2, SC.inertia_kgm2), rounds, seed=3
+    )
     assert [r.round for r in result.rounds] == [0, 1, 2]
     samples = [r.samples for r in result.rounds]
     assert samples[0] < samples[1] < samples[2]
     best = max(result.rounds, key=lambda r: (r.settled_fraction, -r.student_J))
     assert result.kept_round == best.round
+    assert all(r.candidate == "linear" for r in result.rounds)  # the blind candidate never flies better
     record = result.rounds[result.kept_round]
     assert record.imitation_gap == pytest.approx(record.student_J / record.teacher_J - 1.0)
     assert abs(record.imitation_gap) < 0.05  # a linear student of a PD flies like it

@@ -12,7 +12,7 @@ cost), not the one with the lowest regression error.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -370,6 +370,8 @@ class DaggerRound:
         0 for the plain imitation fit (teacher's flights only).
     samples : int
         Training samples after this round's relabelling.
+    candidate : str
+        The candidate model kept in this round.
     student_J, teacher_J : float
         Mean Eq. 11 cost of student and teacher on the held-out starts, s.
     imitation_gap : float
@@ -384,6 +386,7 @@ class DaggerRound:
 
     round: int
     samples: int
+    candidate: str
     student_J: float
     teacher_J: float
     imitation_gap: float
@@ -432,8 +435,9 @@ class ImitationTask:
         The student's features.
     teacher : PolicyTeacher
         Labels visited states.
-    fit : callable
-        ``fit(X, Y) -> model``.
+    fits : mapping of str to callable
+        Candidate models, ``name -> fit(X, Y) -> model`` (e.g. rule counts); every round
+        fits each, and the one that flies best on the held-out starts is that round's.
     scenario : Scenario
         The case flown.
     mirror : bool
@@ -446,17 +450,18 @@ class ImitationTask:
     model_key: str
     feature_set: str
     teacher: PolicyTeacher
-    fit: Callable[[np.ndarray, np.ndarray], Any]
+    fits: Mapping[str, Callable[[np.ndarray, np.ndarray], Any]]
     scenario: Scenario
     mirror: bool = False
     stride: int = 10
 
 
-def _round_record(k: int, samples: int, student: dict, teacher: dict) -> DaggerRound:
+def _round_record(k: int, samples: int, candidate: str, student: dict, teacher: dict) -> DaggerRound:
     settled = np.isfinite(student["settling_band_s"])
     return DaggerRound(
         round=k,
         samples=samples,
+        candidate=candidate,
         student_J=float(np.mean(student["J"])),
         teacher_J=float(np.mean(teacher["J"])),
         imitation_gap=float(np.mean(student["J"]) / np.mean(teacher["J"]) - 1.0),
@@ -469,6 +474,21 @@ def _round_record(k: int, samples: int, student: dict, teacher: dict) -> DaggerR
 def _better(a: DaggerRound, b: DaggerRound | None) -> bool:
     """Closed-loop selection: more runs settled, then the lower cost."""
     return b is None or (a.settled_fraction, -a.student_J) > (b.settled_fraction, -b.student_J)
+
+
+def _best_candidate(
+    task: ImitationTask, k: int, x: np.ndarray, y: np.ndarray, held_out: Starts, teacher_score: dict, seed: int
+) -> tuple:
+    """Every candidate fitted on this round's data and flown on the held-out starts; the best ``(model, record)``."""
+    data = mirrored(x, y) if task.mirror else (x, y)
+    best: tuple = (None, None)
+    for name, fit in task.fits.items():
+        model = fit(*data)
+        score = closed_loop_score(task.student, task.scenario, held_out, models={task.model_key: model}, seed=seed)
+        record = _round_record(k, int(x.shape[0]), name, score, teacher_score)
+        if _better(record, best[1]):
+            best = (model, record)
+    return best
 
 
 def dagger(
@@ -524,13 +544,11 @@ def dagger(
             )
             x = np.concatenate((x, visited.features))
             y = np.concatenate((y, teacher.label(visited.q, visited.omega)))
-        model = task.fit(*(mirrored(x, y) if task.mirror else (x, y)))
-        score = closed_loop_score(task.student, sc, held_out, models={task.model_key: model}, seed=seed + 10_000)
-        record = _round_record(k, int(x.shape[0]), score, teacher_score)
+        model, record = _best_candidate(task, k, x, y, held_out, teacher_score, seed + 10_000)
         result.rounds.append(record)
         if progress is not None:
             progress(
-                f"round {k}: {record.samples} samples, imitation gap {record.imitation_gap:+.3f}, "
+                f"round {k}: {record.samples} samples, {record.candidate}, imitation gap {record.imitation_gap:+.3f}, "
                 f"settled {record.settled_fraction:.0%}, worst final {record.worst_final_deg:.3g}°"
             )
         if _better(record, best):

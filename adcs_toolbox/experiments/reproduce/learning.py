@@ -123,6 +123,20 @@ def anfis_model(
     )
 
 
+def _candidates(cfg: ReproConfig, rules: int, consequent_inputs: tuple | None, premise_inputs: tuple | None) -> dict:
+    """The candidate students of a DAgger round: half and all the rules, without and with premise training."""
+    out = {}
+    for n in sorted({max(rules // 2, 1), rules}):
+        for epochs in sorted({0, cfg.epochs}):
+
+            def fit(x, y, n=n, epochs=epochs):
+                model = anfis_model(cfg, n, consequent_inputs, premise_inputs)
+                return model.set_params(epochs=epochs).fit(x, y)
+
+            out[f"{n} rules, {epochs} epochs"] = fit
+    return out
+
+
 def _envelope(cfg: ReproConfig, n: int, use: str, offset: int = 0, *, orbit: bool = False) -> Starts:
     """Starts over the Monte Carlo envelope from the seed of ``use`` (+ ``offset``), along the orbit if asked."""
     return draw_starts(
@@ -175,7 +189,7 @@ def train_controller(cfg: ReproConfig, out: Path, progress: bool) -> dict:
         model_key="controller",
         feature_set="controller",
         teacher=PolicyTeacher(teacher_gains(out), sc.q_cmd, sc.torque_max_nm),
-        fit=lambda x, y: anfis_model(cfg, cfg.controller_rules, None).fit(x, y),
+        fits=_candidates(cfg, cfg.controller_rules, None, None),
         scenario=sc,
         mirror=True,
         stride=cfg.sample_stride,
@@ -195,7 +209,7 @@ def train_integrated(cfg: ReproConfig, out: Path, progress: bool) -> dict:
         model_key="integrated",
         feature_set="sensors",
         teacher=PolicyTeacher(teacher_gains(out), sc.q_cmd, sc.torque_max_nm),
-        fit=lambda x, y: anfis_model(cfg, cfg.integrated_rules, ERROR_FEATURES, PREMISE_FEATURES).fit(x, y),
+        fits=_candidates(cfg, cfg.integrated_rules, ERROR_FEATURES, PREMISE_FEATURES),
         scenario=sc,
         stride=cfg.sample_stride,
     )
