@@ -1,18 +1,81 @@
-"""The five ANFIS layers and their derivatives, vectorised over samples, rules and MFs.
+"""The five ANFIS layers, the consequent least squares and the premise gradient.
 
 Shapes: ``n`` samples, ``d`` inputs, ``M`` membership functions, ``R`` rules, ``k``
-outputs. A structure fixes which input each MF reads (``mf_input``, ``(M,)``) and which
-MF each rule uses on each input (``rule_mfs``, ``(R, d)``).
+outputs, ``q`` consequent terms per rule. A structure fixes which input each MF reads
+(``mf_input``, ``(M,)``), which MF each rule uses on each input (``rule_mfs``, ``(R, d)``)
+and which terms the consequents have (``terms``: columns of ``[x, 1]``, or ``[1]``).
+
+Training passes over the samples in blocks of :data:`BLOCK` rows: a block's ``(B, M)``
+and ``(B, M, p)`` temporaries stay in a core's cache and in reused heap memory, where
+whole-data temporaries would be allocated and paged in again on every epoch. The design
+matrix is never formed whole: each block adds its ``[A y]ᵀ[A y]`` to the normal
+equations.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterable, Iterator
+
 import numpy as np
 import scipy.linalg
+from scipy.linalg import lapack
 
 from adcs_toolbox.anfis.membership import Family
+from adcs_toolbox.errors import InputTypeError, ValidationError
 
-__all__ = ["Structure", "forward", "design_matrix", "solve_consequents", "rule_outputs", "premise_gradient"]
+__all__ = [
+    "BLOCK",
+    "RCOND_MIN",
+    "RCOND_REFINE",
+    "Structure",
+    "Samples",
+    "consequent_terms",
+    "forward",
+    "augmented",
+    "output",
+    "solve_consequents",
+    "normal_equations",
+    "least_squares",
+    "premise_gradient",
+    "gradient_pass",
+    "sum_squared_error",
+]
+
+BLOCK = 2048  # samples per block: (B, M) temporaries of ~1-3 MB
+RCOND_MIN = 1e-14  # below this reciprocal condition number of AᵀA + ridge·I, QR instead of Cholesky
+RCOND_REFINE = 1e-8  # below this, the Cholesky solution is refined with the samples' residual
+MAX_REFINE = 6
+
+
+def consequent_terms(d: int, order: int, fit_intercept: bool, consequent_inputs) -> np.ndarray:
+    """Columns of ``[x_1 … x_d, 1]`` (order 1) or ``[1]`` (order 0) the consequents are linear in.
+
+    ``fit_intercept`` and ``consequent_inputs`` are validated here (errors name them).
+    """
+    if not isinstance(fit_intercept, (bool, np.bool_)):
+        raise InputTypeError(f"Expected `fit_intercept` to be True or False, got {fit_intercept!r}.")
+    if order == 0:
+        if not fit_intercept or consequent_inputs is not None:
+            raise ValidationError(
+                "Zero-order consequents are constants: `fit_intercept=False` and `consequent_inputs` need order=1, "
+                f"got fit_intercept={fit_intercept!r}, consequent_inputs={consequent_inputs!r}."
+            )
+        return np.zeros(1, dtype=np.intp)
+    if consequent_inputs is None:
+        inputs = np.arange(d, dtype=np.intp)
+    else:
+        expected = f"None or a non-empty sequence of distinct input indices in [0, {d})"
+        values = consequent_inputs.tolist() if isinstance(consequent_inputs, np.ndarray) else consequent_inputs
+        try:
+            items = list(values)
+        except TypeError:
+            raise InputTypeError(f"Expected `consequent_inputs` to be {expected}, got {consequent_inputs!r}.") from None
+        if not all(isinstance(i, (int, np.integer)) and not isinstance(i, (bool, np.bool_)) for i in items):
+            raise InputTypeError(f"Expected `consequent_inputs` to be {expected}, got {consequent_inputs!r}.")
+        inputs = np.asarray(items, dtype=np.intp)
+        if inputs.size == 0 or inputs.min() < 0 or inputs.max() >= d or np.unique(inputs).size != inputs.size:
+            raise ValidationError(f"Expected `consequent_inputs` to be {expected}, got {consequent_inputs!r}.")
+    return np.concatenate((inputs, [d])) if fit_intercept else inputs
 
 
 class Structure:
@@ -24,22 +87,32 @@ class Structure:
         Membership-function family.
     mf_input : numpy.ndarray of int, shape (M,)
         Input read by each MF.
-    rule_mfs : numpy.ndarray of int, shape (R, d)
-        MF used by each rule on each input.
+    rule_mfs : numpy.ndarray of int, shape (R, d_p)
+        MF used by each rule on each input it reads (its premise inputs).
     order : int
         Consequent order (0 or 1).
     input_range : numpy.ndarray, shape (d,)
         Positive range of each input in the training data.
+    terms : numpy.ndarray of int, optional
+        Consequent terms (:func:`consequent_terms`); default all of ``[x, 1]`` or ``[1]``.
     """
 
-    def __init__(self, family: Family, mf_input, rule_mfs, order: int, input_range):
+    def __init__(self, family: Family, mf_input, rule_mfs, order: int, input_range, terms=None):
         self.family = family
         self.mf_input = np.asarray(mf_input, dtype=np.intp)
         self.rule_mfs = np.asarray(rule_mfs, dtype=np.intp)
         self.order = int(order)
         self.input_range = np.asarray(input_range, dtype=float)
+        d = self.input_range.shape[0]  # inputs; the rules may read fewer (premise inputs)
+        self.width = d + 1 if self.order == 1 else 1  # terms of the full consequent layout
+        self.terms = np.arange(self.width, dtype=np.intp) if terms is None else np.asarray(terms, dtype=np.intp)
         self.incidence = np.zeros((self.n_rules, self.n_mfs))  # (R, M): rule r uses MF m
         np.put_along_axis(self.incidence, self.rule_mfs, 1.0, axis=1)
+        # rule r uses MFs r·d … r·d + d - 1 (clustered initialisations): log w is a reshape and a sum
+        self.clustered = self.rule_mfs.size == self.n_mfs and np.array_equal(
+            self.rule_mfs.ravel(), np.arange(self.n_mfs)
+        )
+        self._ones = np.ones(self.rule_mfs.shape[1])
 
     @property
     def n_rules(self) -> int:
@@ -49,12 +122,46 @@ class Structure:
     def n_mfs(self) -> int:
         return self.mf_input.shape[0]
 
+    @property
+    def n_terms(self) -> int:
+        return self.terms.shape[0]
+
     def param_scale(self) -> np.ndarray:
         """Natural scale of each premise parameter ``(M, p)``: the input range, or 1 for shape exponents."""
         scale = np.repeat(self.input_range[self.mf_input][:, None], len(self.family.param_names), axis=1)
         if self.family.name == "gbell":
             scale[:, 1] = 1.0
         return scale
+
+    def regressors(self, x: np.ndarray) -> np.ndarray:
+        """What the consequents are linear in, ``(n, q)``: the terms' columns of :func:`augmented`."""
+        return np.ascontiguousarray(augmented(x, self.order)[:, self.terms])
+
+    def consequent_mask(self) -> np.ndarray:
+        """``(d + 1 or 1,)`` booleans: True where the full consequent layout has a term."""
+        mask = np.zeros(self.width, dtype=bool)
+        mask[self.terms] = True
+        return mask
+
+    def expand(self, theta: np.ndarray) -> np.ndarray:
+        """Consequents ``(R, q, k)`` in the full layout ``(R, d + 1 or 1, k)``, zero where there is no term."""
+        full = np.zeros((theta.shape[0], self.width, theta.shape[2]))
+        full[:, self.terms] = theta
+        return full
+
+    def log_firing(self, log_mu: np.ndarray) -> np.ndarray:
+        """Layer 2 in logs: ``log w_r = Σ_j log μ_{r,j}`` ``(n, R)`` from ``log μ`` ``(n, M)``."""
+        if self.clustered:  # a matrix-vector product over a view; log μ <= 0, so no 0·inf
+            return (log_mu.reshape(-1, self.rule_mfs.shape[1]) @ self._ones).reshape(-1, self.n_rules)
+        return log_mu[:, self.rule_mfs].sum(axis=-1)
+
+
+def _normalised(log_w: np.ndarray) -> np.ndarray:
+    """Layer 3 in place: a softmax of ``log w`` shifted by its largest, so many inputs cannot underflow to 0/0."""
+    log_w -= log_w.max(axis=1, keepdims=True)
+    np.exp(log_w, out=log_w)
+    log_w /= log_w.sum(axis=1, keepdims=True)
+    return log_w
 
 
 def forward(x: np.ndarray, premises: np.ndarray, st: Structure) -> tuple:
@@ -63,11 +170,8 @@ def forward(x: np.ndarray, premises: np.ndarray, st: Structure) -> tuple:
     The firing strength ``w_r = Π_j μ_{r,j}(x_j)`` is formed as a sum of logs and
     normalised by a softmax, so many inputs cannot underflow it to 0/0.
     """
-    log_mu = st.family.log_mu(x[:, st.mf_input], premises)
-    log_w = log_mu[:, st.rule_mfs].sum(axis=-1)
-    log_w -= log_w.max(axis=1, keepdims=True)
-    w = np.exp(log_w)
-    return log_mu, w / w.sum(axis=1, keepdims=True)
+    log_mu = st.family.log_mu(np.take(x, st.mf_input, axis=1), premises)
+    return log_mu, _normalised(st.log_firing(log_mu))
 
 
 def augmented(x: np.ndarray, order: int) -> np.ndarray:
@@ -76,51 +180,288 @@ def augmented(x: np.ndarray, order: int) -> np.ndarray:
     return np.concatenate((x, ones), axis=1) if order == 1 else ones
 
 
-def design_matrix(x: np.ndarray, w_bar: np.ndarray, order: int) -> np.ndarray:
-    """Layer 4 as a linear map of the consequents: ``A (n, R·(d+1))`` with ``y = A θ``."""
-    xa = augmented(x, order)
-    return (w_bar[:, :, None] * xa[:, None, :]).reshape(x.shape[0], -1)
+def _rule_outputs(xa: np.ndarray, theta: np.ndarray) -> np.ndarray:
+    """Layer 4 before weighting: each rule's output ``f_r`` ``(n, R, k)`` from regressors ``(n, q)``."""
+    r, q, k = theta.shape
+    return (xa @ theta.transpose(1, 0, 2).reshape(q, r * k)).reshape(-1, r, k)
+
+
+def _combined(w_bar: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """Layers 4–5: ``ŷ = Σ_r w̄_r f_r`` ``(n, k)``."""
+    return np.einsum("nr,nrk->nk", w_bar, f)
+
+
+def output(x: np.ndarray, premises: np.ndarray, theta: np.ndarray, st: Structure) -> np.ndarray:
+    """The system's output ``(n, k)`` for consequents ``θ (R, q, k)`` on the structure's terms."""
+    pred = np.empty((x.shape[0], theta.shape[2]))
+    for rows in _blocks(x.shape[0]):
+        _, w_bar = forward(x[rows], premises, st)
+        pred[rows] = _combined(w_bar, _rule_outputs(st.regressors(x[rows]), theta))
+    return pred
+
+
+def _blocks(n: int) -> Iterator[slice]:
+    return (slice(start, min(start + BLOCK, n)) for start in range(0, n, BLOCK))
+
+
+class Samples:
+    """Data of repeated passes (one per epoch), with the buffers they reuse.
+
+    Parameters
+    ----------
+    x : numpy.ndarray, shape (n, d)
+        Inputs.
+    y : numpy.ndarray, shape (n, k)
+        Targets.
+    st : Structure
+        The system's structure (its terms give the regressors).
+    """
+
+    def __init__(self, x: np.ndarray, y: np.ndarray, st: Structure):
+        self.x, self.y, self.n = x, y, x.shape[0]
+        self.xa = st.regressors(x)  # (n, q), fixed
+        self.w_bar = np.empty((self.n, st.n_rules))  # of the last normal_equations pass
+        rows, cols = min(BLOCK, self.n), st.n_rules * st.n_terms
+        self.cols = cols
+        self.x_mf = np.take(x, st.mf_input, axis=1)  # (n, M), C order (x[:, idx] would be F order)
+        self._design = np.empty((rows, cols + y.shape[1]))  # one block of [A y]
+        self._design_3d = self._design[:, :cols].reshape(rows, st.n_rules, st.n_terms)  # a view
+        self._products: tuple | None = None  # of normal_equations, made on its first pass
+
+    def products(self) -> tuple:
+        """What the normal equations are assembled from (fixed for the samples, made once).
+
+        ``AᵀA`` has the entries ``Σ_n w̄_r w̄_s z_i z_j`` (``z`` the regressors), so it is
+        ``(w̄ ⊙ w̄)ᵀ (z ⊙ z)`` over the pairs ``r <= s`` and ``i <= j``, 78 x 136 for 12
+        rules and 16 terms: 1.7x fewer operations than ``AᵀA`` from ``A`` (192 x 192, half of
+        it), and no design matrix. Returns ``(rule pairs, z ⊙ z (n, q(q+1)/2), z ⊙ y (n, q·k),
+        yᵀy, pair of rules and pair of terms of each entry of AᵀA)``.
+        """
+        if self._products is None:
+            r, q = self.w_bar.shape[1], self.xa.shape[1]
+            rule_pairs, term_pairs = np.triu_indices(r), np.triu_indices(q)
+            zz = self.xa[:, term_pairs[0]] * self.xa[:, term_pairs[1]]
+            zy = (self.xa[:, :, None] * self.y[:, None, :]).reshape(self.n, -1)
+            rule, term = np.repeat(np.arange(r), q), np.tile(np.arange(q), r)
+            entry = (_pair_lookup(r)[rule[:, None], rule[None, :]], _pair_lookup(q)[term[:, None], term[None, :]])
+            self._products = (rule_pairs, zz, zy, self.y.T @ self.y, entry)
+        return self._products
+
+    def blocks(self) -> Iterator[slice]:
+        """Row slices of at most :data:`BLOCK` samples."""
+        return _blocks(self.n)
+
+    def firing(self, rows: slice, premises: np.ndarray, st: Structure) -> np.ndarray:
+        """Normalised firing strengths of a block, kept in ``w_bar``."""
+        self.w_bar[rows] = _normalised(st.log_firing(st.family.log_mu(self.x_mf[rows], premises)))
+        return self.w_bar[rows]
+
+    def design(self, rows: slice) -> np.ndarray:
+        """Block ``[A y]`` of the design matrix ``A = w̄ ⊗ regressors`` and the targets, from ``w_bar``."""
+        m = rows.stop - rows.start
+        np.multiply(self.w_bar[rows, :, None], self.xa[rows, None, :], out=self._design_3d[:m])
+        self._design[:m, self.cols :] = self.y[rows]
+        return self._design[:m]
+
+    def residual_product(self, theta: np.ndarray) -> np.ndarray:
+        """``Aᵀ(y - Aθ)`` ``(c, k)`` for ``θ (c, k)``, from ``w_bar`` and the regressors (no design matrix)."""
+        r, q = self.w_bar.shape[1], self.xa.shape[1]
+        theta_3d = theta.reshape(r, q, -1)
+        total = np.zeros((q, r * theta.shape[1]))
+        for rows in self.blocks():
+            w_bar, xa = self.w_bar[rows], self.xa[rows]
+            residual = self.y[rows] - _combined(w_bar, _rule_outputs(xa, theta_3d))
+            total += xa.T @ (w_bar[:, :, None] * residual[:, None, :]).reshape(xa.shape[0], -1)
+        return total.reshape(q, r, -1).transpose(1, 0, 2).reshape(theta.shape)
+
+
+def _pair_lookup(size: int) -> np.ndarray:
+    """``(size, size)``: the position of the pair ``(min(i, j), max(i, j))`` in ``numpy.triu_indices(size)``."""
+    upper = np.triu_indices(size)
+    lookup = np.empty((size, size), dtype=np.intp)
+    lookup[upper] = lookup[upper[::-1]] = np.arange(upper[0].size)
+    return lookup
+
+
+def normal_equations(data: Samples, premises: np.ndarray, st: Structure) -> np.ndarray:
+    """Forward pass: ``[A y]ᵀ[A y]`` ``(c + k, c + k)``, accumulated block by block; fills ``data.w_bar``.
+
+    Assembled from pair products (:meth:`Samples.products`), without forming ``A``.
+    """
+    rule_pairs, zz, zy, yty, entry = data.products()
+    pairs = np.zeros((rule_pairs[0].size, zz.shape[1]))
+    aty = np.zeros((st.n_rules, zy.shape[1]))
+    for rows in data.blocks():
+        w_bar = data.firing(rows, premises, st)
+        pairs += (w_bar[:, rule_pairs[0]] * w_bar[:, rule_pairs[1]]).T @ zz[rows]
+        aty += w_bar.T @ zy[rows]
+    cols, k = data.cols, yty.shape[0]
+    gram = np.empty((cols + k, cols + k))
+    gram[:cols, :cols] = pairs[entry]
+    gram[:cols, cols:] = aty.reshape(cols, k)
+    gram[cols:, :cols] = gram[:cols, cols:].T
+    gram[cols:, cols:] = yty
+    return gram
+
+
+def _cholesky(gram: np.ndarray, cols: int, ridge: float) -> tuple | None:
+    """Cholesky factor of the equilibrated ``AᵀA + ridge·I``: ``(factor, scale, rcond)``, or ``None``.
+
+    ``None`` if the matrix is not positive definite (in floating point) or its reciprocal
+    condition number (LAPACK ``pocon``) is below :data:`RCOND_MIN`. Equilibrated: scaled
+    by ``scale = diag^(-1/2)`` on both sides to a unit diagonal.
+    """
+    g = gram[:cols, :cols] + ridge * np.eye(cols)
+    diag = np.diag(g).copy()
+    if not (np.all(diag > 0) and np.all(np.isfinite(g))):
+        return None
+    scale = 1.0 / np.sqrt(diag)
+    g *= scale[:, None]
+    g *= scale[None, :]
+    try:
+        factor = scipy.linalg.cho_factor(g, lower=False, check_finite=False)
+    except np.linalg.LinAlgError:
+        return None
+    rcond, info = lapack.dpocon(factor[0], np.abs(g).sum(axis=0).max())
+    if info != 0 or not rcond > RCOND_MIN:
+        return None
+    return factor, scale, rcond
+
+
+def _normal_solution(residual_product: Callable, gram: np.ndarray, cols: int, ridge: float) -> np.ndarray | None:
+    """The ridge least squares from the normal equations ``gram = [A y]ᵀ[A y]``, or ``None``.
+
+    ``residual_product(θ)`` is ``Aᵀ(y - Aθ)``, computed from the samples.
+
+    Cholesky; below a reciprocal condition number of :data:`RCOND_REFINE` the solution is
+    refined with the residual ``y - Aθ`` of the samples themselves (not the normal
+    equations), which brings it to the accuracy of a QR solution while ``κ(AᵀA)·ε`` is
+    well below 1: each step shrinks the error by about that factor. It stops when a step is
+    below 1e-8 of the solution (what is left is that times ``κ(AᵀA)·ε``) or steps stop
+    shrinking (the rounding of the residual). ``None`` (use QR) if the factorisation fails
+    or the last step is not below 1e-8 of the solution after :data:`MAX_REFINE` steps.
+    """
+    chol = _cholesky(gram, cols, ridge)
+    if chol is None:
+        return None
+    factor, scale, rcond = chol
+
+    def solve(rhs):
+        return scale[:, None] * scipy.linalg.cho_solve(factor, scale[:, None] * rhs, check_finite=False)
+
+    theta = solve(gram[:cols, cols:])
+    if rcond >= RCOND_REFINE:
+        return theta
+    previous = np.inf
+    for _ in range(MAX_REFINE):
+        step = solve(residual_product(theta) - ridge * theta)
+        theta += step
+        change = float(np.linalg.norm(step / scale[:, None])) / max(
+            float(np.linalg.norm(theta / scale[:, None])), 1e-300
+        )
+        if change <= 1e-8 or change > 0.5 * previous:  # left: ~change·κ(AᵀA)·ε, or the rounding floor
+            break
+        previous = change
+    return theta if change <= 1e-8 else None
+
+
+def _triangular_lstsq(r: np.ndarray, cols: int, ridge: float, rows: int) -> np.ndarray:
+    """The ridge least squares from the R factor of ``[A y]`` (pivoted QR, LAPACK ``gelsy``, on ``(2c, c)``).
+
+    ``|Aθ - y|² = |R_A θ - Qᵀy|² + const``, so this is the solution of the
+    ridge-augmented system ``[A; √ridge·I] θ = [y; 0]``, rank-deficient designs included:
+    directions below ``ε·max(rows, cols)`` of the largest singular value count as zero (the
+    tolerance of ``numpy.linalg.lstsq``; at ``ε`` alone a duplicated input is not detected and
+    the coefficients blow up), and the minimum-norm solution is returned.
+    """
+    r_a, qty = r[:cols, :cols], r[:cols, cols:]
+    if ridge > 0:
+        r_a = np.vstack((r_a, np.sqrt(ridge) * np.eye(cols)))
+        qty = np.vstack((qty, np.zeros_like(qty)))
+    cond = np.finfo(float).eps * max(rows, cols)
+    theta, *_ = scipy.linalg.lstsq(r_a, qty, cond=cond, lapack_driver="gelsy", check_finite=False)
+    return theta
+
+
+def _r_factor(blocks: Iterable[np.ndarray], size: int) -> np.ndarray:
+    """R factor ``(size, size)`` of the row blocks stacked, updated block by block (Householder QR)."""
+    r = np.zeros((0, size))
+    for block in blocks:  # each block is copied under R before the next one is produced
+        r = scipy.linalg.qr(np.vstack((r, block)), mode="r", check_finite=False)[0][:size]
+    return np.vstack((r, np.zeros((size - r.shape[0], size))))
+
+
+def _solution(residual_product: Callable, blocks: Callable, gram: np.ndarray, shape: tuple, ridge: float) -> np.ndarray:
+    """Normal equations where they are accurate, else pivoted QR updated over the row blocks ``[A y]``.
+
+    ``shape`` is that of ``A``, ``(n, c)``.
+    """
+    rows, cols = shape
+    theta = _normal_solution(residual_product, gram, cols, ridge)
+    if theta is None:
+        theta = _triangular_lstsq(_r_factor(blocks(), gram.shape[0]), cols, ridge, rows)
+    return theta
 
 
 def solve_consequents(a: np.ndarray, y: np.ndarray, ridge: float) -> np.ndarray:
     """Least-squares consequents ``θ (cols, k)`` minimising ``|A θ - y|² + ridge |θ|²``.
 
-    Solved by pivoted QR (LAPACK ``gelsy``) on the ridge-augmented system, never by
-    forming ``AᵀA``, so rank-deficient designs (duplicate or constant inputs) stay stable.
-    The ridge is absolute: for inputs far from unit scale (1e-8 or 1e8), standardise
-    them first (e.g. ``make_pipeline(StandardScaler(), ANFISRegressor())``).
+    By Cholesky of the normal equations (refined with the residual when they are poorly
+    conditioned); where that cannot be accurate (duplicate or constant inputs,
+    ``ridge = 0`` on a rank-deficient design) by pivoted QR on the ridge-augmented system.
+    The ridge is absolute: for inputs far from unit scale (1e-8 or 1e8), standardise them
+    first (``make_pipeline(StandardScaler(), ANFISRegressor())``).
     """
-    if ridge > 0:
-        cols = a.shape[1]
-        a = np.vstack((a, np.sqrt(ridge) * np.eye(cols)))
-        y = np.vstack((y, np.zeros((cols, y.shape[1]))))
-    theta, *_ = scipy.linalg.lstsq(a, y, lapack_driver="gelsy", check_finite=False)
-    return theta
+    ay = np.concatenate((a, y), axis=1)
+    return _solution(lambda theta: a.T @ (y - a @ theta), lambda: iter([ay]), ay.T @ ay, a.shape, ridge)
 
 
-def rule_outputs(x: np.ndarray, consequents: np.ndarray, order: int) -> np.ndarray:
-    """Each rule's output ``f_r(x)``: ``(n, R, k)`` from consequents ``(R, d+1 or 1, k)``."""
-    return np.einsum("nj,rjk->nrk", augmented(x, order), consequents)
+def least_squares(data: Samples, gram: np.ndarray, st: Structure, ridge: float) -> np.ndarray:
+    """Consequents ``θ (R, q, k)`` for the firing strengths of the last :func:`normal_equations` pass."""
+    blocks = lambda: (data.design(rows) for rows in data.blocks())
+    theta = _solution(data.residual_product, blocks, gram, (data.n, data.cols), ridge)
+    return theta.reshape(st.n_rules, st.n_terms, -1)
 
 
-def premise_gradient(x, y, premises, consequents, st: Structure) -> tuple:
-    """Gradient of the mean squared error w.r.t. the premise parameters.
+def gradient_pass(data: Samples, premises: np.ndarray, theta: np.ndarray, st: Structure) -> tuple:
+    """Gradient of the mean squared error w.r.t. the premises, for the ``w_bar`` of the last forward pass.
 
-    With ``E = (1/n) Σ |ŷ - y|²``, ``∂ŷ/∂log w_r = w̄_r (f_r - ŷ)`` (softmax) and
-    ``∂log w_r/∂θ_m = ∂log μ_m/∂θ_m`` for each MF ``m`` of rule ``r``.
+    With ``E = (1/n) Σ |ŷ - y|²``, ``∂E/∂log w_r = (2/n) w̄_r (f_r - ŷ)·(ŷ - y)`` (softmax)
+    and ``∂log w_r/∂θ_m = ∂log μ_m/∂θ_m`` for each MF ``m`` of rule ``r``; the sum over
+    samples is one matrix product per block, ``(R, B) @ (B, M·p)``.
 
     Returns
     -------
     tuple
-        ``(gradient (M, p), mse, prediction (n, k))``.
+        ``(gradient (M, p), mse)``.
     """
-    _, w_bar = forward(x, premises, st)
-    f = rule_outputs(x, consequents, st.order)
-    pred = np.einsum("nr,nrk->nk", w_bar, f)
-    err = pred - y
-    n = x.shape[0]
-    g_rule = (2.0 / n) * w_bar * np.einsum("nk,nrk->nr", err, f - pred[:, None, :])
-    g_mf = g_rule @ st.incidence
-    dlog = st.family.grad(x[:, st.mf_input], premises)
-    grad = np.einsum("nm,nmp->mp", g_mf, dlog)
-    return grad, float(np.mean(np.sum(err * err, axis=1))), pred
+    n_mfs, n_par = premises.shape
+    per_rule = np.zeros((st.n_rules, n_mfs * n_par))
+    sse = 0.0
+    for rows in data.blocks():
+        w_bar = data.w_bar[rows]
+        f = _rule_outputs(data.xa[rows], theta)
+        pred = _combined(w_bar, f)
+        err = pred - data.y[rows]
+        sse += float(np.vdot(err, err))
+        g_rule = w_bar * (np.einsum("nk,nrk->nr", err, f) - np.einsum("nk,nk->n", err, pred)[:, None])
+        dlog = st.family.grad(data.x_mf[rows], premises)
+        per_rule += g_rule.T @ dlog.reshape(dlog.shape[0], -1)
+    grad = (2.0 / data.n) * np.einsum("rm,rmp->mp", st.incidence, per_rule.reshape(st.n_rules, n_mfs, n_par))
+    return grad, sse / data.n
+
+
+def premise_gradient(x, y, premises, theta, st: Structure) -> tuple:
+    """:func:`gradient_pass` on ``(x, y)`` for consequents ``θ (R, q, k)``: ``(gradient (M, p), mse)``."""
+    data = Samples(x, y, st)
+    normal_equations(data, premises, st)
+    return gradient_pass(data, premises, theta, st)
+
+
+def sum_squared_error(data: Samples, premises: np.ndarray, theta: np.ndarray, st: Structure) -> float:
+    """``Σ |ŷ - y|²`` over the samples (a forward pass that keeps no normal equations)."""
+    sse = 0.0
+    for rows in data.blocks():
+        err = _combined(data.firing(rows, premises, st), _rule_outputs(data.xa[rows], theta)) - data.y[rows]
+        sse += float(np.vdot(err, err))
+    return sse

@@ -13,9 +13,11 @@ from typing import Any
 
 import numpy as np
 
+from adcs_toolbox.anfis._core import consequent_terms
+from adcs_toolbox.anfis._indices import premise_indices
 from adcs_toolbox.anfis.membership import get_family
 from adcs_toolbox.core.io import write_atomic, write_text_atomic
-from adcs_toolbox.errors import ValidationError
+from adcs_toolbox.errors import InputTypeError, ValidationError
 
 __all__ = ["save_model", "load_model", "check_model_arrays", "fis_text", "write_fis", "FORMAT", "VERSION"]
 
@@ -71,7 +73,7 @@ def save_model(model: Any, path: str | os.PathLike) -> Path:
         "feature_names_in": list(getattr(model, "feature_names_in_", [])),
     }
     try:
-        text = json.dumps(header)
+        text = json.dumps(header, default=_json_number)
     except TypeError as exc:
         raise ValidationError(
             f"Model parameters are not JSON-serialisable (e.g. a Generator random_state): {exc}"
@@ -84,6 +86,15 @@ def save_model(model: Any, path: str | os.PathLike) -> Path:
             np.savez(fh, **arrays)
 
     return write_atomic(path, writer)
+
+
+def _json_number(value: Any) -> Any:
+    """numpy scalars and index arrays (e.g. ``consequent_inputs=np.array([0, 2])``) as JSON numbers and lists."""
+    if isinstance(value, (np.integer, np.floating, np.bool_)):
+        return value.item()
+    if isinstance(value, np.ndarray) and value.dtype.kind in "biuf":
+        return value.tolist()
+    raise TypeError(f"Object of type {type(value).__name__} is not JSON serializable")
 
 
 def load_model(cls: type, path: str | os.PathLike) -> Any:
@@ -180,6 +191,22 @@ def _expect(ok: bool, path: str | os.PathLike, text: str) -> None:
         raise ValidationError(f"{str(path)!r} is not a consistent ANFIS model: {text}.")
 
 
+def _check_unused_consequents(cons: np.ndarray, params: dict, d: int, path: str | os.PathLike) -> None:
+    """Refuse consequents ``(R, d + 1 or 1, k)`` with a coefficient where the parameters leave no term."""
+    order = 1 if params.get("order", 1) == 1 else 0
+    try:
+        terms = consequent_terms(d, order, params.get("fit_intercept", True), params.get("consequent_inputs"))
+    except (ValidationError, InputTypeError) as exc:
+        raise ValidationError(f"{str(path)!r} is not a consistent ANFIS model: {exc}") from None
+    unused = np.ones(cons.shape[1], dtype=bool)
+    unused[terms] = False
+    _expect(
+        not np.any(cons[:, unused]),
+        path,
+        "`consequents_` must be zero where `fit_intercept` and `consequent_inputs` leave no term",
+    )
+
+
 def check_model_arrays(arrays: dict, header: dict, path: str | os.PathLike) -> None:
     """Check the fitted arrays of a model file against each other and the header.
 
@@ -196,16 +223,23 @@ def check_model_arrays(arrays: dict, header: dict, path: str | os.PathLike) -> N
     ------
     ValidationError
         If a shape disagrees with another (rules, MFs per input, parameters per MF,
-        consequents per rule), an index is out of range or a parameter is not finite.
+        consequents per rule), an index is out of range, a parameter is not finite, or a
+        consequent coefficient is not zero where ``fit_intercept`` and
+        ``consequent_inputs`` leave no term.
     """
     d, k = header["n_features_in"], header["n_outputs"]
     n_params = len(get_family(header["params"].get("mf", "gbell")).param_names)
     prem, cons = arrays["premises_"], arrays["consequents_"]
     mf_input, rule_mfs = arrays["mf_input_"], arrays["rule_mfs_"]
+    try:
+        premise = premise_indices(header["params"].get("premise_inputs"), d)
+    except (InputTypeError, ValidationError) as exc:
+        raise ValidationError(f"{str(path)!r} has a damaged header: {exc}") from exc
+    dp = premise.size
     _expect(
-        prem.ndim == 2 and prem.shape[1] == n_params and prem.shape[0] >= d,
+        prem.ndim == 2 and prem.shape[1] == n_params and prem.shape[0] >= dp,
         path,
-        f"`premises_` has shape {prem.shape}, expected (n_mfs >= {d}, {n_params})",
+        f"`premises_` has shape {prem.shape}, expected (n_mfs >= {dp}, {n_params})",
     )
     _expect(
         mf_input.shape == (prem.shape[0],) and mf_input.dtype.kind in "iu",
@@ -213,21 +247,21 @@ def check_model_arrays(arrays: dict, header: dict, path: str | os.PathLike) -> N
         f"`mf_input_` has shape {mf_input.shape} ({mf_input.dtype}), expected ({prem.shape[0]},) integers",
     )
     _expect(
-        bool(np.all((mf_input >= 0) & (mf_input < d))) and np.unique(mf_input).size == d,
+        bool(np.all((mf_input >= 0) & (mf_input < d))) and set(np.unique(mf_input).tolist()) == set(premise.tolist()),
         path,
-        f"`mf_input_` must give every one of the {d} inputs its MFs",
+        f"`mf_input_` must give every one of the premise inputs {premise.tolist()} its MFs, and no other input",
     )
     _expect(
-        rule_mfs.ndim == 2 and rule_mfs.shape[0] >= 1 and rule_mfs.shape[1] == d and rule_mfs.dtype.kind in "iu",
+        rule_mfs.ndim == 2 and rule_mfs.shape[0] >= 1 and rule_mfs.shape[1] == dp and rule_mfs.dtype.kind in "iu",
         path,
-        f"`rule_mfs_` has shape {rule_mfs.shape}, expected (n_rules, {d}) integers",
+        f"`rule_mfs_` has shape {rule_mfs.shape}, expected (n_rules, {dp}) integers",
     )
     n_rules = rule_mfs.shape[0]
     in_range = bool(np.all((rule_mfs >= 0) & (rule_mfs < prem.shape[0])))
     _expect(
-        in_range and bool(np.all(mf_input[np.clip(rule_mfs, 0, prem.shape[0] - 1)] == np.arange(d))),
+        in_range and bool(np.all(mf_input[np.clip(rule_mfs, 0, prem.shape[0] - 1)] == premise)),
         path,
-        "`rule_mfs_` must pick, for input j, one of input j's MFs",
+        "`rule_mfs_` must pick, for each premise input, one of that input's MFs",
     )
     width = d + 1 if header["params"].get("order", 1) == 1 else 1
     _expect(
@@ -235,6 +269,7 @@ def check_model_arrays(arrays: dict, header: dict, path: str | os.PathLike) -> N
         path,
         f"`consequents_` has shape {cons.shape}, expected ({n_rules}, {width}, {k})",
     )
+    _check_unused_consequents(cons, header["params"], d, path)
     _expect(arrays["input_range_"].shape == (d,), path, f"`input_range_` has shape {arrays['input_range_'].shape}")
     _expect(arrays["train_bounds_"].shape == (d, 2), path, f"`train_bounds_` has shape {arrays['train_bounds_'].shape}")
     for name in ("premises_", "consequents_", "input_range_", "train_bounds_"):
@@ -252,6 +287,8 @@ def fis_text(
 
     Sugeno type, ``prod`` AND, ``wtaver`` defuzzification, one output MF per rule
     (``linear`` for order 1, ``constant`` for order 0), as MATLAB's ``anfis`` writes it.
+    A ``linear`` MF always has ``d + 1`` coefficients: those ``fit_intercept=False`` or
+    ``consequent_inputs`` leave out are written as 0.
 
     Parameters
     ----------
@@ -293,7 +330,8 @@ def fis_text(
             w(f"MF{rule + 1}='out{o + 1}mf{rule + 1}':'{kind}',[{params}]\n")
     w("\n[Rules]\n")
     for rule in range(r):
-        ants = " ".join(str(local[m]) for m in st.rule_mfs[rule])
+        chosen = {int(st.mf_input[m]): local[m] for m in st.rule_mfs[rule]}
+        ants = " ".join(str(chosen.get(j, 0)) for j in range(d))  # 0: the rule ignores the input
         cons = " ".join(str(rule + 1) for _ in range(k))
         w(f"{ants}, {cons} (1) : 1\n")
     return buf.getvalue()

@@ -15,6 +15,7 @@ from sklearn.base import BaseEstimator, RegressorMixin
 from sklearn.utils.validation import check_is_fitted, check_random_state, validate_data
 
 from adcs_toolbox.anfis import _core, _training, explain, io
+from adcs_toolbox.anfis._indices import premise_indices
 from adcs_toolbox.anfis.clustering import fuzzy_cmeans, subtractive_clustering
 from adcs_toolbox.anfis.membership import get_family
 from adcs_toolbox.errors import InputTypeError, ValidationError
@@ -77,6 +78,23 @@ class ANFISRegressor(RegressorMixin, BaseEstimator):
         Range of influence for ``init="subclust"``, scaled units in (0, 1] (default 0.5).
     order : {0, 1}
         Takagi–Sugeno order (default 1).
+    fit_intercept : bool
+        First-order consequents with a constant term (default True). ``False`` makes every
+        rule's output linear in its inputs without offset, so the model is exactly 0 where
+        the consequent inputs are 0 (e.g. zero torque at rest, by construction). Needs
+        ``order=1``.
+    consequent_inputs : sequence of int or None
+        Indices of the inputs the first-order consequents are linear in (default ``None``:
+        all). The premises still read every input, so rules can be scheduled on some
+        inputs (reference directions) while the consequents are linear in others (error
+        signals). Needs ``order=1``. With ``fit_intercept=False`` the output is exactly 0
+        whenever these inputs are 0. Unused coefficients are stored (and exported to
+        ``.fis``) as zeros.
+    premise_inputs : sequence of int or None
+        Indices of the inputs the rules read (default ``None``: all). The other inputs
+        have no membership functions (in ``.fis``: no MFs, antecedent 0, "don't care"), so
+        rules can be scheduled on a few inputs (e.g. a geometry angle) while the
+        consequents are linear in others.
     epochs : int
         Training epochs (default 50); 0 fits the consequents of the initial partition only.
     step_size : float
@@ -102,8 +120,15 @@ class ANFISRegressor(RegressorMixin, BaseEstimator):
         (default 0, none).
     max_rules : int
         Largest grid allowed (default 256); larger grids are refused.
+    max_samples : int or None
+        If the training data (after any ``validation_fraction`` hold-out) has more samples,
+        fit to a random subset of this size, drawn once from ``random_state``: clustering,
+        least squares and premise steps all see the subset, the checking data and
+        ``train_bounds_`` all the data. Samples along simulated trajectories are strongly
+        correlated, so a subset of a few thousand often fits as well in a fraction of the
+        time (see ``benchmarks/bench_anfis_training.py``). Default ``None``: every sample.
     random_state : int, Generator or None
-        Seed of clustering and validation splits.
+        Seed of clustering, validation splits and the ``max_samples`` subset.
 
     Attributes
     ----------
@@ -111,10 +136,14 @@ class ANFISRegressor(RegressorMixin, BaseEstimator):
         Membership-function parameters (see ``mf_param_names_``).
     mf_input_ : numpy.ndarray of int, shape (M,)
         Input each membership function reads.
-    rule_mfs_ : numpy.ndarray of int, shape (R, d)
-        Membership function of each rule on each input.
+    rule_mfs_ : numpy.ndarray of int, shape (R, d_p)
+        Membership function of each rule on each premise input (``d_p`` of them, in the
+        order of ``premise_inputs``).
     consequents_ : numpy.ndarray, shape (R, d + 1, k) or (R, 1, k)
-        Consequent coefficients ``[p_1 … p_d, r]`` per rule and output.
+        Consequent coefficients ``[p_1 … p_d, r]`` per rule and output; zero where
+        ``fit_intercept`` or ``consequent_inputs`` leave no term.
+    consequent_mask_ : numpy.ndarray of bool, shape (d + 1,) or (1,)
+        True where the consequents have a coefficient (the last entry is the constant).
     train_error_, validation_error_ : numpy.ndarray
         RMSE per epoch (the validation one empty without checking data).
     best_epoch_ : int
@@ -135,6 +164,9 @@ class ANFISRegressor(RegressorMixin, BaseEstimator):
         n_rules=10,
         cluster_radius=0.5,
         order=1,
+        fit_intercept=True,
+        consequent_inputs=None,
+        premise_inputs=None,
         epochs=50,
         step_size=0.01,
         learning="hybrid",
@@ -144,6 +176,7 @@ class ANFISRegressor(RegressorMixin, BaseEstimator):
         validation_data=None,
         validation_fraction=0.0,
         max_rules=256,
+        max_samples=None,
         random_state=None,
     ):
         self.n_mfs = n_mfs
@@ -152,6 +185,9 @@ class ANFISRegressor(RegressorMixin, BaseEstimator):
         self.n_rules = n_rules
         self.cluster_radius = cluster_radius
         self.order = order
+        self.fit_intercept = fit_intercept
+        self.consequent_inputs = consequent_inputs
+        self.premise_inputs = premise_inputs
         self.epochs = epochs
         self.step_size = step_size
         self.learning = learning
@@ -161,6 +197,7 @@ class ANFISRegressor(RegressorMixin, BaseEstimator):
         self.validation_data = validation_data
         self.validation_fraction = validation_fraction
         self.max_rules = max_rules
+        self.max_samples = max_samples
         self.random_state = random_state
 
     def __sklearn_tags__(self):
@@ -205,48 +242,54 @@ class ANFISRegressor(RegressorMixin, BaseEstimator):
             "goal": _check_real(self.error_goal, "error_goal", 0.0),
             "fraction": _check_real(self.validation_fraction, "validation_fraction", 0.0, high=1.0),
             "max_rules": _check_int(self.max_rules, "max_rules", 1),
+            "max_samples": None if self.max_samples is None else _check_int(self.max_samples, "max_samples", 1),
+            "terms": _core.consequent_terms(d, self.order, self.fit_intercept, self.consequent_inputs),
+            "premise": premise_indices(self.premise_inputs, d),
         }
 
     # -- initialisation -----------------------------------------------------------
 
     def _initial_structure(self, x, p, rng) -> tuple:
-        d = x.shape[1]
         lo, hi = x.min(axis=0), x.max(axis=0)
         span = hi - lo
         input_range = np.where(span > 0, span, np.maximum(np.abs(hi), 1.0))
         family = p["family"]
-        grid_rules = int(np.prod(p["n_mfs"], dtype=np.int64))
+        premise = p["premise"]
+        n_mfs = [p["n_mfs"][j] for j in premise]
+        grid_rules = int(np.prod(n_mfs, dtype=np.int64))
         init = self.init
         if init == "auto":
             init = "grid" if grid_rules <= p["max_rules"] else "fcm"
         if init == "grid":
             if grid_rules > p["max_rules"]:
                 raise ValidationError(
-                    f"A grid of {' x '.join(map(str, p['n_mfs']))} = {grid_rules} rules exceeds `max_rules` = "
+                    f"A grid of {' x '.join(map(str, n_mfs))} = {grid_rules} rules exceeds `max_rules` = "
                     f"{p['max_rules']}; use init='fcm' (n_rules=...) or init='subclust' for many inputs."
                 )
             grid_centres, grid_widths, grid_inputs = [], [], []
-            for j, m in enumerate(p["n_mfs"]):
+            for j, m in zip(premise, n_mfs):
                 c = np.linspace(lo[j], hi[j], m) if m > 1 else np.array([(lo[j] + hi[j]) / 2])
                 spacing = input_range[j] / max(m - 1, 1)
                 grid_centres.append(c)
                 grid_widths.append(np.full(m, spacing / 2.3548))  # neighbours cross at μ = 0.5
                 grid_inputs.append(np.full(m, j))
-            offsets = np.concatenate(([0], np.cumsum(p["n_mfs"])[:-1]))
-            grids = np.meshgrid(*[np.arange(m) for m in p["n_mfs"]], indexing="ij")
+            offsets = np.concatenate(([0], np.cumsum(n_mfs)[:-1]))
+            grids = np.meshgrid(*[np.arange(m) for m in n_mfs], indexing="ij")
             rule_mfs = np.stack([g.ravel() for g in grids], axis=1) + offsets
             premises = family.from_centres(np.concatenate(grid_centres), np.concatenate(grid_widths))
-            return _core.Structure(family, np.concatenate(grid_inputs), rule_mfs, self.order, input_range), premises
+            mf_input = np.concatenate(grid_inputs)
+            return _core.Structure(family, mf_input, rule_mfs, self.order, input_range, p["terms"]), premises
+        xp = x[:, premise]
         if init == "fcm":
-            centres, spreads = fuzzy_cmeans(x, p["n_rules"], rng=rng)
+            centres, spreads = fuzzy_cmeans(xp, p["n_rules"], rng=rng)
         else:
-            centres, spreads = subtractive_clustering(x, radius=p["radius"], rng=rng)
-        spreads = np.maximum(spreads, 1e-3 * input_range)
+            centres, spreads = subtractive_clustering(xp, radius=p["radius"], rng=rng)
+        spreads = np.maximum(spreads, 1e-3 * input_range[premise])
         r = centres.shape[0]
-        mf_input = np.tile(np.arange(d), r)
-        rule_mfs = np.arange(r * d).reshape(r, d)
+        mf_input = np.tile(premise, r)
+        rule_mfs = np.arange(r * premise.size).reshape(r, premise.size)
         premises = family.from_centres(centres.ravel(), spreads.ravel())
-        return _core.Structure(family, mf_input, rule_mfs, self.order, input_range), premises
+        return _core.Structure(family, mf_input, rule_mfs, self.order, input_range, p["terms"]), premises
 
     # -- fitting ------------------------------------------------------------------
 
@@ -272,11 +315,18 @@ class ANFISRegressor(RegressorMixin, BaseEstimator):
         p = self._validated_params(x_all.shape[1])
         rng = check_random_state(self.random_state)
         x_train, y_train, x_val, y_val = self._split(x_all, y2, p["fraction"], rng)
-        st, premises = self._initial_structure(x_train, p, np.random.default_rng(rng.randint(2**31)))
+        init_rng = np.random.default_rng(rng.randint(2**31))
+        x_fit, y_fit = x_train, y_train
+        if p["max_samples"] is not None and p["max_samples"] < x_train.shape[0]:
+            subset = np.sort(
+                np.random.default_rng(rng.randint(2**31)).permutation(x_train.shape[0])[: p["max_samples"]]
+            )
+            x_fit, y_fit = x_train[subset], y_train[subset]
+        st, premises = self._initial_structure(x_fit, p, init_rng)
         premises = st.family.project(premises, st.input_range[st.mf_input])
         result = _training.train(
-            x_train,
-            y_train,
+            x_fit,
+            y_fit,
             premises,
             st,
             epochs=p["epochs"],
@@ -288,7 +338,12 @@ class ANFISRegressor(RegressorMixin, BaseEstimator):
             x_val=x_val,
             y_val=y_val,
         )
-        self.premises_, self.consequents_, self.best_epoch_ = result.premises, result.consequents, result.best_epoch
+        self.premises_, self.consequents_, self.best_epoch_ = (
+            result.premises,
+            st.expand(result.consequents),
+            result.best_epoch,
+        )
+        self.consequent_mask_ = st.consequent_mask()
         self.mf_input_, self.rule_mfs_ = st.mf_input, st.rule_mfs
         self.input_range_ = st.input_range
         self.mf_param_names_ = st.family.param_names
@@ -301,9 +356,13 @@ class ANFISRegressor(RegressorMixin, BaseEstimator):
         return self
 
     def _restore_structure(self) -> None:
-        """Rebuild the private structure from the fitted arrays (after :meth:`load`)."""
+        """Rebuild the private structure from the fitted arrays and parameters (after :meth:`load`)."""
         family = get_family(self.mf)
-        self._structure = _core.Structure(family, self.mf_input_, self.rule_mfs_, self.order, self.input_range_)
+        d = self.input_range_.shape[0]
+        terms = _core.consequent_terms(d, self.order, self.fit_intercept, self.consequent_inputs)
+        st = _core.Structure(family, self.mf_input_, self.rule_mfs_, self.order, self.input_range_, terms)
+        self._structure = st
+        self.consequent_mask_ = st.consequent_mask()
 
     def _split(self, x, y, fraction, rng):
         """Training and checking data: ``validation_data``, a random hold-out, or none."""
@@ -359,8 +418,7 @@ class ANFISRegressor(RegressorMixin, BaseEstimator):
         """
         x = self._checked_x(X)
         st = self._structure
-        _, w_bar = _core.forward(x, self.premises_, st)
-        pred = np.einsum("nr,nrk->nk", w_bar, _core.rule_outputs(x, self.consequents_, st.order))
+        pred = _core.output(x, self.premises_, self.consequents_[:, st.terms], st)
         return pred[:, 0] if self._y_1d else pred
 
     # -- explanation and files ----------------------------------------------------
@@ -502,4 +560,4 @@ class ANFISRegressor(RegressorMixin, BaseEstimator):
         log_mu, w_bar = _core.forward(x, self.premises_, self._structure)
         if normalized:
             return w_bar
-        return np.exp(log_mu[:, self.rule_mfs_].sum(axis=-1))
+        return np.exp(self._structure.log_firing(log_mu))
