@@ -105,3 +105,63 @@ def test_eq11_cost_is_the_rectangle_rule():
     np.testing.assert_allclose(eq11_cost(omega, q_error, 0.5), 4 * 0.5 * (0.3 + 0.6))
     q_error[1, 2, 0] = np.nan
     assert np.isinf(eq11_cost(omega, q_error, 0.5)[1])
+
+
+class _Linear:
+    """A 'model' y = X @ W (6 controller features to 3 torques)."""
+
+    n_features_in_, n_outputs_ = 6, 3
+
+    def __init__(self, weights):
+        self.weights = np.asarray(weights, dtype=float)
+
+    def predict(self, x):
+        return np.asarray(x) @ self.weights
+
+
+def _controller_inputs(n=40, seed=4):
+    starts = im.draw_starts(n, seed, SC.inertia_kgm2)
+    return {"q": starts.q0, "omega": starts.omega0}
+
+
+def test_pd_plus_a_zero_correction_is_the_pd():
+    from adcs_toolbox.controllers.anfis_controller import SafeANFISController
+    from adcs_toolbox.controllers.pid import QuaternionPID
+    from adcs_toolbox.sim.block import StepContext
+
+    u = _controller_inputs()
+    safe = SafeANFISController(_Linear(np.zeros((6, 3))), GAINS, SC.q_cmd, SC.torque_max_nm, correction_max=0.1)
+    pid = QuaternionPID(GAINS, SC.q_cmd, SC.torque_max_nm)
+    ctx = StepContext(None)
+    expected = pid.output(0.0, np.zeros((40, 6)), u, ctx)["torque"]
+    np.testing.assert_allclose(safe.output(0.0, np.zeros((40, 0)), u, ctx)["torque"], expected, atol=1e-15)
+
+
+def test_the_correction_is_bounded_and_the_sum_saturated():
+    from adcs_toolbox.controllers.anfis_controller import SafeANFISController, controller_features
+    from adcs_toolbox.experiments.reproduce.learning import pd_coefficients
+    from adcs_toolbox.sim.block import StepContext
+
+    u = _controller_inputs()
+    features = controller_features(u["q"], u["omega"], SC.q_cmd)
+    huge = SafeANFISController(_Linear(np.eye(6, 3) * 1e3), GAINS, SC.q_cmd, SC.torque_max_nm, correction_max=0.05)
+    torque = huge.output(0.0, np.zeros((40, 0)), u, StepContext(None))["torque"]
+    pd = features @ pd_coefficients(GAINS)  # the PD law before the limit
+    correction = np.clip(features @ (np.eye(6, 3) * 1e3), -0.05, 0.05)
+    np.testing.assert_allclose(torque, np.clip(pd + correction, -SC.torque_max_nm, SC.torque_max_nm), atol=1e-15)
+
+
+def test_pd_plus_the_residual_of_a_linear_student_flies_the_student():
+    """student − PD, added back to the PD, is the student wherever the correction is within its bound."""
+    from adcs_toolbox.controllers.anfis_controller import SafeANFISController, controller_features
+    from adcs_toolbox.experiments.reproduce.learning import pd_coefficients
+    from adcs_toolbox.sim.block import StepContext
+
+    u = _controller_inputs()
+    features = controller_features(u["q"], u["omega"], SC.q_cmd)
+    student = pd_coefficients(GAINS) * 1.05
+    safe = SafeANFISController(
+        _Linear(student - pd_coefficients(GAINS)), GAINS, SC.q_cmd, SC.torque_max_nm, correction_max=1.0
+    )
+    got = safe.output(0.0, np.zeros((40, 0)), u, StepContext(None))["torque"]
+    np.testing.assert_allclose(got, np.clip(features @ student, -SC.torque_max_nm, SC.torque_max_nm), atol=1e-14)

@@ -130,6 +130,14 @@ def test_a_changed_field_reruns_only_the_steps_that_read_it(tiny_run, tmp_path):
     assert rerun == readers | {"tradeoff"}
 
 
+def test_every_step_reads_only_earlier_steps_and_writes_its_own_files():
+    names = [step.name for step in pipeline.STEPS]
+    for i, step in enumerate(pipeline.STEPS):
+        assert set(step.after) <= set(names[:i]), step.name
+    files = [f for step in pipeline.STEPS for f in step.outputs]
+    assert len(files) == len(set(files))
+
+
 def test_a_step_reading_an_undeclared_field_is_refused(tmp_path):
     step = pipeline.Step("probe", lambda cfg, out, progress: {"runs": cfg.mc_runs}, ("seed",), (), ())
     view = pipeline.ConfigView(TINY, step)

@@ -74,9 +74,9 @@ def rules_text(
     fmt = f"{{:.{precision}g}}"
     for r in range(st.n_rules):
         terms = []
-        for j, m in enumerate(st.rule_mfs[r]):
+        for m in st.rule_mfs[r]:
             params = ", ".join(f"{n}={fmt.format(v)}" for n, v in zip(st.family.param_names, model.premises_[m]))
-            terms.append(f"{features[j]} is {st.family.name}({params})")
+            terms.append(f"{features[st.mf_input[m]]} is {st.family.name}({params})")
         consequents = []
         for o, out in enumerate(outputs):
             coef = model.consequents_[r, :, o]
@@ -105,7 +105,7 @@ def plot_membership(
     feature_names : sequence of str, optional
         One name per input, for the axis labels (default as :func:`rules_text`).
     inputs : sequence of int, keyword-only, optional
-        Indices of the inputs to plot (default all).
+        Indices of the inputs to plot (default all that have membership functions).
     resolution : int, keyword-only
         Points per curve (default 300).
 
@@ -118,7 +118,7 @@ def plot_membership(
 
     st = model._structure
     features, _ = _names(model, feature_names, None)
-    chosen = list(range(model.n_features_in_)) if inputs is None else list(inputs)
+    chosen = np.unique(st.mf_input).tolist() if inputs is None else list(inputs)
     fig, axes = plt.subplots(len(chosen), 1, figsize=(6, 1.8 * len(chosen)), squeeze=False)
     for ax, j in zip(axes[:, 0], chosen):
         mfs = np.flatnonzero(st.mf_input == j)

@@ -203,6 +203,64 @@ class PolicyTeacher:
         u = {"q": np.ascontiguousarray(q), "omega": np.ascontiguousarray(omega)}
         return self._law.output(0.0, x, u, StepContext(None))["torque"]
 
+    def _spec(self, sensor_noise: bool) -> SystemSpec:
+        return SystemSpec("pid", "truth", sensor_noise=sensor_noise, name=self.name)
+
+    def demonstrations(
+        self, scenario: Scenario, starts: Starts, *, feature_set: str, sensor_noise: bool, seed: int, stride: int
+    ) -> tuple:
+        """The teacher's own closed loops from starts: ``(features, labels)`` along them.
+
+        Parameters
+        ----------
+        scenario : Scenario
+            The case flown.
+        starts : Starts
+            Initial conditions.
+        feature_set : {"controller", "sensors"}, keyword-only
+            What the student reads.
+        sensor_noise : bool, keyword-only
+            The sensors the student reads carry the scenario's noise.
+        seed : int, keyword-only
+            Seed of the sensor noise.
+        stride : int, keyword-only
+            Keep every ``stride``-th step.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            ``(X (n, d), Y (n, 3))``, N·m.
+        """
+        flight = fly(
+            self._spec(sensor_noise),
+            scenario,
+            starts,
+            feature_set=feature_set,
+            gains=self.gains,
+            seed=seed,
+            stride=stride,
+        )
+        return flight.features, self.label(flight.q, flight.omega)
+
+    def score(self, scenario: Scenario, starts: Starts, *, seed: int) -> dict:
+        """The teacher's :func:`closed_loop_score` from starts.
+
+        Parameters
+        ----------
+        scenario : Scenario
+            The case flown.
+        starts : Starts
+            Initial conditions.
+        seed : int, keyword-only
+            Seed of the sensor noise.
+
+        Returns
+        -------
+        dict
+            As :func:`closed_loop_score`.
+        """
+        return closed_loop_score(self._spec(False), scenario, starts, gains=self.gains, seed=seed)
+
 
 @dataclass(frozen=True)
 class Flight:
@@ -433,8 +491,9 @@ class ImitationTask:
         ``"controller"`` or ``"integrated"``.
     feature_set : {"controller", "sensors"}
         The student's features.
-    teacher : PolicyTeacher
-        Labels visited states.
+    teacher : PolicyTeacher or OptimalTeacher
+        Labels visited states (``label``), demonstrates (``demonstrations``) and is
+        scored (``score``).
     fits : mapping of str to callable
         Candidate models, ``name -> fit(X, Y) -> model`` (e.g. rule counts); every round
         fits each, and the one that flies best on the held-out starts is that round's.
@@ -444,16 +503,20 @@ class ImitationTask:
         Append mirrored samples (controller features only).
     stride : int
         Keep every ``stride``-th step of a flight.
+    max_labels : int or None
+        Label at most this many of a round's visited states (a seeded subset), for a
+        teacher whose labels are expensive (an optimal-control solve each).
     """
 
     student: SystemSpec
     model_key: str
     feature_set: str
-    teacher: PolicyTeacher
+    teacher: Any
     fits: Mapping[str, Callable[[np.ndarray, np.ndarray], Any]]
     scenario: Scenario
     mirror: bool = False
     stride: int = 10
+    max_labels: int | None = None
 
 
 def _round_record(k: int, samples: int, candidate: str, student: dict, teacher: dict) -> DaggerRound:
@@ -474,6 +537,13 @@ def _round_record(k: int, samples: int, candidate: str, student: dict, teacher: 
 def _better(a: DaggerRound, b: DaggerRound | None) -> bool:
     """Closed-loop selection: more runs settled, then the lower cost."""
     return b is None or (a.settled_fraction, -a.student_J) > (b.settled_fraction, -b.student_J)
+
+
+def _label_subset(n: int, max_labels: int | None, seed: int) -> np.ndarray:
+    """Indices of the visited states to label: all, or a seeded sorted subset of ``max_labels``."""
+    if max_labels is None or n <= max_labels:
+        return np.arange(n)
+    return np.sort(np.random.default_rng(seed).choice(n, max_labels, replace=False))
 
 
 def _best_candidate(
@@ -522,12 +592,10 @@ def dagger(
     DaggerResult
     """
     sc, teacher = task.scenario, task.teacher
-    teacher_spec = SystemSpec("pid", "truth", sensor_noise=task.student.sensor_noise, name=teacher.name)
-    first = fly(
-        teacher_spec, sc, train, feature_set=task.feature_set, gains=teacher.gains, seed=seed, stride=task.stride
+    x, y = teacher.demonstrations(
+        sc, train, feature_set=task.feature_set, sensor_noise=task.student.sensor_noise, seed=seed, stride=task.stride
     )
-    x, y = first.features, teacher.label(first.q, first.omega)
-    teacher_score = closed_loop_score(teacher_spec, sc, held_out, gains=teacher.gains, seed=seed + 10_000)
+    teacher_score = teacher.score(sc, held_out, seed=seed + 10_000)
     result = DaggerResult(model=None, kept_round=0, teacher_score=teacher_score)
     best: DaggerRound | None = None
     model: Any = None  # the previous round's student, flown by the next round
@@ -542,8 +610,9 @@ def dagger(
                 seed=seed + k,
                 stride=task.stride,
             )
-            x = np.concatenate((x, visited.features))
-            y = np.concatenate((y, teacher.label(visited.q, visited.omega)))
+            keep = _label_subset(visited.q.shape[0], task.max_labels, seed + k)
+            x = np.concatenate((x, visited.features[keep]))
+            y = np.concatenate((y, teacher.label(visited.q[keep], visited.omega[keep])))
         model, record = _best_candidate(task, k, x, y, held_out, teacher_score, seed + 10_000)
         result.rounds.append(record)
         if progress is not None:

@@ -12,8 +12,9 @@ from adcs_toolbox.errors import ValidationError
 __all__ = ["MODEL_NAMES", "PAPER_MODEL_NAMES", "model_path", "load_models"]
 
 PAPER_MODEL_NAMES = ("controller", "observer", "integrated")  # the paper's three models
-# every model a reproduction fits: the paper's, and the ANFIS controller tuned in closed loop
-MODEL_NAMES = (*PAPER_MODEL_NAMES, "controller_tuned")
+# every model a reproduction fits: the paper's; the ANFIS controller tuned in closed loop, fitted to the
+# optimal-control teacher, and that one's correction to the PD (the safe structure's)
+MODEL_NAMES = (*PAPER_MODEL_NAMES, "controller_tuned", "controller_optimal", "controller_safe")
 
 
 def model_path(folder: str | PathLike, name: str) -> Path:

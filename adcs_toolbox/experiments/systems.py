@@ -27,7 +27,7 @@ from numpy.typing import ArrayLike
 
 from adcs_toolbox.actuators.pwpf import PWPFModulator
 from adcs_toolbox.actuators.thrusters import Thrusters
-from adcs_toolbox.controllers.anfis_controller import ANFISController, IntegratedANFIS
+from adcs_toolbox.controllers.anfis_controller import ANFISController, IntegratedANFIS, SafeANFISController
 from adcs_toolbox.controllers.gains import PIDGains
 from adcs_toolbox.controllers.pid import QuaternionPID
 from adcs_toolbox.dynamics.rigid_body import RigidBody
@@ -53,17 +53,20 @@ __all__ = [
     "mag_direction_noise_rad",
     "FIELD_STRENGTH_NT",
     "CONTROLLERS",
+    "SAFE_CORRECTION_FRACTION",
     "OBSERVERS",
     "MODULATORS",
 ]
 
-CONTROLLERS = ("pid", "anfis", "integrated")
+CONTROLLERS = ("pid", "anfis", "integrated", "safe")
 OBSERVERS = ("truth", "triad", "ekf", "anfis", "none")
 MODULATORS = ("none", "pwpf")
 
 # Typical field strength in low Earth orbit, nT: magnetometer noise (nT per axis) divided by it
 # is the noise of the measured field *direction*, rad (the EKF's and QUEST's weights)
 FIELD_STRENGTH_NT = 30_000.0
+# the PD + bounded ANFIS structure: the correction is at most this share of the torque limit per axis
+SAFE_CORRECTION_FRACTION = 1.0 / 3.0
 _MIN_SIGMA_RAD = 1e-5  # the EKF's floor on a direction noise (a noise-free sensor is not perfect to it)
 
 # observer -> (attitude signal, rate signal) the controller reads
@@ -81,8 +84,10 @@ class SystemSpec:
 
     Attributes
     ----------
-    controller : {"pid", "anfis", "integrated"}
-        Quaternion PID, the ANFIS controller (q_e, ω -> torque), or the integrated ANFIS
+    controller : {"pid", "anfis", "integrated", "safe"}
+        Quaternion PID, the ANFIS controller (q_e, ω -> torque), PD plus a bounded ANFIS
+        correction (``SafeANFISController``, the PD's ``gains``, the correction at most
+        :data:`SAFE_CORRECTION_FRACTION` of the limit), or the integrated ANFIS
         (sensor readings -> torque, no separate observer).
     observer : {"truth", "triad", "ekf", "anfis", "none"}
         What the controller reads: the true state, TRIAD + gyro, the MEKF, or the ANFIS
@@ -140,7 +145,8 @@ class SystemSpec:
         if self.model and self.controller == "pid":
             raise ValidationError(f"The PID reads no fitted model: `model` must be empty, got {self.model!r}.")
         if not self.model and self.controller != "pid":
-            object.__setattr__(self, "model", "controller" if self.controller == "anfis" else "integrated")
+            defaults = {"anfis": "controller", "safe": "controller_safe", "integrated": "integrated"}
+            object.__setattr__(self, "model", defaults[self.controller])
         if not self.name:
             object.__setattr__(self, "name", self._default_name())
 
@@ -310,6 +316,9 @@ _Builder = Callable[[Scenario, PIDGains, Any], Block]
 _CONTROLLER_BLOCKS: dict[str, _Builder] = {
     "pid": lambda sc, gains, model: QuaternionPID(gains, sc.q_cmd, sc.torque_max_nm),
     "anfis": lambda sc, gains, model: ANFISController(model, sc.q_cmd, sc.torque_max_nm),
+    "safe": lambda sc, gains, model: SafeANFISController(
+        model, gains, sc.q_cmd, sc.torque_max_nm, correction_max=SAFE_CORRECTION_FRACTION * sc.torque_max_nm
+    ),
     "integrated": lambda sc, gains, model: IntegratedANFIS(model, sc.q_cmd, sc.torque_max_nm),
 }
 _OBSERVER_BLOCKS: dict[str, Callable[[Scenario, Mapping[str, Any] | None], Block]] = {

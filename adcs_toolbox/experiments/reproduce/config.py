@@ -26,6 +26,7 @@ SEED_OFFSETS = {
     "dagger": 200,  # DAgger round k flies from seed + 200 + k (k < 100)
     "observer_training": 300,  # the observer's training situations
     "anfis_tuning": 400,  # the starts the casadi closed-loop tuning optimises over
+    "optimal_teacher": 500,  # the starts of the optimal-control teacher's solutions
     "selection": 1000,  # held-out starts every candidate model is flown on (model selection)
     "observer_held_out": 1300,  # held-out sensor streams the observers are compared on
 }
@@ -47,6 +48,8 @@ _COUNTS = (
     "observer_epochs",
     "sample_stride",
     "anfis_tuning_runs",
+    "optimal_runs",
+    "optimal_labels",
 )
 
 
@@ -121,6 +124,12 @@ class ReproConfig:
         Starts the casadi closed-loop tuning of the ANFIS controller optimises over.
     anfis_tuning_fuel_weight : float
         Fuel weight λ of that tuning, rad/(N·m).
+    optimal_runs : int
+        Starts of the optimal-control teacher's solutions (one casadi problem each).
+    optimal_fuel_weight : float
+        Its fuel weight λ, rad/(N·m).
+    optimal_labels : int
+        States of each DAgger round its receding-horizon solve labels.
 
     Every field is checked at construction; a bad value raises
     :class:`~adcs_toolbox.errors.ValidationError` naming the field.
@@ -154,6 +163,9 @@ class ReproConfig:
     observer_epochs: int = 6
     anfis_tuning_runs: int = 40
     anfis_tuning_fuel_weight: float = 0.5
+    optimal_runs: int = 100
+    optimal_fuel_weight: float = 0.5
+    optimal_labels: int = 150
 
     def __post_init__(self) -> None:
         if not isinstance(self.scenario, Scenario):
@@ -170,6 +182,7 @@ class ReproConfig:
         if self.dagger_rounds >= 100:
             raise ValidationError(f"Expected `dagger_rounds` < 100 (its seeds), got {self.dagger_rounds!r}.")
         nonnegative_float(self.anfis_tuning_fuel_weight, "anfis_tuning_fuel_weight")
+        nonnegative_float(self.optimal_fuel_weight, "optimal_fuel_weight")
         if self.anfis_teacher not in ANFIS_TEACHERS:
             raise ValidationError(f"Expected `anfis_teacher` in {ANFIS_TEACHERS}, got {self.anfis_teacher!r}.")
         if self.teacher_structure not in ("paper", "full", "pd"):
@@ -231,6 +244,8 @@ class ReproConfig:
             selection_runs=16,
             observer_epochs=3,
             anfis_tuning_runs=12,
+            optimal_runs=16,
+            optimal_labels=30,
         )
         return replace(quick, **changes)
 

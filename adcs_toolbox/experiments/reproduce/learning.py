@@ -11,6 +11,7 @@ rounds, and models kept by how they fly on held-out starts. The seeds of every u
 
 from __future__ import annotations
 
+import copy
 import json
 from dataclasses import asdict
 from pathlib import Path
@@ -25,6 +26,7 @@ from adcs_toolbox.core.io import write_text_atomic
 from adcs_toolbox.design.anfis_tuning import tune_anfis_controller
 from adcs_toolbox.design.cost import training_conditions
 from adcs_toolbox.design.tuning import tune_pid
+from adcs_toolbox.errors import ValidationError
 from adcs_toolbox.estimation.anfis_observer import ERROR_FEATURES, PREMISE_FEATURES
 from adcs_toolbox.estimation.quest import q_method
 from adcs_toolbox.experiments.datasets import generate_observer_data
@@ -37,8 +39,9 @@ from adcs_toolbox.experiments.imitation import (
     draw_starts,
 )
 from adcs_toolbox.experiments.models import load_models, model_path
+from adcs_toolbox.experiments.optimal_teacher import OptimalTeacher
 from adcs_toolbox.experiments.reproduce.config import ReproConfig
-from adcs_toolbox.experiments.systems import SystemSpec, build_system, mag_direction_noise_rad
+from adcs_toolbox.experiments.systems import SAFE_CORRECTION_FRACTION, SystemSpec, build_system, mag_direction_noise_rad
 from adcs_toolbox.sim.engine import simulate
 
 __all__ = [
@@ -49,6 +52,9 @@ __all__ = [
     "train_integrated",
     "compare_observers",
     "tune_anfis",
+    "train_optimal",
+    "safe_correction",
+    "pd_coefficients",
     "anfis_model",
 ]
 
@@ -341,3 +347,80 @@ def tune_anfis(cfg: ReproConfig, out: Path, progress: bool) -> dict:
         "engine_cost_tuned": report.engine_cost_tuned,
         "solve_time_s": report.solve_time_s,
     }
+
+
+def train_optimal(cfg: ReproConfig, out: Path, progress: bool) -> dict:
+    """Step: an ANFIS controller that imitates the optimal-control teacher, then DAgger with its labels.
+
+    The teacher solves Eq. 11 + λ·fuel under the torque bound from ``optimal_runs``
+    starts (casadi + IPOPT); each DAgger round labels ``optimal_labels`` of the states
+    the student visits with the receding-horizon optimum. Writes
+    ``anfis_controller_optimal.npz`` and ``dagger_optimal.json``.
+
+    Parameters and returns as in :mod:`~adcs_toolbox.experiments.reproduce.steps`.
+    """
+    sc = cfg.scenario
+    teacher = OptimalTeacher(
+        sc.inertia_kgm2, sc.q_cmd, sc.torque_max_nm, fuel_weight=cfg.optimal_fuel_weight, progress=progress
+    )
+    task = ImitationTask(
+        student=SystemSpec("anfis", "truth", name="ANFIS (true state)", model="controller_optimal"),
+        model_key="controller_optimal",
+        feature_set="controller",
+        teacher=teacher,
+        fits=_candidates(cfg, cfg.controller_rules, None, None),
+        scenario=sc,
+        mirror=True,
+        stride=cfg.sample_stride,
+        max_labels=cfg.optimal_labels,
+    )
+    rounds = [_envelope(cfg, max(cfg.dagger_runs // 4, 1), "dagger", 50 + k) for k in range(cfg.dagger_rounds)]
+    result = dagger(
+        task,
+        _envelope(cfg, cfg.optimal_runs, "optimal_teacher"),
+        _envelope(cfg, cfg.selection_runs, "selection"),
+        rounds,
+        seed=cfg.seed_for("dagger") + 60,
+        progress=(lambda line: print(f"  [optimal] {line}")) if progress else None,
+    )
+    result.model.save(model_path(out, "controller_optimal"))
+    record = {"teacher": teacher.name, **result.to_dict()}
+    write_text_atomic(out / "dagger_optimal.json", json.dumps(record, indent=2) + "\n")
+    kept = result.rounds[result.kept_round]
+    return {"kept_round": result.kept_round, "imitation_gap": kept.imitation_gap, "samples": kept.samples}
+
+
+def pd_coefficients(gains: PIDGains) -> np.ndarray:
+    """The PD law ``-K_p q_e - K_d ω`` as a linear map of the controller features ``[q_e, ω]``.
+
+    Parameters
+    ----------
+    gains : PIDGains
+        PD gains (per axis).
+
+    Returns
+    -------
+    numpy.ndarray, shape (6, 3)
+        ``torque = features @ coefficients``, N·m.
+    """
+    return -np.vstack((np.diag(gains.kp), np.diag(gains.kd)))
+
+
+def safe_correction(cfg: ReproConfig, out: Path, progress: bool) -> dict:
+    """Step: the PD + bounded ANFIS structure's correction, the optimal-teacher student minus the PD.
+
+    A first-order model without a constant, linear in all of ``[q_e, ω]``, minus the PD's
+    linear law is again such a model (each rule's consequents less the PD's coefficients,
+    as the normalised firing sums to 1): exact, no refit. Writes
+    ``anfis_controller_safe.npz``.
+
+    Parameters and returns as in :mod:`~adcs_toolbox.experiments.reproduce.steps`.
+    """
+    student = load_models(out, ("controller_optimal",))["controller_optimal"]
+    if student.fit_intercept or not np.all(student.consequent_mask_[:6]):
+        raise ValidationError("The correction needs consequents linear in every controller input, without a constant.")
+    correction = copy.deepcopy(student)
+    correction.consequents_ = student.consequents_.copy()
+    correction.consequents_[:, :6, :] -= pd_coefficients(teacher_gains(out))
+    correction.save(model_path(out, "controller_safe"))
+    return {"correction_max_nm": SAFE_CORRECTION_FRACTION * cfg.scenario.torque_max_nm}

@@ -59,7 +59,7 @@ class Step:
 
 _ENVELOPE = ("scenario", "seed", "mc_euler_deg", "mc_inertia_kgm2")
 _DAGGER = (*_ENVELOPE, "epochs", "teacher_runs", "dagger_rounds", "dagger_runs", "selection_runs", "sample_stride")
-_MODELS = ("train_controller", "train_observer", "train_integrated", "tune_anfis")
+_MODELS = ("teacher", "train_controller", "train_observer", "train_integrated", "tune_anfis", "safe_correction")
 _MONTE_CARLO = (*_ENVELOPE, "mc_runs")
 _TRADEOFF = (
     "scenario",
@@ -117,6 +117,20 @@ STEPS: tuple = (
         ("scenario", "seed", "anfis_tuning_runs", "anfis_tuning_fuel_weight"),
         ("train_controller",),
         ("anfis_controller_tuned.npz", "anfis_tuning.json"),
+    ),
+    Step(
+        "train_optimal",
+        learning.train_optimal,
+        (*_DAGGER, "controller_rules", "optimal_runs", "optimal_fuel_weight", "optimal_labels"),
+        (),
+        ("anfis_controller_optimal.npz", "dagger_optimal.json"),
+    ),
+    Step(
+        "safe_correction",
+        learning.safe_correction,
+        ("scenario",),
+        ("teacher", "train_optimal"),
+        ("anfis_controller_safe.npz",),
     ),
     Step(
         "evaluate",

@@ -17,7 +17,14 @@ from adcs_toolbox.experiments.reproduce.config import SEED_OFFSETS, ReproConfig
 __all__ = ["learning_lines", "monte_carlo_lines", "orbit_lines", "LEARNED_SYSTEMS"]
 
 _ANGLES = ["final_phi_deg", "final_theta_deg", "final_psi_deg"]
-LEARNED_SYSTEMS = ("ANFIS", "combined ANFIS", "integrated ANFIS", "ANFIS (closed-loop tuned)")
+LEARNED_SYSTEMS = (
+    "ANFIS",
+    "combined ANFIS",
+    "integrated ANFIS",
+    "ANFIS (closed-loop tuned)",
+    "ANFIS (optimal teacher)",
+    "PD + bounded ANFIS",
+)
 _GOALS = {"integrated_below_0.1": 0.95, "orbit_sunlit_below_0.1": 0.90, "learned_worst_deg": 5.0, "observer": 1.5}
 
 
@@ -32,14 +39,14 @@ def _verdict(met: bool) -> str:
 
 def _dagger_table(record: dict) -> list:
     lines = [
-        "| round | samples | student J [s] | teacher J [s] | imitation gap | settled | worst final [deg] "
-        "| fuel [N·m·s] |",
-        "|---|---|---|---|---|---|---|---|",
+        "| round | samples | kept candidate | student J [s] | teacher J [s] | imitation gap | settled "
+        "| worst final [deg] | fuel [N·m·s] |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in record.get("rounds", []):
         kept = " (kept)" if r["round"] == record["kept_round"] else ""
         lines.append(
-            f"| {r['round']}{kept} | {r['samples']} | {r['student_J']:.4f} | {r['teacher_J']:.4f} | "
+            f"| {r['round']}{kept} | {r['samples']} | {r['candidate']} | {r['student_J']:.4f} | {r['teacher_J']:.4f} | "
             f"{r['imitation_gap']:+.2%} | {r['settled_fraction']:.0%} | {r['worst_final_deg']:.3g} | "
             f"{r['fuel_Nms']:.4f} |"
         )
@@ -129,7 +136,12 @@ def learning_lines(cfg: ReproConfig, out: Path, manifest: dict) -> list:
         _seed_line(cfg),
         "",
     ]
-    for name, title in (("controller", "ANFIS controller (q_e, ω → torque)"), ("integrated", "integrated ANFIS")):
+    titles = (
+        ("controller", "ANFIS controller (q_e, ω → torque)"),
+        ("integrated", "integrated ANFIS"),
+        ("optimal", "ANFIS controller taught by the optimal-control teacher (casadi, Eq. 11 + λ·fuel)"),
+    )
+    for name, title in titles:
         record = _read(out, f"dagger_{name}.json")
         if record:
             lines += [

@@ -42,7 +42,7 @@ from adcs_toolbox.experiments.reproduce.results import (
     RunRecord,
     tradeoff_table,
 )
-from adcs_toolbox.experiments.systems import PAPER_SYSTEMS, build_system, paper_system
+from adcs_toolbox.experiments.systems import PAPER_SYSTEMS, SystemSpec, build_system, paper_system
 from adcs_toolbox.experiments.tune_job import tune_job
 from adcs_toolbox.sim.engine import simulate
 
@@ -63,9 +63,17 @@ __all__ = [
 BASELINE = "PD baseline"  # the tables' classical baseline beside the paper-literal PID (docs/errata.md)
 TABLE_SYSTEMS = (*PAPER_SYSTEMS, BASELINE)
 TUNED_ANFIS = "ANFIS (closed-loop tuned)"
+OPTIMAL_ANFIS = "ANFIS (optimal teacher)"
+SAFE_ANFIS = "PD + bounded ANFIS"
+# the learned variants beyond the paper's, each on TRIAD + gyro like the paper's ANFIS: (spec, gains key)
+_VARIANTS = {
+    TUNED_ANFIS: (SystemSpec("anfis", "triad", name=TUNED_ANFIS, model="controller_tuned"), "paper"),
+    OPTIMAL_ANFIS: (SystemSpec("anfis", "triad", name=OPTIMAL_ANFIS, model="controller_optimal"), "paper"),
+    SAFE_ANFIS: (SystemSpec("safe", "triad", name=SAFE_ANFIS), "teacher"),
+}
 # Every system of the Monte Carlo studies (sensor noise on): the paper's five, the PD baseline
-# (the students' default teacher) and the closed-loop-tuned ANFIS controller
-MONTE_CARLO_SYSTEMS = (*PAPER_SYSTEMS, BASELINE, TUNED_ANFIS)
+# (the students' default teacher) and the learned variants
+MONTE_CARLO_SYSTEMS = (*PAPER_SYSTEMS, BASELINE, *_VARIANTS)
 _PWPF_SYSTEMS = ("PID", "ANFIS")  # Figures 11-12
 
 
@@ -165,7 +173,7 @@ def pwpf(cfg: ReproConfig, out: Path, progress: bool) -> dict:
 
 
 def monte_carlo_spec(name: str) -> tuple:
-    """``(spec, gains key)`` of a Monte Carlo system (sensor noise on); the key is ``"paper"`` or ``"baseline"``.
+    """``(spec, gains key)`` of a Monte Carlo system (sensor noise on).
 
     Parameters
     ----------
@@ -175,19 +183,29 @@ def monte_carlo_spec(name: str) -> tuple:
     Returns
     -------
     tuple
-        The :class:`SystemSpec` and which PID gains it flies.
+        The :class:`SystemSpec` and which PID gains it flies: ``"paper"`` (``gains.json``),
+        ``"baseline"`` or ``"teacher"`` (``teacher.json``, the PD of the safe structure).
     """
     if name == BASELINE:
         return replace(paper_system("PID"), name=BASELINE), "baseline"
-    if name == TUNED_ANFIS:
-        return replace(paper_system("ANFIS"), name=TUNED_ANFIS, model="controller_tuned"), "paper"
+    if name in _VARIANTS:
+        return _VARIANTS[name]
     return paper_system(name), "paper"
+
+
+def _system_inputs(cfg: ReproConfig, out: Path) -> tuple:
+    """``(gains by key, models)`` the Monte Carlo systems fly."""
+    gains = {
+        "paper": PIDGains.load(out / "gains.json"),
+        "baseline": baseline_gains(cfg),
+        "teacher": PIDGains.load(out / "teacher.json"),
+    }
+    return gains, load_models(out, MODEL_NAMES)
 
 
 def _study_tables(cfg: ReproConfig, out: Path, progress: bool, make_study: Any, seed: int) -> pd.DataFrame:
     """Every Monte Carlo system through one kind of study, the same draws for each."""
-    gains = {"paper": PIDGains.load(out / "gains.json"), "baseline": baseline_gains(cfg)}
-    models = load_models(out, MODEL_NAMES)
+    gains, models = _system_inputs(cfg, out)
     tables = []
     for system in MONTE_CARLO_SYSTEMS:
         spec, key = monte_carlo_spec(system)
@@ -268,8 +286,7 @@ def _designs(cfg: ReproConfig, out: Path) -> list:
 
 def _system_runs(cfg: ReproConfig, out: Path, starts: tuple) -> pd.DataFrame:
     """Every Monte Carlo system (noise-free sensors, as Table 3's nominal case) on the same starts."""
-    gains = {"paper": PIDGains.load(out / "gains.json"), "baseline": baseline_gains(cfg)}
-    models = load_models(out, MODEL_NAMES)
+    gains, models = _system_inputs(cfg, out)
     sc = cfg.scenario
     frames = []
     for name in MONTE_CARLO_SYSTEMS:
