@@ -64,6 +64,32 @@ def test_casadi_anfis_equals_predict_on_random_inputs(options, symbolic):
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12 * max(1.0, np.abs(expected).max()))
 
 
+@pytest.mark.parametrize(
+    "options",
+    [
+        {"fit_intercept": False},
+        {"consequent_inputs": [4, 0, 2]},
+        {"premise_inputs": [0, 3]},
+        {"init": "grid", "n_mfs": 2, "mf": "gbell", "premise_inputs": [4, 1]},
+        {"fit_intercept": False, "consequent_inputs": [5, 1], "premise_inputs": [1, 2, 5]},
+    ],
+)
+def test_casadi_anfis_follows_the_consequent_and_premise_options(options):
+    rng = np.random.default_rng(5)
+    x = rng.normal(size=(300, 6)) * 0.1
+    y = np.column_stack((np.sin(8 * x[:, 0]) + x[:, 3], x[:, 1] * x[:, 4] * 30, np.tanh(5 * x[:, 2] - 9 * x[:, 5])))
+    options = {"init": "fcm", "n_rules": 4, "mf": "gauss", **options}
+    model = ANFISRegressor(epochs=2, random_state=0, **options).fit(x, y)
+    model.consequents_[:, ~model.consequent_mask_] = 7.0  # entries without a term: predict ignores them
+    probe = rng.normal(size=(100, 6)) * 0.2
+    expected = model.predict(probe)
+    got = np.asarray(anfis_function(model).map(100)(probe.T)).T
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12 * max(1.0, np.abs(expected).max()))
+    free, premises = model.consequents_[:, model.consequent_mask_].ravel(), model.premises_.ravel()
+    got = np.asarray(anfis_function(model, symbolic="all").map(100)(probe.T, free[:, None], premises[:, None])).T
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12 * max(1.0, np.abs(expected).max()))
+
+
 def test_casadi_anfis_follows_parameters_given_as_symbols():
     rng = np.random.default_rng(4)
     x = rng.normal(size=(200, 6))
@@ -132,7 +158,20 @@ def test_same_inputs_same_result_and_the_start_is_left_alone(poor_model):
     assert ra.model_cost_tuned == rb.model_cost_tuned and ra.engine_cost_tuned == rb.engine_cost_tuned
     assert np.array_equal(poor_model.consequents_, before[0]) and np.array_equal(poor_model.premises_, before[1])
     assert ra.n_parameters == poor_model.consequents_.size + poor_model.premises_.size
-    assert ra.iterations <= 5 and ra.objective_history.size == ra.iterations + 1
+    assert ra.iterations <= 5 and ra.objective_history.size == ra.iterations + 1  # with the start
+
+
+def test_a_model_without_constant_terms_stays_zero_at_rest_after_tuning():
+    x, y = _pd_data(3, 0.25)
+    model = ANFISRegressor(init="fcm", n_rules=3, mf="gauss", epochs=0, fit_intercept=False, random_state=0).fit(x, y)
+    q0, w0 = training_conditions(4, seed=31)
+    tuned, report = tune_anfis_controller(
+        model, INERTIA, Q_CMD, q0, w0, TORQUE_MAX, t_final=6.0, parameters="all", max_iter=10, progress=False
+    )
+    assert report.n_parameters == 3 * 6 * 3 + model.premises_.size  # no constant terms among the variables
+    assert report.model_cost_tuned < report.model_cost_initial
+    assert np.all(tuned.consequents_[:, ~model.consequent_mask_] == 0)
+    assert np.all(tuned.predict(np.zeros((1, 6))) == 0)  # rest at the command stays an equilibrium
 
 
 @pytest.mark.parametrize(
@@ -145,6 +184,9 @@ def test_same_inputs_same_result_and_the_start_is_left_alone(poor_model):
         ({"settling_weight": np.nan}, ValidationError, "`settling_weight`"),
         ({"substeps": 0}, ValidationError, "`substeps`"),
         ({"max_change": 0.0}, ValidationError, "`max_change`"),
+        ({"regularization": -1.0}, ValidationError, "`regularization`"),
+        ({"engine_dt": 0.3}, ValidationError, "`t_final`"),
+        ({"jit": 1}, InputTypeError, "`jit`"),
         ({"progress": "yes"}, InputTypeError, "`progress`"),
         ({"dt": 0.03}, ValidationError, "`t_final`"),
         ({"omega0": np.zeros((2, 3))}, InputTypeError, "`omega0`"),

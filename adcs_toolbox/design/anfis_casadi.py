@@ -29,7 +29,6 @@ __all__ = [
     "anfis_expression",
     "anfis_function",
     "checked_model",
-    "consequent_mask",
     "free_consequents",
 ]
 
@@ -77,22 +76,6 @@ def _scalars(values: Any) -> np.ndarray:
     return np.asarray(values, dtype=float).ravel().astype(object)
 
 
-def consequent_mask(model: ANFISRegressor) -> np.ndarray:
-    """Which terms of ``[x_1 … x_d, 1]`` (or ``[1]``) the consequents have, ``(d + 1,)`` or ``(1,)`` bool.
-
-    Parameters
-    ----------
-    model : ANFISRegressor
-        A fitted model.
-
-    Returns
-    -------
-    numpy.ndarray of bool
-        True where ``model.consequents_`` holds a coefficient that ``predict`` uses.
-    """
-    return np.asarray(getattr(model, "consequent_mask_", np.ones(model.consequents_.shape[1], dtype=bool)))
-
-
 def free_consequents(model: ANFISRegressor) -> np.ndarray:
     """The consequent coefficients ``predict`` uses, flattened: ``consequents_[:, mask, :]`` in C order.
 
@@ -104,14 +87,14 @@ def free_consequents(model: ANFISRegressor) -> np.ndarray:
     Returns
     -------
     numpy.ndarray, shape (R · q · k,)
-        ``q`` the number of terms of :func:`consequent_mask`, in the units of the targets per input unit.
+        ``q`` the number of terms (``model.consequent_mask_``), in the units of the targets per input unit.
     """
-    return model.consequents_[:, consequent_mask(model), :].ravel()
+    return model.consequents_[:, model.consequent_mask_, :].ravel()
 
 
 def _coefficients(model: ANFISRegressor, consequents: Any) -> np.ndarray:
     """The rule coefficients ``(R, q, k)`` (object array) from the free vector or the full layout."""
-    mask = consequent_mask(model)
+    mask = model.consequent_mask_
     n_rules, width, n_out = model.consequents_.shape
     values = _scalars(model.consequents_ if consequents is None else consequents)
     if values.size == n_rules * int(mask.sum()) * n_out:
@@ -127,7 +110,7 @@ def _coefficients(model: ANFISRegressor, consequents: Any) -> np.ndarray:
 def _consequent_basis(model: ANFISRegressor, x: ca.SX) -> list:
     """What each rule's consequent is linear in (the library's ``augmented`` terms): ``[x, 1][mask]`` or ``[1]``."""
     terms = [x[j] for j in range(x.numel())] + [ca.SX(1.0)] if model.order == 1 else [ca.SX(1.0)]
-    return [term for term, used in zip(terms, consequent_mask(model)) if used]
+    return [term for term, used in zip(terms, model.consequent_mask_) if used]
 
 
 def anfis_expression(model: ANFISRegressor, x: ca.SX, consequents: Any = None, premises: Any = None) -> ca.SX:

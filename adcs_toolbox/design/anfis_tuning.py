@@ -54,7 +54,7 @@ from adcs_toolbox.core.validation import (
     positive_int,
     time_grid,
 )
-from adcs_toolbox.design.anfis_casadi import anfis_expression, checked_model, consequent_mask, free_consequents
+from adcs_toolbox.design.anfis_casadi import anfis_expression, checked_model, free_consequents
 from adcs_toolbox.design.tuning import _checked_inputs, _working_directory, rk4_attitude_step
 from adcs_toolbox.dynamics.rigid_body import RigidBody
 from adcs_toolbox.errors import InputTypeError, ShapeError, ValidationError
@@ -226,7 +226,7 @@ def _scales(model: ANFISRegressor, torque_max: float, parameters: str) -> np.nda
     changes by ``M / r``; a constant term by ``M``. A membership centre or width scales with
     its input's range; the bell's slope ``b`` is dimensionless.
     """
-    basis_range = (np.append(model.input_range_, 1.0) if model.order == 1 else np.ones(1))[consequent_mask(model)]
+    basis_range = (np.append(model.input_range_, 1.0) if model.order == 1 else np.ones(1))[model.consequent_mask_]
     n_rules, _, n_out = model.consequents_.shape
     scale = np.broadcast_to((torque_max / basis_range)[None, :, None], (n_rules, basis_range.size, n_out)).ravel()
     if parameters == "consequents":
@@ -349,7 +349,7 @@ def _choose(problem: _Problem, last: np.ndarray, stats: dict, iterates: dict) ->
 def _with_parameters(model: ANFISRegressor, theta: np.ndarray, parameters: str) -> ANFISRegressor:
     """A copy of ``model`` whose consequents (and premises) are ``theta``; ``model`` is left as it was."""
     tuned = copy.deepcopy(model)
-    mask = consequent_mask(model)
+    mask = model.consequent_mask_
     n_c = free_consequents(model).size
     consequents = model.consequents_.copy()  # zero where there is no term
     consequents[:, mask] = theta[:n_c].reshape(consequents.shape[0], -1, consequents.shape[2])
