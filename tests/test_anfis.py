@@ -61,18 +61,21 @@ def test_premise_gradient_matches_finite_differences(mf):
     y = (np.sin(3 * x[:, 0]) * x[:, 1])[:, None]
     model = ANFISRegressor(n_mfs=3, mf=mf, epochs=0).fit(x, y[:, 0])
     st = model._structure
+    data = _core.Samples(x, y, st)
+
+    def gradient_and_error(premises):
+        _core.normal_equations(data, premises, st)  # the forward pass
+        return _core.gradient_pass(data, premises, model.consequents_, st)
+
     p = model.premises_ + rng.normal(scale=0.01, size=model.premises_.shape)
-    grad, _ = _core.premise_gradient(x, y, p, model.consequents_, st)
+    grad, _ = gradient_and_error(p)
     numeric = np.zeros_like(p)
     h = 1e-6
     for idx in np.ndindex(p.shape):
         up, down = p.copy(), p.copy()
         up[idx] += h
         down[idx] -= h
-        numeric[idx] = (
-            _core.premise_gradient(x, y, up, model.consequents_, st)[1]
-            - _core.premise_gradient(x, y, down, model.consequents_, st)[1]
-        ) / (2 * h)
+        numeric[idx] = (gradient_and_error(up)[1] - gradient_and_error(down)[1]) / (2 * h)
     np.testing.assert_allclose(grad, numeric, atol=1e-8 * max(1.0, np.abs(numeric).max()))
 
 

@@ -36,7 +36,6 @@ __all__ = [
     "solve_consequents",
     "normal_equations",
     "least_squares",
-    "premise_gradient",
     "gradient_pass",
     "sum_squared_error",
 ]
@@ -221,11 +220,9 @@ class Samples:
         self.x, self.y, self.n = x, y, x.shape[0]
         self.xa = st.regressors(x)  # (n, q), fixed
         self.w_bar = np.empty((self.n, st.n_rules))  # of the last normal_equations pass
-        rows, cols = min(BLOCK, self.n), st.n_rules * st.n_terms
-        self.cols = cols
+        self.cols = st.n_rules * st.n_terms
         self.x_mf = np.take(x, st.mf_input, axis=1)  # (n, M), C order (x[:, idx] would be F order)
-        self._design = np.empty((rows, cols + y.shape[1]))  # one block of [A y]
-        self._design_3d = self._design[:, :cols].reshape(rows, st.n_rules, st.n_terms)  # a view
+        self._design: np.ndarray | None = None  # one block of [A y], made when QR needs it
         self._products: tuple | None = None  # of normal_equations, made on its first pass
 
     def products(self) -> tuple:
@@ -258,10 +255,13 @@ class Samples:
 
     def design(self, rows: slice) -> np.ndarray:
         """Block ``[A y]`` of the design matrix ``A = w̄ ⊗ regressors`` and the targets, from ``w_bar``."""
+        if self._design is None:
+            self._design = np.empty((min(BLOCK, self.n), self.cols + self.y.shape[1]))
         m = rows.stop - rows.start
-        np.multiply(self.w_bar[rows, :, None], self.xa[rows, None, :], out=self._design_3d[:m])
-        self._design[:m, self.cols :] = self.y[rows]
-        return self._design[:m]
+        block = self._design[:m]
+        block[:, : self.cols] = (self.w_bar[rows, :, None] * self.xa[rows, None, :]).reshape(m, -1)
+        block[:, self.cols :] = self.y[rows]
+        return block
 
     def residual_product(self, theta: np.ndarray) -> np.ndarray:
         """``Aᵀ(y - Aθ)`` ``(c, k)`` for ``θ (c, k)``, from ``w_bar`` and the regressors (no design matrix)."""
@@ -449,13 +449,6 @@ def gradient_pass(data: Samples, premises: np.ndarray, theta: np.ndarray, st: St
         per_rule += g_rule.T @ dlog.reshape(dlog.shape[0], -1)
     grad = (2.0 / data.n) * np.einsum("rm,rmp->mp", st.incidence, per_rule.reshape(st.n_rules, n_mfs, n_par))
     return grad, sse / data.n
-
-
-def premise_gradient(x, y, premises, theta, st: Structure) -> tuple:
-    """:func:`gradient_pass` on ``(x, y)`` for consequents ``θ (R, q, k)``: ``(gradient (M, p), mse)``."""
-    data = Samples(x, y, st)
-    normal_equations(data, premises, st)
-    return gradient_pass(data, premises, theta, st)
 
 
 def sum_squared_error(data: Samples, premises: np.ndarray, theta: np.ndarray, st: Structure) -> float:
