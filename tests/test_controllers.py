@@ -372,7 +372,7 @@ def test_controller_blocks_run_on_the_new_protocol_without_the_legacy_adapter():
     blocks = (
         QuaternionPID(GAINS, [0, 0, 0, 1], 1.0),
         ANFISController(LinearModel(np.zeros((6, 3))), [0, 0, 0, 1], 1.0),
-        IntegratedANFIS(LinearModel(np.zeros((15, 3))), [0, 0, 0, 1], 1.0),
+        IntegratedANFIS(LinearModel(np.zeros((23, 3))), [0, 0, 0, 1], 1.0),
         RegressorBlock("r", LinearModel(np.zeros((3, 3))), [Port("v", (3,))], [Port("w", (3,))]),
         Constant("c", "v", np.zeros(3)),
     )

@@ -153,30 +153,60 @@ def test_mekf_nees_is_consistent(ekf_monte_carlo):
 
 def test_anfis_observer_beats_no_estimate_on_held_out_attitudes():
     from adcs_toolbox.anfis import ANFISRegressor
+    from adcs_toolbox.estimation.anfis_observer import ERROR_FEATURES, PREMISE_FEATURES
 
     sc = Scenario()
     x, y = generate_observer_data(sc.orbit, sc.epoch, sc.q_cmd, n_times=8, per_time=200, seed=0)
     # held out: new attitudes, rates and noise at the orbit positions of the training set
     xv, yv = generate_observer_data(sc.orbit, sc.epoch, sc.q_cmd, n_times=8, per_time=100, seed=9)
-    model = ANFISRegressor(init="fcm", n_rules=6, mf="gauss", epochs=3, random_state=0).fit(x, y)
+    model = ANFISRegressor(
+        init="fcm",
+        n_rules=4,
+        mf="gauss",
+        epochs=3,
+        fit_intercept=False,
+        consequent_inputs=ERROR_FEATURES,
+        premise_inputs=PREMISE_FEATURES,
+        random_state=0,
+    ).fit(x, y)
     err = np.linalg.norm(model.predict(xv)[:, :3] - yv[:, :3], axis=1)
     assert np.sqrt(np.mean(err**2)) < 0.3 * np.sqrt(np.mean(np.sum(yv[:, :3] ** 2, axis=1)))
     block = ANFISObserver(model, sc.q_cmd)
-    out = block.output(
-        0.0,
-        np.zeros((2, 0)),
-        {
-            "sun_body": xv[:2, :3],
-            "mag_dir": xv[:2, 3:6],
-            "sun_eci": np.tile([1.0, 0, 0], (2, 1)),
-            "mag_eci": np.tile([0, 1.0, 0], (2, 1)),
-            "omega_meas": xv[:2, 12:],
-        },
-        StepContext(None),
-    )
-    np.testing.assert_allclose(np.linalg.norm(out["q_est"], axis=1), 1.0)
-    with pytest.raises(ShapeError, match="15 inputs"):
+    sun, mag = np.array([0.6, 0.0, 0.8]), np.array([0.0, 3e4, 1e4])
+    at_command = {  # readings exactly as seen at the commanded attitude, at rest
+        "sun_body": np.tile(inertial_to_body(sc.q_cmd, sun), (2, 1)),
+        "mag_dir": np.tile(inertial_to_body(sc.q_cmd, mag / np.linalg.norm(mag)), (2, 1)),
+        "sun_eci": np.tile(sun, (2, 1)),
+        "mag_eci": np.tile(mag, (2, 1)),
+        "omega_meas": np.zeros((2, 3)),
+    }
+    out = block.output(0.0, np.zeros((2, 0)), at_command, StepContext(None))
+    # no constant in the consequents and inputs that vanish at the command: exactly the command
+    np.testing.assert_allclose(attitude_angle(out["q_est"], np.tile(sc.q_cmd, (2, 1))), 0.0, atol=1e-12)
+    np.testing.assert_array_equal(out["omega_est"], 0.0)
+    with pytest.raises(ShapeError, match="23 inputs"):
         ANFISObserver(ANFISRegressor(epochs=0).fit(x[:, :4], y), sc.q_cmd)
+
+
+def test_sensor_features_are_the_small_angle_wahba_terms():
+    """To first order a direction error is -(I - r rᵀ) δθ; the products are those terms times the geometry."""
+    from adcs_toolbox.estimation import observer_features
+
+    q_cmd = Rotation.random(random_state=3).as_quat()
+    dtheta = np.array([[2e-4, -1e-4, 3e-4]])
+    q = from_rotation_vector(dtheta, q_cmd)
+    sun, mag = np.array([[0.6, 0.0, 0.8]]), np.array([[0.0, 3e4, 1e4]])
+    mag_b = inertial_to_body(q, mag / np.linalg.norm(mag))
+    f = observer_features(inertial_to_body(q, sun), mag_b, sun, mag, np.zeros((1, 3)), q_cmd)[0]
+    s, m = inertial_to_body(q_cmd, sun)[0], inertial_to_body(q_cmd, mag / np.linalg.norm(mag))[0]
+    np.testing.assert_allclose(f[:3], -(np.eye(3) - np.outer(s, s)) @ dtheta[0], atol=1e-7)
+    np.testing.assert_allclose(f[9:12], -(np.eye(3) - np.outer(m, m)) @ dtheta[0], atol=1e-7)
+    np.testing.assert_allclose(f[3:6], m * (m @ f[:3]), atol=1e-15)
+    assert f[21] == pytest.approx(s @ m) and f[22] == 1.0
+    eclipse = observer_features(np.zeros((1, 3)), mag_b, sun, mag, np.zeros((1, 3)), q_cmd)[0]
+    assert eclipse[22] == 0.0 and eclipse[21] == 0.0  # no sun: no sun terms, no geometry
+    assert np.all(eclipse[:9] == 0.0) and np.all(eclipse[12:18] == 0.0)
+    np.testing.assert_array_equal(eclipse[9:12], f[9:12])  # the field's error is still read
 
 
 def test_bad_estimator_parameters():

@@ -11,6 +11,7 @@ from adcs_toolbox.dynamics.dispersion import first_physical
 from adcs_toolbox.errors import ValidationError
 from adcs_toolbox.experiments import Scenario, SystemSpec
 from adcs_toolbox.experiments import imitation as im
+from adcs_toolbox.experiments import starts as st
 
 SC = Scenario(t_final_s=4.0)
 GAINS = PIDGains.from_natural_frequency(SC.inertia_kgm2, 0.7, 0.9)
@@ -21,7 +22,7 @@ def teacher():
 
 
 def test_teacher_labels_clipped_are_the_torque_its_block_flew():
-    starts = im.draw_starts(6, 3, SC.inertia_kgm2)
+    starts = st.draw_starts(6, 3, SC.inertia_kgm2)
     flight = im.fly(SystemSpec("pid", "truth"), SC, starts, feature_set="controller", gains=GAINS, seed=0, stride=7)
     labels = teacher().label(flight.q, flight.omega)
     assert np.abs(labels).max() > SC.torque_max_nm  # the law before the limit
@@ -35,8 +36,8 @@ def test_a_teacher_with_memory_is_refused():
 
 
 def test_starts_cover_the_envelope_with_physical_inertias_and_repeat_by_seed():
-    a = im.draw_starts(300, 5, SC.inertia_kgm2, euler_deg=15.0, rate_radps=0.08, inertia_kgm2=1.0)
-    b = im.draw_starts(300, 5, SC.inertia_kgm2, euler_deg=15.0, rate_radps=0.08, inertia_kgm2=1.0)
+    a = st.draw_starts(300, 5, SC.inertia_kgm2, euler_deg=15.0, rate_radps=0.08, inertia_kgm2=1.0)
+    b = st.draw_starts(300, 5, SC.inertia_kgm2, euler_deg=15.0, rate_radps=0.08, inertia_kgm2=1.0)
     np.testing.assert_array_equal(a.q0, b.q0)
     euler = np.rad2deg(quat_to_euler321(a.q0))
     assert np.abs(euler).max() <= 15.0 + 1e-9 and np.abs(euler).max() > 14.0
@@ -47,8 +48,8 @@ def test_starts_cover_the_envelope_with_physical_inertias_and_repeat_by_seed():
 
 
 def test_orbit_starts_spread_over_the_year_and_the_orbit():
-    starts = im.draw_starts(200, 2, SC.inertia_kgm2, orbit=im.along_the_orbit())
-    assert starts.orbit.epoch_offset_s.max() > 0.9 * im.YEAR_S
+    starts = st.draw_starts(200, 2, SC.inertia_kgm2, orbit=st.along_the_orbit())
+    assert starts.orbit.epoch_offset_s.max() > 0.9 * st.YEAR_S
     assert 0.0 <= starts.orbit.anomaly_offset_deg.min() and starts.orbit.anomaly_offset_deg.max() < 360.0
 
 
@@ -61,7 +62,7 @@ def test_mirrored_samples_are_the_odd_image():
 
 def test_a_linear_student_recovers_the_pd_law_below_saturation():
     """Below the limit the PD torque is -K_p q_e - K_d ω: least squares must find the gains."""
-    starts = im.draw_starts(10, 1, SC.inertia_kgm2, euler_deg=3.0, rate_radps=0.005, inertia_kgm2=0.0)
+    starts = st.draw_starts(10, 1, SC.inertia_kgm2, euler_deg=3.0, rate_radps=0.005, inertia_kgm2=0.0)
     flight = im.fly(SystemSpec("pid", "truth"), SC, starts, feature_set="controller", gains=GAINS, seed=0)
     assert np.abs(flight.torque).max() < SC.torque_max_nm  # never saturated
     coef = LinearRegression(fit_intercept=False).fit(flight.features, flight.torque).coef_
@@ -84,9 +85,9 @@ def test_dagger_records_every_round_and_keeps_the_best_flyer():
     task = im.ImitationTask(
         SystemSpec("anfis", "truth"), "controller", "controller", teacher(), fits, SC, mirror=True, stride=20
     )
-    rounds = [im.draw_starts(4, 20 + k, SC.inertia_kgm2) for k in range(2)]
+    rounds = [st.draw_starts(4, 20 + k, SC.inertia_kgm2) for k in range(2)]
     result = im.dagger(
-        task, im.draw_starts(8, 1, SC.inertia_kgm2), im.draw_starts(5, 2, SC.inertia_kgm2), rounds, seed=3
+        task, st.draw_starts(8, 1, SC.inertia_kgm2), st.draw_starts(5, 2, SC.inertia_kgm2), rounds, seed=3
     )
     assert [r.round for r in result.rounds] == [0, 1, 2]
     samples = [r.samples for r in result.rounds]
@@ -120,7 +121,7 @@ class _Linear:
 
 
 def _controller_inputs(n=40, seed=4):
-    starts = im.draw_starts(n, seed, SC.inertia_kgm2)
+    starts = st.draw_starts(n, seed, SC.inertia_kgm2)
     return {"q": starts.q0, "omega": starts.omega0}
 
 
@@ -165,3 +166,17 @@ def test_pd_plus_the_residual_of_a_linear_student_flies_the_student():
     )
     got = safe.output(0.0, np.zeros((40, 0)), u, StepContext(None))["torque"]
     np.testing.assert_allclose(got, np.clip(features @ student, -SC.torque_max_nm, SC.torque_max_nm), atol=1e-14)
+
+
+def test_the_optimal_teacher_demonstrates_within_the_limit_and_beats_the_pd():
+    from adcs_toolbox.experiments.optimal_teacher import OptimalTeacher
+
+    teacher_ = OptimalTeacher(SC.inertia_kgm2, SC.q_cmd, SC.torque_max_nm, fuel_weight=0.0, horizon=4.0)
+    starts = st.draw_starts(3, 8, SC.inertia_kgm2, inertia_kgm2=0.0)
+    x, y = teacher_.demonstrations(SC, starts, feature_set="controller", sensor_noise=False, seed=0, stride=10)
+    assert x.shape == (3 * 40, 6) and np.abs(y).max() <= SC.torque_max_nm * (1 + 1e-9)
+    optimal = teacher_.score(SC, starts, seed=0)
+    pd = teacher().score(SC, starts, seed=0)
+    assert np.all(optimal["J"] < pd["J"])  # an optimum beats a feasible policy on its own cost
+    with pytest.raises(ValidationError, match="true state"):
+        teacher_.demonstrations(SC, starts, feature_set="sensors", sensor_noise=False, seed=0, stride=10)

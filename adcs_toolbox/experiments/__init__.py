@@ -9,8 +9,9 @@ from adcs_toolbox.experiments.closed_loop import (
     sensor_loop,
 )
 from adcs_toolbox.experiments.datasets import generate_observer_data, held_out_seed
-from adcs_toolbox.experiments.imitation import PolicyTeacher, Starts, dagger, draw_starts
+from adcs_toolbox.experiments.imitation import PolicyTeacher, dagger
 from adcs_toolbox.experiments.scenario import Scenario, SensorNoise
+from adcs_toolbox.experiments.starts import Starts, along_the_orbit, draw_starts
 from adcs_toolbox.experiments.systems import PAPER_SYSTEMS, SystemSpec, build_system, ekf_for_scenario, paper_system
 
 __all__ = [
@@ -32,5 +33,6 @@ __all__ = [
     "PolicyTeacher",
     "Starts",
     "draw_starts",
+    "along_the_orbit",
     "dagger",
 ]

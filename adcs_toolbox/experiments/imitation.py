@@ -23,21 +23,17 @@ from adcs_toolbox import metrics
 from adcs_toolbox.controllers.anfis_controller import controller_features
 from adcs_toolbox.controllers.gains import PIDGains
 from adcs_toolbox.controllers.pid import QuaternionPID
-from adcs_toolbox.core.attitude import euler321_to_quat
-from adcs_toolbox.core.validation import nonnegative_float, positive_float, positive_int
+from adcs_toolbox.core.validation import positive_float, positive_int
 from adcs_toolbox.design.cost import eq11_cost
-from adcs_toolbox.dynamics.dispersion import first_physical
-from adcs_toolbox.environment.block import OrbitStarts
 from adcs_toolbox.errors import ValidationError
 from adcs_toolbox.estimation.anfis_observer import observer_features
 from adcs_toolbox.experiments.scenario import Scenario
+from adcs_toolbox.experiments.starts import Starts
 from adcs_toolbox.experiments.systems import SystemSpec, build_system
 from adcs_toolbox.sim.block import StepContext
 from adcs_toolbox.sim.engine import simulate
 
 __all__ = [
-    "Starts",
-    "draw_starts",
     "PolicyTeacher",
     "Flight",
     "fly",
@@ -48,108 +44,10 @@ __all__ = [
     "mirrored",
     "FEATURE_SETS",
     "ImitationTask",
-    "along_the_orbit",
 ]
 
 FEATURE_SETS = ("controller", "sensors")  # what the student reads: (q_e, ω) or the 23 sensor features
-_INERTIA_CANDIDATES = 64
 _UNLIMITED_NM = 1e9  # the teacher's law is read before its limit
-
-
-@dataclass(frozen=True)
-class Starts:
-    """Initial conditions of a batch of closed loops.
-
-    Attributes
-    ----------
-    q0 : numpy.ndarray, shape (n, 4)
-        Initial attitudes (unit quaternions, scalar last).
-    omega0 : numpy.ndarray, shape (n, 3)
-        Initial rates, rad/s.
-    inertia : numpy.ndarray, shape (n, 3)
-        Principal moments per run, kg·m².
-    orbit : OrbitStarts or None
-        Per-run epoch and orbit position (``build_system(..., starts=...)``), or ``None``
-        for the scenario's.
-    """
-
-    q0: np.ndarray
-    omega0: np.ndarray
-    inertia: np.ndarray
-    orbit: OrbitStarts | None = None
-
-    @property
-    def n(self) -> int:
-        """Number of runs."""
-        return int(self.q0.shape[0])
-
-
-YEAR_S = 365.25 * 86400.0
-
-
-def along_the_orbit(span_days: float = 365.25) -> Callable[[int, np.random.Generator], OrbitStarts]:
-    """A sampler of per-run orbit starts: epoch uniform over ``span_days``, orbit position uniform.
-
-    Parameters
-    ----------
-    span_days : float
-        The epochs are uniform in ``[0, span_days)`` days after the scenario's.
-
-    Returns
-    -------
-    callable
-        ``sampler(n, rng) -> OrbitStarts``, for :func:`draw_starts`.
-    """
-    span_s = positive_float(span_days, "span_days") * 86400.0
-
-    def sampler(n: int, rng: np.random.Generator) -> OrbitStarts:
-        return OrbitStarts(rng.uniform(0.0, span_s, n), rng.uniform(0.0, 360.0, n))
-
-    return sampler
-
-
-def draw_starts(
-    n: int,
-    seed: int,
-    nominal_inertia: ArrayLike,
-    *,
-    euler_deg: float = 15.0,
-    rate_radps: float = 0.08,
-    inertia_kgm2: float = 1.0,
-    orbit: Callable[[int, np.random.Generator], OrbitStarts] | None = None,
-) -> Starts:
-    """Seeded starts over the Monte Carlo envelope: Euler angles, rates, physical inertias.
-
-    Parameters
-    ----------
-    n : int
-        Number of runs.
-    seed : int
-        Seed of the draws.
-    nominal_inertia : array_like, shape (3,)
-        Nominal principal moments, kg·m².
-    euler_deg : float, keyword-only
-        3-2-1 Euler angles uniform in ± this per axis, degrees.
-    rate_radps : float, keyword-only
-        Rates uniform in ± this per axis, rad/s.
-    inertia_kgm2 : float, keyword-only
-        Moments uniform in nominal ± this (the first physical of 64 candidates), kg·m².
-    orbit : callable, optional, keyword-only
-        ``orbit(n, rng)`` returning per-run orbit starts (e.g. :func:`along_the_orbit`);
-        default none (the scenario's epoch and position).
-
-    Returns
-    -------
-    Starts
-    """
-    n = positive_int(n, "n")
-    rng = np.random.default_rng(seed)
-    euler = rng.uniform(-1, 1, size=(n, 3)) * np.deg2rad(positive_float(euler_deg, "euler_deg"))
-    omega = rng.uniform(-1, 1, size=(n, 3)) * nonnegative_float(rate_radps, "rate_radps")
-    spread = nonnegative_float(inertia_kgm2, "inertia_kgm2")
-    candidates = np.asarray(nominal_inertia, dtype=float) + rng.uniform(-spread, spread, (n, _INERTIA_CANDIDATES, 3))
-    inertia, _ = first_physical(candidates)
-    return Starts(euler321_to_quat(euler), omega, inertia, None if orbit is None else orbit(n, rng))
 
 
 class PolicyTeacher:

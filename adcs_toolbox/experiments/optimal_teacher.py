@@ -15,8 +15,8 @@ from adcs_toolbox import metrics
 from adcs_toolbox.core.validation import nonnegative_float, positive_float, positive_int
 from adcs_toolbox.design.optimal_control import optimal_action, optimal_trajectories, training_samples
 from adcs_toolbox.errors import ValidationError
-from adcs_toolbox.experiments.imitation import Starts
 from adcs_toolbox.experiments.scenario import Scenario
+from adcs_toolbox.experiments.starts import Starts
 
 __all__ = ["OptimalTeacher"]
 

@@ -50,6 +50,7 @@ _COUNTS = (
     "anfis_tuning_runs",
     "optimal_runs",
     "optimal_labels",
+    "max_samples",
 )
 
 
@@ -118,6 +119,9 @@ class ReproConfig:
         Held-out starts every round's model is flown on; the best flyer is kept.
     sample_stride : int
         Keep every this-th step of a flight as a training sample.
+    max_samples : int
+        Largest training set an ANFIS fit sees (a seeded subset of the flights' samples,
+        ``ANFISRegressor(max_samples=...)``).
     observer_epochs : int
         Epochs (spread over a year) of the observer's training situations.
     anfis_tuning_runs : int
@@ -160,6 +164,7 @@ class ReproConfig:
     dagger_runs: int = 100
     selection_runs: int = 50
     sample_stride: int = 10
+    max_samples: int = 20_000
     observer_epochs: int = 6
     anfis_tuning_runs: int = 40
     anfis_tuning_fuel_weight: float = 0.5

@@ -30,17 +30,11 @@ from adcs_toolbox.errors import ValidationError
 from adcs_toolbox.estimation.anfis_observer import ERROR_FEATURES, PREMISE_FEATURES
 from adcs_toolbox.estimation.quest import q_method
 from adcs_toolbox.experiments.datasets import generate_observer_data
-from adcs_toolbox.experiments.imitation import (
-    ImitationTask,
-    PolicyTeacher,
-    Starts,
-    along_the_orbit,
-    dagger,
-    draw_starts,
-)
+from adcs_toolbox.experiments.imitation import ImitationTask, PolicyTeacher, dagger
 from adcs_toolbox.experiments.models import load_models, model_path
 from adcs_toolbox.experiments.optimal_teacher import OptimalTeacher
 from adcs_toolbox.experiments.reproduce.config import ReproConfig
+from adcs_toolbox.experiments.starts import Starts, along_the_orbit, draw_starts
 from adcs_toolbox.experiments.systems import SAFE_CORRECTION_FRACTION, SystemSpec, build_system, mag_direction_noise_rad
 from adcs_toolbox.sim.engine import simulate
 
@@ -113,7 +107,8 @@ def anfis_model(
     Returns
     -------
     ANFISRegressor
-        Unfitted; 10 % of its samples are held out to pick the epoch.
+        Unfitted; 10 % of its samples are held out to pick the epoch, and it fits a
+        seeded subset of at most ``cfg.max_samples`` of the others.
     """
     return ANFISRegressor(
         init="fcm",
@@ -125,21 +120,22 @@ def anfis_model(
         consequent_inputs=consequent_inputs,
         premise_inputs=premise_inputs,
         validation_fraction=0.1,
+        max_samples=cfg.max_samples,
         random_state=cfg.seed,
     )
 
 
 def _candidates(cfg: ReproConfig, rules: int, consequent_inputs: tuple | None, premise_inputs: tuple | None) -> dict:
-    """The candidate students of a DAgger round: half and all the rules, without and with premise training."""
+    """The candidate students of a DAgger round: half and all the rules as clustered, and all the rules trained."""
+    settings = sorted({(max(rules // 2, 1), 0), (rules, 0), (rules, cfg.epochs)})
     out = {}
-    for n in sorted({max(rules // 2, 1), rules}):
-        for epochs in sorted({0, cfg.epochs}):
+    for n, epochs in settings:
 
-            def fit(x, y, n=n, epochs=epochs):
-                model = anfis_model(cfg, n, consequent_inputs, premise_inputs)
-                return model.set_params(epochs=epochs).fit(x, y)
+        def fit(x, y, n=n, epochs=epochs):
+            model = anfis_model(cfg, n, consequent_inputs, premise_inputs)
+            return model.set_params(epochs=epochs).fit(x, y)
 
-            out[f"{n} rules, {epochs} epochs"] = fit
+        out[f"{n} rules, {epochs} epochs"] = fit
     return out
 
 
@@ -266,19 +262,31 @@ def _quest(signals: dict, scenario) -> np.ndarray:
     return q_method(body, ref, weights)
 
 
+def _error_table(err: np.ndarray) -> dict:
+    if err.size == 0:
+        return {"samples": 0, "rms_deg": None, "p95_deg": None, "max_deg": None}
+    return {
+        "samples": int(err.size),
+        "rms_deg": float(np.sqrt(np.mean(err**2))),
+        "p95_deg": float(np.percentile(err, 95)),
+        "max_deg": float(err.max()),
+    }
+
+
 def compare_observers(cfg: ReproConfig, out: Path, progress: bool) -> dict:
     """Step: the ANFIS observer beside TRIAD, QUEST and the MEKF on the same held-out sensor streams.
 
-    The teacher flies held-out starts (seeds never used in training) with the
-    scenario's sensor noise; every observer reads the same samples. Writes
-    ``observers.json``: attitude error RMS, 95th percentile and max per observer (the
-    MEKF's first 2 s, its convergence, left out for every observer), and the ratio of
-    the ANFIS observer's RMS to TRIAD's.
+    The teacher flies held-out starts (seeds never used in training) along the orbit
+    (epoch over a year, any orbit position) with the scenario's sensor noise; every
+    observer reads the same samples. Writes ``observers.json``: attitude error RMS, 95th
+    percentile and max per observer, separately for the samples where the sun is seen and
+    those in the Earth's shadow (the MEKF's first 2 s, its convergence, left out for every
+    observer), and the ratio of the ANFIS observer's RMS to TRIAD's in sunlight.
 
     Parameters and returns as in :mod:`~adcs_toolbox.experiments.reproduce.steps`.
     """
     sc = cfg.scenario
-    starts = _envelope(cfg, cfg.selection_runs, "observer_held_out")
+    starts = _envelope(cfg, cfg.selection_runs, "observer_held_out", orbit=True)
     spec = SystemSpec("pid", "truth", monitors=("triad", "ekf", "anfis"), record_sensors=True)
     diagram = build_system(
         spec,
@@ -288,10 +296,12 @@ def compare_observers(cfg: ReproConfig, out: Path, progress: bool) -> dict:
         inertia=starts.inertia,
         q0=starts.q0,
         omega0=starts.omega0,
+        starts=starts.orbit,
     )
     s = simulate(diagram, sc.t_final_s, sc.dt_s, batch=starts.n, seed=cfg.seed_for("observer_held_out")).signals
     skip = int(round(2.0 / sc.dt_s))
     truth = s["plant.q"][:, skip:]
+    lit = np.linalg.norm(s["sun_body"][:, skip:], axis=-1) > 0.5
     estimates = {
         "ANFIS observer": s["anfis_observer.q_est"],
         "TRIAD": s["triad.q_est"],
@@ -301,15 +311,11 @@ def compare_observers(cfg: ReproConfig, out: Path, progress: bool) -> dict:
     table = {}
     for name, q_est in estimates.items():
         err = metrics.attitude_error_deg(q_est[:, skip:], truth)
-        table[name] = {
-            "rms_deg": float(np.sqrt(np.mean(err**2))),
-            "p95_deg": float(np.percentile(err, 95)),
-            "max_deg": float(err.max()),
-        }
-    ratio = table["ANFIS observer"]["rms_deg"] / table["TRIAD"]["rms_deg"]
+        table[name] = {"sunlit": _error_table(err[lit]), "shadow": _error_table(err[~lit])}
+    ratio = table["ANFIS observer"]["sunlit"]["rms_deg"] / table["TRIAD"]["sunlit"]["rms_deg"]
     record = {"runs": starts.n, "skipped_s": 2.0, "observers": table, "anfis_to_triad_rms": ratio}
     write_text_atomic(out / "observers.json", json.dumps(record, indent=2) + "\n")
-    return {"anfis_to_triad_rms": ratio}
+    return {"anfis_to_triad_rms": ratio, "shadow_fraction": float(np.mean(~lit))}
 
 
 def tune_anfis(cfg: ReproConfig, out: Path, progress: bool) -> dict:

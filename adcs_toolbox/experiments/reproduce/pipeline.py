@@ -58,7 +58,16 @@ class Step:
 
 
 _ENVELOPE = ("scenario", "seed", "mc_euler_deg", "mc_inertia_kgm2")
-_DAGGER = (*_ENVELOPE, "epochs", "teacher_runs", "dagger_rounds", "dagger_runs", "selection_runs", "sample_stride")
+_DAGGER = (
+    *_ENVELOPE,
+    "epochs",
+    "teacher_runs",
+    "dagger_rounds",
+    "dagger_runs",
+    "selection_runs",
+    "sample_stride",
+    "max_samples",
+)
 _MODELS = ("teacher", "train_controller", "train_observer", "train_integrated", "tune_anfis", "safe_correction")
 _MONTE_CARLO = (*_ENVELOPE, "mc_runs")
 _TRADEOFF = (
@@ -93,7 +102,16 @@ STEPS: tuple = (
     Step(
         "train_observer",
         learning.train_observer,
-        ("scenario", "seed", "epochs", "observer_rules", "observer_times", "observer_per_time", "observer_epochs"),
+        (
+            "scenario",
+            "seed",
+            "epochs",
+            "observer_rules",
+            "observer_times",
+            "observer_per_time",
+            "observer_epochs",
+            "max_samples",
+        ),
         (),
         ("anfis_observer.npz",),
     ),

@@ -61,25 +61,49 @@ def _seed_line(cfg: ReproConfig) -> str:
     )
 
 
+def _fmt_deg(value: float | None) -> str:
+    return "–" if value is None else f"{value:.4f}"
+
+
 def _observer_lines(obs: dict) -> list:
     if not obs:
         return []
     table = obs["observers"]
     ratio = obs["anfis_to_triad_rms"]
-    lines = [
-        f"**Observers on the same held-out readings** ({obs['runs']} teacher flights from held-out starts with the "
-        f"scenario's sensor noise, the first {obs['skipped_s']:g} s of each left out for every observer):",
+    rows = []
+    for k, v in table.items():
+        lit, dark = v["sunlit"], v["shadow"]
+        rows.append(
+            f"| {k} | {_fmt_deg(lit['rms_deg'])} | {_fmt_deg(lit['p95_deg'])} | {_fmt_deg(lit['max_deg'])} | "
+            f"{_fmt_deg(dark['rms_deg'])} | {_fmt_deg(dark['max_deg'])} |"
+        )
+    shadow = table["TRIAD"]["shadow"]["samples"]
+    total = shadow + table["TRIAD"]["sunlit"]["samples"]
+    mekf = table["MEKF"]["sunlit"]["rms_deg"] / table["TRIAD"]["sunlit"]["rms_deg"]
+    return [
+        f"**Observers on the same held-out readings** ({obs['runs']} teacher flights from held-out starts along "
+        f"the orbit with the scenario's sensor noise, {shadow} of {total} samples in the Earth's shadow; the first "
+        f"{obs['skipped_s']:g} s of each run left out for every observer):",
         "",
-        "| observer | RMS [deg] | p95 [deg] | max [deg] |",
-        "|---|---|---|---|",
-        *[f"| {k} | {v['rms_deg']:.4f} | {v['p95_deg']:.4f} | {v['max_deg']:.4f} |" for k, v in table.items()],
+        "| observer | sunlit RMS [deg] | sunlit p95 [deg] | sunlit max [deg] | shadow RMS [deg] | shadow max [deg] |",
+        "|---|---|---|---|---|---|",
+        *rows,
         "",
-        f"The ANFIS observer's RMS attitude error is {ratio:.2f}× TRIAD's on these readings (goal ≤ "
-        f"{_GOALS['observer']}×: {_verdict(ratio <= _GOALS['observer'])}); the MEKF's is "
-        f"{table['MEKF']['rms_deg'] / table['TRIAD']['rms_deg']:.2f}× TRIAD's.",
+        f"In sunlight the ANFIS observer's RMS attitude error is {ratio:.2f}× TRIAD's on these readings (goal ≤ "
+        f"{_GOALS['observer']}×: {_verdict(ratio <= _GOALS['observer'])}); the MEKF's is {mekf:.2f}× TRIAD's."
+        + _shadow_sentence(table),
         "",
     ]
-    return lines
+
+
+def _shadow_sentence(table: dict) -> str:
+    """Which observer is best in the shadow, from the table (empty without shadow samples)."""
+    dark = {k: v["shadow"]["rms_deg"] for k, v in table.items() if v["shadow"]["rms_deg"] is not None}
+    if not dark:
+        return ""
+    best = min(dark, key=lambda k: dark[k])
+    others = ", ".join(f"{k} {v:.3g}°" for k, v in dark.items() if k != best)
+    return f" In the shadow the lowest RMS is the {best}'s, {dark[best]:.3g}° ({others})."
 
 
 def _tuning_lines(tuning: dict) -> list:
