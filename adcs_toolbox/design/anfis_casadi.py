@@ -1,13 +1,15 @@
 """A fitted :class:`~adcs_toolbox.anfis.ANFISRegressor` as a casadi expression, for optimisers.
 
 One function, :func:`anfis_expression`, mirrors the library's forward pass
-(``anfis._core.forward`` and ``rule_outputs``): log-memberships from the model's own
+(``anfis._core.forward`` and ``output``): log-memberships from the model's own
 membership family (its ``log_mu``, evaluated on casadi scalars, so the membership
-equations stay written once), firing strengths as sums of logs normalised by a softmax
-shifted by the largest (as the library does against underflow), and first- or zero-order
-consequents. The consequents and premises can be numbers (the fitted arrays) or casadi
-symbols (decision variables of :mod:`adcs_toolbox.design.anfis_tuning`). The tests hold
-it to ``model.predict`` on random inputs to 1e-12.
+equations stay written once) on the inputs each membership function reads (all, or the
+``premise_inputs``), firing strengths as sums of logs normalised by a softmax shifted by
+the largest (as the library does against underflow), and first- or zero-order consequents
+on the terms the model has (``consequent_mask_``: ``fit_intercept``, ``consequent_inputs``).
+The consequents and premises can be numbers (the fitted arrays) or casadi symbols (decision
+variables of :mod:`adcs_toolbox.design.anfis_tuning`). The tests hold it to
+``model.predict`` on random inputs to 1e-12, for each of those options.
 
 Only the smooth families (``"gauss"``, ``"gbell"``) are accepted: an optimiser needs
 derivatives, and the piecewise-linear ones are floored and clipped.
