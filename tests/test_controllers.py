@@ -296,7 +296,7 @@ def test_integrated_anfis_reads_the_sensor_features():
     from adcs_toolbox.estimation import observer_features
 
     rng = np.random.default_rng(2)
-    weights = rng.normal(size=(23, 3)) * 0.01
+    weights = rng.normal(size=(41, 3)) * 0.01
     q_cmd = quaternions(1, seed=5)[0]
     block = IntegratedANFIS(LinearModel(weights), q_cmd, 0.05)
     u = {p.name: rng.normal(size=(B, 3)) for p in block.inputs}
@@ -308,8 +308,8 @@ def test_integrated_anfis_reads_the_sensor_features():
 def test_anfis_blocks_refuse_models_of_other_shapes():
     with pytest.raises(ShapeError, match="6 inputs and 3 outputs, got 7 and 3"):
         ANFISController(LinearModel(np.zeros((7, 3))), [0, 0, 0, 1], 0.1)
-    with pytest.raises(ShapeError, match="23 inputs and 3 outputs, got 23 and 2"):
-        IntegratedANFIS(LinearModel(np.zeros((23, 2))), [0, 0, 0, 1], 0.1)
+    with pytest.raises(ShapeError, match="41 inputs and 3 outputs, got 41 and 2"):
+        IntegratedANFIS(LinearModel(np.zeros((41, 2))), [0, 0, 0, 1], 0.1)
     with pytest.raises(InputTypeError, match="predict"):
         ANFISController(object(), [0, 0, 0, 1], 0.1)
     with pytest.raises(ValidationError, match="`torque_max`"):
@@ -372,7 +372,7 @@ def test_controller_blocks_run_on_the_new_protocol_without_the_legacy_adapter():
     blocks = (
         QuaternionPID(GAINS, [0, 0, 0, 1], 1.0),
         ANFISController(LinearModel(np.zeros((6, 3))), [0, 0, 0, 1], 1.0),
-        IntegratedANFIS(LinearModel(np.zeros((23, 3))), [0, 0, 0, 1], 1.0),
+        IntegratedANFIS(LinearModel(np.zeros((41, 3))), [0, 0, 0, 1], 1.0),
         RegressorBlock("r", LinearModel(np.zeros((3, 3))), [Port("v", (3,))], [Port("w", (3,))]),
         Constant("c", "v", np.zeros(3)),
     )

@@ -184,7 +184,7 @@ def test_anfis_observer_beats_no_estimate_on_held_out_attitudes():
     # no constant in the consequents and inputs that vanish at the command: exactly the command
     np.testing.assert_allclose(attitude_angle(out["q_est"], np.tile(sc.q_cmd, (2, 1))), 0.0, atol=1e-12)
     np.testing.assert_array_equal(out["omega_est"], 0.0)
-    with pytest.raises(ShapeError, match="23 inputs"):
+    with pytest.raises(ShapeError, match="41 inputs"):
         ANFISObserver(ANFISRegressor(epochs=0).fit(x[:, :4], y), sc.q_cmd)
 
 
@@ -202,9 +202,10 @@ def test_sensor_features_are_the_small_angle_wahba_terms():
     np.testing.assert_allclose(f[:3], -(np.eye(3) - np.outer(s, s)) @ dtheta[0], atol=1e-7)
     np.testing.assert_allclose(f[9:12], -(np.eye(3) - np.outer(m, m)) @ dtheta[0], atol=1e-7)
     np.testing.assert_allclose(f[3:6], m * (m @ f[:3]), atol=1e-15)
-    assert f[21] == pytest.approx(s @ m) and f[22] == 1.0
+    assert f[39] == pytest.approx(s @ m) and f[40] == 1.0
+    np.testing.assert_allclose(f[18:36], f[:18] / max(1 - (s @ m) ** 2, 0.05), rtol=1e-12)
     eclipse = observer_features(np.zeros((1, 3)), mag_b, sun, mag, np.zeros((1, 3)), q_cmd)[0]
-    assert eclipse[22] == 0.0 and eclipse[21] == 0.0  # no sun: no sun terms, no geometry
+    assert eclipse[40] == 0.0 and eclipse[39] == 0.0  # no sun: no sun terms, no geometry
     assert np.all(eclipse[:9] == 0.0) and np.all(eclipse[12:18] == 0.0)
     np.testing.assert_array_equal(eclipse[9:12], f[9:12])  # the field's error is still read
 

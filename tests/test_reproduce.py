@@ -28,6 +28,8 @@ TINY = ReproConfig(
     dagger_runs=3,
     selection_runs=3,
     anfis_tuning_runs=2,
+    optimal_runs=3,
+    optimal_labels=5,
     mc_runs=4,
     tradeoff_omega_ns=(0.5, 0.9),
     tradeoff_zetas=(0.9,),
@@ -298,11 +300,14 @@ def test_damaged_or_missing_cached_output_is_recomputed(tiny_run):
     assert not again["steps"]["tradeoff"]["cached"] and again["steps"]["monte_carlo"]["cached"]
     assert any("tradeoff.csv missing or changed" in line for line in logs)
     assert (out / "tradeoff.csv").read_text() == good
+    before = (out / "pwpf.json").read_text()
     (out / "pwpf.json").unlink()
     logs = []
     again = reproduce(out, TINY, progress=False, log=logs.append)
-    assert not again["steps"]["pwpf"]["cached"] and not again["steps"]["monte_carlo"]["cached"]
+    # pwpf reruns; the Monte Carlo reads nothing of it, so it stays cached
+    assert not again["steps"]["pwpf"]["cached"] and again["steps"]["monte_carlo"]["cached"]
     assert any("pwpf.json missing" in line for line in logs)
+    assert (out / "pwpf.json").read_text() == before
 
 
 @pytest.mark.parametrize(

@@ -132,12 +132,12 @@ class IntegratedANFIS(RegressorBlock):
     Inputs are what the spacecraft measures and knows: the errors between the measured sun
     and field directions and where they would be seen at the command, their products with
     the reference directions, the gyro, the sun–field angle and whether the sun is seen
-    (the 23 features of :func:`~adcs_toolbox.estimation.observer_features`).
+    (the 41 features of :func:`~adcs_toolbox.estimation.observer_features`).
 
     Parameters
     ----------
     model : object
-        A fitted regressor with ``predict``, 23 inputs and 3 outputs (torque, N·m).
+        A fitted regressor with ``predict``, 41 inputs and 3 outputs (torque, N·m).
     q_cmd : array_like, shape (4,)
         Commanded attitude (unit quaternion, scalar last).
     torque_max : float
@@ -167,7 +167,7 @@ class IntegratedANFIS(RegressorBlock):
         self.torque_max = limit
 
     def features(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], ctx: StepContext) -> np.ndarray:
-        """The 23 sensor features of this sample's readings (see ``observer_features``).
+        """The 41 sensor features of this sample's readings (see ``observer_features``).
 
         Parameters
         ----------
@@ -182,7 +182,7 @@ class IntegratedANFIS(RegressorBlock):
 
         Returns
         -------
-        numpy.ndarray, shape (B, 23)
+        numpy.ndarray, shape (B, 41)
         """
         return observer_features(u["sun_body"], u["mag_dir"], u["sun_eci"], u["mag_eci"], u["omega_meas"], self.q_cmd)
 

@@ -6,14 +6,15 @@ point this is smooth and one-to-one: no quaternion sign ambiguity (``q`` and ``-
 would be two targets for one input) and no Euler-angle singularity; rates are the
 body rates (rad/s).
 
-Inputs (23, :func:`observer_features`), all computed from what the spacecraft measures
+Inputs (41, :func:`observer_features`), all computed from what the spacecraft measures
 and knows. With ``s`` and ``m`` the sun and field reference directions in the commanded
 frame, ``C(q_cmd) r`` (``s = 0`` when the sun is not seen), and the *direction errors*
 ``v_s = s × sun_body`` and ``v_m = m × mag_dir`` (zero at the command; to first order
 ``v = -(I - r rᵀ) δθ``, the gradient of Wahba's cost):
 
 * the direction errors and their products with the geometry (18): ``v_s, m(m·v_s),
-  s(m·v_s), v_m, s(s·v_m), m(s·v_m)``;
+  s(m·v_s), v_m, s(s·v_m), m(s·v_m)``, and the same divided by ``sin²`` of the sun–field
+  angle, ``1 - (s·m)²`` floored at :data:`SIN2_FLOOR` (18);
 * the gyro reading (3);
 * the cosine of the sun–field angle ``s·m`` and whether the sun is seen (2).
 
@@ -21,7 +22,9 @@ Why these: the small-angle attitude error is ``δθ = -W⁻¹(a_s v_s + a_m v_m)
 ``W = (a_s + a_m) I - a_s s sᵀ - a_m m mᵀ``. ``W`` and its inverse lie in the algebra
 spanned by ``I, s sᵀ, m mᵀ, s mᵀ, m sᵀ``, whose structure depends on ``s·m`` alone, so
 ``δθ`` — and any PD torque of it — is *linear* in the 18 products with coefficients that
-are functions of ``s·m`` only. A first-order Takagi–Sugeno model whose rules read
+are functions of ``s·m`` only. Those coefficients grow like ``1 / (1 ∓ s·m)`` as the two
+directions become parallel (the rotation about them becomes unobservable); with the
+products also divided by ``1 - (s·m)²``, smooth coefficients on both sets follow them. A first-order Takagi–Sugeno model whose rules read
 ``s·m`` and the sun flag (:data:`PREMISE_FEATURES`) and whose consequents are linear in
 the products and the gyro without a constant (:data:`ERROR_FEATURES`) can therefore
 represent the estimator, the controller or both, at every orbit position and season,
@@ -61,22 +64,21 @@ __all__ = [
     "ERROR_FEATURES",
     "PREMISE_FEATURES",
     "FEATURE_NAMES",
+    "SIN2_FLOOR",
 ]
 
+_PRODUCTS = ("v_s", "m(m·v_s)", "s(m·v_s)", "v_m", "s(s·v_m)", "m(s·v_m)")
 FEATURE_NAMES = (
-    *(f"v_s[{i}]" for i in range(3)),
-    *(f"m(m·v_s)[{i}]" for i in range(3)),
-    *(f"s(m·v_s)[{i}]" for i in range(3)),
-    *(f"v_m[{i}]" for i in range(3)),
-    *(f"s(s·v_m)[{i}]" for i in range(3)),
-    *(f"m(s·v_m)[{i}]" for i in range(3)),
+    *(f"{name}[{i}]" for name in _PRODUCTS for i in range(3)),
+    *(f"{name}[{i}]/sin²" for name in _PRODUCTS for i in range(3)),
     *(f"omega_meas[{i}]" for i in range(3)),
     "s·m",
     "sun_seen",
 )
 N_FEATURES = len(FEATURE_NAMES)
-ERROR_FEATURES = tuple(range(21))  # zero at rest at the command: the consequent inputs
-PREMISE_FEATURES = (21, 22)  # the geometry the rules are scheduled on
+ERROR_FEATURES = tuple(range(N_FEATURES - 2))  # zero at rest at the command: the consequent inputs
+PREMISE_FEATURES = (N_FEATURES - 2, N_FEATURES - 1)  # the geometry the rules are scheduled on
+SIN2_FLOOR = 0.05  # 1 - (s·m)² below this (sun and field within 13° of parallel) is held at it
 
 
 def rotation_vector(q: ArrayLike, q_cmd: ArrayLike) -> np.ndarray:
@@ -127,7 +129,7 @@ def observer_features(
     omega_meas: ArrayLike,
     q_cmd: ArrayLike,
 ) -> np.ndarray:
-    """The 23 inputs of the sensor-fed ANFIS models from readings and reference vectors.
+    """The 41 inputs of the sensor-fed ANFIS models from readings and reference vectors.
 
     Parameters
     ----------
@@ -145,7 +147,7 @@ def observer_features(
 
     Returns
     -------
-    numpy.ndarray, shape (B, 23)
+    numpy.ndarray, shape (B, 41)
         The features of :data:`FEATURE_NAMES` (module docstring); dimensionless but for
         the rates (rad/s).
     """
@@ -161,12 +163,14 @@ def observer_features(
         return np.einsum("ij,ij->i", a, b)[:, None]
 
     m_vs, s_vm = dot(m, v_s), dot(s, v_m)
-    products = (v_s, m * m_vs, s * m_vs, v_m, s * dot(s, v_m), m * s_vm)
-    return np.concatenate((*products, omega_meas, dot(s, m), seen.astype(float)), axis=1)
+    products = np.concatenate((v_s, m * m_vs, s * m_vs, v_m, s * dot(s, v_m), m * s_vm), axis=1)
+    cosine = dot(s, m)
+    sin2 = np.maximum(1.0 - cosine**2, SIN2_FLOOR)
+    return np.concatenate((products, products / sin2, omega_meas, cosine, seen.astype(float)), axis=1)
 
 
 class ANFISObserver(Block):
-    """A fitted ANFIS (23 inputs, 6 outputs) as an attitude and rate observer block.
+    """A fitted ANFIS (41 inputs, 6 outputs) as an attitude and rate observer block.
 
     Parameters
     ----------

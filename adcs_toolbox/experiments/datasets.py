@@ -149,7 +149,7 @@ def generate_observer_data(
     Returns
     -------
     tuple of numpy.ndarray
-        ``(X (n, 23), y (n, 6) = [δθ (rad), ω (rad/s)])`` with
+        ``(X (n, 41), y (n, 6) = [δθ (rad), ω (rad/s)])`` with
         ``n = n_epochs · n_times · per_time``.
     """
     n_times = positive_int(n_times, "n_times")

@@ -46,7 +46,7 @@ __all__ = [
     "ImitationTask",
 ]
 
-FEATURE_SETS = ("controller", "sensors")  # what the student reads: (q_e, ω) or the 23 sensor features
+FEATURE_SETS = ("controller", "sensors")  # what the student reads: (q_e, ω) or the 41 sensor features
 _UNLIMITED_NM = 1e9  # the teacher's law is read before its limit
 
 

@@ -250,19 +250,20 @@ def train_observer(cfg: ReproConfig, out: Path, progress: bool) -> dict:
 
 
 def _quest(signals: dict, scenario) -> np.ndarray:
-    """QUEST (the q-method, weights 1/σ²) sample by sample; the sun's weight is 0 when it is not seen."""
+    """QUEST (the q-method, weights 1/σ²) sample by sample; NaN where the sun is not seen (one vector)."""
     seen = np.linalg.norm(signals["sun_body"], axis=-1) > 0.5
-    body = np.stack((np.where(seen[..., None], signals["sun_body"], signals["mag_dir"]), signals["mag_dir"]), axis=-2)
-    ref = np.stack((unit_vectors(signals["sun_eci"]), unit_vectors(signals["mag_eci"])), axis=-2)
-    ref[..., 0, :] = np.where(seen[..., None], ref[..., 0, :], ref[..., 1, :])
+    body = np.stack((signals["sun_body"][seen], signals["mag_dir"][seen]), axis=-2)
+    ref = np.stack((unit_vectors(signals["sun_eci"][seen]), unit_vectors(signals["mag_eci"][seen])), axis=-2)
     n = scenario.sensors
     sigma = np.array([max(np.deg2rad(n.sun_noise_deg), 1e-5), max(mag_direction_noise_rad(n.mag_noise_nT), 1e-5)])
-    weights = np.broadcast_to(1.0 / sigma**2, (*seen.shape, 2)).copy()
-    weights[..., 0] = np.where(seen, weights[..., 0], 0.0)
-    return q_method(body, ref, weights)
+    q = np.full((*seen.shape, 4), np.nan)
+    q[seen] = q_method(body, ref, 1.0 / sigma**2)
+    return q
 
 
 def _error_table(err: np.ndarray) -> dict:
+    """RMS, p95 and max of the finite errors (an observer without an attitude there gives none)."""
+    err = err[np.isfinite(err)]
     if err.size == 0:
         return {"samples": 0, "rms_deg": None, "p95_deg": None, "max_deg": None}
     return {
@@ -310,7 +311,10 @@ def compare_observers(cfg: ReproConfig, out: Path, progress: bool) -> dict:
     }
     table = {}
     for name, q_est in estimates.items():
-        err = metrics.attitude_error_deg(q_est[:, skip:], truth)
+        q_est = q_est[:, skip:]
+        has = np.isfinite(q_est).all(axis=-1)  # QUEST has no attitude from one vector
+        err = np.full(has.shape, np.nan)
+        err[has] = metrics.attitude_error_deg(q_est[has], truth[has])
         table[name] = {"sunlit": _error_table(err[lit]), "shadow": _error_table(err[~lit])}
     ratio = table["ANFIS observer"]["sunlit"]["rms_deg"] / table["TRIAD"]["sunlit"]["rms_deg"]
     record = {"runs": starts.n, "skipped_s": 2.0, "observers": table, "anfis_to_triad_rms": ratio}
