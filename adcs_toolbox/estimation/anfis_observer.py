@@ -24,13 +24,15 @@ spanned by ``I, s sᵀ, m mᵀ, s mᵀ, m sᵀ``, whose structure depends on ``s
 ``δθ`` — and any PD torque of it — is *linear* in the 18 products with coefficients that
 are functions of ``s·m`` only. Those coefficients grow like ``1 / (1 ∓ s·m)`` as the two
 directions become parallel (the rotation about them becomes unobservable); with the
-products also divided by ``1 - (s·m)²``, smooth coefficients on both sets follow them. A first-order Takagi–Sugeno model whose rules read
-``s·m`` and the sun flag (:data:`PREMISE_FEATURES`) and whose consequents are linear in
-the products and the gyro without a constant (:data:`ERROR_FEATURES`) can therefore
-represent the estimator, the controller or both, at every orbit position and season,
-and outputs exactly zero at rest at the command. In the Earth's shadow the sun terms
-vanish and the rotation about the field line is not observable from one sample: the
-rules of the sun-not-seen region learn what the field and the gyro still tell.
+products also divided by ``1 - (s·m)²``, smooth coefficients on both sets follow them.
+A first-order Takagi–Sugeno model whose rules read ``s·m`` and the sun flag
+(:data:`PREMISE_FEATURES`) and whose consequents are linear in the products and the gyro
+without a constant (:data:`ERROR_FEATURES`, or :data:`PRODUCT_FEATURES` without the
+divided ones) can therefore represent the estimator, the controller or both, at every
+orbit position and season, and outputs exactly zero at rest at the command. In the
+Earth's shadow the sun terms vanish and the rotation about the field line is not
+observable from one sample: the rules of the sun-not-seen region learn what the field
+and the gyro still tell.
 """
 
 from __future__ import annotations
@@ -63,6 +65,7 @@ __all__ = [
     "N_FEATURES",
     "ERROR_FEATURES",
     "PREMISE_FEATURES",
+    "PRODUCT_FEATURES",
     "FEATURE_NAMES",
     "SIN2_FLOOR",
 ]
@@ -77,6 +80,9 @@ FEATURE_NAMES = (
 )
 N_FEATURES = len(FEATURE_NAMES)
 ERROR_FEATURES = tuple(range(N_FEATURES - 2))  # zero at rest at the command: the consequent inputs
+# the products and the gyro without the ones divided by sin² (they amplify the sensor noise where
+# the sun and the field are near parallel: the integrated controller flies worse with them)
+PRODUCT_FEATURES = (*range(18), 36, 37, 38)
 PREMISE_FEATURES = (N_FEATURES - 2, N_FEATURES - 1)  # the geometry the rules are scheduled on
 SIN2_FLOOR = 0.05  # 1 - (s·m)² below this (sun and field within 13° of parallel) is held at it
 

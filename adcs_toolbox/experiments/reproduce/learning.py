@@ -27,7 +27,7 @@ from adcs_toolbox.design.anfis_tuning import tune_anfis_controller
 from adcs_toolbox.design.cost import training_conditions
 from adcs_toolbox.design.tuning import tune_pid
 from adcs_toolbox.errors import ValidationError
-from adcs_toolbox.estimation.anfis_observer import ERROR_FEATURES, PREMISE_FEATURES
+from adcs_toolbox.estimation.anfis_observer import ERROR_FEATURES, PREMISE_FEATURES, PRODUCT_FEATURES
 from adcs_toolbox.estimation.quest import q_method
 from adcs_toolbox.experiments.datasets import generate_observer_data
 from adcs_toolbox.experiments.imitation import ImitationTask, PolicyTeacher, dagger
@@ -211,7 +211,7 @@ def train_integrated(cfg: ReproConfig, out: Path, progress: bool) -> dict:
         model_key="integrated",
         feature_set="sensors",
         teacher=PolicyTeacher(teacher_gains(out), sc.q_cmd, sc.torque_max_nm),
-        fits=_candidates(cfg, cfg.integrated_rules, ERROR_FEATURES, PREMISE_FEATURES),
+        fits=_candidates(cfg, cfg.integrated_rules, PRODUCT_FEATURES, PREMISE_FEATURES),
         scenario=sc,
         stride=cfg.sample_stride,
     )

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import platform
@@ -26,6 +27,7 @@ __all__ = [
     "ConfigView",
     "UndeclaredConfigRead",
     "step_fingerprint",
+    "source_hash",
     "reproduce",
     "StepFailed",
 ]
@@ -222,8 +224,25 @@ def _fingerprint(cfg: ReproConfig) -> str:
     return hashlib.sha256(json.dumps(cfg.to_dict(), sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
+@functools.lru_cache(maxsize=1)
+def source_hash() -> str:
+    """SHA-256 of the package's Python source: a changed toolbox invalidates every cached step.
+
+    Returns
+    -------
+    str
+        16 hex digits over every ``adcs_toolbox/**/*.py`` (path and content, sorted).
+    """
+    root = Path(__file__).resolve().parents[2]
+    digest = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        digest.update(path.relative_to(root).as_posix().encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
 def step_fingerprint(cfg: ReproConfig, step: Step, upstream: dict) -> str:
-    """The cache key of one step: its configuration fields, the package version and its inputs' content.
+    """The cache key of one step: its configuration fields, the toolbox's source and its inputs' content.
 
     Parameters
     ----------
@@ -244,6 +263,7 @@ def step_fingerprint(cfg: ReproConfig, step: Step, upstream: dict) -> str:
         "config": {name: full[name] for name in step.config},
         "inputs": {name: upstream.get(name) for name in step.after},
         "version": _versions().get("adcs_toolbox"),
+        "source": source_hash(),
     }
     return hashlib.sha256(json.dumps(key, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
@@ -336,12 +356,12 @@ def reproduce(
     """Run (or resume) the whole reproduction into ``out_dir`` and write ``REPORT.md``.
 
     A step whose marker ``out_dir/.steps/<name>.json`` carries the same fingerprint —
-    of the configuration fields it reads, the package version and the content of the
-    files it reads from earlier steps (:func:`step_fingerprint`) — and whose output files
-    still have the content hashes recorded there is reused unless ``force``. A change of
-    configuration reruns only the steps that read the changed fields and, if their
-    outputs change, the steps that read those; a missing or damaged output (said in the
-    log) reruns its step.
+    of the configuration fields it reads, the toolbox's version and source, and the
+    content of the files it reads from earlier steps (:func:`step_fingerprint`) — and
+    whose output files still have the content hashes recorded there is reused unless
+    ``force``. A change of configuration reruns only the steps that read the changed
+    fields and, if their outputs change, the steps that read those; a changed toolbox
+    reruns every step; a missing or damaged output (said in the log) reruns its step.
     A failing step raises :class:`StepFailed` naming it; the earlier steps stay cached, so
     the next call resumes there.
 

@@ -141,16 +141,17 @@ def _ties_text(ties: list) -> str:
 
 
 def _memory_sentence(gains: dict) -> str:
-    """What the teacher's integral gains say about what the ANFIS (inputs q_e, ω) can imitate."""
+    """What the tables' PID's integral gains say about imitating it from (q_e, ω)."""
     kq, kw = np.asarray(gains["kq"], dtype=float), np.asarray(gains["kw"], dtype=float)
     if not np.any(kq) and not np.any(kw):
         return (
-            "The teacher PID has K_q = K_ω = 0 after tuning, so its torque is a function of (q_e, ω), "
-            "the ANFIS controller's inputs."
+            "The tables' PID has K_q = K_ω = 0 after tuning, so its torque is a function of (q_e, ω), "
+            "the ANFIS controller's inputs; the ANFIS imitates the memoryless teacher named above."
         )
     return (
-        f"The teacher PID has integral gains (largest K_q {kq.max():.3g} N·m/s, K_ω {kw.max():.3g} N·m/rad), so "
-        "its torque also depends on its integrators, which the ANFIS controller's inputs (q_e, ω) do not contain."
+        f"The tables' PID has integral gains (largest K_q {kq.max():.3g} N·m/s, K_ω {kw.max():.3g} N·m/rad), so "
+        "its torque also depends on its integrators, which the ANFIS controller's inputs (q_e, ω) do not contain; "
+        "the ANFIS imitates the memoryless teacher named above."
     )
 
 
