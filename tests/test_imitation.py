@@ -180,3 +180,26 @@ def test_the_optimal_teacher_demonstrates_within_the_limit_and_beats_the_pd():
     assert np.all(optimal["J"] < pd["J"])  # an optimum beats a feasible policy on its own cost
     with pytest.raises(ValidationError, match="true state"):
         teacher_.demonstrations(SC, starts, feature_set="sensors", sensor_noise=False, seed=0, stride=10)
+
+
+class _FailsOnRun1(_Linear):
+    """A student whose torque is NaN on run 1 (a model that broke)."""
+
+    def predict(self, x):
+        out = super().predict(x)
+        out[1] = np.nan
+        return out
+
+
+def test_a_failed_run_is_scored_as_failed_not_a_crash():
+    from adcs_toolbox.experiments.montecarlo_job import paper_study
+
+    starts = st.draw_starts(3, 6, SC.inertia_kgm2)
+    model = _FailsOnRun1(-np.vstack((np.diag(GAINS.kp), np.diag(GAINS.kd))))
+    spec = SystemSpec("anfis", "truth")
+    score = im.closed_loop_score(spec, SC, starts, models={"controller": model}, seed=0)
+    assert score["final_error_deg"][1] == 180.0 and np.isinf(score["J"][1]) and np.isinf(score["settling_band_s"][1])
+    assert np.all(np.isfinite(score["J"][[0, 2]]))
+    table = paper_study(spec, SC, GAINS, {"controller": model}, seed=2).run(3, progress=False).table
+    assert table["failed"].tolist() == [False, True, False]
+    assert np.isnan(table["final_phi_deg"][1]) and np.isfinite(table["final_phi_deg"][[0, 2]]).all()

@@ -149,14 +149,25 @@ def test_a_step_reading_an_undeclared_field_is_refused(tmp_path):
 
 
 def test_the_monte_carlo_seeds_are_never_training_seeds():
-    """Every random use has its own seed; DAgger round k uses the DAgger seed + k (k < 100)."""
+    """Every use's seed range is disjoint from every other's; the studies' seeds serve nothing else."""
     for master in (0, 1, 7, 123):
         cfg = ReproConfig(seed=master)
-        training = {cfg.seed_for(u) for u in SEED_OFFSETS if not u.startswith("monte_carlo")}
-        training |= {cfg.seed_for("dagger") + k for k in range(100)}
-        studies = {cfg.seed_for("monte_carlo"), cfg.seed_for("monte_carlo_orbit"), cfg.monte_carlo_seed}
-        assert len(studies) == 2 and not studies & training
-        assert len(set(SEED_OFFSETS.values())) == len(SEED_OFFSETS)
+        ranges = {use: {cfg.seed_for(use, k) for k in range(count)} for use, (_, count) in SEED_OFFSETS.items()}
+        every = [seed for seeds in ranges.values() for seed in seeds]
+        assert len(every) == len(set(every))
+        assert cfg.monte_carlo_seed == cfg.seed_for("monte_carlo")
+    with pytest.raises(ValidationError, match="`k` in"):
+        ReproConfig().seed_for("dagger", 50)
+
+
+def test_the_seeds_the_tiny_run_passed_are_the_declared_ones(tiny_run):
+    """The report lists the seeds, computed from the same table the steps draw from."""
+    out, _, _ = tiny_run
+    report = (out / "REPORT.md").read_text()
+    assert f"monte_carlo {TINY.seed_for('monte_carlo')}" in report
+    assert f"selection {TINY.seed_for('selection')}" in report
+    mc = pd.read_csv(out / "monte_carlo.csv")
+    assert mc["system"].nunique() == len(MONTE_CARLO_SYSTEMS)
 
 
 def test_catalogue_specs_build_the_compared_systems():

@@ -190,11 +190,14 @@ class IntegratedANFIS(RegressorBlock):
 class SafeANFISController(ANFISController):
     """PD plus a bounded ANFIS correction: ``M_c = sat(-K_p q_e - K_d ω + sat_δ(f(q_e, ω)))``.
 
-    The PD keeps its stability argument: with ``V = ½ ωᵀJω + K_p-weighted attitude
-    energy``, the correction adds at most ``δ |ω|`` to ``V̇ = -ωᵀ K_d ω``, so the rates are
-    ultimately bounded by ``δ / min K_d`` whatever the model learned; a correction
-    without a constant term is zero at rest, so rest at the command stays an
-    equilibrium.
+    What the bound guarantees whatever the model learned, by the PD's energy argument
+    (``V = ½ ωᵀJω + attitude energy``, ``V̇ = -ωᵀK_d ω + ωᵀΔ`` with ``|Δ_i| <= δ``): the rates
+    are ultimately bounded, ``|ω| <= √3 δ / min K_d``, and the spacecraft can come to rest
+    only where the PD's torque is within the bound on every axis, ``|K_p,i q_e,i| <= δ`` —
+    within about ``2 asin(δ / min K_p)`` of the command. A correction without a constant
+    term is zero at rest, so the command stays a rest point; whether it is the only one the
+    learned correction leaves is not guaranteed, and is measured (the Monte Carlo's final
+    errors).
 
     Parameters
     ----------

@@ -23,6 +23,7 @@ from adcs_toolbox import metrics
 from adcs_toolbox.controllers.anfis_controller import controller_features
 from adcs_toolbox.controllers.gains import PIDGains
 from adcs_toolbox.controllers.pid import QuaternionPID
+from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.core.validation import positive_float, positive_int
 from adcs_toolbox.design.cost import eq11_cost
 from adcs_toolbox.errors import ValidationError
@@ -44,8 +45,10 @@ __all__ = [
     "mirrored",
     "FEATURE_SETS",
     "ImitationTask",
+    "SCORING_NOISE",
 ]
 
+SCORING_NOISE = 50  # dagger(seed=s): round k flies with noise seed s + k, the held-out scores with s + 50
 FEATURE_SETS = ("controller", "sensors")  # what the student reads: (q_e, ω) or the 41 sensor features
 _UNLIMITED_NM = 1e9  # the teacher's law is read before its limit
 
@@ -97,9 +100,11 @@ class PolicyTeacher:
         numpy.ndarray, shape (n, 3)
             Torque command, N·m; clipped at ``±torque_max`` it is what the teacher flies.
         """
-        x = np.zeros((q.shape[0], self._law.n_states))
+        n = q.shape[0]
+        x = np.zeros((n, self._law.n_states))
         u = {"q": np.ascontiguousarray(q), "omega": np.ascontiguousarray(omega)}
-        return self._law.output(0.0, x, u, StepContext(None))["torque"]
+        ctx = StepContext(BatchGenerator(0, self._law.name, range(n)))  # the law draws nothing
+        return self._law.output(0.0, x, u, ctx)["torque"]
 
     def _spec(self, sensor_noise: bool) -> SystemSpec:
         return SystemSpec("pid", "truth", sensor_noise=sensor_noise, name=self.name)
@@ -197,8 +202,10 @@ def _features(signals: dict, feature_set: str, q_cmd: np.ndarray) -> np.ndarray:
     if feature_set == "controller":
         return controller_features(signals["plant.q"], signals["plant.omega"], q_cmd)
     shape = signals["sun_body"].shape[:-1]
-    rows = [signals[k].reshape(-1, 3) for k in ("sun_body", "mag_dir", "sun_eci", "mag_eci", "omega_meas")]
-    return observer_features(*rows, q_cmd).reshape(*shape, -1)
+    sun, mag, sun_ref, mag_ref, gyro = (
+        signals[k].reshape(-1, 3) for k in ("sun_body", "mag_dir", "sun_eci", "mag_eci", "omega_meas")
+    )
+    return observer_features(sun, mag, sun_ref, mag_ref, gyro, q_cmd).reshape(*shape, -1)
 
 
 def fly(
@@ -244,7 +251,7 @@ def fly(
         spec = replace(spec, record_sensors=True)
     diagram = _diagram(spec, scenario, starts, gains, models)
     res = simulate(diagram, scenario.t_final_s, scenario.dt_s, batch=starts.n, seed=seed, on_nonfinite="mark")
-    names = ("plant.q", "plant.omega", "controller.torque")
+    names: tuple[str, ...] = ("plant.q", "plant.omega", "controller.torque")
     if feature_set == "sensors":
         names += ("sun_body", "mag_dir", "sun_eci", "mag_eci", "omega_meas")
     s = {k: res.signals[k][:, ::stride] for k in names}
@@ -299,21 +306,29 @@ def closed_loop_score(
     Returns
     -------
     dict
-        Per run: ``J`` (Eq. 11, s), ``fuel_Nms``, ``settling_band_s`` (NaN if it never
-        settles), ``final_error_deg`` (largest final Euler error; 180 for a run that failed).
+        Per run: ``J`` (Eq. 11, s), ``fuel_Nms``, ``settling_band_s`` (``inf`` if it never
+        settles), ``final_error_deg`` (largest final Euler error). A run that failed
+        (non-finite state, marked by the engine) has ``J``, fuel and settling ``inf`` and a
+        final error of 180°.
     """
     diagram = _diagram(spec, scenario, starts, gains, models)
     res = simulate(diagram, scenario.t_final_s, scenario.dt_s, batch=starts.n, seed=seed, on_nonfinite="mark")
-    q, torque = res.signals["plant.q"], res.signals["controller.torque"]
-    summary = metrics.closed_loop_summary(q, torque, res.time, scenario.q_cmd, band_deg=band_deg)
-    q_e = controller_features(q, res.signals["plant.omega"], scenario.q_cmd)[..., :3]
-    final = summary["final_error_deg"].max(axis=1)
-    return {
-        "J": eq11_cost(res.signals["plant.omega"], q_e, scenario.dt_s),
-        "fuel_Nms": summary["fuel_Nms"].sum(axis=1),
-        "settling_band_s": summary["settling_band_s"].max(axis=1),
-        "final_error_deg": np.where(np.isfinite(final), final, 180.0),
+    q, torque, omega = res.signals["plant.q"], res.signals["controller.torque"], res.signals["plant.omega"]
+    ok = np.isfinite(q).all(axis=(1, 2)) & np.isfinite(torque).all(axis=(1, 2)) & np.isfinite(omega).all(axis=(1, 2))
+    out = {
+        "J": np.full(starts.n, np.inf),
+        "fuel_Nms": np.full(starts.n, np.inf),
+        "settling_band_s": np.full(starts.n, np.inf),
+        "final_error_deg": np.full(starts.n, 180.0),
     }
+    if ok.any():
+        summary = metrics.closed_loop_summary(q[ok], torque[ok], res.time, scenario.q_cmd, band_deg=band_deg)
+        q_e = controller_features(q[ok], omega[ok], scenario.q_cmd)[..., :3]
+        out["J"][ok] = eq11_cost(omega[ok], q_e, scenario.dt_s)
+        out["fuel_Nms"][ok] = summary["fuel_Nms"].sum(axis=1)
+        out["settling_band_s"][ok] = summary["settling_band_s"].max(axis=1)
+        out["final_error_deg"][ok] = summary["final_error_deg"].max(axis=1)
+    return out
 
 
 @dataclass(frozen=True)
@@ -481,7 +496,8 @@ def dagger(
     round_starts : sequence of Starts
         One set of starts per DAgger round, flown by the previous round's student.
     seed : int, keyword-only
-        Seed of the sensor noise (round ``k`` flies with ``seed + k``).
+        Seed of the sensor noise: round ``k`` flies with ``seed + k`` (``k <`` :data:`SCORING_NOISE`),
+        every score on the held-out starts with ``seed + SCORING_NOISE``.
     progress : callable, optional, keyword-only
         Receives one line per round.
 
@@ -489,11 +505,13 @@ def dagger(
     -------
     DaggerResult
     """
+    if len(round_starts) >= SCORING_NOISE:
+        raise ValidationError(f"Expected fewer than {SCORING_NOISE} DAgger rounds, got {len(round_starts)}.")
     sc, teacher = task.scenario, task.teacher
     x, y = teacher.demonstrations(
         sc, train, feature_set=task.feature_set, sensor_noise=task.student.sensor_noise, seed=seed, stride=task.stride
     )
-    teacher_score = teacher.score(sc, held_out, seed=seed + 10_000)
+    teacher_score = teacher.score(sc, held_out, seed=seed + SCORING_NOISE)
     result = DaggerResult(model=None, kept_round=0, teacher_score=teacher_score)
     best: DaggerRound | None = None
     model: Any = None  # the previous round's student, flown by the next round
@@ -511,7 +529,7 @@ def dagger(
             keep = _label_subset(visited.q.shape[0], task.max_labels, seed + k)
             x = np.concatenate((x, visited.features[keep]))
             y = np.concatenate((y, teacher.label(visited.q[keep], visited.omega[keep])))
-        model, record = _best_candidate(task, k, x, y, held_out, teacher_score, seed + 10_000)
+        model, record = _best_candidate(task, k, x, y, held_out, teacher_score, seed + SCORING_NOISE)
         result.rounds.append(record)
         if progress is not None:
             progress(

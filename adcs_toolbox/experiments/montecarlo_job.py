@@ -155,16 +155,23 @@ def _build(
 
 
 def _summarize(result: SimulationResult, draws: Mapping, *, scenario: Scenario) -> dict:
-    err = metrics.euler_error(result.signals["plant.q"], scenario.q_cmd)
-    final = np.rad2deg(metrics.final_error(err))
-    fuel = metrics.fuel(result.signals["controller.torque"], scenario.dt_s).sum(axis=1)
-    band = metrics.settling_time(err, result.time, band=np.deg2rad(metrics.SETTLING_BAND_DEG))
+    """Final errors, fuel and settling per run; NaN (and settling ``inf``) for a run that failed."""
+    q, torque = result.signals["plant.q"], result.signals["controller.torque"]
+    ok = np.isfinite(q).all(axis=(1, 2)) & np.isfinite(torque).all(axis=(1, 2))
+    final = np.full((q.shape[0], 3), np.nan)
+    fuel = np.full(q.shape[0], np.nan)
+    band = np.full(q.shape[0], np.inf)
+    if ok.any():
+        err = metrics.euler_error(q[ok], scenario.q_cmd)
+        final[ok] = np.rad2deg(metrics.final_error(err))
+        fuel[ok] = metrics.fuel(torque[ok], scenario.dt_s).sum(axis=1)
+        band[ok] = metrics.settling_time(err, result.time, band=np.deg2rad(metrics.SETTLING_BAND_DEG)).max(axis=1)
     return {
         "final_phi_deg": final[:, 0],
         "final_theta_deg": final[:, 1],
         "final_psi_deg": final[:, 2],
         "fuel_Nms": fuel,
-        "settling_band_s": band.max(axis=1),
+        "settling_band_s": band,
     }
 
 

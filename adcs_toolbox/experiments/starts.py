@@ -13,9 +13,10 @@ from adcs_toolbox.core.validation import nonnegative_float, positive_float, posi
 from adcs_toolbox.dynamics.dispersion import first_physical
 from adcs_toolbox.environment.block import OrbitStarts
 
-__all__ = ["Starts", "draw_starts", "along_the_orbit", "YEAR_S"]
+__all__ = ["Starts", "draw_starts", "along_the_orbit", "YEAR_S", "RATE_RANGE_RADPS"]
 
 _INERTIA_CANDIDATES = 64
+RATE_RANGE_RADPS = 0.08  # default start rates, ± per axis (the Table 2 rates lie inside)
 
 
 @dataclass(frozen=True)
@@ -76,7 +77,7 @@ def draw_starts(
     nominal_inertia: ArrayLike,
     *,
     euler_deg: float = 15.0,
-    rate_radps: float = 0.08,
+    rate_radps: float = RATE_RANGE_RADPS,
     inertia_kgm2: float = 1.0,
     orbit: Callable[[int, np.random.Generator], OrbitStarts] | None = None,
 ) -> Starts:

@@ -7,6 +7,7 @@ from typing import Any
 
 from adcs_toolbox.core.validation import nonnegative_float, positive_float, positive_int
 from adcs_toolbox.errors import InputTypeError, ValidationError
+from adcs_toolbox.experiments.datasets import HELD_OUT_SEED_OFFSET
 from adcs_toolbox.experiments.scenario import Scenario
 
 __all__ = ["ReproConfig", "PAPER_UNCERTAIN_INERTIA", "MONTE_CARLO_SEED_OFFSET", "SEED_OFFSETS", "ANFIS_TEACHERS"]
@@ -15,20 +16,25 @@ PAPER_UNCERTAIN_INERTIA = (2.5, 4.0, 3.3)  # Table 1, "in case of uncertainty", 
 MONTE_CARLO_SEED_OFFSET = 7  # the Monte Carlo step's seed is the master seed + 7 (its own streams)
 ANFIS_TEACHERS = ("baseline", "tuned-pd")
 
-# Every random use of the reproduction has its own seed, master seed + offset; the Monte
-# Carlo studies' seeds are never used for training, tuning or model selection (a test
-# checks that the seeds below are distinct for every master seed).
-SEED_OFFSETS = {
-    "tuning": 0,  # the 15 tuning starts (training_conditions)
-    "monte_carlo": MONTE_CARLO_SEED_OFFSET,  # the §5.3 study
-    "monte_carlo_orbit": MONTE_CARLO_SEED_OFFSET + 1,  # the along-the-orbit study
-    "teacher_flights": 100,  # the teacher's closed loops the students first learn from
-    "dagger": 200,  # DAgger round k flies from seed + 200 + k (k < 100)
-    "observer_training": 300,  # the observer's training situations
-    "anfis_tuning": 400,  # the starts the casadi closed-loop tuning optimises over
-    "optimal_teacher": 500,  # the starts of the optimal-control teacher's solutions
-    "selection": 1000,  # held-out starts every candidate model is flown on (model selection)
-    "observer_held_out": 1300,  # held-out sensor streams the observers are compared on
+# Every random use of the reproduction has its own seeds: ``seed + offset + k`` for ``0 <= k < count``
+# (``ReproConfig.seed_for(use, k)``). The ranges never overlap, so no seed serves two uses, and the
+# Monte Carlo studies' seeds are used for nothing else (tests/test_reproduce.py checks both).
+SEED_OFFSETS = {  # use: (offset, count)
+    "tuning": (0, 1),  # the 15 tuning starts (training_conditions)
+    "monte_carlo": (MONTE_CARLO_SEED_OFFSET, 1),  # the §5.3 study
+    "monte_carlo_orbit": (MONTE_CARLO_SEED_OFFSET + 1, 1),  # the along-the-orbit study
+    "teacher_flights": (100, 1),  # the teacher's closed loops the students first learn from
+    "dagger": (200, 50),  # the starts of DAgger round k (the PD teacher's students)
+    "optimal_dagger": (250, 50),  # the starts of DAgger round k (the optimal teacher's student)
+    "observer_training": (300, 4),  # the observer's situations (noise level k simulates with + k)
+    "anfis_tuning": (400, 1),  # the starts the casadi closed-loop tuning optimises over
+    "optimal_teacher": (500, 1),  # the starts of the optimal-control teacher's solutions
+    "noise_controller": (600, 51),  # sensor noise of the controller's DAgger: round k + k, scoring + 50
+    "noise_integrated": (700, 51),  # the same for the integrated ANFIS
+    "noise_optimal": (800, 51),  # the same for the optimal teacher's student
+    "tuning_held_out": (HELD_OUT_SEED_OFFSET, 1),  # the tuning's held-out starts (tune_job: held_out_seed)
+    "selection": (1100, 1),  # starts every candidate model is flown on (model selection)
+    "observer_held_out": (1300, 1),  # held-out sensor streams the observers are compared on
 }
 
 
@@ -184,8 +190,10 @@ class ReproConfig:
         positive_float(self.settling_band_deg, "settling_band_deg")
         if isinstance(self.dagger_rounds, bool) or not isinstance(self.dagger_rounds, int) or self.dagger_rounds < 0:
             raise ValidationError(f"Expected `dagger_rounds` to be an integer >= 0, got {self.dagger_rounds!r}.")
-        if self.dagger_rounds >= 100:
-            raise ValidationError(f"Expected `dagger_rounds` < 100 (its seeds), got {self.dagger_rounds!r}.")
+        if self.dagger_rounds >= SEED_OFFSETS["dagger"][1]:
+            raise ValidationError(
+                f"Expected `dagger_rounds` < {SEED_OFFSETS['dagger'][1]} (its seeds), got {self.dagger_rounds!r}."
+            )
         nonnegative_float(self.anfis_tuning_fuel_weight, "anfis_tuning_fuel_weight")
         nonnegative_float(self.optimal_fuel_weight, "optimal_fuel_weight")
         if self.anfis_teacher not in ANFIS_TEACHERS:
@@ -259,22 +267,27 @@ class ReproConfig:
         """The seed of the Monte Carlo step, ``seed + MONTE_CARLO_SEED_OFFSET``."""
         return self.seed + MONTE_CARLO_SEED_OFFSET
 
-    def seed_for(self, use: str) -> int:
-        """The seed of one random use of the reproduction (a key of :data:`SEED_OFFSETS`).
+    def seed_for(self, use: str, k: int = 0) -> int:
+        """The ``k``-th seed of one random use of the reproduction (a key of :data:`SEED_OFFSETS`).
 
         Parameters
         ----------
         use : str
             E.g. ``"teacher_flights"``, ``"selection"``, ``"monte_carlo_orbit"``.
+        k : int
+            Which of the use's seeds (a DAgger round, a noise level), ``0 <= k < count``.
 
         Returns
         -------
         int
-            ``seed + SEED_OFFSETS[use]``.
+            ``seed + offset + k``.
         """
         if use not in SEED_OFFSETS:
             raise ValidationError(f"Expected a seed use in {tuple(SEED_OFFSETS)}, got {use!r}.")
-        return self.seed + SEED_OFFSETS[use]
+        offset, count = SEED_OFFSETS[use]
+        if isinstance(k, bool) or not isinstance(k, int) or not 0 <= k < count:
+            raise ValidationError(f"Expected `k` in [0, {count}) for seed use {use!r}, got {k!r}.")
+        return self.seed + offset + k
 
     def to_dict(self) -> dict:
         """JSON-ready settings (the manifest's configuration)."""

@@ -13,8 +13,10 @@ from __future__ import annotations
 
 import copy
 import json
+from collections.abc import Mapping
 from dataclasses import asdict
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -23,7 +25,7 @@ from adcs_toolbox.anfis.model import ANFISRegressor
 from adcs_toolbox.controllers.gains import PIDGains
 from adcs_toolbox.core.attitude import unit_vectors
 from adcs_toolbox.core.io import write_text_atomic
-from adcs_toolbox.design.anfis_tuning import tune_anfis_controller
+from adcs_toolbox.design.anfis_tuning import anfis_closed_loop_cost, tune_anfis_controller
 from adcs_toolbox.design.cost import training_conditions
 from adcs_toolbox.design.tuning import tune_pid
 from adcs_toolbox.errors import ValidationError
@@ -50,6 +52,7 @@ __all__ = [
     "safe_correction",
     "pd_coefficients",
     "anfis_model",
+    "NEAR_PARALLEL_COS",
 ]
 
 
@@ -139,11 +142,11 @@ def _candidates(cfg: ReproConfig, rules: int, consequent_inputs: tuple | None, p
     return out
 
 
-def _envelope(cfg: ReproConfig, n: int, use: str, offset: int = 0, *, orbit: bool = False) -> Starts:
-    """Starts over the Monte Carlo envelope from the seed of ``use`` (+ ``offset``), along the orbit if asked."""
+def _envelope(cfg: ReproConfig, n: int, use: str, k: int = 0, *, orbit: bool = False) -> Starts:
+    """Starts over the Monte Carlo envelope from the ``k``-th seed of ``use``, along the orbit if asked."""
     return draw_starts(
         n,
-        cfg.seed_for(use) + offset,
+        cfg.seed_for(use, k),
         cfg.scenario.inertia_kgm2,
         euler_deg=cfg.mc_euler_deg,
         inertia_kgm2=cfg.mc_inertia_kgm2,
@@ -164,7 +167,7 @@ def _run_dagger(cfg: ReproConfig, out: Path, task: ImitationTask, name: str, pro
         _envelope(cfg, cfg.teacher_runs, "teacher_flights", orbit=orbit),
         _envelope(cfg, cfg.selection_runs, "selection", orbit=orbit),
         rounds,
-        seed=cfg.seed_for("dagger") + 50,
+        seed=cfg.seed_for(f"noise_{name}"),
         progress=(lambda line: print(f"  [{name}] {line}")) if progress else None,
     )
     result.model.save(model_path(out, name))
@@ -249,7 +252,10 @@ def train_observer(cfg: ReproConfig, out: Path, progress: bool) -> dict:
     }
 
 
-def _quest(signals: dict, scenario) -> np.ndarray:
+NEAR_PARALLEL_COS = 0.9  # |cos| of the sun-field angle above which the two are "near parallel" (within 26°)
+
+
+def _quest(signals: Mapping[str, np.ndarray], scenario: Any) -> np.ndarray:
     """QUEST (the q-method, weights 1/σ²) sample by sample; NaN where the sun is not seen (one vector)."""
     seen = np.linalg.norm(signals["sun_body"], axis=-1) > 0.5
     body = np.stack((signals["sun_body"][seen], signals["mag_dir"][seen]), axis=-2)
@@ -281,8 +287,9 @@ def compare_observers(cfg: ReproConfig, out: Path, progress: bool) -> dict:
     (epoch over a year, any orbit position) with the scenario's sensor noise; every
     observer reads the same samples. Writes ``observers.json``: attitude error RMS, 95th
     percentile and max per observer, separately for the samples where the sun is seen and
-    those in the Earth's shadow (the MEKF's first 2 s, its convergence, left out for every
-    observer), and the ratio of the ANFIS observer's RMS to TRIAD's in sunlight.
+    those in the Earth's shadow, and the sunlit ones split by whether the sun and the field
+    are near parallel (the MEKF's first 2 s, its convergence, left out for every observer),
+    and the ratio of the ANFIS observer's RMS to TRIAD's in sunlight.
 
     Parameters and returns as in :mod:`~adcs_toolbox.experiments.reproduce.steps`.
     """
@@ -303,6 +310,8 @@ def compare_observers(cfg: ReproConfig, out: Path, progress: bool) -> dict:
     skip = int(round(2.0 / sc.dt_s))
     truth = s["plant.q"][:, skip:]
     lit = np.linalg.norm(s["sun_body"][:, skip:], axis=-1) > 0.5
+    cosine = np.einsum("bti,bti->bt", unit_vectors(s["sun_eci"][:, skip:]), unit_vectors(s["mag_eci"][:, skip:]))
+    parallel = np.abs(cosine) >= NEAR_PARALLEL_COS
     estimates = {
         "ANFIS observer": s["anfis_observer.q_est"],
         "TRIAD": s["triad.q_est"],
@@ -315,7 +324,12 @@ def compare_observers(cfg: ReproConfig, out: Path, progress: bool) -> dict:
         has = np.isfinite(q_est).all(axis=-1)  # QUEST has no attitude from one vector
         err = np.full(has.shape, np.nan)
         err[has] = metrics.attitude_error_deg(q_est[has], truth[has])
-        table[name] = {"sunlit": _error_table(err[lit]), "shadow": _error_table(err[~lit])}
+        table[name] = {
+            "sunlit": _error_table(err[lit]),
+            "shadow": _error_table(err[~lit]),
+            "near_parallel": _error_table(err[lit & parallel]),
+            "apart": _error_table(err[lit & ~parallel]),
+        }
     ratio = table["ANFIS observer"]["sunlit"]["rms_deg"] / table["TRIAD"]["sunlit"]["rms_deg"]
     record = {"runs": starts.n, "skipped_s": 2.0, "observers": table, "anfis_to_triad_rms": ratio}
     write_text_atomic(out / "observers.json", json.dumps(record, indent=2) + "\n")
@@ -325,15 +339,21 @@ def compare_observers(cfg: ReproConfig, out: Path, progress: bool) -> dict:
 def tune_anfis(cfg: ReproConfig, out: Path, progress: bool) -> dict:
     """Step: the ANFIS controller's consequents tuned on Eq. 11 + λ·fuel in closed loop (casadi + IPOPT).
 
-    Warm-started from the DAgger-kept controller, optimised over ``anfis_tuning_runs``
-    starts of their own seed, and kept only if it is better in the engine on those
-    starts (else the imitation fit is kept, and the report says so). Writes
-    ``anfis_controller_tuned.npz`` and ``anfis_tuning.json``.
+    Warm-started from the DAgger-kept controller and optimised over ``anfis_tuning_runs``
+    starts of their own seed; kept only if its objective in the engine is lower on the
+    *selection* starts (not the ones it was tuned on; else the imitation fit is kept, and
+    the report says so). Writes ``anfis_controller_tuned.npz`` and ``anfis_tuning.json``.
 
     Parameters and returns as in :mod:`~adcs_toolbox.experiments.reproduce.steps`.
     """
     sc = cfg.scenario
-    starts = draw_starts(cfg.anfis_tuning_runs, cfg.seed_for("anfis_tuning"), sc.inertia_kgm2, inertia_kgm2=0.0)
+    starts = draw_starts(
+        cfg.anfis_tuning_runs,
+        cfg.seed_for("anfis_tuning"),
+        sc.inertia_kgm2,
+        euler_deg=cfg.mc_euler_deg,
+        inertia_kgm2=0.0,
+    )
     start_model = load_models(out, ("controller",))["controller"]
     tuned, report = tune_anfis_controller(
         start_model,
@@ -347,9 +367,34 @@ def tune_anfis(cfg: ReproConfig, out: Path, progress: bool) -> dict:
         engine_dt=sc.dt_s,
         progress=progress,
     )
-    improved = report.engine_cost_tuned < report.engine_cost_initial
+    check = draw_starts(
+        cfg.selection_runs, cfg.seed_for("selection"), sc.inertia_kgm2, euler_deg=cfg.mc_euler_deg, inertia_kgm2=0.0
+    )
+    held_out = {
+        name: anfis_closed_loop_cost(
+            model,
+            sc.inertia_kgm2,
+            sc.q_cmd,
+            check.q0,
+            check.omega0,
+            sc.torque_max_nm,
+            t_final=sc.t_final_s,
+            dt=sc.dt_s,
+            fuel_weight=cfg.anfis_tuning_fuel_weight,
+        )["J_mean"]
+        for name, model in (("initial", start_model), ("tuned", tuned))
+    }
+    improved = held_out["tuned"] < held_out["initial"]
     (tuned if improved else start_model).save(model_path(out, "controller_tuned"))
-    record = {**metrics.json_ready(asdict(report)), "kept": "tuned" if improved else "imitation fit"}
+    saved = metrics.json_ready(asdict(report))
+    assert isinstance(saved, dict)
+    record = {
+        **saved,
+        "selection_objective_initial": held_out["initial"],
+        "selection_objective_tuned": held_out["tuned"],
+        "selection_starts": check.n,
+        "kept": "tuned" if improved else "imitation fit",
+    }
     write_text_atomic(out / "anfis_tuning.json", json.dumps(record, indent=2) + "\n")
     return {
         "kept": record["kept"],
@@ -380,17 +425,17 @@ def train_optimal(cfg: ReproConfig, out: Path, progress: bool) -> dict:
         teacher=teacher,
         fits=_candidates(cfg, cfg.controller_rules, None, None),
         scenario=sc,
-        mirror=True,
+        mirror=False,  # the optimum is not odd (ω×Jω and the kinematics are even in the state)
         stride=cfg.sample_stride,
         max_labels=cfg.optimal_labels,
     )
-    rounds = [_envelope(cfg, max(cfg.dagger_runs // 4, 1), "dagger", 50 + k) for k in range(cfg.dagger_rounds)]
+    rounds = [_envelope(cfg, max(cfg.dagger_runs // 4, 1), "optimal_dagger", k) for k in range(cfg.dagger_rounds)]
     result = dagger(
         task,
         _envelope(cfg, cfg.optimal_runs, "optimal_teacher"),
         _envelope(cfg, cfg.selection_runs, "selection"),
         rounds,
-        seed=cfg.seed_for("dagger") + 60,
+        seed=cfg.seed_for("noise_optimal"),
         progress=(lambda line: print(f"  [optimal] {line}")) if progress else None,
     )
     result.model.save(model_path(out, "controller_optimal"))

@@ -70,7 +70,8 @@ _DAGGER = (
     "sample_stride",
     "max_samples",
 )
-_MODELS = ("teacher", "train_controller", "train_observer", "train_integrated", "tune_anfis", "safe_correction")
+_PAPER_MODELS = ("train_controller", "train_observer", "train_integrated")
+_MODELS = ("teacher", *_PAPER_MODELS, "tune_anfis", "train_optimal", "safe_correction")  # every Monte Carlo system
 _MONTE_CARLO = (*_ENVELOPE, "mc_runs")
 _TRADEOFF = (
     "scenario",
@@ -134,14 +135,26 @@ STEPS: tuple = (
     Step(
         "tune_anfis",
         learning.tune_anfis,
-        ("scenario", "seed", "anfis_tuning_runs", "anfis_tuning_fuel_weight"),
+        ("scenario", "seed", "mc_euler_deg", "anfis_tuning_runs", "anfis_tuning_fuel_weight", "selection_runs"),
         ("train_controller",),
         ("anfis_controller_tuned.npz", "anfis_tuning.json"),
     ),
     Step(
         "train_optimal",
         learning.train_optimal,
-        (*_DAGGER, "controller_rules", "optimal_runs", "optimal_fuel_weight", "optimal_labels"),
+        (
+            *_ENVELOPE,
+            "epochs",
+            "dagger_rounds",
+            "dagger_runs",
+            "selection_runs",
+            "sample_stride",
+            "max_samples",
+            "controller_rules",
+            "optimal_runs",
+            "optimal_fuel_weight",
+            "optimal_labels",
+        ),
         (),
         ("anfis_controller_optimal.npz", "dagger_optimal.json"),
     ),
@@ -156,10 +169,10 @@ STEPS: tuple = (
         "evaluate",
         steps.evaluate,
         ("scenario", "seed"),
-        ("tune", *_MODELS),
+        ("tune", *_PAPER_MODELS),
         ("evaluation.json", "evaluation_series.npz"),
     ),
-    Step("pwpf", steps.pwpf, ("scenario", "seed"), ("tune", *_MODELS), ("pwpf.json", "pwpf_series.npz")),
+    Step("pwpf", steps.pwpf, ("scenario", "seed"), ("tune", *_PAPER_MODELS), ("pwpf.json", "pwpf_series.npz")),
     Step("monte_carlo", steps.monte_carlo, _MONTE_CARLO, ("tune", *_MODELS), ("monte_carlo.csv",)),
     Step("monte_carlo_orbit", steps.monte_carlo_orbit, _MONTE_CARLO, ("tune", *_MODELS), ("monte_carlo_orbit.csv",)),
     Step("tradeoff", steps.tradeoff, _TRADEOFF, ("tune", "monte_carlo", *_MODELS), ("tradeoff.csv",)),

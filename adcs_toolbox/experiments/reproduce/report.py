@@ -238,7 +238,7 @@ def _monte_carlo_sentences(mc: pd.DataFrame) -> list:
         verdict = (
             f"the paper's claim of < 0.02° for the integrated ANFIS is {'met' if below == 1.0 else 'not met'} here"
             if mc_system == "integrated ANFIS"
-            else "the paper gives no figure for this baseline"
+            else "the paper gives no figure for this system"
         )
         text.append(
             f"* **Monte Carlo, {mc_system}.** {100 * below:.0f} % of {len(group)} runs end with all three Euler "

@@ -13,8 +13,10 @@ import numpy as np
 import pandas as pd
 
 from adcs_toolbox.experiments.reproduce.config import SEED_OFFSETS, ReproConfig
+from adcs_toolbox.experiments.reproduce.learning import NEAR_PARALLEL_COS
+from adcs_toolbox.experiments.starts import RATE_RANGE_RADPS
 
-__all__ = ["learning_lines", "monte_carlo_lines", "orbit_lines", "LEARNED_SYSTEMS"]
+__all__ = ["learning_lines", "monte_carlo_lines", "orbit_lines", "front_lines", "LEARNED_SYSTEMS"]
 
 _ANGLES = ["final_phi_deg", "final_theta_deg", "final_psi_deg"]
 LEARNED_SYSTEMS = (
@@ -54,10 +56,13 @@ def _dagger_table(record: dict) -> list:
 
 
 def _seed_line(cfg: ReproConfig) -> str:
-    seeds = ", ".join(f"{use} {cfg.seed_for(use)}" for use in SEED_OFFSETS)
+    parts = []
+    for use, (_, count) in SEED_OFFSETS.items():
+        first = cfg.seed_for(use)
+        parts.append(f"{use} {first}" if count == 1 else f"{use} {first}–{cfg.seed_for(use, count - 1)}")
     return (
-        f"Seeds (master seed {cfg.seed} + offset): {seeds}. The Monte Carlo studies' starts come from seeds used for "
-        "nothing else (DAgger round k uses the DAgger seed + k)."
+        f"Seeds (master seed {cfg.seed}; every use its own, the ranges disjoint): {', '.join(parts)}. The Monte "
+        "Carlo studies' starts and noise come from seeds used for nothing else."
     )
 
 
@@ -91,9 +96,24 @@ def _observer_lines(obs: dict) -> list:
         "",
         f"In sunlight the ANFIS observer's RMS attitude error is {ratio:.2f}× TRIAD's on these readings (goal ≤ "
         f"{_GOALS['observer']}×: {_verdict(ratio <= _GOALS['observer'])}); the MEKF's is {mekf:.2f}× TRIAD's."
+        + _geometry_sentence(table)
         + _shadow_sentence(table),
         "",
     ]
+
+
+def _geometry_sentence(table: dict) -> str:
+    """The observers' sunlit ratio where the sun and field are near parallel and elsewhere."""
+    anfis, triad = table["ANFIS observer"], table["TRIAD"]
+    parts = []
+    for key, where in (("near_parallel", "near parallel"), ("apart", "further apart")):
+        a, t = anfis.get(key, {}).get("rms_deg"), triad.get(key, {}).get("rms_deg")
+        if a is not None and t:
+            parts.append(
+                f"{a / t:.2f}× where the sun and field are {where} (|s·m| {'≥' if key == 'near_parallel' else '<'} "
+                f"{NEAR_PARALLEL_COS:g}, {anfis[key]['samples']} samples)"
+            )
+    return f" By geometry, the ANFIS observer's RMS is {' and '.join(parts)}." if parts else ""
 
 
 def _shadow_sentence(table: dict) -> str:
@@ -116,7 +136,9 @@ def _tuning_lines(tuning: dict) -> list:
         f"{t.get('iterations')} iterations in {t['solve_time_s']:.0f} s): in the engine the objective went from "
         f"{t['engine_cost_initial']:.4f} to {t['engine_cost_tuned']:.4f} per start (Eq. 11 "
         f"{t['engine_eq11_initial']:.4f} → {t['engine_eq11_tuned']:.4f}, fuel {t['engine_fuel_initial']:.4f} → "
-        f"{t['engine_fuel_tuned']:.4f} N·m·s); kept: the {t.get('kept')}.",
+        f"{t['engine_fuel_tuned']:.4f} N·m·s); on {t.get('selection_starts')} selection starts "
+        f"{t['selection_objective_initial']:.4f} → {t['selection_objective_tuned']:.4f}, so the {t.get('kept')} "
+        "is kept.",
         "",
     ]
 
@@ -141,21 +163,31 @@ def learning_lines(cfg: ReproConfig, out: Path, manifest: dict) -> list:
     steps = manifest["steps"]
     teacher = steps.get("teacher", {}).get("summary", {})
     observer = steps.get("train_observer", {}).get("summary", {})
+    paper_kq = np.asarray(_read(out, "gains.json").get("kq", [0.0]), dtype=float)
+    memory = (
+        f"the tables' PID integrates (K_q up to {paper_kq.max():.3g} N·m/s), so its torque depends on a state no "
+        "input shows"
+        if np.any(paper_kq)
+        else "the tables' PID tuned to K_q = 0 here, so it is memoryless too"
+    )
     lines = [
         "## The learned side: teacher, data, DAgger",
         "",
         f"**Teacher.** The ANFIS students learn from the {teacher.get('teacher', '?')} (K_p = "
         f"{np.round(teacher.get('kp', []), 4).tolist()}, K_d = {np.round(teacher.get('kd', []), 4).tolist()}), a "
-        "teacher without memory: its torque is a function of the state alone, which is what the students read "
-        "(the paper-literal PID's K_q term integrates, and its torque depends on a state no input shows).",
+        f"teacher without memory: its torque is a function of the state alone, which is what the students read "
+        f"({memory}). It flies on the true state; the integrated student reads the noisy sensors.",
         "",
         f"**Data.** {cfg.teacher_runs} teacher flights over the Monte Carlo envelope (Euler ±{cfg.mc_euler_deg}°, "
-        f"rates ±0.08 rad/s, inertia ±{cfg.mc_inertia_kgm2} kg·m²), every {cfg.sample_stride}th step; the "
+        f"rates ±{RATE_RANGE_RADPS} rad/s, inertia ±{cfg.mc_inertia_kgm2} kg·m²; the integrated ANFIS's along the "
+        f"orbit), every {cfg.sample_stride}th step; the "
         "controller's samples are mirrored. Every model's consequents are linear in inputs that vanish at rest, "
         "without a constant, so a learned controller commands exactly zero torque at rest at the command. The "
         f"observer: {observer.get('samples', '?')} situations over {cfg.observer_epochs} epochs across a year and "
         f"{cfg.observer_times} orbit positions, {observer.get('eclipse_fraction', float('nan')):.0%} in the Earth's "
-        "shadow. Models are kept by how they fly on held-out starts (settled share, then Eq. 11), not by RMSE.",
+        "shadow. The controllers are kept by how they fly on selection starts (never trained on; settled share, "
+        "then Eq. 11), not by RMSE; the observer's epoch by its RMSE on a 10 % hold-out of its situations. The "
+        "Monte Carlo tables below are the unbiased evaluation: their starts chose nothing.",
         "",
         _seed_line(cfg),
         "",
@@ -170,7 +202,8 @@ def learning_lines(cfg: ReproConfig, out: Path, manifest: dict) -> list:
         if record:
             lines += [
                 f"**DAgger, {title}.** Imitation gap = student's mean Eq. 11 cost over the teacher's − 1, on "
-                f"{cfg.selection_runs} held-out starts; round 0 is the plain imitation fit.",
+                f"{cfg.selection_runs} selection starts (the same that chose each round's candidate and the kept "
+                f"round); round 0 is the plain imitation fit.{_OPTIMAL_NOTE if name == 'optimal' else ''}",
                 "",
                 *_dagger_table(record),
                 "",
@@ -178,8 +211,15 @@ def learning_lines(cfg: ReproConfig, out: Path, manifest: dict) -> list:
     return lines + _observer_lines(_read(out, "observers.json")) + _tuning_lines(_read(out, "anfis_tuning.json"))
 
 
+_OPTIMAL_NOTE = (
+    " The teacher's J is its solutions' Eq. 11 on their 0.1 s nodes for the nominal inertia (open loop, "
+    "minimising Eq. 11 + λ·fuel); the student's is flown in the engine with the dispersed inertias."
+)
+
+
 def _worst(group: pd.DataFrame) -> np.ndarray:
-    return np.abs(group[_ANGLES].to_numpy()).max(axis=1)
+    """The largest final Euler error of each run, degrees; 180 for a run that failed (NaN)."""
+    return np.nan_to_num(np.abs(group[_ANGLES].to_numpy(dtype=float)).max(axis=1), nan=180.0)
 
 
 def monte_carlo_lines(mc: pd.DataFrame) -> list:
@@ -220,16 +260,16 @@ def monte_carlo_lines(mc: pd.DataFrame) -> list:
         goal = _GOALS["integrated_below_0.1"]
         lines.append(
             f"* Integrated ANFIS: {np.mean(w < 0.1):.1%} of runs below 0.1° (goal ≥ {goal:.0%}: "
-            f"{_verdict(np.mean(w < 0.1) >= goal)}), {np.mean(w < 1.0):.1%} below 1° (goal all: "
+            f"{_verdict(bool(np.mean(w < 0.1) >= goal))}), {np.mean(w < 1.0):.1%} below 1° (goal all: "
             f"{_verdict(bool(np.all(w < 1.0)))})."
         )
-    learned = {k: v.max() for k, v in worst.items() if k in LEARNED_SYSTEMS}
+    learned = {str(k): float(v.max()) for k, v in worst.items() if k in LEARNED_SYSTEMS}
     if learned:
         beyond = [k for k, v in learned.items() if v > _GOALS["learned_worst_deg"]]
+        worst_name = max(learned, key=lambda k: learned[k])
         lines.append(
-            f"* Worst final error of a learned system: {max(learned.values()):.3g}° "
-            f"({max(learned, key=lambda k: learned[k])}); runs beyond {_GOALS['learned_worst_deg']:g}°: "
-            f"{', '.join(beyond) or 'none'} (goal none: {_verdict(not beyond)})."
+            f"* Worst final error of a learned system: {learned[worst_name]:.3g}° ({worst_name}); runs beyond "
+            f"{_GOALS['learned_worst_deg']:g}°: {', '.join(beyond) or 'none'} (goal none: {_verdict(not beyond)})."
         )
     return lines
 
@@ -300,6 +340,7 @@ def front_lines(trade: pd.DataFrame) -> list:
         Markdown lines.
     """
     rows = trade[(trade["kind"] == "system") & trade["name"].isin(LEARNED_SYSTEMS)]
+    rows = rows[np.isfinite(rows["settling_mean_s"].to_numpy(dtype=float))]  # a run that never settles: no point
     if not len(rows):
         return []
     beating = [r["name"] for _, r in rows.iterrows() if int(r["dominates"]) > 0]
