@@ -423,3 +423,32 @@ def test_mekf_innovations_are_chi_square_with_two_dof_per_vector_when_the_model_
     per_update = VECTOR_DOF * nis.sum() / dof.sum()  # divided by the degrees of freedom the block reports
     assert abs(per_update - VECTOR_DOF) < 0.1  # E[chi2(2)] = 2: the component along b is second order
     assert np.all(res.signals["healthy"] == 1.0)  # and the health test raises no false alarm
+
+
+def test_the_small_angle_estimate_is_linear_in_the_products_with_coefficients_of_the_angle_alone():
+    """δθ = -W⁻¹(a v_s + b v_m), W = (a + b)I - a ssᵀ - b mmᵀ: six scalar coefficients that depend only on s·m."""
+    rng = np.random.default_rng(5)
+    a, b, c = 3.0, 1.0, 0.4  # weights and the cosine of the sun-field angle
+    s0 = np.array([1.0, 0.0, 0.0])
+    m0 = np.array([c, np.sqrt(1 - c**2), 0.0])
+    found = []
+    for rotation in Rotation.random(4, random_state=2):  # the same geometry seen at four orbit positions
+        s, m = rotation.apply(s0), rotation.apply(m0)
+        dtheta = rng.normal(size=(30, 3))
+        v_s = -dtheta @ (np.eye(3) - np.outer(s, s))  # the linearised direction errors
+        v_m = -dtheta @ (np.eye(3) - np.outer(m, m))
+        w = (a + b) * np.eye(3) - a * np.outer(s, s) - b * np.outer(m, m)
+        target = -(a * v_s + b * v_m) @ np.linalg.inv(w)  # W is symmetric
+        terms = [
+            v_s,
+            m * (v_s @ m)[:, None],
+            s * (v_s @ m)[:, None],
+            v_m,
+            s * (v_m @ s)[:, None],
+            m * (v_m @ s)[:, None],
+        ]
+        design = np.stack([t.ravel() for t in terms], axis=1)
+        coef, *_ = np.linalg.lstsq(design, target.ravel(), rcond=None)
+        np.testing.assert_allclose(design @ coef, target.ravel(), atol=1e-12)
+        found.append(coef)
+    np.testing.assert_allclose(np.array(found), np.tile(found[0], (4, 1)), atol=1e-10)

@@ -21,6 +21,10 @@ def teacher():
     return im.PolicyTeacher(GAINS, SC.q_cmd, SC.torque_max_nm)
 
 
+def test_the_teachers_linear_law_is_the_pd_gains():
+    np.testing.assert_allclose(teacher().coefficients(), -np.vstack((np.diag(GAINS.kp), np.diag(GAINS.kd))), rtol=1e-9)
+
+
 def test_teacher_labels_clipped_are_the_torque_its_block_flew():
     starts = st.draw_starts(6, 3, SC.inertia_kgm2)
     flight = im.fly(SystemSpec("pid", "truth"), SC, starts, feature_set="controller", gains=GAINS, seed=0, stride=7)
@@ -140,14 +144,13 @@ def test_pd_plus_a_zero_correction_is_the_pd():
 
 def test_the_correction_is_bounded_and_the_sum_saturated():
     from adcs_toolbox.controllers.anfis_controller import SafeANFISController, controller_features
-    from adcs_toolbox.experiments.reproduce.learning import pd_coefficients
     from adcs_toolbox.sim.block import StepContext
 
     u = _controller_inputs()
     features = controller_features(u["q"], u["omega"], SC.q_cmd)
     huge = SafeANFISController(_Linear(np.eye(6, 3) * 1e3), GAINS, SC.q_cmd, SC.torque_max_nm, correction_max=0.05)
     torque = huge.output(0.0, np.zeros((40, 0)), u, StepContext(None))["torque"]
-    pd = features @ pd_coefficients(GAINS)  # the PD law before the limit
+    pd = features @ teacher().coefficients()  # the PD law before the limit
     correction = np.clip(features @ (np.eye(6, 3) * 1e3), -0.05, 0.05)
     np.testing.assert_allclose(torque, np.clip(pd + correction, -SC.torque_max_nm, SC.torque_max_nm), atol=1e-15)
 
@@ -155,14 +158,13 @@ def test_the_correction_is_bounded_and_the_sum_saturated():
 def test_pd_plus_the_residual_of_a_linear_student_flies_the_student():
     """student − PD, added back to the PD, is the student wherever the correction is within its bound."""
     from adcs_toolbox.controllers.anfis_controller import SafeANFISController, controller_features
-    from adcs_toolbox.experiments.reproduce.learning import pd_coefficients
     from adcs_toolbox.sim.block import StepContext
 
     u = _controller_inputs()
     features = controller_features(u["q"], u["omega"], SC.q_cmd)
-    student = pd_coefficients(GAINS) * 1.05
+    student = teacher().coefficients() * 1.05
     safe = SafeANFISController(
-        _Linear(student - pd_coefficients(GAINS)), GAINS, SC.q_cmd, SC.torque_max_nm, correction_max=1.0
+        _Linear(student - teacher().coefficients()), GAINS, SC.q_cmd, SC.torque_max_nm, correction_max=1.0
     )
     got = safe.output(0.0, np.zeros((40, 0)), u, StepContext(None))["torque"]
     np.testing.assert_allclose(got, np.clip(features @ student, -SC.torque_max_nm, SC.torque_max_nm), atol=1e-14)

@@ -20,6 +20,7 @@ import numpy as np
 import scipy.linalg
 from scipy.linalg import lapack
 
+from adcs_toolbox.anfis._indices import input_indices
 from adcs_toolbox.anfis.membership import Family
 from adcs_toolbox.errors import InputTypeError, ValidationError
 
@@ -60,20 +61,7 @@ def consequent_terms(d: int, order: int, fit_intercept: bool, consequent_inputs)
                 f"got fit_intercept={fit_intercept!r}, consequent_inputs={consequent_inputs!r}."
             )
         return np.zeros(1, dtype=np.intp)
-    if consequent_inputs is None:
-        inputs = np.arange(d, dtype=np.intp)
-    else:
-        expected = f"None or a non-empty sequence of distinct input indices in [0, {d})"
-        values = consequent_inputs.tolist() if isinstance(consequent_inputs, np.ndarray) else consequent_inputs
-        try:
-            items = list(values)
-        except TypeError:
-            raise InputTypeError(f"Expected `consequent_inputs` to be {expected}, got {consequent_inputs!r}.") from None
-        if not all(isinstance(i, (int, np.integer)) and not isinstance(i, (bool, np.bool_)) for i in items):
-            raise InputTypeError(f"Expected `consequent_inputs` to be {expected}, got {consequent_inputs!r}.")
-        inputs = np.asarray(items, dtype=np.intp)
-        if inputs.size == 0 or inputs.min() < 0 or inputs.max() >= d or np.unique(inputs).size != inputs.size:
-            raise ValidationError(f"Expected `consequent_inputs` to be {expected}, got {consequent_inputs!r}.")
+    inputs = input_indices(consequent_inputs, d, "consequent_inputs")
     return np.concatenate((inputs, [d])) if fit_intercept else inputs
 
 

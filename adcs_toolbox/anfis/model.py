@@ -85,9 +85,9 @@ class ANFISRegressor(RegressorMixin, BaseEstimator):
         ``order=1``.
     consequent_inputs : sequence of int or None
         Indices of the inputs the first-order consequents are linear in (default ``None``:
-        all). The premises still read every input, so rules can be scheduled on some
-        inputs (reference directions) while the consequents are linear in others (error
-        signals). Needs ``order=1``. With ``fit_intercept=False`` the output is exactly 0
+        all). The premises read ``premise_inputs`` (all by default), so rules can be
+        scheduled on some inputs (a geometry) while the consequents are linear in others
+        (error signals). Needs ``order=1``. With ``fit_intercept=False`` the output is exactly 0
         whenever these inputs are 0. Unused coefficients are stored (and exported to
         ``.fis``) as zeros.
     premise_inputs : sequence of int or None

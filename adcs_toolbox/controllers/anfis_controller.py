@@ -23,9 +23,9 @@ from adcs_toolbox.sensors.ports import GYRO_PORT, VECTOR_OBSERVATION_PORTS
 from adcs_toolbox.sim.block import Port, StepContext
 from adcs_toolbox.sim.blocks import RegressorBlock
 
-__all__ = ["ANFISController", "IntegratedANFIS", "SafeANFISController", "controller_features"]
+__all__ = ["ANFISController", "IntegratedANFIS", "SafeANFISController", "controller_features", "UNLIMITED_TORQUE_NM"]
 
-_UNLIMITED_NM = 1e9  # the PD law read before its limit
+UNLIMITED_TORQUE_NM = 1e9  # a limit no command reaches: a PD law read before its saturation
 
 TORQUE_PORT = Port("torque", (3,), "N·m", "saturated control torque command")
 
@@ -237,7 +237,7 @@ class SafeANFISController(ANFISController):
             )
         self.gains = gains
         self.correction_max = positive_float(correction_max, "correction_max")
-        self._pd = QuaternionPID(gains, q_cmd, _UNLIMITED_NM)
+        self._pd = QuaternionPID(gains, q_cmd, UNLIMITED_TORQUE_NM)
 
     def output(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], ctx: StepContext) -> dict:
         """The PD's command plus the bounded correction, saturated.

@@ -82,7 +82,7 @@ N_FEATURES = len(FEATURE_NAMES)
 ERROR_FEATURES = tuple(range(N_FEATURES - 2))  # zero at rest at the command: the consequent inputs
 # the products and the gyro without the ones divided by sin² (they amplify the sensor noise where
 # the sun and the field are near parallel: the integrated controller flies worse with them)
-PRODUCT_FEATURES = (*range(18), 36, 37, 38)
+PRODUCT_FEATURES = tuple(i for i in ERROR_FEATURES if not FEATURE_NAMES[i].endswith("/sin²"))
 PREMISE_FEATURES = (N_FEATURES - 2, N_FEATURES - 1)  # the geometry the rules are scheduled on
 SIN2_FLOOR = 0.05  # 1 - (s·m)² below this (sun and field within 13° of parallel) is held at it
 
@@ -169,7 +169,7 @@ def observer_features(
         return np.einsum("ij,ij->i", a, b)[:, None]
 
     m_vs, s_vm = dot(m, v_s), dot(s, v_m)
-    products = np.concatenate((v_s, m * m_vs, s * m_vs, v_m, s * dot(s, v_m), m * s_vm), axis=1)
+    products = np.concatenate((v_s, m * m_vs, s * m_vs, v_m, s * s_vm, m * s_vm), axis=1)
     cosine = dot(s, m)
     sin2 = np.maximum(1.0 - cosine**2, SIN2_FLOOR)
     return np.concatenate((products, products / sin2, omega_meas, cosine, seen.astype(float)), axis=1)

@@ -3,8 +3,8 @@
 The controllers' data are closed-loop flights (:mod:`adcs_toolbox.experiments.imitation`).
 
 Data generation runs the engine, so it lives here in the experiments layer, not in the
-block packages whose models it trains. Held-out (validation) sets are drawn with
-:func:`held_out_seed` of the training seed.
+block packages whose models it trains. :func:`held_out_seed` is the seed of the
+held-out starts beside a set of tuning starts (``tune_job``).
 """
 
 from __future__ import annotations

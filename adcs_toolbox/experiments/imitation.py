@@ -20,9 +20,10 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from adcs_toolbox import metrics
-from adcs_toolbox.controllers.anfis_controller import controller_features
+from adcs_toolbox.controllers.anfis_controller import UNLIMITED_TORQUE_NM, controller_features
 from adcs_toolbox.controllers.gains import PIDGains
 from adcs_toolbox.controllers.pid import QuaternionPID
+from adcs_toolbox.core.attitude import quat_multiply
 from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.core.validation import positive_float, positive_int
 from adcs_toolbox.design.cost import eq11_cost
@@ -50,7 +51,6 @@ __all__ = [
 
 SCORING_NOISE = 50  # dagger(seed=s): round k flies with noise seed s + k, the held-out scores with s + 50
 FEATURE_SETS = ("controller", "sensors")  # what the student reads: (q_e, ω) or the 41 sensor features
-_UNLIMITED_NM = 1e9  # the teacher's law is read before its limit
 
 
 class PolicyTeacher:
@@ -83,7 +83,7 @@ class PolicyTeacher:
         self.gains = gains
         self.name = name
         self.torque_max = positive_float(torque_max, "torque_max")
-        self._law = QuaternionPID(gains, q_cmd, _UNLIMITED_NM)
+        self._law = QuaternionPID(gains, q_cmd, UNLIMITED_TORQUE_NM)
 
     def label(self, q: np.ndarray, omega: np.ndarray) -> np.ndarray:
         """The teacher's command at given states, before the limit (its block's own law).
@@ -105,6 +105,23 @@ class PolicyTeacher:
         u = {"q": np.ascontiguousarray(q), "omega": np.ascontiguousarray(omega)}
         ctx = StepContext(BatchGenerator(0, self._law.name, range(n)))  # the law draws nothing
         return self._law.output(0.0, x, u, ctx)["torque"]
+
+    def coefficients(self) -> np.ndarray:
+        """The teacher's law as a linear map of the controller features ``[q_e, ω]``, read from its block.
+
+        The PD command ``-K_p q_e - K_d ω`` is linear in the features before the limit; each
+        row is the law's response to one feature (``ε = 10⁻³``, exact up to rounding).
+
+        Returns
+        -------
+        numpy.ndarray, shape (6, 3)
+            ``torque = features @ coefficients``, N·m.
+        """
+        eps = 1e-3
+        basis = np.eye(6) * eps
+        q_e = np.concatenate((basis[:, :3], np.sqrt(1.0 - np.sum(basis[:, :3] ** 2, axis=1, keepdims=True))), axis=1)
+        q = quat_multiply(np.broadcast_to(self._law.q_cmd[0], (6, 4)), q_e)
+        return self.label(q, basis[:, 3:]) / eps
 
     def _spec(self, sensor_noise: bool) -> SystemSpec:
         return SystemSpec("pid", "truth", sensor_noise=sensor_noise, name=self.name)
@@ -505,6 +522,8 @@ def dagger(
     -------
     DaggerResult
     """
+    if task.max_labels is not None:
+        positive_int(task.max_labels, "max_labels")
     if len(round_starts) >= SCORING_NOISE:
         raise ValidationError(f"Expected fewer than {SCORING_NOISE} DAgger rounds, got {len(round_starts)}.")
     sc, teacher = task.scenario, task.teacher

@@ -52,4 +52,6 @@ def load_models(folder: str | PathLike, names: Sequence[str] = PAPER_MODEL_NAMES
     dict
         ``{name: ANFISRegressor}``.
     """
+    if isinstance(names, str):
+        raise ValidationError(f"Expected `names` to be a sequence of model names, got the string {names!r}.")
     return {name: ANFISRegressor.load(model_path(folder, name)) for name in names}

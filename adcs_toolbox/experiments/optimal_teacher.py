@@ -12,7 +12,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from adcs_toolbox import metrics
-from adcs_toolbox.core.validation import nonnegative_float, positive_float, positive_int
+from adcs_toolbox.core.attitude import as_unit_quat
+from adcs_toolbox.core.validation import as_array, as_vector_batch, nonnegative_float, positive_float, positive_int
 from adcs_toolbox.design.optimal_control import optimal_action, optimal_trajectories, training_samples
 from adcs_toolbox.errors import ValidationError
 from adcs_toolbox.experiments.scenario import Scenario
@@ -59,8 +60,10 @@ class OptimalTeacher:
         progress: bool = False,
         name: str = "optimal-control teacher",
     ) -> None:
-        self.inertia = np.asarray(inertia, dtype=float)
-        self.q_cmd = np.asarray(q_cmd, dtype=float)
+        self.inertia = as_array(inertia, "inertia", tail=(3,))
+        if self.inertia.shape != (3,) or np.any(self.inertia <= 0):
+            raise ValidationError(f"Expected `inertia` to be 3 positive principal moments, got {np.shape(inertia)}.")
+        self.q_cmd = as_unit_quat(as_vector_batch(q_cmd, "q_cmd", 4), "q_cmd")[0]
         self.torque_max = positive_float(torque_max, "torque_max")
         self.fuel_weight = nonnegative_float(fuel_weight, "fuel_weight")
         self.dt = positive_float(dt, "dt")

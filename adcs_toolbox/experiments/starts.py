@@ -12,6 +12,7 @@ from adcs_toolbox.core.attitude import euler321_to_quat
 from adcs_toolbox.core.validation import nonnegative_float, positive_float, positive_int
 from adcs_toolbox.dynamics.dispersion import first_physical
 from adcs_toolbox.environment.block import OrbitStarts
+from adcs_toolbox.errors import ShapeError
 
 __all__ = ["Starts", "draw_starts", "along_the_orbit", "YEAR_S", "RATE_RANGE_RADPS"]
 
@@ -40,6 +41,15 @@ class Starts:
     omega0: np.ndarray
     inertia: np.ndarray
     orbit: OrbitStarts | None = None
+
+    def __post_init__(self) -> None:
+        n = np.shape(self.q0)[0] if np.ndim(self.q0) == 2 else -1
+        for name, width in (("q0", 4), ("omega0", 3), ("inertia", 3)):
+            value = getattr(self, name)
+            if np.ndim(value) != 2 or np.shape(value) != (n, width):
+                raise ShapeError(f"Expected `{name}` of shape (n, {width}) with n = len(q0), got {np.shape(value)}.")
+        if self.orbit is not None and self.orbit.batch not in (1, n):
+            raise ShapeError(f"Expected `orbit` starts for 1 or {n} runs, got {self.orbit.batch}.")
 
     @property
     def n(self) -> int:

@@ -164,12 +164,6 @@ class SystemSpec:
         """Whether building it needs fitted ANFIS models."""
         return self.controller != "pid" or "anfis" in (self.observer, *self.monitors)
 
-    @property
-    def model_keys(self) -> tuple:
-        """The keys of ``models`` building it reads."""
-        keys = (self.model,) if self.model else ()
-        return keys + (("observer",) if "anfis" in (self.observer, *self.monitors) else ())
-
     def noise_free(self) -> SystemSpec:
         """The same system with noise-free sensors.
 

@@ -50,7 +50,6 @@ __all__ = [
     "tune_anfis",
     "train_optimal",
     "safe_correction",
-    "pd_coefficients",
     "anfis_model",
     "NEAR_PARALLEL_COS",
 ]
@@ -203,7 +202,7 @@ def train_controller(cfg: ReproConfig, out: Path, progress: bool) -> dict:
 
 
 def train_integrated(cfg: ReproConfig, out: Path, progress: bool) -> dict:
-    """Step: the integrated ANFIS (16 sensor features -> torque) by imitation, then DAgger on its own flights.
+    """Step: the integrated ANFIS (41 sensor features -> torque) by imitation, then DAgger on its own flights.
 
     Parameters and returns as in :mod:`~adcs_toolbox.experiments.reproduce.steps`;
     writes ``anfis_integrated.npz`` and ``dagger_integrated.json``.
@@ -222,7 +221,7 @@ def train_integrated(cfg: ReproConfig, out: Path, progress: bool) -> dict:
 
 
 def train_observer(cfg: ReproConfig, out: Path, progress: bool) -> dict:
-    """Step: the ANFIS observer (16 sensor features -> δθ, ω), trained across the orbit and the year.
+    """Step: the ANFIS observer (41 sensor features -> δθ, ω), trained across the orbit and the year.
 
     Parameters and returns as in :mod:`~adcs_toolbox.experiments.reproduce.steps`;
     writes ``anfis_observer.npz``.
@@ -445,22 +444,6 @@ def train_optimal(cfg: ReproConfig, out: Path, progress: bool) -> dict:
     return {"kept_round": result.kept_round, "imitation_gap": kept.imitation_gap, "samples": kept.samples}
 
 
-def pd_coefficients(gains: PIDGains) -> np.ndarray:
-    """The PD law ``-K_p q_e - K_d ω`` as a linear map of the controller features ``[q_e, ω]``.
-
-    Parameters
-    ----------
-    gains : PIDGains
-        PD gains (per axis).
-
-    Returns
-    -------
-    numpy.ndarray, shape (6, 3)
-        ``torque = features @ coefficients``, N·m.
-    """
-    return -np.vstack((np.diag(gains.kp), np.diag(gains.kd)))
-
-
 def safe_correction(cfg: ReproConfig, out: Path, progress: bool) -> dict:
     """Step: the PD + bounded ANFIS structure's correction, the optimal-teacher student minus the PD.
 
@@ -476,6 +459,8 @@ def safe_correction(cfg: ReproConfig, out: Path, progress: bool) -> dict:
         raise ValidationError("The correction needs consequents linear in every controller input, without a constant.")
     correction = copy.deepcopy(student)
     correction.consequents_ = student.consequents_.copy()
-    correction.consequents_[:, :6, :] -= pd_coefficients(teacher_gains(out))
+    sc = cfg.scenario
+    pd_law = PolicyTeacher(teacher_gains(out), sc.q_cmd, sc.torque_max_nm).coefficients()
+    correction.consequents_[:, :6, :] -= pd_law
     correction.save(model_path(out, "controller_safe"))
     return {"correction_max_nm": SAFE_CORRECTION_FRACTION * cfg.scenario.torque_max_nm}

@@ -250,6 +250,14 @@ def monte_carlo_lines(mc: pd.DataFrame) -> list:
             f"{w.max():.3g} | {np.mean(settled[system]):.0%} | {group['fuel_Nms'].mean():.4f} |"
         )
     lines.append("")
+    if "PD baseline" in worst:
+        base = float(mc.loc[mc["system"] == "PD baseline", "fuel_Nms"].mean())
+        ratios = [
+            f"{name} {float(mc.loc[mc['system'] == name, 'fuel_Nms'].mean()) / base:.2f}×"
+            for name in map(str, worst)
+            if name in LEARNED_SYSTEMS
+        ]
+        lines.append(f"* Mean fuel with sensor noise, relative to the PD baseline's: {', '.join(ratios)}.")
     if "ANFIS" in settled:
         lines.append(
             f"* ANFIS controller (on TRIAD): settles in the 0.1° band in {int(settled['ANFIS'].sum())} of "

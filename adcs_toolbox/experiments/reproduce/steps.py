@@ -58,6 +58,8 @@ __all__ = [
     "TABLE_SYSTEMS",
     "tradeoff",
     "baseline_gains",
+    "monte_carlo_orbit",
+    "study_system",
 ]
 
 BASELINE = "PD baseline"  # the tables' classical baseline beside the paper-literal PID (docs/errata.md)
@@ -172,7 +174,7 @@ def pwpf(cfg: ReproConfig, out: Path, progress: bool) -> dict:
     return {"systems": len(runs)}
 
 
-def monte_carlo_spec(name: str) -> tuple:
+def study_system(name: str) -> tuple:
     """``(spec, gains key)`` of a Monte Carlo system (sensor noise on).
 
     Parameters
@@ -208,7 +210,7 @@ def _study_tables(cfg: ReproConfig, out: Path, progress: bool, make_study: Any, 
     gains, models = _system_inputs(cfg, out)
     tables = []
     for system in MONTE_CARLO_SYSTEMS:
-        spec, key = monte_carlo_spec(system)
+        spec, key = study_system(system)
         study = make_study(
             spec,
             cfg.scenario,
@@ -290,7 +292,7 @@ def _system_runs(cfg: ReproConfig, out: Path, starts: tuple) -> pd.DataFrame:
     sc = cfg.scenario
     frames = []
     for name in MONTE_CARLO_SYSTEMS:
-        noisy, key = monte_carlo_spec(name)
+        noisy, key = study_system(name)
         spec = noisy.noise_free()
         diagram = build_system(spec, sc, gains=gains[key], models=models, inertia=starts[0], q0=starts[1])
         res = simulate(diagram, sc.t_final_s, sc.dt_s, batch=starts[1].shape[0], seed=cfg.seed, on_nonfinite="mark")
