@@ -33,6 +33,17 @@ from threadpoolctl import threadpool_limits
 from adcs_toolbox.anfis import ANFISRegressor
 
 OLD = "4d6700a"
+NOTES = (
+    "The old fit spends each epoch in LAPACK gelsy on the ridge-augmented design (n x 192) and in "
+    "whole-data temporaries, allocated and paged in again every epoch; its time grows faster than n. The new "
+    "one passes over blocks of 2048 samples: the normal equations come from products of rule pairs and term "
+    "pairs (no design matrix), Cholesky of the equilibrated matrix, refined with the samples' residual where "
+    "it is poorly conditioned, pivoted QR (updated block by block) only where even that cannot be accurate; "
+    "its time is linear in n. Most of what is left is the membership family's log-membership and its parameter "
+    "gradient (`membership.py`), about 60 % of an evaluation at 30 000 samples. L-BFGS evaluates ~1.4 times per "
+    "iteration (line search). With `max_samples` the fit sees a seeded random subset of the (correlated) "
+    "trajectory samples: the time no longer depends on n; the kept model's errors on all samples are in the table."
+)
 SUBSET = 10_000  # max_samples of the subsampled variant
 
 
@@ -149,7 +160,7 @@ def table(rows, repeat) -> str:
     return (
         "\n".join(lines)
         + f"\n\nMedian of {repeat} fits each, one BLAS thread. New vs old on all samples, same algorithm, "
-        "absolute RMSE differences: " + "; ".join(agree) + "."
+        "absolute RMSE differences: " + "; ".join(agree) + ".\n\n" + NOTES
     )
 
 

@@ -230,3 +230,21 @@ def test_bad_structure_options_name_the_parameter(params, error, match):
     x = np.random.default_rng(9).normal(size=(20, 3))
     with pytest.raises(error, match=match):
         ANFISRegressor(epochs=0, **params).fit(x, x[:, 0])
+
+
+def test_file_without_the_new_parameters_loads_with_their_defaults(tmp_path):
+    """Files written before fit_intercept, consequent_inputs and max_samples existed still load."""
+    rng = np.random.default_rng(10)
+    x = rng.normal(size=(200, 2))
+    model = ANFISRegressor(n_mfs=2, epochs=1).fit(x, np.sin(x[:, 0]) + x[:, 1])
+    path = model.save(tmp_path / "m.npz")
+    with np.load(path) as data:
+        arrays = {k: data[k] for k in data.files}
+    header = json.loads(arrays["header"].tobytes())
+    for name in ("fit_intercept", "consequent_inputs", "max_samples"):
+        del header["params"][name]
+    arrays["header"] = np.frombuffer(json.dumps(header).encode(), dtype=np.uint8)
+    np.savez(tmp_path / "old.npz", **arrays)
+    loaded = ANFISRegressor.load(tmp_path / "old.npz")
+    np.testing.assert_array_equal(loaded.predict(x), model.predict(x))
+    assert loaded.fit_intercept is True and loaded.consequent_inputs is None and loaded.max_samples is None

@@ -42,7 +42,7 @@ __all__ = [
 ]
 
 BLOCK = 2048  # samples per block: (B, M) temporaries of ~1-3 MB
-RCOND_MIN = 1e-14  # below this reciprocal condition number of AᵀA + ridge·I, QR instead of Cholesky
+RCOND_MIN = 1e-15  # below this reciprocal condition number of AᵀA + ridge·I (κ·ε near 1), QR instead of Cholesky
 RCOND_REFINE = 1e-8  # below this, the Cholesky solution is refined with the samples' residual
 MAX_REFINE = 6
 
