@@ -143,7 +143,7 @@ def test_every_step_reads_only_earlier_steps_and_writes_its_own_files():
 def test_a_step_reading_an_undeclared_field_is_refused(tmp_path):
     step = pipeline.Step("probe", lambda cfg, out, progress: {"runs": cfg.mc_runs}, ("seed",), (), ())
     view = pipeline.ConfigView(TINY, step)
-    assert view.seed_for("selection") == TINY.seed + SEED_OFFSETS["selection"]
+    assert view.seed_for("selection") == TINY.seed + SEED_OFFSETS["selection"][0]
     with pytest.raises(pipeline.UndeclaredConfigRead, match="'probe' reads `mc_runs`"):
         step.run(view, tmp_path, False)
 

@@ -84,7 +84,7 @@ class TuningCost:
     fuel_weight : float
         λ, rad/(N·m) (a unit of fuel costs λ units of Eq. 11). 0: the paper's Eq. 11.
     settling_weight : float
-        μ, 1/s: the time-weighted error ∫ t |q_e| dt (ITAE), a smooth surrogate of the
+        μ, 1/s: the time-weighted error ``∫ t |q_e| dt`` (ITAE), a smooth surrogate of the
         settling time (late error costs more than early error). 0: none.
     """
 
