@@ -26,8 +26,11 @@ def main() -> None:
     if args.manifest is not None:
         manifest = json.loads(args.manifest.read_text())
         settings = manifest["configuration"]
-        quick = settings == ReproConfig.quick().to_dict()
-        how = f"the run whose manifest is `{args.manifest}` (`--manifest`)"
+        quick = settings == json.loads(json.dumps(ReproConfig.quick().to_dict(), default=str))
+        how = (
+            f"a fresh `adcs-toolbox reproduce{' --quick' if quick else ''}`, recorded with "
+            "`python benchmarks/bench_reproduce.py --manifest <run>/manifest.json --write`"
+        )
     else:
         cfg = ReproConfig.quick() if args.quick else ReproConfig()
         with tempfile.TemporaryDirectory() as out:
