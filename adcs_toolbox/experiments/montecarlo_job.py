@@ -154,7 +154,9 @@ def _build(
     )
 
 
-def _summarize(result: SimulationResult, draws: Mapping, *, scenario: Scenario) -> dict:
+def _summarize(
+    result: SimulationResult, draws: Mapping, *, scenario: Scenario, band_deg: float = metrics.SETTLING_BAND_DEG
+) -> dict:
     """Final errors, fuel and settling per run; NaN (and settling ``inf``) for a run that failed."""
     q, torque = result.signals["plant.q"], result.signals["controller.torque"]
     ok = np.isfinite(q).all(axis=(1, 2)) & np.isfinite(torque).all(axis=(1, 2))
@@ -165,7 +167,7 @@ def _summarize(result: SimulationResult, draws: Mapping, *, scenario: Scenario) 
         err = metrics.euler_error(q[ok], scenario.q_cmd)
         final[ok] = np.rad2deg(metrics.final_error(err))
         fuel[ok] = metrics.fuel(torque[ok], scenario.dt_s).sum(axis=1)
-        band[ok] = metrics.settling_time(err, result.time, band=np.deg2rad(metrics.SETTLING_BAND_DEG)).max(axis=1)
+        band[ok] = metrics.settling_time(err, result.time, band=np.deg2rad(band_deg)).max(axis=1)
     return {
         "final_phi_deg": final[:, 0],
         "final_theta_deg": final[:, 1],
@@ -185,6 +187,7 @@ def paper_study(
     euler_deg: float = 15.0,
     inertia_kgm2: float = 1.0,
     modulator: bool = False,
+    band_deg: float = metrics.SETTLING_BAND_DEG,
 ) -> MonteCarlo:
     """The §5.3 study for one system: dispersed attitude and inertia, sensor noise.
 
@@ -206,13 +209,15 @@ def paper_study(
         Principal moments uniform in nominal ± this, kg·m².
     modulator : bool, keyword-only
         Put the PWPF modulator and thrusters between controller and plant.
+    band_deg : float, keyword-only
+        Absolute settling band of the ``settling_band_s`` column, degrees.
 
     Returns
     -------
     MonteCarlo
         Its table has ``final_phi_deg``, ``final_theta_deg``, ``final_psi_deg``, ``fuel_Nms``,
-        ``settling_band_s`` (the slowest angle's settling time in the 0.1° band, s; ``inf``
-        if it never settles) and the draws.
+        ``settling_band_s`` (the slowest angle's settling time in the ``band_deg`` band, s;
+        ``inf`` if it never settles) and the draws.
     """
     spec = monte_carlo_spec(system, modulator="pwpf" if modulator else "none")
     return MonteCarlo(
@@ -220,7 +225,7 @@ def paper_study(
             sample_paper_dispersions, nominal=scenario.inertia_kgm2, euler_deg=euler_deg, inertia_kgm2=inertia_kgm2
         ),
         build=partial(_build, spec=spec, scenario=scenario, gains=gains, models=models or {}),
-        summarize=partial(_summarize, scenario=scenario),
+        summarize=partial(_summarize, scenario=scenario, band_deg=positive_float(band_deg, "band_deg")),
         t_final=scenario.t_final_s,
         dt=scenario.dt_s,
         seed=seed,
@@ -228,9 +233,11 @@ def paper_study(
     )
 
 
-def _summarize_on_orbit(result: SimulationResult, draws: Mapping, *, scenario: Scenario) -> dict:
+def _summarize_on_orbit(
+    result: SimulationResult, draws: Mapping, *, scenario: Scenario, band_deg: float = metrics.SETTLING_BAND_DEG
+) -> dict:
     return {
-        **_summarize(result, draws, scenario=scenario),
+        **_summarize(result, draws, scenario=scenario, band_deg=band_deg),
         "sunlit0": result.signals["environment.eclipse"][:, 0, 0] < 0.5,
     }
 
@@ -246,6 +253,7 @@ def orbit_study(
     inertia_kgm2: float = 1.0,
     epoch_span_days: float = 365.25,
     modulator: bool = False,
+    band_deg: float = metrics.SETTLING_BAND_DEG,
 ) -> MonteCarlo:
     """The §5.3 study started anywhere on the orbit: each run at its own epoch and orbit position.
 
@@ -277,6 +285,8 @@ def orbit_study(
         Epoch offsets uniform in [0, this) days (default a year).
     modulator : bool, keyword-only
         Put the PWPF modulator and thrusters between controller and plant.
+    band_deg : float, keyword-only
+        Absolute settling band of the ``settling_band_s`` column, degrees.
 
     Returns
     -------
@@ -298,7 +308,7 @@ def orbit_study(
             epoch_span_s=span_s,
         ),
         build=partial(_build, spec=spec, scenario=scenario, gains=gains, models=models or {}, on_orbit=True),
-        summarize=partial(_summarize_on_orbit, scenario=scenario),
+        summarize=partial(_summarize_on_orbit, scenario=scenario, band_deg=positive_float(band_deg, "band_deg")),
         t_final=scenario.t_final_s,
         dt=scenario.dt_s,
         seed=seed,

@@ -72,7 +72,7 @@ _DAGGER = (
 )
 _PAPER_MODELS = ("train_controller", "train_observer", "train_integrated")
 _MODELS = ("teacher", *_PAPER_MODELS, "tune_anfis", "train_optimal", "safe_correction")  # every Monte Carlo system
-_MONTE_CARLO = (*_ENVELOPE, "mc_runs")
+_MONTE_CARLO = (*_ENVELOPE, "mc_runs", "settling_band_deg")
 _TRADEOFF = (
     "scenario",
     "seed",

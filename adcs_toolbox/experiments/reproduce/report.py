@@ -515,7 +515,7 @@ def _results_lines(cfg: ReproConfig, manifest: dict, ev: Evaluation, pw: PWPFCom
         "",
         "Every system, all three final Euler errors at once:",
         "",
-        *monte_carlo_lines(mc),
+        *monte_carlo_lines(mc, cfg.settling_band_deg),
         "",
         "![Figure 13](figure_13_monte_carlo.png)",
         "",

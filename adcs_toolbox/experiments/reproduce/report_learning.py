@@ -222,13 +222,15 @@ def _worst(group: pd.DataFrame) -> np.ndarray:
     return np.nan_to_num(np.abs(group[_ANGLES].to_numpy(dtype=float)).max(axis=1), nan=180.0)
 
 
-def monte_carlo_lines(mc: pd.DataFrame) -> list:
+def monte_carlo_lines(mc: pd.DataFrame, band_deg: float) -> list:
     """Every system of the §5.3 study: shares of runs below 0.1° and 1°, worst, fuel; the goals met or not.
 
     Parameters
     ----------
     mc : pandas.DataFrame
         ``monte_carlo.csv``.
+    band_deg : float
+        The settling band of its ``settling_band_s`` column, degrees.
 
     Returns
     -------
@@ -236,7 +238,7 @@ def monte_carlo_lines(mc: pd.DataFrame) -> list:
         Markdown lines.
     """
     lines = [
-        "| system | runs | all 3 < 0.02° | all 3 < 0.1° | all 3 < 1° | worst [deg] | settled (0.1° band) "
+        f"| system | runs | all 3 < 0.02° | all 3 < 0.1° | all 3 < 1° | worst [deg] | settled ({band_deg:g}° band) "
         "| mean fuel [N·m·s] |",
         "|---|---|---|---|---|---|---|---|",
     ]
@@ -260,7 +262,7 @@ def monte_carlo_lines(mc: pd.DataFrame) -> list:
         lines.append(f"* Mean fuel with sensor noise, relative to the PD baseline's: {', '.join(ratios)}.")
     if "ANFIS" in settled:
         lines.append(
-            f"* ANFIS controller (on TRIAD): settles in the 0.1° band in {int(settled['ANFIS'].sum())} of "
+            f"* ANFIS controller (on TRIAD): settles in the {band_deg:g}° band in {int(settled['ANFIS'].sum())} of "
             f"{settled['ANFIS'].size} runs (goal every run: {_verdict(bool(settled['ANFIS'].all()))})."
         )
     if "integrated ANFIS" in worst:

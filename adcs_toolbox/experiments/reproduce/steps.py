@@ -219,6 +219,7 @@ def _study_tables(cfg: ReproConfig, out: Path, progress: bool, make_study: Any, 
             seed=seed,
             euler_deg=cfg.mc_euler_deg,
             inertia_kgm2=cfg.mc_inertia_kgm2,
+            band_deg=cfg.settling_band_deg,
         )
         tables.append(study.run(cfg.mc_runs, chunk_size=cfg.mc_runs, progress=progress).table.assign(system=system))
     return pd.concat(tables, ignore_index=True)
