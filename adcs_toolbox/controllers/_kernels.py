@@ -26,7 +26,7 @@ import numpy as np
 
 from adcs_toolbox.core._kernels import error, kernel
 
-__all__ = ["pid_output_rows", "pid_update_rows", "controller_feature_rows"]
+__all__ = ["pid_output_rows", "pid_update_rows", "pid_output_step", "pid_update_step", "controller_feature_rows"]
 
 
 @kernel
@@ -149,6 +149,31 @@ def pid_update_rows(
             freeze = abs(m) >= torque_max and _sign(push) == _sign(m)
             q_integral_next[b, i] = q_integral[b, i] + (0.0 if freeze else q_e[i] * dt)
             omega_integral_next[b, i] = omega_integral[b, i] + (0.0 if freeze else w * dt)
+
+
+@kernel
+def pid_output_step(t: float, x: np.ndarray, u: tuple, p: tuple, y: tuple) -> None:
+    """:func:`pid_output_rows` in the compiled engine's convention (``sim.block.CompiledStep``).
+
+    ``x`` (B, 6) integrators, ``u = (q, ω)``, ``p = (q_cmd, gains, integral, torque_max)``,
+    ``y = (torque, q_error)``; ``t`` (s) unused.
+    """
+    q_cmd, gains, integral, torque_max = p
+    pid_output_rows(u[0], u[1], x[:, 0:3], x[:, 3:6], q_cmd, gains, integral, torque_max, y[0], y[1])
+
+
+@kernel
+def pid_update_step(t: float, x: np.ndarray, u: tuple, p: tuple, dt: float, x_next: np.ndarray) -> None:
+    """:func:`pid_update_rows` in the compiled engine's convention, into ``x_next`` (B, 6).
+
+    Arguments as :func:`pid_output_step`, ``dt`` the sample period (s); without integral
+    gains the integrators are copied unchanged (the block's ``update`` returns ``x``).
+    """
+    q_cmd, gains, integral, torque_max = p
+    if not integral:
+        x_next[:, :] = x
+        return
+    pid_update_rows(u[0], u[1], x[:, 0:3], x[:, 3:6], q_cmd, gains, torque_max, dt, x_next[:, 0:3], x_next[:, 3:6])
 
 
 @kernel

@@ -7,13 +7,13 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
-from adcs_toolbox.controllers._kernels import pid_output_rows, pid_update_rows
+from adcs_toolbox.controllers._kernels import pid_output_rows, pid_output_step, pid_update_rows, pid_update_step
 from adcs_toolbox.controllers.gains import PIDGains
 from adcs_toolbox.core.attitude import as_unit_quat
 from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.core.validation import as_vector_batch, positive_float
 from adcs_toolbox.errors import InputTypeError
-from adcs_toolbox.sim.block import Block, Port, StateLayout, StepContext, batch_parameter
+from adcs_toolbox.sim.block import Block, CompiledStep, Port, StateLayout, StepContext, batch_parameter
 
 __all__ = ["QuaternionPID"]
 
@@ -190,3 +190,19 @@ class QuaternionPID(Block):
             x_next[:, self._W_INT],
         )
         return x_next
+
+    def compiled(self) -> CompiledStep:
+        """The PID law and its integrators as kernels (the compiled engine).
+
+        Returns
+        -------
+        CompiledStep
+            The kernels :meth:`output` and :meth:`update` run, with ``(q_cmd, gains,
+            integral, torque_max)`` as parameters.
+        """
+        return CompiledStep(
+            params=(self.q_cmd, self._gain_rows, self._integral, self.torque_max),
+            batched=(True, True, False, False),
+            output=pid_output_step,
+            update=pid_update_step,
+        )

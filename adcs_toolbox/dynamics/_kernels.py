@@ -22,11 +22,13 @@ runs as plain Python.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from adcs_toolbox.core._kernels import cross, kernel
 
-__all__ = ["state_derivative", "derivative_rows", "rk4_rows"]
+__all__ = ["state_derivative", "derivative_rows", "rk4_rows", "rk4_step", "rotation_rate_rows"]
 
 
 @kernel
@@ -126,3 +128,23 @@ def rk4_rows(
         state_derivative(stage, inertia[n], inverse[n], a1, a2, a3, k4)
         for i in range(7):
             out[b, i] = ((k2[i] + k3[i]) * 2.0 + k1[i] + k4[i]) * sixth + x[b, i]
+
+
+@kernel
+def rk4_step(t: float, x: np.ndarray, u: tuple, p: tuple, h: float, out: np.ndarray) -> None:
+    """:func:`rk4_rows` in the compiled engine's convention (``sim.block.CompiledStep``).
+
+    ``u = (torque, disturbance)`` (N·m), ``p = (inertia, inverse)``; ``t`` (s) unused.
+    """
+    rk4_rows(x, u[0], u[1], p[0], p[1], h, out)
+
+
+@kernel
+def rotation_rate_rows(x: np.ndarray) -> float:
+    """``max |ω|`` over the rows of states ``x`` (B, 7), rad/s; NaN rows ignored, 0 for none."""
+    best = 0.0
+    for b in range(x.shape[0]):
+        rate = math.sqrt(x[b, 4] * x[b, 4] + x[b, 5] * x[b, 5] + x[b, 6] * x[b, 6])
+        if rate > best:
+            best = rate
+    return best

@@ -13,10 +13,10 @@ from adcs_toolbox.core._kernels import normalize_quaternions
 from adcs_toolbox.core.attitude import as_unit_quat
 from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.core.validation import as_vector_batch
-from adcs_toolbox.dynamics._kernels import derivative_rows, rk4_rows
+from adcs_toolbox.dynamics._kernels import derivative_rows, rk4_rows, rk4_step, rotation_rate_rows
 from adcs_toolbox.dynamics.inertia import inertia_matrix
 from adcs_toolbox.errors import ValidationError
-from adcs_toolbox.sim.block import ContinuousBlock, Port, StateLayout, StepContext, batch_parameter
+from adcs_toolbox.sim.block import ContinuousBlock, CompiledStep, Port, StateLayout, StepContext, batch_parameter
 
 __all__ = ["RigidBody"]
 
@@ -166,8 +166,25 @@ class RigidBody(ContinuousBlock):
         float
             The largest body-rate norm among the runs, rad/s (NaN rows ignored).
         """
-        omega = self.state.get(x, "omega")
-        return float(np.nanmax(np.sqrt(np.einsum("bi,bi->b", omega, omega)), initial=0.0))
+        return float(rotation_rate_rows(x))
+
+    def compiled(self) -> CompiledStep:
+        """The RK4 step, the renormalisation and the rate guard as kernels (the compiled engine).
+
+        Returns
+        -------
+        CompiledStep
+            ``step`` the kernel :meth:`held_step` runs, ``project`` the one :meth:`project`
+            runs; ``q`` and ``ω`` are state columns 0:4 and 4:7.
+        """
+        return CompiledStep(
+            params=(self.inertia, self._inverse),
+            batched=(True, True),
+            step=rk4_step,
+            project=normalize_quaternions,
+            rate=rotation_rate_rows,
+            state_outputs=(("q", 0, 4), ("omega", 4, 7)),
+        )
 
     def project(self, x: np.ndarray) -> np.ndarray:
         """Renormalise the quaternion part of the state, in place.

@@ -31,7 +31,7 @@ from adcs_toolbox.core.integrators import rk4_step
 from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.errors import InputTypeError, ValidationError
 
-__all__ = ["Port", "Block", "ContinuousBlock", "StateLayout", "StepContext"]
+__all__ = ["Port", "Block", "ContinuousBlock", "StateLayout", "StepContext", "CompiledStep"]
 
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
@@ -189,6 +189,51 @@ class StateLayout:
 _NO_STATE = StateLayout()
 
 
+@dataclass(frozen=True)
+class CompiledStep:
+    """A block's step as numba kernels, for the compiled engine (:mod:`adcs_toolbox.sim.compiled`).
+
+    The engine calls each kernel on one run at a time: ``x`` is that run's state ``(1, n)``,
+    ``u`` the tuple of its inputs in the order of ``Block.inputs`` (each ``(1, *shape)``),
+    ``p`` the tuple :attr:`params` (per-run tables cut to the run's row), ``y`` the tuple of
+    output buffers in the order of ``Block.outputs`` without the ports in
+    :attr:`state_outputs`. The kernels must do the arithmetic of the block's Python methods
+    in the same order, so that both engines give the same bits.
+
+    Attributes
+    ----------
+    params : tuple
+        Parameter values passed to every kernel (arrays or scalars); they are arguments of
+        the compiled loop, so other values of them do not recompile it.
+    batched : tuple of bool
+        For each of :attr:`params`: True for a table of one row for all runs or one row per
+        run (leading axis 1 or B), cut to the run's row.
+    output : callable or None
+        ``output(t, x, u, p, y)``, writing the outputs into ``y``; None when every output
+        is in :attr:`state_outputs`.
+    update : callable or None
+        Discrete blocks: ``update(t, x, u, p, dt, x_next)``, the state at the next sample
+        into ``x_next``; None when the state never changes.
+    step : callable or None
+        Continuous blocks: ``step(t, x, u, p, h, x_next)``, one RK4 step of ``h`` s, inputs held.
+    project : callable or None
+        Continuous blocks: ``project(x)``, in place, after each engine step.
+    rate : callable or None
+        Continuous blocks: ``rate(x) -> float``, ``max |ω|`` of the rows, rad/s (the step-size guard).
+    state_outputs : tuple of (str, int, int)
+        Output ports that are columns ``start:stop`` of the state (no kernel, no copy).
+    """
+
+    params: tuple = ()
+    batched: tuple = ()
+    output: Callable | None = None
+    update: Callable | None = None
+    step: Callable | None = None
+    project: Callable | None = None
+    rate: Callable | None = None
+    state_outputs: tuple = ()
+
+
 class StepContext:
     """What the engine passes a block besides ``(t, x, u)``.
 
@@ -317,6 +362,18 @@ class Block:
         numpy.ndarray, shape (B, n_states)
         """
         return x
+
+    def compiled(self) -> CompiledStep | None:
+        """The block's step as numba kernels for the compiled engine, or None (the default).
+
+        A diagram compiles into one numba loop when every block returns a
+        :class:`CompiledStep`; otherwise ``simulate`` runs the Python loop and names the block.
+
+        Returns
+        -------
+        CompiledStep or None
+        """
+        return None
 
 
 class ContinuousBlock(Block):

@@ -46,6 +46,7 @@ from adcs_toolbox.errors import (
     StepSizeWarning,
     ValidationError,
 )
+from adcs_toolbox.sim import compiled
 from adcs_toolbox.sim._legacy import output_function, update_function
 from adcs_toolbox.sim.block import ContinuousBlock, StepContext
 from adcs_toolbox.sim.diagram import Diagram
@@ -187,6 +188,28 @@ def _check_options(t_final, dt, batch, substeps, log_every, on_nonfinite, runs) 
     return t_final, dt, n_steps, batch, substeps, log_every, runs
 
 
+def _initial_state(block, batch: int, rng: BatchGenerator, failures: _Failures) -> np.ndarray:
+    """The block's initial states ``(B, n)``, shape-checked, non-finite rows handled by ``failures``."""
+    x = np.asarray(block.initial_state(batch, rng), dtype=float)
+    if x.shape != (batch, block.n_states):
+        raise ValidationError(
+            f"Block {block.name!r} initial_state() returned shape {x.shape}, expected {(batch, block.n_states)}."
+        )
+    if not np.isfinite(x).all():
+        x = failures.scrub(x, block.name, "<state>", 0.0, 0)
+    return x
+
+
+def _step_note(name: str, rate: float, h: float, t: float, substeps: int) -> str:
+    """The step-size guard's note on block ``name`` turning ``rate`` rad/s at ``t`` s with RK4 steps of ``h`` s."""
+    needed = math.ceil(rate * h * substeps / STEP_ANGLE_LIMIT_RAD)
+    return (
+        f"Block {name!r} turns |ω| h = {rate * h:.3g} rad per RK4 step at t = {t:.6g} s "
+        f"(|ω| = {rate:.3g} rad/s, h = {h:.3g} s), over the {STEP_ANGLE_LIMIT_RAD} rad limit: the attitude "
+        f"drifts from the exact motion; use substeps >= {needed} or a smaller dt."
+    )
+
+
 class _Run:
     """One batched simulation of a diagram: the blocks' states, contexts, wiring and logs."""
 
@@ -220,15 +243,7 @@ class _Run:
         self.substeps = 1
 
     def _initial_state(self, block, rng) -> np.ndarray:
-        x = np.asarray(block.initial_state(self.batch, rng), dtype=float)
-        if x.shape != (self.batch, block.n_states):
-            raise ValidationError(
-                f"Block {block.name!r} initial_state() returned shape {x.shape}, "
-                f"expected {(self.batch, block.n_states)}."
-            )
-        if not np.isfinite(x).all():
-            x = self.failures.scrub(x, block.name, "<state>", 0.0, 0)
-        return x
+        return _initial_state(block, self.batch, rng, self.failures)
 
     def _default(self, port, wire):
         if wire.source_block is not None:
@@ -281,12 +296,7 @@ class _Run:
             if rate is None or rate * h <= STEP_ANGLE_LIMIT_RAD or block.name in self.warned:
                 continue
             self.warned.add(block.name)
-            needed = math.ceil(rate * h * self.substeps / STEP_ANGLE_LIMIT_RAD)
-            note = (
-                f"Block {block.name!r} turns |ω| h = {rate * h:.3g} rad per RK4 step at t = {t:.6g} s "
-                f"(|ω| = {rate:.3g} rad/s, h = {h:.3g} s), over the {STEP_ANGLE_LIMIT_RAD} rad limit: the attitude "
-                f"drifts from the exact motion; use substeps >= {needed} or a smaller dt."
-            )
+            note = _step_note(block.name, rate, h, t, self.substeps)
             self.notes.append(note)
             warnings.warn(note, StepSizeWarning, stacklevel=5)
 
@@ -330,11 +340,16 @@ class _Logs:
 
     def batch_first(self, failures: _Failures, log_every: int) -> dict:
         """Batch-first views ``(B, T, ...)`` of the buffers (no copy), failed runs NaN from their failure on."""
-        logs = {key: np.swapaxes(arr, 0, 1) for key, arr in self.buffers.items()}
-        for r in np.flatnonzero(failures.step >= 0):
-            for arr in logs.values():
-                arr[r, -(-failures.step[r] // log_every) :] = np.nan  # from the first logged sample at the failure
-        return logs
+        return _batch_first(self.buffers, failures, log_every)
+
+
+def _batch_first(buffers: dict, failures: _Failures, log_every: int) -> dict:
+    """Batch-first views ``(B, T, ...)`` of time-major buffers (no copy), failed runs NaN from their failure on."""
+    logs = {key: np.swapaxes(arr, 0, 1) for key, arr in buffers.items()}
+    for r in np.flatnonzero(failures.step >= 0):
+        for arr in logs.values():
+            arr[r, -(-failures.step[r] // log_every) :] = np.nan  # from the first logged sample at the failure
+    return logs
 
 
 def simulate(
@@ -352,6 +367,7 @@ def simulate(
     runs: Sequence[int] | None = None,
     scenario: Any = None,
     memory_budget: float | None = None,
+    engine: str = "auto",
 ) -> SimulationResult:
     """Simulate a diagram for a batch of runs on a fixed time grid.
 
@@ -390,6 +406,12 @@ def simulate(
     memory_budget : float, optional, keyword-only
         Bytes the simulation may allocate (default: ``ADCS_TOOLBOX_MEMORY_BUDGET``, else half
         the available memory); past it the run is refused before it starts.
+    engine : {"auto", "compiled", "python"}, keyword-only
+        ``"auto"`` (default) runs the compiled loop (:mod:`adcs_toolbox.sim.compiled`) when
+        every block provides a compiled step, else the Python loop (``result.engine`` names
+        the block that kept it there); ``"compiled"`` refuses a diagram that cannot compile;
+        ``"python"`` always runs the Python loop. Both give the same bits. The compiled loop
+        shows no progress bar.
 
     Returns
     -------
@@ -402,21 +424,36 @@ def simulate(
         t_final, dt, batch, substeps, log_every, on_nonfinite, runs
     )
     grid = (n_steps, dt, log_every, substeps)
-    run, logs = _run_checked(diagram, grid, batch, seed, runs, on_nonfinite, log, progress, memory_budget)
-    failures = run.failures
+    loop = _engine_choice(diagram, engine, log)
+    buffers, failures, notes = _run_checked(
+        diagram, grid, batch, seed, runs, on_nonfinite, log, progress, memory_budget, loop
+    )
     time = np.arange(0, n_steps + 1, log_every) * dt
     return SimulationResult(
         time,
-        SignalMap(logs.batch_first(run.failures, log_every), diagram.aliases()),
+        SignalMap(_batch_first(buffers, failures, log_every), diagram.aliases()),
         failed=failures.step >= 0,
         failures=failures.records,
         scenario=scenario,
-        notes=run.notes,
+        notes=notes,
+        engine="compiled" if loop[0] is not None else f"python ({loop[2]})",
     )
 
 
-def _run_checked(diagram, grid, batch, seed, runs, on_nonfinite, log, progress, memory_budget) -> tuple:
-    """The memory check, then the run: ``(run, logs)``; running out of memory anyway is said in one line."""
+def _engine_choice(diagram: Diagram, engine: str, log) -> tuple:
+    """``(loop, specs, reason)`` of :func:`compiled.plan`, or ``(None, None, reason)`` for the Python loop."""
+    if engine not in ("auto", "compiled", "python"):
+        raise ValidationError(f"Expected `engine` to be 'auto', 'compiled' or 'python', got {engine!r}.")
+    if engine == "python":
+        return None, None, "engine='python'"
+    loop = compiled.plan(diagram, frozenset(_logged(diagram, log)))
+    if loop[0] is None and engine == "compiled":
+        raise ValidationError(f"engine='compiled' cannot compile the diagram: {loop[2]}.")
+    return loop
+
+
+def _run_checked(diagram, grid, batch, seed, runs, on_nonfinite, log, progress, memory_budget, loop) -> tuple:
+    """The memory check, then the run: ``(buffers, failures, notes)``; running out of memory is said in one line."""
     n_steps, dt, log_every, substeps = grid
     n_samples = n_steps // log_every + 1
     check_memory(
@@ -428,9 +465,13 @@ def _run_checked(diagram, grid, batch, seed, runs, on_nonfinite, log, progress, 
     )
     failures = _Failures(batch, on_nonfinite == "raise", runs)
     try:
+        if loop[0] is not None:
+            notes = _compiled_run(loop, diagram, grid, batch, seed, runs, failures, _logged(diagram, log))
+            return notes[0], failures, notes[1]
         run = _Run(diagram, dt, batch, seed, runs, failures)
         run.substeps = substeps
-        return run, _step_loop(run, _logged(diagram, log), n_steps, dt, log_every, substeps, progress)
+        logs = _step_loop(run, _logged(diagram, log), n_steps, dt, log_every, substeps, progress)
+        return logs.buffers, failures, run.notes
     except MemoryError as exc:
         if isinstance(exc, ResourceLimitError):
             raise
@@ -438,6 +479,65 @@ def _run_checked(diagram, grid, batch, seed, runs, on_nonfinite, log, progress, 
             f"Out of memory simulating {batch} run(s) x {n_samples} logged samples; log fewer signals (`log`) "
             "or every n-th step (`log_every`), or simulate fewer runs at once (`batch`)."
         ) from None
+
+
+def _compiled_args(diagram: Diagram, specs: list, states: list, wanted: set, n_samples: int) -> tuple:
+    """The compiled loop's per-block arguments (states, parameters, input defaults, log buffers) and the logs."""
+    args: list = []
+    buffers: dict = {}
+    batch = states[0].shape[0]
+    for i, (block, spec) in enumerate(zip(diagram.blocks, specs)):
+        args += [np.ascontiguousarray(states[i]), tuple(spec.params)]
+        for port in block.inputs:
+            if diagram.wiring[i][port.name].source_block is None:
+                args.append(np.array(port.default, dtype=float).reshape(1, *port.shape))
+        for port in block.outputs:
+            key = f"{block.name}.{port.name}"
+            if key in wanted:
+                buffers[key] = np.empty((n_samples, batch, *port.shape))  # time-major, as the Python loop's
+                args.append(buffers[key])
+    return args, buffers
+
+
+def _compiled_run(loop, diagram, grid, batch, seed, runs, failures, wanted) -> tuple:
+    """Run the compiled loop of the diagram: ``(buffers, notes)`` (see :mod:`adcs_toolbox.sim.compiled`)."""
+    program, specs, _ = loop
+    n_steps, dt, log_every, substeps = grid
+    blocks = diagram.blocks
+    states = [_initial_state(b, batch, BatchGenerator(seed, b.name, runs), failures) for b in blocks]
+    args, buffers = _compiled_args(diagram, specs, states, wanted, n_steps // log_every + 1)
+    ticks = np.array([_ticks(b, dt) for b in blocks], dtype=np.int64)
+    n_cont = max(1, sum(b.continuous for b in blocks))
+    seq, check, when = np.full(batch, -1, np.int64), np.full(batch, -1, np.int64), np.zeros(batch)
+    guard_k, guard_rate = np.full((batch, n_cont), -1, np.int64), np.zeros((batch, n_cont))
+    options = (n_steps, dt, substeps, log_every, failures.raise_now, ticks, STEP_ANGLE_LIMIT_RAD, _GUARD_EVERY)
+    compiled.call(program, *options, *args, failures.step, seq, check, when, guard_k, guard_rate)
+    new = np.flatnonzero(seq >= 0)
+    stop = int(seq[new].min()) // max(1, len(program.checks)) if new.size else n_steps
+    notes = _compiled_notes(blocks, guard_k, guard_rate, dt, substeps, stop)
+    for r in sorted(new, key=lambda r: (seq[r], r)):
+        i, signal = program.checks[check[r]]
+        if failures.raise_now:
+            bad = new[seq[new] == seq[r]]
+            raise NonFiniteSignalError(blocks[i].name, signal, tuple(failures.runs[j] for j in bad), float(when[r]))
+        failures.records.append({"run": failures.runs[r], "block": blocks[i].name, "signal": signal, "time": when[r]})
+    return buffers, notes
+
+
+def _compiled_notes(blocks, guard_k, guard_rate, dt, substeps, stop) -> list:
+    """The step-size guard's notes (and warnings) from the compiled loop's first crossings per run, before ``stop``."""
+    h = dt / substeps
+    events = []
+    for c, block in enumerate(b for b in blocks if b.continuous):
+        hit = guard_k[:, c] >= 0
+        if hit.any() and guard_k[hit, c].min() < stop:
+            k = int(guard_k[hit, c].min())
+            events.append((k, c, block.name, float(guard_rate[guard_k[:, c] == k, c].max())))
+    notes = []
+    for k, _, name, rate in sorted(events):
+        notes.append(_step_note(name, rate, h, k * dt, substeps))
+        warnings.warn(notes[-1], StepSizeWarning, stacklevel=5)
+    return notes
 
 
 def _step_loop(run: _Run, wanted: set, n_steps: int, dt: float, log_every: int, substeps: int, progress: bool):

@@ -71,6 +71,9 @@ class SimulationResult:
     notes : tuple of str
         What the engine warned about during the run (e.g. a step too coarse for the
         body rate, :class:`~adcs_toolbox.errors.StepSizeWarning`).
+    engine : str
+        ``"compiled"`` (one numba loop), or ``"python (<reason>)"`` naming why the Python
+        loop ran, e.g. the block without a compiled step.
     """
 
     def __init__(
@@ -82,7 +85,9 @@ class SimulationResult:
         failures: Sequence[dict] = (),
         scenario: Any = None,
         notes: Sequence[str] = (),
+        engine: str = "python",
     ) -> None:
+        self.engine = engine
         self.time = time
         self.notes = tuple(notes)
         self.signals = signals

@@ -1,0 +1,416 @@
+"""The compiled engine: a diagram whose blocks all give kernels, run as one numba loop.
+
+When every block of a diagram returns a :class:`~adcs_toolbox.sim.block.CompiledStep`
+from ``compiled()``, :func:`plan` writes the Python source of one step loop for the
+diagram's *structure* — the blocks' kernels, the wiring, the port and state sizes, the
+logged signals — and compiles it with ``numba.njit(cache=True)``. The loop does what the
+Python engine (:mod:`adcs_toolbox.sim.engine`) does, in the same order, over the runs
+one at a time:
+
+1. outputs of the blocks sampled at ``t_k``, in the diagram's order (zero-order hold
+   between samples: a block's output buffers keep their values), each checked for NaN
+   and infinity;
+2. logging every ``log_every``-th step;
+3. discrete updates at their samples (``dt`` = the block's sample period), checked;
+4. every 50 steps the step-size guard; continuous blocks take ``substeps`` RK4 steps
+   with their inputs held, are projected and checked.
+
+The kernels are the blocks' own (the ones their Python methods call), so a run gives the
+same bits in both engines, in any batch. Parameter values are arguments of the compiled
+loop, not constants in it: a parameter sweep reuses one compilation. Compiled loops are
+kept in memory by structure, and numba caches them on disk (the generated source is
+written under :func:`cache_dir`, named by a hash of itself and of the kernels' source
+files, so a changed kernel compiles anew).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import inspect
+import os
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numba
+import numpy as np
+
+from adcs_toolbox.core import _kernels as core_kernels
+from adcs_toolbox.sim.block import CompiledStep
+from adcs_toolbox.sim.diagram import Diagram
+
+__all__ = ["CompiledLoop", "plan", "cache_dir", "compile_stats"]
+
+_LOOPS: dict = {}  # structure key -> CompiledLoop
+_STATS = {"compiled": 0, "reused": 0}
+
+
+@core_kernels.kernel
+def _cut(table: np.ndarray, b: int) -> np.ndarray:
+    """Row ``b`` of a per-run table (leading axis > 1), else its one row, as a 1-row view."""
+    return table[b : b + 1] if table.shape[0] > 1 else table[0:1]
+
+
+@core_kernels.kernel
+def _fail(fail_step, fail_seq, fail_check, fail_time, b, step, seq, check, t) -> None:
+    """Record run ``b``'s first non-finite value: engine step, detection order, check index, time (s)."""
+    if fail_step[b] < 0:
+        fail_step[b] = step
+        fail_seq[b] = seq
+        fail_check[b] = check
+        fail_time[b] = t
+
+
+@dataclass
+class CompiledLoop:
+    """A compiled step loop of one diagram structure.
+
+    Attributes
+    ----------
+    function : callable
+        The numba dispatcher of the generated loop.
+    source : str
+        Its Python source.
+    checks : list of (int, str)
+        Block index and signal name of each finiteness check, in the loop's order.
+    compile_seconds : float or None
+        Wall time of its first call (compilation, or loading numba's disk cache), s.
+    """
+
+    function: object
+    source: str
+    checks: list
+    compile_seconds: float | None = None
+    specs: list = field(default_factory=list)
+
+
+def cache_dir() -> Path:
+    """Directory of the generated loops' sources (numba caches their machine code beside them).
+
+    Returns
+    -------
+    pathlib.Path
+        ``ADCS_TOOLBOX_ENGINE_CACHE`` if set, else ``<user cache>/adcs_toolbox/engine``.
+    """
+    env = os.environ.get("ADCS_TOOLBOX_ENGINE_CACHE")
+    if env:
+        return Path(env)
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "adcs_toolbox" / "engine"
+
+
+def compile_stats() -> dict:
+    """How many loops were compiled and how many calls reused one, in this process.
+
+    Returns
+    -------
+    dict
+        ``{"compiled": int, "reused": int}``.
+    """
+    return dict(_STATS)
+
+
+def _kernels_of(spec: CompiledStep) -> tuple:
+    return (spec.output, spec.update, spec.step, spec.project, spec.rate)
+
+
+def fallback_reason(diagram: Diagram, specs: list) -> str | None:
+    """Why the diagram cannot compile (naming the block), or None when it can.
+
+    Parameters
+    ----------
+    diagram : Diagram
+        The wired blocks.
+    specs : list
+        ``block.compiled()`` of each block.
+
+    Returns
+    -------
+    str or None
+    """
+    for block, spec in zip(diagram.blocks, specs):
+        kind = type(block).__name__
+        if spec is None:
+            return f"block {block.name!r} ({kind}) provides no compiled step"
+        if not isinstance(spec, CompiledStep):
+            return f"block {block.name!r} ({kind}) compiled() returned {type(spec).__name__}, not a CompiledStep"
+        if block.continuous and spec.step is None:
+            return f"block {block.name!r} ({kind}) is continuous and its compiled step has no RK4 `step` kernel"
+        views = {name for name, _, _ in spec.state_outputs}
+        if spec.output is None and any(p.name not in views for p in block.outputs):
+            return f"block {block.name!r} ({kind}) computes outputs but its compiled step has no `output` kernel"
+    return None
+
+
+def _structure(diagram: Diagram, specs: list, wanted: frozenset) -> tuple:
+    """The key of a diagram's compiled loop: what the generated source depends on."""
+    parts = [diagram.order, tuple(sorted(wanted))]
+    for i, (block, spec) in enumerate(zip(diagram.blocks, specs)):
+        wires = tuple((p.name, p.shape, diagram.wiring[i][p.name]) for p in block.inputs)
+        outs = tuple((p.name, p.shape, p.name in block.shared_outputs) for p in block.outputs)
+        parts.append(
+            (block.name, block.continuous, block.n_states, wires, outs, spec.state_outputs)
+            + (len(spec.params), spec.batched, _kernels_of(spec))
+        )
+    return tuple(parts)
+
+
+class _Source:
+    """The generated loop's source, line by line, and the names it binds."""
+
+    def __init__(self, diagram: Diagram, specs: list, wanted: frozenset) -> None:
+        self.diagram, self.specs, self.wanted = diagram, specs, wanted
+        self.lines: list[str] = []
+        self.globals: dict = {"np": np, "_finite": core_kernels.all_finite_rows, "_cut": _cut, "_fail": _fail}
+        self.checks: list = []  # (block index, signal), in the loop's order
+        self.args: list[str] = []
+        self.logs: list = []  # (block index, port, variable)
+
+    def emit(self, depth: int, line: str) -> None:
+        self.lines.append("    " * depth + line)
+
+    def out_var(self, i: int, port: str) -> str:
+        return f"y{i}_{port}"
+
+    def inputs_tuple(self, i: int) -> str:
+        block = self.diagram.blocks[i]
+        names = []
+        for port in block.inputs:
+            w = self.diagram.wiring[i][port.name]
+            names.append(f"d{i}_{port.name}" if w.source_block is None else self.out_var(w.source_block, w.source_port))
+        return "(" + "".join(n + ", " for n in names) + ")"
+
+    def check(self, depth: int, i: int, signal: str, var: str, step: str, t: str, shared: bool = False) -> None:
+        """A finiteness check of ``var``; on failure record it, stop the run (raise) or zero it (mark)."""
+        c = len(self.checks)
+        self.checks.append((i, signal))
+        flat = f"{var}.reshape(1, -1)" if signal != "<state>" else var
+        self.emit(depth, f"if not _finite({flat}):")
+        self.emit(depth + 1, f"_fail(fail_step, fail_seq, fail_check, fail_time, b, {step}, k * NCHECK + {c}, {c}, {t})")
+        self.emit(depth + 1, "if raise_now:")
+        self.emit(depth + 2, "break")
+        self.emit(depth + 1, f"{var}[...] = 0.0")
+
+
+def _bind(src: _Source) -> None:
+    """Arguments, kernels and per-run buffers of the loop."""
+    d = src.diagram
+    for i, (block, spec) in enumerate(zip(d.blocks, src.specs)):
+        src.args += [f"X{i}", f"P{i}"]
+        for name, kern in zip(("output", "update", "step", "project", "rate"), _kernels_of(spec)):
+            if kern is not None:
+                src.globals[f"K{i}_{name}"] = kern
+        for port in block.inputs:
+            if d.wiring[i][port.name].source_block is None:
+                src.args.append(f"d{i}_{port.name}")
+        for port in block.outputs:
+            if f"{block.name}.{port.name}" in src.wanted:
+                var = f"L{i}_{port.name}"
+                src.args.append(var)
+                src.logs.append((i, port, var))
+    src.args += ["fail_step", "fail_seq", "fail_check", "fail_time", "guard_k", "guard_rate"]
+
+
+def _buffers(src: _Source, depth: int) -> None:
+    d = src.diagram
+    for i, (block, spec) in enumerate(zip(d.blocks, src.specs)):
+        n = block.n_states
+        src.emit(depth, f"xs{i} = np.zeros((1, {n}))")
+        src.emit(depth, f"xn{i} = np.zeros((1, {n}))")
+        if block.continuous:
+            src.emit(depth, f"xw{i} = np.zeros((1, {n}))")
+        views = {name: (a, z) for name, a, z in spec.state_outputs}
+        for port in block.outputs:
+            var = src.out_var(i, port.name)
+            if port.name in views:
+                a, z = views[port.name]
+                src.emit(depth, f"{var} = xs{i}[:, {a}:{z}]")
+            else:
+                src.emit(depth, f"{var} = np.zeros((1, {', '.join(map(str, port.shape))}))")
+
+
+def _per_run_start(src: _Source, depth: int) -> None:
+    for i, spec in enumerate(src.specs):
+        src.emit(depth, f"xs{i}[0, :] = X{i}[b]")
+        cut = [f"_cut(P{i}[{j}], b)" if batched else f"P{i}[{j}]" for j, batched in enumerate(spec.batched)]
+        src.emit(depth, f"p{i} = ({''.join(c + ', ' for c in cut)})")
+
+
+def _outputs(src: _Source, depth: int) -> None:
+    d = src.diagram
+    for i in d.order:
+        block, spec = d.blocks[i], src.specs[i]
+        if spec.output is None:
+            continue
+        views = {name for name, _, _ in spec.state_outputs}
+        computed = [p for p in block.outputs if p.name not in views]
+        ys = "(" + "".join(src.out_var(i, p.name) + ", " for p in computed) + ")"
+        u = src.inputs_tuple(i) if block.feedthrough else "()"
+        src.emit(depth, f"if k % ticks[{i}] == 0:")
+        src.emit(depth + 1, f"K{i}_output(t, xs{i}, {u}, p{i}, {ys})")
+        for p in computed:
+            src.check(depth + 1, i, p.name, src.out_var(i, p.name), "k", "t")
+
+
+def _updates(src: _Source, depth: int) -> None:
+    d = src.diagram
+    for i, (block, spec) in enumerate(zip(d.blocks, src.specs)):
+        if block.continuous or not block.n_states or spec.update is None:
+            continue
+        src.emit(depth, f"if k % ticks[{i}] == 0:")
+        src.emit(depth + 1, f"K{i}_update(t, xs{i}, {src.inputs_tuple(i)}, p{i}, ticks[{i}] * dt, xn{i})")
+        src.check(depth + 1, i, "<state>", f"xn{i}", "k", "t")
+        src.emit(depth + 1, f"xs{i}[:, :] = xn{i}")
+
+
+def _integrate(src: _Source, depth: int) -> None:
+    d = src.diagram
+    cont = [i for i, b in enumerate(d.blocks) if b.continuous]
+    guarded = [(c, i) for c, i in enumerate(cont) if src.specs[i].rate is not None]
+    if guarded:
+        src.emit(depth, "if k % guard_every == 0:")
+        for c, i in guarded:
+            src.emit(depth + 1, f"rate = K{i}_rate(xs{i})")
+            src.emit(depth + 1, f"if rate * h > limit and guard_k[b, {c}] < 0:")
+            src.emit(depth + 2, f"guard_k[b, {c}] = k")
+            src.emit(depth + 2, f"guard_rate[b, {c}] = rate")
+    for i in cont:  # every block steps from the states of t_k (the outputs it reads stay those of t_k)
+        src.emit(depth, f"xw{i}[:, :] = xs{i}")
+        src.emit(depth, "for s in range(substeps):")
+        src.emit(depth + 1, f"K{i}_step(t + s * h, xw{i}, {src.inputs_tuple(i)}, p{i}, h, xn{i})")
+        src.emit(depth + 1, f"xw{i}[:, :] = xn{i}")
+        if src.specs[i].project is not None:
+            src.emit(depth, f"K{i}_project(xw{i})")
+        src.check(depth, i, "<state>", f"xw{i}", "k + 1", "t + dt")
+    for i in cont:
+        src.emit(depth, f"xs{i}[:, :] = xw{i}")
+
+
+def generate(diagram: Diagram, specs: list, wanted: frozenset) -> _Source:
+    """The loop's source for a diagram whose blocks all compile (see the module docs).
+
+    Parameters
+    ----------
+    diagram : Diagram
+        The wired blocks.
+    specs : list of CompiledStep
+        Their compiled steps.
+    wanted : frozenset of str
+        The logged signals, ``"block.port"``.
+
+    Returns
+    -------
+    _Source
+        The source (``.lines``), the globals it needs and its finiteness checks.
+    """
+    src = _Source(diagram, specs, wanted)
+    _bind(src)
+    src.emit(0, "def engine_loop(n_steps, dt, substeps, log_every, raise_now, ticks, limit, guard_every, ")
+    src.emit(1, ", ".join(src.args) + "):")
+    src.emit(1, "h = dt / substeps")
+    _buffers(src, 1)
+    src.emit(1, "for b in range(X0.shape[0]):")
+    _per_run_start(src, 2)
+    src.emit(2, "for k in range(n_steps + 1):")
+    src.emit(3, "t = k * dt")
+    _outputs(src, 3)
+    src.emit(3, "if k % log_every == 0:")
+    src.emit(4, "row = k // log_every")
+    for i, port, var in src.logs:
+        src.emit(4, f"{var}[row, b] = {src.out_var(i, port.name)}[0]")
+    src.emit(3, "if k == n_steps:")
+    src.emit(4, "break")
+    _updates(src, 3)
+    _integrate(src, 3)
+    for i in range(len(diagram.blocks)):
+        src.emit(2, f"X{i}[b] = xs{i}[0]")
+    src.lines.insert(0, f"NCHECK = {max(1, len(src.checks))}\n")
+    return src
+
+
+def _fingerprint(text: str, specs: list) -> str:
+    """Hash of the source and of every kernel's source file (numba's disk cache does not see callees change)."""
+    digest = hashlib.sha256(text.encode())
+    files = {inspect.getfile(core_kernels)}
+    for spec in specs:
+        for kern in _kernels_of(spec):
+            if kern is not None:
+                files.add(inspect.getfile(getattr(kern, "py_func", kern)))
+    for path in sorted(files):
+        digest.update(Path(path).read_bytes())
+    digest.update(numba.__version__.encode())
+    return digest.hexdigest()[:20]
+
+
+def _load(src: _Source) -> object:
+    """Write the source under :func:`cache_dir` (once, atomically), import it and ``njit`` its loop."""
+    text = "import numpy as np\n\n" + "\n".join(src.lines) + "\n"
+    name = f"adcs_engine_{_fingerprint(text, src.specs)}"
+    folder = cache_dir()
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"{name}.py"
+    if not path.exists():
+        fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
+        with os.fdopen(fd, "w", encoding="utf-8") as handle:
+            handle.write(text)
+        os.replace(tmp, path)
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)  # type: ignore[arg-type]
+    sys.modules[name] = module
+    spec.loader.exec_module(module)  # type: ignore[union-attr]
+    for key, value in src.globals.items():
+        setattr(module, key, value)
+    return numba.njit(cache=True, nogil=True)(module.engine_loop)
+
+
+def plan(diagram: Diagram, wanted: frozenset) -> tuple:
+    """The compiled loop of a diagram, from the cache or newly generated; or why there is none.
+
+    Parameters
+    ----------
+    diagram : Diagram
+        The wired blocks.
+    wanted : frozenset of str
+        The logged signals, ``"block.port"``.
+
+    Returns
+    -------
+    tuple
+        ``(loop, specs, None)`` with a :class:`CompiledLoop` and the blocks' compiled steps,
+        or ``(None, None, reason)`` naming the block that keeps the diagram in the Python loop.
+    """
+    specs = [block.compiled() for block in diagram.blocks]
+    reason = fallback_reason(diagram, specs)
+    if reason is not None:
+        return None, None, reason
+    key = _structure(diagram, specs, wanted)
+    loop = _LOOPS.get(key)
+    if loop is None:
+        src = generate(diagram, specs, wanted)
+        loop = CompiledLoop(_load(src), "\n".join(src.lines), src.checks)
+        _LOOPS[key] = loop
+        _STATS["compiled"] += 1
+    else:
+        _STATS["reused"] += 1
+    return loop, specs, None
+
+
+def call(loop: CompiledLoop, *args) -> None:
+    """Run the loop, timing its first call (the compilation, or numba's disk cache).
+
+    Parameters
+    ----------
+    loop : CompiledLoop
+        The compiled loop.
+    *args
+        Its arguments.
+    """
+    if loop.compile_seconds is None:
+        start = time.perf_counter()
+        loop.function(*args)  # type: ignore[operator]
+        loop.compile_seconds = time.perf_counter() - start
+        return
+    loop.function(*args)  # type: ignore[operator]
