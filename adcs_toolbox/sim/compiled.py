@@ -32,7 +32,7 @@ import os
 import sys
 import tempfile
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numba
@@ -76,6 +76,8 @@ class CompiledLoop:
         Its Python source.
     checks : list of (int, str)
         Block index and signal name of each finiteness check, in the loop's order.
+    guard_at : int
+        Checks of a step that come before its step-size guard.
     compile_seconds : float or None
         Wall time of its first call (compilation, or loading numba's disk cache), s.
     """
@@ -83,8 +85,8 @@ class CompiledLoop:
     function: object
     source: str
     checks: list
+    guard_at: int
     compile_seconds: float | None = None
-    specs: list = field(default_factory=list)
 
 
 def cache_dir() -> Path:
@@ -168,6 +170,7 @@ class _Source:
         self.checks: list = []  # (block index, signal), in the loop's order
         self.args: list[str] = []
         self.logs: list = []  # (block index, port, variable)
+        self.guard_at = 0
 
     def emit(self, depth: int, line: str) -> None:
         self.lines.append("    " * depth + line)
@@ -269,6 +272,7 @@ def _updates(src: _Source, depth: int) -> None:
 def _integrate(src: _Source, depth: int) -> None:
     d = src.diagram
     cont = [i for i, b in enumerate(d.blocks) if b.continuous]
+    src.guard_at = len(src.checks)
     guarded = [(c, i) for c, i in enumerate(cont) if src.specs[i].rate is not None]
     if guarded:
         src.emit(depth, "if k % guard_every == 0:")
@@ -390,7 +394,7 @@ def plan(diagram: Diagram, wanted: frozenset) -> tuple:
     loop = _LOOPS.get(key)
     if loop is None:
         src = generate(diagram, specs, wanted)
-        loop = CompiledLoop(_load(src), "\n".join(src.lines), src.checks)
+        loop = CompiledLoop(_load(src), "\n".join(src.lines), src.checks, src.guard_at)
         _LOOPS[key] = loop
         _STATS["compiled"] += 1
     else:

@@ -202,11 +202,12 @@ def _initial_state(block, batch: int, rng: BatchGenerator, failures: _Failures) 
 
 def _step_note(name: str, rate: float, h: float, t: float, substeps: int) -> str:
     """The step-size guard's note on block ``name`` turning ``rate`` rad/s at ``t`` s with RK4 steps of ``h`` s."""
-    needed = math.ceil(rate * h * substeps / STEP_ANGLE_LIMIT_RAD)
+    turn = rate * h * substeps / STEP_ANGLE_LIMIT_RAD  # an infinite rate (a diverging run) has no finite cure
+    cure = f"substeps >= {math.ceil(turn)} or a smaller dt" if math.isfinite(turn) else "a smaller dt"
     return (
         f"Block {name!r} turns |ω| h = {rate * h:.3g} rad per RK4 step at t = {t:.6g} s "
         f"(|ω| = {rate:.3g} rad/s, h = {h:.3g} s), over the {STEP_ANGLE_LIMIT_RAD} rad limit: the attitude "
-        f"drifts from the exact motion; use substeps >= {needed} or a smaller dt."
+        f"drifts from the exact motion; use {cure}."
     )
 
 
@@ -513,8 +514,10 @@ def _compiled_run(loop, diagram, grid, batch, seed, runs, failures, wanted) -> t
     options = (n_steps, dt, substeps, log_every, failures.raise_now, ticks, STEP_ANGLE_LIMIT_RAD, _GUARD_EVERY)
     compiled.call(program, *options, *args, failures.step, seq, check, when, guard_k, guard_rate)
     new = np.flatnonzero(seq >= 0)
-    stop = int(seq[new].min()) // max(1, len(program.checks)) if new.size else n_steps
-    notes = _compiled_notes(blocks, guard_k, guard_rate, dt, substeps, stop)
+    n_checks = max(1, len(program.checks))
+    # raising, the Python loop stops at the first failure: only the guard's crossings before it are noted
+    stop = int(seq[new].min()) if new.size and failures.raise_now else (n_steps + 1) * n_checks
+    notes = _compiled_notes(blocks, np.where(guard_k >= 0, guard_k * n_checks + program.guard_at, -1), guard_rate, dt, substeps, stop, n_checks)
     for r in sorted(new, key=lambda r: (seq[r], r)):
         i, signal = program.checks[check[r]]
         if failures.raise_now:
@@ -524,18 +527,19 @@ def _compiled_run(loop, diagram, grid, batch, seed, runs, failures, wanted) -> t
     return buffers, notes
 
 
-def _compiled_notes(blocks, guard_k, guard_rate, dt, substeps, stop) -> list:
-    """The step-size guard's notes (and warnings) from the compiled loop's first crossings per run, before ``stop``."""
+def _compiled_notes(blocks, guard_seq, guard_rate, dt, substeps, stop, n_checks) -> list:
+    """The step-size guard's notes (and warnings) from the runs' first crossings (``guard_seq`` in check order,
+    negative for none) that come no later than the check ``stop``."""
     h = dt / substeps
     events = []
     for c, block in enumerate(b for b in blocks if b.continuous):
-        hit = guard_k[:, c] >= 0
-        if hit.any() and guard_k[hit, c].min() < stop:
-            k = int(guard_k[hit, c].min())
-            events.append((k, c, block.name, float(guard_rate[guard_k[:, c] == k, c].max())))
+        hit = guard_seq[:, c] >= 0
+        if hit.any() and guard_seq[hit, c].min() <= stop:
+            first = int(guard_seq[hit, c].min())
+            events.append((first, c, block.name, float(guard_rate[guard_seq[:, c] == first, c].max())))
     notes = []
-    for k, _, name, rate in sorted(events):
-        notes.append(_step_note(name, rate, h, k * dt, substeps))
+    for first, _, name, rate in sorted(events):
+        notes.append(_step_note(name, rate, h, (first // n_checks) * dt, substeps))
         warnings.warn(notes[-1], StepSizeWarning, stacklevel=5)
     return notes
 

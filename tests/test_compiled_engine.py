@@ -1,0 +1,120 @@
+"""The compiled engine against the Python loop: same bits, same failures, same notes.
+
+Every test here runs one diagram structure (rigid body + quaternion PID, every signal
+logged), so the generated loop compiles once (and numba caches it on disk).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from adcs_toolbox.controllers import PIDGains, QuaternionPID
+from adcs_toolbox.core.attitude import euler321_to_quat
+from adcs_toolbox.dynamics import RigidBody
+from adcs_toolbox.errors import NonFiniteSignalError, StepSizeWarning, ValidationError
+from adcs_toolbox.sim import Block, Diagram, Port, simulate
+from adcs_toolbox.sim import compiled
+
+INERTIA = np.array([10.0, 12.0, 8.0])
+PD = PIDGains.from_natural_frequency(INERTIA, 0.6, 0.8)
+
+
+def _loop(batch: int, *, integral: bool = False, sample_time: float | None = None, omega_scale: float = 1.0):
+    """The PD (or PID) loop with per-run initial conditions, gains and commands when ``batch`` > 1."""
+    rng = np.random.default_rng(batch)
+    q0 = euler321_to_quat(np.deg2rad(rng.uniform(-40, 40, (batch, 3))))
+    omega0 = rng.uniform(-0.05, 0.05, (batch, 3)) * omega_scale
+    q_cmd = euler321_to_quat(np.deg2rad(rng.uniform(-10, 10, (batch, 3))))
+    gains = [
+        PIDGains(PD.kp * s, PD.kd * s, PD.kp * 0.05 * integral, PD.kd * 0.02 * integral)
+        for s in rng.uniform(0.5, 2.0, batch)
+    ]
+    pid = QuaternionPID(gains if batch > 1 else gains[0], q_cmd, 0.3, sample_time=sample_time)
+    return Diagram([RigidBody(INERTIA, q0, omega0), pid])
+
+
+def _both(diagram, batch, **options):
+    fast = simulate(diagram, 6.0, 0.01, batch=batch, engine="compiled", **options)
+    slow = simulate(diagram, 6.0, 0.01, batch=batch, engine="python", **options)
+    return fast, slow
+
+
+def _same(fast, slow) -> None:
+    assert fast.engine == "compiled" and slow.engine.startswith("python")
+    assert set(fast.signals) == set(slow.signals)
+    for key in slow.signals:
+        np.testing.assert_array_equal(fast.signals[key], slow.signals[key], err_msg=key)  # to the bit, NaN = NaN
+    np.testing.assert_array_equal(fast.failed, slow.failed)
+    assert fast.failures == slow.failures
+    assert fast.notes == slow.notes
+
+
+@pytest.mark.parametrize("batch", [1, 7])
+def test_pd_loop_bit_identical(batch):
+    _same(*_both(_loop(batch), batch))
+
+
+def test_pid_with_integrators_sample_time_substeps_decimation():
+    _same(*_both(_loop(7, integral=True, sample_time=0.05), 7, substeps=3, log_every=5))
+
+
+def test_run_does_not_depend_on_its_batch():
+    whole = simulate(_loop(7), 6.0, 0.01, batch=7, engine="compiled")
+    rng = np.random.default_rng(7)  # rebuild run 4 alone from the same draws
+    q0 = euler321_to_quat(np.deg2rad(rng.uniform(-40, 40, (7, 3))))[4:5]
+    omega0 = rng.uniform(-0.05, 0.05, (7, 3))[4:5]
+    q_cmd = euler321_to_quat(np.deg2rad(rng.uniform(-10, 10, (7, 3))))[4:5]
+    s = rng.uniform(0.5, 2.0, 7)[4]
+    pid = QuaternionPID(PIDGains(PD.kp * s, PD.kd * s), q_cmd, 0.3)
+    alone = simulate(Diagram([RigidBody(INERTIA, q0, omega0), pid]), 6.0, 0.01, engine="compiled")
+    for key in alone.signals:
+        np.testing.assert_array_equal(whole.signals[key][4:5], alone.signals[key])
+
+
+def test_parameter_sweep_reuses_the_compiled_loop():
+    simulate(_loop(1), 1.0, 0.01)
+    before = compiled.compile_stats()
+    for scale in (0.5, 1.5, 3.0):  # new blocks, new values, one structure
+        pid = QuaternionPID(PIDGains(PD.kp * scale, PD.kd), [0, 0, 0, 1.0], 0.1 * scale)
+        assert simulate(Diagram([RigidBody(INERTIA * scale), pid]), 1.0, 0.01).engine == "compiled"
+    after = compiled.compile_stats()
+    assert after["compiled"] == before["compiled"] and after["reused"] == before["reused"] + 3
+
+
+class _Scale(Block):
+    """A user's block without a compiled step."""
+
+    inputs = (Port("torque", (3,)),)
+    outputs = (Port("scaled", (3,)),)
+
+    def output(self, t, x, u, ctx):
+        return {"scaled": 2.0 * u["torque"]}
+
+
+def test_a_block_without_kernels_keeps_the_python_loop_and_is_named():
+    diagram = Diagram([*_loop(1).blocks, _Scale("doubler")])
+    result = simulate(diagram, 1.0, 0.01)
+    assert result.engine.startswith("python") and "'doubler' (_Scale)" in result.engine
+    with pytest.raises(ValidationError, match="doubler"):
+        simulate(diagram, 1.0, 0.01, engine="compiled")
+
+
+def test_non_finite_runs_marked_alike():
+    diagram = _loop(4)
+    diagram.blocks[0].omega0[2] = 1e200  # run 2 overflows to inf, then NaN
+    with pytest.warns(StepSizeWarning):
+        fast, slow = _both(diagram, 4, on_nonfinite="mark", log_every=2)
+    _same(fast, slow)
+    assert list(fast.failed) == [False, False, True, False]
+
+
+def test_non_finite_raises_alike():
+    diagram = _loop(4)
+    diagram.blocks[0].omega0[1:3] = 1e200
+    errors = []
+    for engine in ("compiled", "python"):
+        with pytest.warns(StepSizeWarning), pytest.raises(NonFiniteSignalError) as info:
+            simulate(diagram, 6.0, 0.01, batch=4, engine=engine)
+        errors.append((info.value.block, info.value.signal, info.value.runs, info.value.time))
+    assert errors[0] == errors[1] and errors[0][2] == (1, 2)
