@@ -13,8 +13,7 @@ from adcs_toolbox.controllers import PIDGains, QuaternionPID
 from adcs_toolbox.core.attitude import euler321_to_quat
 from adcs_toolbox.dynamics import RigidBody
 from adcs_toolbox.errors import NonFiniteSignalError, StepSizeWarning, ValidationError
-from adcs_toolbox.sim import Block, Diagram, Port, simulate
-from adcs_toolbox.sim import compiled
+from adcs_toolbox.sim import Block, Diagram, Port, compiled, simulate
 
 INERTIA = np.array([10.0, 12.0, 8.0])
 PD = PIDGains.from_natural_frequency(INERTIA, 0.6, 0.8)

@@ -16,7 +16,7 @@ from adcs_toolbox.core.validation import as_vector_batch
 from adcs_toolbox.dynamics._kernels import derivative_rows, rk4_rows, rk4_step, rotation_rate_rows
 from adcs_toolbox.dynamics.inertia import inertia_matrix
 from adcs_toolbox.errors import ValidationError
-from adcs_toolbox.sim.block import ContinuousBlock, CompiledStep, Port, StateLayout, StepContext, batch_parameter
+from adcs_toolbox.sim.block import CompiledStep, ContinuousBlock, Port, StateLayout, StepContext, batch_parameter
 
 __all__ = ["RigidBody"]
 

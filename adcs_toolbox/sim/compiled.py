@@ -38,7 +38,8 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from adcs_toolbox.core import _kernels as core_kernels
+import adcs_toolbox.core._kernels
+from adcs_toolbox.core._kernels import all_finite_rows, kernel
 from adcs_toolbox.sim.block import CompiledStep
 from adcs_toolbox.sim.diagram import Diagram
 
@@ -48,13 +49,13 @@ _LOOPS: dict = {}  # structure key -> CompiledLoop
 _STATS = {"compiled": 0, "reused": 0}
 
 
-@core_kernels.kernel
+@kernel
 def _cut(table: np.ndarray, b: int) -> np.ndarray:
     """Row ``b`` of a per-run table (leading axis > 1), else its one row, as a 1-row view."""
     return table[b : b + 1] if table.shape[0] > 1 else table[0:1]
 
 
-@core_kernels.kernel
+@kernel
 def _fail(fail_step, fail_seq, fail_check, fail_time, b, step, seq, check, t) -> None:
     """Record run ``b``'s first non-finite value: engine step, detection order, check index, time (s)."""
     if fail_step[b] < 0:
@@ -166,7 +167,7 @@ class _Source:
     def __init__(self, diagram: Diagram, specs: list, wanted: frozenset) -> None:
         self.diagram, self.specs, self.wanted = diagram, specs, wanted
         self.lines: list[str] = []
-        self.globals: dict = {"np": np, "_finite": core_kernels.all_finite_rows, "_cut": _cut, "_fail": _fail}
+        self.globals: dict = {"np": np, "_finite": all_finite_rows, "_cut": _cut, "_fail": _fail}
         self.checks: list = []  # (block index, signal), in the loop's order
         self.args: list[str] = []
         self.logs: list = []  # (block index, port, variable)
@@ -192,7 +193,9 @@ class _Source:
         self.checks.append((i, signal))
         flat = f"{var}.reshape(1, -1)" if signal != "<state>" else var
         self.emit(depth, f"if not _finite({flat}):")
-        self.emit(depth + 1, f"_fail(fail_step, fail_seq, fail_check, fail_time, b, {step}, k * NCHECK + {c}, {c}, {t})")
+        self.emit(
+            depth + 1, f"_fail(fail_step, fail_seq, fail_check, fail_time, b, {step}, k * NCHECK + {c}, {c}, {t})"
+        )
         self.emit(depth + 1, "if raise_now:")
         self.emit(depth + 2, "break")
         self.emit(depth + 1, f"{var}[...] = 0.0")
@@ -338,7 +341,7 @@ def generate(diagram: Diagram, specs: list, wanted: frozenset) -> _Source:
 def _fingerprint(text: str, specs: list) -> str:
     """Hash of the source and of every kernel's source file (numba's disk cache does not see callees change)."""
     digest = hashlib.sha256(text.encode())
-    files = {inspect.getfile(core_kernels)}
+    files = {inspect.getfile(adcs_toolbox.core._kernels)}
     for spec in specs:
         for kern in _kernels_of(spec):
             if kern is not None:

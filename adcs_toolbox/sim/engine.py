@@ -58,6 +58,10 @@ _EMPTY: dict = {}
 STEP_ANGLE_LIMIT_RAD = 0.1
 """Largest rotation per RK4 step, ``|ω| h`` in rad, before the engine warns (see the module docs)."""
 _GUARD_EVERY = 50  # steps between two step-size checks
+# "auto" compiles up to this batch: the prototype's generated loop costs ~0.65 µs per run and step, the Python
+# loop ~10 µs per step plus ~0.1 µs per run and step (docs/compiled_engine.md); larger batches stay in Python
+# until the per-step cost of the compiled loop is closed
+_COMPILED_MAX_BATCH = 16
 
 
 def _port_floats(block, port) -> int:
@@ -408,11 +412,9 @@ def simulate(
         Bytes the simulation may allocate (default: ``ADCS_TOOLBOX_MEMORY_BUDGET``, else half
         the available memory); past it the run is refused before it starts.
     engine : {"auto", "compiled", "python"}, keyword-only
-        ``"auto"`` (default) runs the compiled loop (:mod:`adcs_toolbox.sim.compiled`) when
-        every block provides a compiled step, else the Python loop (``result.engine`` names
-        the block that kept it there); ``"compiled"`` refuses a diagram that cannot compile;
-        ``"python"`` always runs the Python loop. Both give the same bits. The compiled loop
-        shows no progress bar.
+        ``"auto"`` (default): the compiled loop (:mod:`adcs_toolbox.sim.compiled`, no progress bar)
+        when every block has a compiled step and ``batch <= 16``, else the Python loop
+        (``result.engine`` says why); ``"compiled"`` refuses what cannot compile. Same bits.
 
     Returns
     -------
@@ -425,28 +427,26 @@ def simulate(
         t_final, dt, batch, substeps, log_every, on_nonfinite, runs
     )
     grid = (n_steps, dt, log_every, substeps)
-    loop = _engine_choice(diagram, engine, log)
-    buffers, failures, notes = _run_checked(
+    loop = _engine_choice(diagram, engine, log, batch)
+    buffers, fails, notes = _run_checked(
         diagram, grid, batch, seed, runs, on_nonfinite, log, progress, memory_budget, loop
     )
-    time = np.arange(0, n_steps + 1, log_every) * dt
     return SimulationResult(
-        time,
-        SignalMap(_batch_first(buffers, failures, log_every), diagram.aliases()),
-        failed=failures.step >= 0,
-        failures=failures.records,
-        scenario=scenario,
-        notes=notes,
+        np.arange(0, n_steps + 1, log_every) * dt,
+        SignalMap(_batch_first(buffers, fails, log_every), diagram.aliases()),
+        **dict(failed=fails.step >= 0, failures=fails.records, scenario=scenario, notes=notes),
         engine="compiled" if loop[0] is not None else f"python ({loop[2]})",
     )
 
 
-def _engine_choice(diagram: Diagram, engine: str, log) -> tuple:
+def _engine_choice(diagram: Diagram, engine: str, log, batch: int) -> tuple:
     """``(loop, specs, reason)`` of :func:`compiled.plan`, or ``(None, None, reason)`` for the Python loop."""
     if engine not in ("auto", "compiled", "python"):
         raise ValidationError(f"Expected `engine` to be 'auto', 'compiled' or 'python', got {engine!r}.")
     if engine == "python":
         return None, None, "engine='python'"
+    if engine == "auto" and batch > _COMPILED_MAX_BATCH:
+        return None, None, f"engine='auto' compiles batches of up to {_COMPILED_MAX_BATCH} runs"
     loop = compiled.plan(diagram, frozenset(_logged(diagram, log)))
     if loop[0] is None and engine == "compiled":
         raise ValidationError(f"engine='compiled' cannot compile the diagram: {loop[2]}.")
@@ -517,7 +517,15 @@ def _compiled_run(loop, diagram, grid, batch, seed, runs, failures, wanted) -> t
     n_checks = max(1, len(program.checks))
     # raising, the Python loop stops at the first failure: only the guard's crossings before it are noted
     stop = int(seq[new].min()) if new.size and failures.raise_now else (n_steps + 1) * n_checks
-    notes = _compiled_notes(blocks, np.where(guard_k >= 0, guard_k * n_checks + program.guard_at, -1), guard_rate, dt, substeps, stop, n_checks)
+    notes = _compiled_notes(
+        blocks,
+        np.where(guard_k >= 0, guard_k * n_checks + program.guard_at, -1),
+        guard_rate,
+        dt,
+        substeps,
+        stop,
+        n_checks,
+    )
     for r in sorted(new, key=lambda r: (seq[r], r)):
         i, signal = program.checks[check[r]]
         if failures.raise_now:
