@@ -26,7 +26,15 @@ import numpy as np
 
 from adcs_toolbox.core._kernels import error, kernel
 
-__all__ = ["pid_output_rows", "pid_update_rows", "pid_output_step", "pid_update_step", "controller_feature_rows"]
+__all__ = [
+    "pid_output_row",
+    "pid_output_rows",
+    "pid_update_row",
+    "pid_update_rows",
+    "pid_output_step",
+    "pid_update_step",
+    "controller_feature_rows",
+]
 
 
 @kernel
@@ -36,9 +44,9 @@ def _sign(v):
 
 
 @kernel
-def _error_vector(q, q_cmd, b, k):
-    """Vector part of the shorter-rotation error of run ``b`` against command row ``k`` (Eq. 10)."""
-    e1, e2, e3, _ = error(q[b, 0], q[b, 1], q[b, 2], q[b, 3], q_cmd[k, 0], q_cmd[k, 1], q_cmd[k, 2], q_cmd[k, 3])
+def _error_vector(q, q_cmd):
+    """Vector part of the shorter-rotation error of one run's ``q`` (4,) against its command (4,) (Eq. 10)."""
+    e1, e2, e3, _ = error(q[0], q[1], q[2], q[3], q_cmd[0], q_cmd[1], q_cmd[2], q_cmd[3])
     return e1, e2, e3
 
 
@@ -49,6 +57,27 @@ def _command(kp, kd, kq, kw, q_e, w, q_int, w_int, integral):
     if integral:
         m = m - kq * q_int - kw * w_int
     return m
+
+
+@kernel
+def pid_output_row(q, omega, q_integral, omega_integral, q_cmd, gains, integral, torque_max, torque, q_error) -> None:
+    """:func:`pid_output_rows` of one run: ``q`` (4,), ``omega``, ``q_integral``, ``omega_integral`` (3,),
+    ``q_cmd`` (4,) and ``gains`` (4, 3) of that run; into ``torque`` and ``q_error`` (3,)."""
+    q_e = _error_vector(q, q_cmd)
+    for i in range(3):
+        m = _command(
+            gains[0, i],
+            gains[1, i],
+            gains[2, i],
+            gains[3, i],
+            q_e[i],
+            omega[i],
+            q_integral[i],
+            omega_integral[i],
+            integral,
+        )
+        q_error[i] = q_e[i]
+        torque[i] = max(min(m, torque_max), -torque_max) if m == m else m
 
 
 @kernel
@@ -91,22 +120,31 @@ def pid_output_rows(
     per_run = q_cmd.shape[0] > 1
     per_run_gains = gains.shape[0] > 1
     for b in range(q.shape[0]):
-        q_e = _error_vector(q, q_cmd, b, b if per_run else 0)
-        g = b if per_run_gains else 0
-        for i in range(3):
-            m = _command(
-                gains[g, 0, i],
-                gains[g, 1, i],
-                gains[g, 2, i],
-                gains[g, 3, i],
-                q_e[i],
-                omega[b, i],
-                q_integral[b, i],
-                omega_integral[b, i],
-                integral,
-            )
-            q_error[b, i] = q_e[i]
-            torque[b, i] = max(min(m, torque_max), -torque_max) if m == m else m
+        pid_output_row(
+            q[b],
+            omega[b],
+            q_integral[b],
+            omega_integral[b],
+            q_cmd[b if per_run else 0],
+            gains[b if per_run_gains else 0],
+            integral,
+            torque_max,
+            torque[b],
+            q_error[b],
+        )
+
+
+@kernel
+def pid_update_row(q, omega, q_integral, omega_integral, q_cmd, gains, torque_max, dt, q_integral_next, omega_integral_next):
+    """:func:`pid_update_rows` of one run (arguments as :func:`pid_output_row`), into the (3,) ``*_next``."""
+    q_e = _error_vector(q, q_cmd)
+    for i in range(3):
+        kq, kw, w = gains[2, i], gains[3, i], omega[i]
+        m = _command(gains[0, i], gains[1, i], kq, kw, q_e[i], w, q_integral[i], omega_integral[i], True)
+        push = -(kq * q_e[i] + kw * w)
+        freeze = abs(m) >= torque_max and _sign(push) == _sign(m)
+        q_integral_next[i] = q_integral[i] + (0.0 if freeze else q_e[i] * dt)
+        omega_integral_next[i] = omega_integral[i] + (0.0 if freeze else w * dt)
 
 
 @kernel
@@ -138,42 +176,42 @@ def pid_update_rows(
     per_run = q_cmd.shape[0] > 1
     per_run_gains = gains.shape[0] > 1
     for b in range(q.shape[0]):
-        q_e = _error_vector(q, q_cmd, b, b if per_run else 0)
-        g = b if per_run_gains else 0
-        for i in range(3):
-            kq, kw, w = gains[g, 2, i], gains[g, 3, i], omega[b, i]
-            m = _command(
-                gains[g, 0, i], gains[g, 1, i], kq, kw, q_e[i], w, q_integral[b, i], omega_integral[b, i], True
-            )
-            push = -(kq * q_e[i] + kw * w)
-            freeze = abs(m) >= torque_max and _sign(push) == _sign(m)
-            q_integral_next[b, i] = q_integral[b, i] + (0.0 if freeze else q_e[i] * dt)
-            omega_integral_next[b, i] = omega_integral[b, i] + (0.0 if freeze else w * dt)
+        pid_update_row(
+            q[b],
+            omega[b],
+            q_integral[b],
+            omega_integral[b],
+            q_cmd[b if per_run else 0],
+            gains[b if per_run_gains else 0],
+            torque_max,
+            dt,
+            q_integral_next[b],
+            omega_integral_next[b],
+        )
 
 
 @kernel
-def pid_output_step(t: float, x: np.ndarray, u: tuple, p: tuple, y: tuple) -> None:
-    """:func:`pid_output_rows` in the compiled engine's convention (``sim.block.CompiledStep``).
+def pid_output_step(t, x, q, omega, q_cmd, gains, integral, torque_max, torque, q_error) -> None:
+    """:func:`pid_output_row` in the compiled engine's convention (``sim.block.CompiledStep``).
 
-    ``x`` (B, 6) integrators, ``u = (q, ω)``, ``p = (q_cmd, gains, integral, torque_max)``,
-    ``y = (torque, q_error)``; ``t`` (s) unused.
+    ``x`` (6,) the run's integrators, inputs ``q`` (4,) and ``ω`` (3,), parameters ``q_cmd``
+    (4,), ``gains`` (4, 3), ``integral``, ``torque_max``; outputs ``torque`` and ``q_error`` (3,);
+    ``t`` (s) unused.
     """
-    q_cmd, gains, integral, torque_max = p
-    pid_output_rows(u[0], u[1], x[:, 0:3], x[:, 3:6], q_cmd, gains, integral, torque_max, y[0], y[1])
+    pid_output_row(q, omega, x[0:3], x[3:6], q_cmd, gains, integral, torque_max, torque, q_error)
 
 
 @kernel
-def pid_update_step(t: float, x: np.ndarray, u: tuple, p: tuple, dt: float, x_next: np.ndarray) -> None:
-    """:func:`pid_update_rows` in the compiled engine's convention, into ``x_next`` (B, 6).
+def pid_update_step(t, x, q, omega, q_cmd, gains, integral, torque_max, dt, x_next) -> None:
+    """:func:`pid_update_row` in the compiled engine's convention, into ``x_next`` (6,).
 
     Arguments as :func:`pid_output_step`, ``dt`` the sample period (s); without integral
     gains the integrators are copied unchanged (the block's ``update`` returns ``x``).
     """
-    q_cmd, gains, integral, torque_max = p
     if not integral:
-        x_next[:, :] = x
+        x_next[:] = x
         return
-    pid_update_rows(u[0], u[1], x[:, 0:3], x[:, 3:6], q_cmd, gains, torque_max, dt, x_next[:, 0:3], x_next[:, 3:6])
+    pid_update_row(q, omega, x[0:3], x[3:6], q_cmd, gains, torque_max, dt, x_next[0:3], x_next[3:6])
 
 
 @kernel

@@ -43,6 +43,8 @@ __all__ = [
     "rotate",
     "cross",
     "dcm_to_quat",
+    "normalize_quaternion",
+    "all_finite",
     # batched kernels
     "multiply_rows",
     "conjugate_rows",
@@ -430,16 +432,22 @@ def quat_exp_rows(omega: np.ndarray, dt: float, out: np.ndarray) -> None:
 
 
 @kernel
+def normalize_quaternion(x: np.ndarray) -> None:
+    """Scale ``x[:4]`` of one row to unit norm in place; a zero quaternion (a failed run) stays zero."""
+    norm = math.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + x[3] * x[3])
+    if norm > 0.0:
+        for i in range(4):
+            x[i] /= norm
+
+
+@kernel
 def normalize_quaternions(x: np.ndarray) -> None:
-    """Scale ``x[b, :4]`` to unit norm in place; a zero quaternion (a failed run) stays zero.
+    """:func:`normalize_quaternion` of every row ``x[b]``, in place.
 
     ``x`` may have more than 4 columns (a state whose first four entries are ``q``).
     """
     for b in range(x.shape[0]):
-        norm = math.sqrt(x[b, 0] * x[b, 0] + x[b, 1] * x[b, 1] + x[b, 2] * x[b, 2] + x[b, 3] * x[b, 3])
-        if norm > 0.0:
-            for i in range(4):
-                x[b, i] /= norm
+        normalize_quaternion(x[b])
 
 
 @kernel
@@ -468,6 +476,15 @@ def cross_rows(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
         out[n, 0] = x
         out[n, 1] = y
         out[n, 2] = z
+
+
+@kernel
+def all_finite(arr: np.ndarray) -> bool:
+    """True when every entry of the 1-D array ``arr`` is finite (stops at the first that is not)."""
+    for i in range(arr.shape[0]):
+        if not math.isfinite(arr[i]):
+            return False
+    return True
 
 
 @kernel

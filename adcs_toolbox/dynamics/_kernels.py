@@ -28,7 +28,15 @@ import numpy as np
 
 from adcs_toolbox.core._kernels import cross, kernel
 
-__all__ = ["state_derivative", "derivative_rows", "rk4_rows", "rk4_step", "rotation_rate_rows"]
+__all__ = [
+    "state_derivative",
+    "derivative_rows",
+    "rk4_row",
+    "rk4_rows",
+    "rk4_step",
+    "rotation_rate",
+    "rotation_rate_rows",
+]
 
 
 @kernel
@@ -58,11 +66,11 @@ def state_derivative(
 
 
 @kernel
-def applied_acceleration(inverse: np.ndarray, torque: np.ndarray, disturbance: np.ndarray, b: int) -> tuple:
-    """``a = I⁻¹ (M_c + M_d)`` of run ``b`` (rad/s²), as a 3-tuple; ``inverse`` is that run's (3, 3)."""
-    m1 = torque[b, 0] + disturbance[b, 0]
-    m2 = torque[b, 1] + disturbance[b, 1]
-    m3 = torque[b, 2] + disturbance[b, 2]
+def applied_acceleration(inverse: np.ndarray, torque: np.ndarray, disturbance: np.ndarray) -> tuple:
+    """``a = I⁻¹ (M_c + M_d)`` of one run (rad/s²), as a 3-tuple; its ``inverse`` (3, 3), torques (3,)."""
+    m1 = torque[0] + disturbance[0]
+    m2 = torque[1] + disturbance[1]
+    m3 = torque[2] + disturbance[2]
     return (
         inverse[0, 0] * m1 + inverse[0, 1] * m2 + inverse[0, 2] * m3,
         inverse[1, 0] * m1 + inverse[1, 1] * m2 + inverse[1, 2] * m3,
@@ -87,8 +95,46 @@ def derivative_rows(
     per_run = inertia.shape[0] > 1
     for b in range(x.shape[0]):
         n = b if per_run else 0
-        a1, a2, a3 = applied_acceleration(inverse[n], torque, disturbance, b)
+        a1, a2, a3 = applied_acceleration(inverse[n], torque[b], disturbance[b])
         state_derivative(x[b], inertia[n], inverse[n], a1, a2, a3, out[b])
+
+
+@kernel
+def rk4_row(
+    x: np.ndarray,
+    torque: np.ndarray,
+    disturbance: np.ndarray,
+    inertia: np.ndarray,
+    inverse: np.ndarray,
+    h: float,
+    work: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """One classical RK4 step of ``h`` seconds of one run, torques held; into ``out`` (7,).
+
+    ``x`` (7,) the run's state; ``torque`` and ``disturbance`` (3,) its body torques, N·m;
+    ``inertia`` and ``inverse`` its ``I`` and ``I⁻¹`` (3, 3); ``work`` a caller-provided
+    ``(5, 7)`` buffer (k1, k2, k3, k4 and the stage state; nothing is allocated here).
+    The classical fourth-order Runge-Kutta method (Press et al. 2007, *Numerical
+    Recipes*, 3rd ed., §17.1; the engine's ``rk4_step``): ``k1 = f(x)``,
+    ``k2 = f(x + h/2 k1)``, ``k3 = f(x + h/2 k2)``, ``k4 = f(x + h k3)``, combined as
+    ``x + h/6 (2 (k2 + k3) + k1 + k4)`` in that order. ``out`` may be ``x``.
+    """
+    k1, k2, k3, k4, stage = work[0], work[1], work[2], work[3], work[4]
+    half, sixth = 0.5 * h, h / 6.0
+    a1, a2, a3 = applied_acceleration(inverse, torque, disturbance)
+    state_derivative(x, inertia, inverse, a1, a2, a3, k1)
+    for i in range(7):
+        stage[i] = x[i] + half * k1[i]
+    state_derivative(stage, inertia, inverse, a1, a2, a3, k2)
+    for i in range(7):
+        stage[i] = x[i] + half * k2[i]
+    state_derivative(stage, inertia, inverse, a1, a2, a3, k3)
+    for i in range(7):
+        stage[i] = x[i] + h * k3[i]
+    state_derivative(stage, inertia, inverse, a1, a2, a3, k4)
+    for i in range(7):
+        out[i] = ((k2[i] + k3[i]) * 2.0 + k1[i] + k4[i]) * sixth + x[i]
 
 
 @kernel
@@ -101,42 +147,37 @@ def rk4_rows(
     h: float,
     out: np.ndarray,
 ) -> None:
-    """One classical RK4 step of ``h`` seconds of every run, torques held; into ``out`` (B, 7).
+    """:func:`rk4_row` of every run (one work buffer for the call); into ``out`` (B, 7).
 
-    Arguments as :func:`derivative_rows`. The classical fourth-order Runge-Kutta method
-    (Press et al. 2007, *Numerical Recipes*, 3rd ed., §17.1; the engine's ``rk4_step``):
-    ``k1 = f(x)``, ``k2 = f(x + h/2 k1)``, ``k3 = f(x + h/2 k2)``, ``k4 = f(x + h k3)``,
-    combined as ``x + h/6 (2 (k2 + k3) + k1 + k4)`` in that order.
-    ``out`` may be ``x``.
+    Arguments as :func:`derivative_rows`; ``out`` may be ``x``.
     """
     per_run = inertia.shape[0] > 1
-    work = np.empty((5, 7))  # k1, k2, k3, k4 and the stage state
-    k1, k2, k3, k4, stage = work[0], work[1], work[2], work[3], work[4]
-    half, sixth = 0.5 * h, h / 6.0
+    work = np.empty((5, 7))
     for b in range(x.shape[0]):
         n = b if per_run else 0
-        a1, a2, a3 = applied_acceleration(inverse[n], torque, disturbance, b)
-        state_derivative(x[b], inertia[n], inverse[n], a1, a2, a3, k1)
-        for i in range(7):
-            stage[i] = x[b, i] + half * k1[i]
-        state_derivative(stage, inertia[n], inverse[n], a1, a2, a3, k2)
-        for i in range(7):
-            stage[i] = x[b, i] + half * k2[i]
-        state_derivative(stage, inertia[n], inverse[n], a1, a2, a3, k3)
-        for i in range(7):
-            stage[i] = x[b, i] + h * k3[i]
-        state_derivative(stage, inertia[n], inverse[n], a1, a2, a3, k4)
-        for i in range(7):
-            out[b, i] = ((k2[i] + k3[i]) * 2.0 + k1[i] + k4[i]) * sixth + x[b, i]
+        rk4_row(x[b], torque[b], disturbance[b], inertia[n], inverse[n], h, work, out[b])
 
 
 @kernel
-def rk4_step(t: float, x: np.ndarray, u: tuple, p: tuple, h: float, out: np.ndarray) -> None:
-    """:func:`rk4_rows` in the compiled engine's convention (``sim.block.CompiledStep``).
+def rk4_step(
+    t: float,
+    x: np.ndarray,
+    torque: np.ndarray,
+    disturbance: np.ndarray,
+    inertia: np.ndarray,
+    inverse: np.ndarray,
+    h: float,
+    work: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """:func:`rk4_row` in the compiled engine's convention (``sim.block.CompiledStep``); ``t`` (s) unused."""
+    rk4_row(x, torque, disturbance, inertia, inverse, h, work, out)
 
-    ``u = (torque, disturbance)`` (N·m), ``p = (inertia, inverse)``; ``t`` (s) unused.
-    """
-    rk4_rows(x, u[0], u[1], p[0], p[1], h, out)
+
+@kernel
+def rotation_rate(x: np.ndarray) -> float:
+    """``|ω|`` of one run's state ``x`` (7,), rad/s."""
+    return math.sqrt(x[4] * x[4] + x[5] * x[5] + x[6] * x[6])
 
 
 @kernel
@@ -144,7 +185,7 @@ def rotation_rate_rows(x: np.ndarray) -> float:
     """``max |ω|`` over the rows of states ``x`` (B, 7), rad/s; NaN rows ignored, 0 for none."""
     best = 0.0
     for b in range(x.shape[0]):
-        rate = math.sqrt(x[b, 4] * x[b, 4] + x[b, 5] * x[b, 5] + x[b, 6] * x[b, 6])
+        rate = rotation_rate(x[b])
         if rate > best:
             best = rate
     return best

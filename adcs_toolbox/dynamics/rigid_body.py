@@ -9,11 +9,11 @@ import control
 import numpy as np
 from numpy.typing import ArrayLike
 
-from adcs_toolbox.core._kernels import normalize_quaternions
+from adcs_toolbox.core._kernels import normalize_quaternion, normalize_quaternions
 from adcs_toolbox.core.attitude import as_unit_quat
 from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.core.validation import as_vector_batch
-from adcs_toolbox.dynamics._kernels import derivative_rows, rk4_rows, rk4_step, rotation_rate_rows
+from adcs_toolbox.dynamics._kernels import derivative_rows, rk4_rows, rk4_step, rotation_rate, rotation_rate_rows
 from adcs_toolbox.dynamics.inertia import inertia_matrix
 from adcs_toolbox.errors import ValidationError
 from adcs_toolbox.sim.block import CompiledStep, ContinuousBlock, Port, StateLayout, StepContext, batch_parameter
@@ -174,16 +174,19 @@ class RigidBody(ContinuousBlock):
         Returns
         -------
         CompiledStep
-            ``step`` the kernel :meth:`held_step` runs, ``project`` the one :meth:`project`
-            runs; ``q`` and ``ω`` are state columns 0:4 and 4:7.
+            ``step`` the per-run RK4 kernel :meth:`held_step`'s ``rk4_rows`` loops over,
+            ``project`` the per-run kernel :meth:`project`'s ``normalize_quaternions`` loops
+            over (and ``rate`` that of :meth:`rotation_rate`); ``q`` and ``ω`` are state
+            columns 0:4 and 4:7.
         """
         return CompiledStep(
             params=(self.inertia, self._inverse),
             batched=(True, True),
             step=rk4_step,
-            project=normalize_quaternions,
-            rate=rotation_rate_rows,
+            project=normalize_quaternion,
+            rate=rotation_rate,
             state_outputs=(("q", 0, 4), ("omega", 4, 7)),
+            work_shape=(5, 7),
         )
 
     def project(self, x: np.ndarray) -> np.ndarray:

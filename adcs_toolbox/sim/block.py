@@ -193,12 +193,14 @@ _NO_STATE = StateLayout()
 class CompiledStep:
     """A block's step as numba kernels, for the compiled engine (:mod:`adcs_toolbox.sim.compiled`).
 
-    The engine calls each kernel on one run at a time: ``x`` is that run's state ``(1, n)``,
-    ``u`` the tuple of its inputs in the order of ``Block.inputs`` (each ``(1, *shape)``),
-    ``p`` the tuple :attr:`params` (per-run tables cut to the run's row), ``y`` the tuple of
-    output buffers in the order of ``Block.outputs`` without the ports in
-    :attr:`state_outputs`. The kernels must do the arithmetic of the block's Python methods
-    in the same order, so that both engines give the same bits.
+    The engine calls each kernel on one run at a time, with flat arguments (no tuples):
+    ``x`` is that run's state ``(n,)``, ``*u`` its inputs in the order of ``Block.inputs``
+    (each ``(*shape)``, one row), ``*p`` the values :attr:`params` (per-run tables cut to
+    the run's row, C-contiguous, leading axis dropped), ``*y`` the output buffers in the
+    order of ``Block.outputs`` without the ports in :attr:`state_outputs`. The kernels
+    must do the arithmetic of the block's Python methods in the same order, so that both
+    engines give the same bits (the usual way: a per-run kernel that the block's batched
+    kernel loops over, and a thin adapter of it in this convention).
 
     Attributes
     ----------
@@ -207,21 +209,27 @@ class CompiledStep:
         the compiled loop, so other values of them do not recompile it.
     batched : tuple of bool
         For each of :attr:`params`: True for a table of one row for all runs or one row per
-        run (leading axis 1 or B), cut to the run's row.
+        run (leading axis 1 or B), cut to the run's row (the leading axis dropped).
     output : callable or None
-        ``output(t, x, u, p, y)``, writing the outputs into ``y``; None when every output
+        ``output(t, x, *u, *p, *y)``, writing the outputs into ``y``; None when every output
         is in :attr:`state_outputs`.
     update : callable or None
-        Discrete blocks: ``update(t, x, u, p, dt, x_next)``, the state at the next sample
-        into ``x_next``; None when the state never changes.
+        Discrete blocks: ``update(t, x, *u, *p, dt, x_next)``, the state at the next sample
+        into ``x_next`` (not ``x``); None when the state never changes.
     step : callable or None
-        Continuous blocks: ``step(t, x, u, p, h, x_next)``, one RK4 step of ``h`` s, inputs held.
+        Continuous blocks: ``step(t, x, *u, *p, h, work, x_next)``, one RK4 step of ``h`` s,
+        inputs held; ``work`` a buffer of :attr:`work_shape` the engine allocates once per
+        call; ``x_next`` may be ``x`` (the engine steps in place).
     project : callable or None
-        Continuous blocks: ``project(x)``, in place, after each engine step.
+        Continuous blocks: ``project(x)``, in place on the run's ``(n,)`` state, after each
+        engine step.
     rate : callable or None
-        Continuous blocks: ``rate(x) -> float``, ``max |ω|`` of the rows, rad/s (the step-size guard).
+        Continuous blocks: ``rate(x) -> float``, ``|ω|`` of the run's state, rad/s (the
+        step-size guard).
     state_outputs : tuple of (str, int, int)
         Output ports that are columns ``start:stop`` of the state (no kernel, no copy).
+    work_shape : tuple of int
+        Shape of the ``step`` kernel's work buffer (``(0,)`` for none).
     """
 
     params: tuple = ()
@@ -232,6 +240,7 @@ class CompiledStep:
     project: Callable | None = None
     rate: Callable | None = None
     state_outputs: tuple = ()
+    work_shape: tuple = (0,)
 
 
 class StepContext:

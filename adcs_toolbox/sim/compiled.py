@@ -39,7 +39,7 @@ import numba
 import numpy as np
 
 import adcs_toolbox.core._kernels
-from adcs_toolbox.core._kernels import all_finite_rows, kernel
+from adcs_toolbox.core._kernels import all_finite, kernel
 from adcs_toolbox.sim.block import CompiledStep
 from adcs_toolbox.sim.diagram import Diagram
 
@@ -47,12 +47,6 @@ __all__ = ["CompiledLoop", "plan", "cache_dir", "compile_stats"]
 
 _LOOPS: dict = {}  # structure key -> CompiledLoop
 _STATS = {"compiled": 0, "reused": 0}
-
-
-@kernel
-def _cut(table: np.ndarray, b: int) -> np.ndarray:
-    """Row ``b`` of a per-run table (leading axis > 1), else its one row, as a 1-row view."""
-    return table[b : b + 1] if table.shape[0] > 1 else table[0:1]
 
 
 @kernel
@@ -156,7 +150,7 @@ def _structure(diagram: Diagram, specs: list, wanted: frozenset) -> tuple:
         outs = tuple((p.name, p.shape, p.name in block.shared_outputs) for p in block.outputs)
         parts.append(
             (block.name, block.continuous, block.n_states, wires, outs, spec.state_outputs)
-            + (len(spec.params), spec.batched, _kernels_of(spec))
+            + (len(spec.params), spec.batched, tuple(spec.work_shape), _kernels_of(spec))
         )
     return tuple(parts)
 
@@ -167,7 +161,7 @@ class _Source:
     def __init__(self, diagram: Diagram, specs: list, wanted: frozenset) -> None:
         self.diagram, self.specs, self.wanted = diagram, specs, wanted
         self.lines: list[str] = []
-        self.globals: dict = {"np": np, "_finite": all_finite_rows, "_cut": _cut, "_fail": _fail}
+        self.globals: dict = {"np": np, "_finite": all_finite, "_fail": _fail}
         self.checks: list = []  # (block index, signal), in the loop's order
         self.args: list[str] = []
         self.logs: list = []  # (block index, port, variable)
@@ -179,33 +173,41 @@ class _Source:
     def out_var(self, i: int, port: str) -> str:
         return f"y{i}_{port}"
 
-    def inputs_tuple(self, i: int) -> str:
-        block = self.diagram.blocks[i]
-        names = []
-        for port in block.inputs:
-            w = self.diagram.wiring[i][port.name]
-            names.append(f"d{i}_{port.name}" if w.source_block is None else self.out_var(w.source_block, w.source_port))
-        return "(" + "".join(n + ", " for n in names) + ")"
+    def computed(self, i: int) -> list:
+        """The output ports of block ``i`` its ``output`` kernel writes (not state columns)."""
+        views = {name for name, _, _ in self.specs[i].state_outputs}
+        return [p for p in self.diagram.blocks[i].outputs if p.name not in views]
 
-    def check(self, depth: int, i: int, signal: str, var: str, step: str, t: str, shared: bool = False) -> None:
+    def inputs(self, i: int) -> str:
+        """The block's input rows, as flat call arguments (each followed by ``, ``)."""
+        names = []
+        for port in self.diagram.blocks[i].inputs:
+            w = self.diagram.wiring[i][port.name]
+            names.append(f"u{i}_{port.name}" if w.source_block is None else self.out_var(w.source_block, w.source_port))
+        return "".join(n + ", " for n in names)
+
+    def params(self, i: int) -> str:
+        return "".join(f"p{i}_{j}, " for j in range(len(self.specs[i].params)))
+
+    def check(self, depth: int, i: int, signal: str, var: str, step: str, t: str) -> None:
         """A finiteness check of ``var``; on failure record it, stop the run (raise) or zero it (mark)."""
         c = len(self.checks)
         self.checks.append((i, signal))
-        flat = f"{var}.reshape(1, -1)" if signal != "<state>" else var
-        self.emit(depth, f"if not _finite({flat}):")
+        self.emit(depth, f"if not _finite({var}):")
         self.emit(
             depth + 1, f"_fail(fail_step, fail_seq, fail_check, fail_time, b, {step}, k * NCHECK + {c}, {c}, {t})"
         )
         self.emit(depth + 1, "if raise_now:")
         self.emit(depth + 2, "break")
-        self.emit(depth + 1, f"{var}[...] = 0.0")
+        self.emit(depth + 1, f"{var}[:] = 0.0")
 
 
 def _bind(src: _Source) -> None:
-    """Arguments, kernels and per-run buffers of the loop."""
+    """Arguments and kernels of the loop."""
     d = src.diagram
     for i, (block, spec) in enumerate(zip(d.blocks, src.specs)):
-        src.args += [f"X{i}", f"P{i}"]
+        src.args.append(f"X{i}")
+        src.args += [f"P{i}_{j}" for j in range(len(spec.params))]
         for name, kern in zip(("output", "update", "step", "project", "rate"), _kernels_of(spec)):
             if kern is not None:
                 src.globals[f"K{i}_{name}"] = kern
@@ -220,45 +222,82 @@ def _bind(src: _Source) -> None:
     src.args += ["fail_step", "fail_seq", "fail_check", "fail_time", "guard_k", "guard_rate"]
 
 
-def _buffers(src: _Source, depth: int) -> None:
+def _in_place(src: _Source) -> set:
+    """Continuous blocks that step their state in place: the only continuous block, reading no column of it."""
     d = src.diagram
+    cont = [i for i, b in enumerate(d.blocks) if b.continuous]
+    if len(cont) != 1:
+        return set()
+    i = cont[0]
+    views = {name for name, _, _ in src.specs[i].state_outputs}
+    reads_itself = any(
+        w.source_block == i and w.source_port in views for w in (d.wiring[i][p.name] for p in d.blocks[i].inputs)
+    )
+    return set() if reads_itself else {i}
+
+
+def _buffers(src: _Source, depth: int) -> None:
+    """Work buffers and output rows, allocated once per call (outputs of a block: slices of one row)."""
+    d = src.diagram
+    in_place = _in_place(src)
     for i, (block, spec) in enumerate(zip(d.blocks, src.specs)):
         n = block.n_states
-        src.emit(depth, f"xs{i} = np.zeros((1, {n}))")
-        src.emit(depth, f"xn{i} = np.zeros((1, {n}))")
+        src.emit(depth, f"xs{i} = np.zeros({n})")
+        if not block.continuous and spec.update is not None:
+            src.emit(depth, f"xn{i} = np.zeros({n})")
         if block.continuous:
-            src.emit(depth, f"xw{i} = np.zeros((1, {n}))")
+            src.emit(depth, f"wk{i} = np.zeros({tuple(spec.work_shape)})")
+            src.emit(depth, f"xw{i} = xs{i}" if i in in_place else f"xw{i} = np.zeros({n})")
         views = {name: (a, z) for name, a, z in spec.state_outputs}
         for port in block.outputs:
-            var = src.out_var(i, port.name)
             if port.name in views:
                 a, z = views[port.name]
-                src.emit(depth, f"{var} = xs{i}[:, {a}:{z}]")
-            else:
-                src.emit(depth, f"{var} = np.zeros((1, {', '.join(map(str, port.shape))}))")
+                src.emit(depth, f"{src.out_var(i, port.name)} = xs{i}[{a}:{z}]")
+        sizes = [_size(p) for p in src.computed(i)]
+        if sizes:
+            src.emit(depth, f"yb{i} = np.zeros({sum(sizes)})")
+        start = 0
+        for port, size in zip(src.computed(i), sizes):
+            row = f"yb{i}[{start}:{start + size}]"
+            if len(port.shape) > 1:
+                row += f".reshape({tuple(port.shape)})"
+            src.emit(depth, f"{src.out_var(i, port.name)} = {row}")
+            start += size
+        for port in block.inputs:
+            if d.wiring[i][port.name].source_block is None:
+                src.emit(depth, f"u{i}_{port.name} = d{i}_{port.name}[0]")
+
+
+def _size(port) -> int:
+    return int(np.prod(port.shape, dtype=np.int64)) if port.shape else 1
 
 
 def _per_run_start(src: _Source, depth: int) -> None:
     for i, spec in enumerate(src.specs):
-        src.emit(depth, f"xs{i}[0, :] = X{i}[b]")
-        cut = [f"_cut(P{i}[{j}], b)" if batched else f"P{i}[{j}]" for j, batched in enumerate(spec.batched)]
-        src.emit(depth, f"p{i} = ({''.join(c + ', ' for c in cut)})")
+        src.emit(depth, f"xs{i}[:] = X{i}[b]")
+        for j, batched in enumerate(spec.batched):
+            cut = f"P{i}_{j}[b if P{i}_{j}.shape[0] > 1 else 0]" if batched else f"P{i}_{j}"
+            src.emit(depth, f"p{i}_{j} = {cut}")
 
 
 def _outputs(src: _Source, depth: int) -> None:
+    """Sampled outputs, one finiteness check per block (the ports are checked one by one only on failure)."""
     d = src.diagram
     for i in d.order:
-        block, spec = d.blocks[i], src.specs[i]
+        spec = src.specs[i]
         if spec.output is None:
             continue
-        views = {name for name, _, _ in spec.state_outputs}
-        computed = [p for p in block.outputs if p.name not in views]
-        ys = "(" + "".join(src.out_var(i, p.name) + ", " for p in computed) + ")"
-        u = src.inputs_tuple(i) if block.feedthrough else "()"
+        computed = src.computed(i)
+        ys = ", ".join(src.out_var(i, p.name) for p in computed)
+        u = src.inputs(i)  # every input; a block without feed-through must not read them in output()
         src.emit(depth, f"if k % ticks[{i}] == 0:")
-        src.emit(depth + 1, f"K{i}_output(t, xs{i}, {u}, p{i}, {ys})")
+        src.emit(depth + 1, f"K{i}_output(t, xs{i}, {u}{src.params(i)}{ys})")
+        if not computed:
+            continue
+        src.emit(depth + 1, f"if not _finite(yb{i}):")
         for p in computed:
-            src.check(depth + 1, i, p.name, src.out_var(i, p.name), "k", "t")
+            var = src.out_var(i, p.name)
+            src.check(depth + 2, i, p.name, var if len(p.shape) <= 1 else f"{var}.reshape(-1)", "k", "t")
 
 
 def _updates(src: _Source, depth: int) -> None:
@@ -267,14 +306,15 @@ def _updates(src: _Source, depth: int) -> None:
         if block.continuous or not block.n_states or spec.update is None:
             continue
         src.emit(depth, f"if k % ticks[{i}] == 0:")
-        src.emit(depth + 1, f"K{i}_update(t, xs{i}, {src.inputs_tuple(i)}, p{i}, ticks[{i}] * dt, xn{i})")
+        src.emit(depth + 1, f"K{i}_update(t, xs{i}, {src.inputs(i)}{src.params(i)}ticks[{i}] * dt, xn{i})")
         src.check(depth + 1, i, "<state>", f"xn{i}", "k", "t")
-        src.emit(depth + 1, f"xs{i}[:, :] = xn{i}")
+        src.emit(depth + 1, f"xs{i}[:] = xn{i}")
 
 
 def _integrate(src: _Source, depth: int) -> None:
     d = src.diagram
     cont = [i for i, b in enumerate(d.blocks) if b.continuous]
+    in_place = _in_place(src)
     src.guard_at = len(src.checks)
     guarded = [(c, i) for c, i in enumerate(cont) if src.specs[i].rate is not None]
     if guarded:
@@ -285,15 +325,16 @@ def _integrate(src: _Source, depth: int) -> None:
             src.emit(depth + 2, f"guard_k[b, {c}] = k")
             src.emit(depth + 2, f"guard_rate[b, {c}] = rate")
     for i in cont:  # every block steps from the states of t_k (the outputs it reads stay those of t_k)
-        src.emit(depth, f"xw{i}[:, :] = xs{i}")
+        if i not in in_place:
+            src.emit(depth, f"xw{i}[:] = xs{i}")
         src.emit(depth, "for s in range(substeps):")
-        src.emit(depth + 1, f"K{i}_step(t + s * h, xw{i}, {src.inputs_tuple(i)}, p{i}, h, xn{i})")
-        src.emit(depth + 1, f"xw{i}[:, :] = xn{i}")
+        src.emit(depth + 1, f"K{i}_step(t + s * h, xw{i}, {src.inputs(i)}{src.params(i)}h, wk{i}, xw{i})")
         if src.specs[i].project is not None:
             src.emit(depth, f"K{i}_project(xw{i})")
         src.check(depth, i, "<state>", f"xw{i}", "k + 1", "t + dt")
     for i in cont:
-        src.emit(depth, f"xs{i}[:, :] = xw{i}")
+        if i not in in_place:
+            src.emit(depth, f"xs{i}[:] = xw{i}")
 
 
 def generate(diagram: Diagram, specs: list, wanted: frozenset) -> _Source:
@@ -327,13 +368,13 @@ def generate(diagram: Diagram, specs: list, wanted: frozenset) -> _Source:
     src.emit(3, "if k % log_every == 0:")
     src.emit(4, "row = k // log_every")
     for i, port, var in src.logs:
-        src.emit(4, f"{var}[row, b] = {src.out_var(i, port.name)}[0]")
+        src.emit(4, f"{var}[row, b] = {src.out_var(i, port.name)}" + ("[0]" if not port.shape else ""))
     src.emit(3, "if k == n_steps:")
     src.emit(4, "break")
     _updates(src, 3)
     _integrate(src, 3)
     for i in range(len(diagram.blocks)):
-        src.emit(2, f"X{i}[b] = xs{i}[0]")
+        src.emit(2, f"X{i}[b] = xs{i}")
     src.lines.insert(0, f"NCHECK = {max(1, len(src.checks))}\n")
     return src
 

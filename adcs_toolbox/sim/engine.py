@@ -488,7 +488,8 @@ def _compiled_args(diagram: Diagram, specs: list, states: list, wanted: set, n_s
     buffers: dict = {}
     batch = states[0].shape[0]
     for i, (block, spec) in enumerate(zip(diagram.blocks, specs)):
-        args += [np.ascontiguousarray(states[i]), tuple(spec.params)]
+        args.append(np.ascontiguousarray(states[i]))
+        args += [np.ascontiguousarray(v) if batched else v for v, batched in zip(spec.params, spec.batched)]
         for port in block.inputs:
             if diagram.wiring[i][port.name].source_block is None:
                 args.append(np.array(port.default, dtype=float).reshape(1, *port.shape))
