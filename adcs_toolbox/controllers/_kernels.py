@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from adcs_toolbox.core._kernels import error, kernel
+from adcs_toolbox.core._kernels import error, kernel, row_kernel
 
 __all__ = [
     "pid_output_row",
@@ -59,7 +59,7 @@ def _command(kp, kd, kq, kw, q_e, w, q_int, w_int, integral):
     return m
 
 
-@kernel
+@row_kernel
 def pid_output_row(q, omega, q_integral, omega_integral, q_cmd, gains, integral, torque_max, torque, q_error) -> None:
     """:func:`pid_output_rows` of one run: ``q`` (4,), ``omega``, ``q_integral``, ``omega_integral`` (3,),
     ``q_cmd`` (4,) and ``gains`` (4, 3) of that run; into ``torque`` and ``q_error`` (3,)."""
@@ -134,7 +134,7 @@ def pid_output_rows(
         )
 
 
-@kernel
+@row_kernel
 def pid_update_row(q, omega, q_integral, omega_integral, q_cmd, gains, torque_max, dt, q_integral_next, omega_integral_next):
     """:func:`pid_update_rows` of one run (arguments as :func:`pid_output_row`), into the (3,) ``*_next``."""
     q_e = _error_vector(q, q_cmd)

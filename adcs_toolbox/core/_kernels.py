@@ -36,6 +36,7 @@ import numpy as np
 
 __all__ = [
     "kernel",
+    "row_kernel",
     "GIMBAL_LOCK",
     # scalar helpers (callable from other kernels)
     "multiply",
@@ -84,6 +85,17 @@ def kernel(function: F) -> F:
         ``NUMBA_DISABLE_JIT=1`` numba returns ``function`` itself.
     """
     return numba.njit(cache=True, nogil=True)(function)  # type: ignore[return-value]
+
+
+def row_kernel(function: F) -> F:
+    """:func:`kernel` for a per-run kernel, inlined into its callers (numba ``inline="always"``).
+
+    A per-run kernel is called once per run by its batched kernel and once per step by the
+    compiled engine; inlining it spares the call and the reference counting of the row
+    views passed to it, so the batched loop costs what it did with the body written in it.
+    The arithmetic, and so the bits, are the same.
+    """
+    return numba.njit(cache=True, nogil=True, inline="always")(function)  # type: ignore[return-value]
 
 
 # --------------------------------------------------------------------------------------
@@ -431,7 +443,7 @@ def quat_exp_rows(omega: np.ndarray, dt: float, out: np.ndarray) -> None:
         out[b, 3] = math.cos(angle / 2.0)
 
 
-@kernel
+@row_kernel
 def normalize_quaternion(x: np.ndarray) -> None:
     """Scale ``x[:4]`` of one row to unit norm in place; a zero quaternion (a failed run) stays zero."""
     norm = math.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + x[3] * x[3])

@@ -26,7 +26,7 @@ import math
 
 import numpy as np
 
-from adcs_toolbox.core._kernels import cross, kernel
+from adcs_toolbox.core._kernels import cross, kernel, row_kernel
 
 __all__ = [
     "state_derivative",
@@ -99,7 +99,7 @@ def derivative_rows(
         state_derivative(x[b], inertia[n], inverse[n], a1, a2, a3, out[b])
 
 
-@kernel
+@row_kernel
 def rk4_row(
     x: np.ndarray,
     torque: np.ndarray,
@@ -174,7 +174,7 @@ def rk4_step(
     rk4_row(x, torque, disturbance, inertia, inverse, h, work, out)
 
 
-@kernel
+@row_kernel
 def rotation_rate(x: np.ndarray) -> float:
     """``|ω|`` of one run's state ``x`` (7,), rad/s."""
     return math.sqrt(x[4] * x[4] + x[5] * x[5] + x[6] * x[6])
