@@ -58,10 +58,10 @@ _EMPTY: dict = {}
 STEP_ANGLE_LIMIT_RAD = 0.1
 """Largest rotation per RK4 step, ``|ω| h`` in rad, before the engine warns (see the module docs)."""
 _GUARD_EVERY = 50  # steps between two step-size checks
-# "auto" compiles up to this batch: the prototype's generated loop costs ~0.65 µs per run and step, the Python
-# loop ~10 µs per step plus ~0.1 µs per run and step (docs/compiled_engine.md); larger batches stay in Python
-# until the per-step cost of the compiled loop is closed
-_COMPILED_MAX_BATCH = 16
+# "auto" compiles up to this batch: the generated loop costs ~0.16 µs per run and step (~0.26 µs logging every
+# step), the Python loop ~10 µs per step plus ~0.08-0.15 µs per run and step (docs/compiled_engine.md): the
+# compiled loop wins below roughly 60-130 runs and loses beyond, until the rest of the per-step gap is closed
+_COMPILED_MAX_BATCH = 64
 
 
 def _port_floats(block, port) -> int:
