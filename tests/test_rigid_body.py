@@ -313,6 +313,20 @@ def _spin(dt, substeps=1):
     return error, [w for w in caught if issubclass(w.category, StepSizeWarning)], res
 
 
+def test_a_run_whose_rate_overflows_is_marked_failed_not_a_crash():
+    """A diverging rate reaches inf: the guard's note has no finite substep count to give."""
+    import warnings
+
+    from adcs_toolbox.errors import StepSizeWarning
+
+    spin = RigidBody([1.5, 2.6, 3.0], omega0=[1e200, 1e200, 0.0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", StepSizeWarning)
+        res = simulate(Diagram([spin, Constant("zero", "torque", np.zeros(3))]), 0.05, 0.01, on_nonfinite="mark")
+    assert res.notes and "use a smaller dt" in res.notes[0]
+    assert not np.isfinite(res.signals["plant.omega"][0, -1]).all()
+
+
 def test_step_size_guard_warns_where_rk4_leaves_the_exact_spin():
     from adcs_toolbox.sim.engine import STEP_ANGLE_LIMIT_RAD
 

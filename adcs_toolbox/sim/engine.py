@@ -281,11 +281,12 @@ class _Run:
             if rate is None or rate * h <= STEP_ANGLE_LIMIT_RAD or block.name in self.warned:
                 continue
             self.warned.add(block.name)
-            needed = math.ceil(rate * h * self.substeps / STEP_ANGLE_LIMIT_RAD)
+            turn = rate * h * self.substeps / STEP_ANGLE_LIMIT_RAD  # infinite for a diverging run: no finite cure
+            cure = f"substeps >= {math.ceil(turn)} or a smaller dt" if math.isfinite(turn) else "a smaller dt"
             note = (
                 f"Block {block.name!r} turns |ω| h = {rate * h:.3g} rad per RK4 step at t = {t:.6g} s "
                 f"(|ω| = {rate:.3g} rad/s, h = {h:.3g} s), over the {STEP_ANGLE_LIMIT_RAD} rad limit: the attitude "
-                f"drifts from the exact motion; use substeps >= {needed} or a smaller dt."
+                f"drifts from the exact motion; use {cure}."
             )
             self.notes.append(note)
             warnings.warn(note, StepSizeWarning, stacklevel=5)
