@@ -125,8 +125,10 @@ class ANFISRegressor(RegressorMixin, BaseEstimator):
         fit to a random subset of this size, drawn once from ``random_state``: clustering,
         least squares and premise steps all see the subset, the checking data and
         ``train_bounds_`` all the data. Samples along simulated trajectories are strongly
-        correlated, so a subset of a few thousand often fits as well in a fraction of the
-        time (see ``benchmarks/bench_anfis_training.py``). Default ``None``: every sample.
+        correlated: in ``benchmarks/bench_anfis_training.py`` (15 inputs, 12 rules) a
+        subset of 10 000 of 30 000 or 120 000 such samples kept the checking error within
+        5 % of the full fit's, in a third to an eighth of the time. Default ``None``: every
+        sample.
     random_state : int, Generator or None
         Seed of clustering, validation splits and the ``max_samples`` subset.
 
