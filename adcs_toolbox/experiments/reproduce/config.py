@@ -35,6 +35,7 @@ SEED_OFFSETS = {  # use: (offset, count)
     "tuning_held_out": (HELD_OUT_SEED_OFFSET, 1),  # the tuning's held-out starts (tune_job: held_out_seed)
     "selection": (1100, 1),  # starts every candidate model is flown on (model selection)
     "observer_held_out": (1300, 1),  # held-out sensor streams the observers are compared on
+    "observer_selection": (1400, 4),  # held-out situations the observer candidates are chosen on (+ k: noise)
 }
 
 

@@ -52,6 +52,7 @@ __all__ = [
     "safe_correction",
     "anfis_model",
     "NEAR_PARALLEL_COS",
+    "OBSERVER_RIDGE",
 ]
 
 
@@ -220,38 +221,65 @@ def train_integrated(cfg: ReproConfig, out: Path, progress: bool) -> dict:
     return _run_dagger(cfg, out, task, "integrated", progress)
 
 
-def train_observer(cfg: ReproConfig, out: Path, progress: bool) -> dict:
-    """Step: the ANFIS observer (41 sensor features -> δθ, ω), trained across the orbit and the year.
-
-    Parameters and returns as in :mod:`~adcs_toolbox.experiments.reproduce.steps`;
-    writes ``anfis_observer.npz``.
-    """
+def _observer_situations(cfg: ReproConfig, use: str, per_time: int, n_epochs: int) -> tuple:
+    """The observer's situations (features, targets) from the seeds of ``use``."""
     sc = cfg.scenario
     n = sc.sensors
-    x, y = generate_observer_data(
+    return generate_observer_data(
         sc.orbit,
         sc.epoch,
         sc.q_cmd,
         n_times=cfg.observer_times,
-        per_time=cfg.observer_per_time,
-        n_epochs=cfg.observer_epochs,
+        per_time=per_time,
+        n_epochs=n_epochs,
         mag_noise_nT=n.mag_noise_nT,
         sun_noise_deg=n.sun_noise_deg,
         gyro_noise_radps=n.gyro_noise_radps,
-        seed=cfg.seed_for("observer_training"),
+        seed=cfg.seed_for(use),
     )
-    model = anfis_model(cfg, cfg.observer_rules, ERROR_FEATURES, PREMISE_FEATURES).fit(x, y)
-    model.save(model_path(out, "observer"))
+
+
+def train_observer(cfg: ReproConfig, out: Path, progress: bool) -> dict:
+    """Step: the ANFIS observer (41 sensor features -> δθ, ω), trained across the orbit and the year.
+
+    Four candidates (consequents on every error feature or on the products only, with
+    and without premise training; ridge :data:`OBSERVER_RIDGE`) are fitted; the one with
+    the lowest attitude RMS on held-out situations at other epochs of the year (their own
+    seeds) is kept.
+
+    Parameters and returns as in :mod:`~adcs_toolbox.experiments.reproduce.steps`;
+    writes ``anfis_observer.npz``.
+    """
+    x, y = _observer_situations(cfg, "observer_training", cfg.observer_per_time, cfg.observer_epochs)
+    xs, ys = _observer_situations(
+        cfg, "observer_selection", max(cfg.observer_per_time // 4, 25), cfg.observer_epochs + 1
+    )
+    scores, best = {}, None
+    for inputs_name, inputs in (("all error features", ERROR_FEATURES), ("products", PRODUCT_FEATURES)):
+        for epochs in sorted({0, cfg.epochs}):
+            model = anfis_model(cfg, cfg.observer_rules, inputs, PREMISE_FEATURES)
+            model.set_params(epochs=epochs, ridge=OBSERVER_RIDGE).fit(x, y)
+            err = np.linalg.norm(model.predict(xs)[:, :3] - ys[:, :3], axis=1)
+            name = f"{inputs_name}, {epochs} epochs"
+            scores[name] = float(np.rad2deg(np.sqrt(np.mean(err**2))))
+            if best is None or scores[name] < scores[best[0]]:
+                best = (name, model)
+    assert best is not None
+    best[1].save(model_path(out, "observer"))
     return {
         "samples": int(x.shape[0]),
-        "rules": int(model.n_rules_),
-        "best_epoch": int(model.best_epoch_),
-        "train_rmse": float(model.train_error_[model.best_epoch_]),
+        "rules": int(best[1].n_rules_),
+        "kept": best[0],
+        "selection_rms_deg": scores,
         "eclipse_fraction": float(1.0 - np.mean(x[:, -1])),
     }
 
 
 NEAR_PARALLEL_COS = 0.9  # |cos| of the sun-field angle above which the two are "near parallel" (within 26°)
+# the observer's consequent ridge: where the training geometry is thin (few epochs), the /sin² terms'
+# least squares extrapolates the sun-field angle by hundreds of degrees at 1e-10 (measured on the quick
+# settings' held-out situations: 366° RMS at 1e-10, 7.9° at 1e-4)
+OBSERVER_RIDGE = 1e-4
 
 
 def _quest(signals: Mapping[str, np.ndarray], scenario: Any) -> np.ndarray:

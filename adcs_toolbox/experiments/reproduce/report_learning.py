@@ -186,7 +186,8 @@ def learning_lines(cfg: ReproConfig, out: Path, manifest: dict) -> list:
         f"observer: {observer.get('samples', '?')} situations over {cfg.observer_epochs} epochs across a year and "
         f"{cfg.observer_times} orbit positions, {observer.get('eclipse_fraction', float('nan')):.0%} in the Earth's "
         "shadow. The controllers are kept by how they fly on selection starts (never trained on; settled share, "
-        "then Eq. 11), not by RMSE; the observer's epoch by its RMSE on a 10 % hold-out of its situations. The "
+        "then Eq. 11), not by RMSE; the observer among four candidates by its attitude RMS on held-out situations "
+        f"at other epochs of the year (kept: {observer.get('kept', '?')}). The "
         "Monte Carlo tables below are the unbiased evaluation: their starts chose nothing.",
         "",
         _seed_line(cfg),
