@@ -33,7 +33,6 @@ few objective and gradient (one reverse sweep) evaluations, compiled by casadi's
 from __future__ import annotations
 
 import copy
-import tempfile
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -55,7 +54,7 @@ from adcs_toolbox.core.validation import (
     time_grid,
 )
 from adcs_toolbox.design.anfis_casadi import anfis_expression, checked_model, free_consequents
-from adcs_toolbox.design.tuning import _checked_inputs, _working_directory, rk4_attitude_step
+from adcs_toolbox.design.tuning import _checked_inputs, rk4_attitude_step, run_ipopt
 from adcs_toolbox.dynamics.rigid_body import RigidBody
 from adcs_toolbox.errors import InputTypeError, ShapeError, ValidationError
 from adcs_toolbox.sim.diagram import Diagram
@@ -296,43 +295,6 @@ def _ipopt_options(max_iter: int, tol: float) -> dict:
     }
 
 
-def _solve(problem: _Problem, ipopt: dict, jit: bool, bar: Any) -> tuple:
-    """Run IPOPT: ``(last z, statistics, {iteration: z})``, also when it stops without success.
-
-    casadi's JIT writes C sources and objects into the working directory, so the solve runs
-    in a temporary one; without a working compiler the problem is interpreted instead.
-    """
-    opti, iterates = problem.opti, {}
-
-    def record(i: int) -> None:
-        iterates[int(i)] = np.asarray(opti.debug.value(problem.z), dtype=float).reshape(-1)
-        bar.update(1)
-
-    opti.callback(record)
-    compiled: dict[str, Any] = {
-        "jit": True,
-        "jit_cleanup": False,
-        "compiler": "shell",
-        "jit_options": {"flags": ["-O2"], "verbose": False, "cleanup": False},
-    }
-    with tempfile.TemporaryDirectory(prefix="adcs_toolbox_jit_", ignore_cleanup_errors=True) as tmp:
-        with _working_directory(tmp):
-            opti.solver("ipopt", {"print_time": False, **(compiled if jit else {})}, ipopt)
-            try:
-                try:
-                    sol = opti.solve()
-                except RuntimeError as exc:
-                    if not jit or "compil" not in str(exc).lower():
-                        raise
-                    opti.solver("ipopt", {"print_time": False}, ipopt)  # no working C compiler
-                    iterates.clear()
-                    sol = opti.solve()
-                values, stats = sol.value(problem.z), sol.stats()
-            except RuntimeError:
-                values, stats = opti.debug.value(problem.z), opti.stats()
-    return np.atleast_1d(np.asarray(values, dtype=float)), stats, iterates
-
-
 def _choose(problem: _Problem, last: np.ndarray, stats: dict, iterates: dict) -> tuple:
     """``(z, source)``: the lowest-objective point among IPOPT's last, its best recorded iterate and the start."""
     candidates = [(last, "solver")]
@@ -532,7 +494,9 @@ def _tune(loop: _Loop, x0: np.ndarray, options: dict, max_iter: int) -> tuple:
     started = time.perf_counter()
     bar = tqdm(total=max_iter + 1, desc="tune_anfis_controller (IPOPT)", unit="it", disable=not options["progress"])
     try:
-        last, stats, iterates = _solve(problem, _ipopt_options(max_iter, options["tol"]), options["jit"], bar)
+        last, stats, iterates = run_ipopt(
+            problem.opti, problem.z, _ipopt_options(max_iter, options["tol"]), jit=options["jit"], bar=bar
+        )
     finally:
         bar.close()
     z, source = _choose(problem, last, stats, iterates)

@@ -47,7 +47,7 @@ from adcs_toolbox.design.tuning_types import TuningCost, TuningResult
 from adcs_toolbox.dynamics.inertia import inertia_matrix
 from adcs_toolbox.errors import InputTypeError, TuningError
 
-__all__ = ["TuningResult", "TuningCost", "STRUCTURES", "tune_pid", "limit_clause", "rk4_attitude_step"]
+__all__ = ["TuningResult", "TuningCost", "STRUCTURES", "tune_pid", "limit_clause", "rk4_attitude_step", "run_ipopt"]
 
 _BETA = 400.0
 
@@ -235,21 +235,39 @@ def _working_directory(path: str) -> Iterator[None]:
         os.chdir(previous)
 
 
-def _solve(problem: _Problem, ipopt: dict, jit: bool, bar: tqdm) -> tuple:
-    """Run IPOPT; ``(gains found, solver statistics, iterates)``, also when it stops without success.
+def run_ipopt(opti: ca.Opti, variable: Any, ipopt: dict, *, jit: bool, bar: Any) -> tuple:
+    """Run IPOPT on an Opti problem; ``(last value, solver statistics, iterates)``, also when it stops early.
 
-    Every iterate's gains are recorded (IPOPT's statistics hold its objective and primal
-    infeasibility per iteration), so the best feasible one can be returned whatever IPOPT's
-    last point is. casadi's JIT writes its ``jit_tmp*.c`` source and the compiled objects
-    into the working directory, so the solve runs inside a fresh temporary directory,
-    removed with everything in it afterwards (the loaded library stays mapped). Without a
-    working C compiler the problem is interpreted instead.
+    Every iterate's value of ``variable`` is recorded (IPOPT's statistics hold its objective
+    and primal infeasibility per iteration), so a caller can return the best one whatever
+    IPOPT's last point is. casadi's JIT writes its ``jit_tmp*.c`` source and the compiled
+    objects into the working directory, so the solve runs inside a fresh temporary
+    directory, removed with everything in it afterwards (the loaded library stays mapped).
+    Without a working C compiler the problem is interpreted instead. The PID tuning and the
+    ANFIS tuning both solve through it.
+
+    Parameters
+    ----------
+    opti : casadi.Opti
+        The problem, objective and constraints set.
+    variable : casadi.MX
+        The decision variable whose values are returned and recorded.
+    ipopt : dict
+        IPOPT options.
+    jit : bool, keyword-only
+        Compile the problem with casadi's JIT (falls back to interpreting it).
+    bar : tqdm-like, keyword-only
+        Advanced by one per IPOPT iteration (``update(1)``).
+
+    Returns
+    -------
+    tuple
+        ``(values (numpy.ndarray, 1-D), statistics (dict), {iteration: values})``.
     """
-    opti = problem.opti
     iterates: dict[int, np.ndarray] = {}
 
     def record(i: int) -> None:
-        iterates[int(i)] = np.asarray(opti.debug.value(problem.gains), dtype=float).reshape(-1)
+        iterates[int(i)] = np.asarray(opti.debug.value(variable), dtype=float).reshape(-1)
         bar.update(1)
 
     opti.callback(record)
@@ -273,11 +291,11 @@ def _solve(problem: _Problem, ipopt: dict, jit: bool, bar: tqdm) -> tuple:
                 opti.solver("ipopt", {"print_time": False}, ipopt)  # no working C compiler: interpret
                 iterates.clear()
                 sol = opti.solve()
-            values, stats = sol.value(problem.gains), sol.stats()
+            values, stats = sol.value(variable), sol.stats()
             del sol
         except RuntimeError:
-            values, stats = opti.debug.value(problem.gains), opti.stats()
-    return values, stats, iterates
+            values, stats = opti.debug.value(variable), opti.stats()
+    return np.atleast_1d(np.asarray(values, dtype=float)), stats, iterates
 
 
 def _initial_vector(initial: PIDGains, structure: str) -> np.ndarray:
@@ -488,7 +506,9 @@ def _tune(problem_args, smoothing, structure, cost, initial, max_iter, tol, jit,
 
     start_time = time.perf_counter()
     try:
-        values, stats, iterates = _solve(problem, _ipopt_options(max_iter, tol), jit, bar)
+        values, stats, iterates = run_ipopt(
+            problem.opti, problem.gains, _ipopt_options(max_iter, tol), jit=jit, bar=bar
+        )
     finally:
         bar.close()
     point, source = _choose(problem, _measure(problem, values), start, stats, iterates, torque_max)
