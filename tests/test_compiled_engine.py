@@ -6,14 +6,18 @@ logged), so the generated loop compiles once (and numba caches it on disk).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
 from adcs_toolbox.controllers import PIDGains, QuaternionPID
+from adcs_toolbox.core._kernels import kernel
 from adcs_toolbox.core.attitude import euler321_to_quat
 from adcs_toolbox.dynamics import RigidBody
 from adcs_toolbox.errors import NonFiniteSignalError, StepSizeWarning, ValidationError
-from adcs_toolbox.sim import Block, Diagram, Port, compiled, simulate
+from adcs_toolbox.sim import Block, Diagram, Port, StateLayout, compiled, simulate
+from adcs_toolbox.sim.block import CompiledStep, Draw
 
 INERTIA = np.array([10.0, 12.0, 8.0])
 PD = PIDGains.from_natural_frequency(INERTIA, 0.6, 0.8)
@@ -117,3 +121,58 @@ def test_non_finite_raises_alike():
             simulate(diagram, 6.0, 0.01, batch=4, engine=engine)
         errors.append((info.value.block, info.value.signal, info.value.runs, info.value.time))
     assert errors[0] == errors[1] and errors[0][2] == (1, 2)
+
+
+@kernel
+def _jitter_output(t, x, torque, offset, noise, dropped, y):
+    for i in range(3):
+        y[i] = x[i] + offset + torque[i] + (noise[i] if dropped[0] > 0.2 else 0.0)
+
+
+@kernel
+def _jitter_update(t, x, torque, offset, walk, dt, x_next):
+    for i in range(3):
+        x_next[i] = x[i] + walk[i]
+
+
+class _Jitter(Block):
+    """A user's noisy block that draws in both methods, with its compiled step (the ``Draw`` contract)."""
+
+    inputs = (Port("offset", (3,), default=(0.1, 0.2, 0.3)),)  # unconnected: the run's result is its draws'
+    outputs = (Port("jittered", (3,)),)
+    state = StateLayout(walk=3)
+    sample_time = 0.03
+
+    def __init__(self, noise: float, walk: float, *, quiet: bool = False) -> None:
+        super().__init__("jitter")
+        self.noise, self.walk, self.quiet = noise, walk, quiet
+
+    def output(self, t, x, u, ctx):
+        noise = np.zeros((1, 3)) if self.quiet else ctx.rng.normal((3,), self.noise)
+        dropped = ctx.rng.uniform((1,))
+        y = np.empty_like(x)
+        for b in range(x.shape[0]):
+            _jitter_output(t, x[b], u["offset"][b], 0.5, noise[b % noise.shape[0]], dropped[b], y[b])
+        return {"jittered": y}
+
+    def update(self, t, x, u, dt, ctx):
+        return x + ctx.rng.normal((3,), self.walk * math.sqrt(dt))
+
+    def compiled(self):
+        noise = Draw("output", "constant", (3,)) if self.quiet else Draw("output", "normal", (3,), self.noise)
+        return CompiledStep(
+            params=(0.5,),
+            batched=(False,),
+            output=_jitter_output,
+            update=_jitter_update,
+            draws=(noise, Draw("output", "uniform", (1,)), Draw("update", "normal", (3,), self.walk, sqrt_dt=True)),
+        )
+
+
+@pytest.mark.parametrize("quiet", [False, True])
+def test_random_draws_match_the_python_streams(quiet):
+    diagram = Diagram([*_loop(5).blocks, _Jitter(0.2, 0.05, quiet=quiet)])
+    _same(*_both(diagram, 5, seed=11, log_every=3))
+    whole = simulate(diagram, 6.0, 0.01, batch=5, seed=11, runs=range(10, 15), engine="compiled")
+    alone = simulate(Diagram([*_loop(1).blocks, _Jitter(0.2, 0.05, quiet=quiet)]), 6.0, 0.01, seed=11, runs=[13])
+    np.testing.assert_array_equal(whole.signals["jitter.jittered"][3], alone.signals["jitter.jittered"][0])

@@ -3,7 +3,7 @@
 >>> from adcs_toolbox.sim import Diagram, simulate
 """
 
-from adcs_toolbox.sim.block import Block, ContinuousBlock, Port, StateLayout, StepContext
+from adcs_toolbox.sim.block import Block, CompiledStep, ContinuousBlock, Draw, Port, StateLayout, StepContext
 from adcs_toolbox.sim.blocks import Constant, FunctionBlock, RegressorBlock
 from adcs_toolbox.sim.diagram import Diagram
 from adcs_toolbox.sim.engine import simulate
@@ -17,6 +17,8 @@ __all__ = [
     "Port",
     "StateLayout",
     "StepContext",
+    "CompiledStep",
+    "Draw",
     "Constant",
     "FunctionBlock",
     "RegressorBlock",

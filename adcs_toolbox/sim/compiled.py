@@ -28,11 +28,13 @@ from __future__ import annotations
 import hashlib
 import importlib.util
 import inspect
+import math
 import os
 import sys
 import tempfile
 import time
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 import numba
@@ -40,10 +42,11 @@ import numpy as np
 
 import adcs_toolbox.core._kernels
 from adcs_toolbox.core._kernels import all_finite, kernel
-from adcs_toolbox.sim.block import CompiledStep
+from adcs_toolbox.core.rng import BatchGenerator
+from adcs_toolbox.sim.block import CompiledStep, Draw
 from adcs_toolbox.sim.diagram import Diagram
 
-__all__ = ["CompiledLoop", "plan", "cache_dir", "compile_stats"]
+__all__ = ["CompiledLoop", "plan", "cache_dir", "compile_stats", "draw_rows"]
 
 _LOOPS: dict = {}  # structure key -> CompiledLoop
 _STATS = {"compiled": 0, "reused": 0}
@@ -139,7 +142,52 @@ def fallback_reason(diagram: Diagram, specs: list) -> str | None:
         views = {name for name, _, _ in spec.state_outputs}
         if spec.output is None and any(p.name not in views for p in block.outputs):
             return f"block {block.name!r} ({kind}) computes outputs but its compiled step has no `output` kernel"
+        if spec.draws and block.continuous:
+            return f"block {block.name!r} ({kind}) is continuous and draws random numbers (only discrete blocks may)"
+        if not all(isinstance(d, Draw) for d in spec.draws):
+            return f"block {block.name!r} ({kind}) has compiled draws that are not Draw entries"
     return None
+
+
+def draw_rows(spec: CompiledStep, rng: BatchGenerator, n_output: int, n_update: int, period: float) -> list:
+    """A block's random numbers for a whole simulation, drawn as its Python methods draw them.
+
+    Parameters
+    ----------
+    spec : CompiledStep
+        The block's compiled step (its :attr:`~CompiledStep.draws`).
+    rng : BatchGenerator
+        The block's streams, after ``initial_state``.
+    n_output, n_update : int
+        The block's output and update samples (at each sample the output draws come first).
+    period : float
+        The block's sample period, s (the ``sqrt_dt`` scales).
+
+    Returns
+    -------
+    list of numpy.ndarray
+        One array per draw: ``(n_samples, B, *tail)``, or ``(1, 1, *tail)`` for a constant.
+    """
+    rows: list = [[] for _ in spec.draws]
+    calls = []
+    for j, d in enumerate(spec.draws):
+        if d.kind == "constant":
+            rows[j] = np.full((1, 1, *d.tail), float(d.value))
+            continue
+        scale = d.scale * math.sqrt(period) if d.sqrt_dt else d.scale
+        if d.kind == "normal":
+            calls.append((d.phase, rows[j], partial(rng.normal, tuple(d.tail), scale)))
+        else:
+            calls.append((d.phase, rows[j], partial(rng.uniform, tuple(d.tail))))
+    outputs = [(row, draw) for phase, row, draw in calls if phase == "output"]
+    updates = [(row, draw) for phase, row, draw in calls if phase == "update"]
+    for s in range(n_output):
+        for row, draw in outputs:
+            row.append(draw())
+        if s < n_update:
+            for row, draw in updates:
+                row.append(draw())
+    return [r if isinstance(r, np.ndarray) else np.stack(r) for r in rows]
 
 
 def _structure(diagram: Diagram, specs: list, wanted: frozenset) -> tuple:
@@ -151,6 +199,7 @@ def _structure(diagram: Diagram, specs: list, wanted: frozenset) -> tuple:
         parts.append(
             (block.name, block.continuous, block.n_states, wires, outs, spec.state_outputs)
             + (len(spec.params), spec.batched, tuple(spec.work_shape), _kernels_of(spec))
+            + (tuple(d.phase for d in spec.draws),)
         )
     return tuple(parts)
 
@@ -189,6 +238,10 @@ class _Source:
     def params(self, i: int) -> str:
         return "".join(f"p{i}_{j}, " for j in range(len(self.specs[i].params)))
 
+    def draws(self, i: int, phase: str) -> str:
+        """The sample's rows of the block's draws of ``phase`` (a constant row has a leading axis of 1)."""
+        return "".join(f"r{i}_{j}[s if r{i}_{j}.shape[0] > 1 else 0], " for j in self.specs[i].phase_draws(phase))
+
     def check(self, depth: int, i: int, signal: str, var: str, step: str, t: str) -> None:
         """A finiteness check of ``var``; on failure record it, stop the run (raise) or zero it (mark)."""
         c = len(self.checks)
@@ -214,6 +267,7 @@ def _bind(src: _Source) -> None:
         for port in block.inputs:
             if d.wiring[i][port.name].source_block is None:
                 src.args.append(f"d{i}_{port.name}")
+        src.args += [f"D{i}_{j}" for j in range(len(spec.draws))]
         for port in block.outputs:
             if f"{block.name}.{port.name}" in src.wanted:
                 var = f"L{i}_{port.name}"
@@ -278,6 +332,8 @@ def _per_run_start(src: _Source, depth: int) -> None:
         for j, batched in enumerate(spec.batched):
             cut = f"P{i}_{j}[b if P{i}_{j}.shape[0] > 1 else 0]" if batched else f"P{i}_{j}"
             src.emit(depth, f"p{i}_{j} = {cut}")
+        for j in range(len(spec.draws)):
+            src.emit(depth, f"r{i}_{j} = D{i}_{j}[:, b if D{i}_{j}.shape[1] > 1 else 0]")
 
 
 def _outputs(src: _Source, depth: int) -> None:
@@ -291,7 +347,9 @@ def _outputs(src: _Source, depth: int) -> None:
         ys = ", ".join(src.out_var(i, p.name) for p in computed)
         u = src.inputs(i)  # every input; a block without feed-through must not read them in output()
         src.emit(depth, f"if k % ticks[{i}] == 0:")
-        src.emit(depth + 1, f"K{i}_output(t, xs{i}, {u}{src.params(i)}{ys})")
+        if spec.draws:
+            src.emit(depth + 1, f"s = k // ticks[{i}]")
+        src.emit(depth + 1, f"K{i}_output(t, xs{i}, {u}{src.params(i)}{src.draws(i, 'output')}{ys})")
         if not computed:
             continue
         src.emit(depth + 1, f"if not _finite(yb{i}):")
@@ -306,7 +364,10 @@ def _updates(src: _Source, depth: int) -> None:
         if block.continuous or not block.n_states or spec.update is None:
             continue
         src.emit(depth, f"if k % ticks[{i}] == 0:")
-        src.emit(depth + 1, f"K{i}_update(t, xs{i}, {src.inputs(i)}{src.params(i)}ticks[{i}] * dt, xn{i})")
+        if spec.draws:
+            src.emit(depth + 1, f"s = k // ticks[{i}]")
+        rows = src.draws(i, "update")
+        src.emit(depth + 1, f"K{i}_update(t, xs{i}, {src.inputs(i)}{src.params(i)}{rows}ticks[{i}] * dt, xn{i})")
         src.check(depth + 1, i, "<state>", f"xn{i}", "k", "t")
         src.emit(depth + 1, f"xs{i}[:] = xn{i}")
 

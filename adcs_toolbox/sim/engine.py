@@ -482,8 +482,8 @@ def _run_checked(diagram, grid, batch, seed, runs, on_nonfinite, log, progress, 
         ) from None
 
 
-def _compiled_args(diagram: Diagram, specs: list, states: list, wanted: set, n_samples: int) -> tuple:
-    """The compiled loop's per-block arguments (states, parameters, input defaults, log buffers) and the logs."""
+def _compiled_args(diagram: Diagram, specs: list, states: list, draws: list, wanted: set, n_samples: int) -> tuple:
+    """The compiled loop's per-block arguments (states, parameters, input defaults, draws, log buffers) and the logs."""
     args: list = []
     buffers: dict = {}
     batch = states[0].shape[0]
@@ -493,6 +493,7 @@ def _compiled_args(diagram: Diagram, specs: list, states: list, wanted: set, n_s
         for port in block.inputs:
             if diagram.wiring[i][port.name].source_block is None:
                 args.append(np.array(port.default, dtype=float).reshape(1, *port.shape))
+        args += draws[i]
         for port in block.outputs:
             key = f"{block.name}.{port.name}"
             if key in wanted:
@@ -506,9 +507,14 @@ def _compiled_run(loop, diagram, grid, batch, seed, runs, failures, wanted) -> t
     program, specs, _ = loop
     n_steps, dt, log_every, substeps = grid
     blocks = diagram.blocks
-    states = [_initial_state(b, batch, BatchGenerator(seed, b.name, runs), failures) for b in blocks]
-    args, buffers = _compiled_args(diagram, specs, states, wanted, n_steps // log_every + 1)
+    rngs = [BatchGenerator(seed, b.name, runs) for b in blocks]
+    states = [_initial_state(b, batch, rng, failures) for b, rng in zip(blocks, rngs)]
     ticks = np.array([_ticks(b, dt) for b in blocks], dtype=np.int64)
+    draws = [
+        compiled.draw_rows(spec, rng, n_steps // n + 1, (n_steps - 1) // n + 1, n * dt)
+        for spec, rng, n in zip(specs, rngs, ticks.tolist())
+    ]
+    args, buffers = _compiled_args(diagram, specs, states, draws, wanted, n_steps // log_every + 1)
     n_cont = max(1, sum(b.continuous for b in blocks))
     seq, check, when = np.full(batch, -1, np.int64), np.full(batch, -1, np.int64), np.zeros(batch)
     guard_k, guard_rate = np.full((batch, n_cont), -1, np.int64), np.zeros((batch, n_cont))
