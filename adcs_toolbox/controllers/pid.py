@@ -204,5 +204,5 @@ class QuaternionPID(Block):
             params=(self.q_cmd, self._gain_rows, self._integral, self.torque_max),
             batched=(True, True, False, False),
             output=pid_output_step,
-            update=pid_update_step,
+            update=pid_update_step if self._integral else None,  # without integral gains the state stays
         )

@@ -10,7 +10,7 @@ one at a time:
 1. outputs of the blocks sampled at ``t_k``, in the diagram's order (zero-order hold
    between samples: a block's output buffers keep their values), each checked for NaN
    and infinity;
-2. logging every ``log_every``-th step;
+2. logging every ``log_every``-th step (into run-major ``(B, T, ...)`` buffers);
 3. discrete updates at their samples (``dt`` = the block's sample period), checked;
 4. every 50 steps the step-size guard; continuous blocks take ``substeps`` RK4 steps
    with their inputs held, are projected and checked.
@@ -240,7 +240,17 @@ class _Source:
 
     def draws(self, i: int, phase: str) -> str:
         """The sample's rows of the block's draws of ``phase`` (a constant row has a leading axis of 1)."""
-        return "".join(f"r{i}_{j}[s if r{i}_{j}.shape[0] > 1 else 0], " for j in self.specs[i].phase_draws(phase))
+        return "".join(
+            f"r{i}_{j}[sm{i} if r{i}_{j}.shape[0] > 1 else 0], " for j in self.specs[i].phase_draws(phase)
+        )
+
+    def sampled(self) -> list:
+        """Blocks with a kernel at their samples (an output or an update), by index."""
+        return [
+            i
+            for i, (b, spec) in enumerate(zip(self.diagram.blocks, self.specs))
+            if not b.continuous and (spec.output is not None or (b.n_states and spec.update is not None))
+        ]
 
     def check(self, depth: int, i: int, signal: str, var: str, step: str, t: str) -> None:
         """A finiteness check of ``var``; on failure record it, stop the run (raise) or zero it (mark)."""
@@ -346,9 +356,7 @@ def _outputs(src: _Source, depth: int) -> None:
         computed = src.computed(i)
         ys = ", ".join(src.out_var(i, p.name) for p in computed)
         u = src.inputs(i)  # every input; a block without feed-through must not read them in output()
-        src.emit(depth, f"if k % ticks[{i}] == 0:")
-        if spec.draws:
-            src.emit(depth + 1, f"s = k // ticks[{i}]")
+        src.emit(depth, f"if k == nx{i}:")
         src.emit(depth + 1, f"K{i}_output(t, xs{i}, {u}{src.params(i)}{src.draws(i, 'output')}{ys})")
         if not computed:
             continue
@@ -363,9 +371,7 @@ def _updates(src: _Source, depth: int) -> None:
     for i, (block, spec) in enumerate(zip(d.blocks, src.specs)):
         if block.continuous or not block.n_states or spec.update is None:
             continue
-        src.emit(depth, f"if k % ticks[{i}] == 0:")
-        if spec.draws:
-            src.emit(depth + 1, f"s = k // ticks[{i}]")
+        src.emit(depth, f"if k == nx{i}:")
         rows = src.draws(i, "update")
         src.emit(depth + 1, f"K{i}_update(t, xs{i}, {src.inputs(i)}{src.params(i)}{rows}ticks[{i}] * dt, xn{i})")
         src.check(depth + 1, i, "<state>", f"xn{i}", "k", "t")
@@ -379,7 +385,8 @@ def _integrate(src: _Source, depth: int) -> None:
     src.guard_at = len(src.checks)
     guarded = [(c, i) for c, i in enumerate(cont) if src.specs[i].rate is not None]
     if guarded:
-        src.emit(depth, "if k % guard_every == 0:")
+        src.emit(depth, "if k == ng:")
+        src.emit(depth + 1, "ng += guard_every")
         for c, i in guarded:
             src.emit(depth + 1, f"rate = K{i}_rate(xs{i})")
             src.emit(depth + 1, f"if rate * h > limit and guard_k[b, {c}] < 0:")
@@ -388,8 +395,8 @@ def _integrate(src: _Source, depth: int) -> None:
     for i in cont:  # every block steps from the states of t_k (the outputs it reads stay those of t_k)
         if i not in in_place:
             src.emit(depth, f"xw{i}[:] = xs{i}")
-        src.emit(depth, "for s in range(substeps):")
-        src.emit(depth + 1, f"K{i}_step(t + s * h, xw{i}, {src.inputs(i)}{src.params(i)}h, wk{i}, xw{i})")
+        src.emit(depth, "for sub in range(substeps):")
+        src.emit(depth + 1, f"K{i}_step(t + sub * h, xw{i}, {src.inputs(i)}{src.params(i)}h, wk{i}, xw{i})")
         if src.specs[i].project is not None:
             src.emit(depth, f"K{i}_project(xw{i})")
         src.check(depth, i, "<state>", f"xw{i}", "k + 1", "t + dt")
@@ -423,17 +430,28 @@ def generate(diagram: Diagram, specs: list, wanted: frozenset) -> _Source:
     _buffers(src, 1)
     src.emit(1, "for b in range(X0.shape[0]):")
     _per_run_start(src, 2)
+    src.emit(2, "nlog = 0")
+    src.emit(2, "row = 0")
+    src.emit(2, "ng = 0")
+    for i in src.sampled():
+        src.emit(2, f"nx{i} = 0")
+        src.emit(2, f"sm{i} = 0")
     src.emit(2, "for k in range(n_steps + 1):")
     src.emit(3, "t = k * dt")
     _outputs(src, 3)
-    src.emit(3, "if k % log_every == 0:")
-    src.emit(4, "row = k // log_every")
+    src.emit(3, "if k == nlog:")  # counters, not modulos: one comparison per block and step
     for i, port, var in src.logs:
-        src.emit(4, f"{var}[row, b] = {src.out_var(i, port.name)}" + ("[0]" if not port.shape else ""))
+        src.emit(4, f"{var}[b, row] = {src.out_var(i, port.name)}" + ("[0]" if not port.shape else ""))
+    src.emit(4, "nlog += log_every")
+    src.emit(4, "row += 1")
     src.emit(3, "if k == n_steps:")
     src.emit(4, "break")
     _updates(src, 3)
     _integrate(src, 3)
+    for i in src.sampled():
+        src.emit(3, f"if k == nx{i}:")
+        src.emit(4, f"nx{i} += ticks[{i}]")
+        src.emit(4, f"sm{i} += 1")
     for i in range(len(diagram.blocks)):
         src.emit(2, f"X{i}[b] = xs{i}")
     src.lines.insert(0, f"NCHECK = {max(1, len(src.checks))}\n")

@@ -58,10 +58,9 @@ _EMPTY: dict = {}
 STEP_ANGLE_LIMIT_RAD = 0.1
 """Largest rotation per RK4 step, ``|ω| h`` in rad, before the engine warns (see the module docs)."""
 _GUARD_EVERY = 50  # steps between two step-size checks
-# "auto" compiles up to this batch: the generated loop costs ~0.16 µs per run and step (~0.26 µs logging every
-# step), the Python loop ~10 µs per step plus ~0.08-0.15 µs per run and step (docs/compiled_engine.md): the
-# compiled loop wins below roughly 60-130 runs and loses beyond, until the rest of the per-step gap is closed
-_COMPILED_MAX_BATCH = 64
+# "auto" keeps a diagram in the Python loop when the compiled loop's pre-drawn random numbers (sim.block.Draw)
+# would take more than this many bytes (simulate fewer runs at once, or a Monte Carlo in chunks, to compile it)
+_COMPILED_DRAW_BYTES = 512 * 2**20
 
 
 def _port_floats(block, port) -> int:
@@ -413,7 +412,7 @@ def simulate(
         the available memory); past it the run is refused before it starts.
     engine : {"auto", "compiled", "python"}, keyword-only
         ``"auto"`` (default): the compiled loop (:mod:`adcs_toolbox.sim.compiled`, no progress bar)
-        when every block has a compiled step and ``batch <= 16``, else the Python loop
+        when every block has a compiled step (and its pre-drawn random numbers fit in 512 MiB), else the Python loop
         (``result.engine`` says why); ``"compiled"`` refuses what cannot compile. Same bits.
 
     Returns
@@ -427,7 +426,7 @@ def simulate(
         t_final, dt, batch, substeps, log_every, on_nonfinite, runs
     )
     grid = (n_steps, dt, log_every, substeps)
-    loop = _engine_choice(diagram, engine, log, batch)
+    loop = _engine_choice(diagram, engine, log, batch, n_steps, dt)
     buffers, fails, notes = _run_checked(
         diagram, grid, batch, seed, runs, on_nonfinite, log, progress, memory_budget, loop
     )
@@ -439,27 +438,43 @@ def simulate(
     )
 
 
-def _engine_choice(diagram: Diagram, engine: str, log, batch: int) -> tuple:
+def _engine_choice(diagram: Diagram, engine: str, log, batch: int, n_steps: int, dt: float) -> tuple:
     """``(loop, specs, reason)`` of :func:`compiled.plan`, or ``(None, None, reason)`` for the Python loop."""
     if engine not in ("auto", "compiled", "python"):
         raise ValidationError(f"Expected `engine` to be 'auto', 'compiled' or 'python', got {engine!r}.")
     if engine == "python":
         return None, None, "engine='python'"
-    if engine == "auto" and batch > _COMPILED_MAX_BATCH:
-        return None, None, f"engine='auto' compiles batches of up to {_COMPILED_MAX_BATCH} runs"
     loop = compiled.plan(diagram, frozenset(_logged(diagram, log)))
     if loop[0] is None and engine == "compiled":
         raise ValidationError(f"engine='compiled' cannot compile the diagram: {loop[2]}.")
+    if loop[0] is not None and engine == "auto":
+        drawn = _draw_bytes(diagram, loop[1], batch, n_steps, dt)
+        if drawn > _COMPILED_DRAW_BYTES:
+            reason = (
+                f"the compiled loop would pre-draw {drawn / 2**20:.0f} MiB of random numbers "
+                f"(over {_COMPILED_DRAW_BYTES // 2**20} MiB): simulate fewer runs at once to compile"
+            )
+            return None, None, reason
     return loop
+
+
+def _draw_bytes(diagram: Diagram, specs: list, batch: int, n_steps: int, dt: float) -> int:
+    """Bytes of the random numbers the compiled loop draws before it starts (:class:`~.block.Draw`)."""
+    total = 0
+    for block, spec in zip(diagram.blocks, specs):
+        samples = n_steps // _ticks(block, dt) + 1
+        total += sum(8 * batch * samples * math.prod(d.tail) for d in spec.draws if d.kind != "constant")
+    return total
 
 
 def _run_checked(diagram, grid, batch, seed, runs, on_nonfinite, log, progress, memory_budget, loop) -> tuple:
     """The memory check, then the run: ``(buffers, failures, notes)``; running out of memory is said in one line."""
     n_steps, dt, log_every, substeps = grid
     n_samples = n_steps // log_every + 1
+    drawn = 0 if loop[0] is None else _draw_bytes(diagram, loop[1], batch, n_steps, dt)
     check_memory(
-        estimate_memory_bytes(diagram, n_samples, batch, log),
-        f"The simulation's logs ({batch} run(s) x {n_samples} samples)",
+        estimate_memory_bytes(diagram, n_samples, batch, log) + drawn,
+        f"The simulation's logs ({batch} run(s) x {n_samples} samples)" + (" and random numbers" if drawn else ""),
         "log fewer signals (`log`) or every n-th step (`log_every`), shorten `t_final`, or simulate fewer runs "
         "at once (`batch`)",
         memory_budget,
@@ -497,8 +512,9 @@ def _compiled_args(diagram: Diagram, specs: list, states: list, draws: list, wan
         for port in block.outputs:
             key = f"{block.name}.{port.name}"
             if key in wanted:
-                buffers[key] = np.empty((n_samples, batch, *port.shape))  # time-major, as the Python loop's
-                args.append(buffers[key])
+                run_major = np.empty((batch, n_samples, *port.shape))  # each run writes its own block of rows
+                args.append(run_major)
+                buffers[key] = np.swapaxes(run_major, 0, 1)  # time-major views, as the Python loop's buffers
     return args, buffers
 
 
