@@ -37,6 +37,7 @@ MEMORY_BUDGET_ENV = "ADCS_TOOLBOX_MEMORY_BUDGET"
 """Environment variable with the memory budget of logs: bytes, or a number with K/M/G/T (binary) suffix."""
 MEMORY_FRACTION = 0.5
 """Default budget: this fraction of the memory available when the check runs."""
+_NEVER_REFUSED_BYTES = 16 * 2**20  # check_memory passes smaller work without reading the system
 
 
 def _shape_text(tail: Sequence[int]) -> str:
@@ -366,13 +367,16 @@ def check_memory(estimate: float, what: str, advice: str, budget: float | None =
     advice : str
         What to change to need less (e.g. ``"log fewer signals (`log`) or every n-th step (`log_every`)"``).
     budget : float, optional
-        Explicit budget, bytes (default :func:`memory_budget_bytes`).
+        Explicit budget, bytes (default :func:`memory_budget_bytes`; without a budget or
+        ``ADCS_TOOLBOX_MEMORY_BUDGET``, up to 16 MiB is never refused).
 
     Raises
     ------
     ResourceLimitError
         If ``estimate`` exceeds the budget.
     """
+    if budget is None and estimate <= _NEVER_REFUSED_BYTES and MEMORY_BUDGET_ENV not in os.environ:
+        return  # the default budget is read from the system, which costs more than a small run
     limit = memory_budget_bytes(budget)
     if limit is not None and estimate > limit:
         raise ResourceLimitError(

@@ -179,6 +179,8 @@ def draw_rows(spec: CompiledStep, rng: BatchGenerator, n_output: int, n_update: 
             calls.append((d.phase, rows[j], partial(rng.normal, tuple(d.tail), scale)))
         else:
             calls.append((d.phase, rows[j], partial(rng.uniform, tuple(d.tail))))
+    if not calls:
+        return [r if isinstance(r, np.ndarray) else np.stack(r) for r in rows]
     outputs = [(row, draw) for phase, row, draw in calls if phase == "output"]
     updates = [(row, draw) for phase, row, draw in calls if phase == "update"]
     for s in range(n_output):
