@@ -17,10 +17,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from adcs_toolbox.actuators._kernels import pwpf_output, pwpf_update
+from adcs_toolbox.actuators._kernels import pwpf_gains, pwpf_output, pwpf_output_step, pwpf_update, pwpf_update_step
 from adcs_toolbox.core.validation import as_array, positive_float
 from adcs_toolbox.errors import ValidationError
-from adcs_toolbox.sim.block import Block, Port, StateLayout, StepContext
+from adcs_toolbox.sim.block import Block, CompiledStep, Port, StateLayout, StepContext
 
 __all__ = ["PWPFParameters", "PWPFModulator", "static_characteristic"]
 
@@ -215,15 +215,27 @@ class PWPFModulator(Block):
             The state at ``t + dt``.
         """
         assert ctx.outputs is not None  # the engine sets this sample's outputs before update
-        a = np.exp(-dt / self.params.t_m_s)
+        decay, gain = pwpf_gains(dt, self.params.t_m_s, self.params.k_m)
         out = np.empty_like(x)
-        pwpf_update(
-            x,
-            u["torque_cmd"],
-            self.thruster_torque_nm,
-            ctx.outputs["thruster_cmd"],
-            float(a),
-            (1.0 - a) * self.params.k_m,
-            out,
-        )
+        pwpf_update(x, u["torque_cmd"], self.thruster_torque_nm, ctx.outputs["thruster_cmd"], decay, gain, out)
         return out
+
+    def compiled(self) -> CompiledStep:
+        """The trigger and the filter as kernels (the compiled engine).
+
+        Returns
+        -------
+        CompiledStep
+            The kernels :meth:`output` and :meth:`update` run, one run at a time
+            (``actuators._kernels.pwpf_output_row`` / ``pwpf_update_row``), with
+            ``(thruster_torque_nm, u_on, u_off, t_m_s, k_m)`` as parameters; ``update``
+            computes the trigger output again from the state (the engine's ``update`` is not
+            handed the outputs) and the filter constants from its sample period.
+        """
+        p = self.params
+        return CompiledStep(
+            params=(self.thruster_torque_nm, p.u_on, p.u_off, p.t_m_s, p.k_m),
+            batched=(False, False, False, False, False),
+            output=pwpf_output_step,
+            update=pwpf_update_step,
+        )

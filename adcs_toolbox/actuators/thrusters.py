@@ -7,11 +7,16 @@ from collections.abc import Mapping
 import numpy as np
 from numpy.typing import ArrayLike
 
-from adcs_toolbox.actuators._kernels import thrusters_output, thrusters_update
+from adcs_toolbox.actuators._kernels import (
+    thrusters_output,
+    thrusters_output_step,
+    thrusters_update,
+    thrusters_update_step,
+)
 from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.core.validation import as_array, nonnegative_float
 from adcs_toolbox.errors import ValidationError
-from adcs_toolbox.sim.block import Block, Port, StateLayout, StepContext, batch_parameter
+from adcs_toolbox.sim.block import Block, CompiledStep, Port, StateLayout, StepContext, batch_parameter
 
 __all__ = ["Thrusters"]
 
@@ -139,3 +144,22 @@ class Thrusters(Block):
         out = np.empty_like(x)
         thrusters_update(x, ctx.outputs["torque"], dt, out)
         return out
+
+    def compiled(self) -> CompiledStep:
+        """The torque and the firing record as kernels (the compiled engine).
+
+        Returns
+        -------
+        CompiledStep
+            The kernels :meth:`output` and :meth:`update` run, one run at a time
+            (``actuators._kernels.thrusters_output_row`` / ``thrusters_update_row``), with
+            ``(stuck_off, min_on_s, torque_nm)`` as parameters (``stuck_off`` one row for all
+            runs or one per run); ``update`` computes this sample's torque again (the
+            engine's ``update`` is not handed the outputs).
+        """
+        return CompiledStep(
+            params=(self.stuck_off, self.min_on_time_s - _ON_TIME_TOL, self.torque_nm),
+            batched=(True, False, False),
+            output=thrusters_output_step,
+            update=thrusters_update_step,
+        )

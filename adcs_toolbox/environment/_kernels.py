@@ -1,30 +1,95 @@
-"""The environment's per-step kernel: each run's row of its own table, interpolated.
+"""The environment's per-step kernels: each run's row of its own table, interpolated.
 
-Written as in :mod:`adcs_toolbox.core._kernels`: a loop over the runs, results into a
-caller-supplied array, no allocation, no ``fastmath``, so a run's numbers depend only on
-its own table; a table of one run is shared by all rows. ``NUMBA_DISABLE_JIT=1`` runs this
-source as Python. The tests hold it to ``numpy.interp`` and to
-:func:`adcs_toolbox.environment.in_eclipse`.
+Written as in :mod:`adcs_toolbox.core._kernels`: results into caller-supplied arrays, no
+allocation, no ``fastmath``, so a run's numbers depend only on its own table; a table of
+one run is shared by all rows. One source: :func:`environment_row` is one run's row, which
+the batched :func:`environment_rows`, the shared table's
+:meth:`~adcs_toolbox.environment.EnvironmentTable.row` and the compiled engine's
+:func:`environment_step` all call; :func:`table_step` is the one lookup of the table row
+of an instant. ``NUMBA_DISABLE_JIT=1`` runs this source as Python. The tests hold it to
+``numpy.interp`` and to :func:`adcs_toolbox.environment.in_eclipse`.
+
+Tables are ``(N, R, 10)``: ``N`` table times, ``R`` runs (1 when every run reads the same
+table), columns ``(r km, sun, field nT, free)``; the slopes ``(N - 1, R, 10)`` are the row
+differences.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from adcs_toolbox.core._kernels import kernel, unit_rows
+from adcs_toolbox.core._kernels import kernel, row_kernel, unit_rows
+from adcs_toolbox.errors import ValidationError
 
-__all__ = ["environment_rows"]
+__all__ = ["TableRangeError", "table_step", "environment_row", "environment_rows", "environment_step"]
+
+_END_TOLERANCE = 1e-9  # table steps past the last row still inside the table (rounding of t)
+
+
+class TableRangeError(ValidationError):
+    """A time outside the environment table (raised from the kernels, so built from numbers).
+
+    Parameters
+    ----------
+    t : float
+        The time asked for, s.
+    span : float
+        The table's last time, s.
+    """
+
+    def __init__(self, t: float, span: float) -> None:
+        super().__init__(f"Time {t} s is outside the environment table (0 to {span} s); raise `duration_s`.")
+
+    def __reduce__(self) -> tuple:
+        return ValidationError, self.args  # picklable (a Monte Carlo worker's error) as the ValidationError it is
+
+
+@kernel
+def table_step(t: float, step_s: float, n: int) -> tuple:
+    """``(k, w)``: time ``t`` (s) lies ``w`` table steps after row ``k`` of a table.
+
+    The table has ``n`` rows ``step_s`` (s) apart; ``k`` is at most ``n - 2`` (the last
+    interval includes its end, ``w = 1``).
+
+    Raises
+    ------
+    TableRangeError
+        If ``t`` is before 0 or after the table's last time (beyond a rounding tolerance).
+    """
+    x = t / step_s
+    if not (x >= 0 and x <= n - 1 + _END_TOLERANCE):
+        raise TableRangeError(t, (n - 1) * step_s)
+    k = min(int(x), n - 2)
+    return k, x - k
+
+
+@row_kernel
+def environment_row(stacked, slope, j, k, w, r_earth_km, r_eci, sun_eci, mag_eci, eclipse) -> None:
+    """Run ``j``'s environment ``w`` table steps after row ``k`` of its table ``stacked[:, j]``.
+
+    ``row = stacked[k, j] + w slope[k, j]`` (linear interpolation), the sun part scaled to
+    unit length (``core._kernels.unit_rows``), and the cylindrical-shadow flag: 1 when
+    ``r·s < 0`` and ``|r|² - (r·s)² < R²`` (behind the Earth, within ``r_earth_km`` of the
+    shadow axis), else 0. Into ``r_eci`` (3,) km, ``sun_eci`` (3,), ``mag_eci`` (3,) nT and
+    ``eclipse`` (1,).
+    """
+    for c in range(3):
+        r_eci[c] = stacked[k, j, c] + w * slope[k, j, c]
+        sun_eci[c] = stacked[k, j, 3 + c] + w * slope[k, j, 3 + c]
+        mag_eci[c] = stacked[k, j, 6 + c] + w * slope[k, j, 6 + c]
+    sun = sun_eci.reshape((1, 3))
+    unit_rows(sun, sun)
+    r1, r2, r3 = r_eci[0], r_eci[1], r_eci[2]
+    along = r1 * sun_eci[0] + r2 * sun_eci[1] + r3 * sun_eci[2]
+    shadow = along < 0.0 and (r1 * r1 + r2 * r2 + r3 * r3) - along * along < r_earth_km * r_earth_km
+    eclipse[0] = 1.0 if shadow else 0.0
 
 
 @kernel
 def environment_rows(
     stacked: np.ndarray, slope: np.ndarray, k: int, w: float, r_earth_km: float, out: np.ndarray
 ) -> None:
-    """Every run's environment row at ``w`` table steps after row ``k`` of its table.
-
-    ``row = stacked[k] + w slope[k]`` (linear interpolation), the sun part scaled to unit
-    length, and the cylindrical-shadow flag: 1 when ``r·s < 0`` and ``|r|² - (r·s)² < R²``
-    (behind the Earth, within one Earth radius of the shadow axis), else 0.
+    """Every run's environment row at ``w`` table steps after row ``k`` of its table (:func:`environment_row`).
 
     Parameters
     ----------
@@ -44,11 +109,17 @@ def environment_rows(
     """
     for b in range(out.shape[0]):
         j = b if stacked.shape[1] > 1 else 0
-        for c in range(9):
-            out[b, c] = stacked[k, j, c] + w * slope[k, j, c]
-    unit_rows(out[:, 3:6], out[:, 3:6])
-    radius2 = r_earth_km * r_earth_km
-    for b in range(out.shape[0]):
-        r1, r2, r3 = out[b, 0], out[b, 1], out[b, 2]
-        along = r1 * out[b, 3] + r2 * out[b, 4] + r3 * out[b, 5]
-        out[b, 9] = 1.0 if along < 0.0 and (r1 * r1 + r2 * r2 + r3 * r3) - along * along < radius2 else 0.0
+        environment_row(stacked, slope, j, k, w, r_earth_km, out[b, 0:3], out[b, 3:6], out[b, 6:9], out[b, 9:10])
+
+
+@kernel
+def environment_step(t, x, stacked, slope, run, step_s, r_earth_km, r_eci, sun_eci, mag_eci, eclipse) -> None:
+    """:func:`table_step` and :func:`environment_row` in the compiled engine's convention.
+
+    ``t`` (s), ``x`` (0,) no state; parameters: the tables ``stacked`` (N, R, 10) and
+    ``slope`` (N - 1, R, 10) whole, ``run`` the run's column of them (its row of a per-run
+    index table), ``step_s`` the table spacing (s) and ``r_earth_km`` (km); outputs
+    ``r_eci`` (3,) km, ``sun_eci`` (3,), ``mag_eci`` (3,) nT, ``eclipse`` (1,).
+    """
+    k, w = table_step(t, step_s, stacked.shape[0])
+    environment_row(stacked, slope, run, k, w, r_earth_km, r_eci, sun_eci, mag_eci, eclipse)

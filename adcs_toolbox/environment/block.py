@@ -8,7 +8,6 @@ per run).
 from __future__ import annotations
 
 import datetime as _dt
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from functools import lru_cache
@@ -18,29 +17,20 @@ from numpy.typing import ArrayLike
 
 from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.core.validation import as_array, positive_float
-from adcs_toolbox.environment._kernels import environment_rows
+from adcs_toolbox.environment._kernels import environment_row, environment_rows, environment_step, table_step
 from adcs_toolbox.environment.frames import R_EARTH_KM
 from adcs_toolbox.environment.magnetic import MODELS, field_eci
 from adcs_toolbox.environment.orbit import KeplerOrbit
 from adcs_toolbox.environment.sun import sun_direction_jd
 from adcs_toolbox.environment.time import julian_date, to_datetime
 from adcs_toolbox.errors import InputTypeError, ShapeError, ValidationError
-from adcs_toolbox.sim.block import Block, Port, StepContext, batch_parameter
+from adcs_toolbox.sim.block import Block, CompiledStep, Port, StepContext, batch_parameter
 
 __all__ = ["OrbitEnvironment", "EnvironmentTable", "OrbitStarts"]
 
 _MAX_EPOCH_OFFSET_S = 100 * 365.25 * 86400.0  # a century either way (the Julian date and IGRF spans are shorter)
-
-
-def _table_step(t: float, step_s: float, n: int) -> tuple:
-    """``(k, w)``: time ``t`` lies ``w`` table steps after row ``k`` of an ``n``-row table of spacing ``step_s``."""
-    x = t / step_s
-    if x < 0 or x > n - 1 + 1e-9:
-        raise ValidationError(
-            f"Time {t} s is outside the environment table (0 to {(n - 1) * step_s} s); raise `duration_s`."
-        )
-    k = min(int(x), n - 2)
-    return k, x - k
+_ONE_TABLE = np.zeros(1, dtype=np.int64)  # the table column every run reads when they share one table
+_ONE_TABLE.setflags(write=False)
 
 
 class EnvironmentTable:
@@ -96,6 +86,8 @@ class EnvironmentTable:
         self._slope = np.diff(self._stacked, axis=0)  # per table step: row(k + w) = row(k) + w slope(k)
         for arr in (self.time, self.jd, self.r_eci_km, self.sun_eci, self.mag_eci_nT, self._stacked, self._slope):
             arr.setflags(write=False)  # shared by every block built on the same orbit (see _shared_table)
+        # the kernels' (N, runs, 10) layout, one run: views
+        self._runs_stacked, self._runs_slope = self._stacked[:, None, :], self._slope[:, None, :]
 
     def at(self, t: float) -> tuple:
         """Position, sun direction and field at one instant.
@@ -114,9 +106,10 @@ class EnvironmentTable:
         return row[:3], row[3:6], row[6:9]
 
     def row(self, t: float) -> np.ndarray:
-        """The interpolated row ``(r, unit sun, field, 0)`` at ``t``, a fresh array.
+        """The interpolated row ``(r, unit sun, field, shadow flag)`` at ``t``, a fresh array.
 
-        The last slot is free for the caller (the block writes its shadow flag there).
+        The kernel of the block's outputs (``environment._kernels.environment_row``): linear
+        interpolation, the sun scaled to unit length, and the cylindrical shadow.
 
         Parameters
         ----------
@@ -126,11 +119,18 @@ class EnvironmentTable:
         Returns
         -------
         numpy.ndarray, shape (10,)
-            Position (km), unit sun vector, field (nT), 0.
+            Position (km), unit sun vector, field (nT), 1 in the Earth's shadow else 0.
+
+        Raises
+        ------
+        ValidationError
+            If ``t`` is outside the table.
         """
-        k, w = _table_step(t, self.step_s, self.time.size)
-        row = self._stacked[k] + w * self._slope[k]
-        row[3:6] /= math.sqrt(row[3:6] @ row[3:6])
+        k, w = table_step(t, self.step_s, self.time.size)
+        row = np.empty(10)
+        environment_row(
+            self._runs_stacked, self._runs_slope, 0, k, w, R_EARTH_KM, row[0:3], row[3:6], row[6:9], row[9:10]
+        )
         return row
 
 
@@ -308,6 +308,7 @@ class OrbitEnvironment(Block):
             self._step_s = key[3]
             self._stacked = np.stack([r for r, _ in rows], axis=1)  # (N, runs, 10): one step's rows contiguous
             self._slope = np.stack([d for _, d in rows], axis=1)
+            self._runs = np.arange(len(rows), dtype=np.int64)  # run b reads column b of the tables
             self.shared_outputs = frozenset()
 
     def initial_state(self, batch: int, rng: BatchGenerator) -> np.ndarray:
@@ -352,13 +353,31 @@ class OrbitEnvironment(Block):
         """
         if self.table is None:
             batch_parameter(self._slope[0], "starts", x.shape[0])  # the kernel indexes the runs unchecked
-            k, w = _table_step(t, self._step_s, self._stacked.shape[0])
+            k, w = table_step(t, self._step_s, self._stacked.shape[0])
             rows = np.empty((x.shape[0], 10))
             environment_rows(self._stacked, self._slope, k, w, R_EARTH_KM, rows)
             return {"r_eci": rows[:, 0:3], "sun_eci": rows[:, 3:6], "mag_eci": rows[:, 6:9], "eclipse": rows[:, 9:]}
-        row = self.table.row(t)
-        r, sun = row[:3], row[3:6]
-        along = float(r @ sun)
-        row[9] = 1.0 if along < 0.0 and float(r @ r) - along * along < R_EARTH_KM**2 else 0.0
-        shared = np.broadcast_to(row, (x.shape[0], 10))
+        shared = np.broadcast_to(self.table.row(t), (x.shape[0], 10))
         return {"r_eci": shared[:, 0:3], "sun_eci": shared[:, 3:6], "mag_eci": shared[:, 6:9], "eclipse": shared[:, 9:]}
+
+    def compiled(self) -> CompiledStep:
+        """The table lookup as a kernel (the compiled engine).
+
+        Returns
+        -------
+        CompiledStep
+            ``environment._kernels.environment_step``, the kernel :meth:`output` runs, with
+            the tables ``(N, R, 10)`` whole (no copy), the column each run reads (a per-run
+            index: run ``b`` its own with ``starts``, else 0), the table spacing (s) and the
+            shadow radius (km) as parameters. The outputs shared by all runs are computed by
+            each run in the compiled loop: the same bits.
+        """
+        if self.table is None:
+            tables, runs, step_s = (self._stacked, self._slope), self._runs, self._step_s
+        else:
+            tables, runs, step_s = (self.table._runs_stacked, self.table._runs_slope), _ONE_TABLE, self.table.step_s
+        return CompiledStep(
+            params=(*tables, runs, step_s, R_EARTH_KM),
+            batched=(False, False, True, False, False),
+            output=environment_step,
+        )

@@ -11,8 +11,11 @@ maps ``r1`` onto ``b1`` exactly (``b1`` should be the more accurate observation)
 quaternion of ``C`` is Shepperd's (``core._kernels.dcm_to_quat``).
 
 Written as in :mod:`adcs_toolbox.core._kernels`: per-run loops, results into
-caller-supplied arrays, no allocation, no ``fastmath``. The textbook form the tests hold it
-to is ``tests/reference/triad.py``.
+caller-supplied arrays, no allocation, no ``fastmath``. One source: :func:`triad_row` is one
+run's estimate (or hold); the batched :func:`triad_rows` (the block's Python path and
+:func:`~adcs_toolbox.estimation.triad`) loops over it, and :func:`triad_output_step` /
+:func:`triad_update_step` adapt it to the compiled engine (``sim.block.CompiledStep``). The
+textbook form the tests hold it to is ``tests/reference/triad.py``.
 """
 
 from __future__ import annotations
@@ -21,9 +24,9 @@ import math
 
 import numpy as np
 
-from adcs_toolbox.core._kernels import cross, dcm_to_quat, kernel
+from adcs_toolbox.core._kernels import cross, dcm_to_quat, kernel, row_kernel
 
-__all__ = ["triad_frame", "triad_rows"]
+__all__ = ["triad_frame", "triad_row", "triad_rows", "triad_output_step", "triad_update_step"]
 
 
 @kernel
@@ -72,6 +75,26 @@ def _quaternion(body, ref):
     )
 
 
+@row_kernel
+def triad_row(b1, b2, frame_r, valid1, valid2, held, min_sine, q) -> float:
+    """TRIAD of one run into ``q`` (4,), or ``held`` (4,) copied there; returns 1.0 if new, else 0.0.
+
+    ``b1, b2`` (3,) are the run's body-frame observations, ``frame_r`` the
+    :func:`triad_frame` of its inertial pair, ``valid1, valid2`` the observations' validity
+    flags (floats, 1.0 valid) and ``min_sine`` the sine below which a pair counts as parallel.
+    The sample gives no attitude (the estimate is held) when a flag is off, a reading is zero
+    or non-finite, or a pair is parallel.
+    """
+    if valid1 > 0.5 and valid2 > 0.5:
+        frame_b = triad_frame(b1[0], b1[1], b1[2], b2[0], b2[1], b2[2])
+        sine_b, sine_r = frame_b[3], frame_r[3]
+        if sine_b > min_sine and sine_r > min_sine and math.isfinite(sine_b) and math.isfinite(sine_r):
+            q[0], q[1], q[2], q[3] = _quaternion(frame_b[:3], frame_r[:3])
+            return 1.0
+    q[0], q[1], q[2], q[3] = held[0], held[1], held[2], held[3]  # no attitude from this sample: hold
+    return 0.0
+
+
 @kernel
 def triad_rows(
     b1: np.ndarray,
@@ -86,7 +109,7 @@ def triad_rows(
     q: np.ndarray,
     valid: np.ndarray,
 ) -> None:
-    """TRIAD of every run into ``q``, holding ``held`` where the sample gives no attitude.
+    """TRIAD of every run into ``q`` (:func:`triad_row`), holding ``held`` where the sample gives no attitude.
 
     Parameters
     ----------
@@ -112,15 +135,39 @@ def triad_rows(
         return
     frame_r = triad_frame(r1[0, 0], r1[0, 1], r1[0, 2], r2[0, 0], r2[0, 1], r2[0, 2])
     for b in range(q.shape[0]):
-        if valid1[b if valid1.shape[0] > 1 else 0, 0] > 0.5 and valid2[b if valid2.shape[0] > 1 else 0, 0] > 0.5:
-            frame_b = triad_frame(b1[b, 0], b1[b, 1], b1[b, 2], b2[b, 0], b2[b, 1], b2[b, 2])
-            if not shared:
-                frame_r = triad_frame(r1[b, 0], r1[b, 1], r1[b, 2], r2[b, 0], r2[b, 1], r2[b, 2])
-            sine_b, sine_r = frame_b[3], frame_r[3]
-            if sine_b > min_sine and sine_r > min_sine and math.isfinite(sine_b) and math.isfinite(sine_r):
-                q[b, 0], q[b, 1], q[b, 2], q[b, 3] = _quaternion(frame_b[:3], frame_r[:3])
-                valid[b, 0] = 1.0
-                continue
-        h = b if held.shape[0] > 1 else 0  # no attitude from this sample: hold
-        q[b, 0], q[b, 1], q[b, 2], q[b, 3] = held[h, 0], held[h, 1], held[h, 2], held[h, 3]
-        valid[b, 0] = 0.0
+        if not shared:
+            frame_r = triad_frame(r1[b, 0], r1[b, 1], r1[b, 2], r2[b, 0], r2[b, 1], r2[b, 2])
+        valid[b, 0] = triad_row(
+            b1[b],
+            b2[b],
+            frame_r,
+            valid1[b if valid1.shape[0] > 1 else 0, 0],
+            valid2[b if valid2.shape[0] > 1 else 0, 0],
+            held[b if held.shape[0] > 1 else 0],
+            min_sine,
+            q[b],
+        )
+
+
+@kernel
+def triad_output_step(t, x, sun_body, mag_dir, sun_eci, mag_eci, sun_valid, mag_valid, min_sine, q_est, att_valid):
+    """:func:`triad_row` in the compiled engine's convention (``sim.block.CompiledStep``).
+
+    ``x`` (4,) the held estimate; inputs ``sun_body``, ``mag_dir``, ``sun_eci``, ``mag_eci``
+    (3,) and ``sun_valid``, ``mag_valid`` (1,); parameter ``min_sine``; outputs ``q_est`` (4,)
+    and ``att_valid`` (1,); ``t`` (s) unused.
+    """
+    frame_r = triad_frame(sun_eci[0], sun_eci[1], sun_eci[2], mag_eci[0], mag_eci[1], mag_eci[2])
+    att_valid[0] = triad_row(sun_body, mag_dir, frame_r, sun_valid[0], mag_valid[0], x, min_sine, q_est)
+
+
+@kernel
+def triad_update_step(t, x, sun_body, mag_dir, sun_eci, mag_eci, sun_valid, mag_valid, min_sine, dt, x_next):
+    """The held estimate at the next sample, into ``x_next`` (4,): this sample's ``q_est``.
+
+    The engine's ``update`` is not handed the outputs, so the estimate is computed again
+    (:func:`triad_output_step`'s arithmetic on the same inputs: the same bits). Arguments as
+    :func:`triad_output_step`; ``dt`` (s) unused.
+    """
+    frame_r = triad_frame(sun_eci[0], sun_eci[1], sun_eci[2], mag_eci[0], mag_eci[1], mag_eci[2])
+    triad_row(sun_body, mag_dir, frame_r, sun_valid[0], mag_valid[0], x, min_sine, x_next)

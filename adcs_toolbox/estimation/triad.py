@@ -10,9 +10,9 @@ from numpy.typing import ArrayLike
 from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.core.validation import as_array
 from adcs_toolbox.errors import ValidationError
-from adcs_toolbox.estimation._kernels import triad_rows
+from adcs_toolbox.estimation._kernels import triad_output_step, triad_rows, triad_update_step
 from adcs_toolbox.sensors.ports import VALIDITY_PORTS, VECTOR_OBSERVATION_PORTS
-from adcs_toolbox.sim.block import Block, Port, StateLayout, StepContext
+from adcs_toolbox.sim.block import Block, CompiledStep, Port, StateLayout, StepContext
 
 __all__ = ["triad", "TriadEstimator"]
 
@@ -163,3 +163,17 @@ class TriadEstimator(Block):
         """
         assert ctx.outputs is not None  # set by the engine before update()
         return ctx.outputs["q_est"]  # the state is the held estimate alone
+
+    def compiled(self) -> CompiledStep:
+        """TRIAD and its hold as kernels (the compiled engine).
+
+        Returns
+        -------
+        CompiledStep
+            The kernel :meth:`output` runs, one run at a time (``estimation._kernels.triad_row``),
+            with the parallel-pair threshold as its parameter; ``update`` computes the same
+            estimate again into the held state (the engine's ``update`` is not handed the
+            outputs). Each run builds its own inertial triad: the same bits as the one triad
+            :meth:`output` builds for references common to all runs.
+        """
+        return CompiledStep(params=(_MIN_SINE,), batched=(False,), output=triad_output_step, update=triad_update_step)
