@@ -1,6 +1,7 @@
 """Monte Carlo: identical per-run results whatever the chunking and backend; Dask retries."""
 
 import os
+from dataclasses import replace
 from functools import partial
 from pathlib import Path
 
@@ -122,3 +123,11 @@ def test_monte_carlo_memory_is_checked_before_the_first_chunk():
     with pytest.raises(ResourceLimitError, match="chunk_size"):
         budgeted.run(100, chunk_size=100, progress=False)
     assert len(budgeted.run(4, chunk_size=2, progress=False).table) == 4  # smaller chunks fit
+
+
+def test_compiled_and_python_engines_give_the_same_table(study, reference):
+    python = replace(study, engine="python").run(12, chunk_size=5, progress=False)
+    assert python.engines and all(e.startswith("python") for e in python.engines)
+    pd.testing.assert_frame_equal(python.table, reference, check_exact=True)
+    with pytest.raises(ValidationError, match="engine"):
+        replace(study, engine="numba")

@@ -242,9 +242,7 @@ class _Source:
 
     def draws(self, i: int, phase: str) -> str:
         """The sample's rows of the block's draws of ``phase`` (a constant row has a leading axis of 1)."""
-        return "".join(
-            f"r{i}_{j}[sm{i} if r{i}_{j}.shape[0] > 1 else 0], " for j in self.specs[i].phase_draws(phase)
-        )
+        return "".join(f"r{i}_{j}[sm{i} if r{i}_{j}.shape[0] > 1 else 0], " for j in self.specs[i].phase_draws(phase))
 
     def sampled(self) -> list:
         """Blocks with a kernel at their samples (an output or an update), by index."""

@@ -52,12 +52,13 @@ from adcs_toolbox.sim.block import ContinuousBlock, StepContext
 from adcs_toolbox.sim.diagram import Diagram
 from adcs_toolbox.sim.result import SignalMap, SimulationResult
 
-__all__ = ["simulate", "estimate_memory_bytes", "STEP_ANGLE_LIMIT_RAD"]
+__all__ = ["simulate", "estimate_memory_bytes", "STEP_ANGLE_LIMIT_RAD", "ENGINES"]
 
 _EMPTY: dict = {}
 STEP_ANGLE_LIMIT_RAD = 0.1
 """Largest rotation per RK4 step, ``|ω| h`` in rad, before the engine warns (see the module docs)."""
 _GUARD_EVERY = 50  # steps between two step-size checks
+ENGINES = ("auto", "compiled", "python")  # simulate(engine=...)
 # "auto" keeps a diagram in the Python loop when the compiled loop's pre-drawn random numbers (sim.block.Draw)
 # would take more than this many bytes (simulate fewer runs at once, or a Monte Carlo in chunks, to compile it)
 _COMPILED_DRAW_BYTES = 512 * 2**20
@@ -440,7 +441,7 @@ def simulate(
 
 def _engine_choice(diagram: Diagram, engine: str, log, batch: int, n_steps: int, dt: float) -> tuple:
     """``(loop, specs, reason)`` of :func:`compiled.plan`, or ``(None, None, reason)`` for the Python loop."""
-    if engine not in ("auto", "compiled", "python"):
+    if engine not in ENGINES:
         raise ValidationError(f"Expected `engine` to be 'auto', 'compiled' or 'python', got {engine!r}.")
     if engine == "python":
         return None, None, "engine='python'"

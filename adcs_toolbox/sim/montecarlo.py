@@ -31,7 +31,7 @@ from adcs_toolbox.core.io import write_atomic
 from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.core.validation import check_memory, positive_int, time_grid
 from adcs_toolbox.errors import BackendError, InputTypeError, ValidationError
-from adcs_toolbox.sim.engine import estimate_memory_bytes, simulate
+from adcs_toolbox.sim.engine import ENGINES, estimate_memory_bytes, simulate
 
 __all__ = ["MonteCarlo", "MonteCarloResult", "BACKENDS", "summary_statistics"]
 
@@ -49,10 +49,14 @@ class MonteCarloResult:
         ``failed``, ``failure`` (block and time of a non-finite value, or "").
     series : dict
         Full histories ``(n_runs, T, ...)`` of the signals named in ``keep``.
+    engines : tuple of str
+        The engines the chunks ran on (``SimulationResult.engine``: ``"compiled"``, or
+        ``"python (<why>)"``), each once; empty for a loaded table.
     """
 
     table: pd.DataFrame
     series: dict = field(default_factory=dict)
+    engines: tuple = ()
 
     def save(self, path) -> None:
         """Write the table as CSV (plain text, loads without executing code), atomically."""
@@ -142,6 +146,7 @@ def _run_chunk(study: MonteCarlo, runs: Sequence[int]) -> tuple:
         log=study.log,
         log_every=study.log_every,
         memory_budget=study.memory_budget,
+        engine=study.engine,
     )
     summary = study.summarize(res, draws)
     columns = {"run": np.asarray(runs)}
@@ -157,7 +162,7 @@ def _run_chunk(study: MonteCarlo, runs: Sequence[int]) -> tuple:
     failure = {f["run"]: f"{f['block']}.{f['signal']} at {f['time']:.3g} s" for f in res.failures}
     columns["failure"] = np.array([failure.get(r, "") for r in runs], dtype=object)
     kept = {name: res.signals[name] for name in study.keep}
-    return pd.DataFrame(columns), kept
+    return pd.DataFrame(columns), kept, res.engine
 
 
 @dataclass(frozen=True)
@@ -182,6 +187,10 @@ class MonteCarlo:
     memory_budget : float, optional
         Bytes the study may hold at once (default: ``ADCS_TOOLBOX_MEMORY_BUDGET``, else half
         the available memory); checked before the first chunk (:meth:`estimate_memory_bytes`).
+    engine : {"auto", "compiled", "python"}
+        The engine of every chunk's :func:`~adcs_toolbox.sim.engine.simulate` (default
+        ``"auto"``: the compiled loop when the diagram compiles). The results are the same
+        to the bit whichever it is, and whatever the chunks and the backend.
     """
 
     sample: Callable
@@ -194,8 +203,11 @@ class MonteCarlo:
     log_every: int = 1
     keep: tuple = ()
     memory_budget: float | None = None
+    engine: str = "auto"
 
     def __post_init__(self) -> None:
+        if self.engine not in ENGINES:
+            raise ValidationError(f"Expected `engine` to be one of {ENGINES}, got {self.engine!r}.")
         for name in ("sample", "build", "summarize"):
             if not callable(getattr(self, name)):
                 raise InputTypeError(f"Expected `{name}` to be callable.")
@@ -268,7 +280,8 @@ class MonteCarlo:
                 f"Monte Carlo returned {len(table)} rows for {n_runs} runs (lost or duplicated runs)."
             )
         series = {name: np.concatenate([p[1][name] for p in parts]) for name in self.keep}
-        return MonteCarloResult(table.reset_index(drop=True), series)
+        engines = tuple(dict.fromkeys(p[2] for p in parts))
+        return MonteCarloResult(table.reset_index(drop=True), series, engines)
 
     def estimate_memory_bytes(self, n_runs: int, chunk_size: int, *, at_once: int = 1) -> int:
         """Bytes the study holds at once: ``at_once`` chunks' simulations and the kept histories.
