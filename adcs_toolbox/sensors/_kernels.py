@@ -1,14 +1,27 @@
-"""The sensors' per-step kernels: one per sensor, a loop over the runs.
+"""The sensors' per-step kernels: a per-run kernel for each sensor, the loop over the runs, and adapters.
 
-Each kernel does a sensor's whole sample for every run: the rotation into body axes
-(``v_B = C(q) v_I`` by :func:`adcs_toolbox.core._kernels.rotate`), the noise, and the
-validity of the sample. The noise is drawn by the block (seeded streams, one per run)
-and passed in, so a run's numbers depend only on its own row.
+Each sensor's sample has one source, a per-run kernel (``*_row``, declared with
+:func:`adcs_toolbox.core._kernels.row_kernel`, so inlined into its callers) on the 1-D rows
+of one run: the rotation into body axes (``v_B = C(q) v_I`` by
+:func:`adcs_toolbox.core._kernels.rotate`), the noise, the faults and the validity of the
+sample. Two callers run it:
 
-Written as in :mod:`adcs_toolbox.core._kernels`: per-run loops over ``(B, k)`` arrays,
-results into caller-supplied arrays, no allocation, no ``fastmath``; an input with one
-row (``(1, k)``) is shared by all runs. ``NUMBA_DISABLE_JIT=1`` runs this source as Python.
-The textbook forms the tests hold them to are in ``tests/reference/sensors.py``.
+* the batched kernel the block's Python method calls (``magnetometer_sample``,
+  ``sun_sensor_sample``, ...), a loop over the runs of ``(B, k)`` arrays; an operand with one
+  row (``(1, k)``) is shared by all runs;
+* a thin adapter (``*_step``) in the compiled engine's convention
+  (:class:`adcs_toolbox.sim.block.CompiledStep`): ``output(t, x, *u, *p, *d, *y)`` and
+  ``update(t, x, *u, *p, *d, dt, x_next)`` on one run.
+
+A per-run kernel reads its rows into scalars and leaves every branch (faults, dropouts,
+validity) to a scalar kernel it calls: numba cannot drop the reference counting of the row
+views across branches inlined into the loop (measured: 60-90 against 5-8 ns per run).
+
+The noise is drawn by the block (seeded streams, one per run; in the compiled engine
+before the loop, from the same streams in the same order) and passed in, so a run's
+numbers depend only on its own row. Results go into caller-supplied arrays, no
+allocation, no ``fastmath``. ``NUMBA_DISABLE_JIT=1`` runs this source as Python. The
+textbook forms the tests hold them to are in ``tests/reference/sensors.py``.
 """
 
 from __future__ import annotations
@@ -17,9 +30,26 @@ import math
 
 import numpy as np
 
-from adcs_toolbox.core._kernels import kernel, rotate, unit_rows
+from adcs_toolbox.core._kernels import kernel, rotate, row_kernel
 
-__all__ = ["tilt", "magnetometer_sample", "sun_sensor_sample"]
+__all__ = [
+    "tilt",
+    "magnetometer_row",
+    "magnetometer_sample",
+    "magnetometer_hold_row",
+    "magnetometer_hold",
+    "magnetometer_output_step",
+    "magnetometer_update_step",
+    "sun_sensor_row",
+    "sun_sensor_sample",
+    "sun_sensor_output_step",
+    "gyro_output_row",
+    "gyro_output_rows",
+    "gyro_update_row",
+    "gyro_update_rows",
+    "gyro_output_step",
+    "gyro_update_step",
+]
 
 
 @kernel
@@ -40,7 +70,79 @@ def tilt(s1, s2, s3, n1, n2, n3):
 
 
 @kernel
+def _unit(v1, v2, v3):
+    """``v / |v|`` as a 3-tuple; a zero vector stays zero (the arithmetic of ``core._kernels.unit_rows``)."""
+    norm = math.sqrt(v1 * v1 + v2 * v2 + v3 * v3)
+    if norm > 0.0:
+        return v1 / norm, v2 / norm, v3 / norm
+    return 0.0, 0.0, 0.0
+
+
+@row_kernel
+def _row(table, b):
+    """Row ``b`` of a ``(B, k)`` table, or its only row when it has one (shared by all runs)."""
+    return table[b if table.shape[0] > 1 else 0]
+
+
+# --------------------------------------------------------------------------------------
+# Magnetometer
+# --------------------------------------------------------------------------------------
+
+
+@kernel
+def _magnetometer_faults(x1, x2, x3, t, draw, p_drop, h1, h2, h3, taken, dropout_fault, stuck_fault, fault_start_s):
+    """The reading ``x`` (nT) after a dropout and the faults, and its validity, as a 4-tuple.
+
+    A dropped sample (``draw < p_drop``, or the dropout fault on) reads zero, invalid; a
+    stuck sensor (``t >= fault_start_s``) repeats the reading ``h`` it held, if it took one
+    (``taken > 0.5``), and reports it valid.
+    """
+    faulty = t >= fault_start_s
+    ok = 0.0 if (dropout_fault and faulty) or draw < p_drop else 1.0
+    if ok == 0.0:
+        x1, x2, x3 = 0.0, 0.0, 0.0
+    if stuck_fault and faulty and taken > 0.5:  # stuck at the last reading before the fault, if one was taken
+        x1, x2, x3 = h1, h2, h3
+    return x1, x2, x3, ok
+
+
+@row_kernel
+def magnetometer_row(
+    t,
+    q,
+    field,
+    bias,
+    noise,
+    draw,
+    p_drop,
+    held,
+    taken,
+    dropout_fault,
+    stuck_fault,
+    fault_start_s,
+    reading,
+    direction,
+    valid,
+) -> None:
+    """:func:`magnetometer_sample` of one run, on its 1-D rows (shapes as there without the leading axis).
+
+    ``t`` (s) and ``fault_start_s`` (s) decide whether the fault (``dropout_fault`` or
+    ``stuck_fault``, bools) is on; the other arguments are those of :func:`magnetometer_sample`.
+    """
+    x1, x2, x3 = rotate(q[0], q[1], q[2], q[3], field[0], field[1], field[2])
+    x1, x2, x3 = x1 + bias[0], x2 + bias[1], x3 + bias[2]
+    x1, x2, x3 = x1 + noise[0], x2 + noise[1], x3 + noise[2]
+    x1, x2, x3, ok = _magnetometer_faults(
+        x1, x2, x3, t, draw[0], p_drop, held[0], held[1], held[2], taken[0], dropout_fault, stuck_fault, fault_start_s
+    )
+    reading[0], reading[1], reading[2] = x1, x2, x3
+    valid[0] = ok
+    direction[0], direction[1], direction[2] = _unit(x1, x2, x3)
+
+
+@kernel
 def magnetometer_sample(
+    t: float,
     q: np.ndarray,
     field: np.ndarray,
     bias: np.ndarray,
@@ -49,8 +151,9 @@ def magnetometer_sample(
     p_drop: float,
     held: np.ndarray,
     taken: np.ndarray,
-    dropped: bool,
-    stuck: bool,
+    dropout_fault: bool,
+    stuck_fault: bool,
+    fault_start_s: float,
     reading: np.ndarray,
     direction: np.ndarray,
     valid: np.ndarray,
@@ -59,11 +162,13 @@ def magnetometer_sample(
 
     Parameters
     ----------
+    t : float
+        Time of the sample, s.
     q : numpy.ndarray, shape (B, 4) or (1, 4)
         True attitude quaternions, scalar last.
     field : numpy.ndarray, shape (B, 3) or (1, 3)
         Field ``B_I`` in inertial axes, nT.
-    bias : numpy.ndarray, shape (1, 3)
+    bias : numpy.ndarray, shape (B, 3) or (1, 3)
         Constant bias ``b``, body axes, nT (zeros: none added).
     noise : numpy.ndarray, shape (B, 3) or (1, 3)
         White noise ``n`` of this sample, nT (one zero row: none added).
@@ -72,34 +177,217 @@ def magnetometer_sample(
     p_drop : float
         Dropout probability (0: no sample dropped).
     held, taken : numpy.ndarray, shapes (B, 3) and (B, 1)
-        With ``stuck``: the last reading before the fault (nT) and whether one was taken.
-    dropped : bool
-        The sensor has failed (dropout fault): every reading zero and invalid.
-    stuck : bool
-        The sensor is stuck: runs that took a reading repeat it (still valid).
+        The state: the last reading before the fault (nT) and whether one was taken
+        (read with ``stuck_fault`` only).
+    dropout_fault : bool
+        The sensor fails from ``fault_start_s`` on: every reading zero and invalid.
+    stuck_fault : bool
+        The sensor is stuck from ``fault_start_s`` on: runs that took a reading repeat it
+        (still valid).
+    fault_start_s : float
+        Time the fault begins, s (a sample at ``t >= fault_start_s`` is faulty).
     reading, direction, valid : numpy.ndarray, shapes (B, 3), (B, 3), (B, 1)
         Out: the measured field (nT, zero when invalid), its unit direction (zero for a
         zero reading) and the validity flag.
     """
     for b in range(reading.shape[0]):
-        i = b if q.shape[0] > 1 else 0
-        k = b if field.shape[0] > 1 else 0
-        m = b if noise.shape[0] > 1 else 0
-        x1, x2, x3 = rotate(q[i, 0], q[i, 1], q[i, 2], q[i, 3], field[k, 0], field[k, 1], field[k, 2])
-        x1, x2, x3 = x1 + bias[0, 0], x2 + bias[0, 1], x3 + bias[0, 2]
-        x1, x2, x3 = x1 + noise[m, 0], x2 + noise[m, 1], x3 + noise[m, 2]
-        ok = 0.0 if dropped or draw[b if draw.shape[0] > 1 else 0, 0] < p_drop else 1.0
-        if ok == 0.0:
-            x1, x2, x3 = 0.0, 0.0, 0.0
-        if stuck and taken[b, 0] > 0.5:
-            x1, x2, x3 = held[b, 0], held[b, 1], held[b, 2]
-        reading[b, 0], reading[b, 1], reading[b, 2] = x1, x2, x3
-        valid[b, 0] = ok
-    unit_rows(reading, direction)
+        magnetometer_row(
+            t,
+            q[b if q.shape[0] > 1 else 0],
+            field[b if field.shape[0] > 1 else 0],
+            bias[b if bias.shape[0] > 1 else 0],
+            noise[b if noise.shape[0] > 1 else 0],
+            draw[b if draw.shape[0] > 1 else 0],
+            p_drop,
+            held[b],
+            taken[b],
+            dropout_fault,
+            stuck_fault,
+            fault_start_s,
+            reading[b],
+            direction[b],
+            valid[b],
+        )
+
+
+@kernel
+def _held(t, h1, h2, h3, taken, r1, r2, r3, fault_start_s):
+    """The held reading ``h`` (nT) and its flag after a sample of reading ``r``, as a 4-tuple."""
+    if t >= fault_start_s and taken > 0.5:  # stuck: the reading before the fault stays
+        return h1, h2, h3, taken
+    return r1, r2, r3, 1.0
+
+
+@row_kernel
+def magnetometer_hold_row(t, held, taken, reading, fault_start_s, held_next, taken_next) -> None:
+    """:func:`magnetometer_hold` of one run, on its 1-D rows."""
+    h1, h2, h3, tk = _held(t, held[0], held[1], held[2], taken[0], reading[0], reading[1], reading[2], fault_start_s)
+    held_next[0], held_next[1], held_next[2] = h1, h2, h3
+    taken_next[0] = tk
+
+
+@kernel
+def magnetometer_hold(
+    t: float,
+    held: np.ndarray,
+    taken: np.ndarray,
+    reading: np.ndarray,
+    fault_start_s: float,
+    held_next: np.ndarray,
+    taken_next: np.ndarray,
+) -> None:
+    """The stuck magnetometer's state after a sample: its last reading, frozen from the fault on.
+
+    Parameters
+    ----------
+    t : float
+        Time of the sample, s.
+    held, taken : numpy.ndarray, shapes (B, 3) and (B, 1)
+        The state at ``t``: the last reading (nT) and whether one was taken.
+    reading : numpy.ndarray, shape (B, 3)
+        This sample's reading, nT (the block's ``mag_body``).
+    fault_start_s : float
+        Time the stuck fault begins, s.
+    held_next, taken_next : numpy.ndarray, shapes (B, 3) and (B, 1)
+        Out: the state at the next sample: ``(held, taken)`` unchanged in the runs that
+        took a reading when ``t >= fault_start_s``, else ``(reading, 1)``.
+    """
+    for b in range(held.shape[0]):
+        magnetometer_hold_row(t, held[b], taken[b], reading[b], fault_start_s, held_next[b], taken_next[b])
+
+
+@kernel
+def magnetometer_output_step(
+    t,
+    x,
+    q,
+    field,
+    bias,
+    p_drop,
+    dropout_fault,
+    stuck_fault,
+    fault_start_s,
+    last,
+    noise,
+    draw,
+    reading,
+    direction,
+    valid,
+) -> None:
+    """:func:`magnetometer_row` in the compiled engine's convention (``sim.block.CompiledStep``).
+
+    ``x`` (4,) the run's state (held reading, nT, and its flag); inputs ``q`` (4,) and
+    ``field`` (3,, nT); parameters ``bias`` (3,, nT), ``p_drop``, the fault flags and start
+    (s), and ``last`` (3,), where the reading is kept for :func:`magnetometer_update_step`;
+    this sample's ``noise`` (3,, nT) and ``draw`` (1,); outputs ``reading`` (nT),
+    ``direction`` and ``valid``.
+    """
+    magnetometer_row(
+        t,
+        q,
+        field,
+        bias,
+        noise,
+        draw,
+        p_drop,
+        x[0:3],
+        x[3:4],
+        dropout_fault,
+        stuck_fault,
+        fault_start_s,
+        reading,
+        direction,
+        valid,
+    )
+    for i in range(3):
+        last[i] = reading[i]
+
+
+@kernel
+def magnetometer_update_step(
+    t, x, q, field, bias, p_drop, dropout_fault, stuck_fault, fault_start_s, last, dt, x_next
+) -> None:
+    """:func:`magnetometer_hold_row` in the compiled engine's convention, into ``x_next`` (4,).
+
+    Arguments as :func:`magnetometer_output_step`; the reading is the one that kernel kept
+    in ``last`` at this sample (the update of the Python engine reads the block's outputs).
+    """
+    magnetometer_hold_row(t, x[0:3], x[3:4], last, fault_start_s, x_next[0:3], x_next[3:4])
+
+
+# --------------------------------------------------------------------------------------
+# Sun sensor
+# --------------------------------------------------------------------------------------
+
+
+@kernel
+def _sun_sample(
+    s1, s2, s3, n1, n2, n3, noisy, eclipse, b1, b2, b3, in_view, cos_fov, draw, p_drop, dropout_fault, faulty
+):
+    """The body sun vector ``s`` tilted by the noise ``n`` (if ``noisy``), or zero when invalid, and its validity.
+
+    Valid outside the shadow (``eclipse < 0.5``), not failed (``dropout_fault`` and
+    ``faulty``, the time at or after the fault's start), not dropped
+    (``draw >= p_drop``) and, with ``in_view``, inside the field of view about the boresight
+    ``b`` (``s · b >= cos_fov``). Returns a 4-tuple.
+    """
+    if noisy:
+        s1, s2, s3 = tilt(s1, s2, s3, n1, n2, n3)
+    ok = eclipse < 0.5 and not (dropout_fault and faulty)
+    ok = ok and draw >= p_drop
+    if in_view:
+        ok = ok and s1 * b1 + s2 * b2 + s3 * b3 >= cos_fov
+    if ok:
+        return s1, s2, s3, 1.0
+    return 0.0, 0.0, 0.0, 0.0
+
+
+@row_kernel
+def sun_sensor_row(
+    t,
+    q,
+    sun,
+    noise,
+    noisy,
+    eclipse,
+    boresight,
+    in_view,
+    cos_fov,
+    draw,
+    p_drop,
+    dropout_fault,
+    fault_start_s,
+    out,
+    valid,
+) -> None:
+    """:func:`sun_sensor_sample` of one run, on its 1-D rows (shapes as there without the leading axis)."""
+    s1, s2, s3 = rotate(q[0], q[1], q[2], q[3], sun[0], sun[1], sun[2])
+    s1, s2, s3, ok = _sun_sample(
+        s1,
+        s2,
+        s3,
+        noise[0],
+        noise[1],
+        noise[2],
+        noisy,
+        eclipse[0],
+        boresight[0],
+        boresight[1],
+        boresight[2],
+        in_view,
+        cos_fov,
+        draw[0],
+        p_drop,
+        dropout_fault,
+        t >= fault_start_s,
+    )
+    out[0], out[1], out[2] = s1, s2, s3
+    valid[0] = ok
 
 
 @kernel
 def sun_sensor_sample(
+    t: float,
     q: np.ndarray,
     sun: np.ndarray,
     noise: np.ndarray,
@@ -110,7 +398,8 @@ def sun_sensor_sample(
     cos_fov: float,
     draw: np.ndarray,
     p_drop: float,
-    failed: bool,
+    dropout_fault: bool,
+    fault_start_s: float,
     out: np.ndarray,
     valid: np.ndarray,
 ) -> None:
@@ -122,11 +411,13 @@ def sun_sensor_sample(
 
     Parameters
     ----------
+    t : float
+        Time of the sample, s.
     q : numpy.ndarray, shape (B, 4) or (1, 4)
         True attitude quaternions, scalar last.
     sun : numpy.ndarray, shape (B, 3) or (1, 3)
         Unit sun vector, inertial axes.
-    noise : numpy.ndarray, shape (B, 3)
+    noise : numpy.ndarray, shape (B, 3) or (1, 3)
         Angular noise of this sample, rad per axis (see :func:`tilt`).
     noisy : bool
         Apply the noise (False for a noise-free sensor).
@@ -142,24 +433,186 @@ def sun_sensor_sample(
         Uniform draws in [0, 1) of this sample: it is dropped where ``draw < p_drop``.
     p_drop : float
         Dropout probability (0: no sample dropped).
-    failed : bool
-        The sensor has failed (dropout fault).
+    dropout_fault : bool
+        The sensor fails (no valid sample) from ``fault_start_s`` on.
+    fault_start_s : float
+        Time the fault begins, s.
     out, valid : numpy.ndarray, shapes (B, 3) and (B, 1)
         Out: the measured unit sun vector (zero when invalid) and the validity flag.
     """
     for b in range(out.shape[0]):
-        i = b if q.shape[0] > 1 else 0
-        k = b if sun.shape[0] > 1 else 0
-        s1, s2, s3 = rotate(q[i, 0], q[i, 1], q[i, 2], q[i, 3], sun[k, 0], sun[k, 1], sun[k, 2])
+        sun_sensor_row(
+            t,
+            q[b if q.shape[0] > 1 else 0],
+            sun[b if sun.shape[0] > 1 else 0],
+            noise[b if noise.shape[0] > 1 else 0],
+            noisy,
+            eclipse[b if eclipse.shape[0] > 1 else 0],
+            boresight,
+            in_view,
+            cos_fov,
+            draw[b if draw.shape[0] > 1 else 0],
+            p_drop,
+            dropout_fault,
+            fault_start_s,
+            out[b],
+            valid[b],
+        )
+
+
+@kernel
+def sun_sensor_output_step(
+    t,
+    x,
+    q,
+    sun,
+    eclipse,
+    noisy,
+    boresight,
+    in_view,
+    cos_fov,
+    p_drop,
+    dropout_fault,
+    fault_start_s,
+    noise,
+    draw,
+    out,
+    valid,
+) -> None:
+    """:func:`sun_sensor_row` in the compiled engine's convention (``sim.block.CompiledStep``).
+
+    ``x`` (0,) no state; inputs ``q`` (4,), ``sun`` (3,), ``eclipse`` (1,); the parameters of
+    :func:`sun_sensor_sample`; this sample's ``noise`` (3,, rad) and ``draw`` (1,); outputs
+    ``out`` (3,) and ``valid`` (1,).
+    """
+    sun_sensor_row(
+        t,
+        q,
+        sun,
+        noise,
+        noisy,
+        eclipse,
+        boresight,
+        in_view,
+        cos_fov,
+        draw,
+        p_drop,
+        dropout_fault,
+        fault_start_s,
+        out,
+        valid,
+    )
+
+
+# --------------------------------------------------------------------------------------
+# Rate gyro
+# --------------------------------------------------------------------------------------
+
+
+@row_kernel
+def gyro_output_row(omega, bias, noise, noisy, omega_meas) -> None:
+    """:func:`gyro_output_rows` of one run, on its (3,) rows."""
+    for i in range(3):
+        w = omega[i] + bias[i]
         if noisy:
-            s1, s2, s3 = tilt(s1, s2, s3, noise[b, 0], noise[b, 1], noise[b, 2])
-        ok = eclipse[b if eclipse.shape[0] > 1 else 0, 0] < 0.5 and not failed
-        ok = ok and draw[b if draw.shape[0] > 1 else 0, 0] >= p_drop
-        if in_view:
-            ok = ok and s1 * boresight[0] + s2 * boresight[1] + s3 * boresight[2] >= cos_fov
-        if ok:
-            out[b, 0], out[b, 1], out[b, 2] = s1, s2, s3
-            valid[b, 0] = 1.0
-        else:
-            out[b, 0], out[b, 1], out[b, 2] = 0.0, 0.0, 0.0
-            valid[b, 0] = 0.0
+            w = w + noise[i]
+        omega_meas[i] = w
+
+
+@kernel
+def gyro_output_rows(
+    omega: np.ndarray, bias: np.ndarray, noise: np.ndarray, noisy: bool, omega_meas: np.ndarray
+) -> None:
+    """The measured rate ``ω_m = ω + β + n_v`` of every run (Farrenkopf's gyro model), added in that order.
+
+    Parameters
+    ----------
+    omega : numpy.ndarray, shape (B, 3)
+        True body rates, rad/s.
+    bias : numpy.ndarray, shape (B, 3)
+        Gyro biases β, rad/s.
+    noise : numpy.ndarray, shape (B, 3) or (1, 3)
+        White noise ``n_v`` of this sample, rad/s.
+    noisy : bool
+        Add the noise (False for a noise-free gyro).
+    omega_meas : numpy.ndarray, shape (B, 3)
+        Out: ``ω_m``, rad/s.
+    """
+    for b in range(omega_meas.shape[0]):
+        gyro_output_row(omega[b], bias[b], noise[b if noise.shape[0] > 1 else 0], noisy, omega_meas[b])
+
+
+@row_kernel
+def gyro_update_row(t, dt, bias, jump, jump_s, jumps, noise, walks, bias_next) -> None:
+    """:func:`gyro_update_rows` of one run, on its (3,) rows."""
+    due = jumps and t < jump_s <= t + dt
+    for i in range(3):
+        v = bias[i]
+        if due:
+            v = v + jump[i]
+        if walks:
+            v = v + noise[i]
+        bias_next[i] = v
+
+
+@kernel
+def gyro_update_rows(
+    t: float,
+    dt: float,
+    bias: np.ndarray,
+    jump: np.ndarray,
+    jump_s: float,
+    jumps: bool,
+    noise: np.ndarray,
+    walks: bool,
+    bias_next: np.ndarray,
+) -> None:
+    """The gyro bias one sample later: ``β_{k+1} = β_k (+ Δβ) + σ_u √Δt n_u``, added in that order.
+
+    Parameters
+    ----------
+    t : float
+        Time of this sample, s.
+    dt : float
+        Sample period Δt, s.
+    bias : numpy.ndarray, shape (B, 3)
+        The biases β_k, rad/s.
+    jump : numpy.ndarray, shape (3,)
+        The injected bias step Δβ, rad/s, added once, at the sample whose interval
+        ``(t, t + dt]`` holds ``jump_s``.
+    jump_s : float
+        Time of the bias step, s.
+    jumps : bool
+        The bias step is non-zero.
+    noise : numpy.ndarray, shape (B, 3) or (1, 3)
+        This sample's random-walk increments ``σ_u √Δt n_u``, rad/s.
+    walks : bool
+        Add the increments (False without a random walk).
+    bias_next : numpy.ndarray, shape (B, 3)
+        Out: β_{k+1}, rad/s.
+    """
+    for b in range(bias_next.shape[0]):
+        gyro_update_row(t, dt, bias[b], jump, jump_s, jumps, noise[b if noise.shape[0] > 1 else 0], walks, bias_next[b])
+
+
+@kernel
+def gyro_output_step(t, x, omega, noisy, jump, jump_s, jumps, walks, noise, omega_meas, gyro_bias) -> None:
+    """:func:`gyro_output_row` in the compiled engine's convention (``sim.block.CompiledStep``).
+
+    ``x`` (3,) the run's bias (rad/s); input ``omega`` (3,, rad/s); the parameters of
+    :func:`gyro_update_step` (``noisy`` is read here); this sample's ``noise`` (3,, rad/s);
+    outputs ``omega_meas`` and ``gyro_bias`` (a copy of ``x``), rad/s; ``t`` (s) unused.
+    """
+    gyro_output_row(omega, x, noise, noisy, omega_meas)
+    for i in range(3):
+        gyro_bias[i] = x[i]
+
+
+@kernel
+def gyro_update_step(t, x, omega, noisy, jump, jump_s, jumps, walks, noise, dt, x_next) -> None:
+    """:func:`gyro_update_row` in the compiled engine's convention, into ``x_next`` (3,).
+
+    Arguments as :func:`gyro_output_step`; ``noise`` is this sample's random-walk increment
+    (rad/s) and ``dt`` the sample period (s).
+    """
+    gyro_update_row(t, dt, x, jump, jump_s, jumps, noise, walks, x_next)

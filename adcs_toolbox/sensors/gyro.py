@@ -11,7 +11,8 @@ from numpy.typing import ArrayLike
 from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.core.validation import nonnegative_float, positive_float
 from adcs_toolbox.sensors._common import vector3
-from adcs_toolbox.sim.block import Block, Port, StateLayout, StepContext
+from adcs_toolbox.sensors._kernels import gyro_output_rows, gyro_output_step, gyro_update_rows, gyro_update_step
+from adcs_toolbox.sim.block import Block, CompiledStep, Draw, Port, StateLayout, StepContext
 
 __all__ = ["RateGyro"]
 
@@ -45,6 +46,11 @@ class RateGyro(Block):
     -----
     State: the bias β (B, 3), rad/s. It is part of the state so estimators can be
     scored against the true bias (output ``gyro_bias``).
+
+    A run's reading and bias step are computed by the per-run kernels
+    :func:`adcs_toolbox.sensors._kernels.gyro_output_row` and ``gyro_update_row``, which
+    both engines run (the Python loop through their batched loops, the compiled loop through
+    :meth:`compiled`). The initial bias is drawn in :meth:`initial_state`, before either loop.
 
     ==============  =====  =====  ==================================
     port            shape  unit   meaning
@@ -82,6 +88,9 @@ class RateGyro(Block):
         self.bias_jump_radps = vector3(bias_jump_radps, "bias_jump_radps")
         self.bias_jump_s = nonnegative_float(bias_jump_s, "bias_jump_s")
         self.sample_time = None if sample_time is None else positive_float(sample_time, "sample_time")
+        self._jump = self.bias_jump_radps.copy()  # writable: one kernel signature with the other arrays
+        self._jumps = bool(np.any(self.bias_jump_radps))
+        self._no_noise = np.zeros((1, 3))  # the noise row of a noise-free gyro (not added)
 
     def initial_state(self, batch: int, rng: BatchGenerator) -> np.ndarray:
         """Initial bias per run.
@@ -123,9 +132,9 @@ class RateGyro(Block):
             ``omega_meas`` and ``gyro_bias``, (B, 3) rad/s each.
         """
         bias = self.state.get(x, "bias")
-        w = u["omega"] + bias
-        if self.noise_std_radps:
-            w += ctx.rng.normal((3,), self.noise_std_radps)
+        noise = ctx.rng.normal((3,), self.noise_std_radps) if self.noise_std_radps else self._no_noise
+        w = np.empty((x.shape[0], 3))
+        gyro_output_rows(u["omega"], bias, noise, bool(self.noise_std_radps), w)
         return {"omega_meas": w, "gyro_bias": bias}
 
     def update(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], dt: float, ctx: StepContext) -> np.ndarray:
@@ -149,8 +158,40 @@ class RateGyro(Block):
         numpy.ndarray, shape (B, 3)
             The bias at ``t + dt``, rad/s.
         """
-        if t < self.bias_jump_s <= t + dt and np.any(self.bias_jump_radps):
-            x = x + self.bias_jump_radps
-        if not self.bias_walk_radps_per_sqrt_s:
+        walks = bool(self.bias_walk_radps_per_sqrt_s)
+        if not (walks or self._jumps):
             return x
-        return x + ctx.rng.normal((3,), self.bias_walk_radps_per_sqrt_s * math.sqrt(dt))
+        noise = ctx.rng.normal((3,), self.bias_walk_radps_per_sqrt_s * math.sqrt(dt)) if walks else self._no_noise
+        x_next = np.empty_like(x)
+        gyro_update_rows(t, dt, x, self._jump, self.bias_jump_s, self._jumps, noise, walks, x_next)
+        return x_next
+
+    def compiled(self) -> CompiledStep:
+        """The reading and the bias step as kernels (the compiled engine).
+
+        Returns
+        -------
+        CompiledStep
+            The per-run kernels :meth:`output` and :meth:`update` run, with whether to add
+            the white noise, the bias jump (rad/s), its time (s), whether it is non-zero and
+            whether the bias walks as parameters, and this sample's white noise and walk
+            increment (rad/s; zero rows, not added, when off) as draws.
+        """
+        walks = bool(self.bias_walk_radps_per_sqrt_s)
+        noise = (
+            Draw("output", "normal", (3,), self.noise_std_radps)
+            if self.noise_std_radps
+            else Draw("output", "constant", (3,), value=0.0)
+        )
+        walk = (
+            Draw("update", "normal", (3,), self.bias_walk_radps_per_sqrt_s, sqrt_dt=True)
+            if walks
+            else Draw("update", "constant", (3,), value=0.0)
+        )
+        return CompiledStep(
+            params=(bool(self.noise_std_radps), self._jump, self.bias_jump_s, self._jumps, walks),
+            batched=(False,) * 5,
+            output=gyro_output_step,
+            update=gyro_update_step if walks or self._jumps else None,
+            draws=(noise, walk),
+        )

@@ -9,8 +9,13 @@ from numpy.typing import ArrayLike
 
 from adcs_toolbox.core.validation import nonnegative_float, positive_float
 from adcs_toolbox.sensors._common import check_fault, probability, vector3
-from adcs_toolbox.sensors._kernels import magnetometer_sample
-from adcs_toolbox.sim.block import Block, Port, StateLayout, StepContext
+from adcs_toolbox.sensors._kernels import (
+    magnetometer_hold,
+    magnetometer_output_step,
+    magnetometer_sample,
+    magnetometer_update_step,
+)
+from adcs_toolbox.sim.block import Block, CompiledStep, Draw, Port, StateLayout, StepContext
 
 __all__ = ["Magnetometer"]
 
@@ -18,8 +23,10 @@ __all__ = ["Magnetometer"]
 class Magnetometer(Block):
     """``B_B = C(q) B_I + b + n`` and its direction ``u_B = B_B / |B_B|``.
 
-    The sample is computed for every run by one kernel,
-    :func:`adcs_toolbox.sensors._kernels.magnetometer_sample`.
+    The sample of one run is computed by one per-run kernel,
+    :func:`adcs_toolbox.sensors._kernels.magnetometer_row`, which both engines run (the
+    Python loop through ``magnetometer_sample``, the compiled loop through
+    :meth:`compiled`).
 
     Parameters
     ----------
@@ -81,10 +88,11 @@ class Magnetometer(Block):
         self.noise_std_nT = nonnegative_float(noise_std_nT, "noise_std_nT")
         self.bias_nT = vector3(bias_nT, "bias_nT")
         self.dropout_probability = probability(dropout_probability, "dropout_probability")
-        self._bias_row = self.bias_nT.reshape(1, 3)
+        self._bias_row = self.bias_nT.reshape(1, 3).copy()
         self._no_noise = np.zeros((1, 3))  # the noise row of a noise-free sensor
         self._no_draw = np.ones((1, 1))  # the dropout draw of a sensor that never drops a sample
         self.fault, self.fault_start_s = check_fault(fault, fault_start_s)
+        self._fault_start = 0.0 if self.fault_start_s is None else self.fault_start_s  # unread without a fault
         self.sample_time = None if sample_time is None else positive_float(sample_time, "sample_time")
 
     def output(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], ctx: StepContext) -> dict:
@@ -109,9 +117,9 @@ class Magnetometer(Block):
         batch = x.shape[0]
         noise = ctx.rng.normal((3,), self.noise_std_nT) if self.noise_std_nT else self._no_noise
         draw = ctx.rng.uniform((1,)) if self.dropout_probability else self._no_draw
-        faulty = self.fault is not None and t >= self.fault_start_s
         reading, direction, valid = np.empty((batch, 3)), np.empty((batch, 3)), np.empty((batch, 1))
         magnetometer_sample(
+            t,
             u["q"],
             u["mag_eci"],
             self._bias_row,
@@ -120,8 +128,9 @@ class Magnetometer(Block):
             self.dropout_probability,
             self.state.get(x, "reading"),
             self.state.get(x, "taken"),
-            faulty and self.fault == "dropout",
-            faulty and self.fault == "stuck",  # stuck at the last reading before the fault, in the runs that took one
+            self.fault == "dropout",
+            self.fault == "stuck",  # stuck at the last reading before the fault, in the runs that took one
+            self._fault_start,
             reading,
             direction,
             valid,
@@ -151,7 +160,48 @@ class Magnetometer(Block):
         if self.fault != "stuck":
             return x
         assert ctx.outputs is not None  # set by the engine before update()
-        taken = self.state.pack(x.shape[0], reading=ctx.outputs["mag_body"], taken=1.0)
-        if t >= self.fault_start_s:
-            return np.where(self.state.get(x, "taken") > 0.5, x, taken)
-        return taken
+        x_next = np.empty_like(x)
+        magnetometer_hold(
+            t,
+            self.state.get(x, "reading"),
+            self.state.get(x, "taken"),
+            ctx.outputs["mag_body"],
+            self._fault_start,
+            x_next[:, self.state.slice("reading")],
+            x_next[:, self.state.slice("taken")],
+        )
+        return x_next
+
+    def compiled(self) -> CompiledStep:
+        """The sample and the stuck fault's memory as kernels (the compiled engine).
+
+        Returns
+        -------
+        CompiledStep
+            The per-run kernels :meth:`output` and :meth:`update` run, with the bias (nT),
+            the dropout probability, the fault flags, the fault's start (s) and a (3,) buffer
+            for the last reading (nT) as parameters, and this sample's noise (nT; zero
+            without noise) and dropout uniform (one without dropouts) as draws.
+        """
+        noise = (
+            Draw("output", "normal", (3,), self.noise_std_nT)
+            if self.noise_std_nT
+            else Draw("output", "constant", (3,), value=0.0)
+        )
+        draw = (
+            Draw("output", "uniform", (1,)) if self.dropout_probability else Draw("output", "constant", (1,), value=1.0)
+        )
+        return CompiledStep(
+            params=(
+                self._bias_row,
+                self.dropout_probability,
+                self.fault == "dropout",
+                self.fault == "stuck",
+                self._fault_start,
+                np.zeros(3),  # this sample's reading, from the output kernel to the update kernel
+            ),
+            batched=(True, False, False, False, False, False),
+            output=magnetometer_output_step,
+            update=magnetometer_update_step if self.fault == "stuck" else None,
+            draws=(noise, draw),
+        )

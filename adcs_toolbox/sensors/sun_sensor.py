@@ -10,8 +10,8 @@ from numpy.typing import ArrayLike
 from adcs_toolbox.core.validation import nonnegative_float, positive_float
 from adcs_toolbox.errors import ValidationError
 from adcs_toolbox.sensors._common import check_fault, probability, vector3
-from adcs_toolbox.sensors._kernels import sun_sensor_sample
-from adcs_toolbox.sim.block import Block, Port, StepContext
+from adcs_toolbox.sensors._kernels import sun_sensor_output_step, sun_sensor_sample
+from adcs_toolbox.sim.block import Block, CompiledStep, Draw, Port, StepContext
 
 __all__ = ["SunSensor"]
 
@@ -45,8 +45,10 @@ class SunSensor(Block):
     -----
     The sample is invalid (output zero, ``sun_valid = 0``) in eclipse, outside the field
     of view, or on a dropout. The noise is drawn every sample whatever its validity, so
-    the random stream does not depend on the geometry. The sample is computed for every
-    run by one kernel, :func:`adcs_toolbox.sensors._kernels.sun_sensor_sample`.
+    the random stream does not depend on the geometry. The sample of one run is computed
+    by one per-run kernel, :func:`adcs_toolbox.sensors._kernels.sun_sensor_row`, which both
+    engines run (the Python loop through ``sun_sensor_sample``, the compiled loop through
+    :meth:`compiled`).
 
     =============  =====  ====  =====================================================
     port           shape  unit  meaning
@@ -99,6 +101,7 @@ class SunSensor(Block):
         self.fault, self.fault_start_s = check_fault(fault, fault_start_s)
         if self.fault == "stuck":
             raise ValidationError("`fault` 'stuck' is not modelled for the sun sensor; use 'dropout'.")
+        self._fault_start = 0.0 if self.fault_start_s is None else self.fault_start_s  # unread without a fault
 
     def output(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], ctx: StepContext) -> dict:
         """Measured sun direction and validity.
@@ -125,6 +128,7 @@ class SunSensor(Block):
         eclipse = u["eclipse"][:1] if "eclipse" in ctx.shared else u["eclipse"]
         out, valid = np.empty((batch, 3)), np.empty((batch, 1))
         sun_sensor_sample(
+            t,
             u["q"],
             u["sun_eci"],
             noise,
@@ -135,8 +139,39 @@ class SunSensor(Block):
             self._cos_fov,
             draw,
             self.dropout_probability,
-            self.fault == "dropout" and t >= self.fault_start_s,
+            self.fault == "dropout",
+            self._fault_start,
             out,
             valid,
         )
         return {"sun_body": out, "sun_valid": valid}
+
+    def compiled(self) -> CompiledStep:
+        """The sample as a kernel (the compiled engine).
+
+        Returns
+        -------
+        CompiledStep
+            The per-run kernel :meth:`output` runs, with its parameters (whether to apply
+            the noise, the boresight, whether to check the field of view, the cosine of its
+            half angle, the dropout probability, the dropout fault and its start, s), and this
+            sample's angular noise (rad, always drawn) and dropout uniform (one without
+            dropouts) as draws.
+        """
+        draw = (
+            Draw("output", "uniform", (1,)) if self.dropout_probability else Draw("output", "constant", (1,), value=1.0)
+        )
+        return CompiledStep(
+            params=(
+                bool(self._sigma_rad),
+                self.boresight,
+                self.fov_half_angle_deg < 180.0,
+                self._cos_fov,
+                self.dropout_probability,
+                self.fault == "dropout",
+                self._fault_start,
+            ),
+            batched=(False,) * 7,
+            output=sun_sensor_output_step,
+            draws=(Draw("output", "normal", (3,), self._sigma_rad), draw),
+        )
