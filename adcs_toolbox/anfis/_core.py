@@ -124,6 +124,12 @@ class Structure:
         """What the consequents are linear in, ``(n, q)``: the terms' columns of :func:`augmented`."""
         return np.ascontiguousarray(augmented(x, self.order)[:, self.terms])
 
+    def term_inputs(self) -> np.ndarray:
+        """``(q,)``: the input of each consequent term, -1 for the constant (the layout of the inference kernel)."""
+        if self.order == 0:
+            return np.full(1, -1, dtype=np.intp)
+        return np.where(self.terms == self.width - 1, -1, self.terms).astype(np.intp)
+
     def consequent_mask(self) -> np.ndarray:
         """``(d + 1 or 1,)`` booleans: True where the full consequent layout has a term."""
         mask = np.zeros(self.width, dtype=bool)

@@ -16,6 +16,7 @@ from sklearn.utils.validation import check_is_fitted, check_random_state, valida
 
 from adcs_toolbox.anfis import _core, _training, explain, io
 from adcs_toolbox.anfis._indices import premise_indices
+from adcs_toolbox.anfis._kernels import FAMILY_CODES, InferenceParameters
 from adcs_toolbox.anfis.clustering import fuzzy_cmeans, subtractive_clustering
 from adcs_toolbox.anfis.membership import get_family
 from adcs_toolbox.errors import InputTypeError, ValidationError
@@ -422,6 +423,32 @@ class ANFISRegressor(RegressorMixin, BaseEstimator):
         st = self._structure
         pred = _core.output(x, self.premises_, self.consequents_[:, st.terms], st)
         return pred[:, 0] if self._y_1d else pred
+
+    def kernel_parameters(self) -> InferenceParameters:
+        """The fitted system flattened into the arrays of the inference kernel (``anfis._kernels.anfis_row``).
+
+        The kernel computes :meth:`predict` of one input row, allocation-free, for blocks
+        that run the model inside a simulation (both engines call it, so they give the same
+        bits); it agrees with :meth:`predict` to rounding (its sums run in another order).
+
+        Returns
+        -------
+        InferenceParameters
+            ``(family, mf_input (M,), premises (M, P), rule_mfs (R, d_p), term_inputs (q,),
+            theta (R, q, k))``: the family's code, the MF and rule tables, the input of each
+            consequent term (-1 for the constant) and the consequents of those terms; fresh
+            C-contiguous arrays (int64 indices, float64 values).
+        """
+        check_is_fitted(self, "premises_")
+        st = self._structure
+        return InferenceParameters(
+            FAMILY_CODES[st.family.name],
+            np.array(st.mf_input, dtype=np.int64, order="C"),
+            np.array(self.premises_, dtype=np.float64, order="C"),
+            np.array(st.rule_mfs, dtype=np.int64, order="C"),
+            np.array(st.term_inputs(), dtype=np.int64, order="C"),
+            np.array(self.consequents_[:, st.terms], dtype=np.float64, order="C"),
+        )
 
     # -- explanation and files ----------------------------------------------------
 

@@ -33,6 +33,7 @@ __all__ = [
     "pid_update_rows",
     "pid_output_step",
     "pid_update_step",
+    "controller_feature_row",
     "controller_feature_rows",
 ]
 
@@ -214,12 +215,24 @@ def pid_update_step(t, x, q, omega, q_cmd, gains, integral, torque_max, dt, x_ne
     pid_update_row(q, omega, x[0:3], x[3:6], q_cmd, gains, torque_max, dt, x_next[0:3], x_next[3:6])
 
 
+@row_kernel
+def controller_feature_row(q: np.ndarray, omega: np.ndarray, q_cmd: np.ndarray, out: np.ndarray) -> None:
+    """:func:`controller_feature_rows` of one run: ``q`` (4,), ``omega`` (3,), rad/s, ``q_cmd`` (4,); ``out`` (6,)."""
+    e1, e2, e3, _ = error(q[0], q[1], q[2], q[3], q_cmd[0], q_cmd[1], q_cmd[2], q_cmd[3])
+    out[0] = e1
+    out[1] = e2
+    out[2] = e3
+    out[3] = omega[0]
+    out[4] = omega[1]
+    out[5] = omega[2]
+
+
 @kernel
 def controller_feature_rows(q: np.ndarray, omega: np.ndarray, q_cmd: np.ndarray, out: np.ndarray) -> None:
     """The ANFIS controller's inputs ``[q_e (3), ω (3)]`` of every run (the paper's Figure 2).
 
     ``q_e`` is the vector part of the shorter-rotation error ``q_cmd* ⊗ q`` (Eq. 10), from
-    :func:`adcs_toolbox.core._kernels.error`.
+    :func:`adcs_toolbox.core._kernels.error`; one run is :func:`controller_feature_row`.
 
     Parameters
     ----------
@@ -232,12 +245,6 @@ def controller_feature_rows(q: np.ndarray, omega: np.ndarray, q_cmd: np.ndarray,
     out : numpy.ndarray, shape (B, 6)
         Out: the features, ``q_e`` (dimensionless) then ``ω`` (rad/s).
     """
+    per_run = q_cmd.shape[0] > 1
     for b in range(q.shape[0]):
-        k = b if q_cmd.shape[0] > 1 else 0
-        e1, e2, e3, _ = error(q[b, 0], q[b, 1], q[b, 2], q[b, 3], q_cmd[k, 0], q_cmd[k, 1], q_cmd[k, 2], q_cmd[k, 3])
-        out[b, 0] = e1
-        out[b, 1] = e2
-        out[b, 2] = e3
-        out[b, 3] = omega[b, 0]
-        out[b, 4] = omega[b, 1]
-        out[b, 5] = omega[b, 2]
+        controller_feature_row(q[b], omega[b], q_cmd[b if per_run else 0], out[b])

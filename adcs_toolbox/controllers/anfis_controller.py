@@ -1,7 +1,12 @@
 """ANFIS controllers as blocks: the paper's ANFIS controller (§4.1) and integrated ANFIS (§4.4).
 
-Both are :class:`~adcs_toolbox.sim.RegressorBlock` s (one ``predict`` call per step for
-the whole batch, outputs clipped to ``±M_c,max``) that compute their own features.
+Both are :class:`~adcs_toolbox.sim.RegressorBlock` s (outputs clipped to ``±M_c,max``)
+that compute their own features; so is the PD plus a bounded ANFIS correction. With an
+:class:`~adcs_toolbox.anfis.ANFISRegressor` a block runs as one numba kernel per step
+(features, the inference kernel of :mod:`adcs_toolbox.anfis._kernels`, what follows it),
+looping over the per-run kernel that the compiled engine calls too (:meth:`compiled`), so
+both engines give the same bits. Any other regressor goes through one ``predict`` call per
+step for the whole batch, in the Python loop.
 """
 
 from __future__ import annotations
@@ -12,15 +17,23 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from adcs_toolbox.controllers._kernels import controller_feature_rows
+from adcs_toolbox.anfis._kernels import anfis_row
+from adcs_toolbox.controllers._kernels import controller_feature_row, controller_feature_rows, pid_output_row
 from adcs_toolbox.controllers.gains import PIDGains
 from adcs_toolbox.controllers.pid import QuaternionPID
+from adcs_toolbox.core._kernels import kernel, row_kernel
 from adcs_toolbox.core.attitude import as_unit_quat
 from adcs_toolbox.core.validation import as_array, as_vector_batch, positive_float
 from adcs_toolbox.errors import ShapeError, ValidationError
-from adcs_toolbox.estimation.anfis_observer import N_FEATURES, observer_features
+from adcs_toolbox.estimation.anfis_observer import (
+    FEATURE_WORK,
+    N_FEATURES,
+    anfis_inference,
+    observer_feature_row,
+    observer_feature_rows,
+)
 from adcs_toolbox.sensors.ports import GYRO_PORT, VECTOR_OBSERVATION_PORTS
-from adcs_toolbox.sim.block import Port, StepContext
+from adcs_toolbox.sim.block import CompiledStep, Port, StepContext
 from adcs_toolbox.sim.blocks import RegressorBlock
 
 __all__ = ["ANFISController", "IntegratedANFIS", "SafeANFISController", "controller_features", "UNLIMITED_TORQUE_NM"]
@@ -66,6 +79,157 @@ def controller_features(q: ArrayLike, omega: ArrayLike, q_cmd: ArrayLike) -> np.
     return out
 
 
+# --------------------------------------------------------------------------------------
+# Kernels: one run (``*_row``), every run (``*_rows``, the Python methods) and the compiled
+# engine's adapters (``*_step``). ``model`` stands for the arguments of
+# ``ANFISRegressor.kernel_parameters()``: family, mf_input, premises, rule_mfs,
+# term_inputs, theta (see adcs_toolbox.anfis._kernels.anfis_row).
+# --------------------------------------------------------------------------------------
+
+_SAFE_WORK = 21  # the safe controller's scratch before the ANFIS's: features 6, PD torque 3, q_e 3, zeros 6, δ 3
+_INTEGRATED_WORK = N_FEATURES + FEATURE_WORK  # the integrated ANFIS's: features, the feature kernel's scratch
+
+
+@row_kernel
+def _saturate(values: np.ndarray, limit: float) -> None:
+    """Clip ``values`` (n,) to ``±limit`` in place, as ``numpy.clip`` (NaN passes)."""
+    for i in range(values.shape[0]):
+        v = values[i]
+        values[i] = max(min(v, limit), -limit) if v == v else v
+
+
+@row_kernel
+def _anfis_torque_row(
+    q, omega, q_cmd, family, mf_input, premises, rule_mfs, term_inputs, theta, torque_max, work, torque
+) -> None:
+    """:class:`ANFISController` of one run: ``sat(f([q_e, ω]))`` of ``q`` (4,), ``omega`` (3,, rad/s).
+
+    ``q_cmd`` (4,), ``model``, ``torque_max`` (N·m), ``work`` (>= 6 + M + R) scratch; into
+    ``torque`` (3,), N·m.
+    """
+    features = work[0:6]
+    controller_feature_row(q, omega, q_cmd, features)
+    anfis_row(features, family, mf_input, premises, rule_mfs, term_inputs, theta, work[6:], torque)
+    _saturate(torque, torque_max)
+
+
+@kernel
+def _anfis_torque_rows(
+    q, omega, q_cmd, family, mf_input, premises, rule_mfs, term_inputs, theta, torque_max, torque
+) -> None:
+    """``_anfis_torque_row`` of every run: ``q`` (B, 4), ``omega`` (B, 3); into ``torque`` (B, 3)."""
+    work = np.empty(6 + mf_input.shape[0] + theta.shape[0])
+    for b in range(q.shape[0]):
+        _anfis_torque_row(
+            q[b], omega[b], q_cmd, family, mf_input, premises, rule_mfs, term_inputs, theta, torque_max, work, torque[b]
+        )
+
+
+@kernel
+def _anfis_torque_step(
+    t, x, q, omega, q_cmd, family, mf_input, premises, rule_mfs, term_inputs, theta, torque_max, work, torque
+) -> None:
+    """``_anfis_torque_row`` in the compiled engine's convention; ``t``, ``x`` unused."""
+    _anfis_torque_row(
+        q, omega, q_cmd, family, mf_input, premises, rule_mfs, term_inputs, theta, torque_max, work, torque
+    )
+
+
+@row_kernel
+def _safe_torque_row(
+    q, omega, q_cmd, gains, integral, pd_limit, family, mf_input, premises, rule_mfs, term_inputs, theta,
+    torque_max, correction_max, work, torque,
+) -> None:  # fmt: skip
+    """:class:`SafeANFISController` of one run: ``sat(PD + sat_δ(f([q_e, ω])))``.
+
+    The PD is :func:`~adcs_toolbox.controllers._kernels.pid_output_row` with its block's
+    ``gains`` (4, 3), ``integral`` and limit ``pd_limit`` (N·m), zero integrators;
+    ``correction_max`` is ``δ`` and ``torque_max`` the limit of the sum (N·m); ``work``
+    (>= ``_SAFE_WORK`` + M + R) scratch; into ``torque`` (3,), N·m.
+    """
+    features, pd_torque, q_error = work[0:6], work[6:9], work[9:12]
+    zeros, correction = work[12:18], work[18:21]
+    zeros[:] = 0.0
+    pid_output_row(q, omega, zeros[0:3], zeros[3:6], q_cmd, gains, integral, pd_limit, pd_torque, q_error)
+    controller_feature_row(q, omega, q_cmd, features)
+    anfis_row(features, family, mf_input, premises, rule_mfs, term_inputs, theta, work[_SAFE_WORK:], correction)
+    _saturate(correction, correction_max)
+    for i in range(3):
+        torque[i] = pd_torque[i] + correction[i]
+    _saturate(torque, torque_max)
+
+
+@kernel
+def _safe_torque_rows(
+    q, omega, q_cmd, gains, integral, pd_limit, family, mf_input, premises, rule_mfs, term_inputs, theta,
+    torque_max, correction_max, torque,
+) -> None:  # fmt: skip
+    """``_safe_torque_row`` of every run: ``q`` (B, 4), ``omega`` (B, 3); into ``torque`` (B, 3)."""
+    work = np.empty(_SAFE_WORK + mf_input.shape[0] + theta.shape[0])
+    for b in range(q.shape[0]):
+        _safe_torque_row(
+            q[b], omega[b], q_cmd, gains, integral, pd_limit, family, mf_input, premises, rule_mfs, term_inputs,
+            theta, torque_max, correction_max, work, torque[b],
+        )  # fmt: skip
+
+
+@kernel
+def _safe_torque_step(
+    t, x, q, omega, q_cmd, gains, integral, pd_limit, family, mf_input, premises, rule_mfs, term_inputs, theta,
+    torque_max, correction_max, work, torque,
+) -> None:  # fmt: skip
+    """``_safe_torque_row`` in the compiled engine's convention; ``t``, ``x`` unused."""
+    _safe_torque_row(
+        q, omega, q_cmd, gains, integral, pd_limit, family, mf_input, premises, rule_mfs, term_inputs, theta,
+        torque_max, correction_max, work, torque,
+    )  # fmt: skip
+
+
+@row_kernel
+def _integrated_torque_row(
+    sun_body, mag_dir, sun_eci, mag_eci, omega_meas, q_cmd, family, mf_input, premises, rule_mfs, term_inputs,
+    theta, torque_max, work, torque,
+) -> None:  # fmt: skip
+    """:class:`IntegratedANFIS` of one run: ``sat(f(features))`` of the 41 sensor features.
+
+    Readings and references (3,) each, as
+    :func:`~adcs_toolbox.estimation.anfis_observer.observer_feature_row`; ``work`` a
+    (1, >= ``_INTEGRATED_WORK`` + M + R) scratch; into ``torque`` (3,), N·m.
+    """
+    features = work[0, 0:N_FEATURES]
+    observer_feature_row(
+        sun_body, mag_dir, sun_eci, mag_eci, omega_meas, q_cmd, work[:, N_FEATURES:_INTEGRATED_WORK], features
+    )
+    anfis_row(features, family, mf_input, premises, rule_mfs, term_inputs, theta, work[0, _INTEGRATED_WORK:], torque)
+    _saturate(torque, torque_max)
+
+
+@kernel
+def _integrated_torque_rows(
+    sun_body, mag_dir, sun_eci, mag_eci, omega_meas, q_cmd, family, mf_input, premises, rule_mfs, term_inputs,
+    theta, torque_max, torque,
+) -> None:  # fmt: skip
+    """``_integrated_torque_row`` of every run: (B, 3) readings; into ``torque`` (B, 3)."""
+    work = np.empty((1, _INTEGRATED_WORK + mf_input.shape[0] + theta.shape[0]))
+    for b in range(torque.shape[0]):
+        _integrated_torque_row(
+            sun_body[b], mag_dir[b], sun_eci[b], mag_eci[b], omega_meas[b], q_cmd, family, mf_input, premises,
+            rule_mfs, term_inputs, theta, torque_max, work, torque[b],
+        )  # fmt: skip
+
+
+@kernel
+def _integrated_torque_step(
+    t, x, sun_body, mag_dir, sun_eci, mag_eci, omega_meas, q_cmd, family, mf_input, premises, rule_mfs,
+    term_inputs, theta, torque_max, work, torque,
+) -> None:  # fmt: skip
+    """``_integrated_torque_row`` in the compiled engine's convention; ``t``, ``x`` unused."""
+    _integrated_torque_row(
+        sun_body, mag_dir, sun_eci, mag_eci, omega_meas, q_cmd, family, mf_input, premises, rule_mfs, term_inputs,
+        theta, torque_max, work, torque,
+    )  # fmt: skip
+
+
 class ANFISController(RegressorBlock):
     """Torque from the quaternion error and rate by a fitted model (6 inputs, 3 outputs), saturated.
 
@@ -99,9 +263,10 @@ class ANFISController(RegressorBlock):
         )
         limit = positive_float(torque_max, "torque_max")
         super().__init__(name, model, inputs, (TORQUE_PORT,), clip=limit, n_features=6)
-        self.q_cmd = as_unit_quat(as_vector_batch(q_cmd, "q_cmd", 4), "q_cmd")[0]
+        self.q_cmd = np.ascontiguousarray(as_unit_quat(as_vector_batch(q_cmd, "q_cmd", 4), "q_cmd")[0])
         self.torque_max = limit
         self._q_cmd_row = self.q_cmd[None]
+        self._inference = anfis_inference(model)
 
     def features(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], ctx: StepContext) -> np.ndarray:
         """``[q_e, ω]`` of every run (see :func:`controller_features`).
@@ -124,6 +289,46 @@ class ANFISController(RegressorBlock):
         out = np.empty((x.shape[0], 6))
         controller_feature_rows(u["q"], u["omega"], self._q_cmd_row, out)
         return out
+
+    def output(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], ctx: StepContext) -> dict:
+        """The saturated torque: ``_anfis_torque_rows`` for an ANFISRegressor, else ``predict``.
+
+        Parameters
+        ----------
+        t : float
+            Time, s (unused).
+        x : numpy.ndarray, shape (B, 0)
+            No state.
+        u : mapping
+            ``q`` (B, 4) and ``omega`` (B, 3), rad/s.
+        ctx : StepContext
+            Unused.
+
+        Returns
+        -------
+        dict
+            ``torque`` (B, 3), N·m.
+        """
+        if self._inference is None:
+            return super().output(t, x, u, ctx)
+        torque = np.empty((x.shape[0], 3))
+        _anfis_torque_rows(u["q"], u["omega"], self.q_cmd, *self._inference, self.torque_max, torque)
+        return {"torque": torque}
+
+    def compiled(self) -> CompiledStep | None:
+        """The controller as a kernel (the compiled engine), for an ANFISRegressor model.
+
+        Returns
+        -------
+        CompiledStep or None
+            ``_anfis_torque_step`` with ``(q_cmd, *model.kernel_parameters(), torque_max,
+            work)`` as parameters (one for all runs); None for another regressor (it stays
+            in the Python loop).
+        """
+        if self._inference is None:
+            return None
+        work = np.zeros(6 + self._inference.work_size)
+        return _step(_anfis_torque_step, (self.q_cmd, *self._inference, self.torque_max, work))
 
 
 class IntegratedANFIS(RegressorBlock):
@@ -163,8 +368,9 @@ class IntegratedANFIS(RegressorBlock):
         limit = positive_float(torque_max, "torque_max")
         inputs = (*VECTOR_OBSERVATION_PORTS, GYRO_PORT)
         super().__init__(name, model, inputs, (TORQUE_PORT,), clip=limit, n_features=N_FEATURES)
-        self.q_cmd = as_unit_quat(as_vector_batch(q_cmd, "q_cmd", 4), "q_cmd")[0]
+        self.q_cmd = np.ascontiguousarray(as_unit_quat(as_vector_batch(q_cmd, "q_cmd", 4), "q_cmd")[0])
         self.torque_max = limit
+        self._inference = anfis_inference(model)
 
     def features(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], ctx: StepContext) -> np.ndarray:
         """The 41 sensor features of this sample's readings (see ``observer_features``).
@@ -184,7 +390,50 @@ class IntegratedANFIS(RegressorBlock):
         -------
         numpy.ndarray, shape (B, 41)
         """
-        return observer_features(u["sun_body"], u["mag_dir"], u["sun_eci"], u["mag_eci"], u["omega_meas"], self.q_cmd)
+        out = np.empty((x.shape[0], N_FEATURES))
+        observer_feature_rows(*(u[p.name] for p in self.inputs), self.q_cmd[None], out)
+        return out
+
+    def output(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], ctx: StepContext) -> dict:
+        """The saturated torque: ``_integrated_torque_rows`` for an ANFISRegressor, else ``predict``.
+
+        Parameters
+        ----------
+        t : float
+            Time, s (unused).
+        x : numpy.ndarray, shape (B, 0)
+            No state.
+        u : mapping
+            ``sun_body``, ``mag_dir``, ``sun_eci``, ``mag_eci`` (nT), ``omega_meas`` (rad/s), (B, 3) each.
+        ctx : StepContext
+            Unused.
+
+        Returns
+        -------
+        dict
+            ``torque`` (B, 3), N·m.
+        """
+        if self._inference is None:
+            return super().output(t, x, u, ctx)
+        torque = np.empty((x.shape[0], 3))
+        readings = (u[p.name] for p in self.inputs)
+        _integrated_torque_rows(*readings, self.q_cmd, *self._inference, self.torque_max, torque)
+        return {"torque": torque}
+
+    def compiled(self) -> CompiledStep | None:
+        """The controller as a kernel (the compiled engine), for an ANFISRegressor model.
+
+        Returns
+        -------
+        CompiledStep or None
+            ``_integrated_torque_step`` with ``(q_cmd, *model.kernel_parameters(),
+            torque_max, work)`` as parameters (one for all runs); None for another
+            regressor (it stays in the Python loop).
+        """
+        if self._inference is None:
+            return None
+        work = np.zeros((1, _INTEGRATED_WORK + self._inference.work_size))
+        return _step(_integrated_torque_step, (self.q_cmd, *self._inference, self.torque_max, work))
 
 
 class SafeANFISController(ANFISController):
@@ -259,8 +508,45 @@ class SafeANFISController(ANFISController):
             ``torque`` (B, 3), N·m.
         """
         batch = x.shape[0]
+        if self._inference is not None:
+            torque = np.empty((batch, 3))
+            _safe_torque_rows(u["q"], u["omega"], *self._safe_parameters(), torque)
+            return {"torque": torque}
         pd_torque = self._pd.output(t, np.zeros((batch, self._pd.n_states)), u, ctx)["torque"]
         correction = np.asarray(self.model.predict(self.features(t, x, u, ctx))).reshape(batch, 3)
         bound = self.correction_max
         torque = pd_torque + np.clip(correction, -bound, bound)
         return {"torque": np.clip(torque, -self.torque_max, self.torque_max)}
+
+    def _safe_parameters(self) -> tuple:
+        """The arguments of ``_safe_torque_row`` after ``omega``, up to the scratch: the PD's from its block."""
+        _, gain_rows, integral, pd_limit = self._pd.compiled().params
+        return (
+            self.q_cmd,
+            gain_rows[0],
+            integral,
+            pd_limit,
+            *self._inference,
+            self.torque_max,
+            self.correction_max,
+        )
+
+    def compiled(self) -> CompiledStep | None:
+        """The PD and the bounded correction as a kernel (the compiled engine), for an ANFISRegressor model.
+
+        Returns
+        -------
+        CompiledStep or None
+            ``_safe_torque_step`` with ``(q_cmd, PD gains, integral, PD limit,
+            *model.kernel_parameters(), torque_max, correction_max, work)`` as parameters
+            (one for all runs); None for another regressor (it stays in the Python loop).
+        """
+        if self._inference is None:
+            return None
+        work = np.zeros(_SAFE_WORK + self._inference.work_size)
+        return _step(_safe_torque_step, (*self._safe_parameters(), work))
+
+
+def _step(output: Any, params: tuple) -> CompiledStep:
+    """A stateless block's compiled step: its output kernel and parameters, none of them per run."""
+    return CompiledStep(params=params, batched=(False,) * len(params), output=output)

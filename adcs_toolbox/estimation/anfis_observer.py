@@ -43,19 +43,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from adcs_toolbox.core.attitude import (
-    as_unit_quat,
-    cross_product,
-    inertial_to_body,
-    quat_error,
-    quat_exp,
-    quat_multiply,
-    unit_vectors,
-)
-from adcs_toolbox.core.validation import as_vector_batch
+from adcs_toolbox.anfis import ANFISRegressor
+from adcs_toolbox.anfis._kernels import InferenceParameters, anfis_row
+from adcs_toolbox.core._kernels import cross, kernel, multiply, quat_exp_rows, rotate, row_kernel, unit_rows
+from adcs_toolbox.core.attitude import as_unit_quat, quat_error, quat_exp, quat_multiply
+from adcs_toolbox.core.validation import as_array, as_vector_batch
 from adcs_toolbox.errors import InputTypeError, ShapeError
 from adcs_toolbox.sensors.ports import GYRO_PORT, VECTOR_OBSERVATION_PORTS
-from adcs_toolbox.sim.block import Block, Port, StepContext
+from adcs_toolbox.sim.block import Block, CompiledStep, Port, StepContext
 
 __all__ = [
     "observer_features",
@@ -127,6 +122,112 @@ def from_rotation_vector(dtheta: ArrayLike, q_cmd: ArrayLike) -> np.ndarray:
     return quat_multiply(np.broadcast_to(q_cmd, dq.shape), dq)
 
 
+FEATURE_WORK = 6  # columns of observer_feature_row's (1, n) scratch: the two reference directions
+
+
+@row_kernel
+def observer_feature_row(
+    sun_body: np.ndarray,
+    mag_dir: np.ndarray,
+    sun_eci: np.ndarray,
+    mag_eci: np.ndarray,
+    omega_meas: np.ndarray,
+    q_cmd: np.ndarray,
+    work: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """:func:`observer_features` of one run (the module docstring's equations).
+
+    The reference directions are made unit by :func:`~adcs_toolbox.core._kernels.unit_rows`
+    and expressed in the commanded frame by :func:`~adcs_toolbox.core._kernels.rotate`;
+    ``s`` is zero when the sun is not seen (``|sun_body|² <= 0.5``).
+
+    Parameters
+    ----------
+    sun_body, mag_dir : numpy.ndarray, shape (3,)
+        Measured sun and field directions, body axes (the sun zero when not seen).
+    sun_eci : numpy.ndarray, shape (3,)
+        Sun direction, inertial axes.
+    mag_eci : numpy.ndarray, shape (3,)
+        Field, inertial axes, nT.
+    omega_meas : numpy.ndarray, shape (3,)
+        Gyro reading, rad/s.
+    q_cmd : numpy.ndarray, shape (4,)
+        Commanded attitude (unit quaternion, scalar last).
+    work : numpy.ndarray, shape (1, >= FEATURE_WORK)
+        Scratch (overwritten).
+    out : numpy.ndarray, shape (41,)
+        Out: the features of :data:`FEATURE_NAMES`.
+    """
+    seen = 1.0 if sun_body[0] * sun_body[0] + sun_body[1] * sun_body[1] + sun_body[2] * sun_body[2] > 0.5 else 0.0
+    for i in range(3):
+        work[0, i] = sun_eci[i]
+        work[0, 3 + i] = mag_eci[i]
+    unit_rows(work[:, 0:3], work[:, 0:3])
+    unit_rows(work[:, 3:6], work[:, 3:6])
+    c1, c2, c3, c4 = q_cmd[0], q_cmd[1], q_cmd[2], q_cmd[3]
+    s1, s2, s3 = rotate(c1, c2, c3, c4, work[0, 0], work[0, 1], work[0, 2])
+    s = (s1 * seen, s2 * seen, s3 * seen)
+    m = rotate(c1, c2, c3, c4, work[0, 3], work[0, 4], work[0, 5])
+    v_s = cross(s[0], s[1], s[2], sun_body[0], sun_body[1], sun_body[2])
+    v_m = cross(m[0], m[1], m[2], mag_dir[0], mag_dir[1], mag_dir[2])
+    m_vs = m[0] * v_s[0] + m[1] * v_s[1] + m[2] * v_s[2]
+    s_vm = s[0] * v_m[0] + s[1] * v_m[1] + s[2] * v_m[2]
+    for i in range(3):
+        out[i] = v_s[i]
+        out[3 + i] = m[i] * m_vs
+        out[6 + i] = s[i] * m_vs
+        out[9 + i] = v_m[i]
+        out[12 + i] = s[i] * s_vm
+        out[15 + i] = m[i] * s_vm
+    cosine = s[0] * m[0] + s[1] * m[1] + s[2] * m[2]
+    sin2 = 1.0 - cosine * cosine
+    if sin2 < SIN2_FLOOR:  # NaN stays NaN
+        sin2 = SIN2_FLOOR
+    for i in range(18):
+        out[18 + i] = out[i] / sin2
+    for i in range(3):
+        out[36 + i] = omega_meas[i]
+    out[39] = cosine
+    out[40] = seen
+
+
+@kernel
+def observer_feature_rows(
+    sun_body: np.ndarray,
+    mag_dir: np.ndarray,
+    sun_eci: np.ndarray,
+    mag_eci: np.ndarray,
+    omega_meas: np.ndarray,
+    q_cmd: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """:func:`observer_feature_row` of every run, with one scratch for the call.
+
+    Parameters
+    ----------
+    sun_body, mag_dir, sun_eci, mag_eci, omega_meas : numpy.ndarray, shape (N, 3) or (1, 3)
+        As for :func:`observer_feature_row`, one row per run or one for all (``mag_eci``
+        in nT, ``omega_meas`` in rad/s).
+    q_cmd : numpy.ndarray, shape (N, 4) or (1, 4)
+        Commanded attitudes.
+    out : numpy.ndarray, shape (N, 41)
+        Out: the features.
+    """
+    work = np.empty((1, FEATURE_WORK))
+    for b in range(out.shape[0]):
+        observer_feature_row(
+            sun_body[b if sun_body.shape[0] > 1 else 0],
+            mag_dir[b if mag_dir.shape[0] > 1 else 0],
+            sun_eci[b if sun_eci.shape[0] > 1 else 0],
+            mag_eci[b if mag_eci.shape[0] > 1 else 0],
+            omega_meas[b if omega_meas.shape[0] > 1 else 0],
+            q_cmd[b if q_cmd.shape[0] > 1 else 0],
+            work,
+            out[b],
+        )
+
+
 def observer_features(
     sun_body: ArrayLike,
     mag_dir: ArrayLike,
@@ -141,38 +242,168 @@ def observer_features(
     ----------
     sun_body, mag_dir : array_like, shape (B, 3)
         Measured sun and field directions, body axes (unit; the sun reading is zero when
-        the sun is not seen).
+        the sun is not seen). NaN is let through (a failed run's samples).
     sun_eci : array_like, shape (B, 3)
         Sun direction, inertial axes.
     mag_eci : array_like, shape (B, 3)
         Field, inertial axes, nT (only its direction is used).
     omega_meas : array_like, shape (B, 3)
         Gyro readings, rad/s.
-    q_cmd : array_like, shape (4,)
+    q_cmd : array_like, shape (4,) or (B, 4)
         Commanded attitude (unit quaternion, scalar last).
 
     Returns
     -------
     numpy.ndarray, shape (B, 41)
         The features of :data:`FEATURE_NAMES` (module docstring); dimensionless but for
-        the rates (rad/s).
+        the rates (rad/s). Any of the inputs may also be one row for all ``B``.
     """
-    sun_body = np.asarray(sun_body, dtype=float)
-    mag_dir = np.asarray(mag_dir, dtype=float)
-    qc = np.broadcast_to(q_cmd, (sun_body.shape[0], 4))
-    seen = (np.einsum("ij,ij->i", sun_body, sun_body) > 0.5)[:, None]
-    s = inertial_to_body(qc, unit_vectors(sun_eci)) * seen
-    m = inertial_to_body(qc, unit_vectors(mag_eci))
-    v_s, v_m = cross_product(s, sun_body), cross_product(m, mag_dir)
+    rows = [
+        as_array(value, name, tail=(3,), finite=name in ("sun_eci", "mag_eci")).reshape(-1, 3)
+        for name, value in (
+            ("sun_body", sun_body),
+            ("mag_dir", mag_dir),
+            ("sun_eci", sun_eci),
+            ("mag_eci", mag_eci),
+            ("omega_meas", omega_meas),
+        )
+    ]
+    commands = as_unit_quat(as_vector_batch(q_cmd, "q_cmd", 4), "q_cmd")
+    batch = max(r.shape[0] for r in (*rows, commands))
+    for name, r in zip(("sun_body", "mag_dir", "sun_eci", "mag_eci", "omega_meas", "q_cmd"), (*rows, commands)):
+        if r.shape[0] not in (1, batch):
+            raise ShapeError(f"Expected `{name}` with 1 or {batch} rows, got {r.shape[0]}.")
+    out = np.empty((batch, N_FEATURES))
+    observer_feature_rows(*rows, commands, out)
+    return out
 
-    def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        return np.einsum("ij,ij->i", a, b)[:, None]
 
-    m_vs, s_vm = dot(m, v_s), dot(s, v_m)
-    products = np.concatenate((v_s, m * m_vs, s * m_vs, v_m, s * s_vm, m * s_vm), axis=1)
-    cosine = dot(s, m)
-    sin2 = np.maximum(1.0 - cosine**2, SIN2_FLOOR)
-    return np.concatenate((products, products / sin2, omega_meas, cosine, seen.astype(float)), axis=1)
+_OUTPUT_WORK = N_FEATURES + 6 + 4 + FEATURE_WORK  # _observer_output_row's scratch before the ANFIS's own
+
+
+@row_kernel
+def _observer_output_row(
+    sun_body: np.ndarray,
+    mag_dir: np.ndarray,
+    sun_eci: np.ndarray,
+    mag_eci: np.ndarray,
+    omega_meas: np.ndarray,
+    q_cmd: np.ndarray,
+    family: int,
+    mf_input: np.ndarray,
+    premises: np.ndarray,
+    rule_mfs: np.ndarray,
+    term_inputs: np.ndarray,
+    theta: np.ndarray,
+    work: np.ndarray,
+    q_est: np.ndarray,
+    omega_est: np.ndarray,
+) -> None:
+    """The observer's outputs of one run: features, ANFIS ``[δθ, ω]``, ``q = q_cmd ⊗ exp(δθ)``.
+
+    Readings and references as :func:`observer_feature_row`; the model as
+    :func:`adcs_toolbox.anfis._kernels.anfis_row` (``InferenceParameters``); ``work`` a
+    (1, >= ``_OUTPUT_WORK`` + M + R) scratch; into ``q_est`` (4,) and ``omega_est``
+    (3,), rad/s. ``exp(δθ)`` is :func:`~adcs_toolbox.core._kernels.quat_exp_rows` over 1 s
+    and the product :func:`~adcs_toolbox.core._kernels.multiply`, as
+    :func:`from_rotation_vector`.
+    """
+    features = work[0, 0:N_FEATURES]
+    pred = work[0, N_FEATURES : N_FEATURES + 6]
+    dq = work[:, N_FEATURES + 6 : N_FEATURES + 10]
+    observer_feature_row(
+        sun_body, mag_dir, sun_eci, mag_eci, omega_meas, q_cmd, work[:, N_FEATURES + 10 : _OUTPUT_WORK], features
+    )
+    anfis_row(features, family, mf_input, premises, rule_mfs, term_inputs, theta, work[0, _OUTPUT_WORK:], pred)
+    quat_exp_rows(work[:, N_FEATURES : N_FEATURES + 3], 1.0, dq)
+    r1, r2, r3, r4 = multiply(q_cmd[0], q_cmd[1], q_cmd[2], q_cmd[3], dq[0, 0], dq[0, 1], dq[0, 2], dq[0, 3])
+    q_est[0] = r1
+    q_est[1] = r2
+    q_est[2] = r3
+    q_est[3] = r4
+    for i in range(3):
+        omega_est[i] = pred[3 + i]
+
+
+@kernel
+def _observer_output_rows(
+    sun_body: np.ndarray,
+    mag_dir: np.ndarray,
+    sun_eci: np.ndarray,
+    mag_eci: np.ndarray,
+    omega_meas: np.ndarray,
+    q_cmd: np.ndarray,
+    family: int,
+    mf_input: np.ndarray,
+    premises: np.ndarray,
+    rule_mfs: np.ndarray,
+    term_inputs: np.ndarray,
+    theta: np.ndarray,
+    q_est: np.ndarray,
+    omega_est: np.ndarray,
+) -> None:
+    """``_observer_output_row`` of every run: (B, 3) rows, one ``q_cmd`` (4,), into ``q_est`` (B, 4)
+    and ``omega_est`` (B, 3), rad/s; one scratch for the call."""
+    work = np.empty((1, _OUTPUT_WORK + mf_input.shape[0] + theta.shape[0]))
+    for b in range(q_est.shape[0]):
+        _observer_output_row(
+            sun_body[b],
+            mag_dir[b],
+            sun_eci[b],
+            mag_eci[b],
+            omega_meas[b],
+            q_cmd,
+            family,
+            mf_input,
+            premises,
+            rule_mfs,
+            term_inputs,
+            theta,
+            work,
+            q_est[b],
+            omega_est[b],
+        )
+
+
+@kernel
+def _observer_output_step(
+    t,
+    x,
+    sun_body,
+    mag_dir,
+    sun_eci,
+    mag_eci,
+    omega_meas,
+    q_cmd,
+    family,
+    mf_input,
+    premises,
+    rule_mfs,
+    term_inputs,
+    theta,
+    work,
+    q_est,
+    omega_est,
+) -> None:
+    """``_observer_output_row`` in the compiled engine's convention (``sim.block.CompiledStep``); ``t``, ``x``
+    unused."""
+    _observer_output_row(
+        sun_body,
+        mag_dir,
+        sun_eci,
+        mag_eci,
+        omega_meas,
+        q_cmd,
+        family,
+        mf_input,
+        premises,
+        rule_mfs,
+        term_inputs,
+        theta,
+        work,
+        q_est,
+        omega_est,
+    )
 
 
 class ANFISObserver(Block):
@@ -216,10 +447,15 @@ class ANFISObserver(Block):
         if n_in != N_FEATURES or n_out != 6:
             raise ShapeError(f"Expected a model trained for {N_FEATURES} inputs and 6 outputs, got {n_in} and {n_out}.")
         self.model = model
-        self.q_cmd = as_unit_quat(as_vector_batch(q_cmd, "q_cmd", 4), "q_cmd")[0]
+        self.q_cmd = np.ascontiguousarray(as_unit_quat(as_vector_batch(q_cmd, "q_cmd", 4), "q_cmd")[0])
+        self._inference = anfis_inference(model)
 
     def output(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], ctx: StepContext) -> dict:
         """Attitude and rate from this sample's readings.
+
+        An :class:`~adcs_toolbox.anfis.ANFISRegressor` runs as the kernel
+        ``_observer_output_rows`` (the compiled engine's too); another regressor through
+        its ``predict``.
 
         Parameters
         ----------
@@ -237,8 +473,49 @@ class ANFISObserver(Block):
         dict
             ``q_est`` (B, 4) and ``omega_est`` (B, 3), rad/s.
         """
-        features = observer_features(
-            u["sun_body"], u["mag_dir"], u["sun_eci"], u["mag_eci"], u["omega_meas"], self.q_cmd
-        )
+        readings = [u[p.name] for p in self.inputs]
+        batch = x.shape[0]
+        if self._inference is not None:
+            q_est, omega_est = np.empty((batch, 4)), np.empty((batch, 3))
+            _observer_output_rows(*readings, self.q_cmd, *self._inference, q_est, omega_est)
+            return {"q_est": q_est, "omega_est": omega_est}
+        features = np.empty((batch, N_FEATURES))
+        observer_feature_rows(*readings, self.q_cmd[None], features)
         pred = np.asarray(self.model.predict(features)).reshape(-1, 6)
         return {"q_est": from_rotation_vector(pred[:, :3], self.q_cmd), "omega_est": pred[:, 3:]}
+
+    def compiled(self) -> CompiledStep | None:
+        """The observer as a kernel (the compiled engine), for an ANFISRegressor model.
+
+        Returns
+        -------
+        CompiledStep or None
+            ``_observer_output_step`` with ``(q_cmd, *model.kernel_parameters(), work)``
+            as parameters (one for all runs); None for a model that is not an
+            :class:`~adcs_toolbox.anfis.ANFISRegressor` (it stays in the Python loop).
+        """
+        if self._inference is None:
+            return None
+        work = np.zeros((1, _OUTPUT_WORK + self._inference.work_size))
+        params = (self.q_cmd, *self._inference, work)
+        return CompiledStep(params=params, batched=(False,) * len(params), output=_observer_output_step)
+
+
+def anfis_inference(model: Any) -> InferenceParameters | None:
+    """The inference-kernel parameters of an :class:`~adcs_toolbox.anfis.ANFISRegressor`, else None.
+
+    The ANFIS blocks read them once, when they are built (a model refitted afterwards
+    needs a new block).
+
+    Parameters
+    ----------
+    model : object
+        A fitted regressor.
+
+    Returns
+    -------
+    InferenceParameters or None
+        ``model.kernel_parameters()``; None for any other regressor (it runs through its
+        ``predict``, in the Python loop only).
+    """
+    return model.kernel_parameters() if isinstance(model, ANFISRegressor) else None

@@ -1,0 +1,228 @@
+"""ANFIS inference of one input row as a numba kernel: layers 1-5 of a fitted system.
+
+Private module of :mod:`adcs_toolbox.anfis`. :meth:`ANFISRegressor.kernel_parameters
+<adcs_toolbox.anfis.ANFISRegressor.kernel_parameters>` flattens a fitted model into the
+arrays these kernels read; blocks that run a model inside a simulation (the ANFIS
+controllers and observer) call :func:`anfis_row` from their own per-run kernels, so the
+Python and the compiled engine compute the same bits. ``ANFISRegressor.predict`` stays
+vectorised numpy (BLAS products, pairwise sums): it agrees with these kernels to rounding
+(about 1e-15 relative), not to the bit.
+
+The layers (Jang 1993; the library's :mod:`adcs_toolbox.anfis._core`), for one input row
+``x`` (d,), ``M`` membership functions (MFs), ``R`` rules, ``q`` consequent terms and
+``k`` outputs:
+
+1. ``log μ_m = log μ(x[mf_input[m]]; premises[m])`` for each MF, in the family's
+   formula (:mod:`adcs_toolbox.anfis.membership`, the same expressions in the same
+   order; piecewise-linear families floored at ``μ = 1e-16``);
+2. ``log w_r = Σ_j log μ_{rule_mfs[r, j]}`` (the firing strength as a sum of logs);
+3. ``w̄_r = exp(log w_r - max log w) / Σ_s exp(log w_s - max log w)`` (a softmax that
+   cannot underflow to 0/0);
+4. ``f_{r,k} = Σ_i z_i θ[r, i, k]`` with the regressors ``z_i = x[term_inputs[i]]``,
+   or 1 where ``term_inputs[i] = -1`` (the constant; a zero-order system has only it);
+5. ``y_k = Σ_r w̄_r f_{r,k}``.
+
+The kernels never raise: a zero denominator of a degenerate MF gives the IEEE result
+numpy gives (±inf or NaN), NaN inputs give NaN outputs.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from adcs_toolbox.core._kernels import kernel, row_kernel
+
+__all__ = [
+    "InferenceParameters",
+    "FAMILY_CODES",
+    "LOG_FLOOR",
+    "log_membership",
+    "anfis_row",
+    "anfis_rows",
+]
+
+GAUSS, GBELL, GAUSS2, TRAP, TRI = 0, 1, 2, 3, 4
+FAMILY_CODES = {"gauss": GAUSS, "gbell": GBELL, "gauss2": GAUSS2, "trap": TRAP, "tri": TRI}
+FLOOR = 1e-16  # the piecewise-linear families' floor on μ (membership._FLOOR)
+LOG_FLOOR = math.log(FLOOR)
+
+
+class InferenceParameters(NamedTuple):
+    """A fitted system flattened for :func:`anfis_row`, in the order of its arguments after ``x``.
+
+    Attributes
+    ----------
+    family : int
+        Membership-function family, a value of :data:`FAMILY_CODES`.
+    mf_input : numpy.ndarray of int, shape (M,)
+        Input read by each MF.
+    premises : numpy.ndarray, shape (M, P)
+        MF parameters, in the family's order.
+    rule_mfs : numpy.ndarray of int, shape (R, d_p)
+        MF of each rule on each input it reads.
+    term_inputs : numpy.ndarray of int, shape (q,)
+        Input of each consequent term, -1 for the constant.
+    theta : numpy.ndarray, shape (R, q, k)
+        Consequent coefficients of the terms (the outputs' units per input unit).
+    """
+
+    family: int
+    mf_input: np.ndarray
+    premises: np.ndarray
+    rule_mfs: np.ndarray
+    term_inputs: np.ndarray
+    theta: np.ndarray
+
+    @property
+    def work_size(self) -> int:
+        """Length of :func:`anfis_row`'s scratch: MFs plus rules."""
+        return int(self.mf_input.shape[0] + self.theta.shape[0])
+
+
+@row_kernel
+def _divide(n: float, d: float) -> float:
+    """``n / d`` with IEEE semantics at ``d = 0`` (±inf, or NaN for ``0 / 0``), as numpy divides."""
+    if d != 0.0:
+        return n / d
+    return n * math.copysign(math.inf, d)
+
+
+@row_kernel
+def _minimum(a: float, b: float) -> float:
+    """``numpy.minimum`` of two floats: NaN if either is NaN."""
+    if a < b:
+        return a
+    if b <= a:
+        return b
+    return a + b
+
+
+@row_kernel
+def _maximum(a: float, b: float) -> float:
+    """``numpy.maximum`` of two floats: NaN if either is NaN."""
+    if a > b:
+        return a
+    if b >= a:
+        return b
+    return a + b
+
+
+@row_kernel
+def log_membership(family: int, x: float, p: np.ndarray) -> float:
+    """``log μ(x)`` of one MF of a family (:data:`FAMILY_CODES`) with parameters ``p`` (P,).
+
+    The formulas of :mod:`adcs_toolbox.anfis.membership`, in its parameter order:
+
+    * ``gauss`` ``(σ, c)``: ``-½ ((x - c) / σ)²``;
+    * ``gbell`` ``(a, b, c)``: ``-log(1 + |(x - c) / a|^{2b})``;
+    * ``gauss2`` ``(σ1, c1, σ2, c2)``: the left Gaussian flank below ``c1`` plus the right
+      one above ``c2``, 0 between;
+    * ``trap`` ``(a, b, c, d)``: ``log max(min((x - a)/(b - a), (d - x)/(d - c), 1), 1e-16)``;
+    * ``tri`` ``(a, b, c)``: ``log max(min((x - a)/(b - a), (c - x)/(c - b)), 1e-16)``.
+    """
+    if family == GAUSS:
+        z = _divide(x - p[1], p[0])
+        return -0.5 * z * z
+    if family == GBELL:
+        z = abs(_divide(x - p[2], p[0]))
+        return -math.log1p(z ** (2.0 * p[1]))
+    if family == GAUSS2:
+        left = 0.0
+        right = 0.0
+        if x < p[1]:
+            z = _divide(x - p[1], p[0])
+            left = -0.5 * (z * z)
+        if x > p[3]:
+            z = _divide(x - p[3], p[2])
+            right = -0.5 * (z * z)
+        return left + right
+    if family == TRAP:
+        rise = _divide(x - p[0], p[1] - p[0])
+        fall = _divide(p[3] - x, p[3] - p[2])
+        return math.log(_maximum(_minimum(_minimum(rise, fall), 1.0), FLOOR))
+    rise = _divide(x - p[0], p[1] - p[0])  # TRI
+    fall = _divide(p[2] - x, p[2] - p[1])
+    return math.log(_maximum(_minimum(rise, fall), FLOOR))
+
+
+@row_kernel
+def anfis_row(
+    x: np.ndarray,
+    family: int,
+    mf_input: np.ndarray,
+    premises: np.ndarray,
+    rule_mfs: np.ndarray,
+    term_inputs: np.ndarray,
+    theta: np.ndarray,
+    work: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """The output of a first- or zero-order Takagi–Sugeno ANFIS for one input row (module docstring).
+
+    Parameters
+    ----------
+    x : numpy.ndarray, shape (d,)
+        The inputs, in the units of the training inputs.
+    family : int
+        Membership-function family, a value of :data:`FAMILY_CODES`.
+    mf_input : numpy.ndarray of int, shape (M,)
+        Input read by each MF.
+    premises : numpy.ndarray, shape (M, P)
+        MF parameters, in the family's order.
+    rule_mfs : numpy.ndarray of int, shape (R, d_p)
+        MF of each rule on each input it reads.
+    term_inputs : numpy.ndarray of int, shape (q,)
+        Input of each consequent term, -1 for the constant.
+    theta : numpy.ndarray, shape (R, q, k)
+        Consequent coefficients of the terms.
+    work : numpy.ndarray, shape (>= M + R,)
+        Scratch (overwritten).
+    out : numpy.ndarray, shape (k,)
+        Out: the outputs, in the units of the training targets.
+    """
+    n_mfs = mf_input.shape[0]
+    n_rules, n_terms, n_out = theta.shape
+    for m in range(n_mfs):  # layer 1
+        work[m] = log_membership(family, x[mf_input[m]], premises[m])
+    largest = -math.inf
+    for r in range(n_rules):  # layer 2
+        total = 0.0
+        for j in range(rule_mfs.shape[1]):
+            total += work[rule_mfs[r, j]]
+        work[n_mfs + r] = total
+        largest = max(largest, total)
+    norm = 0.0
+    for r in range(n_rules):  # layer 3
+        w = math.exp(work[n_mfs + r] - largest)
+        work[n_mfs + r] = w
+        norm += w
+    for k in range(n_out):
+        out[k] = 0.0
+    for r in range(n_rules):  # layers 4 and 5
+        w_bar = work[n_mfs + r] / norm
+        for k in range(n_out):
+            f = 0.0
+            for i in range(n_terms):
+                z = 1.0 if term_inputs[i] < 0 else x[term_inputs[i]]
+                f += z * theta[r, i, k]
+            out[k] += w_bar * f
+
+
+@kernel
+def anfis_rows(
+    x: np.ndarray,
+    family: int,
+    mf_input: np.ndarray,
+    premises: np.ndarray,
+    rule_mfs: np.ndarray,
+    term_inputs: np.ndarray,
+    theta: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """:func:`anfis_row` of every row of ``x`` (n, d) into ``out`` (n, k); one scratch for the call."""
+    work = np.empty(mf_input.shape[0] + theta.shape[0])
+    for b in range(x.shape[0]):
+        anfis_row(x[b], family, mf_input, premises, rule_mfs, term_inputs, theta, work, out[b])
