@@ -176,3 +176,12 @@ def test_random_draws_match_the_python_streams(quiet):
     whole = simulate(diagram, 6.0, 0.01, batch=5, seed=11, runs=range(10, 15), engine="compiled")
     alone = simulate(Diagram([*_loop(1).blocks, _Jitter(0.2, 0.05, quiet=quiet)]), 6.0, 0.01, seed=11, runs=[13])
     np.testing.assert_array_equal(whole.signals["jitter.jittered"][3], alone.signals["jitter.jittered"][0])
+
+
+def test_progress_bar_counts_runs_and_keeps_the_bits(capsys):
+    quiet = simulate(_loop(7), 2.0, 0.01, batch=7, engine="compiled")
+    shown = simulate(_loop(7), 2.0, 0.01, batch=7, engine="compiled", progress=True)
+    assert "simulate (compiled)" in capsys.readouterr().err
+    for key in quiet.signals:
+        np.testing.assert_array_equal(shown.signals[key], quiet.signals[key])
+    assert shown.compile_seconds == 0.0  # the loop of this structure was ready

@@ -424,11 +424,11 @@ def generate(diagram: Diagram, specs: list, wanted: frozenset) -> _Source:
     """
     src = _Source(diagram, specs, wanted)
     _bind(src)
-    src.emit(0, "def engine_loop(n_steps, dt, substeps, log_every, raise_now, ticks, limit, guard_every, ")
+    src.emit(0, "def engine_loop(b0, b1, n_steps, dt, substeps, log_every, raise_now, ticks, limit, guard_every, ")
     src.emit(1, ", ".join(src.args) + "):")
     src.emit(1, "h = dt / substeps")
     _buffers(src, 1)
-    src.emit(1, "for b in range(X0.shape[0]):")
+    src.emit(1, "for b in range(b0, b1):")
     _per_run_start(src, 2)
     src.emit(2, "nlog = 0")
     src.emit(2, "row = 0")
@@ -525,19 +525,36 @@ def plan(diagram: Diagram, wanted: frozenset) -> tuple:
     return loop, specs, None
 
 
-def call(loop: CompiledLoop, *args) -> None:
-    """Run the loop, timing its first call (the compilation, or numba's disk cache).
+def call(loop: CompiledLoop, batch: int, args: tuple, bar=None) -> float:
+    """Run the loop over the runs ``0 .. batch - 1``, timing its first call (compilation or numba's disk cache).
 
     Parameters
     ----------
     loop : CompiledLoop
         The compiled loop.
-    *args
-        Its arguments.
+    batch : int
+        Runs B.
+    args : tuple
+        The loop's arguments after the run range.
+    bar : tqdm, optional
+        A progress bar over the runs: the runs are then simulated in about 20 calls.
+
+    Returns
+    -------
+    float
+        Seconds of the loop's first call (its compilation or load, and its runs) if it was
+        made here, else 0.
     """
-    if loop.compile_seconds is None:
-        start = time.perf_counter()
-        loop.function(*args)  # type: ignore[operator]
-        loop.compile_seconds = time.perf_counter() - start
-        return
-    loop.function(*args)  # type: ignore[operator]
+    first = 0.0
+    step = batch if bar is None or bar.disable else max(1, -(-batch // 20))
+    for b0 in range(0, batch, step):
+        b1 = min(batch, b0 + step)
+        if loop.compile_seconds is None:
+            start = time.perf_counter()
+            loop.function(b0, b1, *args)  # type: ignore[operator]
+            loop.compile_seconds = first = time.perf_counter() - start
+        else:
+            loop.function(b0, b1, *args)  # type: ignore[operator]
+        if bar is not None:
+            bar.update(b1 - b0)
+    return first

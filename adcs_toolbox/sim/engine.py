@@ -412,7 +412,7 @@ def simulate(
         Bytes the simulation may allocate (default: ``ADCS_TOOLBOX_MEMORY_BUDGET``, else half
         the available memory); past it the run is refused before it starts.
     engine : {"auto", "compiled", "python"}, keyword-only
-        ``"auto"`` (default): the compiled loop (:mod:`adcs_toolbox.sim.compiled`, no progress bar)
+        ``"auto"`` (default): the compiled loop (:mod:`adcs_toolbox.sim.compiled`; its progress bar counts runs)
         when every block has a compiled step (and its pre-drawn random numbers fit in 512 MiB), else the Python loop
         (``result.engine`` says why); ``"compiled"`` refuses what cannot compile. Same bits.
 
@@ -428,7 +428,7 @@ def simulate(
     )
     grid = (n_steps, dt, log_every, substeps)
     loop = _engine_choice(diagram, engine, log, batch, n_steps, dt)
-    buffers, fails, notes = _run_checked(
+    buffers, fails, notes, first_call = _run_checked(
         diagram, grid, batch, seed, runs, on_nonfinite, log, progress, memory_budget, loop
     )
     return SimulationResult(
@@ -436,6 +436,7 @@ def simulate(
         SignalMap(_batch_first(buffers, fails, log_every), diagram.aliases()),
         **dict(failed=fails.step >= 0, failures=fails.records, scenario=scenario, notes=notes),
         engine="compiled" if loop[0] is not None else f"python ({loop[2]})",
+        compile_seconds=first_call,
     )
 
 
@@ -469,7 +470,7 @@ def _draw_bytes(diagram: Diagram, specs: list, batch: int, n_steps: int, dt: flo
 
 
 def _run_checked(diagram, grid, batch, seed, runs, on_nonfinite, log, progress, memory_budget, loop) -> tuple:
-    """The memory check, then the run: ``(buffers, failures, notes)``; running out of memory is said in one line."""
+    """The memory check, then the run: ``(buffers, failures, notes, first-call s)``; out of memory said in a line."""
     n_steps, dt, log_every, substeps = grid
     n_samples = n_steps // log_every + 1
     drawn = 0 if loop[0] is None else _draw_bytes(diagram, loop[1], batch, n_steps, dt)
@@ -483,12 +484,12 @@ def _run_checked(diagram, grid, batch, seed, runs, on_nonfinite, log, progress, 
     failures = _Failures(batch, on_nonfinite == "raise", runs)
     try:
         if loop[0] is not None:
-            notes = _compiled_run(loop, diagram, grid, batch, seed, runs, failures, _logged(diagram, log))
-            return notes[0], failures, notes[1]
+            out = _compiled_run(loop, diagram, grid, batch, seed, runs, failures, _logged(diagram, log), progress)
+            return out[0], failures, out[1], out[2]
         run = _Run(diagram, dt, batch, seed, runs, failures)
         run.substeps = substeps
         logs = _step_loop(run, _logged(diagram, log), n_steps, dt, log_every, substeps, progress)
-        return logs.buffers, failures, run.notes
+        return logs.buffers, failures, run.notes, 0.0
     except MemoryError as exc:
         if isinstance(exc, ResourceLimitError):
             raise
@@ -519,8 +520,8 @@ def _compiled_args(diagram: Diagram, specs: list, states: list, draws: list, wan
     return args, buffers
 
 
-def _compiled_run(loop, diagram, grid, batch, seed, runs, failures, wanted) -> tuple:
-    """Run the compiled loop of the diagram: ``(buffers, notes)`` (see :mod:`adcs_toolbox.sim.compiled`)."""
+def _compiled_run(loop, diagram, grid, batch, seed, runs, failures, wanted, progress) -> tuple:
+    """Run the compiled loop of the diagram: ``(buffers, notes, seconds of a first call)`` (:mod:`.compiled`)."""
     program, specs, _ = loop
     n_steps, dt, log_every, substeps = grid
     blocks = diagram.blocks
@@ -536,7 +537,11 @@ def _compiled_run(loop, diagram, grid, batch, seed, runs, failures, wanted) -> t
     seq, check, when = np.full(batch, -1, np.int64), np.full(batch, -1, np.int64), np.zeros(batch)
     guard_k, guard_rate = np.full((batch, n_cont), -1, np.int64), np.zeros((batch, n_cont))
     options = (n_steps, dt, substeps, log_every, failures.raise_now, ticks, STEP_ANGLE_LIMIT_RAD, _GUARD_EVERY)
-    compiled.call(program, *options, *args, failures.step, seq, check, when, guard_k, guard_rate)
+    bar = tqdm(total=batch, desc="simulate (compiled)", unit="run", disable=not progress, leave=False)
+    first_call = compiled.call(
+        program, batch, (*options, *args, failures.step, seq, check, when, guard_k, guard_rate), bar
+    )
+    bar.close()
     new = np.flatnonzero(seq >= 0)
     n_checks = max(1, len(program.checks))
     # raising, the Python loop stops at the first failure: only the guard's crossings before it are noted
@@ -556,7 +561,7 @@ def _compiled_run(loop, diagram, grid, batch, seed, runs, failures, wanted) -> t
             bad = new[seq[new] == seq[r]]
             raise NonFiniteSignalError(blocks[i].name, signal, tuple(failures.runs[j] for j in bad), float(when[r]))
         failures.records.append({"run": failures.runs[r], "block": blocks[i].name, "signal": signal, "time": when[r]})
-    return buffers, notes
+    return buffers, notes, first_call
 
 
 def _compiled_notes(blocks, guard_seq, guard_rate, dt, substeps, stop, n_checks) -> list:

@@ -74,6 +74,10 @@ class SimulationResult:
     engine : str
         ``"compiled"`` (one numba loop), or ``"python (<reason>)"`` naming why the Python
         loop ran, e.g. the block without a compiled step.
+    compile_seconds : float
+        Seconds this call spent on the first call of a newly planned compiled loop: its
+        compilation (or load from numba's disk cache) and that call's runs; 0 when the
+        loop was ready (or the Python loop ran).
     """
 
     def __init__(
@@ -86,8 +90,10 @@ class SimulationResult:
         scenario: Any = None,
         notes: Sequence[str] = (),
         engine: str = "python",
+        compile_seconds: float = 0.0,
     ) -> None:
         self.engine = engine
+        self.compile_seconds = float(compile_seconds)
         self.time = time
         self.notes = tuple(notes)
         self.signals = signals
