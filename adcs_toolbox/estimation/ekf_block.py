@@ -7,16 +7,27 @@ from collections.abc import Mapping
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.stats import chi2
 
-from adcs_toolbox.core._kernels import unit_rows
 from adcs_toolbox.core.attitude import as_unit_quat
 from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.core.validation import as_array, as_vector_batch, nonnegative_float, positive_float
 from adcs_toolbox.errors import ValidationError
-from adcs_toolbox.estimation.mekf import VECTOR_DOF, FilterpyMEKF, batched_propagate, batched_update_with_nis
+from adcs_toolbox.estimation._mekf_kernels import (
+    POSTERIOR,
+    SETTINGS,
+    STATE,
+    WORK_SHAPE,
+    finish_rows,
+    mekf_output_rows,
+    mekf_output_step,
+    mekf_update_rows,
+    mekf_update_step,
+    readout_rows,
+    vector_inputs_rows,
+)
+from adcs_toolbox.estimation.mekf import FilterpyMEKF
 from adcs_toolbox.sensors.ports import GYRO_PORT, VALIDITY_PORTS, VECTOR_OBSERVATION_PORTS
-from adcs_toolbox.sim.block import Block, Port, StateLayout, StepContext, batch_parameter
+from adcs_toolbox.sim.block import Block, CompiledStep, Port, StepContext, batch_parameter
 
 __all__ = ["MEKFEstimator"]
 
@@ -35,19 +46,12 @@ def _covariance(p0: ArrayLike) -> np.ndarray:
     return p.copy()
 
 
-def _valid(u: Mapping[str, np.ndarray]) -> tuple:
-    """Per-run flags ``(sun_ok, mag_ok)``: the sample is flagged valid and is not a zero vector."""
-    sun_ok = (u["sun_valid"][:, 0] > 0.5) & (np.linalg.norm(u["sun_body"], axis=1) > 0)
-    mag_ok = (u["mag_valid"][:, 0] > 0.5) & (np.linalg.norm(u["mag_dir"], axis=1) > 0)
-    return sun_ok, mag_ok
+_READOUTS = ("omega_est", "att_sigma", "time_since_update", "nis", "nis_dof", "healthy", "observable")
 
 
-def _directions(u: Mapping[str, np.ndarray], port: str, shared: frozenset) -> np.ndarray:
-    """Unit rows of the reference ``u[port]`` (B, 3); a run-shared reference is normalised once."""
-    v = u[port][:1] if port in shared else u[port]
-    out = np.empty(v.shape)
-    unit_rows(v, out)
-    return np.broadcast_to(out, u[port].shape) if port in shared else out
+def _rows(u: Mapping[str, np.ndarray], ports: tuple) -> tuple:
+    """The inputs ``u[port]`` as C-contiguous float arrays (one kernel signature whatever the sources)."""
+    return tuple(np.ascontiguousarray(u[p.name], dtype=float) for p in ports)
 
 
 class MEKFEstimator(Block):
@@ -151,9 +155,7 @@ class MEKFEstimator(Block):
         Port("healthy", (1,), "-", "1 while the last window's innovations pass the chi-square test"),
         Port("observable", (1,), "-", "1 while updates are recent, the uncertainty small and the filter healthy"),
     )
-    state = StateLayout(
-        q=4, bias=3, covariance=(6, 6), time_since_update=1, nis_sum=1, nis_dof=1, window_s=1, healthy=1
-    )
+    state = STATE
 
     def __init__(
         self,
@@ -243,7 +245,11 @@ class MEKFEstimator(Block):
         )
 
     def _sigma_v(self, dt: float) -> float:
-        return self.gyro_noise_radps * np.sqrt(dt)  # per-sample σ -> density
+        return self.gyro_noise_radps * np.sqrt(dt)  # per-sample σ -> density (the filterpy backend)
+
+    def _settings(self) -> np.ndarray:
+        """The parameters the kernels read, ``_mekf_kernels.SETTINGS`` (rad, s, rad/s, rad/s/√s, -)."""
+        return np.array([float(getattr(self, name)) for name in SETTINGS])
 
     def output(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], ctx: StepContext) -> dict:
         """Measurement updates of this sample, then the posterior.
@@ -257,106 +263,99 @@ class MEKFEstimator(Block):
         u : mapping of str to numpy.ndarray
             Observations, references, validity flags and the gyro reading (port table).
         ctx : StepContext
-            Which references are common to all runs (normalised once).
+            Unused (a run-shared reference is normalised per run, with the same bits).
 
         Returns
         -------
         dict
             The posterior and what is read from it (port table).
         """
-        layout = self.state
-        q, bias, p = layout.get(x, "q"), layout.get(x, "bias"), layout.get(x, "covariance")
-        sun, mag = u["sun_body"], u["mag_dir"]
-        sun_ref, mag_ref = _directions(u, "sun_eci", ctx.shared), _directions(u, "mag_eci", ctx.shared)
-        sun_ok, mag_ok = _valid(u)
+        x = np.ascontiguousarray(x, dtype=float)
+        batch = x.shape[0]
+        y = {port.name: np.empty((batch, *port.shape)) for port in self.outputs}
+        rows = _rows(u, self.inputs)
+        readouts = tuple(y[name] for name in _READOUTS)
         if self.backend == "batched":
-            q, bias, p, nis_sun = batched_update_with_nis(q, bias, p, sun, sun_ref, self.sun_sigma_rad, sun_ok)
-            q, bias, p, nis_mag = batched_update_with_nis(q, bias, p, mag, mag_ref, self.mag_sigma_rad, mag_ok)
-            nis = nis_sun + nis_mag
-        else:
-            q, bias, p, nis = q.copy(), bias.copy(), p.copy(), np.zeros(x.shape[0])
-            for i in range(x.shape[0]):  # the reference: one filterpy filter per run
-                kf = FilterpyMEKF(q[i], bias[i], p[i])
-                if sun_ok[i]:
-                    kf.update(sun[i], sun_ref[i], self.sun_sigma_rad)
+            work = np.empty(WORK_SHAPE)
+            mekf_output_rows(x, rows, self._settings(), work, y["q_est"], y["bias_est"], y["covariance"], readouts)
+            return y
+        refs, ok = np.empty((2, batch, 3)), np.empty((batch, 2), dtype=bool)
+        vector_inputs_rows(rows, refs[0], refs[1], ok)
+        q, bias, p = y["q_est"], y["bias_est"], y["covariance"]
+        nis = np.zeros(batch)
+        for i in range(batch):  # the reference: one filterpy filter per run
+            kf = FilterpyMEKF(
+                self.state.get(x, "q")[i], self.state.get(x, "bias")[i], self.state.get(x, "covariance")[i]
+            )
+            for j, (body, sigma) in enumerate(((rows[0], self.sun_sigma_rad), (rows[1], self.mag_sigma_rad))):
+                if ok[i, j]:
+                    kf.update(body[i], refs[j, i], sigma)
                     nis[i] += kf.nis
-                if mag_ok[i]:
-                    kf.update(mag[i], mag_ref[i], self.mag_sigma_rad)
-                    nis[i] += kf.nis
-                q[i], bias[i], p[i] = kf.q, kf.bias, kf.covariance
-        healthy = layout.get(x, "healthy")
-        dead = np.where(sun_ok | mag_ok, 0.0, layout.get(x, "time_since_update")[:, 0])[:, None]
-        sigma = np.sqrt(np.clip(np.diagonal(p, axis1=1, axis2=2)[:, :3], 0.0, None))
-        observable = (
-            (sigma.max(axis=1, keepdims=True) < self.observability_limit_rad)
-            & (dead < self.max_dead_time_s)
-            & (healthy > 0.5)
-        ).astype(float)
-        return {
-            "q_est": q,
-            "omega_est": u["omega_meas"] - bias,
-            "bias_est": bias,
-            "att_sigma": sigma,
-            "covariance": p,
-            "time_since_update": dead,
-            "nis": nis[:, None],
-            "nis_dof": (VECTOR_DOF * (sun_ok.astype(float) + mag_ok))[:, None],
-            "healthy": healthy,
-            "observable": observable,
-        }
+            q[i], bias[i], p[i] = kf.q, kf.bias, kf.covariance
+        readout_rows(x, rows[6], bias, p, nis, ok, self._settings(), readouts)
+        return y
 
     def update(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], dt: float, ctx: StepContext) -> np.ndarray:
-        """Propagate the posterior (this step's outputs) to the next sample with the gyro.
+        """Propagate the posterior (this step's outputs) to the next sample with the gyro; the health test.
 
         Parameters
         ----------
         t : float
             Time of this sample, s.
         x : numpy.ndarray, shape (B, 48)
-            The prior of this sample (unused: the posterior is in ``ctx.outputs``).
+            The state of this sample (its health window; the posterior is in ``ctx.outputs``).
         u : mapping of str to numpy.ndarray
             Inputs at ``t`` (the gyro reading ``omega_meas``, rad/s).
         dt : float
             Time to the next sample, s.
         ctx : StepContext
-            This step's outputs: ``q_est``, ``bias_est``, ``covariance``, ``time_since_update``.
+            This step's outputs: ``q_est``, ``bias_est``, ``covariance``, ``time_since_update``,
+            ``nis``, ``nis_dof``.
 
         Returns
         -------
         numpy.ndarray, shape (B, 48)
-            The prior of the next sample.
+            The state of the next sample.
         """
         post = ctx.outputs
         assert post is not None  # set by the engine before update()
-        q, bias, p = post["q_est"], post["bias_est"], post["covariance"]
-        sv, su = self._sigma_v(dt), self.gyro_bias_walk_radps_per_sqrt_s
-        if self.backend == "batched":
-            q, bias, p = batched_propagate(q, bias, p, u["omega_meas"], dt, sv, su)
-        else:
-            q, bias, p = q.copy(), bias.copy(), p.copy()
-            for i in range(x.shape[0]):
-                kf = FilterpyMEKF(q[i], bias[i], p[i])
-                kf.propagate(u["omega_meas"][i], dt, sv, su)
-                q[i], bias[i], p[i] = kf.q, kf.bias, kf.covariance
-        p = 0.5 * (p + np.swapaxes(p, -1, -2))  # keep P symmetric against rounding
-        return self.state.pack(
-            x.shape[0],
-            q=q,
-            bias=bias,
-            covariance=p,
-            time_since_update=post["time_since_update"] + dt,
-            **self._health(t, x, post, dt),
+        x = np.ascontiguousarray(x, dtype=float)
+        x_next = np.empty_like(x)
+        omega = np.ascontiguousarray(u["omega_meas"], dtype=float)
+        q, bias, p, tsu, nis, dof = (
+            np.ascontiguousarray(post[name], dtype=float)
+            for name in ("q_est", "bias_est", "covariance", "time_since_update", "nis", "nis_dof")
         )
+        if self.backend == "batched":
+            mekf_update_rows(
+                t, x, omega, q, bias, p, (tsu, nis, dof), self._settings(), dt, np.empty(WORK_SHAPE), x_next
+            )
+            return x_next
+        sv, su = self._sigma_v(dt), self.gyro_bias_walk_radps_per_sqrt_s
+        for i in range(x.shape[0]):
+            kf = FilterpyMEKF(q[i], bias[i], p[i])
+            kf.propagate(omega[i], dt, sv, su)
+            x_next[i, self.state.slice("q")], x_next[i, self.state.slice("bias")] = kf.q, kf.bias
+            x_next[i, self.state.slice("covariance")] = kf.covariance.reshape(-1)
+        finish_rows(t, x, (tsu, nis, dof), dt, self._settings(), x_next)
+        return x_next
 
-    def _health(self, t: float, x: np.ndarray, post: Mapping[str, np.ndarray], dt: float) -> dict:
-        """The innovation test's window sums and verdict after this sample (see the class notes)."""
-        layout = self.state
-        total, dof = layout.get(x, "nis_sum"), layout.get(x, "nis_dof")
-        elapsed, healthy = layout.get(x, "window_s"), layout.get(x, "healthy")
-        if t + 1e-9 >= self.health_start_s:
-            total, dof, elapsed = total + post["nis"], dof + post["nis_dof"], elapsed + dt
-        if elapsed[0, 0] >= self.health_window_s - 1e-9:  # every run's window ends at the same sample
-            bound = self.health_margin * chi2.ppf(1.0 - self.health_false_alarm, np.maximum(dof, 1.0))
-            healthy = np.where(dof > 0, total <= bound, healthy > 0.5).astype(float)
-            total, dof, elapsed = np.zeros_like(total), np.zeros_like(dof), np.zeros_like(elapsed)
-        return {"nis_sum": total, "nis_dof": dof, "window_s": elapsed, "healthy": healthy}
+    def compiled(self) -> CompiledStep | None:
+        """The filter's kernels for the compiled engine; None with ``backend="filterpy"`` (the Python reference).
+
+        Returns
+        -------
+        CompiledStep or None
+            ``_mekf_kernels.mekf_output_step`` and ``mekf_update_step``, with parameters
+            ``(settings, work, post)``: the block's ``_mekf_kernels.SETTINGS`` values, a work
+            buffer and the posterior buffer the update reads (new buffers at every call, so
+            simulations in parallel threads share none).
+        """
+        if self.backend != "batched":
+            return None
+        return CompiledStep(
+            params=(self._settings(), np.zeros(WORK_SHAPE), np.zeros(POSTERIOR.size)),
+            batched=(False, False, False),
+            output=mekf_output_step,
+            update=mekf_update_step,
+        )

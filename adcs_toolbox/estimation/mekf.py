@@ -16,10 +16,11 @@ Vector measurements (sun, magnetometer direction) ``b = C(q) r`` have
 
 Two implementations of the same equations: :class:`FilterpyMEKF` drives
 ``filterpy.kalman.ExtendedKalmanFilter`` (predict / update with Joseph form) for one run,
-the independent reference; :func:`batched_update` / :func:`batched_propagate` do B runs at
-once in numpy, the one the simulation blocks use. The tests hold them to 1e-9 of each other.
-The quaternion products, rotations and exponentials are the attitude kernels of
-:mod:`adcs_toolbox.core` (called directly on the filter's rows, which the engine checks).
+the independent reference and the single-run baseline (``MEKFEstimator(backend="filterpy")``);
+the numba kernels of :mod:`adcs_toolbox.estimation._mekf_kernels`, one run at a time, are the
+ones the simulation blocks use (the batched path and the compiled engine alike), and
+:func:`batched_update` / :func:`batched_propagate` apply them to B runs of numpy arrays. The
+tests hold the two implementations to 1e-9 of each other.
 """
 
 from __future__ import annotations
@@ -28,8 +29,9 @@ import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
 from numpy.typing import ArrayLike
 
-from adcs_toolbox.core._kernels import multiply_rows, quat_exp_rows, rotate_rows
+from adcs_toolbox.core._kernels import multiply_rows
 from adcs_toolbox.core.attitude import inertial_to_body, quat_exp, quat_multiply
+from adcs_toolbox.estimation._mekf_kernels import VECTOR_DOF, WORK_SHAPE, propagate_rows, vector_update_rows
 
 __all__ = [
     "error_dynamics",
@@ -40,11 +42,6 @@ __all__ = [
     "reset",
     "VECTOR_DOF",
 ]
-
-VECTOR_DOF = 2
-"""Degrees of freedom of one unit-vector measurement's innovation: the component along the
-predicted direction is second order (both are unit vectors), so ``S`` has one direction of
-pure ``σ²`` that the innovation does not reach and the NIS of a consistent filter is χ²(2)."""
 
 
 def _skew(v: np.ndarray) -> np.ndarray:
@@ -206,7 +203,7 @@ def batched_propagate(
     sigma_v: float,
     sigma_u: float,
 ) -> tuple:
-    """:meth:`FilterpyMEKF.propagate` for B runs at once.
+    """:meth:`FilterpyMEKF.propagate` for B runs at once (the kernel ``_mekf_kernels.propagate_row``).
 
     Parameters
     ----------
@@ -228,15 +225,12 @@ def batched_propagate(
     Returns
     -------
     tuple of numpy.ndarray
-        ``(q̂ (B, 4), β̂ (B, 3), P (B, 6, 6))`` at ``t + dt``.
+        ``(q̂ (B, 4), β̂ (B, 3), P (B, 6, 6))`` at ``t + dt`` (new arrays).
     """
-    omega = omega_meas - bias
-    phi, q_noise = error_dynamics(omega, dt, sigma_v, sigma_u)
-    p = phi @ p @ np.swapaxes(phi, -1, -2) + q_noise
-    turn = np.empty((omega.shape[0], 4))
-    quat_exp_rows(omega, dt, turn)  # exp(½ [ω̂ dt, 0])
-    q = _product(q_hat, turn)
-    return q / np.linalg.norm(q, axis=-1, keepdims=True), bias, p
+    q_hat, bias, p, omega_meas = (np.ascontiguousarray(a, dtype=float) for a in (q_hat, bias, p, omega_meas))
+    out = np.empty_like(q_hat), np.empty_like(bias), np.empty_like(p)
+    propagate_rows(q_hat, bias, p, omega_meas, float(dt), float(sigma_v), float(sigma_u), np.empty(WORK_SHAPE), *out)
+    return out
 
 
 def batched_update_with_nis(
@@ -250,13 +244,12 @@ def batched_update_with_nis(
 ) -> tuple:
     """:meth:`FilterpyMEKF.update` for B runs at once, applied where ``valid`` is true, with the NIS.
 
+    The kernel ``_mekf_kernels.vector_update_row``: the gain by a Cholesky solve with
+    ``S``, the Joseph form ``P = (I - K H) P (I - K H)ᵀ + K R Kᵀ``, which keeps ``P``
+    symmetric and positive definite under rounding (the short form ``(I - K H) P`` does not).
     The normalised innovation squared ``ν = yᵀ S⁻¹ y`` (``y = b - C(q̂) r``) of a consistent
     filter is χ² with :data:`VECTOR_DOF` degrees of freedom; the block's health test sums it
     over a window.
-
-    Joseph form ``P = (I - K H) P (I - K H)ᵀ + K R Kᵀ``, which keeps ``P`` symmetric and
-    positive definite under rounding (the short form ``(I - K H) P`` does not); the gain is
-    ``K = P Hᵀ S⁻¹`` by a solve with ``S``, not an inverse.
 
     Parameters
     ----------
@@ -278,31 +271,15 @@ def batched_update_with_nis(
     Returns
     -------
     tuple of numpy.ndarray
-        The posterior ``(q̂ (B, 4), β̂ (B, 3), P (B, 6, 6))`` and ``ν`` ``(B,)``
+        The posterior ``(q̂ (B, 4), β̂ (B, 3), P (B, 6, 6))`` (new arrays) and ``ν`` ``(B,)``
         (dimensionless; 0 where not ``valid``).
     """
-    predicted = np.empty((q_hat.shape[0], 3))
-    rotate_rows(q_hat, ref, predicted)  # C(q̂) r
-    h = np.zeros((q_hat.shape[0], 3, 6))
-    h[:, :, :3] = _skew(predicted)
-    r = sigma**2 * np.eye(3)
-    pht = p @ np.swapaxes(h, -1, -2)
-    s = h @ pht + r
-    k = np.swapaxes(np.linalg.solve(s, np.swapaxes(pht, -1, -2)), -1, -2)
-    innovation = body - predicted
-    dx = (k @ innovation[:, :, None])[:, :, 0]
-    ikh = np.eye(6) - k @ h
-    p_new = ikh @ p @ np.swapaxes(ikh, -1, -2) + k @ r @ np.swapaxes(k, -1, -2)
-    q_new, b_new = reset(q_hat, bias, dx)
-    keep = np.asarray(valid, bool)
-    # S⁻¹ y without a second solve: H δx = H P Hᵀ S⁻¹ y = (S - R) S⁻¹ y and R = σ² I give S⁻¹ y = (y - H δx) / σ²
-    nis = np.einsum("bi,bi->b", innovation, innovation - (h @ dx[:, :, None])[:, :, 0]) / sigma**2
-    return (
-        np.where(keep[:, None], q_new, q_hat),
-        np.where(keep[:, None], b_new, bias),
-        np.where(keep[:, None, None], p_new, p),
-        np.where(keep, nis, 0.0),
-    )
+    q, b, cov = (np.array(a, dtype=float, order="C") for a in (q_hat, bias, p))  # copies, updated in place
+    body, ref = np.ascontiguousarray(body, dtype=float), np.ascontiguousarray(ref, dtype=float)
+    keep = np.ascontiguousarray(np.broadcast_to(np.asarray(valid, bool), q.shape[:1]))
+    nis = np.empty(q.shape[0])
+    vector_update_rows(q, b, cov, body, ref, float(sigma), keep, np.empty(WORK_SHAPE), nis)
+    return q, b, cov, nis
 
 
 def batched_update(
