@@ -299,9 +299,10 @@ def _covariance_propagation(phi, p, dt, sigma_v, sigma_u, a, p_next) -> None:
                 a[i, j] = acc
             else:
                 a[i, j] = p[i, j]
-    q_angle = sigma_v**2 * dt + sigma_u**2 * dt**3 / 3.0
-    q_cross = -(sigma_u**2) * dt**2 / 2.0
-    q_bias = sigma_u**2 * dt
+    su2 = sigma_u * sigma_u  # products, not powers: numba's and Python's ** may round apart
+    q_angle = sigma_v * sigma_v * dt + su2 * (dt * dt * dt) / 3.0
+    q_cross = -su2 * (dt * dt) / 2.0
+    q_bias = su2 * dt
     for i in range(6):
         for j in range(i + 1):
             if j < 3:
