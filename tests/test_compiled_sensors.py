@@ -21,6 +21,7 @@ from adcs_toolbox.dynamics import RigidBody
 from adcs_toolbox.estimation import TriadEstimator
 from adcs_toolbox.experiments import Scenario, sensor_blocks
 from adcs_toolbox.sensors import Magnetometer, RateGyro, SunSensor
+from adcs_toolbox.sensors._kernels import tilt
 from adcs_toolbox.sim import Block, CompiledStep, Diagram, Draw, Port, simulate
 from adcs_toolbox.sim.block import StepContext
 
@@ -253,3 +254,9 @@ def _sample(block, u, runs):
     x = block.initial_state(len(runs), ctx.rng)
     ctx.outputs = block.output(0.5, x, u, ctx)
     return {**ctx.outputs, "<state>": block.update(0.5, x, u, 0.01, ctx)}
+
+
+def test_tilt_of_no_direction_is_nan_not_an_exception():
+    """``s + n⊥ = 0`` (a zero sun vector and zero noise) has no direction: NaN, which the engines report."""
+    assert all(math.isnan(c) for c in tilt(0.0, 0.0, 0.0, 0.0, 0.0, 0.0))
+    np.testing.assert_array_equal(tilt(0.0, 0.0, 1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 1.0))

@@ -21,7 +21,8 @@ The noise is drawn by the block (seeded streams, one per run; in the compiled en
 before the loop, from the same streams in the same order) and passed in, so a run's
 numbers depend only on its own row. Results go into caller-supplied arrays, no
 allocation, no ``fastmath``. ``NUMBA_DISABLE_JIT=1`` runs this source as Python. The
-textbook forms the tests hold them to are in ``tests/reference/sensors.py``.
+textbook forms the tests hold them to are in ``tests/reference/sensors.py``. The rate
+gyro's kernels, in the same form, are in :mod:`adcs_toolbox.sensors._gyro_kernels`.
 """
 
 from __future__ import annotations
@@ -43,12 +44,6 @@ __all__ = [
     "sun_sensor_row",
     "sun_sensor_sample",
     "sun_sensor_output_step",
-    "gyro_output_row",
-    "gyro_output_rows",
-    "gyro_update_row",
-    "gyro_update_rows",
-    "gyro_output_step",
-    "gyro_update_step",
 ]
 
 
@@ -60,12 +55,17 @@ def tilt(s1, s2, s3, n1, n2, n3):
     axis, ``n⊥`` is an isotropic 2-D normal in the plane normal to ``s``, so the tangent
     of the angular error is Rayleigh(σ) distributed (``tan²(error) / σ²`` is chi-square
     with 2 degrees of freedom; for σ = 0.1° tangent and angle differ by 1e-6 relative).
+    A zero ``s + n⊥`` (a zero ``s``: no direction) gives NaN, which the engines report as a
+    non-finite output, rather than raising ``ZeroDivisionError`` inside the kernel (a kernel
+    that cannot raise also lets numba drop the reference counting of its callers' row views).
     """
     along = n1 * s1 + n2 * s2 + n3 * s3
     t1 = s1 + (n1 - along * s1)
     t2 = s2 + (n2 - along * s2)
     t3 = s3 + (n3 - along * s3)
     norm = math.sqrt(t1 * t1 + t2 * t2 + t3 * t3)
+    if norm == 0.0:
+        return math.nan, math.nan, math.nan
     return t1 / norm, t2 / norm, t3 / norm
 
 
@@ -76,12 +76,6 @@ def _unit(v1, v2, v3):
     if norm > 0.0:
         return v1 / norm, v2 / norm, v3 / norm
     return 0.0, 0.0, 0.0
-
-
-@row_kernel
-def _row(table, b):
-    """Row ``b`` of a ``(B, k)`` table, or its only row when it has one (shared by all runs)."""
-    return table[b if table.shape[0] > 1 else 0]
 
 
 # --------------------------------------------------------------------------------------
@@ -502,117 +496,3 @@ def sun_sensor_output_step(
         out,
         valid,
     )
-
-
-# --------------------------------------------------------------------------------------
-# Rate gyro
-# --------------------------------------------------------------------------------------
-
-
-@row_kernel
-def gyro_output_row(omega, bias, noise, noisy, omega_meas) -> None:
-    """:func:`gyro_output_rows` of one run, on its (3,) rows."""
-    for i in range(3):
-        w = omega[i] + bias[i]
-        if noisy:
-            w = w + noise[i]
-        omega_meas[i] = w
-
-
-@kernel
-def gyro_output_rows(
-    omega: np.ndarray, bias: np.ndarray, noise: np.ndarray, noisy: bool, omega_meas: np.ndarray
-) -> None:
-    """The measured rate ``ω_m = ω + β + n_v`` of every run (Farrenkopf's gyro model), added in that order.
-
-    Parameters
-    ----------
-    omega : numpy.ndarray, shape (B, 3)
-        True body rates, rad/s.
-    bias : numpy.ndarray, shape (B, 3)
-        Gyro biases β, rad/s.
-    noise : numpy.ndarray, shape (B, 3) or (1, 3)
-        White noise ``n_v`` of this sample, rad/s.
-    noisy : bool
-        Add the noise (False for a noise-free gyro).
-    omega_meas : numpy.ndarray, shape (B, 3)
-        Out: ``ω_m``, rad/s.
-    """
-    for b in range(omega_meas.shape[0]):
-        gyro_output_row(omega[b], bias[b], noise[b if noise.shape[0] > 1 else 0], noisy, omega_meas[b])
-
-
-@row_kernel
-def gyro_update_row(t, dt, bias, jump, jump_s, jumps, noise, walks, bias_next) -> None:
-    """:func:`gyro_update_rows` of one run, on its (3,) rows."""
-    due = jumps and t < jump_s <= t + dt
-    for i in range(3):
-        v = bias[i]
-        if due:
-            v = v + jump[i]
-        if walks:
-            v = v + noise[i]
-        bias_next[i] = v
-
-
-@kernel
-def gyro_update_rows(
-    t: float,
-    dt: float,
-    bias: np.ndarray,
-    jump: np.ndarray,
-    jump_s: float,
-    jumps: bool,
-    noise: np.ndarray,
-    walks: bool,
-    bias_next: np.ndarray,
-) -> None:
-    """The gyro bias one sample later: ``β_{k+1} = β_k (+ Δβ) + σ_u √Δt n_u``, added in that order.
-
-    Parameters
-    ----------
-    t : float
-        Time of this sample, s.
-    dt : float
-        Sample period Δt, s.
-    bias : numpy.ndarray, shape (B, 3)
-        The biases β_k, rad/s.
-    jump : numpy.ndarray, shape (3,)
-        The injected bias step Δβ, rad/s, added once, at the sample whose interval
-        ``(t, t + dt]`` holds ``jump_s``.
-    jump_s : float
-        Time of the bias step, s.
-    jumps : bool
-        The bias step is non-zero.
-    noise : numpy.ndarray, shape (B, 3) or (1, 3)
-        This sample's random-walk increments ``σ_u √Δt n_u``, rad/s.
-    walks : bool
-        Add the increments (False without a random walk).
-    bias_next : numpy.ndarray, shape (B, 3)
-        Out: β_{k+1}, rad/s.
-    """
-    for b in range(bias_next.shape[0]):
-        gyro_update_row(t, dt, bias[b], jump, jump_s, jumps, noise[b if noise.shape[0] > 1 else 0], walks, bias_next[b])
-
-
-@kernel
-def gyro_output_step(t, x, omega, noisy, jump, jump_s, jumps, walks, noise, omega_meas, gyro_bias) -> None:
-    """:func:`gyro_output_row` in the compiled engine's convention (``sim.block.CompiledStep``).
-
-    ``x`` (3,) the run's bias (rad/s); input ``omega`` (3,, rad/s); the parameters of
-    :func:`gyro_update_step` (``noisy`` is read here); this sample's ``noise`` (3,, rad/s);
-    outputs ``omega_meas`` and ``gyro_bias`` (a copy of ``x``), rad/s; ``t`` (s) unused.
-    """
-    gyro_output_row(omega, x, noise, noisy, omega_meas)
-    for i in range(3):
-        gyro_bias[i] = x[i]
-
-
-@kernel
-def gyro_update_step(t, x, omega, noisy, jump, jump_s, jumps, walks, noise, dt, x_next) -> None:
-    """:func:`gyro_update_row` in the compiled engine's convention, into ``x_next`` (3,).
-
-    Arguments as :func:`gyro_output_step`; ``noise`` is this sample's random-walk increment
-    (rad/s) and ``dt`` the sample period (s).
-    """
-    gyro_update_row(t, dt, x, jump, jump_s, jumps, noise, walks, x_next)

@@ -11,7 +11,7 @@ from numpy.typing import ArrayLike
 from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.core.validation import nonnegative_float, positive_float
 from adcs_toolbox.sensors._common import vector3
-from adcs_toolbox.sensors._kernels import gyro_output_rows, gyro_output_step, gyro_update_rows, gyro_update_step
+from adcs_toolbox.sensors._gyro_kernels import gyro_output_rows, gyro_output_step, gyro_update_rows, gyro_update_step
 from adcs_toolbox.sim.block import Block, CompiledStep, Draw, Port, StateLayout, StepContext
 
 __all__ = ["RateGyro"]
@@ -48,7 +48,7 @@ class RateGyro(Block):
     scored against the true bias (output ``gyro_bias``).
 
     A run's reading and bias step are computed by the per-run kernels
-    :func:`adcs_toolbox.sensors._kernels.gyro_output_row` and ``gyro_update_row``, which
+    :func:`adcs_toolbox.sensors._gyro_kernels.gyro_output_row` and ``gyro_update_row``, which
     both engines run (the Python loop through their batched loops, the compiled loop through
     :meth:`compiled`). The initial bias is drawn in :meth:`initial_state`, before either loop.
 
