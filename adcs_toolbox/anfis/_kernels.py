@@ -33,21 +33,19 @@ from typing import NamedTuple
 
 import numpy as np
 
+from adcs_toolbox.anfis.membership import _FLOOR as FLOOR  # the piecewise-linear families' floor on μ
 from adcs_toolbox.core._kernels import kernel, row_kernel
 
 __all__ = [
     "InferenceParameters",
     "FAMILY_CODES",
-    "LOG_FLOOR",
-    "log_membership",
+    "log_memberships",
     "anfis_row",
     "anfis_rows",
 ]
 
 GAUSS, GBELL, GAUSS2, TRAP, TRI = 0, 1, 2, 3, 4
 FAMILY_CODES = {"gauss": GAUSS, "gbell": GBELL, "gauss2": GAUSS2, "trap": TRAP, "tri": TRI}
-FLOOR = 1e-16  # the piecewise-linear families' floor on μ (membership._FLOOR)
-LOG_FLOOR = math.log(FLOOR)
 
 
 class InferenceParameters(NamedTuple):
@@ -111,41 +109,88 @@ def _maximum(a: float, b: float) -> float:
 
 
 @row_kernel
-def log_membership(family: int, x: float, p: np.ndarray) -> float:
-    """``log μ(x)`` of one MF of a family (:data:`FAMILY_CODES`) with parameters ``p`` (P,).
+def _gauss(x: float, sigma: float, c: float) -> float:
+    """``log μ`` of a Gaussian (gaussmf): ``-½ ((x - c) / σ)²``."""
+    z = _divide(x - c, sigma)
+    return -0.5 * z * z
 
-    The formulas of :mod:`adcs_toolbox.anfis.membership`, in its parameter order:
 
-    * ``gauss`` ``(σ, c)``: ``-½ ((x - c) / σ)²``;
-    * ``gbell`` ``(a, b, c)``: ``-log(1 + |(x - c) / a|^{2b})``;
-    * ``gauss2`` ``(σ1, c1, σ2, c2)``: the left Gaussian flank below ``c1`` plus the right
-      one above ``c2``, 0 between;
-    * ``trap`` ``(a, b, c, d)``: ``log max(min((x - a)/(b - a), (d - x)/(d - c), 1), 1e-16)``;
-    * ``tri`` ``(a, b, c)``: ``log max(min((x - a)/(b - a), (c - x)/(c - b)), 1e-16)``.
-    """
-    if family == GAUSS:
-        z = _divide(x - p[1], p[0])
-        return -0.5 * z * z
-    if family == GBELL:
-        z = abs(_divide(x - p[2], p[0]))
-        return -math.log1p(z ** (2.0 * p[1]))
-    if family == GAUSS2:
-        left = 0.0
-        right = 0.0
-        if x < p[1]:
-            z = _divide(x - p[1], p[0])
-            left = -0.5 * (z * z)
-        if x > p[3]:
-            z = _divide(x - p[3], p[2])
-            right = -0.5 * (z * z)
-        return left + right
-    if family == TRAP:
-        rise = _divide(x - p[0], p[1] - p[0])
-        fall = _divide(p[3] - x, p[3] - p[2])
-        return math.log(_maximum(_minimum(_minimum(rise, fall), 1.0), FLOOR))
-    rise = _divide(x - p[0], p[1] - p[0])  # TRI
-    fall = _divide(p[2] - x, p[2] - p[1])
+@row_kernel
+def _bell(x: float, a: float, b: float, c: float) -> float:
+    """``log μ`` of a generalised bell (gbellmf): ``-log(1 + |(x - c) / a|^{2b})``."""
+    z = abs(_divide(x - c, a))
+    return -math.log1p(z ** (2.0 * b))
+
+
+@row_kernel
+def _gauss2(x: float, sigma1: float, c1: float, sigma2: float, c2: float) -> float:
+    """``log μ`` of a two-sided Gaussian (gauss2mf): the left flank below ``c1`` plus the right one above ``c2``."""
+    left = 0.0
+    right = 0.0
+    if x < c1:
+        z = _divide(x - c1, sigma1)
+        left = -0.5 * (z * z)
+    if x > c2:
+        z = _divide(x - c2, sigma2)
+        right = -0.5 * (z * z)
+    return left + right
+
+
+@row_kernel
+def _trapezoid(x: float, a: float, b: float, c: float, d: float) -> float:
+    """``log μ`` of a trapezoid (trapmf): ``log max(min((x - a)/(b - a), (d - x)/(d - c), 1), 1e-16)``."""
+    rise = _divide(x - a, b - a)
+    fall = _divide(d - x, d - c)
+    return math.log(_maximum(_minimum(_minimum(rise, fall), 1.0), FLOOR))
+
+
+@row_kernel
+def _triangle(x: float, a: float, b: float, c: float) -> float:
+    """``log μ`` of a triangle (trimf): ``log max(min((x - a)/(b - a), (c - x)/(c - b)), 1e-16)``."""
+    rise = _divide(x - a, b - a)
+    fall = _divide(c - x, c - b)
     return math.log(_maximum(_minimum(rise, fall), FLOOR))
+
+
+@row_kernel
+def log_memberships(family: int, x: np.ndarray, mf_input: np.ndarray, premises: np.ndarray, out: np.ndarray) -> None:
+    """Layer 1: ``log μ`` of every MF of a family at one input row, into ``out`` (>= M,).
+
+    The formulas of :mod:`adcs_toolbox.anfis.membership`, in the same expressions and
+    parameter order (``_gauss``, ``_bell``, ``_gauss2``, ``_trapezoid``, ``_triangle``).
+    One loop per family: a branch on the family inside the loop over MFs made the
+    inference 3.5x slower.
+
+    Parameters
+    ----------
+    family : int
+        A value of :data:`FAMILY_CODES`.
+    x : numpy.ndarray, shape (d,)
+        The inputs.
+    mf_input : numpy.ndarray of int, shape (M,)
+        Input read by each MF.
+    premises : numpy.ndarray, shape (M, P)
+        MF parameters.
+    out : numpy.ndarray, shape (>= M,)
+        Out: ``log μ`` (dimensionless, <= 0 for valid parameters).
+    """
+    n = mf_input.shape[0]
+    p = premises
+    if family == GAUSS:
+        for m in range(n):
+            out[m] = _gauss(x[mf_input[m]], p[m, 0], p[m, 1])
+    elif family == GBELL:
+        for m in range(n):
+            out[m] = _bell(x[mf_input[m]], p[m, 0], p[m, 1], p[m, 2])
+    elif family == GAUSS2:
+        for m in range(n):
+            out[m] = _gauss2(x[mf_input[m]], p[m, 0], p[m, 1], p[m, 2], p[m, 3])
+    elif family == TRAP:
+        for m in range(n):
+            out[m] = _trapezoid(x[mf_input[m]], p[m, 0], p[m, 1], p[m, 2], p[m, 3])
+    else:
+        for m in range(n):
+            out[m] = _triangle(x[mf_input[m]], p[m, 0], p[m, 1], p[m, 2])
 
 
 @row_kernel
@@ -185,8 +230,7 @@ def anfis_row(
     """
     n_mfs = mf_input.shape[0]
     n_rules, n_terms, n_out = theta.shape
-    for m in range(n_mfs):  # layer 1
-        work[m] = log_membership(family, x[mf_input[m]], premises[m])
+    log_memberships(family, x, mf_input, premises, work)  # layer 1
     largest = -math.inf
     for r in range(n_rules):  # layer 2
         total = 0.0

@@ -487,6 +487,7 @@ class SafeANFISController(ANFISController):
         self.gains = gains
         self.correction_max = positive_float(correction_max, "correction_max")
         self._pd = QuaternionPID(gains, q_cmd, UNLIMITED_TORQUE_NM)
+        self._safe_args = self._safe_parameters() if self._inference is not None else None
 
     def output(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], ctx: StepContext) -> dict:
         """The PD's command plus the bounded correction, saturated.
@@ -510,7 +511,7 @@ class SafeANFISController(ANFISController):
         batch = x.shape[0]
         if self._inference is not None:
             torque = np.empty((batch, 3))
-            _safe_torque_rows(u["q"], u["omega"], *self._safe_parameters(), torque)
+            _safe_torque_rows(u["q"], u["omega"], *self._safe_args, torque)
             return {"torque": torque}
         pd_torque = self._pd.output(t, np.zeros((batch, self._pd.n_states)), u, ctx)["torque"]
         correction = np.asarray(self.model.predict(self.features(t, x, u, ctx))).reshape(batch, 3)
@@ -544,7 +545,7 @@ class SafeANFISController(ANFISController):
         if self._inference is None:
             return None
         work = np.zeros(_SAFE_WORK + self._inference.work_size)
-        return _step(_safe_torque_step, (*self._safe_parameters(), work))
+        return _step(_safe_torque_step, (*self._safe_args, work))
 
 
 def _step(output: Any, params: tuple) -> CompiledStep:
