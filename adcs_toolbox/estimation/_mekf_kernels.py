@@ -24,20 +24,17 @@ after each update.
   degrees of freedom (:func:`chi2_log_sf`, the Poisson-sum form of the χ² tail for even
   degrees of freedom, Abramowitz & Stegun 1964, §26.4).
 
-How the kernels are written (as :mod:`adcs_toolbox.core._kernels`): a per-run kernel
-(``row_kernel``, inlined into its callers) on one run's rows, with its 6x6 and 3x3 work
-matrices in a caller-provided ``work`` buffer of :data:`WORK_SHAPE` (no allocation); batched
-kernels that loop it over the runs; thin adapters in the compiled engine's convention
-(``sim.block.CompiledStep``). No ``fastmath``, so a run's numbers do not depend on its batch.
-The quaternion product, rotation, exponential and normalisation are the core attitude kernels.
-The independent reference is :class:`~adcs_toolbox.estimation.mekf.FilterpyMEKF`.
+As in :mod:`adcs_toolbox.core._kernels`: per-run kernels (``row_kernel``, inlined into their
+callers) with their 6x6 work matrices in a caller's ``work`` buffer of :data:`WORK_SHAPE` (no
+allocation), batched kernels looping them over the runs, thin adapters in the compiled
+engine's convention (``sim.block.CompiledStep``); no ``fastmath``, so a run's numbers do not
+depend on its batch. The quaternion product, rotation, exponential and normalisation are the
+core attitude kernels. The independent reference is ``mekf.FilterpyMEKF``.
 """
 
 from __future__ import annotations
 
 import math
-
-import numpy as np
 
 from adcs_toolbox.core._kernels import kernel, multiply, normalize_quaternion, quat_exp_rows, rotate, row_kernel
 from adcs_toolbox.sim.block import StateLayout
@@ -94,35 +91,17 @@ WORK_SHAPE = (5, 6, 6)
 """Work matrices of one run: a product, ``I - K H`` or ``Φ``, ``[P Hᵀ, K]``, ``[b̂×]``, and vectors."""
 
 
-def _start(layout: StateLayout, name: str) -> int:
-    return layout.slice(name).start
-
-
-# field offsets (numba freezes module-level ints into the kernels)
-_Q, _BIAS, _COV, _COV_END = (
-    _start(STATE, "q"),
-    _start(STATE, "bias"),
-    _start(STATE, "covariance"),
-    STATE.slice("covariance").stop,
-)
-_TSU, _NIS_SUM, _NIS_DOF = _start(STATE, "time_since_update"), _start(STATE, "nis_sum"), _start(STATE, "nis_dof")
-_WINDOW, _HEALTHY = _start(STATE, "window_s"), _start(STATE, "healthy")
-_PQ, _PBIAS, _PCOV, _PCOV_END = (
-    _start(POSTERIOR, "q"),
-    _start(POSTERIOR, "bias"),
-    _start(POSTERIOR, "covariance"),
-    POSTERIOR.slice("covariance").stop,
-)
-_PTSU, _PNIS, _PDOF = _start(POSTERIOR, "time_since_update"), _start(POSTERIOR, "nis"), _start(POSTERIOR, "nis_dof")
+# field offsets in the rows (numba freezes module-level ints into the kernels)
+_Q, _BIAS, _COV, _TSU, _NIS_SUM, _NIS_DOF, _WINDOW, _HEALTHY = (STATE.slice(n).start for n in STATE.fields)
+_PQ, _PBIAS, _PCOV, _PTSU, _PNIS, _PDOF = (POSTERIOR.slice(n).start for n in POSTERIOR.fields)
+_COV_END, _PCOV_END = STATE.slice("covariance").stop, POSTERIOR.slice("covariance").stop
 _SUN_SIGMA, _MAG_SIGMA, _OBS_LIMIT, _MAX_DEAD, _GYRO_NOISE, _BIAS_WALK = 0, 1, 2, 3, 4, 5  # SETTINGS
 _WINDOW_S, _FALSE_ALARM, _START, _MARGIN = 6, 7, 8, 9
 _A, _M, _G, _H, _V = 0, 1, 2, 3, 4  # work slots (see WORK_SHAPE)
 _OMEGA, _TURN, _DX, _SUN_REF, _MAG_REF, _INNOVATION = 0, 1, 2, 3, 4, 5  # rows of the vector slot _V
 
 
-# --------------------------------------------------------------------------------------
-# Small pieces of one run
-# --------------------------------------------------------------------------------------
+# ---- small pieces of one run ---------------------------------------------------------
 
 
 @kernel
@@ -211,9 +190,7 @@ def _joseph(p, hs, g, sigma2, ikh, a) -> None:
             p[j, i] = p[i, j]
 
 
-# --------------------------------------------------------------------------------------
-# The filter's steps for one run
-# --------------------------------------------------------------------------------------
+# ---- the filter's steps for one run -------------------------------------------------
 
 
 @row_kernel
@@ -369,16 +346,16 @@ def chi2_log_sf(x: float, dof: float) -> float:
 
         P(χ²_2m > x) = Σ_{k<m} e^{-y} y^k / k!,   y = x / 2
 
-    summed from its largest term outwards (the terms fall off monotonically on both sides,
-    so the sum stops when they no longer count) and taken as a logarithm, so that it neither
-    underflows for large ``y`` nor needs more than a few dozen terms.
+    summed from its largest term outwards until the terms (falling off monotonically on both
+    sides) no longer count, about 9 √y of them, and taken as a logarithm, so that it does not
+    underflow far in the tail. Its relative error is about 1e-16 per degree of freedom.
 
     Parameters
     ----------
     x : float
-        The statistic (dimensionless); NaN gives ``-inf``, ``x <= 0`` gives 0.
+        The statistic (dimensionless); NaN and ``inf`` give ``-inf``, ``x <= 0`` gives 0.
     dof : float
-        Degrees of freedom (an even whole number, 2 per vector update).
+        Degrees of freedom (an even whole number: 2 per vector update).
 
     Returns
     -------
@@ -408,9 +385,7 @@ def chi2_log_sf(x: float, dof: float) -> float:
     return log_peak + math.log(total)
 
 
-# --------------------------------------------------------------------------------------
-# The block's output (measurement updates and read-outs) and update (propagation, health)
-# --------------------------------------------------------------------------------------
+# ---- the block's output (updates, read-outs) and update (propagation, health) --------
 
 
 @row_kernel
@@ -444,20 +419,11 @@ def _readout(x, omega_meas, bias, p, nis_total, sun_ok, mag_ok, settings, y) -> 
 def mekf_output_row(x, u, settings, work, q_est, bias_est, covariance, y) -> None:
     """:meth:`MEKFEstimator.output` of one run: the sun update (if taken), the magnetometer update, the read-outs.
 
-    Parameters
-    ----------
-    x : numpy.ndarray, shape (48,)
-        The run's state (:data:`STATE`, the prior of this sample).
-    u : tuple of numpy.ndarray
-        The run's input rows ``(sun_body, mag_dir, sun_eci, mag_eci, sun_valid, mag_valid, omega_meas)``.
-    settings : numpy.ndarray, shape (10,)
-        The block's values of :data:`SETTINGS`.
-    work : numpy.ndarray, shape WORK_SHAPE
-        Work matrices.
-    q_est, bias_est, covariance : numpy.ndarray, shapes (4,), (3,), (6, 6)
-        Out: the posterior.
-    y : tuple of numpy.ndarray
-        Out: the rows of the other output ports (see :func:`_readout`).
+    ``x`` (48,) the run's state (:data:`STATE`, the prior of this sample); ``u`` its input rows
+    ``(sun_body, mag_dir, sun_eci, mag_eci, sun_valid, mag_valid, omega_meas)``; ``settings`` the
+    block's values of :data:`SETTINGS`; ``work`` of :data:`WORK_SHAPE`. Out: the posterior
+    ``q_est`` (4,), ``bias_est`` (3,, rad/s), ``covariance`` (6, 6), and the rows ``y`` of the
+    other output ports (see ``_readout``).
     """
     sun_body, mag_dir, sun_eci, mag_eci, sun_valid, mag_valid, omega_meas = u
     for i in range(4):
@@ -503,31 +469,18 @@ def _finish(t, x, tsu, nis, nis_dof, dt, settings, x_next) -> None:
 
 
 @row_kernel
-def mekf_update_row(t, x, omega_meas, q, bias, p, tsu, nis, nis_dof, settings, dt, work, x_next) -> None:
-    """:meth:`MEKFEstimator.update` of one run: the posterior propagated with the gyro to the next prior, and the
-    health test.
+def mekf_update_row(t, x, omega_meas, post, settings, dt, work, x_next) -> None:
+    """:meth:`MEKFEstimator.update` of one run: the posterior propagated with the gyro to the next prior, and
+    the health test.
 
-    Parameters
-    ----------
-    t : float
-        Time of this sample, s.
-    x : numpy.ndarray, shape (48,)
-        The run's state at this sample (:data:`STATE`; its health window).
-    omega_meas : numpy.ndarray, shape (3,)
-        Gyro reading, rad/s.
-    q, bias, p : numpy.ndarray, shapes (4,), (3,), (6, 6)
-        This sample's posterior (the outputs ``q_est``, ``bias_est``, ``covariance``).
-    tsu, nis, nis_dof : float
-        This sample's outputs ``time_since_update`` (s), ``nis`` and ``nis_dof``.
-    settings : numpy.ndarray, shape (10,)
-        The block's values of :data:`SETTINGS` (the rate noise density is ``gyro_noise_radps √dt``).
-    dt : float
-        Filter period, s.
-    work : numpy.ndarray, shape WORK_SHAPE
-        Work matrices.
-    x_next : numpy.ndarray, shape (48,)
-        Out: the state at the next sample.
+    ``t`` the sample's time, s; ``x`` (48,) the run's state at this sample (:data:`STATE`: its
+    health window); ``omega_meas`` (3,) the gyro reading, rad/s; ``post`` the sample's outputs
+    ``(q_est (4,), bias_est (3,), covariance (6, 6), time_since_update, nis, nis_dof)``;
+    ``settings`` the block's values of :data:`SETTINGS` (the rate noise density is
+    ``gyro_noise_radps √dt``); ``dt`` the filter period, s; ``work`` of :data:`WORK_SHAPE`;
+    ``x_next`` (48,) out: the state at the next sample.
     """
+    q, bias, p, tsu, nis, nis_dof = post
     sigma_v = settings[_GYRO_NOISE] * math.sqrt(dt)  # per-sample σ -> density
     q_next, bias_next = x_next[_Q : _Q + 4], x_next[_BIAS : _BIAS + 3]
     p_next = x_next[_COV:_COV_END].reshape((6, 6))
@@ -535,42 +488,14 @@ def mekf_update_row(t, x, omega_meas, q, bias, p, tsu, nis, nis_dof, settings, d
     _finish(t, x, tsu, nis, nis_dof, dt, settings, x_next)
 
 
-# --------------------------------------------------------------------------------------
-# Batched kernels: the per-run kernels over the rows of (B, ...) arrays
-# --------------------------------------------------------------------------------------
+# ---- batched kernels: the per-run kernels over the rows of (B, ...) arrays -----------
 
 
 @kernel
-def vector_update_rows(
-    q: np.ndarray,
-    bias: np.ndarray,
-    p: np.ndarray,
-    body: np.ndarray,
-    ref: np.ndarray,
-    sigma: float,
-    valid: np.ndarray,
-    work: np.ndarray,
-    nis: np.ndarray,
-) -> None:
-    """:func:`vector_update_row` of the runs with ``valid``, in place; ``nis[b]`` its ν, 0 elsewhere.
-
-    Parameters
-    ----------
-    q, bias, p : numpy.ndarray, shapes (B, 4), (B, 3), (B, 6, 6)
-        Attitudes (scalar last), gyro biases (rad/s) and error covariances, updated in place.
-    body : numpy.ndarray, shape (B, 3)
-        Measured unit directions, body axes.
-    ref : numpy.ndarray, shape (B, 3) or (1, 3)
-        The same directions, inertial axes (unit).
-    sigma : float
-        Angular noise, rad.
-    valid : numpy.ndarray of bool, shape (B,)
-        Runs that take the measurement.
-    work : numpy.ndarray, shape WORK_SHAPE
-        Work matrices.
-    nis : numpy.ndarray, shape (B,)
-        Out: the normalised innovation squared (dimensionless).
-    """
+def vector_update_rows(q, bias, p, body, ref, sigma, valid, work, nis) -> None:
+    """:func:`vector_update_row` of the runs with ``valid`` (B,) of bool, in place on ``q`` (B, 4), ``bias``
+    (B, 3) and ``p`` (B, 6, 6); ``body`` (B, 3), ``ref`` (B, 3) or one (1, 3) for all; ``nis`` (B,) out
+    (0 where not ``valid``)."""
     for b in range(q.shape[0]):
         nis[b] = 0.0
         if valid[b]:
@@ -579,38 +504,9 @@ def vector_update_rows(
 
 
 @kernel
-def propagate_rows(
-    q: np.ndarray,
-    bias: np.ndarray,
-    p: np.ndarray,
-    omega_meas: np.ndarray,
-    dt: float,
-    sigma_v: float,
-    sigma_u: float,
-    work: np.ndarray,
-    q_next: np.ndarray,
-    bias_next: np.ndarray,
-    p_next: np.ndarray,
-) -> None:
-    """:func:`propagate_row` of every run.
-
-    Parameters
-    ----------
-    q, bias, p : numpy.ndarray, shapes (B, 4), (B, 3), (B, 6, 6)
-        Attitudes, gyro biases (rad/s) and error covariances.
-    omega_meas : numpy.ndarray, shape (B, 3)
-        Gyro readings, rad/s.
-    dt : float
-        Step, s.
-    sigma_v : float
-        Rate noise density, rad/s/√Hz.
-    sigma_u : float
-        Bias random walk, rad/s/√s.
-    work : numpy.ndarray, shape WORK_SHAPE
-        Work matrices.
-    q_next, bias_next, p_next : numpy.ndarray, shapes (B, 4), (B, 3), (B, 6, 6)
-        Out: the same at ``t + dt``.
-    """
+def propagate_rows(q, bias, p, omega_meas, dt, sigma_v, sigma_u, work, q_next, bias_next, p_next) -> None:
+    """:func:`propagate_row` of every run: the (B, ...) rows of ``q``, ``bias``, ``p`` and ``omega_meas`` into
+    those of ``q_next``, ``bias_next``, ``p_next``."""
     for b in range(q.shape[0]):
         propagate_row(
             q[b], bias[b], p[b], omega_meas[b], dt, sigma_v, sigma_u, work, q_next[b], bias_next[b], p_next[b]
@@ -647,26 +543,13 @@ def readout_rows(x, omega_meas, bias, p, nis_total, ok, settings, y) -> None:
 
 
 @kernel
-def mekf_update_rows(t, x, omega_meas, q, bias, p, post, settings, dt, work, x_next) -> None:
-    """:func:`mekf_update_row` of every run: posteriors ``q`` (B, 4), ``bias`` (B, 3), ``p`` (B, 6, 6) and
-    ``post = (tsu, nis, nis_dof)``, each (B, 1), into ``x_next`` (B, 48)."""
-    tsu, nis, nis_dof = post
+def mekf_update_rows(t, x, omega_meas, post, settings, dt, work, x_next) -> None:
+    """:func:`mekf_update_row` of every run: ``post = (q, bias, p, tsu, nis, nis_dof)`` the output ports'
+    (B, ...) arrays, into ``x_next`` (B, 48)."""
+    q, bias, p, tsu, nis, nis_dof = post
     for b in range(x.shape[0]):
-        mekf_update_row(
-            t,
-            x[b],
-            omega_meas[b],
-            q[b],
-            bias[b],
-            p[b],
-            tsu[b, 0],
-            nis[b, 0],
-            nis_dof[b, 0],
-            settings,
-            dt,
-            work,
-            x_next[b],
-        )
+        row = (q[b], bias[b], p[b], tsu[b, 0], nis[b, 0], nis_dof[b, 0])
+        mekf_update_row(t, x[b], omega_meas[b], row, settings, dt, work, x_next[b])
 
 
 @kernel
@@ -678,9 +561,7 @@ def finish_rows(t, x, post, dt, settings, x_next) -> None:
         _finish(t, x[b], tsu[b, 0], nis[b, 0], nis_dof[b, 0], dt, settings, x_next[b])
 
 
-# --------------------------------------------------------------------------------------
-# The compiled engine's adapters (sim.block.CompiledStep)
-# --------------------------------------------------------------------------------------
+# ---- the compiled engine's adapters (sim.block.CompiledStep) -------------------------
 
 
 @kernel
@@ -714,4 +595,4 @@ def mekf_update_step(
     left in ``post`` at this sample."""
     q, bias = post[_PQ : _PQ + 4], post[_PBIAS : _PBIAS + 3]
     p = post[_PCOV:_PCOV_END].reshape((6, 6))
-    mekf_update_row(t, x, omega_meas, q, bias, p, post[_PTSU], post[_PNIS], post[_PDOF], settings, dt, work, x_next)
+    mekf_update_row(t, x, omega_meas, (q, bias, p, post[_PTSU], post[_PNIS], post[_PDOF]), settings, dt, work, x_next)

@@ -90,7 +90,10 @@ class MEKFEstimator(Block):
         be up to √2 times the σ the filter assumes; a lying sensor makes ``ν`` per update
         far larger than 2).
     backend : {"batched", "filterpy"}
-        numpy over the batch (default), or one ``filterpy`` filter per run (the reference).
+        ``"batched"`` (default): the filter's numba kernel, run by run over the batch, the same
+        kernel the compiled engine runs (:meth:`compiled`; the numpy batched filter it replaced
+        is gone); ``"filterpy"``: one ``filterpy`` filter per run in Python, the reference and
+        single-run baseline (it keeps a diagram in the Python loop).
     sample_time : float, optional
         Filter period, s.
     name : str
@@ -105,8 +108,10 @@ class MEKFEstimator(Block):
     Health: each vector update's normalised innovation squared ``ν = yᵀ S⁻¹ y`` is χ²(2)
     for a filter whose model holds (:data:`~adcs_toolbox.estimation.mekf.VECTOR_DOF`).
     Over each window of ``health_window_s`` the sum of the ``ν`` is compared with the
-    χ² bound of its degrees of freedom at ``1 - health_false_alarm`` (``scipy.stats.chi2``);
-    ``healthy`` is the last window's verdict, and ``observable`` is 0 while it fails. A
+    χ² bound of its degrees of freedom at ``1 - health_false_alarm``, that is its χ² tail
+    probability (at ``sum / health_margin``) with ``health_false_alarm``
+    (``_mekf_kernels.chi2_log_sf``, tested against ``scipy.stats.chi2``); every run's window
+    is its own. ``healthy`` is the last window's verdict, and ``observable`` is 0 while it fails. A
     sensor that lies (a stuck magnetometer, a gyro bias jump the bias walk cannot follow)
     makes the innovations too large for their covariance and fails the test some windows
     after the fault. Tested in the Table 2 case over 20 seeds (``tests/test_hardening.py``,
@@ -215,6 +220,8 @@ class MEKFEstimator(Block):
             raise ValidationError(f"Expected `backend` in {BACKENDS}, got {backend!r}.")
         self.backend = backend
         self.sample_time = None if sample_time is None else positive_float(sample_time, "sample_time")
+        # the parameters the kernels read, in the order of _mekf_kernels.SETTINGS (rad, s, rad/s, rad/s/√s, -)
+        self._settings = np.array([float(getattr(self, name)) for name in SETTINGS])
 
     def initial_state(self, batch: int, rng: BatchGenerator) -> np.ndarray:
         """The prior ``q̂0, β̂0, P0`` and no time since an update, per run.
@@ -247,10 +254,6 @@ class MEKFEstimator(Block):
     def _sigma_v(self, dt: float) -> float:
         return self.gyro_noise_radps * np.sqrt(dt)  # per-sample σ -> density (the filterpy backend)
 
-    def _settings(self) -> np.ndarray:
-        """The parameters the kernels read, ``_mekf_kernels.SETTINGS`` (rad, s, rad/s, rad/s/√s, -)."""
-        return np.array([float(getattr(self, name)) for name in SETTINGS])
-
     def output(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], ctx: StepContext) -> dict:
         """Measurement updates of this sample, then the posterior.
 
@@ -277,7 +280,7 @@ class MEKFEstimator(Block):
         readouts = tuple(y[name] for name in _READOUTS)
         if self.backend == "batched":
             work = np.empty(WORK_SHAPE)
-            mekf_output_rows(x, rows, self._settings(), work, y["q_est"], y["bias_est"], y["covariance"], readouts)
+            mekf_output_rows(x, rows, self._settings, work, y["q_est"], y["bias_est"], y["covariance"], readouts)
             return y
         refs, ok = np.empty((2, batch, 3)), np.empty((batch, 2), dtype=bool)
         vector_inputs_rows(rows, refs[0], refs[1], ok)
@@ -292,7 +295,7 @@ class MEKFEstimator(Block):
                     kf.update(body[i], refs[j, i], sigma)
                     nis[i] += kf.nis
             q[i], bias[i], p[i] = kf.q, kf.bias, kf.covariance
-        readout_rows(x, rows[6], bias, p, nis, ok, self._settings(), readouts)
+        readout_rows(x, rows[6], bias, p, nis, ok, self._settings, readouts)
         return y
 
     def update(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], dt: float, ctx: StepContext) -> np.ndarray:
@@ -327,9 +330,7 @@ class MEKFEstimator(Block):
             for name in ("q_est", "bias_est", "covariance", "time_since_update", "nis", "nis_dof")
         )
         if self.backend == "batched":
-            mekf_update_rows(
-                t, x, omega, q, bias, p, (tsu, nis, dof), self._settings(), dt, np.empty(WORK_SHAPE), x_next
-            )
+            mekf_update_rows(t, x, omega, (q, bias, p, tsu, nis, dof), self._settings, dt, np.empty(WORK_SHAPE), x_next)
             return x_next
         sv, su = self._sigma_v(dt), self.gyro_bias_walk_radps_per_sqrt_s
         for i in range(x.shape[0]):
@@ -337,7 +338,7 @@ class MEKFEstimator(Block):
             kf.propagate(omega[i], dt, sv, su)
             x_next[i, self.state.slice("q")], x_next[i, self.state.slice("bias")] = kf.q, kf.bias
             x_next[i, self.state.slice("covariance")] = kf.covariance.reshape(-1)
-        finish_rows(t, x, (tsu, nis, dof), dt, self._settings(), x_next)
+        finish_rows(t, x, (tsu, nis, dof), dt, self._settings, x_next)
         return x_next
 
     def compiled(self) -> CompiledStep | None:
@@ -354,7 +355,7 @@ class MEKFEstimator(Block):
         if self.backend != "batched":
             return None
         return CompiledStep(
-            params=(self._settings(), np.zeros(WORK_SHAPE), np.zeros(POSTERIOR.size)),
+            params=(self._settings, np.zeros(WORK_SHAPE), np.zeros(POSTERIOR.size)),
             batched=(False, False, False),
             output=mekf_output_step,
             update=mekf_update_step,
