@@ -14,6 +14,7 @@ import pytest
 from adcs_toolbox.controllers import PIDGains, QuaternionPID
 from adcs_toolbox.core._kernels import kernel
 from adcs_toolbox.core.attitude import euler321_to_quat
+from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.dynamics import RigidBody
 from adcs_toolbox.errors import NonFiniteSignalError, StepSizeWarning, ValidationError
 from adcs_toolbox.sim import Block, Diagram, Port, StateLayout, compiled, simulate
@@ -185,3 +186,24 @@ def test_progress_bar_counts_runs_and_keeps_the_bits(capsys):
     for key in quiet.signals:
         np.testing.assert_array_equal(shown.signals[key], quiet.signals[key])
     assert shown.compile_seconds == 0.0  # the loop of this structure was ready
+
+
+@pytest.mark.parametrize("drawn_before", [0, 1, 7])
+def test_draw_rounds_are_the_calls_one_by_one(drawn_before):
+    """The engine's bulk draws against the same calls made one at a time (shared keys, kinds interleaved)."""
+    calls = [("normal", (3,), 0.5), ("uniform", (1,), 1.0), ("normal", (3,), 0.5), ("normal", (2, 2), 2.0)]
+    counts = [300, 300, 299, 5]
+    one, bulk = BatchGenerator(3, "x", [4, 9, 2]), BatchGenerator(3, "x", [4, 9, 2])
+    for rng in (one, bulk) * drawn_before:  # buffers part-used before, of a drawn key and of another
+        rng.normal((3,), 0.5), rng.normal((3,), 9.0)
+    expected = [[] for _ in calls]
+    for r in range(max(counts)):
+        for j, (kind, tail, scale) in enumerate(calls):
+            if r < counts[j]:
+                expected[j].append((one.normal(tail, scale) if kind == "normal" else one.uniform(tail)).copy())
+    for want, got in zip(expected, bulk.draw_rounds(calls, counts)):
+        np.testing.assert_array_equal(got, np.stack(want))
+    for _ in range(40):  # and the streams go on alike
+        np.testing.assert_array_equal(bulk.normal((3,), 0.5), one.normal((3,), 0.5))
+        np.testing.assert_array_equal(bulk.uniform((1,)), one.uniform((1,)))
+        np.testing.assert_array_equal(bulk.normal((3,), 9.0), one.normal((3,), 9.0))

@@ -113,6 +113,88 @@ class BatchGenerator:
         slot[1] += 1
         return out
 
+    def draw_rounds(self, calls: Sequence[tuple], counts: Sequence[int]) -> list:
+        """Many draws at once, the same numbers as the calls of :meth:`normal` / :meth:`uniform` they stand for.
+
+        Round ``r`` makes, in order, every call ``j`` with ``r < counts[j]`` (a block's
+        ``output`` draws at each sample, then its ``update`` draws). The numbers, the
+        buffers' refills and each run's stream are those of making the calls one by one,
+        but each run's generator fills whole blocks at once, and no per-call array is made.
+
+        Parameters
+        ----------
+        calls : sequence of (str, tuple, float)
+            ``(kind, tail, scale)``: ``"normal"`` (``normal(tail, scale)``) or ``"uniform"``
+            (``uniform(tail)`` on [0, 1), ``scale`` ignored).
+        counts : sequence of int
+            How many times each call is made.
+
+        Returns
+        -------
+        list of numpy.ndarray
+            One array per call, ``(counts[j], B, *tail)``: its draws in order.
+        """
+        keys = [(kind, tuple(tail), float(scale) if kind == "normal" else 1.0) for kind, tail, scale in calls]
+        state = {}  # key -> [left in the current buffer, refills, sequence length, new numbers]
+        for key in keys:
+            slot = self._buffers.get(key)
+            state[key] = [0, -1, 0, 0] if slot is None else [slot[0].shape[0] - slot[1], slot[2], 0, 0]
+        order: list = []  # (key, depth) of every refill, in the order each run's generator makes them
+        where = [np.empty(int(n), dtype=np.int64) for n in counts]
+        for r in range(max(counts, default=0)):
+            for j, key in enumerate(keys):
+                if r >= counts[j]:
+                    continue
+                st = state[key]
+                if st[0] == 0:
+                    st[1] += 1
+                    st[0] = _buffer_depth(st[1], key[1])
+                    order.append((key, st[0]))
+                    st[3] += st[0]
+                where[j][r] = st[2]
+                st[2] += 1
+                st[0] -= 1
+        fresh = self._fill(order)
+        sequences = {}
+        for key, st in state.items():
+            slot = self._buffers.get(key)
+            parts = [] if slot is None else [slot[0][slot[1] :]]
+            if key in fresh:
+                scaled = np.empty((st[3], self.batch, *key[1]))
+                np.multiply(np.swapaxes(fresh[key], 0, 1), key[2], out=scaled)  # as the buffers scale once
+                parts.append(scaled)
+                depth = next(d for k, d in reversed(order) if k == key)
+                self._buffers[key] = [scaled[st[3] - depth :], depth - st[0], st[1]]  # the last buffer, as left
+            elif slot is not None:
+                slot[1] += st[2]
+            sequences[key] = np.concatenate(parts) if len(parts) > 1 else (parts[0] if parts else None)
+        return [sequences[key][idx] for key, idx in zip(keys, where)]
+
+    def _fill(self, order: list) -> dict:
+        """Each key's new numbers ``(B, n, *tail)`` for the refills ``order`` ((key, depth), in each run's order).
+
+        A run's generator makes its numbers one after another whatever the calls, so the
+        refills of one kind that follow each other are one call per run (a normal of any
+        scale is a standard normal before it is scaled).
+        """
+        spans: dict = {}  # key -> list of column ranges in a run's stream
+        groups: list = []  # [kind, start, stop] of consecutive refills of one kind
+        total = 0
+        for key, depth in order:
+            size = depth * int(np.prod(key[1]))
+            spans.setdefault(key, []).append(np.arange(total, total + size))
+            if groups and groups[-1][0] == key[0]:
+                groups[-1][2] += size
+            else:
+                groups.append([key[0], total, total + size])
+            total += size
+        stream = np.empty((self.batch, total))
+        for row, g in enumerate(self._generators() if order else ()):
+            for kind, start, stop in groups:
+                out = stream[row, start:stop]
+                g.standard_normal(out=out) if kind == "normal" else g.random(out=out)
+        return {key: stream[:, np.concatenate(cols)].reshape(self.batch, -1, *key[1]) for key, cols in spans.items()}
+
     def standard_normal(self, tail: tuple = ()) -> np.ndarray:
         """Draw ``N(0, 1)`` samples of shape ``(B, *tail)``, one row per run.
 

@@ -34,7 +34,6 @@ import sys
 import tempfile
 import time
 from dataclasses import dataclass
-from functools import partial
 from pathlib import Path
 
 import numba
@@ -168,28 +167,15 @@ def draw_rows(spec: CompiledStep, rng: BatchGenerator, n_output: int, n_update: 
     list of numpy.ndarray
         One array per draw: ``(n_samples, B, *tail)``, or ``(1, 1, *tail)`` for a constant.
     """
-    rows: list = [[] for _ in spec.draws]
+    drawn = [j for j, d in enumerate(spec.draws) if d.kind != "constant"]
+    drawn.sort(key=lambda j: spec.draws[j].phase != "output")  # stable: the output's draws first
     calls = []
-    for j, d in enumerate(spec.draws):
-        if d.kind == "constant":
-            rows[j] = np.full((1, 1, *d.tail), float(d.value))
-            continue
-        scale = d.scale * math.sqrt(period) if d.sqrt_dt else d.scale
-        if d.kind == "normal":
-            calls.append((d.phase, rows[j], partial(rng.normal, tuple(d.tail), scale)))
-        else:
-            calls.append((d.phase, rows[j], partial(rng.uniform, tuple(d.tail))))
-    if not calls:
-        return [r if isinstance(r, np.ndarray) else np.stack(r) for r in rows]
-    outputs = [(row, draw) for phase, row, draw in calls if phase == "output"]
-    updates = [(row, draw) for phase, row, draw in calls if phase == "update"]
-    for s in range(n_output):
-        for row, draw in outputs:
-            row.append(draw())
-        if s < n_update:
-            for row, draw in updates:
-                row.append(draw())
-    return [r if isinstance(r, np.ndarray) else np.stack(r) for r in rows]
+    for j in drawn:
+        d = spec.draws[j]
+        calls.append((d.kind, tuple(d.tail), d.scale * math.sqrt(period) if d.sqrt_dt else d.scale))
+    counts = [n_output if spec.draws[j].phase == "output" else n_update for j in drawn]
+    rows = dict(zip(drawn, rng.draw_rounds(calls, counts)))  # each sample: the output draws, then the update's
+    return [rows[j] if j in rows else np.full((1, 1, *d.tail), float(d.value)) for j, d in enumerate(spec.draws)]
 
 
 def _structure(diagram: Diagram, specs: list, wanted: frozenset) -> tuple:
