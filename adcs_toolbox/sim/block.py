@@ -275,7 +275,9 @@ class CompiledStep:
         Continuous blocks: ``rate(x) -> float``, ``|ω|`` of the run's state, rad/s (the
         step-size guard).
     state_outputs : tuple of (str, int, int)
-        Output ports that are columns ``start:stop`` of the state (no kernel, no copy).
+        Continuous blocks: output ports that are columns ``start:stop`` of the state (no
+        kernel, no copy). A discrete block copies its state into its outputs in ``output``: a
+        view would show the updated state before the next sample, where the output is held.
     work_shape : tuple of int
         Shape of the ``step`` kernel's work buffer (``(0,)`` for none).
     draws : tuple of Draw

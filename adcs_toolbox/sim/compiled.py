@@ -141,6 +141,8 @@ def fallback_reason(diagram: Diagram, specs: list) -> str | None:
         views = {name for name, _, _ in spec.state_outputs}
         if spec.output is None and any(p.name not in views for p in block.outputs):
             return f"block {block.name!r} ({kind}) computes outputs but its compiled step has no `output` kernel"
+        if spec.state_outputs and not block.continuous:  # a view would show a new state before the next sample
+            return f"block {block.name!r} ({kind}) is discrete and has state_outputs (only continuous blocks may)"
         if spec.draws and block.continuous:
             return f"block {block.name!r} ({kind}) is continuous and draws random numbers (only discrete blocks may)"
         if not all(isinstance(d, Draw) for d in spec.draws):
