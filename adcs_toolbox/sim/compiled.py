@@ -534,7 +534,7 @@ def call(loop: CompiledLoop, batch: int, args: tuple, bar=None) -> float:
         made here, else 0.
     """
     first = 0.0
-    step = batch if bar is None or bar.disable else max(1, -(-batch // 20))
+    step = batch if bar is None else max(1, -(-batch // 20))
     for b0 in range(0, batch, step):
         b1 = min(batch, b0 + step)
         if loop.compile_seconds is None:

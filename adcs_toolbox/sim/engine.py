@@ -65,7 +65,7 @@ _COMPILED_DRAW_BYTES = 512 * 2**20
 
 
 def _port_floats(block, port) -> int:
-    return int(np.prod(port.shape, dtype=np.int64)) if port.shape else 1
+    return math.prod(port.shape)
 
 
 def estimate_memory_bytes(diagram: Diagram, n_samples: int, batch: int, log: Sequence[str] | None = None) -> int:
@@ -537,11 +537,12 @@ def _compiled_run(loop, diagram, grid, batch, seed, runs, failures, wanted, prog
     seq, check, when = np.full(batch, -1, np.int64), np.full(batch, -1, np.int64), np.zeros(batch)
     guard_k, guard_rate = np.full((batch, n_cont), -1, np.int64), np.zeros((batch, n_cont))
     options = (n_steps, dt, substeps, log_every, failures.raise_now, ticks, STEP_ANGLE_LIMIT_RAD, _GUARD_EVERY)
-    bar = tqdm(total=batch, desc="simulate (compiled)", unit="run", disable=not progress, leave=False)
+    bar = tqdm(total=batch, desc="simulate (compiled)", unit="run", leave=False) if progress else None
     first_call = compiled.call(
         program, batch, (*options, *args, failures.step, seq, check, when, guard_k, guard_rate), bar
     )
-    bar.close()
+    if bar is not None:
+        bar.close()
     new = np.flatnonzero(seq >= 0)
     n_checks = max(1, len(program.checks))
     # raising, the Python loop stops at the first failure: only the guard's crossings before it are noted
