@@ -102,7 +102,7 @@ def _saturate(values: np.ndarray, limit: float) -> None:
 def _anfis_torque_row(
     q, omega, q_cmd, family, mf_input, premises, rule_mfs, term_inputs, theta, torque_max, work, torque
 ) -> None:
-    """:class:`ANFISController` of one run: ``sat(f([q_e, ω]))`` of ``q`` (4,), ``omega`` (3,, rad/s).
+    """:class:`ANFISController` of one run: ``sat(f([q_e, ω]))`` of ``q`` (4,) and ``omega`` (3,), rad/s.
 
     ``q_cmd`` (4,), ``model``, ``torque_max`` (N·m), ``work`` (>= 6 + M + R) scratch; into
     ``torque`` (3,), N·m.
