@@ -25,6 +25,7 @@ files, so a changed kernel compiles anew).
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib.util
 import inspect
@@ -446,10 +447,23 @@ def generate(diagram: Diagram, specs: list, wanted: frozenset) -> _Source:
     return src
 
 
+@functools.cache
+def _package_digest() -> bytes:
+    """Hash of every source file of the package (the kernels a loop inlines live in many of them)."""
+    digest = hashlib.sha256()
+    root = Path(inspect.getfile(adcs_toolbox.core._kernels)).parents[1]
+    for path in sorted(root.rglob("*.py")):
+        digest.update(str(path.relative_to(root)).encode())
+        digest.update(path.read_bytes())
+    return digest.digest()
+
+
 def _fingerprint(text: str, specs: list) -> str:
-    """Hash of the source and of every kernel's source file (numba's disk cache does not see callees change)."""
+    """Hash of the source, of the package's sources and of every kernel's file (a user's block's kernels too):
+    numba's disk cache does not see a callee in another file change."""
     digest = hashlib.sha256(text.encode())
-    files = {inspect.getfile(adcs_toolbox.core._kernels)}
+    digest.update(_package_digest())
+    files = set()
     for spec in specs:
         for kern in _kernels_of(spec):
             if kern is not None:
