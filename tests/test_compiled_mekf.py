@@ -23,15 +23,16 @@ from scipy import stats
 from scipy.spatial.transform import Rotation
 
 from adcs_toolbox.controllers import PIDGains, QuaternionPID
+from adcs_toolbox.core._kernels import kernel
 from adcs_toolbox.core.attitude import euler321_to_quat, inertial_to_body, quat_multiply
 from adcs_toolbox.dynamics import RigidBody
 from adcs_toolbox.environment import KeplerOrbit, OrbitEnvironment, OrbitStarts
-from adcs_toolbox.errors import ValidationError
+from adcs_toolbox.errors import NonFiniteSignalError, ValidationError
 from adcs_toolbox.estimation import FilterpyMEKF, MEKFEstimator, batched_propagate, batched_update_with_nis
 from adcs_toolbox.estimation._mekf_kernels import POSTERIOR, STATE, chi2_log_sf
 from adcs_toolbox.sensors import Magnetometer, RateGyro, SunSensor
-from adcs_toolbox.sim import Diagram, simulate
-from adcs_toolbox.sim.block import StepContext
+from adcs_toolbox.sim import Block, Diagram, Port, simulate
+from adcs_toolbox.sim.block import CompiledStep, StepContext
 
 EPOCH = "2025-06-21T12:00:00"
 # a noon-midnight orbit at the June solstice: the shared run enters the Earth's shadow about
@@ -145,6 +146,56 @@ def test_the_filterpy_backend_stays_in_the_python_loop():
     with pytest.raises(ValidationError, match="'ekf' \\(MEKFEstimator\\) provides no compiled step"):
         simulate(reference, 1.0, DT, engine="compiled")
     assert "'ekf'" in simulate(reference, 0.1, DT).engine
+
+
+@kernel
+def _spin_step(t, x, omega, window, omega_out):
+    """The gyro reading, with an absurd rate (1e300 rad/s about x) in the run's window ``[window[0], window[1])`` s."""
+    for i in range(3):
+        omega_out[i] = omega[i]
+    if window[0] <= t < window[1]:
+        omega_out[0] = 1e300
+
+
+class _Spin(Block):
+    """Passes the gyro reading on, absurd in a window of each run: the MEKF's propagation overflows there."""
+
+    inputs = (Port("omega_meas", (3,), "rad/s"),)
+    outputs = (Port("omega_out", (3,), "rad/s"),)
+
+    def __init__(self, windows) -> None:
+        super().__init__("spin")
+        self.windows = np.atleast_2d(np.asarray(windows, dtype=float))
+
+    def output(self, t, x, u, ctx):
+        y = np.empty(u["omega_meas"].shape)
+        for b in range(y.shape[0]):
+            _spin_step(t, x[b], u["omega_meas"][b], self.windows[b if self.windows.shape[0] > 1 else 0], y[b])
+        return {"omega_out": y}
+
+    def compiled(self):
+        return CompiledStep(params=(self.windows,), batched=(True,), output=_spin_step)
+
+
+@pytest.mark.parametrize("on_nonfinite", ["mark", "raise"])
+def test_a_diverging_filter_fails_alike(on_nonfinite):
+    """The covariance of a run whose gyro reads 1e300 rad/s overflows: the same failure records, NaN logs, error."""
+    base = _loop(range(N_RUNS))
+    windows = np.array([[np.inf, np.inf], [5.0, 5.2], [np.inf, np.inf], [8.0, 9.0]])
+    connections = {"controller.q": "ekf.q_est", "controller.omega": "ekf.omega_est", "ekf.omega_meas": "spin.omega_out"}
+    diagram = Diagram([*base.blocks, _Spin(windows)], connections=connections)
+    if on_nonfinite == "raise":
+        messages = []
+        for engine in ("compiled", "python"):
+            with pytest.raises(NonFiniteSignalError, match="block .ekf., signal .<state>., run\\(s\\) 1,") as info:
+                simulate(diagram, 10.0, DT, batch=N_RUNS, seed=SEED, engine=engine, on_nonfinite="raise")
+            messages.append((type(info.value), str(info.value)))
+        assert messages[0] == messages[1]
+        return
+    fast, slow = _both(diagram, N_RUNS, t_final=10.0, on_nonfinite="mark")
+    _same(fast, slow)
+    assert list(slow.failed) == [False, True, False, True]
+    assert {f["block"] for f in slow.failures} == {"ekf"}
 
 
 # ---- the adapters against the block's Python methods, and the kernel against filterpy ----------------------------
