@@ -136,7 +136,9 @@ def pid_output_rows(
 
 
 @row_kernel
-def pid_update_row(q, omega, q_integral, omega_integral, q_cmd, gains, torque_max, dt, q_integral_next, omega_integral_next):
+def pid_update_row(
+    q, omega, q_integral, omega_integral, q_cmd, gains, torque_max, dt, q_integral_next, omega_integral_next
+):
     """:func:`pid_update_rows` of one run (arguments as :func:`pid_output_row`), into the (3,) ``*_next``."""
     q_e = _error_vector(q, q_cmd)
     for i in range(3):

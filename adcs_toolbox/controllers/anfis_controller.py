@@ -391,7 +391,7 @@ class IntegratedANFIS(RegressorBlock):
         numpy.ndarray, shape (B, 41)
         """
         out = np.empty((x.shape[0], N_FEATURES))
-        observer_feature_rows(*(u[p.name] for p in self.inputs), self.q_cmd[None], out)
+        observer_feature_rows(*(u[p.name] for p in self.inputs), self.q_cmd[None], out)  # type: ignore[call-arg]  # star-args over kernels
         return out
 
     def output(self, t: float, x: np.ndarray, u: Mapping[str, np.ndarray], ctx: StepContext) -> dict:
@@ -417,7 +417,7 @@ class IntegratedANFIS(RegressorBlock):
             return super().output(t, x, u, ctx)
         torque = np.empty((x.shape[0], 3))
         readings = (u[p.name] for p in self.inputs)
-        _integrated_torque_rows(*readings, self.q_cmd, *self._inference, self.torque_max, torque)
+        _integrated_torque_rows(*readings, self.q_cmd, *self._inference, self.torque_max, torque)  # type: ignore[call-arg]  # star-args over kernels
         return {"torque": torque}
 
     def compiled(self) -> CompiledStep | None:
@@ -511,7 +511,7 @@ class SafeANFISController(ANFISController):
         batch = x.shape[0]
         if self._inference is not None:
             torque = np.empty((batch, 3))
-            _safe_torque_rows(u["q"], u["omega"], *self._safe_args, torque)
+            _safe_torque_rows(u["q"], u["omega"], *self._safe_args, torque)  # type: ignore[call-arg, misc]  # star-args over kernels
             return {"torque": torque}
         pd_torque = self._pd.output(t, np.zeros((batch, self._pd.n_states)), u, ctx)["torque"]
         correction = np.asarray(self.model.predict(self.features(t, x, u, ctx))).reshape(batch, 3)
@@ -522,7 +522,7 @@ class SafeANFISController(ANFISController):
     def _safe_parameters(self) -> tuple:
         """The arguments of ``_safe_torque_row`` after ``omega``, up to the scratch: the PD's from its block."""
         _, gain_rows, integral, pd_limit = self._pd.compiled().params
-        return (
+        return (  # type: ignore[misc]  # star-args over kernels
             self.q_cmd,
             gain_rows[0],
             integral,
@@ -545,7 +545,7 @@ class SafeANFISController(ANFISController):
         if self._inference is None:
             return None
         work = np.zeros(_SAFE_WORK + self._inference.work_size)
-        return _step(_safe_torque_step, (*self._safe_args, work))
+        return _step(_safe_torque_step, (*self._safe_args, work))  # type: ignore[misc]  # star-args over kernels
 
 
 def _step(output: Any, params: tuple) -> CompiledStep:

@@ -168,7 +168,7 @@ class BatchGenerator:
             elif slot is not None:
                 slot[1] += st[2]
             sequences[key] = np.concatenate(parts) if len(parts) > 1 else (parts[0] if parts else None)
-        return [sequences[key][idx] for key, idx in zip(keys, where)]
+        return [np.asarray(sequences[key])[idx] for key, idx in zip(keys, where)]
 
     def _fill(self, order: list) -> dict:
         """Each key's new numbers ``(B, n, *tail)`` for the refills ``order`` ((key, depth), in each run's order).

@@ -274,7 +274,7 @@ def observer_features(
         if r.shape[0] not in (1, batch):
             raise ShapeError(f"Expected `{name}` with 1 or {batch} rows, got {r.shape[0]}.")
     out = np.empty((batch, N_FEATURES))
-    observer_feature_rows(*rows, commands, out)
+    observer_feature_rows(*rows, commands, out)  # type: ignore[call-arg]  # star-args over kernels
     return out
 
 
@@ -477,10 +477,10 @@ class ANFISObserver(Block):
         batch = x.shape[0]
         if self._inference is not None:
             q_est, omega_est = np.empty((batch, 4)), np.empty((batch, 3))
-            _observer_output_rows(*readings, self.q_cmd, *self._inference, q_est, omega_est)
+            _observer_output_rows(*readings, self.q_cmd, *self._inference, q_est, omega_est)  # type: ignore[arg-type, call-arg]  # star-args over kernels
             return {"q_est": q_est, "omega_est": omega_est}
         features = np.empty((batch, N_FEATURES))
-        observer_feature_rows(*readings, self.q_cmd[None], features)
+        observer_feature_rows(*readings, self.q_cmd[None], features)  # type: ignore[call-arg]  # star-args over kernels
         pred = np.asarray(self.model.predict(features)).reshape(-1, 6)
         return {"q_est": from_rotation_vector(pred[:, :3], self.q_cmd), "omega_est": pred[:, 3:]}
 

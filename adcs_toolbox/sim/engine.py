@@ -50,6 +50,7 @@ from adcs_toolbox.sim import compiled
 from adcs_toolbox.sim._legacy import output_function, update_function
 from adcs_toolbox.sim.block import ContinuousBlock, StepContext
 from adcs_toolbox.sim.diagram import Diagram
+from adcs_toolbox.sim.memory import estimate_memory_bytes, logged_signals
 from adcs_toolbox.sim.result import SignalMap, SimulationResult
 
 __all__ = ["simulate", "estimate_memory_bytes", "STEP_ANGLE_LIMIT_RAD", "ENGINES"]
@@ -62,41 +63,6 @@ ENGINES = ("auto", "compiled", "python")  # simulate(engine=...)
 # "auto" keeps a diagram in the Python loop when the compiled loop's pre-drawn random numbers (sim.block.Draw)
 # would take more than this many bytes (simulate fewer runs at once, or a Monte Carlo in chunks, to compile it)
 _COMPILED_DRAW_BYTES = 512 * 2**20
-
-
-def _port_floats(block, port) -> int:
-    return math.prod(port.shape)
-
-
-def estimate_memory_bytes(diagram: Diagram, n_samples: int, batch: int, log: Sequence[str] | None = None) -> int:
-    """Bytes a simulation allocates: its logs, plus twice the states and one step's outputs.
-
-    Parameters
-    ----------
-    diagram : Diagram
-        The wired blocks.
-    n_samples : int
-        Logged samples per run (``n_steps / log_every + 1``).
-    batch : int
-        Runs simulated together.
-    log : sequence of str, optional
-        The logged signals (default every output).
-
-    Returns
-    -------
-    int
-        Bytes (float64 everywhere): the log buffers exactly, the rest as an upper estimate.
-    """
-    wanted = _logged(diagram, log)
-    logged = step = states = 0
-    for block in diagram.blocks:
-        states += block.n_states
-        for port in block.outputs:
-            size = _port_floats(block, port)
-            step += size
-            if f"{block.name}.{port.name}" in wanted:
-                logged += size
-    return 8 * batch * (logged * n_samples + 2 * (states + step))
 
 
 class _Failures:
@@ -412,9 +378,8 @@ def simulate(
         Bytes the simulation may allocate (default: ``ADCS_TOOLBOX_MEMORY_BUDGET``, else half
         the available memory); past it the run is refused before it starts.
     engine : {"auto", "compiled", "python"}, keyword-only
-        ``"auto"`` (default): the compiled loop (:mod:`adcs_toolbox.sim.compiled`; its progress bar counts runs)
-        when every block has a compiled step (and its pre-drawn random numbers fit in 512 MiB), else the Python loop
-        (``result.engine`` says why); ``"compiled"`` refuses what cannot compile. Same bits.
+        ``"auto"`` (default): the compiled loop (:mod:`adcs_toolbox.sim.compiled`) when every block has a
+        compiled step and its pre-drawn noise fits in 512 MiB, else the Python loop (``result.engine`` says why).
 
     Returns
     -------
@@ -446,7 +411,7 @@ def _engine_choice(diagram: Diagram, engine: str, log, batch: int, n_steps: int,
         raise ValidationError(f"Expected `engine` to be 'auto', 'compiled' or 'python', got {engine!r}.")
     if engine == "python":
         return None, None, "engine='python'"
-    loop = compiled.plan(diagram, frozenset(_logged(diagram, log)))
+    loop = compiled.plan(diagram, frozenset(logged_signals(diagram, log)))
     if loop[0] is None and engine == "compiled":
         raise ValidationError(f"engine='compiled' cannot compile the diagram: {loop[2]}.")
     if loop[0] is not None and engine == "auto":
@@ -484,11 +449,13 @@ def _run_checked(diagram, grid, batch, seed, runs, on_nonfinite, log, progress, 
     failures = _Failures(batch, on_nonfinite == "raise", runs)
     try:
         if loop[0] is not None:
-            out = _compiled_run(loop, diagram, grid, batch, seed, runs, failures, _logged(diagram, log), progress)
+            out = _compiled_run(
+                loop, diagram, grid, batch, seed, runs, failures, logged_signals(diagram, log), progress
+            )
             return out[0], failures, out[1], out[2]
         run = _Run(diagram, dt, batch, seed, runs, failures)
         run.substeps = substeps
-        logs = _step_loop(run, _logged(diagram, log), n_steps, dt, log_every, substeps, progress)
+        logs = _step_loop(run, logged_signals(diagram, log), n_steps, dt, log_every, substeps, progress)
         return logs.buffers, failures, run.notes, 0.0
     except MemoryError as exc:
         if isinstance(exc, ResourceLimitError):
@@ -615,22 +582,3 @@ def _ticks(block, dt: float) -> int:
             f"whole multiple of dt = {dt!r} s."
         )
     return n
-
-
-def _logged(diagram: Diagram, log) -> set:
-    every = set(diagram.signal_names())
-    if log is None:
-        return every
-    if isinstance(log, str):
-        log = [log]
-    aliases = diagram.aliases()
-    wanted = set()
-    for name in log:
-        key = name if name in every else aliases.get(name)
-        if key is None:
-            raise ValidationError(
-                f"`log` names signal {name!r}, which the diagram does not output; "
-                f"signals are {', '.join(sorted(every))}."
-            )
-        wanted.add(key)
-    return wanted

@@ -1,0 +1,78 @@
+"""What a simulation's logs and states take in memory, and which signals it logs."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from adcs_toolbox.errors import ValidationError
+from adcs_toolbox.sim.diagram import Diagram
+
+__all__ = ["estimate_memory_bytes", "logged_signals"]
+
+
+def _port_floats(port) -> int:
+    return math.prod(port.shape)
+
+
+def estimate_memory_bytes(diagram: Diagram, n_samples: int, batch: int, log: Sequence[str] | None = None) -> int:
+    """Bytes a simulation allocates: its logs, plus twice the states and one step's outputs.
+
+    Parameters
+    ----------
+    diagram : Diagram
+        The wired blocks.
+    n_samples : int
+        Logged samples per run (``n_steps / log_every + 1``).
+    batch : int
+        Runs simulated together.
+    log : sequence of str, optional
+        The logged signals (default every output).
+
+    Returns
+    -------
+    int
+        Bytes (float64 everywhere): the log buffers exactly, the rest as an upper estimate.
+    """
+    wanted = logged_signals(diagram, log)
+    logged = step = states = 0
+    for block in diagram.blocks:
+        states += block.n_states
+        for port in block.outputs:
+            size = _port_floats(port)
+            step += size
+            if f"{block.name}.{port.name}" in wanted:
+                logged += size
+    return 8 * batch * (logged * n_samples + 2 * (states + step))
+
+
+def logged_signals(diagram: Diagram, log: Sequence[str] | str | None) -> set:
+    """The qualified names (``"block.port"``) of the signals ``log`` names (default: every output).
+
+    Parameters
+    ----------
+    diagram : Diagram
+        The wired blocks.
+    log : sequence of str, str or None
+        Qualified or bare signal names.
+
+    Returns
+    -------
+    set of str
+    """
+    every = set(diagram.signal_names())
+    if log is None:
+        return every
+    if isinstance(log, str):
+        log = [log]
+    aliases = diagram.aliases()
+    wanted = set()
+    for name in log:
+        key = name if name in every else aliases.get(name)
+        if key is None:
+            raise ValidationError(
+                f"`log` names signal {name!r}, which the diagram does not output; "
+                f"signals are {', '.join(sorted(every))}."
+            )
+        wanted.add(key)
+    return wanted
