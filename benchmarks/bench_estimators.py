@@ -1,4 +1,4 @@
-"""Per-step cost of the observers at B = 1 and B = 200: MEKF (batched numpy vs one filterpy
+"""Per-step cost of the observers at B = 1 and B = 200: MEKF (batched kernel vs one filterpy
 filter per run), TRIAD, q-method, ANFIS observer. One step = measurement updates + propagation.
 
 Usage: ``python benchmarks/bench_estimators.py [--write]``.

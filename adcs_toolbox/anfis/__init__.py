@@ -1,7 +1,7 @@
 """A general adaptive neuro-fuzzy inference system (ANFIS) library.
 
-Knows nothing of spacecraft: numpy, scipy and scikit-learn only, so it can be lifted out
-as a package of its own.
+Knows nothing of spacecraft: numpy, scipy, scikit-learn and numba (its inference kernel),
+with the toolbox's core helpers, so it can be lifted out as a package of its own.
 
 >>> from adcs_toolbox.anfis import ANFISRegressor
 """

@@ -127,7 +127,7 @@ def estimate_job(
     )
     estimates = {
         "QUEST (q-method)": (q_method(body, ref, weights), s["omega_meas"]),
-        "MEKF (filterpy equations, batched)": (s["ekf.q_est"], s["ekf.omega_est"]),
+        "MEKF (one numba kernel per run; filterpy is its reference)": (s["ekf.q_est"], s["ekf.omega_est"]),
         "ANFIS observer": (s["anfis_observer.q_est"], s["anfis_observer.omega_est"]),
     }
     skip = int(round(1.0 / sc.dt_s))
