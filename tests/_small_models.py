@@ -33,13 +33,15 @@ def controller_model(correction: bool = False, seed: int = 19) -> ANFISRegressor
     return ANFISRegressor(init="fcm", n_rules=4, mf="gbell", epochs=2, fit_intercept=False, random_state=0).fit(x, y)
 
 
-_OBS_X, _OBS_Y = generate_observer_data(SCENARIO.orbit, SCENARIO.epoch, SCENARIO.q_cmd, n_times=8, per_time=60, seed=3)
+OBSERVER_X, OBSERVER_Y = generate_observer_data(
+    SCENARIO.orbit, SCENARIO.epoch, SCENARIO.q_cmd, n_times=8, per_time=60, seed=3
+)
 
 
 def sensor_model(torque: bool) -> ANFISRegressor:
     """A 41-input ANFIS: the observer's ``[δθ, ω]``, or a PD torque of them (the integrated one)."""
     gains = PIDGains.from_natural_frequency(SCENARIO.inertia_kgm2, SCENARIO.omega_n_radps, SCENARIO.zeta)
-    y = -(gains.kp * 0.5 * _OBS_Y[:, :3] + gains.kd * _OBS_Y[:, 3:]) if torque else _OBS_Y
+    y = -(gains.kp * 0.5 * OBSERVER_Y[:, :3] + gains.kd * OBSERVER_Y[:, 3:]) if torque else OBSERVER_Y
     return ANFISRegressor(
         init="fcm",
         n_rules=3,
@@ -49,4 +51,4 @@ def sensor_model(torque: bool) -> ANFISRegressor:
         consequent_inputs=PRODUCT_FEATURES if torque else ERROR_FEATURES,
         premise_inputs=PREMISE_FEATURES,
         random_state=0,
-    ).fit(_OBS_X, y)
+    ).fit(OBSERVER_X, y)

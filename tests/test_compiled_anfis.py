@@ -16,10 +16,10 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from _small_models import INERTIA, OBSERVER_X, OBSERVER_Y, PD, Q_CMD, SCENARIO, controller_model, sensor_model
 
 from adcs_toolbox.anfis import ANFISRegressor
 from adcs_toolbox.anfis._kernels import FAMILY_CODES, anfis_rows
-from adcs_toolbox.controllers import PIDGains
 from adcs_toolbox.controllers.anfis_controller import (
     ANFISController,
     IntegratedANFIS,
@@ -32,21 +32,13 @@ from adcs_toolbox.environment import OrbitStarts
 from adcs_toolbox.errors import StepSizeWarning
 from adcs_toolbox.estimation import ANFISObserver
 from adcs_toolbox.estimation.anfis_observer import (
-    ERROR_FEATURES,
-    PREMISE_FEATURES,
-    PRODUCT_FEATURES,
     from_rotation_vector,
     observer_features,
 )
-from adcs_toolbox.experiments import Scenario
-from adcs_toolbox.experiments.datasets import generate_observer_data
 from adcs_toolbox.experiments.systems import SystemSpec, build_system
 from adcs_toolbox.sim import Diagram, compiled, simulate
 from adcs_toolbox.sim.block import StepContext
 
-INERTIA = np.array([10.0, 12.0, 8.0])
-PD = PIDGains.from_natural_frequency(INERTIA, 0.6, 0.8)
-Q_CMD = euler321_to_quat(np.deg2rad([5.0, -3.0, 2.0]))
 RNG = np.random.default_rng(19)
 
 
@@ -124,41 +116,10 @@ def test_kernel_never_raises_and_follows_numpy_at_degenerate_mfs():
 # --------------------------------------------------------------------------------------
 
 
-def _controller_model(correction: bool = False) -> ANFISRegressor:
-    """An ANFIS of [q_e, ω] fitted to the PD's torque (or to a small correction of it)."""
-    q = euler321_to_quat(np.deg2rad(RNG.uniform(-40, 40, (600, 3))))
-    w = RNG.uniform(-0.08, 0.08, (600, 3))
-    x = controller_features(q, w, Q_CMD)
-    y = -(PD.kp * x[:, :3] + PD.kd * x[:, 3:])
-    if correction:
-        y = 0.3 * np.sin(8.0 * x[:, :3]) * PD.kp
-    return ANFISRegressor(init="fcm", n_rules=4, mf="gbell", epochs=2, fit_intercept=False, random_state=0).fit(x, y)
-
-
-_SC = Scenario(t_final_s=20.0)
-_OBS_X, _OBS_Y = generate_observer_data(_SC.orbit, _SC.epoch, _SC.q_cmd, n_times=8, per_time=60, seed=3)
-
-
-def _sensor_model(torque: bool) -> ANFISRegressor:
-    """A 41-input ANFIS: the observer's ``[δθ, ω]``, or a PD torque of them (the integrated one)."""
-    gains = PIDGains.from_natural_frequency(_SC.inertia_kgm2, _SC.omega_n_radps, _SC.zeta)
-    y = -(gains.kp * 0.5 * _OBS_Y[:, :3] + gains.kd * _OBS_Y[:, 3:]) if torque else _OBS_Y
-    return ANFISRegressor(
-        init="fcm",
-        n_rules=3,
-        mf="gauss",
-        epochs=0,
-        fit_intercept=False,
-        consequent_inputs=PRODUCT_FEATURES if torque else ERROR_FEATURES,
-        premise_inputs=PREMISE_FEATURES,
-        random_state=0,
-    ).fit(_OBS_X, y)
-
-
-CONTROLLER = _controller_model()
-CORRECTION = _controller_model(correction=True)
-OBSERVER = _sensor_model(torque=False)
-INTEGRATED = _sensor_model(torque=True)
+CONTROLLER = controller_model()
+CORRECTION = controller_model(correction=True)
+OBSERVER = sensor_model(torque=False)
+INTEGRATED = sensor_model(torque=True)
 
 
 # --------------------------------------------------------------------------------------
@@ -174,14 +135,20 @@ def _truth_inputs(batch: int) -> dict:
 
 
 def _sensor_inputs(batch: int) -> dict:
-    rows = RNG.integers(0, _OBS_X.shape[0], batch)
-    q = from_rotation_vector(_OBS_Y[rows, :3], _SC.q_cmd)
+    rows = RNG.integers(0, OBSERVER_X.shape[0], batch)
+    q = from_rotation_vector(OBSERVER_Y[rows, :3], SCENARIO.q_cmd)
     sun = RNG.normal(size=(batch, 3))
     mag = RNG.normal(size=(batch, 3)) * 3e4
     sun_body = inertial_to_body(q, unit_vectors(sun))
     sun_body[::3] = 0.0  # not seen
     mag_dir = inertial_to_body(q, unit_vectors(mag))
-    return {"sun_body": sun_body, "mag_dir": mag_dir, "sun_eci": sun, "mag_eci": mag, "omega_meas": _OBS_Y[rows, 3:]}
+    return {
+        "sun_body": sun_body,
+        "mag_dir": mag_dir,
+        "sun_eci": sun,
+        "mag_eci": mag,
+        "omega_meas": OBSERVER_Y[rows, 3:],
+    }
 
 
 def test_controller_blocks_compute_the_saturated_prediction():
@@ -198,13 +165,13 @@ def test_controller_blocks_compute_the_saturated_prediction():
 def test_sensor_blocks_compute_the_prediction():
     u, x, ctx = _sensor_inputs(60), np.zeros((60, 0)), StepContext(None)
     features = observer_features(
-        *(u[k] for k in ("sun_body", "mag_dir", "sun_eci", "mag_eci", "omega_meas")), _SC.q_cmd
+        *(u[k] for k in ("sun_body", "mag_dir", "sun_eci", "mag_eci", "omega_meas")), SCENARIO.q_cmd
     )
-    out = ANFISObserver(OBSERVER, _SC.q_cmd).output(0.0, x, u, ctx)
+    out = ANFISObserver(OBSERVER, SCENARIO.q_cmd).output(0.0, x, u, ctx)
     pred = OBSERVER.predict(features)
-    _close(out["q_est"], from_rotation_vector(pred[:, :3], _SC.q_cmd))
+    _close(out["q_est"], from_rotation_vector(pred[:, :3], SCENARIO.q_cmd))
     _close(out["omega_est"], pred[:, 3:])
-    torque = IntegratedANFIS(INTEGRATED, _SC.q_cmd, 0.05).output(0.0, x, u, ctx)["torque"]
+    torque = IntegratedANFIS(INTEGRATED, SCENARIO.q_cmd, 0.05).output(0.0, x, u, ctx)["torque"]
     _close(torque, np.clip(INTEGRATED.predict(features), -0.05, 0.05))
 
 
@@ -297,7 +264,7 @@ def test_run_does_not_depend_on_its_batch():
 def test_a_model_sweep_reuses_the_compiled_loop():
     simulate(_truth_loop(1, "anfis"), 0.5, 0.01, engine="compiled")
     before = compiled.compile_stats()
-    for model in (CONTROLLER, _controller_model()):  # other values, the same structure
+    for model in (CONTROLLER, controller_model(seed=20)):  # other values, the same structure
         block = ANFISController(model, Q_CMD, 0.2)
         simulate(Diagram([RigidBody(INERTIA), block]), 0.5, 0.01, engine="compiled")
     after = compiled.compile_stats()
@@ -318,14 +285,14 @@ SENSOR_CASES = {
 
 def _sensor_system(spec: SystemSpec, noise: dict, batch: int) -> Diagram:
     rng = np.random.default_rng(batch)
-    sensors = _SC.sensors if spec.sensor_noise else _SC.sensors.noise_free()
+    sensors = SCENARIO.sensors if spec.sensor_noise else SCENARIO.sensors.noise_free()
     sensors = replace(sensors, **noise)
     starts = None
     if noise:  # runs along the orbit: some start in the Earth's shadow (the sun sensor reads zero)
         starts = OrbitStarts(rng.uniform(0, 3e7, batch), rng.uniform(0, 360, batch))
     models = {"controller": CONTROLLER, "observer": OBSERVER, "integrated": INTEGRATED}
     q0 = euler321_to_quat(np.deg2rad(rng.uniform(-15, 15, (batch, 3))))
-    return build_system(spec, _SC, models=models, q0=q0, noise=sensors, starts=starts)
+    return build_system(spec, SCENARIO, models=models, q0=q0, noise=sensors, starts=starts)
 
 
 @pytest.mark.parametrize("case", SENSOR_CASES)
@@ -336,4 +303,4 @@ def test_sensor_fed_systems_bit_identical(case):
     if reason is not None:  # the sensors' compiled steps are being added beside these
         assert not any(name in reason for name in ("ANFISObserver", "IntegratedANFIS", "ANFISController"))
         pytest.skip(f"the diagram does not compile yet: {reason}")
-    _same(diagram, batch, t_final=6.0, dt=_SC.dt_s, seed=11)
+    _same(diagram, batch, t_final=6.0, dt=SCENARIO.dt_s, seed=11)
