@@ -207,3 +207,70 @@ def test_draw_rounds_are_the_calls_one_by_one(drawn_before):
         np.testing.assert_array_equal(bulk.normal((3,), 0.5), one.normal((3,), 0.5))
         np.testing.assert_array_equal(bulk.uniform((1,)), one.uniform((1,)))
         np.testing.assert_array_equal(bulk.normal((3,), 9.0), one.normal((3,), 9.0))
+
+
+@kernel
+def _double(t, x, u, gain, y):
+    y[0] = 2.0 * u[0] * gain
+
+
+@kernel
+def _triple(t, x, u, gain, y):
+    y[0] = 3.0 * u[0] * gain
+
+
+class _Times(Block):
+    """Look-alike user blocks: the same ports and parameters, another kernel (and a scalar input, unwired)."""
+
+    inputs = (Port("u", (), default=(1.5,)),)
+    outputs = (Port("y", (1,)),)
+
+    def __init__(self, factor: float, kern) -> None:
+        super().__init__("times")
+        self.factor, self.kern = factor, kern
+
+    def output(self, t, x, u, ctx):
+        return {"y": self.factor * np.asarray(u["u"]).reshape(-1, 1)}
+
+    def compiled(self):
+        return CompiledStep(params=(1.0,), batched=(False,), output=self.kern)
+
+
+def test_look_alike_blocks_do_not_share_a_compiled_loop(tmp_path, monkeypatch):
+    monkeypatch.setenv("ADCS_TOOLBOX_ENGINE_CACHE", str(tmp_path))
+    for factor, kern in ((2.0, _double), (3.0, _triple)):
+        result = simulate(Diagram([*_loop(1).blocks, _Times(factor, kern)]), 0.1, 0.01, engine="compiled")
+        np.testing.assert_array_equal(result.signals["times.y"], 1.5 * factor)
+
+
+def test_compiled_run_leaves_the_blocks_initial_states_alone():
+    diagram = _loop(3)
+    q0 = diagram.blocks[0].q0.copy()
+    first = simulate(diagram, 2.0, 0.01, batch=3, engine="compiled")
+    np.testing.assert_array_equal(diagram.blocks[0].q0, q0)
+    second = simulate(diagram, 2.0, 0.01, batch=3, engine="compiled")
+    np.testing.assert_array_equal(first.signals["plant.q"], second.signals["plant.q"])
+
+
+@pytest.mark.parametrize(
+    ("step", "match"),
+    [
+        (dict(params=(1.0, 2.0), batched=(False,)), "one bool per parameter"),
+        (dict(params=([1.0, 2.0],), batched=(False,)), r"params\[0\]"),
+        (dict(params=(1.0,), batched=(True,)), r"params\[0\]"),
+        (dict(params=(1.0,), batched=(False,), output=3), "numba kernel"),
+        (dict(draws=("normal",)), "Draw entries"),
+    ],
+)
+def test_a_malformed_compiled_step_is_refused_by_name(step, match):
+    with pytest.raises((ValidationError, TypeError), match=match):
+        CompiledStep(**step)
+
+
+def test_a_kernel_of_the_wrong_arity_is_refused_naming_the_block():
+    class _Wrong(_Times):
+        def compiled(self):
+            return CompiledStep(params=(), batched=(), output=_double)  # takes 5 arguments, is given 4
+
+    with pytest.raises(ValidationError, match="'times'.*takes 5 arguments.*passes 4"):
+        simulate(Diagram([*_loop(1).blocks, _Wrong(2.0, _double)]), 0.1, 0.01)

@@ -164,11 +164,13 @@ class BatchGenerator:
                 np.multiply(np.swapaxes(fresh[key], 0, 1), key[2], out=scaled)  # as the buffers scale once
                 parts.append(scaled)
                 depth = next(d for k, d in reversed(order) if k == key)
-                self._buffers[key] = [scaled[st[3] - depth :], depth - st[0], st[1]]  # the last buffer, as left
+                # the last buffer, as left (a copy: a view would keep every draw alive)
+                self._buffers[key] = [scaled[st[3] - depth :].copy(), depth - st[0], st[1]]
             elif slot is not None:
                 slot[1] += st[2]
             sequences[key] = np.concatenate(parts) if len(parts) > 1 else (parts[0] if parts else None)
-        return [np.asarray(sequences[key])[idx] for key, idx in zip(keys, where)]
+        empty = [np.empty((0, self.batch, *key[1])) for key in keys]
+        return [e if (seq := sequences[key]) is None else seq[idx] for key, idx, e in zip(keys, where, empty)]
 
     def _fill(self, order: list) -> dict:
         """Each key's new numbers ``(B, n, *tail)`` for the refills ``order`` ((key, depth), in each run's order).

@@ -41,25 +41,16 @@ import numba
 import numpy as np
 
 import adcs_toolbox.core._kernels
-from adcs_toolbox.core._kernels import all_finite, kernel
 from adcs_toolbox.core.rng import BatchGenerator
-from adcs_toolbox.sim.block import CompiledStep, Draw
+from adcs_toolbox.errors import ValidationError
+from adcs_toolbox.sim.block import CompiledStep
+from adcs_toolbox.sim.codegen import LoopSource, generate, kernels_of
 from adcs_toolbox.sim.diagram import Diagram
 
 __all__ = ["CompiledLoop", "plan", "cache_dir", "compile_stats", "draw_rows"]
 
 _LOOPS: dict = {}  # structure key -> CompiledLoop
-_STATS = {"compiled": 0, "reused": 0}
-
-
-@kernel
-def _fail(fail_step, fail_seq, fail_check, fail_time, b, step, seq, check, t) -> None:
-    """Record run ``b``'s first non-finite value: engine step, detection order, check index, time (s)."""
-    if fail_step[b] < 0:
-        fail_step[b] = step
-        fail_seq[b] = seq
-        fail_check[b] = check
-        fail_time[b] = t
+_STATS = {"compiled": 0, "reused": 0, "specialised": 0}
 
 
 @dataclass
@@ -103,18 +94,17 @@ def cache_dir() -> Path:
 
 
 def compile_stats() -> dict:
-    """How many loops were compiled and how many calls reused one, in this process.
+    """How many loops were planned anew and how many calls reused one, in this process.
 
     Returns
     -------
     dict
-        ``{"compiled": int, "reused": int}``.
+        ``{"compiled": int, "reused": int, "specialised": int}``: new structures, calls that
+        found their structure's loop, and calls in which numba compiled (or loaded from disk)
+        a loop for new argument types (a parameter whose type changed, e.g. an int for a float,
+        compiles again).
     """
     return dict(_STATS)
-
-
-def _kernels_of(spec: CompiledStep) -> tuple:
-    return (spec.output, spec.update, spec.step, spec.project, spec.rate)
 
 
 def fallback_reason(diagram: Diagram, specs: list) -> str | None:
@@ -146,9 +136,60 @@ def fallback_reason(diagram: Diagram, specs: list) -> str | None:
             return f"block {block.name!r} ({kind}) is discrete and has state_outputs (only continuous blocks may)"
         if spec.draws and block.continuous:
             return f"block {block.name!r} ({kind}) is continuous and draws random numbers (only discrete blocks may)"
-        if not all(isinstance(d, Draw) for d in spec.draws):
-            return f"block {block.name!r} ({kind}) has compiled draws that are not Draw entries"
     return None
+
+
+def check_kernels(diagram: Diagram, specs: list) -> None:
+    """Refuse a compiled step whose kernels cannot be called as the loop calls them, naming the block.
+
+    Parameters
+    ----------
+    diagram : Diagram
+        The wired blocks.
+    specs : list of CompiledStep
+        Their compiled steps (all present).
+
+    Raises
+    ------
+    ValidationError
+        A kernel that is not a numba function, takes another number of arguments than the
+        convention gives it (``CompiledStep``'s docs), or update draws of a block that never updates.
+    """
+    for block, spec in zip(diagram.blocks, specs):
+        views = {name for name, _, _ in spec.state_outputs}
+        n_in, n_p = len(block.inputs), len(spec.params)
+        n_out = sum(p.name not in views for p in block.outputs)
+        n_draw = {phase: len(spec.phase_draws(phase)) for phase in ("output", "update")}
+        updates = not block.continuous and block.n_states and spec.update is not None
+        if not updates and any(d.phase == "update" and d.kind != "constant" for d in spec.draws):
+            raise ValidationError(
+                f"Block {block.name!r} declares update draws, but the engine never calls its update "
+                "(no state, or no update kernel): the Python loop would not draw them."
+            )
+        expected = {
+            "output": 2 + n_in + n_p + n_draw["output"] + n_out,
+            "update": 2 + n_in + n_p + n_draw["update"] + 2,
+            "step": 2 + n_in + n_p + 3,
+            "project": 1,
+            "rate": 1,
+        }
+        for name, kern in zip(("output", "update", "step", "project", "rate"), kernels_of(spec)):
+            if kern is None:
+                continue
+            if not hasattr(kern, "py_func") and not getattr(numba.config, "DISABLE_JIT", 0):
+                raise ValidationError(
+                    f"Block {block.name!r}: its compiled {name} kernel {kern!r} is not a numba function "
+                    "(decorate it with numba.njit or adcs_toolbox's kernel)."
+                )
+            parameters = inspect.signature(getattr(kern, "py_func", kern)).parameters.values()
+            if any(p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD) for p in parameters):
+                continue
+            if len(parameters) != expected[name]:
+                raise ValidationError(
+                    f"Block {block.name!r}: its compiled {name} kernel takes {len(parameters)} arguments; the "
+                    f"engine passes {expected[name]} (see CompiledStep: t, x, {n_in} input(s), {n_p} param(s), "
+                    f"draws, then the outputs or dt and x_next)."
+                )
 
 
 def draw_rows(spec: CompiledStep, rng: BatchGenerator, n_output: int, n_update: int, period: float) -> list:
@@ -189,262 +230,10 @@ def _structure(diagram: Diagram, specs: list, wanted: frozenset) -> tuple:
         outs = tuple((p.name, p.shape, p.name in block.shared_outputs) for p in block.outputs)
         parts.append(
             (block.name, block.continuous, block.n_states, wires, outs, spec.state_outputs)
-            + (len(spec.params), spec.batched, tuple(spec.work_shape), _kernels_of(spec))
+            + (len(spec.params), spec.batched, tuple(spec.work_shape), kernels_of(spec))
             + (tuple(d.phase for d in spec.draws),)
         )
     return tuple(parts)
-
-
-class _Source:
-    """The generated loop's source, line by line, and the names it binds."""
-
-    def __init__(self, diagram: Diagram, specs: list, wanted: frozenset) -> None:
-        self.diagram, self.specs, self.wanted = diagram, specs, wanted
-        self.lines: list[str] = []
-        self.globals: dict = {"np": np, "_finite": all_finite, "_fail": _fail}
-        self.checks: list = []  # (block index, signal), in the loop's order
-        self.args: list[str] = []
-        self.logs: list = []  # (block index, port, variable)
-        self.guard_at = 0
-
-    def emit(self, depth: int, line: str) -> None:
-        self.lines.append("    " * depth + line)
-
-    def out_var(self, i: int, port: str) -> str:
-        return f"y{i}_{port}"
-
-    def computed(self, i: int) -> list:
-        """The output ports of block ``i`` its ``output`` kernel writes (not state columns)."""
-        views = {name for name, _, _ in self.specs[i].state_outputs}
-        return [p for p in self.diagram.blocks[i].outputs if p.name not in views]
-
-    def inputs(self, i: int) -> str:
-        """The block's input rows, as flat call arguments (each followed by ``, ``)."""
-        names = []
-        for port in self.diagram.blocks[i].inputs:
-            w = self.diagram.wiring[i][port.name]
-            names.append(f"u{i}_{port.name}" if w.source_block is None else self.out_var(w.source_block, w.source_port))
-        return "".join(n + ", " for n in names)
-
-    def params(self, i: int) -> str:
-        return "".join(f"p{i}_{j}, " for j in range(len(self.specs[i].params)))
-
-    def draws(self, i: int, phase: str) -> str:
-        """The sample's rows of the block's draws of ``phase`` (a constant row has a leading axis of 1)."""
-        return "".join(f"r{i}_{j}[sm{i} if r{i}_{j}.shape[0] > 1 else 0], " for j in self.specs[i].phase_draws(phase))
-
-    def sampled(self) -> list:
-        """Blocks with a kernel at their samples (an output or an update), by index."""
-        return [
-            i
-            for i, (b, spec) in enumerate(zip(self.diagram.blocks, self.specs))
-            if not b.continuous and (spec.output is not None or (b.n_states and spec.update is not None))
-        ]
-
-    def check(self, depth: int, i: int, signal: str, var: str, step: str, t: str) -> None:
-        """A finiteness check of ``var``; on failure record it, stop the run (raise) or zero it (mark)."""
-        c = len(self.checks)
-        self.checks.append((i, signal))
-        self.emit(depth, f"if not _finite({var}):")
-        self.emit(
-            depth + 1, f"_fail(fail_step, fail_seq, fail_check, fail_time, b, {step}, k * NCHECK + {c}, {c}, {t})"
-        )
-        self.emit(depth + 1, "if raise_now:")
-        self.emit(depth + 2, "break")
-        self.emit(depth + 1, f"{var}[:] = 0.0")
-
-
-def _bind(src: _Source) -> None:
-    """Arguments and kernels of the loop."""
-    d = src.diagram
-    for i, (block, spec) in enumerate(zip(d.blocks, src.specs)):
-        src.args.append(f"X{i}")
-        src.args += [f"P{i}_{j}" for j in range(len(spec.params))]
-        for name, kern in zip(("output", "update", "step", "project", "rate"), _kernels_of(spec)):
-            if kern is not None:
-                src.globals[f"K{i}_{name}"] = kern
-        for port in block.inputs:
-            if d.wiring[i][port.name].source_block is None:
-                src.args.append(f"d{i}_{port.name}")
-        src.args += [f"D{i}_{j}" for j in range(len(spec.draws))]
-        for port in block.outputs:
-            if f"{block.name}.{port.name}" in src.wanted:
-                var = f"L{i}_{port.name}"
-                src.args.append(var)
-                src.logs.append((i, port, var))
-    src.args += ["fail_step", "fail_seq", "fail_check", "fail_time", "guard_k", "guard_rate"]
-
-
-def _in_place(src: _Source) -> set:
-    """Continuous blocks that step their state in place: the only continuous block, reading no column of it."""
-    d = src.diagram
-    cont = [i for i, b in enumerate(d.blocks) if b.continuous]
-    if len(cont) != 1:
-        return set()
-    i = cont[0]
-    views = {name for name, _, _ in src.specs[i].state_outputs}
-    reads_itself = any(
-        w.source_block == i and w.source_port in views for w in (d.wiring[i][p.name] for p in d.blocks[i].inputs)
-    )
-    return set() if reads_itself else {i}
-
-
-def _buffers(src: _Source, depth: int) -> None:
-    """Work buffers and output rows, allocated once per call (outputs of a block: slices of one row)."""
-    d = src.diagram
-    in_place = _in_place(src)
-    for i, (block, spec) in enumerate(zip(d.blocks, src.specs)):
-        n = block.n_states
-        src.emit(depth, f"xs{i} = np.zeros({n})")
-        if not block.continuous and spec.update is not None:
-            src.emit(depth, f"xn{i} = np.zeros({n})")
-        if block.continuous:
-            src.emit(depth, f"wk{i} = np.zeros({tuple(spec.work_shape)})")
-            src.emit(depth, f"xw{i} = xs{i}" if i in in_place else f"xw{i} = np.zeros({n})")
-        views = {name: (a, z) for name, a, z in spec.state_outputs}
-        for port in block.outputs:
-            if port.name in views:
-                a, z = views[port.name]
-                src.emit(depth, f"{src.out_var(i, port.name)} = xs{i}[{a}:{z}]")
-        sizes = [_size(p) for p in src.computed(i)]
-        if sizes:
-            src.emit(depth, f"yb{i} = np.zeros({sum(sizes)})")
-        start = 0
-        for port, size in zip(src.computed(i), sizes):
-            row = f"yb{i}[{start}:{start + size}]"
-            if len(port.shape) > 1:
-                row += f".reshape({tuple(port.shape)})"
-            src.emit(depth, f"{src.out_var(i, port.name)} = {row}")
-            start += size
-        for port in block.inputs:
-            if d.wiring[i][port.name].source_block is None:
-                src.emit(depth, f"u{i}_{port.name} = d{i}_{port.name}[0]")
-
-
-def _size(port) -> int:
-    return int(np.prod(port.shape, dtype=np.int64)) if port.shape else 1
-
-
-def _per_run_start(src: _Source, depth: int) -> None:
-    for i, spec in enumerate(src.specs):
-        src.emit(depth, f"xs{i}[:] = X{i}[b]")
-        for j, batched in enumerate(spec.batched):
-            cut = f"P{i}_{j}[b if P{i}_{j}.shape[0] > 1 else 0]" if batched else f"P{i}_{j}"
-            src.emit(depth, f"p{i}_{j} = {cut}")
-        for j in range(len(spec.draws)):
-            src.emit(depth, f"r{i}_{j} = D{i}_{j}[:, b if D{i}_{j}.shape[1] > 1 else 0]")
-
-
-def _outputs(src: _Source, depth: int) -> None:
-    """Sampled outputs, one finiteness check per block (the ports are checked one by one only on failure)."""
-    d = src.diagram
-    for i in d.order:
-        spec = src.specs[i]
-        if spec.output is None:
-            continue
-        computed = src.computed(i)
-        ys = ", ".join(src.out_var(i, p.name) for p in computed)
-        u = src.inputs(i)  # every input; a block without feed-through must not read them in output()
-        src.emit(depth, f"if k == nx{i}:")
-        src.emit(depth + 1, f"K{i}_output(t, xs{i}, {u}{src.params(i)}{src.draws(i, 'output')}{ys})")
-        if not computed:
-            continue
-        src.emit(depth + 1, f"if not _finite(yb{i}):")
-        for p in computed:
-            var = src.out_var(i, p.name)
-            src.check(depth + 2, i, p.name, var if len(p.shape) <= 1 else f"{var}.reshape(-1)", "k", "t")
-
-
-def _updates(src: _Source, depth: int) -> None:
-    d = src.diagram
-    for i, (block, spec) in enumerate(zip(d.blocks, src.specs)):
-        if block.continuous or not block.n_states or spec.update is None:
-            continue
-        src.emit(depth, f"if k == nx{i}:")
-        rows = src.draws(i, "update")
-        src.emit(depth + 1, f"K{i}_update(t, xs{i}, {src.inputs(i)}{src.params(i)}{rows}ticks[{i}] * dt, xn{i})")
-        src.check(depth + 1, i, "<state>", f"xn{i}", "k", "t")
-        src.emit(depth + 1, f"xs{i}[:] = xn{i}")
-
-
-def _integrate(src: _Source, depth: int) -> None:
-    d = src.diagram
-    cont = [i for i, b in enumerate(d.blocks) if b.continuous]
-    in_place = _in_place(src)
-    src.guard_at = len(src.checks)
-    guarded = [(c, i) for c, i in enumerate(cont) if src.specs[i].rate is not None]
-    if guarded:
-        src.emit(depth, "if k == ng:")
-        src.emit(depth + 1, "ng += guard_every")
-        for c, i in guarded:
-            src.emit(depth + 1, f"rate = K{i}_rate(xs{i})")
-            src.emit(depth + 1, f"if rate * h > limit and guard_k[b, {c}] < 0:")
-            src.emit(depth + 2, f"guard_k[b, {c}] = k")
-            src.emit(depth + 2, f"guard_rate[b, {c}] = rate")
-    for i in cont:  # every block steps from the states of t_k (the outputs it reads stay those of t_k)
-        if i not in in_place:
-            src.emit(depth, f"xw{i}[:] = xs{i}")
-        src.emit(depth, "for sub in range(substeps):")
-        src.emit(depth + 1, f"K{i}_step(t + sub * h, xw{i}, {src.inputs(i)}{src.params(i)}h, wk{i}, xw{i})")
-        if src.specs[i].project is not None:
-            src.emit(depth, f"K{i}_project(xw{i})")
-        src.check(depth, i, "<state>", f"xw{i}", "k + 1", "t + dt")
-    for i in cont:
-        if i not in in_place:
-            src.emit(depth, f"xs{i}[:] = xw{i}")
-
-
-def generate(diagram: Diagram, specs: list, wanted: frozenset) -> _Source:
-    """The loop's source for a diagram whose blocks all compile (see the module docs).
-
-    Parameters
-    ----------
-    diagram : Diagram
-        The wired blocks.
-    specs : list of CompiledStep
-        Their compiled steps.
-    wanted : frozenset of str
-        The logged signals, ``"block.port"``.
-
-    Returns
-    -------
-    _Source
-        The source (``.lines``), the globals it needs and its finiteness checks.
-    """
-    src = _Source(diagram, specs, wanted)
-    _bind(src)
-    src.emit(0, "def engine_loop(b0, b1, n_steps, dt, substeps, log_every, raise_now, ticks, limit, guard_every, ")
-    src.emit(1, ", ".join(src.args) + "):")
-    src.emit(1, "h = dt / substeps")
-    _buffers(src, 1)
-    src.emit(1, "for b in range(b0, b1):")
-    _per_run_start(src, 2)
-    src.emit(2, "nlog = 0")
-    src.emit(2, "row = 0")
-    src.emit(2, "ng = 0")
-    for i in src.sampled():
-        src.emit(2, f"nx{i} = 0")
-        src.emit(2, f"sm{i} = 0")
-    src.emit(2, "for k in range(n_steps + 1):")
-    src.emit(3, "t = k * dt")
-    _outputs(src, 3)
-    src.emit(3, "if k == nlog:")  # counters, not modulos: one comparison per block and step
-    for i, port, var in src.logs:
-        src.emit(4, f"{var}[b, row] = {src.out_var(i, port.name)}" + ("[0]" if not port.shape else ""))
-    src.emit(4, "nlog += log_every")
-    src.emit(4, "row += 1")
-    src.emit(3, "if k == n_steps:")
-    src.emit(4, "break")
-    _updates(src, 3)
-    _integrate(src, 3)
-    for i in src.sampled():
-        src.emit(3, f"if k == nx{i}:")
-        src.emit(4, f"nx{i} += ticks[{i}]")
-        src.emit(4, f"sm{i} += 1")
-    for i in range(len(diagram.blocks)):
-        src.emit(2, f"X{i}[b] = xs{i}")
-    src.lines.insert(0, f"NCHECK = {max(1, len(src.checks))}\n")
-    return src
 
 
 @functools.cache
@@ -465,16 +254,20 @@ def _fingerprint(text: str, specs: list) -> str:
     digest.update(_package_digest())
     files = set()
     for spec in specs:
-        for kern in _kernels_of(spec):
+        for kern in kernels_of(spec):
             if kern is not None:
-                files.add(inspect.getfile(getattr(kern, "py_func", kern)))
+                try:
+                    files.add(inspect.getfile(getattr(kern, "py_func", kern)))
+                except TypeError:  # a builtin: nothing to hash
+                    continue
     for path in sorted(files):
-        digest.update(Path(path).read_bytes())
+        if Path(path).is_file():  # a kernel made by exec() has none: its code is in the text's identities
+            digest.update(Path(path).read_bytes())
     digest.update(numba.__version__.encode())
     return digest.hexdigest()[:20]
 
 
-def _load(src: _Source) -> object:
+def _load(src: LoopSource) -> object:
     """Write the source under :func:`cache_dir` (once, atomically), import it and ``njit`` its loop."""
     text = "import numpy as np\n\n" + "\n".join(src.lines) + "\n"
     name = f"adcs_engine_{_fingerprint(text, src.specs)}"
@@ -518,6 +311,7 @@ def plan(diagram: Diagram, wanted: frozenset) -> tuple:
     key = _structure(diagram, specs, wanted)
     loop = _LOOPS.get(key)
     if loop is None:
+        check_kernels(diagram, specs)
         src = generate(diagram, specs, wanted)
         loop = CompiledLoop(_load(src), "\n".join(src.lines), src.checks, src.guard_at)
         _LOOPS[key] = loop
@@ -551,12 +345,13 @@ def call(loop: CompiledLoop, batch: int, args: tuple, bar=None) -> float:
     step = batch if bar is None else max(1, -(-batch // 20))
     for b0 in range(0, batch, step):
         b1 = min(batch, b0 + step)
-        if loop.compile_seconds is None:
-            start = time.perf_counter()
-            loop.function(b0, b1, *args)  # type: ignore[operator]
+        known = len(getattr(loop.function, "signatures", ()))
+        start = time.perf_counter()
+        loop.function(b0, b1, *args)  # type: ignore[operator]
+        if loop.compile_seconds is None or len(getattr(loop.function, "signatures", ())) > known:
+            # a new structure, or new argument types (an int where a float was): numba compiled (or loaded)
             loop.compile_seconds = first = time.perf_counter() - start
-        else:
-            loop.function(b0, b1, *args)  # type: ignore[operator]
+            _STATS["specialised"] += 1
         if bar is not None:
             bar.update(b1 - b0)
     return first

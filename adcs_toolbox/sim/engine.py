@@ -37,7 +37,7 @@ from tqdm.auto import tqdm
 
 from adcs_toolbox.core._kernels import all_finite_rows
 from adcs_toolbox.core.rng import BatchGenerator
-from adcs_toolbox.core.validation import check_memory, positive_int, time_grid
+from adcs_toolbox.core.validation import check_memory, memory_budget_bytes, positive_int, time_grid
 from adcs_toolbox.errors import (
     DiagramError,
     InputTypeError,
@@ -392,7 +392,7 @@ def simulate(
         t_final, dt, batch, substeps, log_every, on_nonfinite, runs
     )
     grid = (n_steps, dt, log_every, substeps)
-    loop = _engine_choice(diagram, engine, log, batch, n_steps, dt)
+    loop = _engine_choice(diagram, engine, log, batch, n_steps, dt, memory_budget)
     buffers, fails, notes, first_call = _run_checked(
         diagram, grid, batch, seed, runs, on_nonfinite, log, progress, memory_budget, loop
     )
@@ -405,7 +405,7 @@ def simulate(
     )
 
 
-def _engine_choice(diagram: Diagram, engine: str, log, batch: int, n_steps: int, dt: float) -> tuple:
+def _engine_choice(diagram: Diagram, engine: str, log, batch: int, n_steps: int, dt: float, memory_budget) -> tuple:
     """``(loop, specs, reason)`` of :func:`compiled.plan`, or ``(None, None, reason)`` for the Python loop."""
     if engine not in ENGINES:
         raise ValidationError(f"Expected `engine` to be 'auto', 'compiled' or 'python', got {engine!r}.")
@@ -414,24 +414,27 @@ def _engine_choice(diagram: Diagram, engine: str, log, batch: int, n_steps: int,
     loop = compiled.plan(diagram, frozenset(logged_signals(diagram, log)))
     if loop[0] is None and engine == "compiled":
         raise ValidationError(f"engine='compiled' cannot compile the diagram: {loop[2]}.")
-    if loop[0] is not None and engine == "auto":
-        drawn = _draw_bytes(diagram, loop[1], batch, n_steps, dt)
-        if drawn > _COMPILED_DRAW_BYTES:
+    drawn = 0 if loop[0] is None or engine != "auto" else _draw_bytes(diagram, loop[1], batch, n_steps, dt)
+    if drawn:
+        budget = memory_budget_bytes(memory_budget)
+        room = _COMPILED_DRAW_BYTES if budget is None else min(_COMPILED_DRAW_BYTES, budget / 2)
+        if drawn > room:
             reason = (
-                f"the compiled loop would pre-draw {drawn / 2**20:.0f} MiB of random numbers "
-                f"(over {_COMPILED_DRAW_BYTES // 2**20} MiB): simulate fewer runs at once to compile"
+                f"the compiled loop would hold {drawn / 2**20:.0f} MiB of pre-drawn random numbers (over "
+                f"{room / 2**20:.0f} MiB): simulate fewer runs at once to compile"
             )
             return None, None, reason
     return loop
 
 
 def _draw_bytes(diagram: Diagram, specs: list, batch: int, n_steps: int, dt: float) -> int:
-    """Bytes of the random numbers the compiled loop draws before it starts (:class:`~.block.Draw`)."""
+    """Peak bytes of the random numbers the compiled loop draws before it starts (:class:`~.block.Draw`):
+    three times the numbers (the generators' stream, its scaled copy and the rows handed to the loop)."""
     total = 0
     for block, spec in zip(diagram.blocks, specs):
         samples = n_steps // _ticks(block, dt) + 1
         total += sum(8 * batch * samples * math.prod(d.tail) for d in spec.draws if d.kind != "constant")
-    return total
+    return 3 * total
 
 
 def _run_checked(diagram, grid, batch, seed, runs, on_nonfinite, log, progress, memory_budget, loop) -> tuple:
@@ -442,8 +445,8 @@ def _run_checked(diagram, grid, batch, seed, runs, on_nonfinite, log, progress, 
     check_memory(
         estimate_memory_bytes(diagram, n_samples, batch, log) + drawn,
         f"The simulation's logs ({batch} run(s) x {n_samples} samples)" + (" and random numbers" if drawn else ""),
-        "log fewer signals (`log`) or every n-th step (`log_every`), shorten `t_final`, or simulate fewer runs "
-        "at once (`batch`)",
+        "log fewer signals (`log`) or every n-th step (`log_every`), shorten `t_final`, simulate fewer runs "
+        "at once (`batch`)" + (", or use engine='python' (it draws as it goes)" if drawn else ""),
         memory_budget,
     )
     failures = _Failures(batch, on_nonfinite == "raise", runs)
@@ -472,11 +475,17 @@ def _compiled_args(diagram: Diagram, specs: list, states: list, draws: list, wan
     buffers: dict = {}
     batch = states[0].shape[0]
     for i, (block, spec) in enumerate(zip(diagram.blocks, specs)):
-        args.append(np.ascontiguousarray(states[i]))
-        args += [np.ascontiguousarray(v) if batched else v for v, batched in zip(spec.params, spec.batched)]
+        args.append(np.array(states[i], dtype=float, order="C"))  # a copy: the loop writes the final states
+        for j, (value, batched) in enumerate(zip(spec.params, spec.batched)):
+            if batched and value.shape[0] not in (1, batch):
+                raise ValidationError(
+                    f"Block {block.name!r}: its compiled parameter {j} is a per-run table of {value.shape[0]} rows; "
+                    f"expected 1 (all runs) or {batch} (one per run)."
+                )
+            args.append(np.ascontiguousarray(value) if batched else value)
         for port in block.inputs:
             if diagram.wiring[i][port.name].source_block is None:
-                args.append(np.array(port.default, dtype=float).reshape(1, *port.shape))
+                args.append(np.array(port.default, dtype=float).reshape(1, *(port.shape or (1,))))
         args += draws[i]
         for port in block.outputs:
             key = f"{block.name}.{port.name}"
