@@ -274,3 +274,15 @@ def test_a_kernel_of_the_wrong_arity_is_refused_naming_the_block():
 
     with pytest.raises(ValidationError, match="'times'.*takes 5 arguments.*passes 4"):
         simulate(Diagram([*_loop(1).blocks, _Wrong(2.0, _double)]), 0.1, 0.01)
+
+
+def test_a_parameter_of_another_type_is_counted_as_a_compilation():
+    class _IntGain(_Times):
+        def compiled(self):
+            return CompiledStep(params=(2,), batched=(False,), output=self.kern)  # an int where _Times has 1.0
+
+    simulate(Diagram([*_loop(1).blocks, _Times(2.0, _double)]), 0.1, 0.01, engine="compiled")
+    before = compiled.compile_stats()["specialised"]
+    result = simulate(Diagram([*_loop(1).blocks, _IntGain(4.0, _double)]), 0.1, 0.01, engine="compiled")
+    assert compiled.compile_stats()["specialised"] == before + 1 and result.compile_seconds > 0
+    np.testing.assert_array_equal(result.signals["times.y"], 6.0)  # 2 * 1.5 * 2

@@ -345,10 +345,10 @@ def call(loop: CompiledLoop, batch: int, args: tuple, bar=None) -> float:
     step = batch if bar is None else max(1, -(-batch // 20))
     for b0 in range(0, batch, step):
         b1 = min(batch, b0 + step)
-        known = len(getattr(loop.function, "signatures", ()))
+        known = len(getattr(loop.function, "overloads", ()))
         start = time.perf_counter()
         loop.function(b0, b1, *args)  # type: ignore[operator]
-        if loop.compile_seconds is None or len(getattr(loop.function, "signatures", ())) > known:
+        if loop.compile_seconds is None or len(getattr(loop.function, "overloads", ())) > known:
             # a new structure, or new argument types (an int where a float was): numba compiled (or loaded)
             loop.compile_seconds = first = time.perf_counter() - start
             _STATS["specialised"] += 1
