@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import marshal
+import math
 
 import numpy as np
 
@@ -38,10 +39,10 @@ def kernels_of(spec: CompiledStep) -> tuple:
 class LoopSource:
     """The generated loop's source, line by line, and the names it binds."""
 
-    def __init__(self, diagram: Diagram, specs: list, wanted: frozenset) -> None:
-        self.diagram, self.specs, self.wanted = diagram, specs, wanted
+    def __init__(self, diagram: Diagram, specs: list) -> None:
+        self.diagram, self.specs = diagram, specs
         self.lines: list[str] = []
-        self.globals: dict = {"np": np, "_finite": all_finite, "_fail": _fail}
+        self.globals: dict = {"np": np, "_finite": all_finite, "_fail": _fail, "_scrub": _scrub}
         self.checks: list = []  # (block index, signal), in the loop's order
         self.args: list[str] = []
         self.logs: list = []  # (block index, port, variable)
@@ -82,6 +83,22 @@ class LoopSource:
             if spec.output is not None or (not b.continuous and b.n_states and spec.update is not None)
         ]
 
+    def check_ports(self, depth: int, i: int, ports: list, buffer: str) -> None:
+        """One finiteness check of a block's output buffer; on failure :func:`_scrub` finds the ports."""
+        c = len(self.checks)
+        bounds, start = [0], 0
+        for port in ports:
+            self.checks.append((i, port.name))
+            start += math.prod(port.shape) if port.shape else 1
+            bounds.append(start)
+        self.emit(depth, f"if not _finite({buffer}):")
+        self.emit(
+            depth + 1,
+            f"if _scrub({buffer}, {tuple(bounds)}, {c}, NCHECK, fail_step, fail_seq, fail_check, fail_time, "
+            "b, k, t, raise_now):",
+        )
+        self.emit(depth + 2, "break")
+
     def check(self, depth: int, i: int, signal: str, var: str, step: str, t: str) -> None:
         """A finiteness check of ``var``; on failure record it, stop the run (raise) or zero it (mark)."""
         c = len(self.checks)
@@ -93,6 +110,26 @@ class LoopSource:
         self.emit(depth + 1, "if raise_now:")
         self.emit(depth + 2, "break")
         self.emit(depth + 1, f"{var}[:] = 0.0")
+
+
+@kernel
+def _scrub(buf, bounds, c0, ncheck, fail_step, fail_seq, fail_check, fail_time, b, k, t, raise_now) -> bool:
+    """The ports ``bounds[j]:bounds[j + 1]`` of a block's output buffer, in order: a non-finite one is
+    recorded (check ``c0 + j`` of step ``k``, run ``b``'s first failure only) and zeroed; True when the run
+    stops there (``raise_now``)."""
+    for j in range(len(bounds) - 1):
+        ok = True
+        for m in range(bounds[j], bounds[j + 1]):
+            if not math.isfinite(buf[m]):
+                ok = False
+                break
+        if not ok:
+            _fail(fail_step, fail_seq, fail_check, fail_time, b, k, k * ncheck + c0 + j, c0 + j, t)
+            if raise_now:
+                return True
+            for m in range(bounds[j], bounds[j + 1]):
+                buf[m] = 0.0
+    return False
 
 
 def _identity(kern) -> str:
@@ -117,11 +154,10 @@ def _bind(src: LoopSource) -> None:
             if d.wiring[i][port.name].source_block is None:
                 src.args.append(f"d{i}_{port.name}")
         src.args += [f"D{i}_{j}" for j in range(len(spec.draws))]
-        for port in block.outputs:
-            if f"{block.name}.{port.name}" in src.wanted:
-                var = f"L{i}_{port.name}"
-                src.args.append(var)
-                src.logs.append((i, port, var))
+        for port in block.outputs:  # every port has a log buffer: which are written is an argument, not structure
+            var = f"L{i}_{port.name}"
+            src.args.append(var)
+            src.logs.append((i, port, var))
     src.args += ["fail_step", "fail_seq", "fail_check", "fail_time", "guard_k", "guard_rate"]
 
 
@@ -199,10 +235,7 @@ def _outputs(src: LoopSource, depth: int) -> None:
         src.emit(depth + 1, f"K{i}_output(t, xs{i}, {u}{src.params(i)}{src.draws(i, 'output')}{ys})")
         if not computed:
             continue
-        src.emit(depth + 1, f"if not _finite(yb{i}):")
-        for p in computed:
-            var = src.out_var(i, p.name)
-            src.check(depth + 2, i, p.name, var if len(p.shape) <= 1 else f"{var}.reshape(-1)", "k", "t")
+        src.check_ports(depth + 1, i, computed, f"yb{i}")
 
 
 def _updates(src: LoopSource, depth: int) -> None:
@@ -244,7 +277,7 @@ def _integrate(src: LoopSource, depth: int) -> None:
             src.emit(depth, f"xs{i}[:] = xw{i}")
 
 
-def generate(diagram: Diagram, specs: list, wanted: frozenset) -> LoopSource:
+def generate(diagram: Diagram, specs: list) -> LoopSource:
     """The loop's source for a diagram whose blocks all compile (see the module docs).
 
     Parameters
@@ -253,17 +286,17 @@ def generate(diagram: Diagram, specs: list, wanted: frozenset) -> LoopSource:
         The wired blocks.
     specs : list of CompiledStep
         Their compiled steps.
-    wanted : frozenset of str
-        The logged signals, ``"block.port"``.
 
     Returns
     -------
     LoopSource
         The source (``.lines``), the globals it needs and its finiteness checks.
     """
-    src = LoopSource(diagram, specs, wanted)
+    src = LoopSource(diagram, specs)
     _bind(src)
-    src.emit(0, "def engine_loop(b0, b1, n_steps, dt, substeps, log_every, raise_now, ticks, limit, guard_every, ")
+    src.emit(
+        0, "def engine_loop(b0, b1, n_steps, dt, substeps, log_every, raise_now, ticks, limit, guard_every, logged, "
+    )
     src.emit(1, ", ".join(src.args) + "):")
     src.emit(1, "h = dt / substeps")
     _buffers(src, 1)
@@ -279,8 +312,9 @@ def generate(diagram: Diagram, specs: list, wanted: frozenset) -> LoopSource:
     src.emit(3, "t = k * dt")
     _outputs(src, 3)
     src.emit(3, "if k == nlog:")  # counters, not modulos: one comparison per block and step
-    for i, port, var in src.logs:
-        src.emit(4, f"{var}[b, row] = {src.out_var(i, port.name)}" + ("[0]" if not port.shape else ""))
+    for j, (i, port, var) in enumerate(src.logs):
+        src.emit(4, f"if logged[{j}]:")
+        src.emit(5, f"{var}[b, row] = {src.out_var(i, port.name)}" + ("[0]" if not port.shape else ""))
     src.emit(4, "nlog += log_every")
     src.emit(4, "row += 1")
     src.emit(3, "if k == n_steps:")

@@ -222,9 +222,9 @@ def draw_rows(spec: CompiledStep, rng: BatchGenerator, n_output: int, n_update: 
     return [rows[j] if j in rows else np.full((1, 1, *d.tail), float(d.value)) for j, d in enumerate(spec.draws)]
 
 
-def _structure(diagram: Diagram, specs: list, wanted: frozenset) -> tuple:
+def _structure(diagram: Diagram, specs: list) -> tuple:
     """The key of a diagram's compiled loop: what the generated source depends on."""
-    parts = [diagram.order, tuple(sorted(wanted))]
+    parts: list = [diagram.order]
     for i, (block, spec) in enumerate(zip(diagram.blocks, specs)):
         wires = tuple((p.name, p.shape, diagram.wiring[i][p.name]) for p in block.inputs)
         outs = tuple((p.name, p.shape, p.name in block.shared_outputs) for p in block.outputs)
@@ -288,15 +288,13 @@ def _load(src: LoopSource) -> object:
     return numba.njit(cache=True, nogil=True)(module.engine_loop)
 
 
-def plan(diagram: Diagram, wanted: frozenset) -> tuple:
+def plan(diagram: Diagram) -> tuple:
     """The compiled loop of a diagram, from the cache or newly generated; or why there is none.
 
     Parameters
     ----------
     diagram : Diagram
         The wired blocks.
-    wanted : frozenset of str
-        The logged signals, ``"block.port"``.
 
     Returns
     -------
@@ -308,11 +306,11 @@ def plan(diagram: Diagram, wanted: frozenset) -> tuple:
     reason = fallback_reason(diagram, specs)
     if reason is not None:
         return None, None, reason
-    key = _structure(diagram, specs, wanted)
+    key = _structure(diagram, specs)
     loop = _LOOPS.get(key)
     if loop is None:
         check_kernels(diagram, specs)
-        src = generate(diagram, specs, wanted)
+        src = generate(diagram, specs)
         loop = CompiledLoop(_load(src), "\n".join(src.lines), src.checks, src.guard_at)
         _LOOPS[key] = loop
         _STATS["compiled"] += 1

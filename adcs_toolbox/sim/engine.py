@@ -411,7 +411,7 @@ def _engine_choice(diagram: Diagram, engine: str, log, batch: int, n_steps: int,
         raise ValidationError(f"Expected `engine` to be 'auto', 'compiled' or 'python', got {engine!r}.")
     if engine == "python":
         return None, None, "engine='python'"
-    loop = compiled.plan(diagram, frozenset(logged_signals(diagram, log)))
+    loop = compiled.plan(diagram)
     if loop[0] is None and engine == "compiled":
         raise ValidationError(f"engine='compiled' cannot compile the diagram: {loop[2]}.")
     drawn = 0 if loop[0] is None or engine != "auto" else _draw_bytes(diagram, loop[1], batch, n_steps, dt)
@@ -470,9 +470,11 @@ def _run_checked(diagram, grid, batch, seed, runs, on_nonfinite, log, progress, 
 
 
 def _compiled_args(diagram: Diagram, specs: list, states: list, draws: list, wanted: set, n_samples: int) -> tuple:
-    """The compiled loop's per-block arguments (states, parameters, input defaults, draws, log buffers) and the logs."""
+    """The compiled loop's per-block arguments (states, parameters, input defaults, draws, log buffers), the logs
+    and the flags of the logged ports (every port has a buffer: unlogged ones a dummy the loop never writes)."""
     args: list = []
     buffers: dict = {}
+    flags: list = []
     batch = states[0].shape[0]
     for i, (block, spec) in enumerate(zip(diagram.blocks, specs)):
         args.append(np.array(states[i], dtype=float, order="C"))  # a copy: the loop writes the final states
@@ -493,7 +495,10 @@ def _compiled_args(diagram: Diagram, specs: list, states: list, draws: list, wan
                 run_major = np.empty((batch, n_samples, *port.shape))  # each run writes its own block of rows
                 args.append(run_major)
                 buffers[key] = np.swapaxes(run_major, 0, 1)  # time-major views, as the Python loop's buffers
-    return args, buffers
+            else:
+                args.append(np.empty((1, 1, *port.shape)))  # never written: its flag is off
+            flags.append(key in wanted)
+    return args, buffers, np.array(flags, dtype=np.bool_)
 
 
 def _compiled_run(loop, diagram, grid, batch, seed, runs, failures, wanted, progress) -> tuple:
@@ -508,11 +513,11 @@ def _compiled_run(loop, diagram, grid, batch, seed, runs, failures, wanted, prog
         compiled.draw_rows(spec, rng, n_steps // n + 1, (n_steps - 1) // n + 1, n * dt)
         for spec, rng, n in zip(specs, rngs, ticks.tolist())
     ]
-    args, buffers = _compiled_args(diagram, specs, states, draws, wanted, n_steps // log_every + 1)
+    args, buffers, logged = _compiled_args(diagram, specs, states, draws, wanted, n_steps // log_every + 1)
     n_cont = max(1, sum(b.continuous for b in blocks))
     seq, check, when = np.full(batch, -1, np.int64), np.full(batch, -1, np.int64), np.zeros(batch)
     guard_k, guard_rate = np.full((batch, n_cont), -1, np.int64), np.zeros((batch, n_cont))
-    options = (n_steps, dt, substeps, log_every, failures.raise_now, ticks, STEP_ANGLE_LIMIT_RAD, _GUARD_EVERY)
+    options = (n_steps, dt, substeps, log_every, failures.raise_now, ticks, STEP_ANGLE_LIMIT_RAD, _GUARD_EVERY, logged)
     bar = tqdm(total=batch, desc="simulate (compiled)", unit="run", leave=False) if progress else None
     first_call = compiled.call(
         program, batch, (*options, *args, failures.step, seq, check, when, guard_k, guard_rate), bar
