@@ -223,7 +223,8 @@ def test_draw_entries_follow_the_python_draws():
     )
     # no update kernel where the Python update returns the state unchanged
     assert Magnetometer().compiled().update is None and Magnetometer(fault="stuck").compiled().update is not None
-    assert RateGyro(bias_walk_radps_per_sqrt_s=0.0).compiled().update is None
+    # the gyro keeps its update kernel (a copy without walk or jump): noisy and noise-free gyros share a loop
+    assert RateGyro(bias_walk_radps_per_sqrt_s=0.0).compiled().update is RateGyro().compiled().update
 
 
 def test_stuck_reading_kept_for_the_update_is_per_simulation():

@@ -192,6 +192,8 @@ class RateGyro(Block):
             params=(bool(self.noise_std_radps), self._jump, self.bias_jump_s, self._jumps, walks),
             batched=(False,) * 5,
             output=gyro_output_step,
-            update=gyro_update_step if walks or self._jumps else None,
+            # always the update kernel (without walk or jump it copies the bias, as update() returns x): noisy and
+            # noise-free gyros share one compiled loop
+            update=gyro_update_step,
             draws=(noise, walk),
         )
