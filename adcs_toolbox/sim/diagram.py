@@ -20,7 +20,7 @@ from adcs_toolbox.errors import (
     InputTypeError,
     UnconnectedInputError,
 )
-from adcs_toolbox.sim.block import Block, require_block
+from adcs_toolbox.sim.block import Block, Port, require_block
 
 __all__ = ["Diagram", "Wire"]
 
@@ -227,6 +227,10 @@ class Diagram:
     def signal_names(self) -> list:
         """Qualified names ``"block.port"`` of every output signal."""
         return [f"{b.name}.{p.name}" for b in self.blocks for p in b.outputs]
+
+    def output_ports(self) -> dict[str, Port]:
+        """Every output's :class:`~adcs_toolbox.sim.block.Port` (unit, description, shape) by qualified name."""
+        return {f"{b.name}.{p.name}": p for b in self.blocks for p in b.outputs}
 
     def aliases(self) -> dict:
         """Bare names that stand for exactly one output, mapped to the qualified name."""

@@ -401,7 +401,7 @@ def simulate(
         SignalMap(_batch_first(buffers, fails, log_every), diagram.aliases()),
         **dict(failed=fails.step >= 0, failures=fails.records, scenario=scenario, notes=notes),
         engine="compiled" if loop[0] is not None else f"python ({loop[2]})",
-        compile_seconds=first_call,
+        **dict(compile_seconds=first_call, ports=diagram.output_ports()),
     )
 
 

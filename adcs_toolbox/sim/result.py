@@ -2,12 +2,22 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping, Sequence
-from typing import Any
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from adcs_toolbox.errors import ValidationError
+from adcs_toolbox.core.attitude import quat_to_euler321
+from adcs_toolbox.errors import ShapeError, ValidationError
+from adcs_toolbox.sim import result_export
+from adcs_toolbox.sim.block import Port
+
+if TYPE_CHECKING:
+    import pandas as pd
+    import xarray as xr
+    from matplotlib.figure import Figure
 
 __all__ = ["SignalMap", "SimulationResult"]
 
@@ -45,6 +55,10 @@ class SignalMap(Mapping):
     def __len__(self) -> int:
         return len(self._data)
 
+    def qualified_name(self, name: str) -> str:
+        """The qualified name ``"block.port"`` of a signal given by either name."""
+        return self._key(name)
+
     def display_name(self, name: str) -> str:
         """The bare name of a signal when it is unambiguous, else its qualified name."""
         key = self._key(name)
@@ -78,6 +92,10 @@ class SimulationResult:
         Seconds this call spent on the first call of a newly planned compiled loop: its
         compilation (or load from numba's disk cache) and that call's runs; 0 when the
         loop was ready (or the Python loop ran).
+    ports : dict of str to Port
+        The output port of each logged signal by qualified name ``"block.port"``: its ``unit``,
+        ``description`` and ``shape``, which :meth:`to_dataframe`, :meth:`to_csv`,
+        :meth:`to_xarray` and :meth:`plot` show.
     """
 
     def __init__(
@@ -91,8 +109,10 @@ class SimulationResult:
         notes: Sequence[str] = (),
         engine: str = "python",
         compile_seconds: float = 0.0,
+        ports: Mapping[str, Port] | None = None,
     ) -> None:
         self.engine = engine
+        self.ports = {name: port for name, port in (ports or {}).items() if name in signals}
         self.compile_seconds = float(compile_seconds)
         self.time = time
         self.notes = tuple(notes)
@@ -132,8 +152,8 @@ class SimulationResult:
             self.signals[name]  # raises KeyError naming what exists
         return names
 
-    def to_dataframe(self, signals: str | Sequence[str] | None = None):
-        """A tidy :class:`pandas.DataFrame`: one row per run and sample.
+    def to_dataframe(self, signals: str | Sequence[str] | None = None) -> pd.DataFrame:
+        """A tidy :class:`pandas.DataFrame`: one row per run and sample, units in ``attrs``.
 
         Parameters
         ----------
@@ -144,25 +164,125 @@ class SimulationResult:
         Returns
         -------
         pandas.DataFrame
-            Columns ``run``, ``time`` (s) and the signal components.
+            Columns ``run``, ``time`` (s) and the signal components;
+            ``attrs["units"]`` maps every column to its port's unit (``"-"``
+            dimensionless, e.g. ``{"time": "s", "omega[0]": "rad/s"}``) and
+            ``attrs["descriptions"]`` to its port's description.
         """
-        import pandas as pd
+        return result_export.to_dataframe(self, self._pick(signals))
 
-        names = self._pick(signals)
-        b, t = self.batch, self.time.size
-        columns: dict[str, np.ndarray] = {
-            "run": np.repeat(np.arange(b), t),
-            "time": np.tile(self.time, b),
-        }
-        for name in names:
-            data = self.signals[name].reshape(b * t, -1)
-            label = self.signals.display_name(name)
-            for j in range(data.shape[1]):
-                columns[f"{label}[{j}]" if data.shape[1] > 1 else label] = data[:, j]
-        return pd.DataFrame(columns)
+    def to_csv(self, path: str | os.PathLike, signals: str | Sequence[str] | None = None) -> Path:
+        """Write the tidy table as CSV with units in the headers, atomically.
 
-    def plot(self, signals: str | Sequence[str] | None = None, *, runs: Sequence[int] | None = None):
-        """Plot signals against time, one subplot per signal.
+        Headers are ``run``, ``time [s]`` and ``block.port[j] [unit]``, e.g.
+        ``plant.q[0] [-]``, ``plant.omega[2] [rad/s]`` (a scalar signal has no ``[j]``).
+        The file is plain text: :meth:`read_csv` or :func:`pandas.read_csv` load it
+        without running code.
+
+        Parameters
+        ----------
+        path : path-like
+            Destination file; its folder is created if needed.
+        signals : str or sequence of str, optional
+            Signals to include (default: all).
+
+        Returns
+        -------
+        pathlib.Path
+            The path written.
+        """
+        return result_export.write_csv(self, path, self._pick(signals))
+
+    @staticmethod
+    def read_csv(path: str | os.PathLike) -> pd.DataFrame:
+        """Read a table written by :meth:`to_csv`, the header units into ``attrs["units"]``.
+
+        Parameters
+        ----------
+        path : path-like
+            The CSV file.
+
+        Returns
+        -------
+        pandas.DataFrame
+            Columns ``run``, ``time`` (s), ``block.port[j]``; ``attrs["units"]`` maps
+            each to its unit.
+        """
+        return result_export.read_csv(path)
+
+    def to_xarray(self, signals: str | Sequence[str] | None = None) -> xr.Dataset:
+        """An :class:`xarray.Dataset` of the signals, with names, units and run status.
+
+        Dimensions are ``run`` (0 .. B-1), ``time`` (s) and one component dimension per
+        signal, named ``<signal>_component`` with coordinates ``q1, q2, q3, q4`` for a
+        quaternion (scalar last) and ``x, y, z`` for a 3-vector (the axes of the frame in
+        its description); a scalar signal has no component dimension, a matrix signal
+        has ``<signal>_row`` and ``<signal>_column``. Variables are named as in
+        :meth:`to_dataframe` (the bare port name when unambiguous) and share memory with
+        :attr:`signals`.
+
+        Parameters
+        ----------
+        signals : str or sequence of str, optional
+            Signals to include (default: all).
+
+        Returns
+        -------
+        xarray.Dataset
+            Each variable's ``attrs``: ``units`` and ``description`` (its port's),
+            ``signal`` and ``long_name`` (the qualified name ``"block.port"``). The
+            coordinate ``failed`` (along ``run``) marks failed runs; the dataset's
+            ``attrs`` hold ``engine`` and ``notes``.
+
+        Raises
+        ------
+        BackendError
+            If xarray is not installed (``pip install 'adcs_toolbox[xarray]'``).
+
+        Examples
+        --------
+        >>> ds = result.to_xarray()  # doctest: +SKIP
+        >>> ds["omega"].sel(omega_component="z", run=0)  # doctest: +SKIP
+        """
+        return result_export.to_xarray(self, self._pick(signals))
+
+    def euler_deg(self, signal: str = "plant.q") -> np.ndarray:
+        """3-2-1 Euler angles of a logged quaternion signal, in degrees.
+
+        Parameters
+        ----------
+        signal : str, optional
+            A quaternion signal ``(B, T, 4)``, scalar last, body w.r.t. inertial
+            (default ``"plant.q"``; bare names work as in :attr:`signals`).
+
+        Returns
+        -------
+        numpy.ndarray, shape (B, T, 3)
+            ``(φ, θ, ψ)`` = (roll about x, pitch about y, yaw about z) in degrees, as
+            :func:`adcs_toolbox.core.attitude.quat_to_euler321`; NaN where the
+            quaternion is not finite (a failed run's samples).
+
+        Raises
+        ------
+        ShapeError
+            If the signal's last axis is not of length 4.
+        ValidationError
+            If a finite sample is not a unit quaternion.
+        """
+        q = self.signals[signal]
+        if q.ndim != 3 or q.shape[-1] != 4:
+            raise ShapeError(f"euler_deg needs a quaternion signal (B, T, 4); {signal!r} has shape {q.shape}.")
+        euler = np.full(q.shape[:-1] + (3,), np.nan)
+        finite = np.isfinite(q).all(axis=-1)
+        if finite.any():
+            try:
+                euler[finite] = np.rad2deg(quat_to_euler321(q[finite]))
+            except ValidationError as exc:
+                raise ValidationError(f"Signal {signal!r} is not a unit quaternion: {exc}") from None
+        return euler
+
+    def plot(self, signals: str | Sequence[str] | None = None, *, runs: Sequence[int] | None = None) -> Figure:
+        """Plot signals against time, one subplot per signal, with names and units.
 
         Parameters
         ----------
@@ -174,27 +294,13 @@ class SimulationResult:
         Returns
         -------
         matplotlib.figure.Figure
+            The y-axis of each subplot reads ``block.port [unit]`` (e.g.
+            ``plant.omega [rad/s]``); the legend names the components (``q1`` .. ``q4``,
+            ``x, y, z``), each in one colour across runs; the x-axis is ``time [s]``.
         """
-        import matplotlib.pyplot as plt
-
         names = self._pick(signals)
         runs = list(range(min(self.batch, 20))) if runs is None else list(runs)
         for r in runs:
             if not 0 <= r < self.batch:
                 raise ValidationError(f"Expected `runs` within [0, {self.batch}), got {r}.")
-        fig, axes = plt.subplots(len(names), 1, sharex=True, figsize=(7, 2.2 * len(names)), squeeze=False)
-        for ax, name in zip(axes[:, 0], names):
-            data = self.signals[name]
-            flat = data.reshape(self.batch, self.time.size, -1)
-            for r in runs:
-                for j in range(flat.shape[2]):
-                    ax.plot(
-                        self.time, flat[r, :, j], lw=1, label=f"[{j}]" if r == runs[0] and flat.shape[2] > 1 else None
-                    )
-            ax.set_ylabel(self.signals.display_name(name))
-            if flat.shape[2] > 1:
-                ax.legend(loc="upper right", fontsize="small", ncol=flat.shape[2])
-            ax.grid(True, alpha=0.3)
-        axes[-1, 0].set_xlabel("time [s]")
-        fig.tight_layout()
-        return fig
+        return result_export.plot(self, names, runs)

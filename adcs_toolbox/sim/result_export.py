@@ -1,0 +1,262 @@
+"""Views of a :class:`~adcs_toolbox.sim.result.SimulationResult` that keep names and units.
+
+The methods ``to_dataframe``, ``to_csv``, ``read_csv``, ``to_xarray`` and ``plot`` of
+:class:`~adcs_toolbox.sim.result.SimulationResult` call the functions here. Every unit and
+description comes from the :class:`~adcs_toolbox.sim.block.Port` that outputs the signal.
+
+Components are named the way a GNC engineer reads them:
+
+* a quaternion (a ``(4,)`` port named ``q`` or ``q_...``, or described as a quaternion):
+  ``q1, q2, q3, q4``, scalar last (the toolbox's convention, as scipy's);
+* any other ``(3,)`` signal: ``x, y, z``, the axes of the frame its description names
+  (body axes for ``omega`` and ``torque``, inertial for ``mag_eci``);
+* a scalar ``(1,)`` signal has no component axis;
+* other shapes: integer indices along each axis.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, NamedTuple
+
+import numpy as np
+
+from adcs_toolbox.core.io import write_atomic
+from adcs_toolbox.errors import BackendError, ValidationError
+
+if TYPE_CHECKING:
+    import pandas as pd
+    import xarray as xr
+    from matplotlib.figure import Figure
+
+    from adcs_toolbox.sim.result import SimulationResult
+
+__all__ = ["SignalInfo", "component_labels", "read_csv"]
+
+_QUATERNION = ("q1", "q2", "q3", "q4")
+_AXES = ("x", "y", "z")
+_HEADER = re.compile(r"^(?P<name>.*) \[(?P<unit>[^\[\]]*)\]$")
+
+
+class SignalInfo(NamedTuple):
+    """What a logged signal is: names, unit, description and the shape of one run's sample.
+
+    Parameters
+    ----------
+    name : str
+        Qualified name ``"block.port"``.
+    label : str
+        The bare port name when it is unambiguous, else the qualified name.
+    unit : str
+        The port's unit (``"-"`` dimensionless; ``""`` when the result has no port for it).
+    description : str
+        The port's one-line description.
+    shape : tuple of int
+        Shape of one run's value at one sample.
+    """
+
+    name: str
+    label: str
+    unit: str
+    description: str
+    shape: tuple
+
+
+def component_labels(port_name: str, shape: tuple, description: str = "") -> tuple[str, ...] | None:
+    """Names of a signal's components (see the module docstring).
+
+    Parameters
+    ----------
+    port_name : str
+        Bare port name, e.g. ``"q"`` or ``"omega"``.
+    shape : tuple of int
+        Shape of one run's sample.
+    description : str, optional
+        The port's description (``"quaternion"`` in it marks a quaternion).
+
+    Returns
+    -------
+    tuple of str or None
+        ``("q1", "q2", "q3", "q4")``, ``("x", "y", "z")``, ``("0", "1", ...)`` for a
+        one-axis signal; ``None`` for a scalar or a signal of several axes.
+    """
+    shape = tuple(shape)
+    if shape in ((), (1,)) or len(shape) > 1:
+        return None
+    quaternion = port_name == "q" or port_name.startswith("q_") or "quaternion" in description.lower()
+    if shape == (4,) and quaternion:
+        return _QUATERNION
+    if shape == (3,):
+        return _AXES
+    return tuple(str(j) for j in range(shape[0]))
+
+
+def signal_info(result: SimulationResult, name: str) -> SignalInfo:
+    """The :class:`SignalInfo` of logged signal ``name`` (qualified or bare)."""
+    data = result.signals[name]
+    qualified = result.signals.qualified_name(name)
+    port = result.ports.get(qualified)
+    unit, description = (port.unit, port.description) if port is not None else ("", "")
+    return SignalInfo(qualified, result.signals.display_name(name), unit, description, tuple(data.shape[2:]))
+
+
+def _flat_labels(info: SignalInfo) -> list[str]:
+    """One legend label per flattened component: ``q1``, ``x``, ``[i,j]``; ``""`` for a scalar."""
+    labels = component_labels(info.name.split(".", 1)[1], info.shape, info.description)
+    if labels is not None:
+        return list(labels)
+    if info.shape in ((), (1,)):
+        return [""]
+    return ["[" + ",".join(str(i) for i in index) + "]" for index in np.ndindex(*info.shape)]
+
+
+def columns(result: SimulationResult, names: Sequence[str], *, qualified: bool = False) -> tuple[dict, dict, dict]:
+    """Tidy columns of ``names``: ``run``, ``time`` (s), then ``label[j]`` per component.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The result.
+    names : sequence of str
+        Signals to include.
+    qualified : bool, keyword-only
+        Name columns ``block.port[j]`` rather than by the display label.
+
+    Returns
+    -------
+    (dict, dict, dict)
+        Column name to values, to unit and to description.
+    """
+    b, t = result.batch, result.time.size
+    data: dict[str, np.ndarray] = {"run": np.repeat(np.arange(b), t), "time": np.tile(result.time, b)}
+    units = {"run": "-", "time": "s"}
+    descriptions = {"run": "run index in the batch", "time": "simulation time"}
+    for name in names:
+        info = signal_info(result, name)
+        flat = result.signals[name].reshape(b * t, -1)
+        base = info.name if qualified else info.label
+        for j in range(flat.shape[1]):
+            column = f"{base}[{j}]" if flat.shape[1] > 1 else base
+            data[column], units[column], descriptions[column] = flat[:, j], info.unit, info.description
+    return data, units, descriptions
+
+
+def to_dataframe(result: SimulationResult, names: Sequence[str]) -> pd.DataFrame:
+    """The tidy frame of :meth:`SimulationResult.to_dataframe`, units in ``attrs``."""
+    import pandas as pd
+
+    data, units, descriptions = columns(result, names)
+    frame = pd.DataFrame(data)
+    frame.attrs["units"] = units
+    frame.attrs["descriptions"] = descriptions
+    return frame
+
+
+def write_csv(result: SimulationResult, path: str | os.PathLike, names: Sequence[str]) -> Path:
+    """Write the tidy table of ``names`` as CSV, headers ``block.port[j] [unit]``, atomically."""
+    import pandas as pd
+
+    data, units, _ = columns(result, names, qualified=True)
+    headers = [column if column == "run" else f"{column} [{units[column]}]" for column in data]
+    frame = pd.DataFrame(dict(zip(headers, data.values())))
+    return write_atomic(path, lambda tmp: frame.to_csv(tmp, index=False))
+
+
+def read_csv(path: str | os.PathLike) -> pd.DataFrame:
+    """Read a CSV written by :meth:`SimulationResult.to_csv` (plain text: no code is run).
+
+    Parameters
+    ----------
+    path : path-like
+        The CSV file.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``run``, ``time`` (s) and ``block.port[j]``, the units taken out of the
+        headers into ``attrs["units"]`` (a header without one, such as ``run``, is ``"-"``).
+
+    Raises
+    ------
+    ValidationError
+        If the file cannot be read as CSV or has no ``run`` column.
+    """
+    import pandas as pd
+
+    try:
+        frame = pd.read_csv(path)
+    except (OSError, ValueError, pd.errors.ParserError) as exc:
+        raise ValidationError(f"Cannot read result table {str(path)!r}: {exc}") from exc
+    if "run" not in frame.columns:
+        raise ValidationError(f"{str(path)!r} is not a result table (no 'run' column).")
+    renamed, units = {}, {}
+    for header in frame.columns:
+        match = _HEADER.match(str(header))
+        name, unit = (match["name"], match["unit"]) if match else (str(header), "-")
+        renamed[header], units[name] = name, unit
+    frame = frame.rename(columns=renamed)
+    frame.attrs["units"] = units
+    return frame
+
+
+def _dims(info: SignalInfo) -> tuple[list[str], dict[str, Any]]:
+    """Component dimensions of a signal and their coordinates."""
+    labels = component_labels(info.name.split(".", 1)[1], info.shape, info.description)
+    if labels is not None:
+        return [f"{info.label}_component"], {f"{info.label}_component": list(labels)}
+    if info.shape in ((), (1,)):
+        return [], {}
+    names = [f"{info.label}_row", f"{info.label}_column"] if len(info.shape) == 2 else None
+    names = names or [f"{info.label}_axis{k}" for k in range(len(info.shape))]
+    return names, {dim: np.arange(n) for dim, n in zip(names, info.shape)}
+
+
+def to_xarray(result: SimulationResult, names: Sequence[str]) -> xr.Dataset:
+    """The dataset of :meth:`SimulationResult.to_xarray`."""
+    try:
+        import xarray as xr
+    except ImportError as exc:
+        raise BackendError(
+            f"SimulationResult.to_xarray needs xarray ({exc}); pip install 'adcs_toolbox[xarray]'."
+        ) from None
+    coords: dict[str, Any] = {
+        "run": ("run", np.arange(result.batch), {"description": "run index in the batch"}),
+        "time": ("time", result.time, {"units": "s", "description": "simulation time"}),
+        "failed": ("run", np.asarray(result.failed, bool), {"description": "run stopped by a non-finite value"}),
+    }
+    variables = {}
+    for name in names:
+        info = signal_info(result, name)
+        dims, component_coords = _dims(info)
+        data = result.signals[name].reshape(result.batch, result.time.size, *info.shape)
+        if not dims:
+            data = data.reshape(result.batch, result.time.size)
+        coords.update(component_coords)
+        attrs = {"units": info.unit, "description": info.description, "long_name": info.name, "signal": info.name}
+        variables[info.label] = xr.Variable(["run", "time", *dims], data, attrs)
+    return xr.Dataset(variables, coords=coords, attrs={"engine": result.engine, "notes": "; ".join(result.notes)})
+
+
+def plot(result: SimulationResult, names: Sequence[str], runs: Sequence[int]) -> Figure:
+    """The figure of :meth:`SimulationResult.plot`: one subplot per signal, legends by component."""
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(len(names), 1, sharex=True, figsize=(7, 2.2 * len(names)), squeeze=False)
+    for ax, name in zip(axes[:, 0], names):
+        info = signal_info(result, name)
+        flat = result.signals[name].reshape(result.batch, result.time.size, -1)
+        labels = _flat_labels(info)
+        for r in runs:  # a component keeps its colour across runs; a scalar's runs take the cycle's colours
+            for j, label in enumerate(labels):
+                colour = f"C{j % 10}" if len(labels) > 1 else None
+                ax.plot(result.time, flat[r, :, j], lw=1, color=colour, label=label if r == runs[0] else None)
+        ax.set_ylabel(f"{info.name} [{info.unit}]" if info.unit else info.name)
+        if len(labels) > 1:
+            ax.legend(loc="upper right", fontsize="small", ncol=min(len(labels), 6))
+        ax.grid(True, alpha=0.3)
+    axes[-1, 0].set_xlabel("time [s]")
+    fig.tight_layout()
+    return fig
