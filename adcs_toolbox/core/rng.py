@@ -135,25 +135,12 @@ class BatchGenerator:
             One array per call, ``(counts[j], B, *tail)``: its draws in order.
         """
         keys = [(kind, tuple(tail), float(scale) if kind == "normal" else 1.0) for kind, tail, scale in calls]
-        state = {}  # key -> [left in the current buffer, refills, sequence length, new numbers]
-        for key in keys:
-            slot = self._buffers.get(key)
-            state[key] = [0, -1, 0, 0] if slot is None else [slot[0].shape[0] - slot[1], slot[2], 0, 0]
-        order: list = []  # (key, depth) of every refill, in the order each run's generator makes them
-        where = [np.empty(int(n), dtype=np.int64) for n in counts]
-        for r in range(max(counts, default=0)):
-            for j, key in enumerate(keys):
-                if r >= counts[j]:
-                    continue
-                st = state[key]
-                if st[0] == 0:
-                    st[1] += 1
-                    st[0] = _buffer_depth(st[1], key[1])
-                    order.append((key, st[0]))
-                    st[3] += st[0]
-                where[j][r] = st[2]
-                st[2] += 1
-                st[0] -= 1
+        where: list = [None] * len(keys)
+        state = {}  # key -> [left in its buffer, refills, numbers taken, new numbers]
+        events: list = []  # the refills, (round, call, key, depth)
+        for key in dict.fromkeys(keys):
+            state[key] = self._plan_key(key, [j for j, k in enumerate(keys) if k == key], counts, where, events)
+        order = [(key, depth) for _, _, key, depth in sorted(events, key=lambda e: (e[0], e[1]))]
         fresh = self._fill(order)
         sequences = {}
         for key, st in state.items():
@@ -171,6 +158,39 @@ class BatchGenerator:
             sequences[key] = np.concatenate(parts) if len(parts) > 1 else (parts[0] if parts else None)
         empty = [np.empty((0, self.batch, *key[1])) for key in keys]
         return [e if (seq := sequences[key]) is None else seq[idx] for key, idx, e in zip(keys, where, empty)]
+
+    def _plan_key(self, key: tuple, calls: list, counts: Sequence[int], where: list, events: list) -> list:
+        """Where the draws of the ``calls`` sharing ``key`` fall in its sequence, and when its buffer refills.
+
+        In round ``r`` the active calls (``r < counts[j]``) take the key's next numbers in call
+        order, so the index of call ``j``'s draw in round ``r`` is the draws of the earlier
+        rounds plus those of the earlier active calls of that round. Each refill is appended
+        to ``events`` as ``(round, call, key, depth)``, the draw that needs it.
+
+        Returns
+        -------
+        list
+            ``[left in the buffer, refills, numbers taken, new numbers]`` after the draws.
+        """
+        n_calls = np.array([counts[j] for j in calls], dtype=np.int64)
+        rounds = np.arange(max(counts, default=0))
+        active = rounds[None, :] < n_calls[:, None]  # (calls, rounds)
+        per_round = active.sum(axis=0)
+        index = (np.cumsum(per_round) - per_round)[None, :] + np.cumsum(active, axis=0) - active
+        taken = int(per_round.sum())
+        draw_round, draw_call = np.empty(taken, np.int64), np.empty(taken, np.int64)
+        for a, j in enumerate(calls):
+            where[j] = index[a, : counts[j]]
+            draw_round[where[j]], draw_call[where[j]] = rounds[: counts[j]], j
+        slot = self._buffers.get(key)
+        left, refills = (0, -1) if slot is None else (slot[0].shape[0] - slot[1], slot[2])
+        position, new = left, 0  # the sequence index of the next refill
+        while position < taken:
+            refills += 1
+            depth = _buffer_depth(refills, key[1])
+            events.append((int(draw_round[position]), int(draw_call[position]), key, depth))
+            position, new = position + depth, new + depth
+        return [position - taken, refills, taken, new]
 
     def _fill(self, order: list) -> dict:
         """Each key's new numbers ``(B, n, *tail)`` for the refills ``order`` ((key, depth), in each run's order).

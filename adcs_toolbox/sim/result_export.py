@@ -32,8 +32,6 @@ if TYPE_CHECKING:
     import xarray as xr
     from matplotlib.figure import Figure
 
-    from adcs_toolbox.sim.result import SimulationResult
-
 __all__ = ["SignalInfo", "component_labels", "read_csv"]
 
 _QUATERNION = ("q1", "q2", "q3", "q4")
@@ -94,8 +92,20 @@ def component_labels(port_name: str, shape: tuple, description: str = "") -> tup
     return tuple(str(j) for j in range(shape[0]))
 
 
-def signal_info(result: SimulationResult, name: str) -> SignalInfo:
-    """The :class:`SignalInfo` of logged signal ``name`` (qualified or bare)."""
+def signal_info(result: Any, name: str) -> SignalInfo:
+    """The :class:`SignalInfo` of logged signal ``name`` (qualified or bare).
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The simulation's result (its time, signals, ports and run status).
+    name : str
+        A logged signal.
+
+    Returns
+    -------
+    SignalInfo
+    """
     data = result.signals[name]
     qualified = result.signals.qualified_name(name)
     port = result.ports.get(qualified)
@@ -113,7 +123,7 @@ def _flat_labels(info: SignalInfo) -> list[str]:
     return ["[" + ",".join(str(i) for i in index) + "]" for index in np.ndindex(*info.shape)]
 
 
-def columns(result: SimulationResult, names: Sequence[str], *, qualified: bool = False) -> tuple[dict, dict, dict]:
+def columns(result: Any, names: Sequence[str], *, qualified: bool = False) -> tuple[dict, dict, dict]:
     """Tidy columns of ``names``: ``run``, ``time`` (s), then ``label[j]`` per component.
 
     Parameters
@@ -144,8 +154,20 @@ def columns(result: SimulationResult, names: Sequence[str], *, qualified: bool =
     return data, units, descriptions
 
 
-def to_dataframe(result: SimulationResult, names: Sequence[str]) -> pd.DataFrame:
-    """The tidy frame of :meth:`SimulationResult.to_dataframe`, units in ``attrs``."""
+def to_dataframe(result: Any, names: Sequence[str]) -> pd.DataFrame:
+    """The tidy frame of :meth:`SimulationResult.to_dataframe`, units in ``attrs``.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The simulation's result (its time, signals, ports and run status).
+    names : sequence of str
+        Logged signals.
+
+    Returns
+    -------
+    pandas.DataFrame
+    """
     import pandas as pd
 
     data, units, descriptions = columns(result, names)
@@ -155,8 +177,23 @@ def to_dataframe(result: SimulationResult, names: Sequence[str]) -> pd.DataFrame
     return frame
 
 
-def write_csv(result: SimulationResult, path: str | os.PathLike, names: Sequence[str]) -> Path:
-    """Write the tidy table of ``names`` as CSV, headers ``block.port[j] [unit]``, atomically."""
+def write_csv(result: Any, path: str | os.PathLike, names: Sequence[str]) -> Path:
+    """Write the tidy table of ``names`` as CSV, headers ``block.port[j] [unit]``, atomically.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The simulation's result (its time, signals, ports and run status).
+    path : str or os.PathLike
+        The CSV file.
+    names : sequence of str
+        Logged signals.
+
+    Returns
+    -------
+    pathlib.Path
+        The file written.
+    """
     import pandas as pd
 
     data, units, _ = columns(result, names, qualified=True)
@@ -214,8 +251,20 @@ def _dims(info: SignalInfo) -> tuple[list[str], dict[str, Any]]:
     return names, {dim: np.arange(n) for dim, n in zip(names, info.shape)}
 
 
-def to_xarray(result: SimulationResult, names: Sequence[str]) -> xr.Dataset:
-    """The dataset of :meth:`SimulationResult.to_xarray`."""
+def to_xarray(result: Any, names: Sequence[str]) -> xr.Dataset:
+    """The dataset of :meth:`SimulationResult.to_xarray`.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The simulation's result (its time, signals, ports and run status).
+    names : sequence of str
+        Logged signals.
+
+    Returns
+    -------
+    xarray.Dataset
+    """
     try:
         import xarray as xr
     except ImportError as exc:
@@ -240,8 +289,22 @@ def to_xarray(result: SimulationResult, names: Sequence[str]) -> xr.Dataset:
     return xr.Dataset(variables, coords=coords, attrs={"engine": result.engine, "notes": "; ".join(result.notes)})
 
 
-def plot(result: SimulationResult, names: Sequence[str], runs: Sequence[int]) -> Figure:
-    """The figure of :meth:`SimulationResult.plot`: one subplot per signal, legends by component."""
+def plot(result: Any, names: Sequence[str], runs: Sequence[int]) -> Figure:
+    """The figure of :meth:`SimulationResult.plot`: one subplot per signal, legends by component.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The simulation's result (its time, signals, ports and run status).
+    names : sequence of str
+        Logged signals, one subplot each.
+    runs : sequence of int
+        Runs drawn.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(len(names), 1, sharex=True, figsize=(7, 2.2 * len(names)), squeeze=False)
