@@ -286,3 +286,31 @@ def test_a_parameter_of_another_type_is_counted_as_a_compilation():
     result = simulate(Diagram([*_loop(1).blocks, _IntGain(4.0, _double)]), 0.1, 0.01, engine="compiled")
     assert compiled.compile_stats()["specialised"] == before + 1 and result.compile_seconds > 0
     np.testing.assert_array_equal(result.signals["times.y"], 6.0)  # 2 * 1.5 * 2
+
+
+def test_draw_rounds_random_plans():
+    """Random mixes of kinds, shapes, shared keys, zero counts and part-used buffers: bulk = one by one."""
+    pick = np.random.default_rng(7)
+    for _ in range(60):
+        n = int(pick.integers(1, 5))
+        calls = [
+            (
+                ("normal", "uniform")[pick.integers(2)],
+                ((3,), (1,), (2, 2))[pick.integers(3)],
+                float(pick.choice([0.5, 2])),
+            )
+            for _ in range(n)
+        ]
+        counts = [int(pick.integers(0, 300)) for _ in range(n)]
+        one, bulk = BatchGenerator(3, "x", [4, 9]), BatchGenerator(3, "x", [4, 9])
+        for rng in (one, bulk) * int(pick.integers(0, 5)):
+            rng.normal((3,), 0.5), rng.uniform((1,))
+        expected = [[] for _ in calls]
+        for r in range(max(counts)):
+            for j, (kind, tail, scale) in enumerate(calls):
+                if r < counts[j]:
+                    expected[j].append((one.normal(tail, scale) if kind == "normal" else one.uniform(tail)).copy())
+        for (_, tail, _), want, got in zip(calls, expected, bulk.draw_rounds(calls, counts)):
+            np.testing.assert_array_equal(got, np.stack(want) if want else np.empty((0, 2, *tail)))
+        np.testing.assert_array_equal(bulk.normal((3,), 0.5), one.normal((3,), 0.5))
+        np.testing.assert_array_equal(bulk.uniform((1,)), one.uniform((1,)))
