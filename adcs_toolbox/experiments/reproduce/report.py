@@ -70,12 +70,11 @@ def _table3(ev: Evaluation) -> list:
         for system in _systems(ev):
             r = ev.metrics(cond, system)
             fuel = r.fuel_Nms
-            ref = paper.get(system)
             ref_total = PAPER_TABLE3_TOTALS[cond].get(system)
             lines.append(
                 f"| {cond} | {system}{' (failed)' if r.failed else ''} | {fuel[0]:.4f} | {fuel[1]:.4f} | "
-                f"{fuel[2]:.4f} | {sum(fuel):.4f} | {'' if ref is None else f'{ref_total:.4f}'} | "
-                f"{'' if ref is None else f'{sum(fuel) - ref_total:+.4f}'} |"
+                f"{fuel[2]:.4f} | {sum(fuel):.4f} | {'' if ref_total is None else f'{ref_total:.4f}'} | "
+                f"{'' if ref_total is None else f'{sum(fuel) - ref_total:+.4f}'} |"
             )
         for system, ref in paper.items():
             total = PAPER_TABLE3_TOTALS[cond][system]
