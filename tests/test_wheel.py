@@ -1,8 +1,8 @@
 """The package as a user installs it: a wheel and an sdist that ``twine check`` passes, installed and run outside
 the checkout.
 
-``python -m build`` makes both (in its own isolated build environment, with the build backend pinned in
-``pyproject.toml``); the wheel goes into a fresh virtual environment (``--system-site-packages``, ``--no-deps``,
+``python -m build`` makes both, the wheel from the sdist (in its own isolated build environment, with the build
+backend pinned in ``pyproject.toml``); the wheel goes into a fresh virtual environment (``--system-site-packages``, ``--no-deps``,
 with this environment's site-packages on its path for the dependencies), and from a folder outside the checkout
 ``adcs-toolbox --help`` and the README's ten-line example run against the installed copy, not the checkout.
 """
@@ -39,7 +39,8 @@ def _readme_example() -> str:
 @pytest.fixture(scope="module")
 def dist(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("dist")
-    _run([sys.executable, "-m", "build", "--sdist", "--wheel", "--outdir", str(out), str(ROOT)], cwd=ROOT)
+    # No --sdist/--wheel: build makes the sdist, then the wheel from the sdist, so the sdist is checked complete.
+    _run([sys.executable, "-m", "build", "--outdir", str(out), str(ROOT)], cwd=ROOT)
     return out
 
 

@@ -21,15 +21,17 @@ passed as a single shared row, not copied.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.spatial.transform import Rotation
 
 from adcs_toolbox.core import _kernels
 from adcs_toolbox.core.validation import as_array
 from adcs_toolbox.errors import InputTypeError, ValidationError
+
+if TYPE_CHECKING:
+    from scipy.spatial.transform import Rotation
 
 __all__ = [
     "quat_multiply",
@@ -419,6 +421,8 @@ def quat_to_rotation(q: ArrayLike) -> Rotation:
     scipy.spatial.transform.Rotation
         The rotation from body to inertial components (``as_matrix() == C.T``).
     """
+    from scipy.spatial.transform import Rotation  # imported on use: scipy.spatial costs ~0.5 s to import
+
     return Rotation.from_quat(as_unit_quat(q, "q"))
 
 
@@ -435,6 +439,8 @@ def quat_from_rotation(rotation: Rotation) -> np.ndarray:
     numpy.ndarray, shape (4,) or (N, 4)
         Unit quaternions, scalar last (scipy's sign choice).
     """
+    from scipy.spatial.transform import Rotation
+
     if not isinstance(rotation, Rotation):
         raise InputTypeError(f"Expected `rotation` to be a scipy Rotation, got {type(rotation).__name__}.")
     return rotation.as_quat()

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from functools import partial
+from typing import TYPE_CHECKING
 
-import control
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -17,6 +17,9 @@ from adcs_toolbox.dynamics._kernels import derivative_rows, rk4_rows, rk4_step, 
 from adcs_toolbox.dynamics.inertia import inertia_matrix
 from adcs_toolbox.errors import ValidationError
 from adcs_toolbox.sim.block import CompiledStep, ContinuousBlock, Port, StateLayout, StepContext, batch_parameter
+
+if TYPE_CHECKING:
+    import control
 
 __all__ = ["RigidBody"]
 
@@ -278,6 +281,8 @@ class RigidBody(ContinuousBlock):
         control.StateSpace
             Continuous-time model with 6 states, 3 inputs and 6 outputs.
         """
+        import control  # imported here: python-control (with scipy.signal and pyplot) costs ~1 s to import
+
         if self.inertia.shape[0] != 1:
             raise ValidationError("linearize() needs one `inertia` shared by all runs; got per-run inertias.")
         a = np.zeros((6, 6))

@@ -1,14 +1,17 @@
 """The block-diagram simulation API: blocks, diagrams, the batched engine, results.
 
 >>> from adcs_toolbox.sim import Diagram, simulate
+
+The python-control bridges (``to_control``, ``from_control``, ``to_nlsys``) load on first use: python-control
+brings scipy.signal and matplotlib with it (about a second), which a simulation does not need.
 """
+
+from typing import TYPE_CHECKING, Any
 
 from adcs_toolbox.sim.block import Block, CompiledStep, ContinuousBlock, Draw, Port, StateLayout, StepContext
 from adcs_toolbox.sim.blocks import Constant, FunctionBlock, RegressorBlock
-from adcs_toolbox.sim.control_export import from_control, to_control
 from adcs_toolbox.sim.diagram import Diagram
 from adcs_toolbox.sim.engine import simulate
-from adcs_toolbox.sim.interop import to_nlsys
 from adcs_toolbox.sim.montecarlo import MonteCarlo, MonteCarloResult, summary_statistics
 from adcs_toolbox.sim.result import SignalMap, SimulationResult
 
@@ -34,3 +37,24 @@ __all__ = [
     "SignalMap",
     "SimulationResult",
 ]
+
+_LAZY = {"to_control": "control_export", "from_control": "control_export", "to_nlsys": "interop"}
+
+if TYPE_CHECKING:
+    from adcs_toolbox.sim.control_export import from_control, to_control
+    from adcs_toolbox.sim.interop import to_nlsys
+
+
+def __getattr__(name: str) -> Any:
+    """The python-control bridges, imported when first asked for."""
+    if name in _LAZY:
+        from importlib import import_module
+
+        value = getattr(import_module(f"adcs_toolbox.sim.{_LAZY[name]}"), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list:
+    return sorted(set(globals()) | set(__all__))

@@ -22,9 +22,9 @@ import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 from tqdm.auto import tqdm
 
 from adcs_toolbox.core.io import write_atomic
@@ -32,6 +32,9 @@ from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.core.validation import check_memory, positive_int, time_grid
 from adcs_toolbox.errors import BackendError, InputTypeError, ValidationError
 from adcs_toolbox.sim.engine import ENGINES, estimate_memory_bytes, simulate
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = ["MonteCarlo", "MonteCarloResult", "BACKENDS", "summary_statistics"]
 
@@ -65,6 +68,8 @@ class MonteCarloResult:
     @staticmethod
     def load(path) -> MonteCarloResult:
         """Read a table written by :meth:`save`."""
+        import pandas as pd  # imported where used: importing the simulator does not pay for pandas
+
         try:
             table = pd.read_csv(path)
         except (OSError, ValueError, pd.errors.ParserError) as exc:
@@ -91,6 +96,8 @@ def summary_statistics(table: pd.DataFrame, columns: Sequence[str]) -> pd.DataFr
         (mean + 3 std, the bound the Monte Carlo figure draws), ``worst``, ``p50``, ``p95``, ``p99``.
         (0.2's ``3sigma`` was ``3std`` under a name that read as the bound.)
     """
+    import pandas as pd
+
     ok = table[~table["failed"]] if "failed" in table else table
     rows = {}
     for c in columns:
@@ -132,6 +139,8 @@ def _check_scheduler(address: str) -> None:
 
 def _run_chunk(study: MonteCarlo, runs: Sequence[int]) -> tuple:
     """One chunk's table and kept signals."""
+    import pandas as pd
+
     runs = list(runs)
     rng = BatchGenerator(study.seed, "monte_carlo.dispersions", runs)
     draws = study.sample(runs, rng)
@@ -274,6 +283,8 @@ class MonteCarlo:
         else:
             parts = self._run_dask(chunks, workers, scheduler, retries, bar)
         bar.close()
+        import pandas as pd
+
         table = pd.concat([p[0] for p in parts], ignore_index=True).sort_values("run", kind="stable")
         if not table["run"].is_unique or len(table) != n_runs:
             raise ValidationError(
