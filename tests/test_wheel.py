@@ -2,9 +2,10 @@
 the checkout.
 
 ``python -m build`` makes both, the wheel from the sdist (in its own isolated build environment, with the build
-backend pinned in ``pyproject.toml``); the wheel goes into a fresh virtual environment (``--system-site-packages``, ``--no-deps``,
-with this environment's site-packages on its path for the dependencies), and from a folder outside the checkout
-``adcs-toolbox --help`` and the README's ten-line example run against the installed copy, not the checkout.
+backend pinned in ``pyproject.toml``); the wheel goes into a fresh virtual environment
+(``--system-site-packages``, ``--no-deps``, with this environment's site-packages on its path for the
+dependencies), and from a folder outside the checkout ``adcs-toolbox --help`` and the README's ten-line example
+run against the installed copy, not the checkout.
 """
 
 import re
