@@ -22,6 +22,7 @@ __all__ = [
     "ResourceLimitError",
     "BackendError",
     "StepSizeWarning",
+    "CacheWarning",
 ]
 
 
@@ -141,3 +142,11 @@ class BackendError(ADCSError, RuntimeError):
 
 class StepSizeWarning(UserWarning):
     """The integration step is too coarse for the body rate: ``|ω| dt`` above the documented limit."""
+
+
+class CacheWarning(UserWarning):
+    """A file of the compiled-code cache (``ADCS_TOOLBOX_ENGINE_CACHE``) was damaged or could not be used.
+
+    The run goes on with code compiled anew (and the entry rewritten where the folder allows);
+    the message names the file and what was done.
+    """

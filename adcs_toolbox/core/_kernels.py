@@ -34,6 +34,8 @@ from typing import TypeVar
 import numba
 import numpy as np
 
+from adcs_toolbox.core import cache
+
 __all__ = [
     "kernel",
     "row_kernel",
@@ -73,7 +75,7 @@ GIMBAL_LOCK = 1e-9  # cos θ below which 3-2-1 angles are treated as gimbal-lock
 
 
 def kernel(function: F) -> F:
-    """Compile ``function`` with ``numba.njit(cache=True, nogil=True)`` (no fastmath).
+    """Compile ``function`` with ``numba.njit(nogil=True)`` (no fastmath), cached on disk, checked.
 
     Parameters
     ----------
@@ -83,10 +85,11 @@ def kernel(function: F) -> F:
     Returns
     -------
     callable
-        The compiled dispatcher (cached on disk, compiled at its first call). With
-        ``NUMBA_DISABLE_JIT=1`` numba returns ``function`` itself.
+        The compiled dispatcher (compiled at its first call, its machine code kept in the
+        checked cache of :mod:`adcs_toolbox.core.cache`, under ``ADCS_TOOLBOX_ENGINE_CACHE/kernels``).
+        With ``NUMBA_DISABLE_JIT=1`` numba returns ``function`` itself.
     """
-    return numba.njit(cache=True, nogil=True)(function)  # type: ignore[return-value]
+    return cache.enable(numba.njit(nogil=True)(function))  # type: ignore[no-any-return]
 
 
 def row_kernel(function: F) -> F:
@@ -97,7 +100,7 @@ def row_kernel(function: F) -> F:
     views passed to it, so the batched loop costs what it did with the body written in it.
     The arithmetic, and so the bits, are the same.
     """
-    return numba.njit(cache=True, nogil=True, inline="always")(function)  # type: ignore[return-value]
+    return cache.enable(numba.njit(nogil=True, inline="always")(function))  # type: ignore[no-any-return]
 
 
 # --------------------------------------------------------------------------------------

@@ -20,20 +20,22 @@ same bits in both engines, in any batch. Parameter values are arguments of the c
 loop, not constants in it: a parameter sweep reuses one compilation. Compiled loops are
 kept in memory by structure, and numba caches them on disk (the generated source is
 written under :func:`cache_dir`, named by a hash of itself and of the kernels' source
-files, so a changed kernel compiles anew).
+files, so a changed kernel compiles anew). The cache is checked before it is used
+(:mod:`adcs_toolbox.core.cache`): a cached source is compared with the one just
+generated, numba's files with their digests; a damaged or unusable cache gives one
+:class:`~adcs_toolbox.errors.CacheWarning` and code compiled anew, never another result.
 """
 
 from __future__ import annotations
 
 import functools
 import hashlib
-import importlib.util
 import inspect
+import linecache
 import math
-import os
 import sys
-import tempfile
 import time
+import types
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -41,6 +43,7 @@ import numba
 import numpy as np
 
 import adcs_toolbox.core._kernels
+from adcs_toolbox.core import cache
 from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.errors import ValidationError
 from adcs_toolbox.sim.block import CompiledStep
@@ -84,13 +87,10 @@ def cache_dir() -> Path:
     Returns
     -------
     pathlib.Path
-        ``ADCS_TOOLBOX_ENGINE_CACHE`` if set, else ``<user cache>/adcs_toolbox/engine``.
+        ``ADCS_TOOLBOX_ENGINE_CACHE`` if set, else ``<user cache>/adcs_toolbox/engine``
+        (:func:`adcs_toolbox.core.cache.cache_root`).
     """
-    env = os.environ.get("ADCS_TOOLBOX_ENGINE_CACHE")
-    if env:
-        return Path(env)
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "adcs_toolbox" / "engine"
+    return cache.cache_root()
 
 
 def compile_stats() -> dict:
@@ -305,24 +305,22 @@ def _fingerprint(text: str, specs: list) -> str:
 
 
 def _load(src: LoopSource) -> object:
-    """Write the source under :func:`cache_dir` (once, atomically), import it and ``njit`` its loop."""
+    """The ``njit`` loop of the source: written under :func:`cache_dir` (checked, atomically) and cached by numba,
+    or compiled in memory when the cache cannot be used."""
     text = "import numpy as np\n\n" + "\n".join(src.lines) + "\n"
     name = f"adcs_engine_{_fingerprint(text, src.specs)}"
-    folder = cache_dir()
-    folder.mkdir(parents=True, exist_ok=True)
-    path = folder / f"{name}.py"
-    if not path.exists():
-        fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            handle.write(text)
-        os.replace(tmp, path)
-    spec = importlib.util.spec_from_file_location(name, path)
-    module = importlib.util.module_from_spec(spec)  # type: ignore[arg-type]
+    path = cache_dir() / f"{name}.py"
+    on_disk = cache.write_source(path, text)
+    filename = str(path) if on_disk else f"<{name}, compiled in memory>"
+    if not on_disk:  # tracebacks and numba's messages show the source
+        linecache.cache[filename] = (len(text), None, text.splitlines(True), filename)
+    module = types.ModuleType(name)
+    module.__file__ = filename
+    module.__dict__.update(src.globals)
+    exec(compile(text, filename, "exec"), module.__dict__)  # the text checked, never a .pyc left on disk
     sys.modules[name] = module
-    spec.loader.exec_module(module)  # type: ignore[union-attr]
-    for key, value in src.globals.items():
-        setattr(module, key, value)
-    return numba.njit(cache=True, nogil=True)(module.engine_loop)
+    loop = numba.njit(nogil=True)(module.engine_loop)
+    return cache.enable(loop) if on_disk else loop
 
 
 def plan(diagram: Diagram) -> tuple:
