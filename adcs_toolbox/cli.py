@@ -499,6 +499,26 @@ def _add_detumble(sub: argparse._SubParsersAction) -> None:
     det.set_defaults(run=_detumble)
 
 
+def _cache(args: argparse.Namespace) -> int:
+    from adcs_toolbox.core import cache
+
+    print("\n".join(cache.info_lines() if args.action == "info" else cache.clear_lines()))
+    return 0
+
+
+def _add_cache(sub: argparse._SubParsersAction) -> None:
+    c = sub.add_parser(
+        "cache",
+        help="where the compiled-code cache is and what it holds, or clear it",
+        description="The compiled engine's loops and the kernels' machine code are cached in ADCS_TOOLBOX_ENGINE_CACHE "
+        "(default <user cache>/adcs_toolbox/engine). `info` lists what it holds; `clear` removes it (the next run "
+        "compiles anew).",
+    )
+    c.add_argument("action", choices=("info", "clear"), help="info: folder, entries and sizes; clear: remove them")
+    c.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help="show the traceback of an error")
+    c.set_defaults(run=_cache)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``adcs-toolbox``.
 
@@ -506,7 +526,7 @@ def build_parser() -> argparse.ArgumentParser:
     -------
     argparse.ArgumentParser
         With the subcommands ``simulate``, ``tune-pid``, ``estimate``, ``montecarlo``,
-        ``reproduce`` and ``detumble``; each sets ``run`` to its handler.
+        ``reproduce``, ``detumble`` and ``cache``; each sets ``run`` to its handler.
     """
     parser = argparse.ArgumentParser(
         prog="adcs-toolbox",
@@ -516,7 +536,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--debug", action="store_true", help=f"show the traceback of an error instead of one line (or {DEBUG_ENV}=1)"
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for add in (_add_simulate, _add_tune, _add_estimate, _add_montecarlo, _add_reproduce, _add_detumble):
+    for add in (_add_simulate, _add_tune, _add_estimate, _add_montecarlo, _add_reproduce, _add_detumble, _add_cache):
         add(sub)
     return parser
 
