@@ -228,11 +228,10 @@ for folder in sys.argv[2:]:
     os.environ["ADCS_TOOLBOX_ENGINE_CACHE"] = folder
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        value = kernel(load(os.path.dirname(folder)))(%r, %r)
+        value = kernel(load(os.path.dirname(folder)))(X_Y)
     warned = [str(w.message) for w in caught if issubclass(w.category, CacheWarning)]
     print(repr(value), len(warned), warned)
-"""
-    % (X, Y)
+""".replace("X_Y", f"{X!r}, {Y!r}")
 )
 
 

@@ -89,7 +89,7 @@ def kernel(function: F) -> F:
         checked cache of :mod:`adcs_toolbox.core.cache`, under ``ADCS_TOOLBOX_ENGINE_CACHE/kernels``).
         With ``NUMBA_DISABLE_JIT=1`` numba returns ``function`` itself.
     """
-    return cache.enable(numba.njit(nogil=True)(function))  # type: ignore[no-any-return]
+    return cache.enable(numba.njit(nogil=True)(function))
 
 
 def row_kernel(function: F) -> F:
@@ -100,7 +100,7 @@ def row_kernel(function: F) -> F:
     views passed to it, so the batched loop costs what it did with the body written in it.
     The arithmetic, and so the bits, are the same.
     """
-    return cache.enable(numba.njit(nogil=True, inline="always")(function))  # type: ignore[no-any-return]
+    return cache.enable(numba.njit(nogil=True, inline="always")(function))
 
 
 # --------------------------------------------------------------------------------------

@@ -65,22 +65,21 @@ def cache_root() -> Path:
     return Path(base) / "adcs_toolbox" / "engine"
 
 
-def _warn(message: str) -> None:
-    warnings.warn(f"{message} (cache folder: {ENV}={cache_root()})", CacheWarning, stacklevel=3)
+def _warn(message: str, root: Path) -> None:
+    warnings.warn(f"{message} (cache folder: {ENV}={root})", CacheWarning, stacklevel=3)
 
 
-def _unusable(path: str | os.PathLike, exc: BaseException, consequence: str) -> None:
-    """One warning per cache folder and process: ``path`` in it cannot be written (or read)."""
-    root = str(cache_root())
-    if root in _UNUSABLE:
+def _unusable(path: str | os.PathLike, exc: BaseException, consequence: str, root: Path) -> None:
+    """One warning per cache folder and process: ``path`` in the cache ``root`` cannot be written (or read)."""
+    if str(root) in _UNUSABLE:
         return
-    _UNUSABLE.add(root)
-    _warn(f"Cannot use the compiled-code cache at {path} ({type(exc).__name__}: {exc}): {consequence}")
+    _UNUSABLE.add(str(root))
+    _warn(f"Cannot use the compiled-code cache at {path} ({type(exc).__name__}: {exc}): {consequence}", root)
 
 
-def _damaged(path: str, why: str, removed: bool) -> None:
+def _damaged(path: str, why: str, removed: bool, root: Path) -> None:
     done = "removed it" if removed else "could not remove it"
-    _warn(f"Ignored the damaged cache file {path} ({why}) and {done}; compiling anew, the run is unaffected")
+    _warn(f"Ignored the damaged cache file {path} ({why}) and {done}; compiling anew, the run is unaffected", root)
 
 
 def write_source(path: Path, text: str) -> bool:
@@ -114,12 +113,13 @@ def write_source(path: Path, text: str) -> bool:
         write_text_atomic(path, text)
     except OSError as exc:
         what = "" if found is None else f" (it held {len(found)} characters, not the loop's {len(text)})"
-        _unusable(path, exc, f"compiling the loop in memory{what}; the run is unaffected")
+        _unusable(path, exc, f"compiling the loop in memory{what}; the run is unaffected", path.parent)
         return False
     if found is not None:
         _warn(
             f"The cached loop {path} did not hold the source generated for its structure "
-            f"({found[:40]!r}... , {len(found)} characters): rewrote it; the run is unaffected"
+            f"({found[:40]!r}... , {len(found)} characters): rewrote it; the run is unaffected",
+            path.parent,
         )
     return True
 
@@ -195,7 +195,7 @@ class _Locator(_SourceFileBackedLocatorMixin, _CacheLocator):
     def __init__(self, py_func, py_file) -> None:
         self._py_file = py_file
         self._lineno = py_func.__code__.co_firstlineno
-        root = cache_root()
+        self.root = root = cache_root()
         folder = Path(py_file).parent
         if folder.resolve() == root.resolve():  # a generated loop
             self._cache_path = str(folder / "__pycache__")
@@ -228,6 +228,11 @@ class _CheckedCache(FunctionCache):
             source_stamp=self._impl.locator.get_source_stamp(),
         )
 
+    @property
+    def _root(self) -> Path:
+        """The cache folder the entry is in (numba's own locators, chosen by NUMBA_CACHE_LOCATOR_CLASSES, have none)."""
+        return getattr(self._impl.locator, "root", None) or cache_root()
+
     def load_overload(self, sig, target_context):
         target_context.refresh()
         index = self._cache_file._index_path
@@ -236,7 +241,7 @@ class _CheckedCache(FunctionCache):
         except _Damaged as exc:
             self._discard(exc.path, exc.why)
         except OSError as exc:  # the folder or index cannot be read: compile, as without a cache
-            _unusable(index, exc, "compiling without it; the run is unaffected")
+            _unusable(index, exc, "compiling without it; the run is unaffected", self._root)
         except Exception as exc:  # noqa: BLE001 - checked files that numba cannot rebuild: any error
             data = self._cache_file.data_path_of(self._index_key(sig, target_context.codegen()))
             self._discard(data or index, f"{type(exc).__name__}: {exc}")
@@ -248,7 +253,8 @@ class _CheckedCache(FunctionCache):
         except _Damaged as exc:  # an index damaged after this process loaded it
             self._discard(exc.path, exc.why)
         except Exception as exc:  # noqa: BLE001 - a cache that cannot be written never stops a run
-            _unusable(self._cache_path, exc, "compiled code is not kept for the next run; this run is unaffected")
+            consequence = "compiled code is not kept for the next run; this run is unaffected"
+            _unusable(self._cache_path, exc, consequence, self._root)
 
     def _discard(self, path: str, why: str) -> None:
         try:
@@ -258,8 +264,8 @@ class _CheckedCache(FunctionCache):
             removed = True
         except OSError:
             removed = False
-            _UNUSABLE.add(str(cache_root()))  # its save fails too: this warning says it
-        _damaged(path, why, removed)
+            _UNUSABLE.add(str(self._root))  # its save fails too: this warning says it
+        _damaged(path, why, removed, self._root)
 
 
 def enable(dispatcher):
@@ -283,7 +289,7 @@ def enable(dispatcher):
     except RuntimeError:  # no locator: a function made by exec() has no file to cache beside
         return dispatcher
     except OSError as exc:  # its source cannot be hashed
-        _unusable(cache_root(), exc, "compiling without it; the run is unaffected")
+        _unusable(cache_root(), exc, "compiling without it; the run is unaffected", cache_root())
         return dispatcher
     dispatcher._cache = cache  # the attribute numba's Dispatcher.enable_caching sets
     return dispatcher
