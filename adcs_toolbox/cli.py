@@ -500,22 +500,15 @@ def _add_detumble(sub: argparse._SubParsersAction) -> None:
 
 
 def _cache(args: argparse.Namespace) -> int:
-    from adcs_toolbox.core import cache
+    from adcs_toolbox.experiments.cache_command import clear_lines, info_lines
 
-    print("\n".join(cache.info_lines() if args.action == "info" else cache.clear_lines()))
+    print("\n".join(info_lines() if args.action == "info" else clear_lines()))
     return 0
 
 
 def _add_cache(sub: argparse._SubParsersAction) -> None:
-    c = sub.add_parser(
-        "cache",
-        help="where the compiled-code cache is and what it holds, or clear it",
-        description="The compiled engine's loops and the kernels' machine code are cached in ADCS_TOOLBOX_ENGINE_CACHE "
-        "(default <user cache>/adcs_toolbox/engine). `info` lists what it holds; `clear` removes it (the next run "
-        "compiles anew).",
-    )
-    c.add_argument("action", choices=("info", "clear"), help="info: folder, entries and sizes; clear: remove them")
-    c.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help="show the traceback of an error")
+    c = sub.add_parser("cache", help="where the compiled-code cache (ADCS_TOOLBOX_ENGINE_CACHE) is, or clear it")
+    c.add_argument("action", choices=("info", "clear"), help="info: its folder, files and bytes; clear: remove them")
     c.set_defaults(run=_cache)
 
 

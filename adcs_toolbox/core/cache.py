@@ -41,7 +41,7 @@ from numba.core.caching import (
 from adcs_toolbox.core.io import write_text_atomic
 from adcs_toolbox.errors import CacheWarning
 
-__all__ = ["ENV", "cache_root", "enable", "write_source", "entries", "clear", "info_lines", "clear_lines"]
+__all__ = ["ENV", "cache_root", "enable", "write_source", "entries", "clear"]
 
 ENV = "ADCS_TOOLBOX_ENGINE_CACHE"
 _MAGIC = b"adcs_toolbox numba cache, sha256 of the rest follows\n"
@@ -357,29 +357,3 @@ def clear() -> tuple:
                 with contextlib.suppress(OSError):
                     folder.rmdir()
     return files, size, kept
-
-
-def _size(n: int) -> str:
-    return f"{n / 2**20:.1f} MiB" if n >= 2**20 else f"{n / 2**10:.1f} KiB" if n >= 2**10 else f"{n} B"
-
-
-def info_lines() -> list:
-    """``adcs-toolbox cache info``: the folder, and files and bytes of each kind (see :func:`entries`)."""
-    found = entries()
-    lines = [f"compiled-code cache: {found['folder']} ({ENV}" + (" is set)" if os.environ.get(ENV) else " unset)")]
-    if not found["exists"]:
-        return [*lines, "  (does not exist yet: the first compiled run creates it)"]
-    if not Path(found["folder"]).is_dir():
-        return [*lines, "  (is not a folder: runs compile without a disk cache, with a warning)"]
-    for kind, n in found["kinds"].items():
-        lines.append(f"  {kind + ':':13s}{n['files']:6d} files  {_size(n['bytes']):>10s}")
-    return lines
-
-
-def clear_lines() -> list:
-    """``adcs-toolbox cache clear``: remove the entries (see :func:`clear`) and say what was removed."""
-    files, size, kept = clear()
-    lines = [f"removed {files} files ({_size(size)}) from {cache_root()}"]
-    if kept:
-        lines.append(f"could not remove {len(kept)} files (permissions?), e.g. {kept[0]}")
-    return lines

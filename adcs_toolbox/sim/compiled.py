@@ -3,7 +3,7 @@
 When every block of a diagram returns a :class:`~adcs_toolbox.sim.block.CompiledStep`
 from ``compiled()``, :func:`plan` writes the Python source of one step loop for the
 diagram's *structure* — the blocks' kernels, the wiring, the port and state sizes, the
-logged signals — and compiles it with ``numba.njit(cache=True)``. The loop does what the
+logged signals — and compiles it with ``numba.njit`` (cached on disk, checked). The loop does what the
 Python engine (:mod:`adcs_toolbox.sim.engine`) does, in the same order, over the runs
 one at a time:
 
