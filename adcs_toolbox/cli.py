@@ -499,6 +499,19 @@ def _add_detumble(sub: argparse._SubParsersAction) -> None:
     det.set_defaults(run=_detumble)
 
 
+def _cache(args: argparse.Namespace) -> int:
+    from adcs_toolbox.experiments.cache_command import clear_lines, info_lines
+
+    print("\n".join(info_lines() if args.action == "info" else clear_lines()))
+    return 0
+
+
+def _add_cache(sub: argparse._SubParsersAction) -> None:
+    c = sub.add_parser("cache", help="where the compiled-code cache (ADCS_TOOLBOX_ENGINE_CACHE) is, or clear it")
+    c.add_argument("action", choices=("info", "clear"), help="info: its folder, files and bytes; clear: remove them")
+    c.set_defaults(run=_cache)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``adcs-toolbox``.
 
@@ -506,7 +519,7 @@ def build_parser() -> argparse.ArgumentParser:
     -------
     argparse.ArgumentParser
         With the subcommands ``simulate``, ``tune-pid``, ``estimate``, ``montecarlo``,
-        ``reproduce`` and ``detumble``; each sets ``run`` to its handler.
+        ``reproduce``, ``detumble`` and ``cache``; each sets ``run`` to its handler.
     """
     parser = argparse.ArgumentParser(
         prog="adcs-toolbox",
@@ -516,7 +529,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--debug", action="store_true", help=f"show the traceback of an error instead of one line (or {DEBUG_ENV}=1)"
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for add in (_add_simulate, _add_tune, _add_estimate, _add_montecarlo, _add_reproduce, _add_detumble):
+    for add in (_add_simulate, _add_tune, _add_estimate, _add_montecarlo, _add_reproduce, _add_detumble, _add_cache):
         add(sub)
     return parser
 
