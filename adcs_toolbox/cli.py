@@ -105,9 +105,9 @@ def _in_flags(exc: ADCSError, flags: dict[str, str], memory_advice: str) -> _Usa
 
 def _simulate(args: argparse.Namespace) -> int:
     from adcs_toolbox.experiments.scenario import check_output_path, load_gains
-    from adcs_toolbox.experiments.simulate_job import simulate_job
+    from adcs_toolbox.experiments.simulate_job import OUTPUT_FILES, simulate_job
 
-    check_output_path(args.out, "--out")
+    check_output_path(args.out, "--out", files=OUTPUT_FILES)
     scenario = _load_scenario(args)
     _check_grid(args, scenario)
     gains = load_gains(args.gains) if args.gains else None

@@ -26,18 +26,18 @@ from adcs_toolbox.sim import Constant, Diagram, simulate
 
 
 def test_julian_date_reference_values():
-    assert julian_date(dt.datetime(2000, 1, 1, 12))[0] == 2451545.0
+    assert julian_date(dt.datetime(2000, 1, 1, 12)) == 2451545.0
     # Vallado, Example 3-4: 1996 October 26, 14:20:00 UT
-    assert julian_date(dt.datetime(1996, 10, 26, 14, 20))[0] == pytest.approx(2450383.09722222, abs=1e-8)
+    assert julian_date(dt.datetime(1996, 10, 26, 14, 20)) == pytest.approx(2450383.09722222, abs=1e-8)
     stamps = np.array(["2000-01-01T12:00", "1996-10-26T14:20"], dtype="datetime64[s]")
     np.testing.assert_allclose(julian_date(stamps), [2451545.0, 2450383.09722222], atol=1e-8)
     aware = dt.datetime(2000, 1, 1, 13, tzinfo=dt.timezone(dt.timedelta(hours=1)))
-    assert julian_date(aware)[0] == 2451545.0
+    assert julian_date(aware) == 2451545.0
 
 
 def test_gmst_vallado_example():
     # Vallado, Example 3-5: 1992 August 20, 12:14 UT1 -> 152.578787810 deg
-    assert np.rad2deg(gmst(julian_date(dt.datetime(1992, 8, 20, 12, 14))))[0] == pytest.approx(152.578787810, abs=1e-6)
+    assert np.rad2deg(gmst(julian_date(dt.datetime(1992, 8, 20, 12, 14)))) == pytest.approx(152.578787810, abs=1e-6)
 
 
 def test_sun_direction_agrees_with_astropy_within_002_deg():

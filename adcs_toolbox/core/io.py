@@ -16,6 +16,9 @@ import threading
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
+from adcs_toolbox.core.validation import read_only
+from adcs_toolbox.errors import OutputPathError
+
 __all__ = ["write_atomic", "write_text_atomic"]
 
 
@@ -57,9 +60,25 @@ def write_atomic(path: str | os.PathLike, writer: Callable[[str], None]) -> Path
     -------
     pathlib.Path
         The destination path.
+
+    Raises
+    ------
+    OutputPathError
+        If ``path`` is an existing folder, an existing file protected read-only (no write
+        permission bit: replacing it would defeat the protection), or lies under a file.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    if path.is_dir():
+        raise OutputPathError(f"Cannot write {str(path)!r}: it is an existing folder, expected a file.")
+    if path.is_file() and read_only(path):
+        raise OutputPathError(
+            f"Cannot write {str(path)!r}: the file is protected read-only (no write permission bit), so it is "
+            "not replaced; make it writable or write elsewhere."
+        )
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise OutputPathError(f"Cannot write {str(path)!r}: {str(path.parent)!r} is a file, not a folder.") from None
     with _sigterm_as_exit():
         # the temporary name is chosen before the file exists, so a signal at any point (even
         # just after the file is created) finds the name it must remove in the guarded region

@@ -7,8 +7,10 @@ numpy.
 
 from __future__ import annotations
 
+import errno
 import math
 import os
+import stat
 import tempfile
 from collections.abc import Sequence
 from numbers import Real
@@ -27,6 +29,7 @@ __all__ = [
     "positive_int",
     "time_grid",
     "writable_path",
+    "read_only",
     "memory_budget_bytes",
     "check_memory",
     "MEMORY_BUDGET_ENV",
@@ -247,6 +250,23 @@ def time_grid(t_final: float, dt: float) -> tuple[float, float, int]:
     return t_final, dt, n_steps
 
 
+def read_only(path: str | os.PathLike) -> bool:
+    """Whether an existing file has no write permission bit (``chmod a-w``): protected, not to be replaced.
+
+    The mode bits are read rather than :func:`os.access`, which says yes to root.
+
+    Parameters
+    ----------
+    path : path-like
+        An existing file.
+
+    Returns
+    -------
+    bool
+    """
+    return not os.stat(path).st_mode & (stat.S_IWUSR | stat.S_IWGRP | stat.S_IWOTH)
+
+
 def _existing_ancestor(path: Path) -> Path:
     for parent in (path, *path.parents):
         if parent.exists():
@@ -285,6 +305,18 @@ def writable_path(path: str | os.PathLike, name: str, *, kind: str = "dir") -> P
     if isinstance(path, bool) or not isinstance(path, (str, os.PathLike)) or str(path) == "":
         raise InputTypeError(f"Expected `{name}` to be a path, got {path!r}.")
     path = Path(path)
+    try:
+        os.stat(path)
+    except FileNotFoundError:
+        pass
+    except OSError as exc:  # a name too long, a loop of links, a file on the way (ENOTDIR: reported below)
+        if exc.errno != errno.ENOTDIR:
+            raise OutputPathError(f"`{name}` {str(path)!r} cannot be used: {exc.strerror or exc}.") from None
+    if kind == "file" and path.is_file() and read_only(path):
+        raise OutputPathError(
+            f"`{name}` {str(path)!r} is protected read-only (no write permission bit): it is not replaced; "
+            "make it writable or choose another path."
+        )
     if kind == "dir" and path.exists() and not path.is_dir():
         raise OutputPathError(f"`{name}` {str(path)!r} is an existing file; expected a folder.")
     if kind == "file" and path.is_dir():

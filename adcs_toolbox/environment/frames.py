@@ -14,6 +14,7 @@ from numpy.typing import ArrayLike
 
 from adcs_toolbox.core.validation import as_array
 from adcs_toolbox.environment.time import gmst
+from adcs_toolbox.errors import ShapeError
 
 __all__ = ["R_EARTH_KM", "eci_to_ecef", "ecef_to_eci", "ecef_to_geodetic", "geodetic_to_ecef"]
 
@@ -27,21 +28,45 @@ def _rot3(angle: np.ndarray, v: np.ndarray) -> np.ndarray:
     return np.stack((c * v[..., 0] + s * v[..., 1], -s * v[..., 0] + c * v[..., 1], v[..., 2]), axis=-1)
 
 
-def eci_to_ecef(v_eci, jd) -> np.ndarray:
+def _rotate(v: ArrayLike, name: str, jd: ArrayLike, sign: float) -> np.ndarray:
+    """``R3(sign · GMST(jd)) v`` after checking the shapes: ``jd`` of the vectors' leading shape (or one date)."""
+    vectors = as_array(v, name, tail=(3,))
+    angle = gmst(jd)
+    try:
+        lead = np.broadcast_shapes(np.shape(angle), vectors.shape[:-1])
+    except ValueError:
+        raise ShapeError(
+            f"Expected `jd` of shape () or {vectors.shape[:-1]} (one date per vector of `{name}` {vectors.shape}), "
+            f"got {np.shape(angle)}."
+        ) from None
+    return _rot3(np.broadcast_to(sign * angle, lead), np.broadcast_to(vectors, (*lead, 3)))
+
+
+def eci_to_ecef(v_eci: ArrayLike, jd: ArrayLike) -> np.ndarray:
     """Rotate inertial (MOD) vectors to Earth-fixed axes at Julian dates ``jd`` (UT1).
 
     Parameters
     ----------
     v_eci : array_like, shape (..., 3)
         Vectors in inertial components (any unit).
-    jd : array_like, shape (...)
-        Julian dates, broadcast against the vectors' leading axes.
+    jd : array_like, shape () or (...)
+        Julian dates, days: one for all vectors, or one per vector (broadcast against the
+        vectors' leading axes: a ``(3,)`` vector and one date give ``(3,)``; ``(N, 3)``
+        and ``(N,)`` give ``(N, 3)``). Within :data:`~adcs_toolbox.environment.time.JD_RANGE`.
 
     Returns
     -------
     numpy.ndarray, shape (..., 3)
+        The vectors in Earth-fixed components (same unit).
+
+    Raises
+    ------
+    ShapeError
+        ``v_eci`` not ``(..., 3)``, or ``jd`` of a shape that does not broadcast to its leading axes.
+    ValidationError
+        A non-finite vector, or a date that is not finite or outside the range.
     """
-    return _rot3(gmst(jd), as_array(v_eci, "v_eci", tail=(3,)))
+    return _rotate(v_eci, "v_eci", jd, 1.0)
 
 
 def ecef_to_eci(v_ecef: ArrayLike, jd: ArrayLike) -> np.ndarray:
@@ -51,15 +76,20 @@ def ecef_to_eci(v_ecef: ArrayLike, jd: ArrayLike) -> np.ndarray:
     ----------
     v_ecef : array_like, shape (..., 3)
         Vectors in Earth-fixed components (any unit).
-    jd : array_like, shape (...)
-        Julian dates (UT1), broadcast against the vectors' leading axes.
+    jd : array_like, shape () or (...)
+        Julian dates (UT1), as for :func:`eci_to_ecef`.
 
     Returns
     -------
     numpy.ndarray, shape (..., 3)
         The vectors in inertial components (same unit).
+
+    Raises
+    ------
+    ShapeError, ValidationError
+        As :func:`eci_to_ecef`.
     """
-    return _rot3(-gmst(jd), as_array(v_ecef, "v_ecef", tail=(3,)))
+    return _rotate(v_ecef, "v_ecef", jd, -1.0)
 
 
 def geodetic_to_ecef(lat_deg: ArrayLike, lon_deg: ArrayLike, alt_km: ArrayLike) -> np.ndarray:

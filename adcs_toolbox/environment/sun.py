@@ -46,7 +46,7 @@ def sun_direction(dates: DateLike) -> np.ndarray:
 
     Returns
     -------
-    numpy.ndarray, shape (N, 3)
+    numpy.ndarray, shape (3,) for one instant, (..., 3) for a sequence of them
     """
     return sun_direction_jd(julian_date(dates))
 

@@ -363,7 +363,7 @@ class DetumbleScenario:
             An unreadable file or bad TOML (with the parser's message), or a bad setting.
         """
         try:
-            data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+            data = tomllib.loads(Path(path).read_text(encoding="utf-8-sig"))  # a BOM is skipped
         except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
             raise ValidationError(f"Cannot read mission file {str(path)!r}: {exc}") from exc
         return cls.from_dict(data)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 import sys
 from dataclasses import dataclass, field, fields, replace
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -21,7 +22,7 @@ from adcs_toolbox.core.validation import as_array, nonnegative_float, positive_f
 from adcs_toolbox.dynamics.inertia import inertia_matrix
 from adcs_toolbox.environment.magnetic import MODELS, coefficient_file
 from adcs_toolbox.environment.orbit import KeplerOrbit
-from adcs_toolbox.environment.time import to_datetime
+from adcs_toolbox.environment.time import epoch_text, to_datetime
 from adcs_toolbox.errors import InputTypeError, ShapeError, ValidationError
 from adcs_toolbox.experiments.orbit_config import orbit_from_table, orbit_kind, orbit_to_table
 from adcs_toolbox.experiments.scenario_disturbances import DisturbanceSettings
@@ -130,7 +131,9 @@ class Scenario:
         Natural frequency (rad/s) and damping of the default PD design: 0.7 rad/s and
         0.9 settle the Table 2 case to 1 % in about 8 s, the scale of the paper's PID.
     epoch : str
-        UTC instant of t = 0, ISO 8601. Default 2025-06-21T12:00:00 (a solstice: the sun
+        UTC instant of t = 0, ISO 8601 (a :class:`datetime.datetime` or :class:`datetime.date`,
+        such as a TOML file's unquoted ``2025-06-21T12:00:00``, is kept as its ISO text; an
+        offset is kept and honoured). Default 2025-06-21T12:00:00 (a solstice: the sun
         direction is far from the equator, so sun and field are well separated).
     orbit : KeplerOrbit, J2Orbit or SGP4Orbit
         Default: a Kepler orbit of 500 km, near-circular, Sun-synchronous (97.4°), node at RA
@@ -172,6 +175,8 @@ class Scenario:
     wheels: WheelSizing = field(default_factory=WheelSizing)
 
     def __post_init__(self) -> None:
+        # a TOML date-time or date (unquoted) is the ISO text it spells; a time of day alone is refused
+        object.__setattr__(self, "epoch", epoch_text(self.epoch, "epoch"))
         for name in ("inertia_kgm2", "euler0_deg", "omega0_radps", "euler_cmd_deg"):
             _vector3(self, name)
         inertia_matrix(self.inertia_kgm2)
@@ -259,9 +264,13 @@ class Scenario:
 
     @classmethod
     def from_toml(cls, path) -> Scenario:
-        """Read a scenario from TOML: its attributes as keys, and the tables ``[orbit]`` ... ``[wheels]``."""
+        """Read a scenario from TOML: its attributes as keys, and the tables ``[orbit]`` ... ``[wheels]``.
+
+        The file is UTF-8 (a byte-order mark is skipped); an unquoted TOML date-time or date for
+        ``epoch`` reads as the same quoted ISO string.
+        """
         try:
-            data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+            data = tomllib.loads(Path(path).read_text(encoding="utf-8-sig"))
         except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
             raise ValidationError(f"Cannot read scenario file {str(path)!r}: {exc}") from exc
         return cls.from_dict(data)
@@ -274,7 +283,9 @@ def load_gains(path):
     return PIDGains.load(path)
 
 
-def check_output_path(path: str | os.PathLike, flag: str, *, kind: str = "dir") -> Path:
+def check_output_path(
+    path: str | os.PathLike, flag: str, *, kind: str = "dir", files: Sequence[str] = ()
+) -> Path:
     """Check, before any work, that an output path can be written, for the command line.
 
     Parameters
@@ -285,6 +296,9 @@ def check_output_path(path: str | os.PathLike, flag: str, *, kind: str = "dir") 
         The flag that gave it (``"--out"``), named in the error.
     kind : {"dir", "file"}, keyword-only
         What the path is meant to be.
+    files : sequence of str, keyword-only
+        Names of the files the command writes into the folder (``kind="dir"``): none may be
+        an existing folder or a file protected read-only.
 
     Returns
     -------
@@ -294,6 +308,10 @@ def check_output_path(path: str | os.PathLike, flag: str, *, kind: str = "dir") 
     Raises
     ------
     OutputPathError
-        If it exists as the other kind, or its nearest existing folder cannot be written.
+        If it exists as the other kind, its nearest existing folder cannot be written, or
+        one of ``files`` cannot be replaced.
     """
-    return writable_path(path, flag, kind=kind)
+    out = writable_path(path, flag, kind=kind)
+    for name in files:
+        writable_path(out / name, flag, kind="file")
+    return out

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import json
 import warnings
 from dataclasses import replace
@@ -14,7 +15,7 @@ import pandas as pd
 
 from adcs_toolbox import metrics
 from adcs_toolbox.controllers.gains import PIDGains
-from adcs_toolbox.core.io import write_atomic, write_text_atomic
+from adcs_toolbox.core.io import write_atomic
 from adcs_toolbox.core.validation import writable_path
 from adcs_toolbox.experiments.closed_loop import loop_spec
 from adcs_toolbox.experiments.scenario import Scenario
@@ -24,10 +25,15 @@ from adcs_toolbox.sim.engine import simulate
 from adcs_toolbox.sim.result import SimulationResult
 from adcs_toolbox.sim.result_export import columns
 
-__all__ = ["simulate_job"]
+__all__ = ["simulate_job", "OUTPUT_FILES"]
 
 
-def _write_plot(out: Path, result: SimulationResult, scenario: Scenario, spec: SystemSpec, feedback: str) -> None:
+OUTPUT_FILES = ("timeseries.csv", "metrics.json", "closed_loop.png")
+"""The files :func:`simulate_job` writes into its folder."""
+
+
+def _plot_png(result: SimulationResult, scenario: Scenario, spec: SystemSpec, feedback: str) -> bytes:
+    """``closed_loop.png``'s bytes: the Euler angles and torques of run 0."""
     q, torque = result.signals["plant.q"], result.signals["controller.torque"]
     if spec.modulator == "pwpf":
         runs = {"command": (q[0], torque[0]), "thrusters": (q[0], result.signals["thrusters.torque"][0])}
@@ -40,13 +46,17 @@ def _write_plot(out: Path, result: SimulationResult, scenario: Scenario, spec: S
         torque_limit=scenario.torque_max_nm,
         title=f"Quaternion PID on {feedback}, modulator {spec.modulator}, Table 2 case",
     )
-    write_atomic(out / "closed_loop.png", lambda tmp: fig.savefig(tmp, dpi=120, format="png"))
     import matplotlib.pyplot as plt
 
-    plt.close(fig)
+    buffer = io.BytesIO()
+    try:
+        fig.savefig(buffer, dpi=120, format="png")
+    finally:
+        plt.close(fig)
+    return buffer.getvalue()
 
 
-def _write_timeseries(path: Path, result: SimulationResult, spec: SystemSpec) -> None:
+def _timeseries_text(result: SimulationResult, spec: SystemSpec) -> str:
     """``timeseries.csv``: the logged signals with units in the headers, then the 3-2-1 Euler angles.
 
     Headers read as those of :meth:`SimulationResult.to_csv` (``run``, ``time [s]``,
@@ -63,7 +73,15 @@ def _write_timeseries(path: Path, result: SimulationResult, spec: SystemSpec) ->
     euler = result.euler_deg("plant.q").reshape(-1, 3)
     for i, angle in enumerate(("phi", "theta", "psi")):
         frame[f"{angle} [deg]"] = euler[:, i]
-    write_atomic(path, lambda tmp: frame.to_csv(tmp, index=False))
+    return str(frame.to_csv(index=False))
+
+
+def _write_bytes(path: Path, content: bytes) -> None:
+    def writer(tmp: str) -> None:
+        with open(tmp, "wb") as fh:
+            fh.write(content)
+
+    write_atomic(path, writer)
 
 
 def _renamed(new: float | None, old: float | None, old_name: str, new_name: str) -> float | None:
@@ -125,9 +143,10 @@ def simulate_job(
     scenario = replace(scenario, **changes) if changes else scenario
     spec = loop_spec(feedback, modulator)
     out = writable_path(out_dir, "out_dir")
+    for name in OUTPUT_FILES:  # an existing folder or a read-only file in its place is refused before the run
+        writable_path(out / name, "out_dir", kind="file")
     diagram = build_system(spec, scenario, gains=gains)
     result = simulate(diagram, scenario.t_final_s, scenario.dt_s, seed=seed, progress=progress, scenario=scenario)
-    out.mkdir(parents=True, exist_ok=True)
     q, torque = result.signals["plant.q"], result.signals["controller.torque"]
     applied = result.signals["thrusters.torque"] if spec.modulator == "pwpf" else torque
     summary = metrics.closed_loop_summary(q, torque, result.time, scenario.q_cmd)
@@ -145,8 +164,15 @@ def simulate_job(
     }
     if spec.observer == "triad":  # the share of samples TRIAD had an attitude (0 all through an eclipse)
         report["attitude_valid_fraction"] = float(np.mean(result.signals["triad.att_valid"][0] > 0.5))
-    _write_timeseries(out / "timeseries.csv", result, spec)
-    # strict JSON: a run that did not settle is null ("not settled"), never Infinity
-    write_text_atomic(out / "metrics.json", json.dumps(metrics.json_ready(report), indent=2, allow_nan=False) + "\n")
-    _write_plot(out, result, scenario, spec, feedback)
+    # every output is made in memory first (the strict JSON refuses what it cannot write), then written:
+    # a failure leaves the folder as it was, never a new CSV beside an older run's metrics and plot
+    contents = {
+        "timeseries.csv": _timeseries_text(result, spec).encode("utf-8"),
+        # strict JSON: a run that did not settle is null ("not settled"), never Infinity
+        "metrics.json": (json.dumps(metrics.json_ready(report), indent=2, allow_nan=False) + "\n").encode("utf-8"),
+        "closed_loop.png": _plot_png(result, scenario, spec, feedback),
+    }
+    out.mkdir(parents=True, exist_ok=True)
+    for name in OUTPUT_FILES:
+        _write_bytes(out / name, contents[name])
     return report
