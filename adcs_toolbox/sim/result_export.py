@@ -202,8 +202,57 @@ def write_csv(result: Any, path: str | os.PathLike, names: Sequence[str]) -> Pat
     return write_atomic(path, lambda tmp: frame.to_csv(tmp, index=False))
 
 
+def _header_names(path: str, headers: list[str]) -> tuple[list[str], dict[str, str]]:
+    """Column names and units of a result table's header row, refusing a malformed header by column."""
+    names, units = [], {}
+    for k, header in enumerate(headers, start=1):
+        text = header.strip()
+        match = _HEADER.match(text)
+        if match:
+            name, unit = match["name"].strip(), match["unit"].strip()
+        elif "[" in text or "]" in text:
+            raise ValidationError(
+                f"{path!r}: header of column {k} {header!r} has a broken unit bracket; expected 'name [unit]'."
+            )
+        else:
+            name, unit = text, "-"
+        if not name:
+            raise ValidationError(f"{path!r}: column {k} has no name (header {header!r}).")
+        if name in units:
+            raise ValidationError(f"{path!r}: column {name!r} appears twice (columns {names.index(name) + 1} and {k}).")
+        names.append(name)
+        units[name] = unit
+    for required in ("run", "time"):
+        if required not in units:
+            raise ValidationError(f"{path!r} is not a result table: no {required!r} column (header {headers!r}).")
+    return names, units
+
+
+def _numbers(path: str, names: list[str], cells: np.ndarray, first_line: int) -> np.ndarray:
+    """The table's cells as floats (an empty cell is NaN, as pandas writes it), refusing text by row and column."""
+    try:
+        return np.where(cells == "", "nan", cells).astype(float)
+    except ValueError:
+        pass
+    for i, row in enumerate(cells):
+        for j, cell in enumerate(row):
+            try:
+                float(cell or "nan")
+            except ValueError:
+                raise ValidationError(
+                    f"{path!r}, line {first_line + i}, column {names[j]!r}: expected a number, got {cell!r}."
+                ) from None
+    raise AssertionError("unreachable")  # pragma: no cover
+
+
 def read_csv(path: str | os.PathLike) -> pd.DataFrame:
     """Read a CSV written by :meth:`SimulationResult.to_csv` (plain text: no code is run).
+
+    The file is checked whole before a table is returned: UTF-8 (a byte-order mark is
+    skipped), a header of distinct names each ``name`` or ``name [unit]`` with ``run`` and
+    ``time`` among them, at least one row, every row as long as the header and ending in a
+    line break (a file cut short is refused), every cell a number (an empty cell is NaN,
+    as pandas writes a failed run's samples), ``run`` whole numbers >= 0 and ``time`` finite.
 
     Parameters
     ----------
@@ -213,28 +262,64 @@ def read_csv(path: str | os.PathLike) -> pd.DataFrame:
     Returns
     -------
     pandas.DataFrame
-        Columns ``run``, ``time`` (s) and ``block.port[j]``, the units taken out of the
-        headers into ``attrs["units"]`` (a header without one, such as ``run``, is ``"-"``).
+        Columns ``run`` (int), ``time`` (s) and ``block.port[j]`` (floats), the units taken
+        out of the headers into ``attrs["units"]`` (a header without one, such as ``run``, is ``"-"``).
 
     Raises
     ------
     ValidationError
-        If the file cannot be read as CSV or has no ``run`` column.
+        Naming the file, and the line and column where it can: unreadable, not UTF-8,
+        empty, a malformed or repeated header, no rows, a row cut short or too long, a file
+        that does not end with a line break, a cell that is not a number, a bad ``run`` or
+        ``time``.
     """
+    import csv
+    import io
+
     import pandas as pd
 
+    where = str(path)
     try:
-        frame = pd.read_csv(path)
-    except (OSError, ValueError, pd.errors.ParserError) as exc:
-        raise ValidationError(f"Cannot read result table {str(path)!r}: {exc}") from exc
-    if "run" not in frame.columns:
-        raise ValidationError(f"{str(path)!r} is not a result table (no 'run' column).")
-    renamed, units = {}, {}
-    for header in frame.columns:
-        match = _HEADER.match(str(header))
-        name, unit = (match["name"], match["unit"]) if match else (str(header), "-")
-        renamed[header], units[name] = name, unit
-    frame = frame.rename(columns=renamed)
+        raw = Path(path).read_bytes()
+    except OSError as exc:
+        raise ValidationError(f"Cannot read result table {where!r}: {exc.strerror or exc}.") from exc
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise ValidationError(f"{where!r} is not UTF-8 text (byte {exc.start}): not a result table.") from None
+    if not text.strip():
+        raise ValidationError(f"{where!r} is empty: not a result table.")
+    if not text.endswith("\n"):
+        raise ValidationError(f"{where!r} does not end with a line break: the file was cut short (truncated?).")
+    try:
+        rows = list(csv.reader(io.StringIO(text, newline=""), strict=True))
+    except csv.Error as exc:
+        raise ValidationError(f"Cannot read result table {where!r}: {exc}.") from None
+    names, units = _header_names(where, rows[0])
+    body = rows[1:]
+    blank = next((i for i, row in enumerate(body) if not row), None)
+    if blank is not None:
+        raise ValidationError(f"{where!r}, line {blank + 2}: an empty line inside the table.")
+    if not body:
+        raise ValidationError(f"{where!r} has a header but no rows (truncated?).")
+    bad = next((i for i, row in enumerate(body) if len(row) != len(names)), None)
+    if bad is not None:
+        raise ValidationError(
+            f"{where!r}, line {bad + 2}: {len(body[bad])} cells, expected {len(names)} as in the header "
+            "(a row cut short or too long)."
+        )
+    values = _numbers(where, names, np.array(body, dtype=str), 2)
+    run = values[:, names.index("run")]
+    wrong = ~(np.isfinite(run) & (run >= 0) & (run == np.round(run)))
+    if wrong.any():
+        i = int(np.argmax(wrong))
+        raise ValidationError(f"{where!r}, line {i + 2}, column 'run': expected a run index >= 0, got {body[i][0]!r}.")
+    time = values[:, names.index("time")]
+    if not np.isfinite(time).all():
+        i = int(np.argmax(~np.isfinite(time)))
+        raise ValidationError(f"{where!r}, line {i + 2}, column 'time': expected a finite time in s.")
+    frame = pd.DataFrame({name: values[:, j] for j, name in enumerate(names)})
+    frame["run"] = frame["run"].astype(np.int64)
     frame.attrs["units"] = units
     return frame
 

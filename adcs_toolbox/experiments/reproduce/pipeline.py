@@ -5,6 +5,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import json
+import math
 import platform
 import time
 from collections.abc import Callable
@@ -346,13 +347,53 @@ def _versions() -> dict:
     return out
 
 
-def _read_mark(mark: Path) -> dict | None:
-    """A step marker, or ``None`` if it cannot be read (then the step is recomputed)."""
+_MARK_KEYS = frozenset({"fingerprint", "wall_time_s", "summary", "outputs", "digest"})
+
+
+def _mark_digest(record: dict) -> str:
+    """SHA-256 of a marker's payload (every key but ``digest``), of its canonical JSON."""
+    payload = {key: value for key, value in record.items() if key != "digest"}
+    return hashlib.sha256(json.dumps(payload, sort_keys=True, default=str).encode()).hexdigest()
+
+
+def _mark_problem(data: Any) -> str | None:
+    """What is wrong with a parsed marker (``None``: it is one this pipeline wrote, unedited)."""
+    if not isinstance(data, dict):
+        return f"not a JSON object but {type(data).__name__}"
+    if set(data) != _MARK_KEYS:
+        return f"keys {sorted(data)}, expected {sorted(_MARK_KEYS)}"
+    wall = data["wall_time_s"]
+    if isinstance(wall, bool) or not isinstance(wall, (int, float)) or not math.isfinite(wall) or wall < 0:
+        return f"`wall_time_s` {wall!r} is not a time >= 0 in s"
+    if not isinstance(data["fingerprint"], str):
+        return f"`fingerprint` {data['fingerprint']!r} is not a string"
+    outputs = data["outputs"]
+    if not isinstance(outputs, dict) or not all(h is None or isinstance(h, str) for h in outputs.values()):
+        return "`outputs` is not a table of content hashes"
+    if data["digest"] != _mark_digest(data):
+        return "its content does not match its digest (edited)"
+    return None
+
+
+def _read_mark(mark: Path, log: Callable[[str], None] = print) -> dict | None:
+    """A step marker, or ``None`` if it cannot be read or is not one this pipeline wrote unedited.
+
+    A marker is JSON with exactly the keys ``fingerprint``, ``wall_time_s`` (a finite time
+    >= 0), ``summary``, ``outputs`` (content hashes) and ``digest``, the SHA-256 of the
+    others' canonical JSON. Anything else (unreadable, truncated, a key missing or added, a
+    value of the wrong type, an edited summary) is said in the log and treated as absent, so
+    the step is recomputed and nothing from it reaches ``manifest.json``.
+    """
     try:
-        data = json.loads(mark.read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        data = json.loads(mark.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:
+        log(f"[{mark.stem}] step marker {str(mark)!r} cannot be read ({type(exc).__name__}): recomputing")
         return None
-    return data if isinstance(data, dict) else None
+    problem = _mark_problem(data)
+    if problem is not None:
+        log(f"[{mark.stem}] step marker {str(mark)!r} is damaged or edited ({problem}): recomputing")
+        return None
+    return data
 
 
 def _run_or_reuse(
@@ -369,11 +410,11 @@ def _run_or_reuse(
     name = step.name
     mark = out / ".steps" / f"{name}.json"
     key = step_fingerprint(cfg, step, upstream)
-    cached = None if force or not mark.exists() else _read_mark(mark)
+    cached = None if force or not mark.exists() else _read_mark(mark, log)
     if _reusable(cached, key, out, name, log):
         assert cached is not None
         log(f"[{name}] cached ({cached['wall_time_s']:.1f} s when computed)")
-        return {**cached, "cached": True}
+        return {**{k: v for k, v in cached.items() if k != "digest"}, "cached": True}
     log(f"[{name}] running ...")
     start = time.perf_counter()
     try:
@@ -382,9 +423,10 @@ def _run_or_reuse(
         manifest["steps"][name] = {"failed": f"{type(exc).__name__}: {exc}"}
         write_text_atomic(out / "manifest.json", json.dumps(manifest, indent=2, default=str) + "\n")
         raise StepFailed(f"step {name!r} failed: {type(exc).__name__}: {exc}") from exc
-    record = {"fingerprint": key, "wall_time_s": time.perf_counter() - start, "summary": summary}
-    record["outputs"] = _hashes(out, name)
-    write_text_atomic(mark, json.dumps(record, indent=2, default=str) + "\n")
+    payload = {"fingerprint": key, "wall_time_s": time.perf_counter() - start, "summary": summary}
+    payload["outputs"] = _hashes(out, name)
+    record = json.loads(json.dumps(payload, default=str))  # as a later run reads it back
+    write_text_atomic(mark, json.dumps({**record, "digest": _mark_digest(record)}, indent=2) + "\n")
     log(f"[{name}] done in {record['wall_time_s']:.1f} s")
     return {**record, "cached": False}
 
