@@ -285,6 +285,56 @@ def _first_label(diagram: Diagram) -> str:
     return signal_labels(block.name, block.outputs[0])[0]
 
 
+def _check_labels(response: control.TimeResponseData, diagram: Diagram) -> None:
+    """Refuse a response whose outputs, states or inputs are not those :func:`to_control` gives ``diagram``."""
+    inputs, _, outputs, states = _names(diagram)
+    got = list(response.output_labels or ())
+    repeated = sorted({label for label in got if got.count(label) > 1})
+    if repeated:
+        raise ValidationError(f"Expected `response` output labels to be distinct, got {repeated} more than once.")
+    foreign = [label for label in got if label not in set(outputs)]
+    if len(foreign) == len(got):
+        return  # none of the diagram's outputs: from_control says so, naming the labels it expects
+    if foreign:
+        raise ValidationError(
+            f"Expected `response` to be of this diagram's export: outputs {foreign[:4]} are not the diagram's "
+            f"(its outputs: {outputs[:4]}...)."
+        )
+    for what, own, theirs in (("states", states, response.state_labels), ("inputs", inputs, response.input_labels)):
+        theirs = list(theirs or ())
+        if theirs and theirs != own:
+            raise ValidationError(
+                f"Expected `response` {what} to be the diagram's {len(own)} ({own[:3]}...), got {len(theirs)} "
+                f"({theirs[:3]}...): pass the response of to_control(diagram)."
+            )
+
+
+def _checked_time(response: control.TimeResponseData, diagram: Diagram, samples: int) -> np.ndarray:
+    """The response's times, s, after checking them against its outputs and the diagram's sample time."""
+    time = np.asarray(response.time, float)
+    if time.ndim != 1 or time.size != samples or time.size == 0:
+        raise ValidationError(
+            f"Expected `response` times of shape ({samples},), one per output sample, got {time.shape}."
+        )
+    if not np.isfinite(time).all() or np.any(np.diff(time) <= 0.0):
+        raise ValidationError("Expected `response` times finite and strictly increasing, s.")
+    periods = {b.sample_time for b in diagram.blocks if not b.continuous and b.sample_time is not None}
+    steps = np.diff(time)
+    if steps.size and any(not b.continuous for b in diagram.blocks):
+        step = float(steps[0])
+        if not np.allclose(steps, step, rtol=1e-9, atol=0.0):
+            raise ValidationError(
+                "Expected `response` at a fixed step (the diagram has discrete blocks: a sampled export's "
+                f"response), got steps from {steps.min():.6g} to {steps.max():.6g} s."
+            )
+        wrong = sorted(p for p in periods if not np.isclose(p, step, rtol=1e-9, atol=0.0))
+        if wrong:
+            raise ValidationError(
+                f"Expected `response` at the diagram's sample time {wrong[0]!r} s, got a step of {step!r} s."
+            )
+    return time
+
+
 def from_control(response: control.TimeResponseData, diagram: Diagram) -> SimulationResult:
     """A python-control response of an exported diagram as a toolbox :class:`SimulationResult`.
 
@@ -308,7 +358,10 @@ def from_control(response: control.TimeResponseData, diagram: Diagram) -> Simula
     InputTypeError
         ``response`` is not a TimeResponseData, or ``diagram`` not a Diagram.
     ValidationError
-        The response has none of the diagram's output signals.
+        The response is not one of this diagram's export: none of its output signals; an
+        output label it does not have, or a repeated one; states or inputs other than the
+        export's (names and count); times not finite and increasing, or of another length
+        than the outputs; steps other than the sample time of the diagram's discrete blocks.
     """
     if not isinstance(response, control.TimeResponseData):
         raise InputTypeError(f"Expected `response` to be a control.TimeResponseData, got {type(response).__name__}.")
@@ -316,7 +369,9 @@ def from_control(response: control.TimeResponseData, diagram: Diagram) -> Simula
         raise InputTypeError(f"Expected `diagram` to be a Diagram, got {type(diagram).__name__}.")
     y = np.asarray(response.y, float)
     y = y[:, None, :] if y.ndim == 2 else y  # (outputs, traces, T)
+    time = _checked_time(response, diagram, y.shape[-1])
     index = {label: j for j, label in enumerate(response.output_labels or ())}
+    _check_labels(response, diagram)
     ports = diagram.output_ports()
     data = {}
     for key, port in ports.items():
@@ -330,7 +385,7 @@ def from_control(response: control.TimeResponseData, diagram: Diagram) -> Simula
             f"got {list(index)[:4]}. Pass the response of to_control(diagram)."
         )
     return SimulationResult(
-        np.asarray(response.time, float),
+        time,
         SignalMap(data, diagram.aliases()),
         engine="python-control",
         ports=ports,
