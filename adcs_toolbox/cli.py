@@ -64,9 +64,12 @@ def _check_grid(args: argparse.Namespace, scenario: Any) -> None:
     """``--t-final-s`` a whole multiple of ``--dt-s`` (each defaulting to the scenario's)."""
     t_final = args.t_final_s if args.t_final_s is not None else scenario.t_final_s
     dt = args.dt_s if args.dt_s is not None else scenario.dt_s
-    steps = round(t_final / dt)
-    if t_final < dt or abs(steps * dt - t_final) > 1e-9 * max(t_final, 1.0):
-        raise _UsageError(f"--t-final-s {t_final:g} must be a whole multiple (>= 1) of --dt-s {dt:g}")
+    from adcs_toolbox.core.validation import time_grid
+
+    try:  # a whole multiple >= 1, a normal (not subnormal) --dt-s, fewer steps than a float counts exactly
+        time_grid(t_final, dt)
+    except ValidationError as exc:
+        raise _in_flags(exc, {"t_final": "--t-final-s", "dt": "--dt-s"}, "") from None
 
 
 def _load_scenario(args: argparse.Namespace) -> Any:

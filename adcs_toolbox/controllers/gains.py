@@ -12,12 +12,29 @@ from numpy.typing import ArrayLike
 
 from adcs_toolbox.core.io import write_text_atomic
 from adcs_toolbox.core.validation import as_array, nonnegative_float, positive_float
-from adcs_toolbox.errors import ValidationError
+from adcs_toolbox.errors import InputTypeError, ValidationError
 
 __all__ = ["PIDGains"]
 
 FORMAT = "adcs_toolbox.PIDGains"
 VERSION = 1
+
+
+_KEYS = ("format", "version", "kp", "kd", "kq", "kw")
+
+
+def _distinct_keys(pairs: list) -> dict:
+    """A JSON object's pairs as a dict, refusing a key given twice (``json`` keeps the last silently)."""
+    keys = [key for key, _ in pairs]
+    repeated = sorted({key for key in keys if keys.count(key) > 1})
+    if repeated:
+        raise ValidationError(f"key(s) {repeated} given more than once.")
+    return dict(pairs)
+
+
+def _no_constant(name: str) -> float:
+    """Refuse ``NaN``/``Infinity``, which strict JSON does not have."""
+    raise ValidationError(f"{name} is not a JSON number (gains must be finite).")
 
 
 def _gain(value: ArrayLike, name: str) -> np.ndarray:
@@ -138,13 +155,17 @@ class PIDGains:
         """
         if not isinstance(data, dict) or data.get("format") != FORMAT:
             raise ValidationError(f"Not a PID gains document (expected format {FORMAT!r}).")
-        if data.get("version") != VERSION:
+        version = data.get("version")
+        if isinstance(version, bool) or version != VERSION:
             raise ValidationError(
                 f"PID gains format version {data.get('version')!r} is not supported (expected {VERSION})."
             )
         missing = [n for n in ("kp", "kd", "kq", "kw") if n not in data]
         if missing:
             raise ValidationError(f"PID gains document lacks {', '.join(missing)}.")
+        unknown = sorted(set(data) - set(_KEYS))
+        if unknown:
+            raise ValidationError(f"Unknown key(s) {unknown} in the PID gains document; known: {list(_KEYS)}.")
         return cls(**{n: data[n] for n in ("kp", "kd", "kq", "kw")})
 
     def save(self, path: str | os.PathLike) -> Path:
@@ -181,8 +202,13 @@ class PIDGains:
             If the file cannot be read or is not a PID gains document.
         """
         try:
-            text = Path(path).read_text(encoding="utf-8")
-            data = json.loads(text)
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+            text = Path(path).read_text(encoding="utf-8-sig")  # a byte-order mark is skipped
+            data = json.loads(text, object_pairs_hook=_distinct_keys, parse_constant=_no_constant)
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
             raise ValidationError(f"Cannot read PID gains file {str(path)!r}: {exc}") from exc
-        return cls.from_dict(data)
+        except ValidationError as exc:
+            raise ValidationError(f"PID gains file {str(path)!r}: {exc}") from None
+        try:
+            return cls.from_dict(data)
+        except (ValidationError, InputTypeError) as exc:
+            raise type(exc)(f"PID gains file {str(path)!r}: {exc}") from None

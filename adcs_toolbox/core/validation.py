@@ -40,12 +40,24 @@ MEMORY_BUDGET_ENV = "ADCS_TOOLBOX_MEMORY_BUDGET"
 """Environment variable with the memory budget of logs: bytes, or a number with K/M/G/T (binary) suffix."""
 MEMORY_FRACTION = 0.5
 """Default budget: this fraction of the memory available when the check runs."""
+_MAX_STEPS = 2.0**53  # beyond this a step count is not an exact float, so n * dt == t_final cannot be checked
 _NEVER_REFUSED_BYTES = 16 * 2**20  # check_memory passes smaller work without reading the system
 
 
 def _shape_text(tail: Sequence[int]) -> str:
     inner = ", ".join(str(n) for n in tail)
     return f"(..., {inner})" if tail else "(...)"
+
+
+def _holds_bool(value: object) -> bool:
+    """Whether ``value`` is a bool, a bool array, or a (nested) list or tuple holding one."""
+    if isinstance(value, (bool, np.bool_)):
+        return True
+    if isinstance(value, np.ndarray):
+        return value.dtype == np.bool_
+    if isinstance(value, (list, tuple)):
+        return any(_holds_bool(v) for v in value)
+    return False
 
 
 def as_array(value: ArrayLike, name: str, *, tail: Sequence[int] = (), finite: bool = True) -> np.ndarray:
@@ -70,7 +82,7 @@ def as_array(value: ArrayLike, name: str, *, tail: Sequence[int] = (), finite: b
     Raises
     ------
     InputTypeError
-        If ``value`` is not numeric.
+        If ``value`` is not numeric, or holds booleans (``True`` is not the number 1 here).
     ShapeError
         If the trailing shape differs from ``tail``.
     ValidationError
@@ -78,6 +90,10 @@ def as_array(value: ArrayLike, name: str, *, tail: Sequence[int] = (), finite: b
     """
     if value is None:
         raise InputTypeError(f"Expected `{name}` to be a numeric array of shape {_shape_text(tail)}, got None.")
+    if _holds_bool(value):  # numpy reads True as 1.0: a TOML `true` in an array of numbers is a typo
+        raise InputTypeError(
+            f"Expected `{name}` to be a numeric array of shape {_shape_text(tail)}, got booleans in {value!r}."
+        )
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -242,11 +258,19 @@ def time_grid(t_final: float, dt: float) -> tuple[float, float, int]:
     """
     dt = positive_float(dt, "dt")
     t_final = _real(t_final, "t_final")
+    if dt < np.finfo(float).tiny:  # a subnormal step: t_final / dt overflows or loses its digits
+        raise ValidationError(f"Expected `dt` to be a normal float >= {np.finfo(float).tiny:.3g} s, got {dt!r}.")
     if t_final < dt:
-        raise ValidationError(f"Expected `t_final` >= dt = {dt!r} s, got {t_final!r}.")
-    n_steps = int(round(t_final / dt))
+        raise ValidationError(f"Expected `t_final` >= `dt` = {dt!r} s, got {t_final!r}.")
+    ratio = t_final / dt
+    if not math.isfinite(ratio) or ratio > _MAX_STEPS:
+        raise ValidationError(
+            f"Expected at most {_MAX_STEPS:.3g} steps of `dt` in `t_final`, got t_final / dt = {ratio:.3g} "
+            f"(`dt` = {dt!r} s, `t_final` = {t_final!r} s): use a larger `dt`."
+        )
+    n_steps = int(round(ratio))
     if abs(n_steps * dt - t_final) > 1e-9 * max(t_final, 1.0):
-        raise ValidationError(f"Expected `t_final` to be a whole multiple of dt = {dt!r} s, got {t_final!r}.")
+        raise ValidationError(f"Expected `t_final` to be a whole multiple of `dt` = {dt!r} s, got {t_final!r}.")
     return t_final, dt, n_steps
 
 

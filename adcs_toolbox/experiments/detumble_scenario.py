@@ -25,6 +25,7 @@ from adcs_toolbox.dynamics.wheeled_body import PYRAMID_CANT_DEG
 from adcs_toolbox.errors import InputTypeError, ShapeError, ValidationError
 from adcs_toolbox.experiments.orbit_config import orbit_kind
 from adcs_toolbox.experiments.scenario import Scenario
+from adcs_toolbox.experiments.scenario_wheels import check_pyramid_cant
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -114,7 +115,9 @@ class WheelsConfig:
             raise ValidationError(f"Expected `wheels.layout` in {WHEEL_LAYOUTS}, got {self.layout!r}.")
         _positive(self, "wheels", "cant_deg", "spin_inertia_kgm2", "torque_max_nm", "speed_max_radps")
         _nonnegative(self, "wheels", "viscous_nms_per_rad", "coulomb_nm", "null_gain_nms_per_rad", "speed_bias_radps")
-        if self.cant_deg >= 90.0:
+        if self.layout == "pyramid":  # a near-degenerate pyramid is refused (the orthogonal triad has no cant)
+            check_pyramid_cant(self.cant_deg)
+        elif self.cant_deg >= 90.0:
             raise ValidationError(f"Expected `wheels.cant_deg` in (0, 90) degrees, got {self.cant_deg!r}.")
         if self.speed_bias_radps >= self.speed_max_radps:
             raise ValidationError(

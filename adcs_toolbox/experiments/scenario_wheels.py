@@ -20,7 +20,50 @@ from adcs_toolbox.core.validation import nonnegative_float, positive_float
 from adcs_toolbox.dynamics.wheeled_body import PYRAMID_CANT_DEG, WheelParameters, pyramid_axes
 from adcs_toolbox.errors import InputTypeError, ValidationError
 
-__all__ = ["WheelSizing"]
+__all__ = ["WheelSizing", "TORQUE_FACTOR_MAX", "check_pyramid_cant"]
+
+TORQUE_FACTOR_MAX = 10.0
+"""Largest :attr:`WheelSizing.torque_factor` accepted: a pyramid whose wheels need more than ten times the
+torque per axis is near-degenerate (cant below 2.94° or above 88.49°), its motors sized enormous."""
+
+
+def _torque_factor(axes: np.ndarray) -> float:
+    return float(np.abs(np.linalg.pinv(axes.T)).sum(axis=1).max())
+
+
+def check_pyramid_cant(cant_deg: float, name: str = "wheels.cant_deg") -> float:
+    """Refuse a cant in (0, 90)° whose four-wheel pyramid is near-degenerate.
+
+    Parameters
+    ----------
+    cant_deg : float
+        The pyramid's cant from the body z axis, degrees.
+    name : str, optional
+        The key named in the error.
+
+    Returns
+    -------
+    float
+        ``cant_deg``.
+
+    Raises
+    ------
+    ValidationError
+        If ``‖A⁺‖_∞`` (the torque one wheel needs per unit of torque per axis) exceeds
+        :data:`TORQUE_FACTOR_MAX`: near the axis or the plane, the pyramid barely spans the
+        three axes, its motors would be sized enormous and one step at full torque would
+        carry a wheel far past its speed limit.
+    """
+    if not 0.0 < cant_deg < 90.0:
+        raise ValidationError(f"Expected `{name}` in (0, 90) degrees, got {cant_deg!r}.")
+    factor = _torque_factor(pyramid_axes(cant_deg))
+    if factor > TORQUE_FACTOR_MAX:
+        raise ValidationError(
+            f"Expected `{name}` to give a pyramid that spans the three axes, got {cant_deg!r}°: near-degenerate, "
+            f"each wheel would need {factor:.4g} times the torque per axis (at most {TORQUE_FACTOR_MAX:g}; 1.045 "
+            "at the default 54.74°); use a cant within about [2.94, 88.49]°."
+        )
+    return cant_deg
 
 
 @dataclass(frozen=True)
@@ -49,7 +92,9 @@ class WheelSizing:
         body), below ``speed_max_radps`` (>= 0; default 100).
     cant_deg : float
         Pyramid cant angle from the body z axis, degrees, in (0, 90) (default 54.74°, the
-        same capability about the three axes).
+        same capability about the three axes); a near-degenerate pyramid, whose wheels would
+        each need more than :data:`TORQUE_FACTOR_MAX` times the torque per axis (a cant
+        below 2.94° or above 88.49°), is refused.
 
     Raises
     ------
@@ -70,8 +115,7 @@ class WheelSizing:
             object.__setattr__(self, name, positive_float(getattr(self, name), f"wheels.{name}"))
         for name in ("viscous_nms_per_rad", "coulomb_nm", "null_gain_nms_per_rad", "speed_bias_radps"):
             object.__setattr__(self, name, nonnegative_float(getattr(self, name), f"wheels.{name}"))
-        if self.cant_deg >= 90.0:
-            raise ValidationError(f"Expected `wheels.cant_deg` in (0, 90) degrees, got {self.cant_deg!r}.")
+        check_pyramid_cant(self.cant_deg)
         if self.speed_bias_radps >= self.speed_max_radps:
             raise ValidationError(
                 f"Expected `wheels.speed_bias_radps` ({self.speed_bias_radps:g}) below `wheels.speed_max_radps` "
@@ -105,8 +149,12 @@ class WheelSizing:
         float
             ``M ‖A⁺‖_∞``, N·m.
         """
-        pinv = np.linalg.pinv(self.axes.T)
-        return positive_float(torque_max_nm, "torque_max_nm") * float(np.abs(pinv).sum(axis=1).max())
+        return positive_float(torque_max_nm, "torque_max_nm") * self.torque_factor
+
+    @property
+    def torque_factor(self) -> float:
+        """``‖A⁺‖_∞``: a wheel's torque limit per unit of the controller's limit per axis (1.045 at 54.74°)."""
+        return _torque_factor(self.axes)
 
     def parameters(self, torque_max_nm: float) -> WheelParameters:
         """The wheels' :class:`~adcs_toolbox.dynamics.WheelParameters` for a torque limit per axis.
