@@ -64,6 +64,52 @@ def _check_line(line: object, name: str, number: str) -> str:
     return text
 
 
+# line 2's angles and mean motion: (name, 0-based slice, low, high, high included)
+_LINE2_FIELDS = (
+    ("inclination", slice(8, 16), 0.0, 180.0, True),
+    ("right ascension of the node", slice(17, 25), 0.0, 360.0, False),
+    ("argument of perigee", slice(34, 42), 0.0, 360.0, False),
+    ("mean anomaly", slice(43, 51), 0.0, 360.0, False),
+)
+
+
+def _columns(part: slice) -> str:
+    return f"columns {part.start + 1}-{part.stop}"
+
+
+def _check_fields(line1: str, line2: str) -> None:
+    """The fields the ``sgp4`` parser reads without checking their range (or divides by): named when out of range."""
+    if line1[7] not in "UCS ":
+        raise ValidationError(
+            f"Expected the classification in `line1` (column 8) to be U, C or S, got {line1[7]!r}."
+        )
+    for name, part, low, high, closed in _LINE2_FIELDS:
+        text = line2[part]
+        try:
+            value = float(text)
+        except ValueError:
+            continue  # not a number: the reference parser says so, naming the lines
+        if not (low <= value <= high if closed else low <= value < high):
+            bound = "]" if closed else ")"
+            raise ValidationError(
+                f"Expected the {name} in `line2` ({_columns(part)}) in [{low:g}, {high:g}{bound} degrees, got {text!r}."
+            )
+    ecc = line2[26:33]
+    if not ecc.isdigit():
+        raise ValidationError(
+            f"Expected the eccentricity in `line2` (columns 27-33) as 7 digits (decimal point assumed), got {ecc!r}."
+        )
+    motion = line2[52:63]
+    try:
+        revs = float(motion)
+    except ValueError:
+        return  # not a number: the reference parser says so
+    if not 0.0 < revs < float("inf"):
+        raise ValidationError(
+            f"Expected the mean motion in `line2` (columns 53-63) finite and > 0 revolutions/day, got {motion!r}."
+        )
+
+
 @dataclass(frozen=True)
 class SGP4Orbit:
     """The orbit of a two-line element set, propagated by SGP4 (the ``sgp4`` package).
@@ -95,7 +141,9 @@ class SGP4Orbit:
         A line that is not a str.
     ValidationError
         A line of the wrong length, line number or checksum, fields out of the TLE format
-        (the ``sgp4`` parser's message, naming the line), an epoch day outside 1..366, lines
+        (the ``sgp4`` parser's message, naming the line), a classification other than U, C,
+        S, an inclination outside [0, 180]°, a node, perigee argument or mean anomaly outside
+        [0, 360)°, an eccentricity not of 7 digits, a mean motion <= 0, an epoch day outside 1..366, lines
         of two satellites, or elements SGP4 refuses (its error, e.g. a decayed orbit).
     """
 
@@ -116,6 +164,7 @@ class SGP4Orbit:
             raise ValidationError(
                 f"Expected the epoch day of year in `line1` (columns 21-32) in [1, 367), got {day!r}."
             )
+        _check_fields(line1, line2)
         try:
             _tle_io.twoline2rv(line1, line2, wgs72)  # the reference parser: checks every field's columns
         except ValueError as exc:
