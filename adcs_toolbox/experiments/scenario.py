@@ -180,9 +180,12 @@ class Scenario:
         for name in ("inertia_kgm2", "euler0_deg", "omega0_radps", "euler_cmd_deg"):
             _vector3(self, name)
         inertia_matrix(self.inertia_kgm2)
-        time_grid(self.t_final_s, self.dt_s)
         for name in ("t_final_s", "dt_s", "torque_max_nm", "omega_n_radps", "zeta"):
             object.__setattr__(self, name, positive_float(getattr(self, name), name))
+        try:
+            time_grid(self.t_final_s, self.dt_s)
+        except ValidationError as exc:  # the scenario's keys, not the engine's parameters
+            raise ValidationError(str(exc).replace("`t_final`", "`t_final_s`").replace("`dt`", "`dt_s`")) from None
         if orbit_kind(self.orbit) == "sgp4":  # the scenario must fly within the TLE's good period
             start_days = (to_datetime(self.epoch) - self.orbit.epoch).total_seconds() / 86400.0
             end_days = start_days + self.t_final_s / 86400.0

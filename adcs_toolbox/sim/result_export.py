@@ -37,6 +37,7 @@ __all__ = ["SignalInfo", "component_labels", "read_csv"]
 _QUATERNION = ("q1", "q2", "q3", "q4")
 _AXES = ("x", "y", "z")
 _HEADER = re.compile(r"^(?P<name>.*) \[(?P<unit>[^\[\]]*)\]$")
+_UNIT_ONLY = re.compile(r"^\[[^\[\]]*\]$")
 
 
 class SignalInfo(NamedTuple):
@@ -210,6 +211,8 @@ def _header_names(path: str, headers: list[str]) -> tuple[list[str], dict[str, s
         match = _HEADER.match(text)
         if match:
             name, unit = match["name"].strip(), match["unit"].strip()
+        elif _UNIT_ONLY.match(text):
+            name, unit = "", text
         elif "[" in text or "]" in text:
             raise ValidationError(
                 f"{path!r}: header of column {k} {header!r} has a broken unit bracket; expected 'name [unit]'."
@@ -240,7 +243,7 @@ def _numbers(path: str, names: list[str], cells: np.ndarray, first_line: int) ->
                 float(cell or "nan")
             except ValueError:
                 raise ValidationError(
-                    f"{path!r}, line {first_line + i}, column {names[j]!r}: expected a number, got {cell!r}."
+                    f"{path!r}, line {first_line + i}, column {names[j]!r}: expected a number, got {str(cell)!r}."
                 ) from None
     raise AssertionError("unreachable")  # pragma: no cover
 
