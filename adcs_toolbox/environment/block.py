@@ -91,7 +91,7 @@ class EnvironmentTable:
         self.time = np.arange(n) * step_s
         self.step_s = step_s
         dates = np.datetime64(self.epoch, "us") + (self.time * 1e6).astype("timedelta64[us]")
-        self.jd = julian_date(dates)
+        self.jd = np.asarray(julian_date(dates))  # an array of dates gives an array
         self.r_eci_km, self.v_eci_km_s = orbit.state_at(self.epoch, self.time)
         self.sun_eci = sun_direction_jd(self.jd)
         middle = self.epoch + _dt.timedelta(seconds=float(self.time[-1]) / 2)

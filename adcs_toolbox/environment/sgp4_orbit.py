@@ -80,9 +80,7 @@ def _columns(part: slice) -> str:
 def _check_fields(line1: str, line2: str) -> None:
     """The fields the ``sgp4`` parser reads without checking their range (or divides by): named when out of range."""
     if line1[7] not in "UCS ":
-        raise ValidationError(
-            f"Expected the classification in `line1` (column 8) to be U, C or S, got {line1[7]!r}."
-        )
+        raise ValidationError(f"Expected the classification in `line1` (column 8) to be U, C or S, got {line1[7]!r}.")
     for name, part, low, high, closed in _LINE2_FIELDS:
         text = line2[part]
         try:

@@ -50,7 +50,9 @@ def to_datetime(value, name: str = "epoch") -> _dt.datetime:
         try:
             value = _dt.datetime.fromisoformat(value.strip().replace("Z", "+00:00"))
         except ValueError as exc:
-            raise ValidationError(f"Expected `{name}` as ISO 8601 (e.g. '2025-06-21T12:00:00'), got {value!r}.") from exc
+            raise ValidationError(
+                f"Expected `{name}` as ISO 8601 (e.g. '2025-06-21T12:00:00'), got {value!r}."
+            ) from exc
     if isinstance(value, _dt.date) and not isinstance(value, _dt.datetime):
         value = _dt.datetime(value.year, value.month, value.day)
     if isinstance(value, _dt.time):

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import os
 import sys
-from dataclasses import dataclass, field, fields, replace
 from collections.abc import Sequence
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -286,9 +286,7 @@ def load_gains(path):
     return PIDGains.load(path)
 
 
-def check_output_path(
-    path: str | os.PathLike, flag: str, *, kind: str = "dir", files: Sequence[str] = ()
-) -> Path:
+def check_output_path(path: str | os.PathLike, flag: str, *, kind: str = "dir", files: Sequence[str] = ()) -> Path:
     """Check, before any work, that an output path can be written, for the command line.
 
     Parameters

@@ -205,7 +205,8 @@ def write_csv(result: Any, path: str | os.PathLike, names: Sequence[str]) -> Pat
 
 def _header_names(path: str, headers: list[str]) -> tuple[list[str], dict[str, str]]:
     """Column names and units of a result table's header row, refusing a malformed header by column."""
-    names, units = [], {}
+    names: list[str] = []
+    units: dict[str, str] = {}
     for k, header in enumerate(headers, start=1):
         text = header.strip()
         match = _HEADER.match(text)
