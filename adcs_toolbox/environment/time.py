@@ -105,12 +105,13 @@ def _components(dates) -> tuple:
         dom = (days - days.astype("datetime64[M]")).astype(int) + 1
         seconds = (stamps - days).astype("timedelta64[us]").astype(np.int64) / 1e6
         return years, months, dom, seconds
-    if isinstance(dates, (bytes, dict)) or not isinstance(dates, (Sequence, np.ndarray)):
+    items = None if isinstance(dates, (bytes, dict, set)) else np.asarray(dates, dtype=object)
+    if items is None or items.ndim == 0:  # not a sequence (a number, None, a mapping)
         raise InputTypeError(
             f"Expected `dates` to be datetime(s), ISO strings or numpy datetime64, got {type(dates).__name__}."
         )
-    parsed = [to_datetime(d, "dates") for d in np.asarray(dates, dtype=object).reshape(-1)]
-    shape = np.shape(np.asarray(dates, dtype=object))
+    parsed = [to_datetime(d, "dates") for d in items.reshape(-1)]
+    shape = items.shape
     years = np.array([d.year for d in parsed], dtype=int).reshape(shape)
     months = np.array([d.month for d in parsed], dtype=int).reshape(shape)
     dom = np.array([d.day for d in parsed], dtype=int).reshape(shape)
