@@ -65,6 +65,15 @@ def test_a_toml_datetime_epoch_reads_as_the_quoted_string(tmp_path, unquoted, qu
     assert julian_date(plain.epoch) == pytest.approx(2460847.5 + hours / 24.0, abs=1e-9)
 
 
+def test_a_toml_datetime_keeps_its_microseconds_and_a_date_outside_the_field_model_is_refused(tmp_path):
+    fine = Scenario.from_toml(_toml(tmp_path, "epoch = 2025-06-21T12:00:00.250000\n"))
+    assert julian_date(fine.epoch) == pytest.approx(2460848.0 + 0.25 / 86400.0, abs=1e-9)
+    with pytest.raises(ValidationError, match="epoch|IGRF"):
+        Scenario.from_toml(_toml(tmp_path, "epoch = 1850-01-01T00:00:00\n"))
+    with pytest.raises(ValidationError, match="s.toml"):  # not a date: TOML's own syntax error, naming the file
+        Scenario.from_toml(_toml(tmp_path, "epoch = 2025-13-01T00:00:00\n"))
+
+
 def test_a_toml_time_of_day_or_other_type_for_the_epoch_is_refused_by_key(tmp_path):
     with pytest.raises(ValidationError, match="`epoch`.*time of day 12:00:00 without a date"):
         Scenario.from_toml(_toml(tmp_path, "epoch = 12:00:00\n"))
@@ -399,6 +408,13 @@ def test_from_control_takes_the_diagrams_own_response(body_response):
     _, response = body_response
     result = from_control(response, _body_diagram())
     np.testing.assert_allclose(result.signals["q"][0, 0], [0.0, 0.0, 0.0, 1.0])
+
+
+def test_from_control_takes_a_continuous_response_at_uneven_times(body_response):
+    sys, _ = body_response
+    t = np.array([0.0, 0.1, 0.5, 1.0])
+    response = control.input_output_response(sys, t, 0.0, sys.params["x0"])
+    np.testing.assert_array_equal(from_control(response, _body_diagram()).time, t)
 
 
 def _relabelled(response, **changes):

@@ -309,8 +309,12 @@ def _check_labels(response: control.TimeResponseData, diagram: Diagram) -> None:
             )
 
 
-def _checked_time(response: control.TimeResponseData, diagram: Diagram, samples: int) -> np.ndarray:
-    """The response's times, s, after checking them against its outputs and the diagram's sample time."""
+def _checked_time(response: control.TimeResponseData, samples: int) -> np.ndarray:
+    """The response's times, s, after checking they are finite, increasing and one per output sample.
+
+    (A response does not keep its system's sample time, so a sampled export's step cannot be checked
+    here; python-control's own simulation of a discrete system keeps to it.)
+    """
     time = np.asarray(response.time, float)
     if time.ndim != 1 or time.size != samples or time.size == 0:
         raise ValidationError(
@@ -318,20 +322,6 @@ def _checked_time(response: control.TimeResponseData, diagram: Diagram, samples:
         )
     if not np.isfinite(time).all() or np.any(np.diff(time) <= 0.0):
         raise ValidationError("Expected `response` times finite and strictly increasing, s.")
-    periods = {b.sample_time for b in diagram.blocks if not b.continuous and b.sample_time is not None}
-    steps = np.diff(time)
-    if steps.size and any(not b.continuous for b in diagram.blocks):
-        step = float(steps[0])
-        if not np.allclose(steps, step, rtol=1e-9, atol=0.0):
-            raise ValidationError(
-                "Expected `response` at a fixed step (the diagram has discrete blocks: a sampled export's "
-                f"response), got steps from {steps.min():.6g} to {steps.max():.6g} s."
-            )
-        wrong = sorted(p for p in periods if not np.isclose(p, step, rtol=1e-9, atol=0.0))
-        if wrong:
-            raise ValidationError(
-                f"Expected `response` at the diagram's sample time {wrong[0]!r} s, got a step of {step!r} s."
-            )
     return time
 
 
@@ -361,7 +351,7 @@ def from_control(response: control.TimeResponseData, diagram: Diagram) -> Simula
         The response is not one of this diagram's export: none of its output signals; an
         output label it does not have, or a repeated one; states or inputs other than the
         export's (names and count); times not finite and increasing, or of another length
-        than the outputs; steps other than the sample time of the diagram's discrete blocks.
+        than the outputs.
     """
     if not isinstance(response, control.TimeResponseData):
         raise InputTypeError(f"Expected `response` to be a control.TimeResponseData, got {type(response).__name__}.")
@@ -369,7 +359,7 @@ def from_control(response: control.TimeResponseData, diagram: Diagram) -> Simula
         raise InputTypeError(f"Expected `diagram` to be a Diagram, got {type(diagram).__name__}.")
     y = np.asarray(response.y, float)
     y = y[:, None, :] if y.ndim == 2 else y  # (outputs, traces, T)
-    time = _checked_time(response, diagram, y.shape[-1])
+    time = _checked_time(response, y.shape[-1])
     index = {label: j for j, label in enumerate(response.output_labels or ())}
     _check_labels(response, diagram)
     ports = diagram.output_ports()
