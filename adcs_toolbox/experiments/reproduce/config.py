@@ -38,6 +38,10 @@ SEED_OFFSETS = {  # use: (offset, count)
     "selection": (1100, 1),  # starts every candidate model is flown on (model selection)
     "observer_held_out": (1300, 1),  # held-out sensor streams the observers are compared on
     "observer_selection": (1400, 4),  # held-out situations the observer candidates are chosen on (+ k: noise)
+    # the generalisation study and the ablations (generalisation.py, ablation.py)
+    "generalisation": (3000, 100),  # the draws and noise of case k of the generalisation study
+    "generalisation_commands": (3100, 1),  # its commanded attitudes uniform over SO(3) (scipy Rotation.random)
+    "ablation": (3200, 1),  # the held-out teacher flights the ablations are scored on
 }
 
 
@@ -60,6 +64,9 @@ _COUNTS = (
     "optimal_runs",
     "optimal_labels",
     "max_samples",
+    "gen_runs",
+    "gen_commands",
+    "ablation_runs",
 )
 
 
@@ -143,6 +150,13 @@ class ReproConfig:
         Its fuel weight λ, rad/(N·m).
     optimal_labels : int
         States of each DAgger round its receding-horizon solve labels.
+    gen_runs : int
+        Runs per case and system of the generalisation study (``generalisation`` step).
+    gen_commands : int
+        Commanded attitudes it draws uniformly over SO(3), besides the three named ones.
+    ablation_runs : int
+        Held-out teacher flights (§5.3 envelope, along the orbit, the scenario's noise) the
+        ablations score every learned model and its zero-parameter and linear stand-ins on.
     disturbances : bool or tuple of str
         Also run the §5.3 Monte Carlo with these disturbance torques on (step
         ``monte_carlo_disturbed``, the same runs and seeds): ``True`` for every term of
@@ -187,6 +201,9 @@ class ReproConfig:
     optimal_runs: int = 100
     optimal_fuel_weight: float = 0.5
     optimal_labels: int = 150
+    gen_runs: int = 20
+    gen_commands: int = 24
+    ablation_runs: int = 40
     disturbances: tuple | bool = ()
 
     def __post_init__(self) -> None:
@@ -313,6 +330,9 @@ class ReproConfig:
             anfis_tuning_runs=12,
             optimal_runs=16,
             optimal_labels=30,
+            gen_runs=4,
+            gen_commands=2,
+            ablation_runs=8,
         )
         return replace(quick, **changes)
 

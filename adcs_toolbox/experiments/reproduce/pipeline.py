@@ -16,7 +16,7 @@ from typing import Any
 
 from adcs_toolbox.core.io import write_text_atomic
 from adcs_toolbox.errors import ADCSError
-from adcs_toolbox.experiments.reproduce import disturbed, learning, steps
+from adcs_toolbox.experiments.reproduce import ablation, disturbed, generalisation, learning, steps
 from adcs_toolbox.experiments.reproduce.config import ReproConfig
 from adcs_toolbox.experiments.reproduce.report import write_report
 
@@ -178,6 +178,28 @@ STEPS: tuple = (
     Step("monte_carlo", steps.monte_carlo, _MONTE_CARLO, ("tune", *_MODELS), ("monte_carlo.csv",)),
     Step("monte_carlo_orbit", steps.monte_carlo_orbit, _MONTE_CARLO, ("tune", *_MODELS), ("monte_carlo_orbit.csv",)),
     Step("tradeoff", steps.tradeoff, _TRADEOFF, ("tune", "monte_carlo", *_MODELS), ("tradeoff.csv",)),
+    Step(
+        "generalisation",
+        generalisation.generalisation,
+        (*_ENVELOPE, "settling_band_deg", "gen_runs", "gen_commands"),
+        ("tune", *_MODELS),
+        ("generalisation.csv", "generalisation_cases.csv"),
+    ),
+    Step(
+        "ablation",
+        ablation.ablation,
+        (
+            *_ENVELOPE,
+            "teacher_runs",
+            "sample_stride",
+            "observer_times",
+            "observer_per_time",
+            "observer_epochs",
+            "ablation_runs",
+        ),
+        ("teacher", *_PAPER_MODELS, "tune_anfis", "train_optimal"),
+        (ablation.ABLATION_FILE,),
+    ),
 )
 # steps run only when the configuration asks for them (after STEPS), each with the test that asks
 OPTIONAL_STEPS: tuple = (

@@ -13,13 +13,14 @@ from adcs_toolbox.design.tradeoff import TIE_RTOL, compare
 from adcs_toolbox.experiments.orbit_config import describe_orbit
 from adcs_toolbox.experiments.reproduce.config import PAPER_UNCERTAIN_INERTIA, ReproConfig
 from adcs_toolbox.experiments.reproduce.report_disturbed import disturbed_lines
+from adcs_toolbox.experiments.reproduce.report_generalisation import ablation_lines, generalisation_lines
 from adcs_toolbox.experiments.reproduce.report_learning import (
     front_lines,
     learning_lines,
     monte_carlo_lines,
     orbit_lines,
 )
-from adcs_toolbox.experiments.reproduce.results import Evaluation, PWPFComparison
+from adcs_toolbox.experiments.reproduce.results import Evaluation, PWPFComparison, count_text
 from adcs_toolbox.experiments.scenario import Scenario
 from adcs_toolbox.experiments.systems import PAPER_SYSTEMS
 from adcs_toolbox.plotting import plot_euler_and_torque, plot_monte_carlo, plot_pwpf, plot_tradeoff
@@ -242,8 +243,8 @@ def _monte_carlo_sentences(mc: pd.DataFrame) -> list:
             else "the paper gives no figure for this system"
         )
         text.append(
-            f"* **Monte Carlo, {mc_system}.** {100 * below:.0f} % of {len(group)} runs end with all three Euler "
-            f"errors below 0.02° at t = 20 s (largest {worst.max():.3g}°); {verdict}."
+            f"* **Monte Carlo (§5.3), {mc_system}.** {count_text(np.sum(np.all(worst < 0.02, axis=1)), len(group))} "
+            f"runs end with all three Euler errors below 0.02° at t = 20 s (largest {worst.max():.3g}°); {verdict}."
         )
     return text
 
@@ -566,6 +567,8 @@ def write_report(out: Path, cfg: ReproConfig, manifest: dict) -> Path:
         *front_lines(trade),
         *_results_lines(cfg, manifest, ev, pw, mc),
         *_orbit_section(cfg, out),
+        *generalisation_lines(cfg, out),
+        *ablation_lines(out),
         *disturbed_lines(cfg, out, manifest),
     ]
     path = out / "REPORT.md"

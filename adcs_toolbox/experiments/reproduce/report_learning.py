@@ -14,6 +14,7 @@ import pandas as pd
 
 from adcs_toolbox.experiments.reproduce.config import SEED_OFFSETS, ReproConfig
 from adcs_toolbox.experiments.reproduce.learning import NEAR_PARALLEL_COS
+from adcs_toolbox.experiments.reproduce.results import count_text
 from adcs_toolbox.experiments.starts import RATE_RANGE_RADPS
 
 __all__ = ["learning_lines", "monte_carlo_lines", "orbit_lines", "front_lines", "LEARNED_SYSTEMS"]
@@ -270,8 +271,9 @@ def monte_carlo_lines(mc: pd.DataFrame, band_deg: float) -> list:
         worst[system] = w
         settled[system] = np.isfinite(group["settling_band_s"].to_numpy(dtype=float))
         lines.append(
-            f"| {system} | {w.size} | {np.mean(w < 0.02):.0%} | {np.mean(w < 0.1):.0%} | {np.mean(w < 1.0):.0%} | "
-            f"{w.max():.3g} | {np.mean(settled[system]):.0%} | {group['fuel_Nms'].mean():.4f} |"
+            f"| {system} | {w.size} | {count_text(np.sum(w < 0.02), w.size)} | {count_text(np.sum(w < 0.1), w.size)} | "
+            f"{count_text(np.sum(w < 1.0), w.size)} | {w.max():.3g} | {count_text(settled[system].sum(), w.size)} | "
+            f"{group['fuel_Nms'].mean():.4f} |"
         )
     lines.append("")
     if "PD baseline" in worst:
@@ -284,30 +286,33 @@ def monte_carlo_lines(mc: pd.DataFrame, band_deg: float) -> list:
         lines.append(f"* Mean fuel with sensor noise, relative to the PD baseline's: {', '.join(ratios)}.")
     if "ANFIS" in settled:
         lines.append(
-            f"* ANFIS controller (on TRIAD): settles in the {band_deg:g}° band in {int(settled['ANFIS'].sum())} of "
-            f"{settled['ANFIS'].size} runs (goal every run: {_verdict(bool(settled['ANFIS'].all()))})."
+            f"* ANFIS controller (on TRIAD): settles in the {band_deg:g}° band in "
+            f"{count_text(settled['ANFIS'].sum(), settled['ANFIS'].size)} runs (goal of the §5.3 study, every run: "
+            f"{_verdict(bool(settled['ANFIS'].all()))})."
         )
     if "integrated ANFIS" in worst:
         w = worst["integrated ANFIS"]
         goal = _GOALS["integrated_below_0.1"]
         lines.append(
-            f"* Integrated ANFIS: {np.mean(w < 0.1):.1%} of runs below 0.1° (goal ≥ {goal:.0%}: "
-            f"{_verdict(bool(np.mean(w < 0.1) >= goal))}), {np.mean(w < 1.0):.1%} below 1° (goal all: "
-            f"{_verdict(bool(np.all(w < 1.0)))})."
+            f"* Integrated ANFIS: {count_text(np.sum(w < 0.1), w.size)} runs below 0.1° (goal of the §5.3 study ≥ "
+            f"{goal:.0%}: {_verdict(bool(np.mean(w < 0.1) >= goal))}), {count_text(np.sum(w < 1.0), w.size)} below 1° "
+            f"(goal all: {_verdict(bool(np.all(w < 1.0)))})."
         )
     learned = {str(k): float(v.max()) for k, v in worst.items() if k in LEARNED_SYSTEMS}
     if learned:
         beyond = [k for k, v in learned.items() if v > _GOALS["learned_worst_deg"]]
         worst_name = max(learned, key=lambda k: learned[k])
         lines.append(
-            f"* Worst final error of a learned system: {learned[worst_name]:.3g}° ({worst_name}); runs beyond "
-            f"{_GOALS['learned_worst_deg']:g}°: {', '.join(beyond) or 'none'} (goal none: {_verdict(not beyond)})."
+            f"* Worst final error of a learned system in the §5.3 study: {learned[worst_name]:.3g}° ({worst_name}); "
+            f"runs beyond {_GOALS['learned_worst_deg']:g}°: {', '.join(beyond) or 'none'} (goal of the §5.3 study, "
+            f"none: {_verdict(not beyond)}; the along-the-orbit and generalisation studies below have their own)."
         )
     return lines
 
 
-def _percent_below(values: np.ndarray) -> float:
-    return 100.0 * float(np.mean(values < 0.1))
+def _count_below(values: np.ndarray, mask: np.ndarray) -> str:
+    """Runs of the mask with the value below 0.1°, as ``k/N``, or a dash for no runs."""
+    return count_text(np.sum(values[mask] < 0.1), mask.sum()) if mask.any() else "–"
 
 
 def _cell(values: np.ndarray, mask: np.ndarray, fn) -> str:
@@ -335,15 +340,15 @@ def orbit_lines(orbit: pd.DataFrame) -> list:
         f"{n_all} runs per system, started at an epoch uniform over a year and anywhere on the orbit: {n_sun} start "
         f"in sunlight, {n_all - n_sun} in the Earth's shadow (where the sun sensor is blind).",
         "",
-        "| system | sunlit: < 0.1° [%] | sunlit: worst [deg] | shadow: < 0.1° [%] | shadow: worst [deg] "
+        "| system | sunlit: < 0.1° | sunlit: worst [deg] | shadow: < 0.1° | shadow: worst [deg] "
         "| shadow: median [deg] |",
         "|---|---|---|---|---|---|",
     ]
     for system, group in orbit.groupby("system", sort=False):
         w, lit = _worst(group), group["sunlit0"].astype(bool).to_numpy()
         lines.append(
-            f"| {system} | {_cell(w, lit, _percent_below)} | {_cell(w, lit, np.max)} | "
-            f"{_cell(w, ~lit, _percent_below)} | {_cell(w, ~lit, np.max)} | {_cell(w, ~lit, np.median)} |"
+            f"| {system} | {_count_below(w, lit)} | {_cell(w, lit, np.max)} | "
+            f"{_count_below(w, ~lit)} | {_cell(w, ~lit, np.max)} | {_cell(w, ~lit, np.median)} |"
         )
     group = orbit[orbit["system"] == "integrated ANFIS"]
     if len(group):
@@ -352,8 +357,8 @@ def orbit_lines(orbit: pd.DataFrame) -> list:
         goal = _GOALS["orbit_sunlit_below_0.1"]
         lines += [
             "",
-            f"* Integrated ANFIS, runs starting in sunlight: {share:.1%} below 0.1° (goal ≥ {goal:.0%}: "
-            f"{_verdict(share >= goal)}).",
+            f"* Integrated ANFIS, runs starting in sunlight: {count_text(np.sum(w[lit] < 0.1), lit.sum())} below 0.1° "
+            f"(goal of the along-the-orbit study ≥ {goal:.0%}: {_verdict(share >= goal)}).",
         ]
     return lines
 

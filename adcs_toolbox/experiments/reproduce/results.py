@@ -30,6 +30,7 @@ __all__ = [
     "CONDITIONS",
     "tradeoff_table",
     "save_npz",
+    "count_text",
 ]
 
 CONDITIONS = ("nominal", "noise", "uncertainty")
@@ -44,6 +45,23 @@ _FIGURES = (
     "peak_torque_Nm",
 )
 _SEP = "|"  # the files' key separator: "<condition>|<system>[|<signal>]"
+
+
+def count_text(k: int, n: int) -> str:
+    """A share of runs as the count it is, ``"k/N"`` (never a rounded percentage: 199/200 is not 100 %).
+
+    Parameters
+    ----------
+    k : int
+        Runs that meet the condition.
+    n : int
+        Runs in all.
+
+    Returns
+    -------
+    str
+    """
+    return f"{int(k)}/{int(n)}"
 
 
 def save_npz(path: Path, arrays: Mapping[str, np.ndarray]) -> None:
