@@ -36,6 +36,9 @@ TINY = ReproConfig(
     tradeoff_lqr_weights=((1.0, 1.0),),
     tradeoff_fuel_weights=(1.0,),
     tradeoff_tuned_pid=False,
+    gen_runs=2,
+    gen_commands=1,
+    ablation_runs=2,
 )
 
 
@@ -422,3 +425,33 @@ def test_tradeoff_lines_say_batches_feedback_and_unsettled_from_the_table(tiny_r
 
 def test_full_and_quick_runs_sweep_enough_designs():
     assert ReproConfig().n_designs >= 50 and ReproConfig.quick().n_designs >= 10
+
+
+def test_the_generalisation_study_flies_every_system_on_the_same_draws_per_case(tiny_run):
+    out, manifest, _ = tiny_run
+    frame = pd.read_csv(out / "generalisation.csv")
+    cases = pd.read_csv(out / "generalisation_cases.csv")
+    assert len(cases) == TINY.gen_commands + 20 == manifest["steps"]["generalisation"]["summary"]["cases"]
+    assert len(frame) == len(cases) * len(MONTE_CARLO_SYSTEMS) * TINY.gen_runs
+    for _, group in frame.groupby("case"):
+        starts = group.pivot(index="run", columns="system", values="q0[0]")
+        assert (starts.nunique(axis=1) == 1).all()  # the same start for every system
+    report = (out / "REPORT.md").read_text()
+    assert "## Generalisation" in report and (out / "figure_generalisation.png").is_file()
+    base = frame[(frame["system"] == "PD baseline") & (frame["case"] == cases["case"].iloc[0])]
+    worst = base[["final_phi_deg", "final_theta_deg", "final_psi_deg"]].abs().max(axis=1)
+    lit = base["sunlit0"].astype(bool)
+    cell = f"{int((worst[lit] < 1.0).sum())}/{int(lit.sum())}"
+    line = next(row for row in report.splitlines() if row.startswith(f"| {cases['case'].iloc[0]} | command"))
+    assert line.split(" | ")[2 + list(MONTE_CARLO_SYSTEMS).index("PD baseline")] == cell
+
+
+def test_the_ablation_step_writes_a_table_and_sentences_per_learned_model(tiny_run):
+    out, _, _ = tiny_run
+    record = json.loads((out / "ablation.json").read_text())
+    assert set(record) == {"controllers", "observer", "integrated"}
+    report = (out / "REPORT.md").read_text()
+    assert "## What the ANFIS adds: ablations" in report
+    gap = record["observer"]["rows"]["ANFIS observer"]["sunlit_rms_deg"]
+    assert f"sunlit attitude RMS {gap:.3g}°" in report
+    assert all(row["parameters"] == 0 for name, row in record["controllers"]["rows"].items() if "no fitted" in name)

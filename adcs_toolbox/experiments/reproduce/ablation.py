@@ -139,7 +139,7 @@ def _starts(cfg: ReproConfig, n: int, seed: int, *, orbit: bool) -> Any:
 def _controller_ablation(cfg: ReproConfig, teacher: PolicyTeacher, models: dict) -> dict:
     """The learned controllers against the PD law and a linear map on ``[q_e, ω]``."""
     sc = cfg.scenario
-    kwargs = {"feature_set": "controller", "sensor_noise": False, "stride": cfg.sample_stride}
+    kwargs: dict[str, Any] = {"feature_set": "controller", "sensor_noise": False, "stride": cfg.sample_stride}
     x_fit, y_fit = teacher.demonstrations(
         sc, _starts(cfg, cfg.teacher_runs, cfg.seed_for("teacher_flights"), orbit=False), seed=0, **kwargs
     )
@@ -243,7 +243,7 @@ def _deg(value: float | None) -> float | None:
 def _integrated_ablation(cfg: ReproConfig, teacher: PolicyTeacher, model: Any) -> dict:
     """The integrated ANFIS against the PD of the q-method estimate and a linear map, on sensor-fed flights."""
     sc = cfg.scenario
-    kwargs = {"feature_set": "sensors", "sensor_noise": True, "stride": cfg.sample_stride}
+    kwargs: dict[str, Any] = {"feature_set": "sensors", "sensor_noise": True, "stride": cfg.sample_stride}
     x_fit, y_fit = teacher.demonstrations(
         sc,
         _starts(cfg, cfg.teacher_runs, cfg.seed_for("teacher_flights"), orbit=True),

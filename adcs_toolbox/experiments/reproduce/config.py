@@ -44,6 +44,8 @@ SEED_OFFSETS = {  # use: (offset, count)
     "ablation": (3200, 1),  # the held-out teacher flights the ablations are scored on
 }
 
+# commands the generalisation study may draw: its other cases (3 named commands, 17 more) and these share its seeds
+MAX_GEN_COMMANDS = SEED_OFFSETS["generalisation"][1] - 20
 
 # fields that count something: integers >= 1
 _COUNTS = (
@@ -227,6 +229,11 @@ class ReproConfig:
         if self.dagger_rounds >= SEED_OFFSETS["dagger"][1]:
             raise ValidationError(
                 f"Expected `dagger_rounds` < {SEED_OFFSETS['dagger'][1]} (its seeds), got {self.dagger_rounds!r}."
+            )
+        if self.gen_commands > MAX_GEN_COMMANDS:
+            raise ValidationError(
+                f"Expected `gen_commands` <= {MAX_GEN_COMMANDS} (the generalisation study's seeds), got "
+                f"{self.gen_commands!r}."
             )
         nonnegative_float(self.anfis_tuning_fuel_weight, "anfis_tuning_fuel_weight")
         nonnegative_float(self.optimal_fuel_weight, "optimal_fuel_weight")

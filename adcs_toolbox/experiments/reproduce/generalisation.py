@@ -107,7 +107,8 @@ class Case:
         """The sensors' errors of this case (the scenario's scaled by :attr:`noise_scale`)."""
         base = self.scenario.sensors
         scaled = {k: np.multiply(getattr(base, k), self.noise_scale) for k in _NOISE_FIELDS}
-        return replace(base, **{k: tuple(map(float, v)) if np.ndim(v) else float(v) for k, v in scaled.items()})
+        values: dict[str, Any] = {k: tuple(map(float, v)) if np.ndim(v) else float(v) for k, v in scaled.items()}
+        return replace(base, **values)
 
 
 def _command_cases(cfg: ReproConfig) -> list:

@@ -40,7 +40,7 @@ def _verdict(met: bool) -> str:
     return "met" if met else "**not met**"
 
 
-def _dagger_table(record: dict) -> list:
+def _dagger_table(record: dict, runs: int) -> list:
     lines = [
         "| round | samples | kept candidate | student J [s] | teacher J [s] | imitation gap | settled "
         "| worst final [deg] | fuel [N·m·s] |",
@@ -50,7 +50,8 @@ def _dagger_table(record: dict) -> list:
         kept = " (kept)" if r["round"] == record["kept_round"] else ""
         lines.append(
             f"| {r['round']}{kept} | {r['samples']} | {r['candidate']} | {r['student_J']:.4f} | {r['teacher_J']:.4f} | "
-            f"{r['imitation_gap']:+.2%} | {r['settled_fraction']:.0%} | {r['worst_final_deg']:.3g} | "
+            f"{r['imitation_gap']:+.2%} | {count_text(round(r['settled_fraction'] * runs), runs)} | "
+            f"{r['worst_final_deg']:.3g} | "
             f"{r['fuel_Nms']:.4f} |"
         )
     return lines
@@ -228,7 +229,7 @@ def learning_lines(cfg: ReproConfig, out: Path, manifest: dict) -> list:
                 f"{cfg.selection_runs} selection starts (the same that chose each round's candidate and the kept "
                 f"round); round 0 is the plain imitation fit.{_OPTIMAL_NOTE if name == 'optimal' else ''}",
                 "",
-                *_dagger_table(record),
+                *_dagger_table(record, cfg.selection_runs),
                 "",
             ]
     return lines + _observer_lines(_read(out, "observers.json")) + _tuning_lines(_read(out, "anfis_tuning.json"))

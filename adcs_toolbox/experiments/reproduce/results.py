@@ -12,6 +12,7 @@ import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import SupportsInt
 
 import numpy as np
 import pandas as pd
@@ -47,14 +48,14 @@ _FIGURES = (
 _SEP = "|"  # the files' key separator: "<condition>|<system>[|<signal>]"
 
 
-def count_text(k: int, n: int) -> str:
+def count_text(k: SupportsInt, n: SupportsInt) -> str:
     """A share of runs as the count it is, ``"k/N"`` (never a rounded percentage: 199/200 is not 100 %).
 
     Parameters
     ----------
-    k : int
-        Runs that meet the condition.
-    n : int
+    k : int-like
+        Runs that meet the condition (e.g. a numpy count).
+    n : int-like
         Runs in all.
 
     Returns
