@@ -186,6 +186,12 @@ def anfis_parameters(model: Any) -> int:
     return int(np.size(model.premises_) + model.n_rules_ * terms * model.n_outputs_)
 
 
+def _consequent_inputs(model: Any, default: tuple) -> list:
+    """The inputs a model's consequents are linear in (its own setting; ``default`` if it has none)."""
+    inputs = getattr(model, "consequent_inputs", None)
+    return list(default if inputs is None else inputs)
+
+
 def _noise_sigmas(cfg: ReproConfig) -> tuple:
     n = cfg.scenario.sensors
     return np.deg2rad(n.sun_noise_deg), mag_direction_noise_rad(n.mag_noise_nT)
@@ -213,7 +219,7 @@ def _observer_ablation(cfg: ReproConfig, model: Any) -> dict:
     """The ANFIS observer against the small-angle q-method and a linear map on its features."""
     x_fit, y_fit = _observer_data(cfg, "observer_training", cfg.observer_per_time, cfg.observer_epochs)
     x, y = _observer_data(cfg, "observer_selection", max(cfg.observer_per_time // 4, 25), cfg.observer_epochs + 1)
-    inputs = list(ERROR_FEATURES)
+    inputs = _consequent_inputs(model, ERROR_FEATURES)
     qm = small_angle_qmethod(x, *_noise_sigmas(cfg))
     outputs = {
         "small-angle q-method (no fitted parameter)": np.hstack((qm, x[:, 36:39])),
@@ -259,7 +265,7 @@ def _integrated_ablation(cfg: ReproConfig, teacher: PolicyTeacher, model: Any) -
     dtheta = small_angle_qmethod(x, *_noise_sigmas(cfg))
     q = from_rotation_vector(dtheta, sc.q_cmd)
     zero_law = controller_features(q, x[:, 36:39], sc.q_cmd) @ teacher.coefficients()
-    inputs = list(PRODUCT_FEATURES)
+    inputs = _consequent_inputs(model, PRODUCT_FEATURES)
     outputs = {
         "PD law of the small-angle q-method (no fitted parameter)": zero_law,
         "global linear map": x[:, inputs] @ _lstsq(x_fit[:, inputs], y_fit),
