@@ -16,11 +16,8 @@ from adcs_toolbox.experiments.reproduce import ReproConfig
 from adcs_toolbox.experiments.reproduce import generalisation as gen
 from adcs_toolbox.experiments.reproduce.ablation import small_angle_qmethod
 from adcs_toolbox.experiments.reproduce.config import MAX_GEN_COMMANDS
-from adcs_toolbox.experiments.reproduce.report_generalisation import (
-    ablation_sentences,
-    generalisation_lines,
-    generalisation_summary,
-)
+from adcs_toolbox.experiments.reproduce.report_ablation import ablation_sentences
+from adcs_toolbox.experiments.reproduce.report_generalisation import generalisation_lines, generalisation_summary
 from adcs_toolbox.experiments.reproduce.report_learning import monte_carlo_lines, orbit_lines
 
 CFG = ReproConfig()  # the full settings: 24 commands over SO(3)

@@ -12,8 +12,9 @@ from adcs_toolbox.core.io import write_atomic, write_text_atomic
 from adcs_toolbox.design.tradeoff import TIE_RTOL, compare
 from adcs_toolbox.experiments.orbit_config import describe_orbit
 from adcs_toolbox.experiments.reproduce.config import PAPER_UNCERTAIN_INERTIA, ReproConfig
+from adcs_toolbox.experiments.reproduce.report_ablation import ablation_lines
 from adcs_toolbox.experiments.reproduce.report_disturbed import disturbed_lines
-from adcs_toolbox.experiments.reproduce.report_generalisation import ablation_lines, generalisation_lines
+from adcs_toolbox.experiments.reproduce.report_generalisation import generalisation_lines
 from adcs_toolbox.experiments.reproduce.report_learning import (
     front_lines,
     learning_lines,
