@@ -229,7 +229,7 @@ def _goal_sentences(summary: pd.DataFrame) -> list:
             f"{r['case']} ({count_text(r['sunlit_within_1'], r['sunlit'])} within 1°)" for _, r in low.iterrows()
         )
         out.append(
-            f"* **Goal (this study): the integrated ANFIS at every commanded attitude**, ≥ "
+            f"* **Goal of the generalisation study: the integrated ANFIS at every commanded attitude**, ≥ "
             f"{g['integrated_within_0.1']:.0%} of sunlit runs within 0.1° and ≥ {g['integrated_within_1']:.0%} within "
             f"1°: {_verdict(low.empty)}"
             + (
@@ -256,7 +256,7 @@ def _goal_sentences(summary: pd.DataFrame) -> list:
                 )
         shown = ", ".join(short[:6]) + (f" and {len(short) - 6} more" if len(short) > 6 else "")
         out.append(
-            f"* **Goal (this study): {system} within {g['points_of_baseline']:g} points of the PD baseline's share "
+            f"* **Goal of the generalisation study: {system} within {g['points_of_baseline']:g} points of the PD baseline's share "
             f"of sunlit runs within 1°, in every case**: {_verdict(not short)}"
             + (f"; below it in {len(short)} of {len(rows)} cases: {shown}." if short else f" ({len(rows)} cases).")
         )
