@@ -256,8 +256,8 @@ def _goal_sentences(summary: pd.DataFrame) -> list:
                 )
         shown = ", ".join(short[:6]) + (f" and {len(short) - 6} more" if len(short) > 6 else "")
         out.append(
-            f"* **Goal of the generalisation study: {system} within {g['points_of_baseline']:g} points of the PD baseline's share "
-            f"of sunlit runs within 1°, in every case**: {_verdict(not short)}"
+            f"* **Goal of the generalisation study: {system} within {g['points_of_baseline']:g} points of the PD "
+            f"baseline's share of sunlit runs within 1°, in every case**: {_verdict(not short)}"
             + (f"; below it in {len(short)} of {len(rows)} cases: {shown}." if short else f" ({len(rows)} cases).")
         )
     return out
