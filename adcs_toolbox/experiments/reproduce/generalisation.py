@@ -15,7 +15,7 @@ study's summary: final errors, fuel, settling, and whether the run starts in sun
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from functools import partial
 from pathlib import Path
 from typing import Any
@@ -101,7 +101,6 @@ class Case:
     axes_tilt_deg: float = 0.0
     noise_scale: float = 1.0
     on_orbit: bool = False
-    changes: dict = field(default_factory=dict)
 
     def noise(self) -> SensorNoise:
         """The sensors' errors of this case (the scenario's scaled by :attr:`noise_scale`)."""
@@ -128,7 +127,6 @@ def _command_cases(cfg: ReproConfig) -> list:
                 replace(sc, euler_cmd_deg=euler),
                 euler_deg=cfg.mc_euler_deg,
                 inertia_kgm2=cfg.mc_inertia_kgm2,
-                changes={"command_deg": euler},
             )
         )
     return cases
