@@ -12,6 +12,7 @@ import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import SupportsInt
 
 import numpy as np
 import pandas as pd
@@ -30,6 +31,7 @@ __all__ = [
     "CONDITIONS",
     "tradeoff_table",
     "save_npz",
+    "count_text",
 ]
 
 CONDITIONS = ("nominal", "noise", "uncertainty")
@@ -44,6 +46,23 @@ _FIGURES = (
     "peak_torque_Nm",
 )
 _SEP = "|"  # the files' key separator: "<condition>|<system>[|<signal>]"
+
+
+def count_text(k: SupportsInt, n: SupportsInt) -> str:
+    """A share of runs as the count it is, ``"k/N"`` (never a rounded percentage: 199/200 is not 100 %).
+
+    Parameters
+    ----------
+    k : int-like
+        Runs that meet the condition (e.g. a numpy count).
+    n : int-like
+        Runs in all.
+
+    Returns
+    -------
+    str
+    """
+    return f"{int(k)}/{int(n)}"
 
 
 def save_npz(path: Path, arrays: Mapping[str, np.ndarray]) -> None:
