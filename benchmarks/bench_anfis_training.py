@@ -1,24 +1,33 @@
-"""ANFIS training speed: this implementation beside that of commit 4d6700a, on the same data.
+"""ANFIS training speed: this implementation beside that of commit e0c4149, on the same data.
 
-Problem (issue 17): 15 inputs, 3 outputs, 12 fuzzy c-means rules, Gaussian MFs, 30 epochs,
-Jang's rule and L-BFGS (variable projection), 30 000 and 120 000 training samples plus
-checking data (a fifth as many samples, other trajectories) for the kept model. The data
-are trajectories, as the pipeline's are: runs of 300 samples of decaying sinusoids (random
-frequency, phase and amplitude per run and input), targets a fixed smooth map
+Problem (issues 17 and 31): 15 inputs, 3 outputs, 12 fuzzy c-means rules, Gaussian MFs, 30
+epochs, 30 000 and 120 000 samples, every sample fitted. Two configurations:
+
+* the reproduction's (``experiments.reproduce.learning.anfis_model`` with its defaults:
+  L-BFGS, no constant in the consequents, 10 % of the samples held out to pick the epoch),
+  with ``max_samples=None``;
+* issue 17's: Jang's rule and L-BFGS, a constant in the consequents, checking data of a
+  fifth as many samples from other trajectories; and, new code only, its ``max_samples``
+  subset.
+
+The data are trajectories, as the pipeline's are: runs of 300 samples of decaying sinusoids
+(random frequency, phase and amplitude per run and input), targets a fixed smooth map
 ``tanh(x W) + 0.3 sin(2 x V) + 0.1 x[:3]``.
 
-The old implementation is imported from ``git show 4d6700a:adcs_toolbox/anfis/*.py``, copied
-into a temporary package. Both run with one BLAS thread (the new one sets it itself; the old
-one is no faster with two on this shared 2-core machine). Times are medians of ``--repeat``
-fits (after one small warm-up fit per implementation).
+The old implementation is imported from ``git show e0c4149:adcs_toolbox/anfis/*.py``, copied
+into a temporary package. Both run with one BLAS thread (threadpoolctl). Old and new fits
+alternate, ``--repeat`` of each, after one small warm-up fit per implementation; times are
+medians. Each pair's fitted premises, consequents, predictions on all samples and error
+curves are compared (largest difference relative to the largest magnitude of the old one).
 
-Usage: ``python benchmarks/bench_anfis_training.py [--repeat 3] [--sizes 30000 120000] [--write]``.
+Usage: ``python benchmarks/bench_anfis_training.py [--repeat 5] [--sizes 30000 120000] [--write]``.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import statistics
 import subprocess
 import sys
@@ -31,20 +40,22 @@ from _common import machine, write_section
 from threadpoolctl import threadpool_limits
 
 from adcs_toolbox.anfis import ANFISRegressor
+from adcs_toolbox.experiments.reproduce.config import ReproConfig
+from adcs_toolbox.experiments.reproduce.learning import anfis_model
 
-OLD = "4d6700a"
-NOTES = (
-    "The old fit spends each epoch in LAPACK gelsy on the ridge-augmented design (n x 192) and in "
-    "whole-data temporaries, allocated and paged in again every epoch; its time grows faster than n. The new "
-    "one passes over blocks of 2048 samples: the normal equations come from products of rule pairs and term "
-    "pairs (no design matrix), Cholesky of the equilibrated matrix, refined with the samples' residual where "
-    "it is poorly conditioned, pivoted QR (updated block by block) only where even that cannot be accurate; "
-    "its time is linear in n. Most of what is left is the membership family's log-membership and its parameter "
-    "gradient (`membership.py`), about 60 % of an evaluation at 30 000 samples. L-BFGS evaluates ~1.4 times per "
-    "iteration (line search). With `max_samples` the fit sees a seeded random subset of the (correlated) "
-    "trajectory samples: the time no longer depends on n; the kept model's errors on all samples are in the table."
-)
+OLD = "e0c4149"
 SUBSET = 10_000  # max_samples of the subsampled variant
+NOTES = (
+    "Old: the training passes read each input once per rule (an (n, M) copy of the inputs, M = 180 MFs), form "
+    "the MFs' log and their parameter gradient (B, M, 2) per block of B = 2048 samples, and sum the gradient "
+    "with the rules' error weights in one product (R, B) @ (B, M·2), of which only each MF's own rule, 1 in 12 "
+    "entries, is kept. New: the rules of a clustered system read the inputs (B, 1, 15) broadcast against the "
+    "parameters (12, 15, 2); the Gaussian's log membership is written into a reused buffer; its gradient is "
+    "fused with the sum over samples (Σ g z and Σ g z² with z = (x - c)/σ, divided by σ once), weighted by "
+    "its own rule's error weight only. The forward pass gives the same bits as before; the gradient differs "
+    "in rounding (sums in another order). What is left is mostly the normal equations' pair products "
+    "(78 rule pairs x 120 or 136 term pairs per sample) and the Cholesky refinement passes."
+)
 
 
 def trajectories(n: int, seed: int, d: int = 15, k: int = 3, length: int = 300) -> tuple:
@@ -61,7 +72,7 @@ def trajectories(n: int, seed: int, d: int = 15, k: int = 3, length: int = 300) 
 
 
 def old_regressor(tmp: Path):
-    """``ANFISRegressor`` of commit 4d6700a, as the package ``anfis_4d6700a`` in ``tmp``."""
+    """``ANFISRegressor`` of commit :data:`OLD`, as the package ``anfis_<OLD>`` in ``tmp``."""
     root = Path(__file__).resolve().parents[1]
     names = subprocess.run(
         ["git", "ls-tree", "--name-only", OLD, "adcs_toolbox/anfis/"],
@@ -79,56 +90,96 @@ def old_regressor(tmp: Path):
     return importlib.import_module(package.name).ANFISRegressor
 
 
-def fit(cls, x, y, validation, optimizer, **extra):
-    """One fit of the benchmark's configuration: ``(model, wall time in s)``."""
-    model = cls(
-        init="fcm", n_rules=12, mf="gauss", epochs=30, optimizer=optimizer, random_state=0, validation_data=validation
-    )
-    model.set_params(**extra)
+def configurations() -> dict:
+    """Estimator parameters of each configuration (``validation`` True: issue 17's checking data)."""
+    reproduction = anfis_model(ReproConfig(), 12, None).get_params()
+    reproduction["max_samples"] = None
+    issue17 = {"init": "fcm", "n_rules": 12, "mf": "gauss", "epochs": 30, "random_state": 0}
+    return {
+        "reproduction, lbfgs": (reproduction, False),
+        "issue 17, jang": ({**issue17, "optimizer": "jang"}, True),
+        "issue 17, lbfgs": ({**issue17, "optimizer": "lbfgs"}, True),
+    }
+
+
+def fit(cls, params, x, y, validation):
+    """One fit: ``(model, wall time in s)``."""
+    model = cls(**params)
+    if validation is not None:
+        model.set_params(validation_data=validation)
     start = time.perf_counter()
     with threadpool_limits(limits=1, user_api="blas"):
         model.fit(x, y)
     return model, time.perf_counter() - start
 
 
-def measure(cls, x, y, validation, optimizer, repeat, **extra) -> dict:
-    """Median fit time over ``repeat`` fits and the errors of the (deterministic) model."""
-    times = []
-    for _ in range(repeat):
-        model, elapsed = fit(cls, x, y, validation, optimizer, **extra)
-        times.append(elapsed)
-    rmse_all = float(np.sqrt(np.mean(np.sum((model.predict(x) - y) ** 2, axis=1))))
+def summary(model, x, y, times) -> dict:
+    """Median time and the errors of the (deterministic) fitted model."""
+    pred = model.predict(x)
     return {
         "time": statistics.median(times),
+        "model": model,
+        "pred": pred,
         "train": float(model.train_error_[-1]),
-        "train_all": rmse_all,
+        "train_all": float(np.sqrt(np.mean(np.sum((pred - y) ** 2, axis=1)))),
         "val": float(model.validation_error_[model.best_epoch_]),
         "epoch": int(model.best_epoch_),
+        "evaluations": len(model.train_error_),
+    }
+
+
+def relative(new: np.ndarray, old: np.ndarray) -> float:
+    """Largest ``|new - old|`` over the largest ``|old|``."""
+    return float(np.max(np.abs(np.asarray(new) - np.asarray(old))) / max(float(np.max(np.abs(old))), 1e-300))
+
+
+def agreement(new: dict, old: dict) -> dict:
+    """Largest relative differences of the fitted arrays and the error curves, and the kept epochs."""
+    a, b = new["model"], old["model"]
+    return {
+        "premises": relative(a.premises_, b.premises_),
+        "consequents": relative(a.consequents_, b.consequents_),
+        "predictions": relative(new["pred"], old["pred"]),
+        "errors": max(relative(a.train_error_, b.train_error_), relative(a.validation_error_, b.validation_error_)),
+        "same_epoch": a.best_epoch_ == b.best_epoch_ and len(a.train_error_) == len(b.train_error_),
     }
 
 
 def run(sizes, repeat, old_cls) -> list:
     rows = []
+    configs = configurations()
     x_small, y_small = trajectories(600, seed=2)
     for cls in (old_cls, ANFISRegressor):
-        fit(cls, x_small, y_small, None, "jang")  # warm-up
+        fit(cls, configs["issue 17, lbfgs"][0], x_small, y_small, None)  # warm-up
     for n in sizes:
         x, y = trajectories(n, seed=0)
-        validation = trajectories(n // 5, seed=1)
-        for optimizer in ("jang", "lbfgs"):
-            variants = [
-                (f"{OLD} (pivoted QR, whole arrays)", old_cls, {}),
-                ("normal equations by blocks", ANFISRegressor, {}),
-                (f"normal equations by blocks, max_samples={SUBSET}", ANFISRegressor, {"max_samples": SUBSET}),
-            ]
-            for label, cls, extra in variants:
-                result = measure(cls, x, y, validation, optimizer, repeat, **extra)
-                rows.append({"n": n, "optimizer": optimizer, "label": label, **result})
-                print(
-                    f"n={n} {optimizer:5s} {label:50s} {result['time']:8.2f} s  train {result['train']:.5f} "
-                    f"(all {result['train_all']:.5f})  val {result['val']:.5f} (epoch {result['epoch']})",
-                    flush=True,
-                )
+        checking = trajectories(n // 5, seed=1)
+        for name, (params, with_checking) in configs.items():
+            validation = checking if with_checking else None
+            times: dict = {"old": [], "new": []}
+            models = {}
+            for _ in range(repeat):  # interleaved: old, new, old, new, ...
+                for label, cls in (("old", old_cls), ("new", ANFISRegressor)):
+                    models[label], elapsed = fit(cls, params, x, y, validation)
+                    times[label].append(elapsed)
+            old, new = (summary(models[label], x, y, times[label]) for label in ("old", "new"))
+            row = {"n": n, "config": name, "old": old, "new": new, "agree": agreement(new, old)}
+            if with_checking:
+                sub, elapsed = [], []
+                for _ in range(repeat):
+                    model, seconds = fit(ANFISRegressor, {**params, "max_samples": SUBSET}, x, y, validation)
+                    elapsed.append(seconds)
+                row["subset"] = summary(model, x, y, elapsed)
+            rows.append(row)
+            ag = row["agree"]
+            print(
+                f"n={n} {name:20s} old {old['time']:6.2f} s  new {new['time']:6.2f} s  "
+                f"old/new {old['time'] / new['time']:.2f}x  ({new['evaluations']} evaluations)  "
+                f"rel. diff: premises {ag['premises']:.1e} consequents {ag['consequents']:.1e} "
+                f"predictions {ag['predictions']:.1e} errors {ag['errors']:.1e} same epochs {ag['same_epoch']}"
+                + (f"  max_samples={SUBSET}: {row['subset']['time']:.2f} s" if "subset" in row else ""),
+                flush=True,
+            )
     return rows
 
 
@@ -138,46 +189,63 @@ def _n(n: int) -> str:
 
 def table(rows, repeat) -> str:
     lines = [
-        "| samples | optimizer | implementation | fit [s] | speed-up | train RMSE (last epoch) | "
-        "train RMSE, kept model, all samples | validation RMSE (kept) | kept epoch |",
-        "|---|---|---|---|---|---|---|---|---|",
+        f"| samples | configuration | {OLD} [s] | new [s] | {OLD} / new | L-BFGS or Jang evaluations | "
+        "largest relative difference: premises, consequents, predictions, error curves | "
+        "train RMSE (last) | train RMSE, kept model, all samples | validation RMSE (kept) | kept epoch |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for row in rows:
-        old = next(r for r in rows if r["n"] == row["n"] and r["optimizer"] == row["optimizer"])
+        old, new, ag = row["old"], row["new"], row["agree"]
         lines.append(
-            f"| {_n(row['n'])} | {row['optimizer']} | {row['label']} | {row['time']:.2f} | "
-            f"{old['time'] / row['time']:.1f}x | {row['train']:.5f} | {row['train_all']:.5f} | {row['val']:.5f} | "
-            f"{row['epoch']} |"
+            f"| {_n(row['n'])} | {row['config']} | {old['time']:.2f} | {new['time']:.2f} | "
+            f"{old['time'] / new['time']:.2f}x | {new['evaluations']} | {ag['premises']:.1e}, "
+            f"{ag['consequents']:.1e}, {ag['predictions']:.1e}, {ag['errors']:.1e}"
+            f"{'' if ag['same_epoch'] else ' (kept epoch differs)'} | {new['train']:.5f} | {new['train_all']:.5f} | "
+            f"{new['val']:.5f} | {new['epoch']} |"
         )
-    agree = []
+    lines += [
+        "",
+        f"With `max_samples={SUBSET}` (new code only; the fit sees a seeded random subset of the correlated "
+        "trajectory samples, the table's errors are on all samples):",
+        "",
+        "| samples | configuration | fit [s] | train RMSE, kept model, all samples | validation RMSE (kept) |",
+        "|---|---|---|---|---|",
+    ]
     for row in rows:
-        old = next(r for r in rows if r["n"] == row["n"] and r["optimizer"] == row["optimizer"])
-        if row["label"] == "normal equations by blocks":
-            agree.append(
-                f"{_n(row['n'])} {row['optimizer']}: train {abs(row['train'] - old['train']):.1e}, "
-                f"validation {abs(row['val'] - old['val']):.1e}"
+        if "subset" in row:
+            sub = row["subset"]
+            lines.append(
+                f"| {_n(row['n'])} | {row['config']} | {sub['time']:.2f} | {sub['train_all']:.5f} | "
+                f"{sub['val']:.5f} |"
             )
     return (
         "\n".join(lines)
-        + f"\n\nMedian of {repeat} fits each, one BLAS thread. New vs old on all samples, same algorithm, "
-        "absolute RMSE differences: " + "; ".join(agree) + ".\n\n" + NOTES
+        + f"\n\nMedians of {repeat} fits each, old and new alternating, one BLAS thread. "
+        "Evaluations: forward pass, least squares and gradient pass per L-BFGS function call or Jang epoch. "
+        + NOTES
     )
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--sizes", type=int, nargs="+", default=[30_000, 120_000])
     parser.add_argument("--write", action="store_true")
+    parser.add_argument("--load", default="", help="how loaded the machine was, for the record (e.g. 'quiet')")
     args = parser.parse_args()
+    load_before = os.getloadavg()[0]
     with tempfile.TemporaryDirectory() as tmp:
         rows = run(args.sizes, args.repeat, old_regressor(Path(tmp)))
+    load_after = os.getloadavg()[0]
     text = table(rows, args.repeat)
     print(text)
     if args.write:
         header = (
-            "## ANFIS training: 15 inputs, 3 outputs, 12 FCM rules, 30 epochs, beside commit 4d6700a\n\n"
-            f"Machine: {machine()}. One run of `python benchmarks/bench_anfis_training.py --write`.\n\n"
+            f"## ANFIS training: 15 inputs, 3 outputs, 12 FCM rules, 30 epochs, all samples, beside commit {OLD}\n\n"
+            f"Machine: {machine()}; 1-minute load average {load_before:.1f} before, {load_after:.1f} after"
+            f"{' (' + args.load + ')' if args.load else ''}. One run of "
+            f"`python benchmarks/bench_anfis_training.py --repeat {args.repeat} --sizes "
+            f"{' '.join(map(str, args.sizes))} --write`.\n\n"
         )
         write_section("anfis_training", header + text)
 

@@ -126,6 +126,11 @@ class Structure:
             self.rule_mfs.ravel(), np.arange(self.n_mfs)
         )
         self._ones = np.ones(self.rule_mfs.shape[1])
+        # ... and every rule reads the same inputs in the same order (fuzzy c-means, subtractive
+        # clustering): the training passes broadcast the samples' premise inputs (d_p, n) against
+        # the parameters as (R, d_p, 1, p), instead of reading each input once per rule
+        d_p = self.rule_mfs.shape[1]
+        self.shared_inputs = bool(self.clustered and np.all(self.mf_input.reshape(-1, d_p) == self.mf_input[:d_p]))
         self.and_method, self.or_method, self.defuzz = and_method, or_method, defuzz
         self.weights = np.ones(self.n_rules) if weights is None else np.asarray(weights, dtype=float)
         self.connections = (
@@ -172,6 +177,34 @@ class Structure:
     @property
     def n_terms(self) -> int:
         return self.terms.shape[0]
+
+    @property
+    def mf_shape(self) -> tuple:
+        """The MFs' axes in the training passes: ``(R, d_p)`` for shared inputs, else ``(M,)``."""
+        return (self.n_rules, self.rule_mfs.shape[1]) if self.shared_inputs else (self.n_mfs,)
+
+    def mf_samples(self, x: np.ndarray) -> np.ndarray:
+        """What the MFs read in the training passes, samples last: ``(d_p, n)`` for shared inputs, else ``(M, n)``."""
+        columns = self.mf_input[: self.rule_mfs.shape[1]] if self.shared_inputs else self.mf_input
+        return np.ascontiguousarray(np.take(x, columns, axis=1).T)
+
+    def mf_params(self, premises: np.ndarray) -> np.ndarray:
+        """The premises ``(M, p)`` against :meth:`mf_samples`: ``(R, d_p, 1, p)`` for shared inputs, else ``(M, 1, p)``."""
+        return premises.reshape(*self.mf_shape, 1, -1)
+
+    def mf_log_firing(self, log_mu: np.ndarray) -> np.ndarray:
+        """:meth:`log_firing` of ``log μ`` in the training passes' layout (``mf_shape + (n,)``), rules first: ``(R, n)``."""
+        if self.shared_inputs and self.plain:
+            return log_mu.sum(axis=1)  # Σ_j log μ_{r,j}
+        return self.log_firing(log_mu.reshape(self.n_mfs, -1).T).T
+
+    def mf_weights(self, g_rule: np.ndarray) -> np.ndarray:
+        """``∂E/∂log w_r`` ``(n, R)`` as the weight of each MF's ``∂log μ``, summed over the rules that use it.
+
+        Samples last: ``(R, 1, n)`` (a view) for shared inputs, where each MF belongs to one
+        rule; else ``(g_rule @ incidence)ᵀ`` ``(M, n)``.
+        """
+        return np.ascontiguousarray(g_rule.T)[:, None, :] if self.shared_inputs else (g_rule @ self.incidence).T
 
     def param_scale(self) -> np.ndarray:
         """Natural scale of each premise parameter ``(M, p)``: the input range, or 1 for shape exponents."""
@@ -223,11 +256,14 @@ class Structure:
                 out[:, rules] = combine(gathered[:, rules])
         return out + self.log_weights
 
-    def strengths(self, log_w: np.ndarray) -> np.ndarray:
-        """Layer 3 in place: normalised ``w̄`` (``wtaver``) or plain ``w = exp(log w)`` (``wtsum``) ``(n, R)``."""
+    def strengths(self, log_w: np.ndarray, axis: int = 1) -> np.ndarray:
+        """Layer 3 in place: normalised ``w̄`` (``wtaver``) or plain ``w = exp(log w)`` (``wtsum``) ``(n, R)``.
+
+        ``axis``: that of the rules (0 for ``(R, n)``).
+        """
         if self.defuzz == "wtsum":
             return np.exp(log_w, out=log_w)
-        return normalised(log_w)
+        return normalised(log_w, axis)
 
 
 def _sum(gathered: np.ndarray) -> np.ndarray:
@@ -266,11 +302,14 @@ _COMBINE = {
 }
 
 
-def normalised(log_w: np.ndarray) -> np.ndarray:
-    """Layer 3 in place: a softmax of ``log w`` shifted by its largest, so many inputs cannot underflow to 0/0."""
-    log_w -= log_w.max(axis=1, keepdims=True)
+def normalised(log_w: np.ndarray, axis: int = 1) -> np.ndarray:
+    """Layer 3 in place: a softmax of ``log w`` shifted by its largest, so many inputs cannot underflow to 0/0.
+
+    ``axis``: that of the rules (1 for ``(n, R)``, 0 for ``(R, n)``).
+    """
+    log_w -= log_w.max(axis=axis, keepdims=True)
     np.exp(log_w, out=log_w)
-    log_w /= log_w.sum(axis=1, keepdims=True)
+    log_w /= log_w.sum(axis=axis, keepdims=True)
     return log_w
 
 
@@ -299,7 +338,7 @@ def _rule_outputs(xa: np.ndarray, theta: np.ndarray) -> np.ndarray:
 
 def _combined(w_bar: np.ndarray, f: np.ndarray) -> np.ndarray:
     """Layers 4–5: ``ŷ = Σ_r w̄_r f_r`` ``(n, k)``."""
-    return np.einsum("nr,nrk->nk", w_bar, f)
+    return (w_bar[:, None, :] @ f)[:, 0]
 
 
 def output(x: np.ndarray, premises: np.ndarray, theta: np.ndarray, st: Structure) -> np.ndarray:
@@ -333,7 +372,9 @@ class Samples:
         self.xa = st.regressors(x)  # (n, q), fixed
         self.w_bar = np.empty((self.n, st.n_rules))  # of the last normal_equations pass
         self.cols = st.n_rules * st.n_terms
-        self.x_mf = np.take(x, st.mf_input, axis=1)  # (n, M), C order (x[:, idx] would be F order)
+        self.x_mf = st.mf_samples(x)  # (d_p, n) or (M, n)
+        self._mf_shape = st.mf_shape
+        self._work: np.ndarray | None = None  # two blocks of (M, B): log μ and the gradient's, reused
         self._design: np.ndarray | None = None  # one block of [A y], made when QR needs it
         self._products: tuple | None = None  # of normal_equations, made on its first pass
 
@@ -360,10 +401,20 @@ class Samples:
         """Row slices of at most :data:`BLOCK` samples."""
         return _blocks(self.n)
 
+    def work(self, rows: slice) -> tuple:
+        """Two buffers of the shape of a block's ``log μ`` (``(R, d_p, B)`` or ``(M, B)``), reused by every pass."""
+        size = int(np.prod(self._mf_shape))
+        if self._work is None:
+            self._work = np.empty((2, size * min(BLOCK, self.n)))
+        m = rows.stop - rows.start
+        return tuple(buffer[: size * m].reshape(*self._mf_shape, m) for buffer in self._work)
+
     def firing(self, rows: slice, premises: np.ndarray, st: Structure) -> np.ndarray:
-        """Normalised firing strengths of a block, kept in ``w_bar``."""
-        self.w_bar[rows] = st.strengths(st.log_firing(st.family.log_mu(self.x_mf[rows], premises)))
-        return self.w_bar[rows]
+        """Normalised firing strengths of a block, rules first ``(R, B)``; kept, samples first, in ``w_bar``."""
+        log_mu = st.family.log_mu_into(self.x_mf[:, rows], st.mf_params(premises), self.work(rows)[0])
+        w_t = st.strengths(st.mf_log_firing(log_mu), axis=0)
+        self.w_bar[rows] = w_t.T
+        return w_t
 
     def design(self, rows: slice) -> np.ndarray:
         """Block ``[A y]`` of the design matrix ``A = w̄ ⊗ regressors`` and the targets, from ``w_bar``."""
@@ -404,9 +455,9 @@ def normal_equations(data: Samples, premises: np.ndarray, st: Structure) -> np.n
     pairs = np.zeros((rule_pairs[0].size, zz.shape[1]))
     aty = np.zeros((st.n_rules, zy.shape[1]))
     for rows in data.blocks():
-        w_bar = data.firing(rows, premises, st)
-        pairs += (w_bar[:, rule_pairs[0]] * w_bar[:, rule_pairs[1]]).T @ zz[rows]
-        aty += w_bar.T @ zy[rows]
+        w_t = data.firing(rows, premises, st)  # (R, B)
+        pairs += (w_t[rule_pairs[0]] * w_t[rule_pairs[1]]) @ zz[rows]
+        aty += w_t @ zy[rows]
     cols, k = data.cols, yty.shape[0]
     gram = np.empty((cols + k, cols + k))
     gram[:cols, :cols] = pairs[entry]
@@ -542,16 +593,19 @@ def gradient_pass(data: Samples, premises: np.ndarray, theta: np.ndarray, st: St
     for ``wtsum``, ``ŷ = Σ w_r f_r``, ``(2/n) w_r f_r·(ŷ - y)``) and ``∂log w_r/∂θ_m =
     ∂log μ_m/∂θ_m`` for each MF ``m`` of a product rule ``r`` (a rule's weight is a
     constant factor; min-AND and OR rules are not differentiated: the model refuses to
-    train their premises); the sum over samples is one matrix product per block,
-    ``(R, B) @ (B, M·p)``.
+    train their premises). Each MF's ``∂log μ`` is weighted by the sum of ``∂E/∂log w_r``
+    over the rules that use it (:meth:`Structure.mf_weights`) and summed over the samples
+    by the family (:meth:`~adcs_toolbox.anfis.membership.Family.grad_sum`, Gaussians in
+    one pass with their ``z = (x - c)/σ``): ``O(B·M·p)`` per block, no ``(B, M, p)`` tensor
+    and no rule-by-MF product of which only the incidence is kept.
 
     Returns
     -------
     tuple
         ``(gradient (M, p), mse)``.
     """
-    n_mfs, n_par = premises.shape
-    per_rule = np.zeros((st.n_rules, n_mfs * n_par))
+    params = st.mf_params(premises)
+    total = np.zeros(premises.shape)
     sse = 0.0
     for rows in data.blocks():
         w_bar = data.w_bar[rows]
@@ -559,20 +613,21 @@ def gradient_pass(data: Samples, premises: np.ndarray, theta: np.ndarray, st: St
         pred = _combined(w_bar, f)
         err = pred - data.y[rows]
         sse += float(np.vdot(err, err))
+        err_f = (f @ err[:, :, None])[:, :, 0]  # f_r·(ŷ - y)
         if st.defuzz == "wtsum":
-            g_rule = w_bar * np.einsum("nk,nrk->nr", err, f)
+            g_rule = w_bar * err_f
         else:
-            g_rule = w_bar * (np.einsum("nk,nrk->nr", err, f) - np.einsum("nk,nk->n", err, pred)[:, None])
-        dlog = st.family.grad(data.x_mf[rows], premises)
-        per_rule += g_rule.T @ dlog.reshape(dlog.shape[0], -1)
-    grad = (2.0 / data.n) * np.einsum("rm,rmp->mp", st.incidence, per_rule.reshape(st.n_rules, n_mfs, n_par))
-    return grad, sse / data.n
+            g_rule = w_bar * (err_f - np.einsum("nk,nk->n", err, pred)[:, None])
+        by_mf = st.family.grad_sum(data.x_mf[:, rows], params, st.mf_weights(g_rule), data.work(rows))
+        total += by_mf.reshape(total.shape)
+    return (2.0 / data.n) * total, sse / data.n
 
 
 def sum_squared_error(data: Samples, premises: np.ndarray, theta: np.ndarray, st: Structure) -> float:
     """``Σ |ŷ - y|²`` over the samples (a forward pass that keeps no normal equations)."""
     sse = 0.0
     for rows in data.blocks():
-        err = _combined(data.firing(rows, premises, st), _rule_outputs(data.xa[rows], theta)) - data.y[rows]
+        data.firing(rows, premises, st)
+        err = _combined(data.w_bar[rows], _rule_outputs(data.xa[rows], theta)) - data.y[rows]
         sse += float(np.vdot(err, err))
     return sse

@@ -3,8 +3,16 @@
 Every family evaluates ``log μ`` (the firing strength of a rule is a product of
 memberships, a sum of logs: no underflow with 12 inputs) and ``∂ log μ / ∂θ`` for all
 membership functions at once: ``x`` is ``(n, M)`` (each column the input that MF reads),
-``params`` is ``(M, p)``. Piecewise-linear families (trapezoid, triangle) are floored at
-``μ = 1e-16`` so the log stays finite; where the floor applies the gradient is zero.
+``params`` is ``(M, p)``. Any shapes that broadcast do: the training passes put the
+samples last, ``x (M, n)`` against ``params (M, 1, p)``, or, for the rules of a clustered
+system, which all read the same inputs, ``x (d, n)`` against ``params (R, d, 1, p)``
+(no copy of each input per rule, and numpy's loops run along the samples).
+Piecewise-linear families (trapezoid, triangle) are floored at ``μ = 1e-16`` so the log
+stays finite; where the floor applies the gradient is zero.
+
+Training needs ``∂ log μ / ∂θ`` only summed over the samples with a weight per sample and
+MF (:meth:`Family.grad_sum`); the Gaussian family fuses the two and writes ``log μ`` into
+reused buffers (:meth:`Family.log_mu_into`), so no ``(n, M, p)`` tensor is formed.
 """
 
 from __future__ import annotations
@@ -38,6 +46,14 @@ def _fall(x: np.ndarray, c: np.ndarray, d: np.ndarray) -> np.ndarray:
     if np.all(d != c):
         return (d - x) / (d - c)
     return np.where(d != c, (d - x) / _span(c, d), (x <= d) * 1.0)
+
+
+def _sample_sum(a: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """``Σ_n a[..., n] g[..., n]`` over the samples (last axis); one matrix-vector product per rule
+    where ``g`` has one row per rule (``(R, 1, n)`` against ``(R, d, n)``)."""
+    if a.ndim >= 2 and g.ndim == a.ndim and g.shape[-2] == 1:
+        return (a @ np.swapaxes(g, -1, -2))[..., 0]
+    return np.einsum("...n,...n->...", a, g)
 
 
 class Family:
@@ -107,6 +123,51 @@ class Family:
         """
         raise NotImplementedError
 
+    def log_mu_into(self, x: np.ndarray, p: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """:meth:`log_mu` written into ``out``, the same numbers (a training pass's reused buffer).
+
+        Parameters
+        ----------
+        x : numpy.ndarray, shape (M, n)
+            Row ``m``: the input membership function ``m`` reads (any shape broadcasting
+            against ``p[..., 0]``, as for :meth:`log_mu`).
+        p : numpy.ndarray, shape (M, 1, p)
+            Parameters.
+        out : numpy.ndarray, shape (M, n)
+            The broadcast shape of ``x`` and ``p[..., 0]``.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``out``.
+        """
+        out[...] = self.log_mu(x, p)
+        return out
+
+    def grad_sum(self, x: np.ndarray, p: np.ndarray, g: np.ndarray, work: tuple | None = None) -> np.ndarray:
+        """``Σ_n g[m, n] ∂ log μ_m(x[m, n]) / ∂θ_m``: the gradient weighted per MF and sample, summed over samples.
+
+        The samples are on the last axis (the layout of :meth:`log_mu_into`).
+
+        Parameters
+        ----------
+        x : numpy.ndarray, shape (M, n)
+            As for :meth:`log_mu_into`.
+        p : numpy.ndarray, shape (M, 1, p)
+            Parameters.
+        g : numpy.ndarray, shape (M, n)
+            Weights, in any unit (the result has it over the parameters'); any shape
+            broadcasting against that of ``log μ``.
+        work : tuple of numpy.ndarray, optional
+            Two buffers of the shape of ``log μ`` the sum may overwrite.
+
+        Returns
+        -------
+        numpy.ndarray, shape (M, p)
+            ``p`` without its samples' axis.
+        """
+        return (np.expand_dims(g, -1) * self.grad(x, p)).sum(axis=-2)
+
     def project(self, p: np.ndarray, scale: np.ndarray) -> np.ndarray:
         """Keep parameters valid after a gradient step (e.g. widths above a floor).
 
@@ -168,13 +229,32 @@ class GaussianFamily(Family):
         return np.stack((widths, centres), axis=-1)
 
     def log_mu(self, x, p):
-        z = (x - p[:, 1]) / p[:, 0]
+        z = (x - p[..., 1]) / p[..., 0]
         return -0.5 * z * z
 
     def grad(self, x, p):
-        s, c = p[:, 0], p[:, 1]
+        s, c = p[..., 0], p[..., 1]
         d = x - c
         return np.stack((d * d / s**3, d / s**2), axis=-1)
+
+    def log_mu_into(self, x, p, out):
+        # -0.5 z² as z·z, then the exact scaling by -0.5: the bits of log_mu's (-0.5 z)·z
+        np.subtract(x, p[..., 1], out=out)
+        out /= p[..., 0]
+        out *= out
+        out *= -0.5
+        return out
+
+    def grad_sum(self, x, p, g, work=None):
+        # ∂ log μ/∂σ = z²/σ, ∂ log μ/∂c = z/σ with z = (x - c)/σ: Σ g z and Σ g z², divided by σ once
+        s, c = p[..., 0], p[..., 1]
+        z = np.empty(np.broadcast_shapes(np.shape(x), s.shape)) if work is None else work[0]
+        np.subtract(x, c, out=z)
+        z /= s
+        by_c = _sample_sum(z, g)
+        z *= z
+        by_s = _sample_sum(z, g)
+        return np.stack((by_s, by_c), axis=-1) / s
 
     def project(self, p, scale):
         p[:, 0] = np.maximum(np.abs(p[:, 0]), _MIN_WIDTH * scale)
@@ -196,11 +276,11 @@ class BellFamily(Family):
         return np.stack((1.1774 * widths, np.full_like(widths, 2.0), centres), axis=-1)
 
     def log_mu(self, x, p):
-        z = np.abs((x - p[:, 2]) / p[:, 0])
-        return -np.log1p(z ** (2 * p[:, 1]))
+        z = np.abs((x - p[..., 2]) / p[..., 0])
+        return -np.log1p(z ** (2 * p[..., 1]))
 
     def grad(self, x, p):
-        a, b, c = p[:, 0], p[:, 1], p[:, 2]
+        a, b, c = p[..., 0], p[..., 1], p[..., 2]
         z = (x - c) / a
         az = np.abs(z)
         t = az ** (2 * b)
@@ -233,13 +313,13 @@ class TwoSidedGaussianFamily(Family):
         return np.stack((widths, centres - 0.25 * widths, widths, centres + 0.25 * widths), axis=-1)
 
     def log_mu(self, x, p):
-        s1, c1, s2, c2 = p[:, 0], p[:, 1], p[:, 2], p[:, 3]
+        s1, c1, s2, c2 = p[..., 0], p[..., 1], p[..., 2], p[..., 3]
         left = np.where(x < c1, -0.5 * ((x - c1) / s1) ** 2, 0.0)
         right = np.where(x > c2, -0.5 * ((x - c2) / s2) ** 2, 0.0)
         return left + right
 
     def grad(self, x, p):
-        s1, c1, s2, c2 = p[:, 0], p[:, 1], p[:, 2], p[:, 3]
+        s1, c1, s2, c2 = p[..., 0], p[..., 1], p[..., 2], p[..., 3]
         d1, d2 = x - c1, x - c2
         left, right = x < c1, x > c2
         return np.stack(
@@ -276,7 +356,7 @@ class TrapezoidFamily(Family):
         )
 
     def _parts(self, x, p):
-        a, b, c, d = p[:, 0], p[:, 1], p[:, 2], p[:, 3]
+        a, b, c, d = p[..., 0], p[..., 1], p[..., 2], p[..., 3]
         return a, b, c, d, _rise(x, a, b), _fall(x, c, d)
 
     def log_mu(self, x, p):
@@ -318,12 +398,12 @@ class TriangleFamily(Family):
         return np.stack((centres - 2 * widths, centres, centres + 2 * widths), axis=-1)
 
     def log_mu(self, x, p):
-        a, b, c = p[:, 0], p[:, 1], p[:, 2]
+        a, b, c = p[..., 0], p[..., 1], p[..., 2]
         mu = np.minimum(_rise(x, a, b), _fall(x, b, c))
         return np.log(np.clip(mu, _FLOOR, None))
 
     def grad(self, x, p):
-        a, b, c = p[:, 0], p[:, 1], p[:, 2]
+        a, b, c = p[..., 0], p[..., 1], p[..., 2]
         rise, fall = _rise(x, a, b), _fall(x, b, c)
         mu = np.minimum(rise, fall)
         on_rise = (rise <= fall) & (mu > _FLOOR)
