@@ -19,6 +19,9 @@ into a temporary package. Both run with one BLAS thread (threadpoolctl). Old and
 alternate, ``--repeat`` of each, after one small warm-up fit per implementation; times are
 medians. Each pair's fitted premises, consequents, predictions on all samples and error
 curves are compared (largest difference relative to the largest magnitude of the old one).
+For scale, the old implementation is also compared with itself with blocks of 2000 instead
+of 2048 samples, which changes nothing but the order of its sums: the rounding floor of the
+fit, the size of the differences any reordering of the arithmetic makes.
 
 Usage: ``python benchmarks/bench_anfis_training.py [--repeat 5] [--sizes 30000 120000] [--write]``.
 """
@@ -44,17 +47,21 @@ from adcs_toolbox.experiments.reproduce.config import ReproConfig
 from adcs_toolbox.experiments.reproduce.learning import anfis_model
 
 OLD = "e0c4149"
+FLOOR_BLOCK = 2000  # the old implementation's blocks, for the rounding floor (its own are 2048)
 SUBSET = 10_000  # max_samples of the subsampled variant
 NOTES = (
     "Old: the training passes read each input once per rule (an (n, M) copy of the inputs, M = 180 MFs), form "
     "the MFs' log and their parameter gradient (B, M, 2) per block of B = 2048 samples, and sum the gradient "
     "with the rules' error weights in one product (R, B) @ (B, M·2), of which only each MF's own rule, 1 in 12 "
-    "entries, is kept. New: the rules of a clustered system read the inputs (B, 1, 15) broadcast against the "
-    "parameters (12, 15, 2); the Gaussian's log membership is written into a reused buffer; its gradient is "
-    "fused with the sum over samples (Σ g z and Σ g z² with z = (x - c)/σ, divided by σ once), weighted by "
-    "its own rule's error weight only. The forward pass gives the same bits as before; the gradient differs "
-    "in rounding (sums in another order). What is left is mostly the normal equations' pair products "
-    "(78 rule pairs x 120 or 136 term pairs per sample) and the Cholesky refinement passes."
+    "entries, is kept. New: the samples are last in the MF arrays and the rules of a clustered system read the "
+    "inputs (15, B) broadcast against the parameters (12, 15, 1, 2), so numpy's loops run along the samples; "
+    "the Gaussian's log membership is written into a reused buffer and summed into each rule's log firing; its "
+    "gradient is fused with the sum over samples (Σ g z and Σ g z² with z = (x - c)/σ, one matrix-vector "
+    "product per rule, divided by σ once), weighted by its own rule's error weight only; the rule pairs of the "
+    "normal equations are rows of the (R, B) firing strengths. The arithmetic is that of before in another "
+    "order: the differences are rounding, amplified by the fit as the old code's own are (floor column). "
+    "What is left is mostly the normal equations' pair products (78 rule pairs x 120 or 136 term pairs per "
+    "sample, one matrix product per block) and the least-squares refinement passes over the samples."
 )
 
 
@@ -88,6 +95,17 @@ def old_regressor(tmp: Path):
         (package / Path(name).name).write_text(text.stdout.replace("adcs_toolbox.anfis", package.name))
     sys.path.insert(0, str(tmp))
     return importlib.import_module(package.name).ANFISRegressor
+
+
+def floor(old_cls, params, x, y, validation, reference: dict) -> dict:
+    """The old fit with blocks of :data:`FLOOR_BLOCK` samples against ``reference`` (its own blocks)."""
+    core = importlib.import_module(old_cls.__module__.rsplit(".", 1)[0] + "._core")
+    block, core.BLOCK = core.BLOCK, FLOOR_BLOCK
+    try:
+        model, elapsed = fit(old_cls, params, x, y, validation)
+    finally:
+        core.BLOCK = block
+    return agreement(summary(model, x, y, [elapsed]), reference)
 
 
 def configurations() -> dict:
@@ -164,19 +182,19 @@ def run(sizes, repeat, old_cls) -> list:
                     times[label].append(elapsed)
             old, new = (summary(models[label], x, y, times[label]) for label in ("old", "new"))
             row = {"n": n, "config": name, "old": old, "new": new, "agree": agreement(new, old)}
+            row["floor"] = floor(old_cls, params, x, y, validation, old)
             if with_checking:
-                sub, elapsed = [], []
+                elapsed = []
                 for _ in range(repeat):
                     model, seconds = fit(ANFISRegressor, {**params, "max_samples": SUBSET}, x, y, validation)
                     elapsed.append(seconds)
                 row["subset"] = summary(model, x, y, elapsed)
             rows.append(row)
-            ag = row["agree"]
             print(
                 f"n={n} {name:20s} old {old['time']:6.2f} s  new {new['time']:6.2f} s  "
                 f"old/new {old['time'] / new['time']:.2f}x  ({new['evaluations']} evaluations)  "
-                f"rel. diff: premises {ag['premises']:.1e} consequents {ag['consequents']:.1e} "
-                f"predictions {ag['predictions']:.1e} errors {ag['errors']:.1e} same epochs {ag['same_epoch']}"
+                f"new vs old: {_differences(row['agree'])}; floor (old, blocks of {FLOOR_BLOCK}): "
+                f"{_differences(row['floor'])}"
                 + (f"  max_samples={SUBSET}: {row['subset']['time']:.2f} s" if "subset" in row else ""),
                 flush=True,
             )
@@ -187,20 +205,26 @@ def _n(n: int) -> str:
     return f"{n:,}".replace(",", " ")
 
 
+def _differences(ag: dict) -> str:
+    """Premises, consequents, predictions, error curves (and whether the kept epoch is the same)."""
+    text = f"{ag['premises']:.1e}, {ag['consequents']:.1e}, {ag['predictions']:.1e}, {ag['errors']:.1e}"
+    return text if ag["same_epoch"] else text + " (kept epoch differs)"
+
+
 def table(rows, repeat) -> str:
     lines = [
-        f"| samples | configuration | {OLD} [s] | new [s] | {OLD} / new | L-BFGS or Jang evaluations | "
-        "largest relative difference: premises, consequents, predictions, error curves | "
+        f"| samples | configuration | {OLD} [s] | new [s] | {OLD} / new | evaluations | "
+        "new vs old, largest relative difference: premises, consequents, predictions, error curves | "
+        f"rounding floor: old with blocks of {FLOOR_BLOCK} vs old, the same | "
         "train RMSE (last) | train RMSE, kept model, all samples | validation RMSE (kept) | kept epoch |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for row in rows:
-        old, new, ag = row["old"], row["new"], row["agree"]
+        old, new = row["old"], row["new"]
         lines.append(
             f"| {_n(row['n'])} | {row['config']} | {old['time']:.2f} | {new['time']:.2f} | "
-            f"{old['time'] / new['time']:.2f}x | {new['evaluations']} | {ag['premises']:.1e}, "
-            f"{ag['consequents']:.1e}, {ag['predictions']:.1e}, {ag['errors']:.1e}"
-            f"{'' if ag['same_epoch'] else ' (kept epoch differs)'} | {new['train']:.5f} | {new['train_all']:.5f} | "
+            f"{old['time'] / new['time']:.2f}x | {new['evaluations']} | {_differences(row['agree'])} | "
+            f"{_differences(row['floor'])} | {new['train']:.5f} | {new['train_all']:.5f} | "
             f"{new['val']:.5f} | {new['epoch']} |"
         )
     lines += [
@@ -215,14 +239,13 @@ def table(rows, repeat) -> str:
         if "subset" in row:
             sub = row["subset"]
             lines.append(
-                f"| {_n(row['n'])} | {row['config']} | {sub['time']:.2f} | {sub['train_all']:.5f} | "
-                f"{sub['val']:.5f} |"
+                f"| {_n(row['n'])} | {row['config']} | {sub['time']:.2f} | {sub['train_all']:.5f} | {sub['val']:.5f} |"
             )
     return (
-        "\n".join(lines)
-        + f"\n\nMedians of {repeat} fits each, old and new alternating, one BLAS thread. "
+        "\n".join(lines) + f"\n\nMedians of {repeat} fits each, old and new alternating, one BLAS thread. "
         "Evaluations: forward pass, least squares and gradient pass per L-BFGS function call or Jang epoch. "
-        + NOTES
+        "Relative differences: the largest absolute difference over the largest magnitude of the old model's "
+        "array (premises, consequents, predictions on all samples, the training and validation error curves). " + NOTES
     )
 
 
@@ -237,6 +260,9 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         rows = run(args.sizes, args.repeat, old_regressor(Path(tmp)))
     load_after = os.getloadavg()[0]
+    commit = subprocess.run(
+        ["git", "rev-parse", "--short", "HEAD"], cwd=Path(__file__).resolve().parent, capture_output=True, text=True
+    ).stdout.strip()
     text = table(rows, args.repeat)
     print(text)
     if args.write:
@@ -245,7 +271,7 @@ def main() -> None:
             f"Machine: {machine()}; 1-minute load average {load_before:.1f} before, {load_after:.1f} after"
             f"{' (' + args.load + ')' if args.load else ''}. One run of "
             f"`python benchmarks/bench_anfis_training.py --repeat {args.repeat} --sizes "
-            f"{' '.join(map(str, args.sizes))} --write`.\n\n"
+            f"{' '.join(map(str, args.sizes))} --write` at commit {commit} (new).\n\n"
         )
         write_section("anfis_training", header + text)
 

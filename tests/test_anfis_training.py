@@ -1,5 +1,6 @@
 """ANFIS training: the normal-equation solver against SVD truth, passes over blocks, the
-consequent structure (fit_intercept, consequent_inputs) and max_samples."""
+consequent structure (fit_intercept, consequent_inputs), max_samples, and the fused
+membership gradient of the training passes against finite differences and its formula."""
 
 import json
 
@@ -7,6 +8,7 @@ import numpy as np
 import pytest
 
 from adcs_toolbox.anfis import ANFISRegressor, _core
+from adcs_toolbox.anfis.membership import FAMILIES, get_family
 from adcs_toolbox.errors import InputTypeError, ValidationError
 
 
@@ -248,3 +250,73 @@ def test_file_without_the_new_parameters_loads_with_their_defaults(tmp_path):
     loaded = ANFISRegressor.load(tmp_path / "old.npz")
     np.testing.assert_array_equal(loaded.predict(x), model.predict(x))
     assert loaded.fit_intercept is True and loaded.consequent_inputs is None and loaded.max_samples is None
+
+
+MEMBERSHIP = {  # μ(x; params) written out (MATLAB gaussmf, gbellmf)
+    "gauss": lambda x, p: np.exp(-0.5 * ((x - p[:, 1]) / p[:, 0]) ** 2),
+    "gbell": lambda x, p: 1.0 / (1.0 + np.abs((x - p[:, 2]) / p[:, 0]) ** (2 * p[:, 1])),
+}
+
+
+@pytest.mark.parametrize("mf", sorted(MEMBERSHIP))
+@pytest.mark.parametrize("options", [{}, {"fit_intercept": False, "premise_inputs": [0, 2]}])
+def test_clustered_premise_gradient_matches_finite_differences_of_the_error(mf, options):
+    """Clustered rules (each reads the same inputs: the broadcast training layout), two blocks of samples:
+    the training pass's premise gradient equals central differences of the mean squared error of a
+    forward pass written out here (memberships, product, normalisation, first-order consequents)."""
+    rng = np.random.default_rng(7)
+    x = rng.uniform(-1, 1, size=(_core.BLOCK + 500, 3))
+    y = np.stack((np.sin(2 * x[:, 0]) * x[:, 1], np.cos(x[:, 2]) + x[:, 0]), axis=1)
+    model = ANFISRegressor(init="fcm", n_rules=3, mf=mf, epochs=0, random_state=0, **options).fit(x, y)
+    st = model._structure
+    assert st.shared_inputs  # the layout under test
+    theta = model.consequents_
+
+    def error(premises):
+        mu = MEMBERSHIP[mf](x[:, model.mf_input_], premises)
+        w = mu[:, model.rule_mfs_].prod(axis=-1)
+        w_bar = w / w.sum(axis=1, keepdims=True)
+        f = np.einsum("ni,rik->nrk", np.column_stack((x, np.ones(len(x)))), theta)
+        return np.mean(np.sum((np.einsum("nr,nrk->nk", w_bar, f) - y) ** 2, axis=1))
+
+    p = model.premises_ + rng.normal(scale=0.01, size=model.premises_.shape)
+    data = _core.Samples(x, y, st)
+    _core.normal_equations(data, p, st)  # the forward pass the gradient pass uses
+    grad, mse = _core.gradient_pass(data, p, theta[:, st.terms], st)
+    assert mse == pytest.approx(error(p), rel=1e-12)
+    numeric = np.zeros_like(p)
+    h = 1e-6
+    for idx in np.ndindex(p.shape):
+        up, down = p.copy(), p.copy()
+        up[idx] += h
+        down[idx] -= h
+        numeric[idx] = (error(up) - error(down)) / (2 * h)
+    np.testing.assert_allclose(grad, numeric, atol=1e-7 * np.abs(numeric).max())
+
+
+@pytest.mark.parametrize("name", sorted(FAMILIES))
+def test_fused_membership_sums_equal_the_weighted_gradient_in_both_layouts(name):
+    """``log_mu_into`` gives log_mu's numbers; ``grad_sum`` is Σ_n g ∂log μ/∂θ, samples last, for MFs
+    one per row (M, n) and for rules broadcast over shared inputs (R, d, n); Gaussians against the
+    derivatives written out (∂/∂σ = (x - c)²/σ³, ∂/∂c = (x - c)/σ²)."""
+    rng = np.random.default_rng(8)
+    family = get_family(name)
+    r, d, n = 3, 4, 50
+    centres, widths = rng.uniform(-1, 1, r * d), rng.uniform(0.2, 0.6, r * d)
+    premises = family.project(family.from_centres(centres, widths), np.ones(r * d))
+    x = rng.uniform(-1.5, 1.5, size=(d, n))  # the shared inputs, samples last
+    x_flat = np.tile(x, (r, 1))  # (R·d, n): each MF's input
+    g = rng.normal(size=(r, n))  # one weight per rule and sample
+    g_flat = np.repeat(g, d, axis=0)
+    flat = premises[:, None, :]  # (M, 1, p)
+    shared = premises.reshape(r, d, 1, -1)  # (R, d, 1, p)
+    expected = np.einsum("mn,mnp->mp", g_flat, family.grad(x_flat, flat))
+    np.testing.assert_allclose(family.grad_sum(x_flat, flat, g_flat), expected, rtol=1e-12, atol=1e-12)
+    by_rule = family.grad_sum(x, shared, g[:, None, :], (np.empty((r, d, n)), np.empty((r, d, n))))
+    np.testing.assert_allclose(by_rule.reshape(premises.shape), expected, rtol=1e-12, atol=1e-12)
+    out = np.empty((r, d, n))
+    np.testing.assert_array_equal(family.log_mu_into(x, shared, out), family.log_mu(x_flat, flat).reshape(r, d, n))
+    if name == "gauss":
+        s, c = premises[:, 0:1], premises[:, 1:2]
+        written = np.stack((((x_flat - c) ** 2 / s**3 * g_flat).sum(1), ((x_flat - c) / s**2 * g_flat).sum(1)), axis=1)
+        np.testing.assert_allclose(expected, written, rtol=1e-12, atol=1e-12)

@@ -189,11 +189,11 @@ class Structure:
         return np.ascontiguousarray(np.take(x, columns, axis=1).T)
 
     def mf_params(self, premises: np.ndarray) -> np.ndarray:
-        """The premises ``(M, p)`` against :meth:`mf_samples`: ``(R, d_p, 1, p)`` for shared inputs, else ``(M, 1, p)``."""
+        """The premises ``(M, p)`` against :meth:`mf_samples`: ``(R, d_p, 1, p)`` (shared inputs) or ``(M, 1, p)``."""
         return premises.reshape(*self.mf_shape, 1, -1)
 
     def mf_log_firing(self, log_mu: np.ndarray) -> np.ndarray:
-        """:meth:`log_firing` of ``log μ`` in the training passes' layout (``mf_shape + (n,)``), rules first: ``(R, n)``."""
+        """:meth:`log_firing` of ``log μ`` in the training passes' layout (``mf_shape + (n,)``): ``(R, n)``."""
         if self.shared_inputs and self.plain:
             return log_mu.sum(axis=1)  # Σ_j log μ_{r,j}
         return self.log_firing(log_mu.reshape(self.n_mfs, -1).T).T
