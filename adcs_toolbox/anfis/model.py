@@ -106,7 +106,7 @@ class ANFISRegressor(RegressorMixin, BaseEstimator):
         ``train_bounds_`` all the data. Samples along simulated trajectories are strongly
         correlated: in ``benchmarks/bench_anfis_training.py`` (15 inputs, 12 rules) a
         subset of 10 000 of 30 000 or 120 000 such samples kept the checking error within
-        5 % of the full fit's, in a third to an eighth of the time. Default ``None``: every
+        5 % of the full fit's, in under half to a twelfth of the time. Default ``None``: every
         sample.
     random_state : int, Generator or None
         Seed of clustering, validation splits and the ``max_samples`` subset.
