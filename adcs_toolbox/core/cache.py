@@ -41,7 +41,7 @@ from numba.core.caching import (
 from adcs_toolbox.core.io import write_text_atomic
 from adcs_toolbox.errors import CacheWarning
 
-__all__ = ["ENV", "cache_root", "enable", "write_source", "entries", "clear"]
+__all__ = ["ENV", "cache_root", "enable", "has_entry", "write_source", "entries", "clear"]
 
 ENV = "ADCS_TOOLBOX_ENGINE_CACHE"
 _MAGIC = b"adcs_toolbox numba cache, sha256 of the rest follows\n"
@@ -293,6 +293,30 @@ def enable(dispatcher):
         return dispatcher
     dispatcher._cache = cache  # the attribute numba's Dispatcher.enable_caching sets
     return dispatcher
+
+
+def has_entry(dispatcher) -> bool:
+    """True when the checked cache holds machine code of the dispatcher for its current source.
+
+    Parameters
+    ----------
+    dispatcher : numba dispatcher
+        One given to :func:`enable`.
+
+    Returns
+    -------
+    bool
+        True when its index file passes its digest check and lists at least one compiled
+        signature for this source and numba; False otherwise (no cache, none yet, stale, damaged;
+        a data file is checked only when it is loaded). Nothing is written or removed.
+    """
+    found = getattr(dispatcher, "_cache", None)
+    if not isinstance(found, _CheckedCache):
+        return False
+    try:
+        return bool(found._cache_file._load_index())
+    except Exception:  # noqa: BLE001 - a damaged or unreadable index: nothing usable there
+        return False
 
 
 def _files(root: Path) -> Iterator[Path]:

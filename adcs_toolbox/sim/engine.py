@@ -45,7 +45,7 @@ from adcs_toolbox.errors import (
     StepSizeWarning,
     ValidationError,
 )
-from adcs_toolbox.sim import compiled
+from adcs_toolbox.sim import compiled, engine_choice
 from adcs_toolbox.sim._legacy import output_function, update_function
 from adcs_toolbox.sim.block import ContinuousBlock, StepContext
 from adcs_toolbox.sim.block_checks import input_error, output_array, state_array
@@ -354,8 +354,11 @@ def simulate(
         Bytes the simulation may allocate (default: ``ADCS_TOOLBOX_MEMORY_BUDGET``, else half
         the available memory); past it the run is refused before it starts.
     engine : {"auto", "compiled", "python"}, keyword-only
-        ``"auto"`` (default): the compiled loop (:mod:`adcs_toolbox.sim.compiled`) when every block has a
-        compiled step and its pre-drawn noise fits in 512 MiB, else the Python loop (``result.engine`` says why).
+        ``"auto"`` (default): of the compiled loop (:mod:`adcs_toolbox.sim.compiled`) and the Python loop,
+        the one whose estimated wall time for this run is smaller — compiling (or loading from the disk
+        cache) and the run's steps (:mod:`adcs_toolbox.sim.engine_choice`); the Python loop when a block
+        has no compiled step or the compiled loop's pre-drawn noise would pass 512 MiB.
+        ``result.engine`` says which ran, ``result.engine_reason`` why.
 
     Returns
     -------
@@ -368,39 +371,52 @@ def simulate(
         t_final, dt, batch, substeps, log_every, on_nonfinite, runs
     )
     grid = (n_steps, dt, log_every, substeps)
-    loop = _engine_choice(diagram, engine, log, batch, n_steps, dt, memory_budget)
-    buffers, fails, notes, first_call = _run_checked(
-        diagram, grid, batch, seed, runs, on_nonfinite, log, progress, memory_budget, loop
-    )
+    loop, reason, costs = _engine_choice(diagram, engine, log, batch, grid, memory_budget)
+    with engine_choice.watch() as watched:
+        buffers, fails, notes, first_call = _run_checked(
+            diagram, grid, batch, seed, runs, on_nonfinite, log, progress, memory_budget, loop
+        )
+    if costs is not None:  # the structure's measured cost on the engine that ran refines later estimates
+        ran = "compiled" if loop[0] is not None else "python"
+        engine_choice.record(costs[0], ran, costs[1], batch, n_steps, watched)
     return SimulationResult(
         np.arange(0, n_steps + 1, log_every) * dt,
         SignalMap(_batch_first(buffers, fails, log_every), diagram.aliases()),
         **dict(failed=fails.step >= 0, failures=fails.records, scenario=scenario, notes=notes),
-        engine="compiled" if loop[0] is not None else f"python ({loop[2]})",
+        engine="compiled" if loop[0] is not None else f"python ({reason})",
+        engine_reason=reason,
         **dict(compile_seconds=first_call, ports=diagram.output_ports()),
     )
 
 
-def _engine_choice(diagram: Diagram, engine: str, log, batch: int, n_steps: int, dt: float, memory_budget) -> tuple:
-    """``(loop, specs, reason)`` of :func:`compiled.plan`, or ``(None, None, reason)`` for the Python loop."""
+def _engine_choice(diagram: Diagram, engine: str, log, batch: int, grid: tuple, memory_budget) -> tuple:
+    """``(loop, reason, costs)``: ``loop`` as :func:`compiled.plan` gives it (``(None, None, why)`` for the Python
+    loop), why that engine, and ``(structure, EngineCosts)`` when ``"auto"`` estimated them (else None)."""
+    n_steps, dt, _, substeps = grid
     if engine not in ENGINES:
         raise ValidationError(f"Expected `engine` to be 'auto', 'compiled' or 'python', got {engine!r}.")
     if engine == "python":
-        return None, None, "engine='python'"
+        return (None, None, "engine='python'"), "engine='python'", None
     loop = compiled.plan(diagram)
     if loop[0] is None and engine == "compiled":
         raise ValidationError(f"engine='compiled' cannot compile the diagram: {loop[2]}.")
-    drawn = 0 if loop[0] is None or engine != "auto" else _draw_bytes(diagram, loop[1], batch, n_steps, dt)
-    if drawn:
-        budget = memory_budget_bytes(memory_budget)
-        room = _COMPILED_DRAW_BYTES if budget is None else min(_COMPILED_DRAW_BYTES, budget / 2)
-        if drawn > room:
-            reason = (
-                f"the compiled loop would hold {drawn / 2**20:.0f} MiB of pre-drawn random numbers (over "
-                f"{room / 2**20:.0f} MiB): simulate fewer runs at once to compile"
-            )
-            return None, None, reason
-    return loop
+    if loop[0] is None:
+        return loop, loop[2], None
+    if engine == "compiled":
+        return loop, "engine='compiled'", None
+    drawn = _draw_bytes(diagram, loop[1], batch, n_steps, dt)
+    budget = memory_budget_bytes(memory_budget) if drawn else None
+    room = _COMPILED_DRAW_BYTES if budget is None else min(_COMPILED_DRAW_BYTES, budget / 2)
+    if drawn > room:
+        reason = (
+            f"the compiled loop would hold {drawn / 2**20:.0f} MiB of pre-drawn random numbers (over "
+            f"{room / 2**20:.0f} MiB): simulate fewer runs at once to compile"
+        )
+        return (None, None, reason), reason, None
+    key = loop[0].source  # the generated source: one per structure
+    costs = engine_choice.estimate(diagram, loop[1], loop[0], key, substeps)
+    chosen, reason = engine_choice.choose(costs, batch, n_steps)
+    return (loop if chosen == "compiled" else (None, None, reason)), reason, (key, costs)
 
 
 def _draw_bytes(diagram: Diagram, specs: list, batch: int, n_steps: int, dt: float) -> int:

@@ -88,6 +88,10 @@ class SimulationResult:
     engine : str
         ``"compiled"`` (one numba loop), or ``"python (<reason>)"`` naming why the Python
         loop ran, e.g. the block without a compiled step.
+    engine_reason : str
+        Why that engine ran: the engine asked for, the reason the diagram cannot compile,
+        or ``engine="auto"``'s estimates of both engines' wall times
+        (:mod:`adcs_toolbox.sim.engine_choice`).
     compile_seconds : float
         Seconds this call spent on the first call of a newly planned compiled loop: its
         compilation (or load from numba's disk cache) and that call's runs; 0 when the
@@ -108,10 +112,12 @@ class SimulationResult:
         scenario: Any = None,
         notes: Sequence[str] = (),
         engine: str = "python",
+        engine_reason: str = "",
         compile_seconds: float = 0.0,
         ports: Mapping[str, Port] | None = None,
     ) -> None:
         self.engine = engine
+        self.engine_reason = engine_reason
         self.ports = {name: port for name, port in (ports or {}).items() if name in signals}
         self.compile_seconds = float(compile_seconds)
         self.time = time

@@ -1,0 +1,275 @@
+"""How ``simulate(engine="auto")`` picks its engine: both engines' costs for the run, estimated before it starts.
+
+A run of ``B`` runs and ``N`` steps costs, in seconds,
+
+* on the compiled loop: ``ready + B N c`` — ``ready`` is 0 when the structure's loop is
+  compiled in this process, a load when the checked disk cache holds its machine code
+  (:func:`adcs_toolbox.core.cache.has_entry`), a compilation of the loop and the kernels it
+  inlines otherwise; ``c`` is the loop's cost per run and step (runs one at a time);
+* on the Python loop: ``ready + N (a + B b)`` — ``ready`` compiles (or loads) the batched
+  kernels the blocks' Python methods call, ``a`` is the loop's own cost per step (Python
+  calls per block, whatever ``B``), ``b`` the batched numpy cost per run and step.
+
+The per-step terms are modelled from the blocks (a cost per block, per continuous block's
+RK4 substep and per drawn random number), and rescaled by what the runs of the same
+structure measured in this process: after one run on an engine with nothing to compile the
+model of that structure and engine is scaled to match it. The readiness terms are modelled
+from the kernels to compile. The constants below were fitted to the PD loop and the §5.3
+study on a quiet 2-core machine (``benchmarks/RESULTS.md``, the issue-31 figures);
+``benchmarks/bench_auto.py`` shows the choice against both forced engines.
+
+``auto`` runs the engine with the smaller estimate: a short run of a structure not compiled
+yet stays in the Python loop (no wait for the compiler), a compiled or cached structure
+runs compiled unless the batch is so large that batched numpy is cheaper.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import sys
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass, replace
+
+from numba.core import event
+
+from adcs_toolbox.core import cache
+from adcs_toolbox.sim.codegen import kernels_of
+
+__all__ = ["EngineCosts", "choose", "estimate", "watch", "record"]
+
+# seconds, fitted on a quiet 2-core Xeon (see the module docs)
+LOOP_COMPILE_S = 1.5  # compiling a generated loop: its own part
+LOOP_KERNEL_COMPILE_S = 0.6  # and per kernel it inlines
+LOOP_LOAD_S = 0.03  # loading a loop's machine code from the disk cache
+PY_KERNEL_COMPILE_S = 0.4  # compiling a batched kernel the Python loop calls (one per per-run kernel)
+PY_KERNEL_LOAD_S = 0.01  # loading one from the disk cache
+COMPILED_BLOCK_CALL_S = 2e-4  # the compiled loop's setup per call and block (streams, pre-drawn noise, buffers)
+COMPILED_BLOCK_S = 55e-9  # per block, run and step
+COMPILED_DRAW_S = 50e-9  # per pre-drawn random number (a draw's numbers per run and sample)
+PY_BLOCK_STEP_S = 5.7e-6  # per block and step: the Python loop's calls (any batch)
+PY_BLOCK_RUN_S = 60e-9  # per block, run and step: batched numpy
+_SCALE_LIMITS = (0.1, 10.0)  # a measurement rescales the model by at most this much
+
+_MEASURED: dict = {}  # (structure, engine) -> measured / modelled seconds of a run with nothing to compile
+_PYTHON_RAN: set = set()  # structures run on the Python loop in this process (its kernels are compiled)
+
+
+@dataclass(frozen=True)
+class EngineCosts:
+    """Estimated costs of one diagram structure on each engine, s.
+
+    Attributes
+    ----------
+    compiled_ready_s : float
+        Before the compiled loop's first step: 0, a load from disk, or a compilation.
+    compiled_run_step_s : float
+        The compiled loop per run and step.
+    python_ready_s : float
+        Compiling or loading the kernels the Python loop calls.
+    python_step_s : float
+        The Python loop per step, whatever the batch.
+    python_run_step_s : float
+        The Python loop per run and step.
+    compiled_call_s : float
+        The compiled loop's setup per call (its streams, pre-drawn noise and buffers).
+    compiled_state, python_state : str
+        ``"in memory"``, ``"on disk"`` or ``"cold"``: where each engine's code is.
+    """
+
+    compiled_ready_s: float
+    compiled_run_step_s: float
+    python_ready_s: float
+    python_step_s: float
+    python_run_step_s: float
+    compiled_call_s: float = 0.0
+    compiled_state: str = "cold"
+    python_state: str = "cold"
+
+    def compiled_seconds(self, batch: int, n_steps: int) -> float:
+        """Estimated wall time of ``batch`` runs of ``n_steps`` steps on the compiled loop, s."""
+        return self.compiled_ready_s + self.compiled_call_s + batch * n_steps * self.compiled_run_step_s
+
+    def python_seconds(self, batch: int, n_steps: int) -> float:
+        """Estimated wall time of ``batch`` runs of ``n_steps`` steps on the Python loop, s."""
+        return self.python_ready_s + n_steps * (self.python_step_s + batch * self.python_run_step_s)
+
+
+def choose(costs: EngineCosts, batch: int, n_steps: int) -> tuple:
+    """The engine with the smaller estimated wall time, and why.
+
+    Parameters
+    ----------
+    costs : EngineCosts
+        The structure's estimated costs.
+    batch : int
+        Runs B.
+    n_steps : int
+        Steps N.
+
+    Returns
+    -------
+    tuple
+        ``("compiled" or "python", reason)``; the reason gives both estimates and where each
+        engine's code is, e.g. ``"auto: 0.031 s estimated in the Python loop (kernels on disk)
+        against 3.1 s compiled (loop cold: compiles)"``.
+    """
+    fast, slow = costs.compiled_seconds(batch, n_steps), costs.python_seconds(batch, n_steps)
+    compiled_said = f"{fast:.3g} s compiled (loop {_said(costs.compiled_state)})"
+    python_said = f"{slow:.3g} s in the Python loop (kernels {_said(costs.python_state)})"
+    if fast <= slow:
+        return "compiled", f"auto: {compiled_said} estimated against {python_said}"
+    return "python", f"auto: {python_said} estimated against {compiled_said}"
+
+
+def _said(state: str) -> str:
+    return {"in memory": "in memory", "on disk": "on disk: loads", "cold": "cold: compiles"}[state]
+
+
+def estimate(diagram, specs: list, loop, key: tuple, substeps: int) -> EngineCosts:
+    """Both engines' estimated costs for a compilable diagram.
+
+    Parameters
+    ----------
+    diagram : Diagram
+        The wired blocks.
+    specs : list of CompiledStep
+        Their compiled steps.
+    loop : CompiledLoop
+        The structure's loop (:func:`adcs_toolbox.sim.compiled.plan`; compiled or not).
+    key : tuple
+        The structure's key (measurements are kept by it).
+    substeps : int
+        RK4 steps per engine step of the continuous blocks.
+
+    Returns
+    -------
+    EngineCosts
+    """
+    kernels = [kern for spec in specs for kern in kernels_of(spec) if kern is not None]
+    compiled_state = _loop_state(loop.function)
+    compiled_ready = {
+        "in memory": 0.0,
+        "on disk": LOOP_LOAD_S,
+        "cold": LOOP_COMPILE_S + LOOP_KERNEL_COMPILE_S * len(kernels),
+    }[compiled_state]
+    python_state = "in memory" if key in _PYTHON_RAN else _python_kernel_state(kernels)
+    per_kernel = {"in memory": 0.0, "on disk": PY_KERNEL_LOAD_S, "cold": PY_KERNEL_COMPILE_S}[python_state]
+    weight = sum(substeps if block.continuous else 1 for block in diagram.blocks)
+    drawn = sum(_drawn_per_step(block, spec) for block, spec in zip(diagram.blocks, specs))
+    costs = EngineCosts(
+        compiled_ready,
+        COMPILED_BLOCK_S * weight + COMPILED_DRAW_S * drawn,
+        per_kernel * len(kernels),
+        PY_BLOCK_STEP_S * weight,
+        PY_BLOCK_RUN_S * weight,
+        COMPILED_BLOCK_CALL_S * len(diagram.blocks),
+        compiled_state,
+        python_state,
+    )
+    fast, slow = _MEASURED.get((key, "compiled"), 1.0), _MEASURED.get((key, "python"), 1.0)
+    return replace(
+        costs,
+        compiled_run_step_s=costs.compiled_run_step_s * fast,
+        python_step_s=costs.python_step_s * slow,
+        python_run_step_s=costs.python_run_step_s * slow,
+    )
+
+
+def _drawn_per_step(block, spec) -> int:
+    """Random numbers a block draws per run and engine step (at its samples), not counting constants."""
+    numbers = 0
+    for draw in spec.draws:
+        if draw.kind != "constant":
+            size = 1
+            for n in draw.tail:
+                size *= n
+            numbers += size
+    return numbers
+
+
+def _loop_state(function) -> str:
+    """Where the compiled loop's machine code is: in memory, in the checked disk cache, or nowhere yet."""
+    overloads = getattr(function, "overloads", None)
+    if overloads is None or len(overloads):  # NUMBA_DISABLE_JIT: a plain function, nothing to compile
+        return "in memory"
+    return "on disk" if cache.has_entry(function) else "cold"
+
+
+def _python_kernel_state(kernels: list) -> str:
+    """Where the batched kernels the blocks' Python methods call are (they live beside the per-run kernels the
+    compiled steps give): in memory when every kernel module has one compiled in this process, on disk when
+    every module has one in memory or in the checked cache, else cold."""
+    names = sorted({getattr(getattr(kern, "py_func", kern), "__module__", "") for kern in kernels})
+    states = []
+    for name in names:
+        found = [value for value in vars(sys.modules[name]).values() if _batched(value)] if name in sys.modules else []
+        if not found or any(len(d.overloads) for d in found):
+            states.append("in memory")
+        else:
+            states.append("on disk" if any(cache.has_entry(d) for d in found) else "cold")
+    for state in ("cold", "on disk"):
+        if state in states:
+            return state
+    return "in memory"
+
+
+def _batched(value: object) -> bool:
+    """A numba dispatcher that is not inlined into its callers (a batched kernel, not a per-run one)."""
+    options = getattr(value, "targetoptions", None)
+    return hasattr(value, "overloads") and isinstance(options, dict) and options.get("inline", "never") != "always"
+
+
+@contextlib.contextmanager
+def watch() -> Iterator[dict]:
+    """Time the code in the ``with`` block and count numba's compilations and cache loads in it.
+
+    numba takes its compiler lock for both (its ``"numba:compiler_lock"`` event): a count of 0 means
+    the block ran code already in memory.
+
+    Yields
+    ------
+    dict
+        Filled on exit: ``{"seconds": float, "compiles": int}``.
+    """
+    watched = {"seconds": 0.0, "compiles": 0}
+    start = time.perf_counter()
+    with event.install_recorder("numba:compiler_lock") as recorder:
+        yield watched
+    watched["seconds"] = time.perf_counter() - start
+    watched["compiles"] = sum(1 for _, e in recorder.buffer if e.is_start)
+
+
+def record(key: tuple, engine: str, costs: EngineCosts, batch: int, n_steps: int, watched: dict) -> None:
+    """Keep a run's measured wall time: later estimates of the structure on ``engine`` are scaled to it.
+
+    Parameters
+    ----------
+    key : tuple
+        The structure's key.
+    engine : {"compiled", "python"}
+        The engine that ran.
+    costs : EngineCosts
+        The estimate made before the run.
+    batch, n_steps : int
+        The run's size.
+    watched : dict
+        What :func:`watch` measured of the run. Only a run in which numba compiled (or loaded)
+        nothing rescales the model: its time is the engine's cost per step (on the compiled loop, a
+        run whose steps are estimated at least 4 times its setup).
+    """
+    if engine == "python":
+        _PYTHON_RAN.add(key)
+    if watched["compiles"]:
+        return
+    if engine == "compiled":
+        if batch * n_steps * costs.compiled_run_step_s < 4.0 * costs.compiled_call_s:
+            return  # mostly the call's setup: says little of the cost per run-step
+        model = costs.compiled_call_s + batch * n_steps * costs.compiled_run_step_s
+    else:
+        model = n_steps * (costs.python_step_s + batch * costs.python_run_step_s)
+    if model <= 0 or watched["seconds"] <= 0:
+        return
+    previous = _MEASURED.get((key, engine), 1.0)
+    low, high = _SCALE_LIMITS
+    _MEASURED[(key, engine)] = min(high, max(low, previous * watched["seconds"] / model))

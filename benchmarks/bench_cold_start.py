@@ -1,0 +1,190 @@
+"""Cold start: a new process with empty caches, beside a hand-written numba loop's cold start (issue 31).
+
+Every case is a new Python process, timed from outside (wall time of the whole process:
+interpreter, imports, compilation or cache loads, the run, exit):
+
+* ``README ten lines`` — the README's closed loop (RigidBody + QuaternionPID, 20 s at 0.01 s,
+  ``engine="auto"``); the child prints which engine ran and why (``result.engine_reason``);
+* ``simulate --feedback sensors`` — ``python -m adcs_toolbox.cli simulate --feedback sensors
+  --out <tmp>`` (the child runs the CLI's ``main`` with ``simulate`` wrapped to print its engine);
+* ``hand-written numba loop`` — the PD closed loop's arithmetic (rigid body RK4 + quaternion PD,
+  ``bench_compiled_engine.hand_loop`` and its two helpers, copied into a script importing only
+  numpy and numba, ``cache=True``), the same 20 s at 0.01 s.
+
+Cold: a new empty ``ADCS_TOOLBOX_ENGINE_CACHE`` (the toolbox's loops and kernels cache there)
+and ``NUMBA_CACHE_DIR`` for every repeat. Warm: the same folders after one run filled them.
+Medians of ``--repeat`` (default 5) per case, the cases interleaved repeat by repeat.
+
+Usage: ``python benchmarks/bench_cold_start.py [--repeat N] [--write]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import inspect
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from _common import machine, write_section
+
+ROOT = Path(__file__).resolve().parents[1]
+TARGETS = {"README ten lines": 4.0, "simulate --feedback sensors": 8.0, "hand-written numba loop": None}
+
+TEN_LINES = """
+import numpy as np
+from adcs_toolbox.core.attitude import euler321_to_quat
+from adcs_toolbox.dynamics import RigidBody
+from adcs_toolbox.controllers import PIDGains, QuaternionPID
+from adcs_toolbox.sim import Diagram, simulate
+
+inertia = [1.5, 2.6, 3.0]  # kg·m², principal axes
+plant = RigidBody(inertia, q0=euler321_to_quat(np.deg2rad([10, 5, 10])), omega0=[0.0125, 0.05, 0.075])
+pd = QuaternionPID(
+    PIDGains.from_natural_frequency(inertia, 0.7, 0.9), q_cmd=euler321_to_quat(np.deg2rad([5, 0, 0])), torque_max=0.3
+)
+result = simulate(Diagram([plant, pd]), t_final=20.0, dt=0.01, batch=1)
+result.signals["q"].shape, result.signals["torque"].shape  # (1, 2001, 4), (1, 2001, 3)
+print("ENGINE", result.engine.split(" ")[0], "|", result.engine_reason)
+"""
+
+SENSORS = """
+import sys
+import adcs_toolbox.experiments.simulate_job as job
+from adcs_toolbox.cli import main
+
+def _simulate(*args, _inner=job.simulate, **kwargs):
+    result = _inner(*args, **kwargs)
+    print("ENGINE", result.engine.split(" ")[0], "|", result.engine_reason)
+    return result
+
+job.simulate = _simulate
+sys.exit(main(["simulate", "--feedback", "sensors", "--out", sys.argv[1]]))
+"""
+
+
+def hand_script() -> str:
+    """The hand-written PD loop (``bench_compiled_engine``'s functions) as a script of numpy and numba only,
+    with the README's values (computed here by the toolbox, written into the script as numbers)."""
+    sys.path.insert(0, str(Path(__file__).parent))
+    import bench_compiled_engine as ref
+    import numpy as np
+
+    from adcs_toolbox.controllers import PIDGains
+    from adcs_toolbox.core.attitude import euler321_to_quat
+
+    gains = PIDGains.from_natural_frequency([1.5, 2.6, 3.0], 0.7, 0.9)
+    values = {
+        "q0": euler321_to_quat(np.deg2rad([10, 5, 10]))[None],
+        "q_cmd": euler321_to_quat(np.deg2rad([5, 0, 0])),
+        "kp": gains.kp,
+        "kd": gains.kd,
+    }
+    given = "".join(f"{name} = np.array({np.asarray(v).tolist()!r})\n" for name, v in values.items())
+    parts = [inspect.getsource(f) for f in (ref._derivative, ref._pd, ref.hand_loop)]
+    return (
+        "import math\nimport numba\nimport numpy as np\n\n"
+        + "\n\n".join(parts)
+        + "\n"
+        + given
+        + """inertia = np.diag([1.5, 2.6, 3.0])
+inverse = np.linalg.inv(inertia)
+w0 = np.array([[0.0125, 0.05, 0.075]])
+n = 2000
+logs = np.empty((1, n + 1, 4)), np.empty((1, n + 1, 3)), np.empty((1, n + 1, 3))
+hand_loop(q0, w0, inertia, inverse, q_cmd, kp, kd, 0.3, 0.01, n, 1, *logs)
+print("ENGINE hand-written numba |", "final q4", float(logs[0][0, -1, 3]))
+"""
+    )
+
+
+def run_case(case: str, scripts: dict, cache: Path, out: Path) -> tuple:
+    """Wall time (s) of one new process of ``case`` with its caches in ``cache``, and the engine it reported.
+
+    The script is a file (numba caches only functions defined in one), run with this checkout first on the path.
+    """
+    env = dict(os.environ, ADCS_TOOLBOX_ENGINE_CACHE=str(cache / "engine"), NUMBA_CACHE_DIR=str(cache / "numba"))
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT), env.get("PYTHONPATH", "")]))
+    script = cache / "case.py"
+    if not script.exists():
+        cache.mkdir(parents=True, exist_ok=True)
+        script.write_text(scripts[case], encoding="utf-8")
+    args = [sys.executable, str(script)] + ([str(out)] if case.startswith("simulate") else [])
+    start = time.perf_counter()
+    done = subprocess.run(args, cwd=ROOT, env=env, capture_output=True, text=True, check=False)
+    wall = time.perf_counter() - start
+    if done.returncode:
+        raise RuntimeError(f"{case} failed:\n{done.stderr[-2000:]}")
+    said = [line for line in done.stdout.splitlines() if line.startswith("ENGINE ")]
+    return wall, said[-1][len("ENGINE ") :] if said else "?"
+
+
+def measure(repeat: int) -> dict:
+    """``{(case, "cold" or "warm"): (times, engines)}``, the cases interleaved repeat by repeat."""
+    scripts = {"README ten lines": TEN_LINES, "simulate --feedback sensors": SENSORS}
+    scripts["hand-written numba loop"] = hand_script()
+    times: dict = {(case, state): ([], []) for case in scripts for state in ("cold", "warm")}
+    base = Path(tempfile.mkdtemp(prefix="adcs_cold_"))
+    warm = {case: base / f"warm_{i}" for i, case in enumerate(scripts)}
+    try:
+        for case in scripts:  # fill each warm cache once (not timed)
+            run_case(case, scripts, warm[case], base / "out")
+        for r in range(repeat):
+            for i, case in enumerate(scripts):
+                cold = base / f"cold_{r}_{i}"
+                for state, folder in (("cold", cold), ("warm", warm[case])):
+                    wall, engine = run_case(case, scripts, folder, base / "out")
+                    times[(case, state)][0].append(wall)
+                    times[(case, state)][1].append(engine)
+                    print(f"{case:30s} {state}: {wall:6.2f} s  {engine}", flush=True)
+                shutil.rmtree(cold, ignore_errors=True)
+    finally:
+        shutil.rmtree(base, ignore_errors=True)
+    return times
+
+
+def table(times: dict, repeat: int, note: str) -> str:
+    """The markdown section."""
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True)
+    lines = [
+        "## Cold start: a new process with empty caches (issue 31)",
+        "",
+        f"Machine: {machine()}; commit {commit.stdout.strip()}. {note} Each row: medians of {repeat} new processes,"
+        " wall time from outside (interpreter, imports, compilation or cache loads, the run); cold = empty"
+        " `ADCS_TOOLBOX_ENGINE_CACHE` and `NUMBA_CACHE_DIR`, warm = the same folders after one run;"
+        " `python benchmarks/bench_cold_start.py`.",
+        "",
+        "| case | caches | median wall [s] | min–max [s] | / hand-written numba loop | target [s] | engine that ran |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for (case, state), (walls, engines) in times.items():
+        hand = statistics.median(times[("hand-written numba loop", state)][0])
+        target = TARGETS[case]
+        said = "; ".join(sorted(set(engines)))
+        lines.append(
+            f"| {case} | {state} | {statistics.median(walls):.2f} | {min(walls):.2f}–{max(walls):.2f} | "
+            f"{statistics.median(walls) / hand:.2f}x | {'' if target is None or state == 'warm' else f'≤ {target:g}'} "
+            f"| {said} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=5, help="new processes per case and state (default 5)")
+    parser.add_argument("--note", default="", help="a sentence on the machine's load, put in the section")
+    parser.add_argument("--write", action="store_true", help="record the table in benchmarks/RESULTS.md")
+    args = parser.parse_args()
+    text = table(measure(args.repeat), args.repeat, args.note)
+    print(text)
+    if args.write:
+        write_section("cold_start", text)
+
+
+if __name__ == "__main__":
+    main()
