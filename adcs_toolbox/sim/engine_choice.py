@@ -26,6 +26,7 @@ runs compiled unless the batch is so large that batched numpy is cheaper.
 from __future__ import annotations
 
 import contextlib
+import functools
 import sys
 import time
 from collections.abc import Iterator
@@ -203,7 +204,7 @@ def _python_kernel_state(kernels: list) -> str:
     names = sorted({getattr(getattr(kern, "py_func", kern), "__module__", "") for kern in kernels})
     states = []
     for name in names:
-        found = [value for value in vars(sys.modules[name]).values() if _batched(value)] if name in sys.modules else []
+        found = _batched_kernels(name)
         if not found or any(len(d.overloads) for d in found):
             states.append("in memory")
         else:
@@ -214,10 +215,15 @@ def _python_kernel_state(kernels: list) -> str:
     return "in memory"
 
 
-def _batched(value: object) -> bool:
-    """A numba dispatcher that is not inlined into its callers (a batched kernel, not a per-run one)."""
-    options = getattr(value, "targetoptions", None)
-    return hasattr(value, "overloads") and isinstance(options, dict) and options.get("inline", "never") != "always"
+@functools.cache
+def _batched_kernels(module: str) -> tuple:
+    """The module's numba dispatchers that are not inlined into their callers (batched kernels, not per-run ones)."""
+    found = []
+    for value in vars(sys.modules[module]).values() if module in sys.modules else ():
+        options = getattr(value, "targetoptions", None)
+        if hasattr(value, "overloads") and isinstance(options, dict) and options.get("inline", "never") != "always":
+            found.append(value)
+    return tuple(found)
 
 
 @contextlib.contextmanager
