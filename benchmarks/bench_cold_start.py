@@ -5,6 +5,8 @@ interpreter, imports, compilation or cache loads, the run, exit):
 
 * ``README ten lines`` — the README's closed loop (RigidBody + QuaternionPID, 20 s at 0.01 s,
   ``engine="auto"``); the child prints which engine ran and why (``result.engine_reason``);
+* ``README ten lines, engine='compiled'`` — the same, the compiled loop forced (what ``auto``
+  chose before issue 31: a warm run then loads the loop from the disk cache);
 * ``simulate --feedback sensors`` — ``python -m adcs_toolbox.cli simulate --feedback sensors
   --out <tmp>`` (the child runs the CLI's ``main`` with ``simulate`` wrapped to print its engine);
 * ``hand-written numba loop`` — the PD closed loop's arithmetic (rigid body RK4 + quaternion PD,
@@ -34,7 +36,12 @@ from pathlib import Path
 from _common import machine, write_section
 
 ROOT = Path(__file__).resolve().parents[1]
-TARGETS = {"README ten lines": 4.0, "simulate --feedback sensors": 8.0, "hand-written numba loop": None}
+TARGETS = {
+    "README ten lines": 4.0,
+    "README ten lines, engine='compiled'": None,
+    "simulate --feedback sensors": 8.0,
+    "hand-written numba loop": None,
+}
 
 TEN_LINES = """
 import numpy as np
@@ -126,7 +133,11 @@ def run_case(case: str, scripts: dict, cache: Path, out: Path) -> tuple:
 
 def measure(repeat: int) -> dict:
     """``{(case, "cold" or "warm"): (times, engines)}``, the cases interleaved repeat by repeat."""
-    scripts = {"README ten lines": TEN_LINES, "simulate --feedback sensors": SENSORS}
+    scripts = {
+        "README ten lines": TEN_LINES,
+        "README ten lines, engine='compiled'": TEN_LINES.replace("batch=1)", "batch=1, engine='compiled')"),
+        "simulate --feedback sensors": SENSORS,
+    }
     scripts["hand-written numba loop"] = hand_script()
     times: dict = {(case, state): ([], []) for case in scripts for state in ("cold", "warm")}
     base = Path(tempfile.mkdtemp(prefix="adcs_cold_"))

@@ -77,7 +77,7 @@ def test_run_does_not_depend_on_its_batch():
 
 
 def test_parameter_sweep_reuses_the_compiled_loop():
-    simulate(_loop(1), 1.0, 0.01)
+    simulate(_loop(1), 1.0, 0.01, engine="compiled")  # compiled: "auto" then runs it (estimated cheapest)
     before = compiled.compile_stats()
     for scale in (0.5, 1.5, 3.0):  # new blocks, new values, one structure
         pid = QuaternionPID(PIDGains(PD.kp * scale, PD.kd), [0, 0, 0, 1.0], 0.1 * scale)
