@@ -23,6 +23,7 @@ import math
 import statistics
 import subprocess
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import bench_compiled_engine as pd_bench
@@ -44,13 +45,14 @@ ENGINES = ("compiled", "python", "auto")
 class System:
     """A diagram factory and its ``simulate`` options."""
 
-    def __init__(self, name: str) -> None:
+    def __init__(self, name: str, t_final: float) -> None:
         self.name = name
         if name == "PD loop":
             self.study = None
             self.floats_per_step = 10  # q, ω, torque
-        else:
-            self.study = paper_study("PID", study_bench.SC, study_bench.GAINS, modulator=True)
+        else:  # the environment's table spans the scenario's duration
+            scenario = replace(study_bench.SC, t_final_s=t_final)
+            self.study = paper_study("PID", scenario, study_bench.GAINS, modulator=True)
             self.floats_per_step = 7  # the study's log: q and the PID torque
 
     def diagram(self, batch: int):
@@ -111,9 +113,9 @@ def warm_up(system: System) -> None:
 def measure(repeat: int, max_run_steps: float) -> list:
     rows = []
     for name in ("PD loop", "§5.3 study"):
-        system = System(name)
-        warm_up(system)
         for t_final in HORIZONS:
+            system = System(name, t_final)
+            warm_up(system)
             for batch in BATCHES:
                 n_steps = int(round(t_final / DT))
                 if batch * n_steps > max_run_steps:
