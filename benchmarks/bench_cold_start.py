@@ -170,17 +170,19 @@ def table(times: dict, repeat: int, note: str) -> str:
         " `ADCS_TOOLBOX_ENGINE_CACHE` and `NUMBA_CACHE_DIR`, warm = the same folders after one run;"
         " `python benchmarks/bench_cold_start.py`.",
         "",
-        "| case | caches | median wall [s] | min–max [s] | / hand-written numba loop | target [s] | engine that ran |",
-        "|---|---|---|---|---|---|---|",
+        "| case | caches | median wall [s] | min–max [s] | / hand-written numba loop | target [s] |"
+        " engine that ran | why |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for (case, state), (walls, engines) in times.items():
         hand = statistics.median(times[("hand-written numba loop", state)][0])
         target = TARGETS[case]
-        said = "; ".join(sorted(set(engines)))
+        ran = "; ".join(sorted({said.split(" | ")[0] for said in engines}))
+        why = "; ".join(sorted({said.split(" | ", 1)[-1] for said in engines if " | " in said}))
         lines.append(
             f"| {case} | {state} | {statistics.median(walls):.2f} | {min(walls):.2f}–{max(walls):.2f} | "
             f"{statistics.median(walls) / hand:.2f}x | {'' if target is None or state == 'warm' else f'≤ {target:g}'} "
-            f"| {said} |"
+            f"| {ran} | {why} |"
         )
     return "\n".join(lines) + "\n"
 

@@ -27,9 +27,10 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import math
 import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Hashable, Iterator
 from dataclasses import dataclass, replace
 
 from numba.core import event
@@ -127,7 +128,7 @@ def _said(state: str) -> str:
     return {"in memory": "in memory", "on disk": "on disk: loads", "cold": "cold: compiles"}[state]
 
 
-def estimate(diagram, specs: list, loop, key: tuple, substeps: int) -> EngineCosts:
+def estimate(diagram, specs: list, loop, key: Hashable, substeps: int) -> EngineCosts:
     """Both engines' estimated costs for a compilable diagram.
 
     Parameters
@@ -138,8 +139,8 @@ def estimate(diagram, specs: list, loop, key: tuple, substeps: int) -> EngineCos
         Their compiled steps.
     loop : CompiledLoop
         The structure's loop (:func:`adcs_toolbox.sim.compiled.plan`; compiled or not).
-    key : tuple
-        The structure's key (measurements are kept by it).
+    key : hashable
+        The structure's key (measurements are kept by it; the engine uses the loop's generated source).
     substeps : int
         RK4 steps per engine step of the continuous blocks.
 
@@ -157,7 +158,7 @@ def estimate(diagram, specs: list, loop, key: tuple, substeps: int) -> EngineCos
     python_state = "in memory" if key in _PYTHON_RAN else _python_kernel_state(kernels)
     per_kernel = {"in memory": 0.0, "on disk": PY_KERNEL_LOAD_S, "cold": PY_KERNEL_COMPILE_S}[python_state]
     weight = sum(substeps if block.continuous else 1 for block in diagram.blocks)
-    drawn = sum(_drawn_per_step(block, spec) for block, spec in zip(diagram.blocks, specs))
+    drawn = sum(_drawn_per_sample(spec) for spec in specs)  # a slower block counted as sampled every step
     costs = EngineCosts(
         compiled_ready,
         COMPILED_BLOCK_S * weight + COMPILED_DRAW_S * drawn,
@@ -177,16 +178,9 @@ def estimate(diagram, specs: list, loop, key: tuple, substeps: int) -> EngineCos
     )
 
 
-def _drawn_per_step(block, spec) -> int:
-    """Random numbers a block draws per run and engine step (at its samples), not counting constants."""
-    numbers = 0
-    for draw in spec.draws:
-        if draw.kind != "constant":
-            size = 1
-            for n in draw.tail:
-                size *= n
-            numbers += size
-    return numbers
+def _drawn_per_sample(spec) -> int:
+    """Random numbers a block draws per run and sample (its declared draws, not counting constants)."""
+    return sum(math.prod(draw.tail) for draw in spec.draws if draw.kind != "constant")
 
 
 def _loop_state(function) -> str:
@@ -246,12 +240,12 @@ def watch() -> Iterator[dict]:
     watched["compiles"] = sum(1 for _, e in recorder.buffer if e.is_start)
 
 
-def record(key: tuple, engine: str, costs: EngineCosts, batch: int, n_steps: int, watched: dict) -> None:
+def record(key: Hashable, engine: str, costs: EngineCosts, batch: int, n_steps: int, watched: dict) -> None:
     """Keep a run's measured wall time: later estimates of the structure on ``engine`` are scaled to it.
 
     Parameters
     ----------
-    key : tuple
+    key : hashable
         The structure's key.
     engine : {"compiled", "python"}
         The engine that ran.
