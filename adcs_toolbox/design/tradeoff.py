@@ -45,11 +45,15 @@ __all__ = [
     "summarize",
     "non_dominated",
     "dominance_counts",
+    "front_table",
     "compare",
+    "hold_metrics",
     "PERCENTILES",
     "TIE_RTOL",
+    "HOLD_COLUMNS",
 ]
 
+HOLD_COLUMNS = ("hold_fuel_Nms", "hold_torque_Nm", "hold_variation_Nm")  # per run, of hold_metrics
 PERCENTILES = (50, 90)  # the percentiles of fuel and settling over the runs reported per design
 # Two values (fuel, settling time, torque variation) closer than this fraction of the larger one
 # are equal: a student fitted to its teacher to RMSE ~1e-9 differs from it by floating-point
@@ -302,6 +306,41 @@ def run_metrics(q: np.ndarray, torque: np.ndarray, time: np.ndarray, q_cmd: Arra
     }
 
 
+def hold_metrics(torque: np.ndarray, time: np.ndarray, hold_from_s: float) -> dict:
+    """Per-run effort of the hold that follows a manoeuvre: fuel, steady-state torque, total variation.
+
+    A controller that chatters at rest spends fuel for as long as it holds, which a
+    manoeuvre's fixed horizon understates; these columns measure it after the manoeuvre.
+
+    Parameters
+    ----------
+    torque : numpy.ndarray, shape (B, T, 3)
+        Commanded torques, N·m, each held for one step.
+    time : numpy.ndarray, shape (T,)
+        Sample times, s (uniform step).
+    hold_from_s : float
+        Where the hold begins, s (the samples at or after it are the hold's).
+
+    Returns
+    -------
+    dict of numpy.ndarray, shape (B,)
+        ``hold_fuel_Nms`` (``∫Σ|M_c| dt`` over the hold, :func:`~adcs_toolbox.metrics.fuel`),
+        ``hold_torque_Nm`` (the mean of ``Σ_i |M_c,i|`` over the hold: the steady-state
+        torque) and ``hold_variation_Nm`` (:func:`~adcs_toolbox.metrics.total_variation`
+        over the hold, summed over the axes).
+    """
+    first = int(np.searchsorted(time, hold_from_s - 1e-9))
+    hold = np.asarray(torque)[:, first:]
+    if hold.shape[1] < 2:
+        raise ShapeError(f"Expected at least two samples at or after `hold_from_s` = {hold_from_s} s.")
+    dt = float(time[1] - time[0])
+    return {
+        "hold_fuel_Nms": metrics.fuel(hold, dt).sum(axis=1),
+        "hold_torque_Nm": np.abs(hold).sum(axis=2).mean(axis=1),
+        "hold_variation_Nm": metrics.total_variation(hold).sum(axis=1),
+    }
+
+
 def evaluate_designs(
     designs: Sequence[Design],
     inertia: ArrayLike,
@@ -396,7 +435,8 @@ def summarize(table: pd.DataFrame, runs: Sequence[int] | None = None) -> pd.Data
         ``fuel_p50_Nms``, ``fuel_p90_Nms``, ``fuel_to_settle_mean_Nms``, ``settling_mean_s``,
         ``settling_p50_s``, ``settling_p90_s`` (absolute band; ``inf`` when a run did not
         settle), ``settling_1pct_mean_s``, ``peak_torque_Nm``, ``overshoot_max_deg`` (largest
-        excursion past the command, degrees).
+        excursion past the command, degrees); where the table has the :data:`HOLD_COLUMNS`,
+        their means ``hold_mean_fuel_Nms``, ``hold_mean_torque_Nm``, ``hold_mean_variation_Nm``.
     """
     if runs is not None:
         table = table[table["run"].isin(list(runs))]
@@ -415,6 +455,9 @@ def summarize(table: pd.DataFrame, runs: Sequence[int] | None = None) -> pd.Data
             "overshoot_max_deg": groups["overshoot_deg"].max(),
         }
     )
+    for column in HOLD_COLUMNS:  # the hold after the manoeuvre, where it was flown
+        if column in table:
+            out[column.replace("hold_", "hold_mean_", 1)] = groups[column].mean()
     return out
 
 
@@ -509,3 +552,36 @@ def dominance_counts(
     over = (cf >= 0) & (cs >= 0) & ((cf > 0) | (cs > 0))
     tie = (cf == 0) & (cs == 0)
     return int(by.sum()), int(over.sum()), int(tie.sum())
+
+
+def front_table(runs: pd.DataFrame) -> pd.DataFrame:
+    """One row per design and system of one front: :func:`summarize`, the front and each row's dominance.
+
+    Parameters
+    ----------
+    runs : pandas.DataFrame
+        Per-run rows with ``design``, ``kind`` (``"design"`` or ``"system"``) and the metric
+        columns (e.g. :func:`~adcs_toolbox.experiments.noisy_front.fly_front`'s).
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``name``, ``kind``, ``on_front`` (designs only: non-dominated in mean fuel and mean
+        settling), ``dominated_by``, ``dominates``, ``ties`` (against the front designs) and
+        the :func:`summarize` columns.
+    """
+    table = summarize(runs)
+    kinds = runs.groupby("design", sort=False)["kind"].first()
+    frame = table.assign(kind=kinds.reindex(table.index).to_numpy()).rename_axis("name").reset_index()
+    is_design = (frame["kind"] == "design").to_numpy()
+    front = np.zeros(len(frame), dtype=bool)
+    if is_design.any():
+        front[is_design] = non_dominated(frame.loc[is_design, "fuel_mean_Nms"], frame.loc[is_design, "settling_mean_s"])
+    frame["on_front"] = front
+    ff, fs = frame.loc[front, "fuel_mean_Nms"].to_numpy(), frame.loc[front, "settling_mean_s"].to_numpy()
+    counts = [dominance_counts(f, s, ff, fs) for f, s in zip(frame["fuel_mean_Nms"], frame["settling_mean_s"])]
+    frame["dominated_by"] = [c[0] for c in counts]
+    frame["dominates"] = [c[1] for c in counts]
+    frame["ties"] = [c[2] for c in counts]
+    first = ["name", "kind", "on_front", "dominated_by", "dominates", "ties"]
+    return frame[first + [c for c in frame.columns if c not in first]]

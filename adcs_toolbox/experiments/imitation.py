@@ -29,6 +29,7 @@ from adcs_toolbox.core.validation import positive_float, positive_int
 from adcs_toolbox.design.cost import eq11_cost
 from adcs_toolbox.errors import ValidationError
 from adcs_toolbox.estimation.anfis_observer import observer_features
+from adcs_toolbox.experiments.command_copies import READING_KEYS, random_command_rotations, rotated_readings
 from adcs_toolbox.experiments.scenario import Scenario
 from adcs_toolbox.experiments.starts import Starts
 from adcs_toolbox.experiments.systems import SystemSpec, build_system
@@ -49,6 +50,7 @@ __all__ = [
     "SCORING_NOISE",
 ]
 
+COMMAND_COPIES_STREAM = 27  # the SeedSequence key of a flight's command-copy rotations (beside its noise seed)
 SCORING_NOISE = 50  # dagger(seed=s): round k flies with noise seed s + k, the held-out scores with s + 50
 FEATURE_SETS = ("controller", "sensors")  # what the student reads: (q_e, ω) or the 41 sensor features
 
@@ -127,7 +129,15 @@ class PolicyTeacher:
         return SystemSpec("pid", "truth", sensor_noise=sensor_noise, name=self.name)
 
     def demonstrations(
-        self, scenario: Scenario, starts: Starts, *, feature_set: str, sensor_noise: bool, seed: int, stride: int
+        self,
+        scenario: Scenario,
+        starts: Starts,
+        *,
+        feature_set: str,
+        sensor_noise: bool,
+        seed: int,
+        stride: int,
+        command_copies: int = 0,
     ) -> tuple:
         """The teacher's own closed loops from starts: ``(features, labels)`` along them.
 
@@ -145,6 +155,8 @@ class PolicyTeacher:
             Seed of the sensor noise.
         stride : int, keyword-only
             Keep every ``stride``-th step.
+        command_copies : int, keyword-only
+            Copies of each run at other commands (sensor features; see :func:`fly`).
 
         Returns
         -------
@@ -159,6 +171,7 @@ class PolicyTeacher:
             gains=self.gains,
             seed=seed,
             stride=stride,
+            command_copies=command_copies,
         )
         return flight.features, self.label(flight.q, flight.omega)
 
@@ -235,6 +248,7 @@ def fly(
     models: dict | None = None,
     seed: int,
     stride: int = 10,
+    command_copies: int = 0,
 ) -> Flight:
     """Fly a system from starts and sample what its controller (or a student) would read.
 
@@ -256,6 +270,11 @@ def fly(
         Seed of the sensor noise.
     stride : int, keyword-only
         Keep every ``stride``-th step (successive steps are strongly correlated).
+    command_copies : int, keyword-only
+        Sensor features only: add each run's samples this many times more, read at
+        commands turned uniformly on SO(3) relative to the references (training data over
+        commands, :mod:`~adcs_toolbox.experiments.command_copies`); default 0, none.
+        ``q`` and ``omega`` repeat: the motion relative to the command is the same.
 
     Returns
     -------
@@ -274,7 +293,41 @@ def fly(
     s = {k: res.signals[k][:, ::stride] for k in names}
     features = _features(s, feature_set, scenario.q_cmd)
     keep = np.isfinite(features).all(axis=-1) & np.isfinite(s["plant.q"]).all(axis=-1)
-    return Flight(s["plant.q"][keep], s["plant.omega"][keep], features[keep], s["controller.torque"][keep])
+    flight = Flight(s["plant.q"][keep], s["plant.omega"][keep], features[keep], s["controller.torque"][keep])
+    if feature_set != "sensors" or not command_copies:
+        return flight
+    runs = np.broadcast_to(np.arange(starts.n)[:, None], keep.shape)[keep]
+    readings = {k: s[k][keep] for k in (*READING_KEYS, "omega_meas")}
+    return _with_command_copies(flight, readings, runs, scenario.q_cmd, command_copies, seed)
+
+
+def _with_command_copies(
+    flight: Flight, readings: dict, runs: np.ndarray, q_cmd: np.ndarray, copies: int, seed: int
+) -> Flight:
+    """The flight's samples and ``copies`` more of each run at commands turned uniformly on SO(3).
+
+    Each copy of a run reads its references turned by one rotation of the commanded frame
+    (:func:`~adcs_toolbox.experiments.command_copies.rotated_readings`); the true motion
+    relative to the command, and so the teacher's label, is the same. The rotations come
+    from their own stream of ``seed`` (``SeedSequence([seed, COMMAND_COPIES_STREAM])``).
+    """
+    copies = positive_int(copies, "command_copies")
+    n_runs = int(runs.max()) + 1 if runs.size else 0
+    if n_runs == 0:
+        return flight
+    stream = int(np.random.SeedSequence([seed, COMMAND_COPIES_STREAM]).generate_state(1)[0])
+    turns = random_command_rotations(copies * n_runs, stream).reshape(copies, n_runs, 3, 3)
+    features = [flight.features]
+    for turn in turns:
+        turned = rotated_readings(readings, flight.q, q_cmd, turn[runs])
+        features.append(_features({**readings, **turned}, "sensors", q_cmd))
+    reps = copies + 1
+    return Flight(
+        np.tile(flight.q, (reps, 1)),
+        np.tile(flight.omega, (reps, 1)),
+        np.concatenate(features),
+        np.tile(flight.torque, (reps, 1)),
+    )
 
 
 def mirrored(x: np.ndarray, y: np.ndarray) -> tuple:
@@ -436,6 +489,9 @@ class ImitationTask:
     max_labels : int or None
         Label at most this many of a round's visited states (a seeded subset), for a
         teacher whose labels are expensive (an optimal-control solve each).
+    command_copies : int
+        Sensor features: each flown run's samples are added this many times more, read
+        at commands turned uniformly on SO(3) (see :func:`fly`); 0 (default) none.
     """
 
     student: SystemSpec
@@ -447,6 +503,7 @@ class ImitationTask:
     mirror: bool = False
     stride: int = 10
     max_labels: int | None = None
+    command_copies: int = 0
 
 
 def _round_record(k: int, samples: int, candidate: str, student: dict, teacher: dict) -> DaggerRound:
@@ -527,8 +584,15 @@ def dagger(
     if len(round_starts) >= SCORING_NOISE:
         raise ValidationError(f"Expected fewer than {SCORING_NOISE} DAgger rounds, got {len(round_starts)}.")
     sc, teacher = task.scenario, task.teacher
+    copies = {"command_copies": task.command_copies} if task.command_copies else {}
     x, y = teacher.demonstrations(
-        sc, train, feature_set=task.feature_set, sensor_noise=task.student.sensor_noise, seed=seed, stride=task.stride
+        sc,
+        train,
+        feature_set=task.feature_set,
+        sensor_noise=task.student.sensor_noise,
+        seed=seed,
+        stride=task.stride,
+        **copies,
     )
     teacher_score = teacher.score(sc, held_out, seed=seed + SCORING_NOISE)
     result = DaggerResult(model=None, kept_round=0, teacher_score=teacher_score)
@@ -544,6 +608,7 @@ def dagger(
                 models={task.model_key: model},
                 seed=seed + k,
                 stride=task.stride,
+                command_copies=task.command_copies,
             )
             keep = _label_subset(visited.q.shape[0], task.max_labels, seed + k)
             x = np.concatenate((x, visited.features[keep]))

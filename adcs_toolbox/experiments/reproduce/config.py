@@ -38,6 +38,7 @@ SEED_OFFSETS = {  # use: (offset, count)
     "selection": (1100, 1),  # starts every candidate model is flown on (model selection)
     "observer_held_out": (1300, 1),  # held-out sensor streams the observers are compared on
     "observer_selection": (1400, 4),  # held-out situations the observer candidates are chosen on (+ k: noise)
+    "front_noise": (1500, 1),  # sensor noise of the noisy fronts (tradeoff_noisy)
 }
 
 
@@ -143,6 +144,13 @@ class ReproConfig:
         Its fuel weight λ, rad/(N·m).
     optimal_labels : int
         States of each DAgger round its receding-horizon solve labels.
+    integrated_command_copies : int
+        Copies of each integrated-ANFIS training run read at commands turned uniformly on
+        SO(3) (training data over commands; 0: the scenario's command only).
+    front_runs : int
+        Monte Carlo starts (the first ones) the noisy fronts fly.
+    front_hold_s : float
+        Hold after the manoeuvre on the noisy fronts, s.
     disturbances : bool or tuple of str
         Also run the §5.3 Monte Carlo with these disturbance torques on (step
         ``monte_carlo_disturbed``, the same runs and seeds): ``True`` for every term of
@@ -188,6 +196,10 @@ class ReproConfig:
     optimal_fuel_weight: float = 0.5
     optimal_labels: int = 150
     disturbances: tuple | bool = ()
+    # the learned systems' settings (issue 27): training over commands, the noisy fronts
+    integrated_command_copies: int = 3
+    front_runs: int = 100
+    front_hold_s: float = 10.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.scenario, Scenario):
@@ -238,6 +250,15 @@ class ReproConfig:
         if not isinstance(self.tradeoff_tuned_pid, bool):
             raise ValidationError(f"Expected `tradeoff_tuned_pid` to be a bool, got {self.tradeoff_tuned_pid!r}.")
         self._check_disturbances()
+        self._check_learning()
+
+    def _check_learning(self) -> None:
+        """The learned systems' block: command copies >= 0, front runs >= 1, a hold > 0 s."""
+        copies = self.integrated_command_copies
+        if isinstance(copies, bool) or not isinstance(copies, int) or copies < 0:
+            raise ValidationError(f"Expected `integrated_command_copies` to be an integer >= 0, got {copies!r}.")
+        positive_int(self.front_runs, "front_runs")
+        positive_float(self.front_hold_s, "front_hold_s")
 
     def _check_disturbances(self) -> None:
         """``disturbances`` as a tuple of term names; the scenario's own terms off."""

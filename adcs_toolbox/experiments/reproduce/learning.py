@@ -220,6 +220,11 @@ def train_controller(cfg: ReproConfig, out: Path, progress: bool) -> dict:
 def train_integrated(cfg: ReproConfig, out: Path, progress: bool) -> dict:
     """Step: the integrated ANFIS (41 sensor features -> torque) by imitation, then DAgger on its own flights.
 
+    Every flight's samples are added ``integrated_command_copies`` times more, read at
+    commands turned uniformly on SO(3) (:mod:`~adcs_toolbox.experiments.command_copies`):
+    flown at one command over a year, the sun in the commanded frame stays on one great
+    circle, and a fit on that alone is free off it.
+
     Parameters and returns as in :mod:`~adcs_toolbox.experiments.reproduce.steps`;
     writes ``anfis_integrated.npz`` and ``dagger_integrated.json``.
     """
@@ -232,6 +237,7 @@ def train_integrated(cfg: ReproConfig, out: Path, progress: bool) -> dict:
         fits=_candidates(cfg, cfg.integrated_rules, PRODUCT_FEATURES, PREMISE_FEATURES),
         scenario=sc,
         stride=cfg.sample_stride,
+        command_copies=cfg.integrated_command_copies,
     )
     return _run_dagger(cfg, out, task, "integrated", progress)
 

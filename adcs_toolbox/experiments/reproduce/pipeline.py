@@ -123,7 +123,7 @@ STEPS: tuple = (
     Step(
         "train_integrated",
         learning.train_integrated,
-        (*_DAGGER, "integrated_rules"),
+        (*_DAGGER, "integrated_rules", "integrated_command_copies"),
         ("teacher",),
         ("anfis_integrated.npz", "dagger_integrated.json"),
     ),
@@ -178,6 +178,13 @@ STEPS: tuple = (
     Step("monte_carlo", steps.monte_carlo, _MONTE_CARLO, ("tune", *_MODELS), ("monte_carlo.csv",)),
     Step("monte_carlo_orbit", steps.monte_carlo_orbit, _MONTE_CARLO, ("tune", *_MODELS), ("monte_carlo_orbit.csv",)),
     Step("tradeoff", steps.tradeoff, _TRADEOFF, ("tune", "monte_carlo", *_MODELS), ("tradeoff.csv",)),
+    Step(
+        "tradeoff_noisy",
+        steps.tradeoff_noisy,
+        (*_TRADEOFF, "front_runs", "front_hold_s"),
+        ("tune", "monte_carlo", *_MODELS),
+        ("tradeoff_noisy.csv",),
+    ),
 )
 # steps run only when the configuration asks for them (after STEPS), each with the test that asks
 OPTIONAL_STEPS: tuple = (

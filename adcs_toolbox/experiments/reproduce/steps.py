@@ -29,9 +29,10 @@ import pandas as pd
 from adcs_toolbox.controllers.gains import PIDGains
 from adcs_toolbox.core.io import write_atomic
 from adcs_toolbox.design.cost import training_conditions
-from adcs_toolbox.design.tradeoff import Design, design_sweep, evaluate_designs, run_metrics
+from adcs_toolbox.design.tradeoff import Design, design_sweep, evaluate_designs, front_table, run_metrics
 from adcs_toolbox.experiments.models import MODEL_NAMES, load_models
 from adcs_toolbox.experiments.montecarlo_job import orbit_study, paper_study
+from adcs_toolbox.experiments.noisy_front import FRONT_CONDITIONS, fly_front
 from adcs_toolbox.experiments.reproduce.config import PAPER_UNCERTAIN_INERTIA, ReproConfig
 from adcs_toolbox.experiments.reproduce.results import (
     CONDITIONS,
@@ -57,6 +58,7 @@ __all__ = [
     "BASELINE",
     "TABLE_SYSTEMS",
     "tradeoff",
+    "tradeoff_noisy",
     "baseline_gains",
     "monte_carlo_orbit",
     "study_system",
@@ -334,3 +336,47 @@ def tradeoff(cfg: ReproConfig, out: Path, progress: bool) -> dict:
     write_atomic(out / "tradeoff.csv", lambda tmp: frame.to_csv(tmp, index=False))
     front = frame[frame["on_front"]]
     return {"designs": len(designs), "runs_per_design": int(starts[1].shape[0]), "front": int(len(front))}
+
+
+def tradeoff_noisy(cfg: ReproConfig, out: Path, progress: bool) -> dict:
+    """Step: the fronts under the paper's conditions, each design and system with a hold after the manoeuvre.
+
+    Every design of the sweep and every Monte Carlo system flies the first ``front_runs``
+    Monte Carlo starts with the scenario's sensor noise (seed ``front_noise``) on each of
+    :data:`~adcs_toolbox.experiments.noisy_front.FRONT_CONDITIONS` (the designs' PID on
+    TRIAD + gyro, on the MEKF, and on TRIAD + gyro through PWPF thrusters; the systems on
+    their own observers, through the thrusters on the PWPF front), for the scenario's
+    horizon and then ``front_hold_s`` of hold. Writes ``tradeoff_noisy.csv``: one row per
+    condition and design or system (:func:`~adcs_toolbox.design.tradeoff.front_table`, with
+    the hold's fuel, steady-state torque and total variation), ``feedback`` the condition.
+
+    Parameters and returns as in the module docstring.
+    """
+    sc = cfg.scenario
+    inertia, q0, omega0 = _monte_carlo_starts(cfg, out)
+    n = min(cfg.front_runs, q0.shape[0] - 1)  # the Monte Carlo starts, not the Table 2 case
+    starts = (inertia[:n], q0[:n], omega0[:n])
+    designs = _designs(cfg, out)
+    gains, models = _system_inputs(cfg, out)
+    systems = {}
+    for name in MONTE_CARLO_SYSTEMS:
+        spec, key = study_system(name)
+        systems[name] = (spec, gains[key], models)
+    frames = []
+    for condition in FRONT_CONDITIONS:
+        runs = fly_front(
+            condition,
+            sc,
+            starts,
+            designs=designs,
+            systems=systems,
+            hold_s=cfg.front_hold_s,
+            seed=cfg.seed_for("front_noise"),
+            band_deg=cfg.settling_band_deg,
+            max_batch=500,
+        )
+        frames.append(front_table(runs).assign(feedback=condition))
+    frame = pd.concat(frames, ignore_index=True)
+    write_atomic(out / "tradeoff_noisy.csv", lambda tmp: frame.to_csv(tmp, index=False))
+    fronts = frame[frame["on_front"].astype(bool)].groupby("feedback", sort=False).size()
+    return {"runs": n, "hold_s": cfg.front_hold_s, "front": {k: int(v) for k, v in fronts.items()}}

@@ -1,0 +1,98 @@
+"""Training data over commands: readings turned with the commanded frame (scipy's Rotation as the truth)."""
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from adcs_toolbox.estimation.anfis_observer import ERROR_FEATURES, observer_features
+from adcs_toolbox.experiments.command_copies import random_command_rotations, rotated_readings
+
+
+def _scene(n, seed):
+    rng = np.random.default_rng(seed)
+    q = Rotation.random(n, random_state=rng).as_quat()
+    q_cmd = Rotation.random(random_state=rng).as_quat()
+    sun = rng.normal(size=(n, 3))
+    sun /= np.linalg.norm(sun, axis=1, keepdims=True)
+    mag = 4e4 * rng.normal(size=(n, 3))
+    body = Rotation.from_quat(q).inv()  # v_B = C(q) v_I
+    readings = {
+        "sun_eci": sun,
+        "mag_eci": mag,
+        "sun_body": body.apply(sun),
+        "mag_dir": body.apply(mag / np.linalg.norm(mag, axis=1, keepdims=True)),
+    }
+    return q, q_cmd, readings
+
+
+def test_turned_references_are_consistent_with_the_attitude_and_turned_in_the_commanded_frame():
+    q, q_cmd, readings = _scene(50, 3)
+    turn = random_command_rotations(50, 4)
+    out = rotated_readings(readings, q, q_cmd, turn)
+    body = Rotation.from_quat(q).inv()
+    cmd = Rotation.from_quat(q_cmd).inv()
+    # the body readings are what the true attitude reads of the turned references
+    np.testing.assert_allclose(out["sun_body"], body.apply(out["sun_eci"]), atol=1e-12)
+    mag_dir = out["mag_eci"] / np.linalg.norm(out["mag_eci"], axis=1, keepdims=True)
+    np.testing.assert_allclose(out["mag_dir"], body.apply(mag_dir), atol=1e-12)
+    # in the commanded frame the references are turned by R
+    for key in ("sun_eci", "mag_eci"):
+        expected = np.einsum("nij,nj->ni", turn, cmd.apply(readings[key]))
+        np.testing.assert_allclose(cmd.apply(out[key]), expected, atol=1e-8)
+    # the field keeps its strength, and the sun-field angle is unchanged
+    np.testing.assert_allclose(np.linalg.norm(out["mag_eci"], axis=1), np.linalg.norm(readings["mag_eci"], axis=1))
+    np.testing.assert_allclose(
+        np.einsum("ni,ni->n", out["sun_body"], out["mag_dir"]),
+        np.einsum("ni,ni->n", readings["sun_body"], readings["mag_dir"]),
+        atol=1e-12,
+    )
+
+
+def test_a_zero_sun_reading_stays_zero():
+    q, q_cmd, readings = _scene(5, 8)
+    readings["sun_body"][2] = 0.0
+    out = rotated_readings(readings, q, q_cmd, random_command_rotations(1, 9)[0])
+    assert np.all(out["sun_body"][2] == 0.0)
+
+
+def test_the_integrated_inputs_turn_with_the_command():
+    """At rest at the command (no noise) every error feature is zero at any turn; off it they rotate by R."""
+    rng = np.random.default_rng(11)
+    q_cmd = Rotation.random(random_state=rng).as_quat()
+    small = Rotation.from_rotvec(np.deg2rad(2.0) * rng.normal(size=(20, 3)))
+    q = (Rotation.from_quat(q_cmd) * small).as_quat()  # body = command turned by a small error
+    _, _, readings = _scene(20, 12)
+    body = Rotation.from_quat(q).inv()
+    readings["sun_body"] = body.apply(readings["sun_eci"])
+    unit_mag = readings["mag_eci"] / np.linalg.norm(readings["mag_eci"], axis=1, keepdims=True)
+    readings["mag_dir"] = body.apply(unit_mag)
+    gyro = np.zeros((20, 3))
+    turn = random_command_rotations(1, 13)[0]
+    out = rotated_readings(readings, q, q_cmd, turn)
+    before = observer_features(
+        readings["sun_body"], readings["mag_dir"], readings["sun_eci"], readings["mag_eci"], gyro, q_cmd
+    )
+    after = observer_features(out["sun_body"], out["mag_dir"], out["sun_eci"], out["mag_eci"], gyro, q_cmd)
+    # the commanded-frame error features (3-vectors) of the turned scene are R times those of the error
+    # conjugated by R; here the error itself is unchanged, so compare the geometry-only features
+    np.testing.assert_allclose(after[:, -2:], before[:, -2:], atol=1e-12)  # sun-field cosine, sun seen
+    # a scene turned together with its error: features rotate by R
+    turned_error = Rotation.from_matrix(turn) * small * Rotation.from_matrix(turn).inv()
+    q2 = (Rotation.from_quat(q_cmd) * turned_error).as_quat()
+    out2 = rotated_readings(readings, Rotation.from_quat(q_cmd).as_quat()[None].repeat(20, 0), q_cmd, turn)
+    body2 = Rotation.from_quat(q2).inv()
+    sun_body2 = body2.apply(out2["sun_eci"])
+    mag_dir2 = body2.apply(out2["mag_eci"] / np.linalg.norm(out2["mag_eci"], axis=1, keepdims=True))
+    turned = observer_features(sun_body2, mag_dir2, out2["sun_eci"], out2["mag_eci"], gyro, q_cmd)
+    vectors = [i for i in ERROR_FEATURES]
+    assert len(vectors) % 3 == 0
+    for k in range(0, len(vectors), 3):
+        np.testing.assert_allclose(turned[:, k : k + 3], before[:, k : k + 3] @ turn.T, atol=1e-9)
+
+
+def test_rotations_are_seeded_and_proper():
+    a, b = random_command_rotations(7, 5), random_command_rotations(7, 5)
+    np.testing.assert_array_equal(a, b)
+    np.testing.assert_allclose(np.linalg.det(a), 1.0)
+    with pytest.raises(ValueError, match="`n`"):
+        random_command_rotations(0, 5)

@@ -1,0 +1,77 @@
+"""The noisy fronts: hold-phase columns, and a chattering design measured as chattering."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from adcs_toolbox.controllers.gains import PIDGains
+from adcs_toolbox.design.tradeoff import HOLD_COLUMNS, Design, front_table, hold_metrics
+from adcs_toolbox.errors import ValidationError
+from adcs_toolbox.experiments.noisy_front import FRONT_CONDITIONS, condition_system, fly_front
+from adcs_toolbox.experiments.scenario import Scenario
+from adcs_toolbox.experiments.systems import SystemSpec
+
+
+def test_hold_metrics_of_a_constant_and_of_a_square_wave():
+    time = np.arange(0.0, 3.0 + 1e-9, 0.01)  # 301 samples; the hold from 1 s has 201
+    torque = np.zeros((2, time.size, 3))
+    torque[0] = [0.01, -0.02, 0.0]  # constant: Σ|M| = 0.03 N·m
+    torque[1, :, 0] = 0.05 * (-1.0) ** np.arange(time.size)  # chatters ±0.05 N·m every step
+    out = hold_metrics(torque, time, 1.0)
+    np.testing.assert_allclose(out["hold_torque_Nm"], [0.03, 0.05])
+    np.testing.assert_allclose(out["hold_fuel_Nms"], [0.03 * 200 * 0.01, 0.05 * 200 * 0.01])  # ZOH: 200 intervals
+    np.testing.assert_allclose(out["hold_variation_Nm"], [0.0, 0.1 * 200], rtol=1e-12)
+    assert set(out) == set(HOLD_COLUMNS)
+
+
+@pytest.fixture(scope="module")
+def short_front():
+    sc = replace(Scenario(), t_final_s=3.0)
+    gentle = PIDGains.from_natural_frequency(sc.inertia_kgm2, 0.7, 0.9)
+    stiff = PIDGains.from_natural_frequency(sc.inertia_kgm2, 3.0, 0.9)  # high gain: amplifies the noise
+    designs = [Design("gentle", "PD grid", gentle), Design("stiff", "PD grid", stiff)]
+    n = 4
+    rng = np.random.default_rng(0)
+    inertia = np.tile(sc.inertia_kgm2, (n, 1))
+    q0 = np.tile(sc.q_cmd, (n, 1))  # at rest at the command: what follows is the hold's chatter
+    omega0 = 1e-3 * rng.normal(size=(n, 3))
+    systems = {"PD system": (SystemSpec("pid", "triad", name="PD system"), gentle, None)}
+    runs = fly_front(
+        "TRIAD + gyro",
+        sc,
+        (inertia, q0, omega0),
+        designs=designs,
+        systems=systems,
+        hold_s=2.0,
+        seed=3,
+        band_deg=0.1,
+    )
+    return runs, front_table(runs)
+
+
+def test_the_noisy_front_has_the_hold_columns_and_every_row(short_front):
+    runs, table = short_front
+    assert set(table["name"]) == {"gentle", "stiff", "PD system"}
+    for column in ("hold_mean_fuel_Nms", "hold_mean_torque_Nm", "hold_mean_variation_Nm", "on_front", "dominates"):
+        assert column in table
+    assert (runs["feedback"] == "TRIAD + gyro").all()
+    assert not table.loc[table["kind"] == "system", "on_front"].any()
+
+
+def test_a_chattering_design_spends_more_at_rest_than_a_gentle_one(short_front):
+    _, table = short_front
+    rows = table.set_index("name")
+    # the same noise through 18x the attitude gain: far more steady-state torque and variation
+    assert rows.loc["stiff", "hold_mean_torque_Nm"] > 3 * rows.loc["gentle", "hold_mean_torque_Nm"]
+    assert rows.loc["stiff", "hold_mean_variation_Nm"] > 3 * rows.loc["gentle", "hold_mean_variation_Nm"]
+    # the system flying the gentle gains on the same noise and starts measures as that design
+    np.testing.assert_allclose(rows.loc["PD system", "hold_mean_torque_Nm"], rows.loc["gentle", "hold_mean_torque_Nm"])
+
+
+def test_conditions_and_bad_condition():
+    spec = condition_system(SystemSpec("anfis", "triad", sensor_noise=False), "TRIAD + gyro, PWPF")
+    assert spec.sensor_noise and spec.modulator == "pwpf"
+    assert set(FRONT_CONDITIONS) == {"TRIAD + gyro", "EKF", "TRIAD + gyro, PWPF"}
+    with pytest.raises(ValidationError, match="`condition`"):
+        condition_system(SystemSpec(), "noisy")
