@@ -96,3 +96,30 @@ def test_rotations_are_seeded_and_proper():
     np.testing.assert_allclose(np.linalg.det(a), 1.0)
     with pytest.raises(ValueError, match="`n`"):
         random_command_rotations(0, 5)
+
+
+def test_a_flight_with_command_copies_repeats_the_motion_and_turns_the_references():
+    from dataclasses import replace
+
+    from adcs_toolbox.experiments.imitation import fly
+    from adcs_toolbox.experiments.scenario import Scenario
+    from adcs_toolbox.experiments.starts import draw_starts
+    from adcs_toolbox.experiments.systems import SystemSpec
+
+    sc = replace(Scenario(), t_final_s=0.5)
+    starts = draw_starts(3, 21, sc.inertia_kgm2)
+    spec = SystemSpec("pid", "truth")
+    plain = fly(spec, sc, starts, feature_set="sensors", seed=4, stride=5)
+    copied = fly(spec, sc, starts, feature_set="sensors", seed=4, stride=5, command_copies=2)
+    n = plain.q.shape[0]
+    assert copied.features.shape == (3 * n, plain.features.shape[1])
+    np.testing.assert_array_equal(copied.features[:n], plain.features)
+    np.testing.assert_array_equal(copied.q, np.tile(plain.q, (3, 1)))
+    np.testing.assert_array_equal(copied.omega, np.tile(plain.omega, (3, 1)))
+    # the geometry (sun-field cosine, sun seen) and the gyro are kept; the direction errors are turned
+    for k in (1, 2):
+        part = copied.features[k * n : (k + 1) * n]
+        np.testing.assert_allclose(part[:, 36:], plain.features[:, 36:], atol=1e-12)
+        assert not np.allclose(part[:, :3], plain.features[:, :3])
+    again = fly(spec, sc, starts, feature_set="sensors", seed=4, stride=5, command_copies=2)
+    np.testing.assert_array_equal(again.features, copied.features)

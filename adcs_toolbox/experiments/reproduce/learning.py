@@ -479,7 +479,9 @@ def train_optimal(cfg: ReproConfig, out: Path, progress: bool) -> dict:
 
     The teacher solves Eq. 11 + λ·fuel under the torque bound from ``optimal_runs``
     starts (casadi + IPOPT); each DAgger round labels ``optimal_labels`` of the states
-    the student visits with the receding-horizon optimum. Writes
+    the student visits with the receding-horizon optimum. The student flies on TRIAD +
+    gyro with the scenario's sensor noise, as in the tables: its DAgger flights and the
+    closed-loop selection of its candidates see the noise it meets. Writes
     ``anfis_controller_optimal.npz`` and ``dagger_optimal.json``.
 
     Parameters and returns as in :mod:`~adcs_toolbox.experiments.reproduce.steps`.
@@ -489,7 +491,9 @@ def train_optimal(cfg: ReproConfig, out: Path, progress: bool) -> dict:
         sc.inertia_kgm2, sc.q_cmd, sc.torque_max_nm, fuel_weight=cfg.optimal_fuel_weight, progress=progress
     )
     task = ImitationTask(
-        student=SystemSpec("anfis", "truth", name="ANFIS (true state)", model="controller_optimal"),
+        # flown as it flies in the tables (TRIAD + gyro with the scenario's noise): DAgger visits the states
+        # noise drives it to, and every candidate is selected by how it settles under that noise
+        student=SystemSpec("anfis", "triad", name="ANFIS (optimal teacher)", model="controller_optimal"),
         model_key="controller_optimal",
         feature_set="controller",
         teacher=teacher,

@@ -460,8 +460,66 @@ def _teacher_lines(cfg: ReproConfig, tune: dict, trade: pd.DataFrame) -> list:
     ]
 
 
-def _tradeoff_section(cfg: ReproConfig, trade: pd.DataFrame) -> list:
-    return [
+def _hold_line(r: pd.Series, n_front: int) -> str:
+    """One system on a noisy front: its point, its hold, and its dominance against the front designs."""
+    hold = (
+        f"in the hold {r['hold_mean_fuel_Nms']:.3f} N·m·s, steady-state Σ|M| {r['hold_mean_torque_Nm']:.4f} N·m, "
+        f"total variation {r['hold_mean_variation_Nm']:.2f} N·m"
+    )
+    settled = f"settled in {int(round(r['settled_fraction'] * r['runs']))}/{int(r['runs'])} runs"
+    if not np.isfinite(r["settling_mean_s"]):
+        return f"* **{r['name']}**: {r['fuel_mean_Nms']:.3f} N·m·s ({settled}, so no point on the front); {hold}."
+    return (
+        f"* **{r['name']}**: {r['fuel_mean_Nms']:.3f} N·m·s, {r['settling_mean_s']:.2f} s ({settled}); {hold}; "
+        f"dominated by {r['dominated_by']} of the {n_front} front designs, dominates {r['dominates']}."
+    )
+
+
+def noisy_tradeoff_lines(noisy: pd.DataFrame, band_deg: float, horizon_s: float, hold_s: float) -> list:
+    """The noisy fronts' sentences, from ``tradeoff_noisy.csv``: per condition the front, then every system.
+
+    Parameters
+    ----------
+    noisy : pandas.DataFrame
+        ``tradeoff_noisy.csv``.
+    band_deg : float
+        The absolute settling band, degrees.
+    horizon_s, hold_s : float
+        The manoeuvre's horizon and the hold after it, s.
+
+    Returns
+    -------
+    list of str
+        Markdown lines.
+    """
+    lines = []
+    for condition, group in noisy.groupby("feedback", sort=False):
+        designs = group[group["kind"] == "design"]
+        front = designs[designs["on_front"].astype(bool)].sort_values("settling_mean_s")
+        runs = int(designs["runs"].iloc[0]) if len(designs) else 0
+        pwpf = "PWPF" in str(condition)
+        reads = "the PID on TRIAD + gyro through PWPF thrusters" if pwpf else f"the PID on {condition}"
+        lines += [
+            f"**{condition}** ({len(designs)} designs as {reads}, every system on its own observer"
+            f"{' through the thrusters' if pwpf else ''}; {runs} Monte Carlo starts, {horizon_s:g} s then a "
+            f"{hold_s:g} s hold; settling in the {band_deg}° band within the {horizon_s:g} s): {len(front)} designs "
+            "on the front, "
+            + ", ".join(
+                f"{r['name']} ({r['fuel_mean_Nms']:.3f} N·m·s, {r['settling_mean_s']:.2f} s, hold Σ|M| "
+                f"{r['hold_mean_torque_Nm']:.4f} N·m)"
+                for _, r in front.iterrows()
+            )
+            + ". "
+            + _unsettled_sentence(designs, f" within the {horizon_s:g} s horizon"),
+            "",
+        ]
+        lines += [_hold_line(r, len(front)) for _, r in group[group["kind"] == "system"].iterrows()]
+        lines.append("")
+    return lines
+
+
+def _tradeoff_section(cfg: ReproConfig, trade: pd.DataFrame, noisy: pd.DataFrame | None = None) -> list:
+    lines = [
         "## Trade-off: fuel against settling time",
         "",
         *tradeoff_lines(trade, cfg.settling_band_deg, cfg.scenario.t_final_s),
@@ -469,6 +527,21 @@ def _tradeoff_section(cfg: ReproConfig, trade: pd.DataFrame) -> list:
         "![Trade-off](figure_tradeoff.png)",
         "",
         "Every design's row (mean and percentiles over the starts, the Table 2 case) is in `tradeoff.csv`.",
+        "",
+    ]
+    if noisy is None:
+        return lines
+    return [
+        *lines,
+        "### The fronts under the paper's conditions: sensor noise, the EKF, PWPF thrusters, and a hold",
+        "",
+        "The front above reads the true state. Below, every design and system flies with the scenario's sensor "
+        "noise, and each run holds the command after the manoeuvre: the hold's fuel, mean steady-state Σ|M| and "
+        "total variation of the torque are measured there (a controller that chatters at rest spends for as "
+        "long as it holds). The learned systems' verdicts below the section are read from these fronts.",
+        "",
+        *noisy_tradeoff_lines(noisy, cfg.settling_band_deg, cfg.scenario.t_final_s, cfg.front_hold_s),
+        "Every row is in `tradeoff_noisy.csv`.",
         "",
     ]
 
@@ -554,6 +627,7 @@ def write_report(out: Path, cfg: ReproConfig, manifest: dict) -> Path:
     mc = pd.read_csv(out / "monte_carlo.csv")
     tune = json.loads((out / "gains.report.json").read_text())
     trade = pd.read_csv(out / "tradeoff.csv")
+    noisy = pd.read_csv(out / "tradeoff_noisy.csv")
     _figures(out, ev, pw, mc, cfg.scenario)
     _save_fig(plot_tradeoff(trade), out / "figure_tradeoff.png")
     manifest = {**manifest, "teacher_gains": tune["gains"]}
@@ -562,8 +636,8 @@ def write_report(out: Path, cfg: ReproConfig, manifest: dict) -> Path:
         *_design_lines(tune),
         *_teacher_lines(cfg, tune, trade),
         *learning_lines(cfg, out, manifest),
-        *_tradeoff_section(cfg, trade),
-        *front_lines(trade),
+        *_tradeoff_section(cfg, trade, noisy),
+        *front_lines(noisy),
         *_results_lines(cfg, manifest, ev, pw, mc),
         *_orbit_section(cfg, out),
         *disturbed_lines(cfg, out, manifest),

@@ -359,30 +359,36 @@ def orbit_lines(orbit: pd.DataFrame) -> list:
 
 
 def front_lines(trade: pd.DataFrame) -> list:
-    """Whether any learned system beats the classical front, from ``tradeoff.csv``.
+    """Whether any learned system beats the classical front, per front, from ``tradeoff_noisy.csv``.
 
     Parameters
     ----------
     trade : pandas.DataFrame
-        ``tradeoff.csv``.
+        ``tradeoff_noisy.csv`` (one front per ``feedback`` condition), or ``tradeoff.csv``.
 
     Returns
     -------
     list of str
-        Markdown lines.
+        Markdown lines, one verdict per front.
     """
-    rows = trade[(trade["kind"] == "system") & trade["name"].isin(LEARNED_SYSTEMS)]
-    rows = rows[np.isfinite(rows["settling_mean_s"].to_numpy(dtype=float))]  # a run that never settles: no point
-    if not len(rows):
-        return []
-    beating = [r["name"] for _, r in rows.iterrows() if int(r["dominates"]) > 0]
-    undominated = [r["name"] for _, r in rows.iterrows() if int(r["dominated_by"]) == 0]
-    if beating:
-        verdict = f"{', '.join(beating)} dominate(s) at least one design of the classical front"
-    else:
-        verdict = "no learned system dominates any design of the classical front"
-    return [
-        f"**Learned systems against the front:** {verdict}; not dominated by any front design: "
-        f"{', '.join(undominated) or 'none'}.",
-        "",
-    ]
+    lines = []
+    for condition, group in trade.groupby("feedback", sort=False):
+        rows = group[(group["kind"] == "system") & group["name"].isin(LEARNED_SYSTEMS)]
+        if not len(rows):
+            continue
+        finite = np.isfinite(rows["settling_mean_s"].to_numpy(dtype=float))  # a run that never settles: no point
+        beating = [r["name"] for _, r in rows[finite].iterrows() if int(r["dominates"]) > 0]
+        undominated = [r["name"] for _, r in rows[finite].iterrows() if int(r["dominated_by"]) == 0]
+        unsettled = list(rows.loc[~finite, "name"])
+        if beating:
+            verdict = f"{', '.join(beating)} dominate(s) at least one design of the classical front"
+        else:
+            verdict = "no learned system dominates any design of the classical front"
+        lines += [
+            f"**Learned systems against the front ({condition}):** {verdict}; not dominated by any front design: "
+            f"{', '.join(undominated) or 'none'}"
+            + (f"; some run not settled, so no point: {', '.join(unsettled)}" if unsettled else "")
+            + ".",
+            "",
+        ]
+    return lines
