@@ -202,8 +202,9 @@ def learning_lines(cfg: ReproConfig, out: Path, manifest: dict) -> list:
         f"**Data.** {cfg.teacher_runs} teacher flights over the Monte Carlo envelope (Euler ±{cfg.mc_euler_deg}°, "
         f"rates ±{RATE_RANGE_RADPS} rad/s, inertia ±{cfg.mc_inertia_kgm2} kg·m²; the integrated ANFIS's along the "
         f"orbit), every {cfg.sample_stride}th step; the "
-        "controller's samples are mirrored. Every model's consequents are linear in inputs that vanish at rest, "
-        "without a constant, so a learned controller commands exactly zero torque at rest at the command. The "
+        f"controller's samples are mirrored. {_copies_sentence(cfg)} Every model's consequents are linear in "
+        "inputs that vanish at rest, without a constant, so a learned controller commands exactly zero torque "
+        "at rest at the command. The "
         f"observer: {observer.get('samples', '?')} situations over {cfg.observer_epochs} epochs across a year and "
         f"{cfg.observer_times} orbit positions, {observer.get('eclipse_fraction', float('nan')):.0%} in the Earth's "
         "shadow. The controllers are kept by how they fly on selection starts (never trained on; settled share, "
@@ -233,9 +234,26 @@ def learning_lines(cfg: ReproConfig, out: Path, manifest: dict) -> list:
     return lines + _observer_lines(_read(out, "observers.json")) + _tuning_lines(_read(out, "anfis_tuning.json"))
 
 
+def _copies_sentence(cfg: ReproConfig) -> str:
+    """How the integrated ANFIS's data covers commanded attitudes other than the scenario's."""
+    if not cfg.integrated_command_copies:
+        return (
+            "The integrated ANFIS's data is flown at the scenario's command only: in the commanded frame the sun "
+            "then stays on one great circle over the year, and nothing constrains the fit off it."
+        )
+    return (
+        f"Each integrated-ANFIS flight is also read {cfg.integrated_command_copies} more times at commands turned "
+        "uniformly on SO(3) (the sun and field directions and their readings turned with the commanded frame; the "
+        "motion relative to the command and the teacher's label unchanged), so the sun in the commanded frame "
+        "covers the sphere, not the one great circle a year at one command traces."
+    )
+
+
 _OPTIMAL_NOTE = (
     " The teacher's J is its solutions' Eq. 11 on their 0.1 s nodes for the nominal inertia (open loop, "
-    "minimising Eq. 11 + λ·fuel); the student's is flown in the engine with the dispersed inertias."
+    "minimising Eq. 11 + λ·fuel); the student's is flown in the engine with the dispersed inertias, on TRIAD + gyro "
+    "with the scenario's sensor noise (the loop it flies in the tables), so its DAgger rounds and its selection "
+    "see that noise."
 )
 
 
