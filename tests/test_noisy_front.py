@@ -75,3 +75,37 @@ def test_conditions_and_bad_condition():
     assert set(FRONT_CONDITIONS) == {"TRIAD + gyro", "EKF", "TRIAD + gyro, PWPF"}
     with pytest.raises(ValidationError, match="`condition`"):
         condition_system(SystemSpec(), "noisy")
+
+
+def _synthetic_runs(student_fuel):
+    """Two designs and a learned system on one noisy front, two runs each (fuel N·m·s, settling s)."""
+    import pandas as pd
+
+    rows = []
+    for name, kind, fuel, settle, hold in (
+        ("PD a", "design", 1.0, 5.0, 0.01),
+        ("PD b", "design", 0.8, 8.0, 0.008),
+        ("ANFIS (optimal teacher)", "system", student_fuel, 4.0, 0.3),
+    ):
+        for run in range(2):
+            rows.append(
+                {
+                    "design": name, "kind": kind, "run": run, "fuel_Nms": fuel, "fuel_to_settle_Nms": fuel,
+                    "settling_band_s": settle, "settling_1pct_s": settle, "peak_torque_Nm": 0.05, "overshoot_deg": 0.0,
+                    "hold_fuel_Nms": 10 * hold, "hold_torque_Nm": hold, "hold_variation_Nm": 100 * hold,
+                }
+            )  # fmt: skip
+    return pd.DataFrame(rows).assign(feedback="TRIAD + gyro")
+
+
+def test_the_learned_systems_verdict_is_read_from_the_noisy_front():
+    from adcs_toolbox.experiments.reproduce.report import noisy_tradeoff_lines
+    from adcs_toolbox.experiments.reproduce.report_learning import front_lines
+
+    cheap = front_table(_synthetic_runs(0.7)).assign(feedback="TRIAD + gyro")
+    dear = front_table(_synthetic_runs(5.58)).assign(feedback="TRIAD + gyro")
+    assert "ANFIS (optimal teacher) dominate(s) at least one design" in " ".join(front_lines(cheap))
+    assert "no learned system dominates any design" in " ".join(front_lines(dear))
+    text = " ".join(noisy_tradeoff_lines(dear, 0.1, 20.0, 10.0))
+    assert "5.580 N·m·s" in text and "steady-state Σ|M| 0.3000 N·m" in text and "settled in 2/2 runs" in text
+    assert "dominated by 0 of the 2 front designs, dominates 0" in text  # faster than both, dearer than both
