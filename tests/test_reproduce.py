@@ -128,8 +128,8 @@ def test_a_changed_field_reruns_only_the_steps_that_read_it(tiny_run, tmp_path):
     again = reproduce(tmp_path / "copy", replace(TINY, mc_runs=3), progress=False, log=logs.append)
     rerun = {name for name, step in again["steps"].items() if not step["cached"]}
     readers = {s.name for s in pipeline.STEPS if "mc_runs" in s.config}
-    # the Monte Carlo steps, and the trade-off, which reads the Monte Carlo's starts
-    assert rerun == readers | {"tradeoff"}
+    # the Monte Carlo steps, and the trade-offs, which read the Monte Carlo's starts
+    assert rerun == readers | {"tradeoff", "tradeoff_noisy"}
 
 
 def test_every_step_reads_only_earlier_steps_and_writes_its_own_files():

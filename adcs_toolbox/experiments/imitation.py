@@ -7,7 +7,8 @@ closed loops; then DAgger (Ross, Gordon & Bagnell 2011) flies the student, label
 states it visits with the teacher's action and refits on everything gathered, round by
 round. Every round's student is flown from held-out starts beside the teacher; the kept
 model is the one that flies best there (settles most often, then the lowest Eq. 11
-cost), not the one with the lowest regression error.
+cost, plus the task's fuel weight times its fuel), not the one with the lowest
+regression error.
 """
 
 from __future__ import annotations
@@ -423,6 +424,9 @@ class DaggerRound:
         Largest final Euler error of the student there, degrees.
     fuel_Nms : float
         Student's mean fuel there, N·m·s.
+    objective : float
+        What the selection minimises among candidates that settle as often: the student's
+        mean of ``J + λ·fuel`` there (``λ`` the task's ``fuel_weight``; ``J`` alone for 0).
     """
 
     round: int
@@ -434,6 +438,7 @@ class DaggerRound:
     settled_fraction: float
     worst_final_deg: float
     fuel_Nms: float
+    objective: float = float("nan")
 
 
 @dataclass
@@ -492,6 +497,10 @@ class ImitationTask:
     command_copies : int
         Sensor features: each flown run's samples are added this many times more, read
         at commands turned uniformly on SO(3) (see :func:`fly`); 0 (default) none.
+    fuel_weight : float
+        ``λ``, rad/(N·m): candidates that settle as often are ranked by ``J + λ·fuel`` on
+        the held-out starts (a teacher's own objective; a student that chatters on noisy
+        readings pays for its fuel); 0 (default) ranks by ``J`` alone.
     """
 
     student: SystemSpec
@@ -504,9 +513,12 @@ class ImitationTask:
     stride: int = 10
     max_labels: int | None = None
     command_copies: int = 0
+    fuel_weight: float = 0.0
 
 
-def _round_record(k: int, samples: int, candidate: str, student: dict, teacher: dict) -> DaggerRound:
+def _round_record(
+    k: int, samples: int, candidate: str, student: dict, teacher: dict, fuel_weight: float = 0.0
+) -> DaggerRound:
     settled = np.isfinite(student["settling_band_s"])
     return DaggerRound(
         round=k,
@@ -518,12 +530,13 @@ def _round_record(k: int, samples: int, candidate: str, student: dict, teacher: 
         settled_fraction=float(np.mean(settled)),
         worst_final_deg=float(np.max(student["final_error_deg"])),
         fuel_Nms=float(np.mean(student["fuel_Nms"])),
+        objective=float(np.mean(student["J"] + fuel_weight * student["fuel_Nms"])),
     )
 
 
 def _better(a: DaggerRound, b: DaggerRound | None) -> bool:
-    """Closed-loop selection: more runs settled, then the lower cost."""
-    return b is None or (a.settled_fraction, -a.student_J) > (b.settled_fraction, -b.student_J)
+    """Closed-loop selection: more runs settled, then the lower objective (``J + λ·fuel``)."""
+    return b is None or (a.settled_fraction, -a.objective) > (b.settled_fraction, -b.objective)
 
 
 def _label_subset(n: int, max_labels: int | None, seed: int) -> np.ndarray:
@@ -542,7 +555,7 @@ def _best_candidate(
     for name, fit in task.fits.items():
         model = fit(*data)
         score = closed_loop_score(task.student, task.scenario, held_out, models={task.model_key: model}, seed=seed)
-        record = _round_record(k, int(x.shape[0]), name, score, teacher_score)
+        record = _round_record(k, int(x.shape[0]), name, score, teacher_score, task.fuel_weight)
         if _better(record, best[1]):
             best = (model, record)
     return best

@@ -502,6 +502,7 @@ def train_optimal(cfg: ReproConfig, out: Path, progress: bool) -> dict:
         mirror=False,  # the optimum is not odd (ω×Jω and the kinematics are even in the state)
         stride=cfg.sample_stride,
         max_labels=cfg.optimal_labels,
+        fuel_weight=cfg.optimal_fuel_weight,  # selected by the teacher's own objective, Eq. 11 + λ·fuel
     )
     rounds = [_envelope(cfg, max(cfg.dagger_runs // 4, 1), "optimal_dagger", k) for k in range(cfg.dagger_rounds)]
     result = dagger(
