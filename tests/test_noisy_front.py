@@ -30,7 +30,7 @@ def short_front():
     sc = replace(Scenario(), t_final_s=3.0)
     gentle = PIDGains.from_natural_frequency(sc.inertia_kgm2, 0.7, 0.9)
     stiff = PIDGains.from_natural_frequency(sc.inertia_kgm2, 3.0, 0.9)  # high gain: amplifies the noise
-    designs = [Design("gentle", "PD grid", gentle), Design("stiff", "PD grid", stiff)]
+    designs = [Design("stiff", "PD grid", stiff), Design("gentle", "PD grid", gentle)]  # gentle: batch runs 4-7
     n = 4
     rng = np.random.default_rng(0)
     inertia = np.tile(sc.inertia_kgm2, (n, 1))
@@ -65,7 +65,7 @@ def test_a_chattering_design_spends_more_at_rest_than_a_gentle_one(short_front):
     # the same noise through 18x the attitude gain: far more steady-state torque and variation
     assert rows.loc["stiff", "hold_mean_torque_Nm"] > 3 * rows.loc["gentle", "hold_mean_torque_Nm"]
     assert rows.loc["stiff", "hold_mean_variation_Nm"] > 3 * rows.loc["gentle", "hold_mean_variation_Nm"]
-    # the system flying the gentle gains on the same noise and starts measures as that design
+    # the system flying the gentle gains from the same starts reads the same noise: it measures as that design
     np.testing.assert_allclose(rows.loc["PD system", "hold_mean_torque_Nm"], rows.loc["gentle", "hold_mean_torque_Nm"])
 
 

@@ -100,7 +100,8 @@ def fly_front(
     hold_s : float, keyword-only
         How long each run holds the command after the manoeuvre, s.
     seed : int, keyword-only
-        Seed of the sensor noise (every batch's runs draw by their index).
+        Seed of the sensor noise: the run from start ``k`` draws stream ``k`` whatever flies it,
+        so every design and system reads the same noise from the same start.
     band_deg : float, keyword-only
         Absolute settling band, degrees.
     max_batch : int, keyword-only
@@ -135,7 +136,10 @@ def fly_front(
             q0=np.tile(q0, (m, 1)),
             omega0=np.tile(omega0, (m, 1)),
         )
-        res = simulate(diagram, horizon, scenario.dt_s, batch=m * n, seed=seed, log=log, on_nonfinite="mark")
+        same_noise = np.tile(np.arange(n), m)  # each design reads start k's noise, as every system does
+        res = simulate(
+            diagram, horizon, scenario.dt_s, batch=m * n, seed=seed, log=log, on_nonfinite="mark", runs=same_noise
+        )
         values = _metrics(res, scenario, torque_key, band_deg)
         frames.append(
             pd.DataFrame(

@@ -502,12 +502,16 @@ def noisy_tradeoff_lines(noisy: pd.DataFrame, band_deg: float, horizon_s: float,
         lines += [
             f"**{condition}** ({len(designs)} designs as {reads}, every system on its own observer"
             f"{' through the thrusters' if pwpf else ''}; {runs} Monte Carlo starts, {horizon_s:g} s then a "
-            f"{hold_s:g} s hold; settling in the {band_deg}° band within the {horizon_s:g} s): {len(front)} designs "
-            "on the front, "
-            + ", ".join(
-                f"{r['name']} ({r['fuel_mean_Nms']:.3f} N·m·s, {r['settling_mean_s']:.2f} s, hold Σ|M| "
-                f"{r['hold_mean_torque_Nm']:.4f} N·m)"
-                for _, r in front.iterrows()
+            f"{hold_s:g} s hold; settling in the {band_deg}° band within the {horizon_s:g} s): "
+            + (
+                f"{len(front)} designs on the front, "
+                + ", ".join(
+                    f"{r['name']} ({r['fuel_mean_Nms']:.3f} N·m·s, {r['settling_mean_s']:.2f} s, hold Σ|M| "
+                    f"{r['hold_mean_torque_Nm']:.4f} N·m)"
+                    for _, r in front.iterrows()
+                )
+                if len(front)
+                else "no design settles in every run, so this front is empty"
             )
             + ". "
             + _unsettled_sentence(designs, f" within the {horizon_s:g} s horizon"),
