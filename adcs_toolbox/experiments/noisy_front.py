@@ -138,7 +138,14 @@ def fly_front(
         )
         same_noise = np.tile(np.arange(n), m)  # each design reads start k's noise, as every system does
         res = simulate(
-            diagram, horizon, scenario.dt_s, batch=m * n, seed=seed, log=log, on_nonfinite="mark", runs=same_noise
+            diagram,
+            horizon,
+            scenario.dt_s,
+            batch=m * n,
+            seed=seed,
+            log=log,
+            on_nonfinite="mark",
+            runs=same_noise.tolist(),
         )
         values = _metrics(res, scenario, torque_key, band_deg)
         frames.append(
