@@ -42,6 +42,7 @@ SEED_OFFSETS = {  # use: (offset, count)
     "generalisation": (3000, 100),  # the draws and noise of case k of the generalisation study
     "generalisation_commands": (3100, 1),  # its commanded attitudes uniform over SO(3) (scipy Rotation.random)
     "ablation": (3200, 1),  # the held-out teacher flights the ablations are scored on
+    "front_noise": (1500, 1),  # sensor noise of the noisy fronts (tradeoff_noisy)
 }
 
 # commands the generalisation study may draw: its other cases (3 named commands, 17 more) and these share its seeds
@@ -159,6 +160,13 @@ class ReproConfig:
     ablation_runs : int
         Held-out teacher flights (§5.3 envelope, along the orbit, the scenario's noise) the
         ablations score every learned model and its zero-parameter and linear stand-ins on.
+    integrated_command_copies : int
+        Copies of each integrated-ANFIS training run read at commands turned uniformly on
+        SO(3) (training data over commands; 0: the scenario's command only).
+    front_runs : int
+        Monte Carlo starts (the first ones) the noisy fronts fly.
+    front_hold_s : float
+        Hold after the manoeuvre on the noisy fronts, s.
     disturbances : bool or tuple of str
         Also run the §5.3 Monte Carlo with these disturbance torques on (step
         ``monte_carlo_disturbed``, the same runs and seeds): ``True`` for every term of
@@ -207,6 +215,10 @@ class ReproConfig:
     gen_commands: int = 24
     ablation_runs: int = 40
     disturbances: tuple | bool = ()
+    # the learned systems' settings (issue 27): training over commands, the noisy fronts
+    integrated_command_copies: int = 3
+    front_runs: int = 100
+    front_hold_s: float = 10.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.scenario, Scenario):
@@ -262,6 +274,15 @@ class ReproConfig:
         if not isinstance(self.tradeoff_tuned_pid, bool):
             raise ValidationError(f"Expected `tradeoff_tuned_pid` to be a bool, got {self.tradeoff_tuned_pid!r}.")
         self._check_disturbances()
+        self._check_learning()
+
+    def _check_learning(self) -> None:
+        """The learned systems' block: command copies >= 0, front runs >= 1, a hold > 0 s."""
+        copies = self.integrated_command_copies
+        if isinstance(copies, bool) or not isinstance(copies, int) or copies < 0:
+            raise ValidationError(f"Expected `integrated_command_copies` to be an integer >= 0, got {copies!r}.")
+        positive_int(self.front_runs, "front_runs")
+        positive_float(self.front_hold_s, "front_hold_s")
 
     def _check_disturbances(self) -> None:
         """``disturbances`` as a tuple of term names; the scenario's own terms off."""

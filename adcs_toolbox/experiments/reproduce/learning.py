@@ -220,6 +220,11 @@ def train_controller(cfg: ReproConfig, out: Path, progress: bool) -> dict:
 def train_integrated(cfg: ReproConfig, out: Path, progress: bool) -> dict:
     """Step: the integrated ANFIS (41 sensor features -> torque) by imitation, then DAgger on its own flights.
 
+    Every flight's samples are added ``integrated_command_copies`` times more, read at
+    commands turned uniformly on SO(3) (:mod:`~adcs_toolbox.experiments.command_copies`):
+    flown at one command over a year, the sun in the commanded frame stays on one great
+    circle, and a fit on that alone is free off it.
+
     Parameters and returns as in :mod:`~adcs_toolbox.experiments.reproduce.steps`;
     writes ``anfis_integrated.npz`` and ``dagger_integrated.json``.
     """
@@ -232,6 +237,7 @@ def train_integrated(cfg: ReproConfig, out: Path, progress: bool) -> dict:
         fits=_candidates(cfg, cfg.integrated_rules, PRODUCT_FEATURES, PREMISE_FEATURES),
         scenario=sc,
         stride=cfg.sample_stride,
+        command_copies=cfg.integrated_command_copies,
     )
     return _run_dagger(cfg, out, task, "integrated", progress)
 
@@ -473,7 +479,9 @@ def train_optimal(cfg: ReproConfig, out: Path, progress: bool) -> dict:
 
     The teacher solves Eq. 11 + λ·fuel under the torque bound from ``optimal_runs``
     starts (casadi + IPOPT); each DAgger round labels ``optimal_labels`` of the states
-    the student visits with the receding-horizon optimum. Writes
+    the student visits with the receding-horizon optimum. The student flies on TRIAD +
+    gyro with the scenario's sensor noise, as in the tables: its DAgger flights and the
+    closed-loop selection of its candidates see the noise it meets. Writes
     ``anfis_controller_optimal.npz`` and ``dagger_optimal.json``.
 
     Parameters and returns as in :mod:`~adcs_toolbox.experiments.reproduce.steps`.
@@ -483,7 +491,9 @@ def train_optimal(cfg: ReproConfig, out: Path, progress: bool) -> dict:
         sc.inertia_kgm2, sc.q_cmd, sc.torque_max_nm, fuel_weight=cfg.optimal_fuel_weight, progress=progress
     )
     task = ImitationTask(
-        student=SystemSpec("anfis", "truth", name="ANFIS (true state)", model="controller_optimal"),
+        # flown as it flies in the tables (TRIAD + gyro with the scenario's noise): DAgger visits the states
+        # noise drives it to, and every candidate is selected by how it settles under that noise
+        student=SystemSpec("anfis", "triad", name="ANFIS (optimal teacher)", model="controller_optimal"),
         model_key="controller_optimal",
         feature_set="controller",
         teacher=teacher,
@@ -492,6 +502,7 @@ def train_optimal(cfg: ReproConfig, out: Path, progress: bool) -> dict:
         mirror=False,  # the optimum is not odd (ω×Jω and the kinematics are even in the state)
         stride=cfg.sample_stride,
         max_labels=cfg.optimal_labels,
+        fuel_weight=cfg.optimal_fuel_weight,  # selected by the teacher's own objective, Eq. 11 + λ·fuel
     )
     rounds = [_envelope(cfg, max(cfg.dagger_runs // 4, 1), "optimal_dagger", k) for k in range(cfg.dagger_rounds)]
     result = dagger(

@@ -124,7 +124,7 @@ STEPS: tuple = (
     Step(
         "train_integrated",
         learning.train_integrated,
-        (*_DAGGER, "integrated_rules"),
+        (*_DAGGER, "integrated_rules", "integrated_command_copies"),
         ("teacher",),
         ("anfis_integrated.npz", "dagger_integrated.json"),
     ),
@@ -200,6 +200,13 @@ STEPS: tuple = (
         ),
         ("teacher", *_PAPER_MODELS, "tune_anfis", "train_optimal"),
         (ablation.ABLATION_FILE,),
+    ),
+    Step(
+        "tradeoff_noisy",
+        steps.tradeoff_noisy,
+        (*_TRADEOFF, "front_runs", "front_hold_s"),
+        ("tune", "monte_carlo", *_MODELS),
+        ("tradeoff_noisy.csv",),
     ),
 )
 # steps run only when the configuration asks for them (after STEPS), each with the test that asks

@@ -114,14 +114,21 @@ def training_envelopes(cfg: ReproConfig) -> dict:
         f"positions × {cfg.observer_epochs} epochs over the year from {sc.epoch[:10]}; sensor noise 0–1.5× the "
         "scenario's"
     )
+    copies = cfg.integrated_command_copies
+    over_commands = (
+        f"the command {tuple(sc.euler_cmd_deg)}°, each flight also read at {copies} commands turned uniformly over SO(3)"
+        if copies
+        else cmd
+    )
     integrated = (
-        f"{cmd}; {state}; the scenario's orbit, starts anywhere on it at epochs over the year from {sc.epoch[:10]}; "
-        "the scenario's sensor noise"
+        f"{over_commands}; {state}; the scenario's orbit, starts anywhere on it at epochs over the year from "
+        f"{sc.epoch[:10]}; the scenario's sensor noise"
     )
     return {
         "ANFIS": controller,
         "ANFIS (closed-loop tuned)": controller + "; tuned in closed loop on the same envelope",
-        "ANFIS (optimal teacher)": controller + "; labels of the optimal-control teacher",
+        "ANFIS (optimal teacher)": f"{cmd}; {state}; labels of the optimal-control teacher, flown and selected on "
+        "TRIAD + gyro with the scenario's sensor noise",
         "PD + bounded ANFIS": "the PD (no envelope) plus a correction fitted on " + controller,
         "combined ANFIS": f"controller: {controller}. Observer: {observer}",
         "integrated ANFIS": integrated,
@@ -146,7 +153,8 @@ def outside_envelope(case: pd.Series, cfg: ReproConfig) -> str:
     parts = []
     command = tuple(float(v) for v in str(case["command_deg"]).strip("()").split(","))
     if not np.allclose(command, sc.euler_cmd_deg):
-        parts.append("command (every learned system)")
+        trained_over_commands = " but the integrated ANFIS, trained over commands" if cfg.integrated_command_copies else ""
+        parts.append(f"command (every learned system{trained_over_commands})")
     if float(case["euler_deg"]) > cfg.mc_euler_deg:
         parts.append("initial error (controllers, integrated; observer beyond 25°)")
     rate = case["rate_radps"]

@@ -204,8 +204,9 @@ def learning_lines(cfg: ReproConfig, out: Path, manifest: dict) -> list:
         f"**Data.** {cfg.teacher_runs} teacher flights over the Monte Carlo envelope (Euler ±{cfg.mc_euler_deg}°, "
         f"rates ±{RATE_RANGE_RADPS} rad/s, inertia ±{cfg.mc_inertia_kgm2} kg·m²; the integrated ANFIS's along the "
         f"orbit), every {cfg.sample_stride}th step; the "
-        "controller's samples are mirrored. Every model's consequents are linear in inputs that vanish at rest, "
-        "without a constant, so a learned controller commands exactly zero torque at rest at the command. The "
+        f"controller's samples are mirrored. {_copies_sentence(cfg)} Every model's consequents are linear in "
+        "inputs that vanish at rest, without a constant, so a learned controller commands exactly zero torque "
+        "at rest at the command. The "
         f"observer: {observer.get('samples', '?')} situations over {cfg.observer_epochs} epochs across a year and "
         f"{cfg.observer_times} orbit positions, {observer.get('eclipse_fraction', float('nan')):.0%} in the Earth's "
         "shadow. The controllers are kept by how they fly on selection starts (never trained on; settled share, "
@@ -235,9 +236,26 @@ def learning_lines(cfg: ReproConfig, out: Path, manifest: dict) -> list:
     return lines + _observer_lines(_read(out, "observers.json")) + _tuning_lines(_read(out, "anfis_tuning.json"))
 
 
+def _copies_sentence(cfg: ReproConfig) -> str:
+    """How the integrated ANFIS's data covers commanded attitudes other than the scenario's."""
+    if not cfg.integrated_command_copies:
+        return (
+            "The integrated ANFIS's data is flown at the scenario's command only: in the commanded frame the sun "
+            "then stays on one great circle over the year, and nothing constrains the fit off it."
+        )
+    return (
+        f"Each integrated-ANFIS flight is also read {cfg.integrated_command_copies} more times at commands turned "
+        "uniformly on SO(3) (the sun and field directions and their readings turned with the commanded frame; the "
+        "motion relative to the command and the teacher's label unchanged), so the sun in the commanded frame "
+        "covers the sphere, not the one great circle a year at one command traces."
+    )
+
+
 _OPTIMAL_NOTE = (
     " The teacher's J is its solutions' Eq. 11 on their 0.1 s nodes for the nominal inertia (open loop, "
-    "minimising Eq. 11 + λ·fuel); the student's is flown in the engine with the dispersed inertias."
+    "minimising Eq. 11 + λ·fuel); the student's is flown in the engine with the dispersed inertias, on TRIAD + gyro "
+    "with the scenario's sensor noise (the loop it flies in the tables), so its DAgger rounds and its selection "
+    "see that noise."
 )
 
 
@@ -365,30 +383,36 @@ def orbit_lines(orbit: pd.DataFrame) -> list:
 
 
 def front_lines(trade: pd.DataFrame) -> list:
-    """Whether any learned system beats the classical front, from ``tradeoff.csv``.
+    """Whether any learned system beats the classical front, per front, from ``tradeoff_noisy.csv``.
 
     Parameters
     ----------
     trade : pandas.DataFrame
-        ``tradeoff.csv``.
+        ``tradeoff_noisy.csv`` (one front per ``feedback`` condition), or ``tradeoff.csv``.
 
     Returns
     -------
     list of str
-        Markdown lines.
+        Markdown lines, one verdict per front.
     """
-    rows = trade[(trade["kind"] == "system") & trade["name"].isin(LEARNED_SYSTEMS)]
-    rows = rows[np.isfinite(rows["settling_mean_s"].to_numpy(dtype=float))]  # a run that never settles: no point
-    if not len(rows):
-        return []
-    beating = [r["name"] for _, r in rows.iterrows() if int(r["dominates"]) > 0]
-    undominated = [r["name"] for _, r in rows.iterrows() if int(r["dominated_by"]) == 0]
-    if beating:
-        verdict = f"{', '.join(beating)} dominate(s) at least one design of the classical front"
-    else:
-        verdict = "no learned system dominates any design of the classical front"
-    return [
-        f"**Learned systems against the front:** {verdict}; not dominated by any front design: "
-        f"{', '.join(undominated) or 'none'}.",
-        "",
-    ]
+    lines = []
+    for condition, group in trade.groupby("feedback", sort=False):
+        rows = group[(group["kind"] == "system") & group["name"].isin(LEARNED_SYSTEMS)]
+        if not len(rows):
+            continue
+        finite = np.isfinite(rows["settling_mean_s"].to_numpy(dtype=float))  # a run that never settles: no point
+        beating = [r["name"] for _, r in rows[finite].iterrows() if int(r["dominates"]) > 0]
+        undominated = [r["name"] for _, r in rows[finite].iterrows() if int(r["dominated_by"]) == 0]
+        unsettled = list(rows.loc[~finite, "name"])
+        if beating:
+            verdict = f"{', '.join(beating)} dominate(s) at least one design of the classical front"
+        else:
+            verdict = "no learned system dominates any design of the classical front"
+        lines += [
+            f"**Learned systems against the front ({condition}):** {verdict}; not dominated by any front design: "
+            f"{', '.join(undominated) or 'none'}"
+            + (f"; some run not settled, so no point: {', '.join(unsettled)}" if unsettled else "")
+            + ".",
+            "",
+        ]
+    return lines
