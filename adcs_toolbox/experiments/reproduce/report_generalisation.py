@@ -116,7 +116,8 @@ def training_envelopes(cfg: ReproConfig) -> dict:
     )
     copies = cfg.integrated_command_copies
     over_commands = (
-        f"the command {tuple(sc.euler_cmd_deg)}°, each flight also read at {copies} commands turned uniformly over SO(3)"
+        f"the command {tuple(sc.euler_cmd_deg)}°, each flight also read at {copies} commands turned uniformly "
+        "over SO(3)"
         if copies
         else cmd
     )
@@ -153,8 +154,8 @@ def outside_envelope(case: pd.Series, cfg: ReproConfig) -> str:
     parts = []
     command = tuple(float(v) for v in str(case["command_deg"]).strip("()").split(","))
     if not np.allclose(command, sc.euler_cmd_deg):
-        trained_over_commands = " but the integrated ANFIS, trained over commands" if cfg.integrated_command_copies else ""
-        parts.append(f"command (every learned system{trained_over_commands})")
+        over_commands = " but the integrated ANFIS, trained over commands" if cfg.integrated_command_copies else ""
+        parts.append(f"command (every learned system{over_commands})")
     if float(case["euler_deg"]) > cfg.mc_euler_deg:
         parts.append("initial error (controllers, integrated; observer beyond 25°)")
     rate = case["rate_radps"]
