@@ -195,10 +195,10 @@ def _tune(args: argparse.Namespace) -> int:
 
 
 def _estimate(args: argparse.Namespace) -> int:
-    from adcs_toolbox.experiments.estimate_job import estimate_job
+    from adcs_toolbox.experiments.estimate_job import OUTPUT_FILES, estimate_job
     from adcs_toolbox.experiments.scenario import check_output_path
 
-    check_output_path(args.out, "--out")
+    check_output_path(args.out, "--out", files=OUTPUT_FILES)
     scenario = _load_scenario(args)
     if args.model is not None and not os.path.isfile(args.model):
         raise _UsageError(f"--model {args.model!r} is not a file (a saved ANFIS observer .npz)")
@@ -218,14 +218,14 @@ def _estimate(args: argparse.Namespace) -> int:
 
 
 def _montecarlo(args: argparse.Namespace) -> int:
-    from adcs_toolbox.experiments.montecarlo_job import SYSTEM_CHOICES, montecarlo_job
+    from adcs_toolbox.experiments.montecarlo_job import OUTPUT_FILES, SYSTEM_CHOICES, montecarlo_job
     from adcs_toolbox.experiments.scenario import check_output_path
 
     key = (args.controller, args.observer)
     if key not in SYSTEM_CHOICES:
         choices = ", ".join(f"--controller {c} --observer {o}" for c, o in SYSTEM_CHOICES)
         raise _UsageError(f"unsupported combination; use one of: {choices}")
-    check_output_path(args.out, "--out")
+    check_output_path(args.out, "--out", files=OUTPUT_FILES)
     if args.models is not None and not os.path.isfile(os.path.join(args.models, "gains.json")):
         raise _UsageError(f"--models {args.models!r} is not a reproduce folder (no gains.json in it)")
     if SYSTEM_CHOICES[key].needs_models and args.models is None:
@@ -269,7 +269,7 @@ def _reproduce(args: argparse.Namespace) -> int:
     from adcs_toolbox.experiments.reproduce import ReproConfig, StepFailed, reproduce
     from adcs_toolbox.experiments.scenario import Scenario, check_output_path
 
-    check_output_path(args.out, "--out")
+    check_output_path(os.path.join(args.out, ".steps"), "--out")  # the folder and its step markers' folder
     cfg = ReproConfig.quick() if args.quick else ReproConfig()
     flags = {"seed": "--seed", "mc_runs": "--runs", "epochs": "--epochs", "disturbances": "--disturbances"}
     changes = {k: v for k, v in (("seed", args.seed), ("mc_runs", args.runs), ("epochs", args.epochs)) if v is not None}
@@ -293,11 +293,11 @@ def _reproduce(args: argparse.Namespace) -> int:
 
 
 def _detumble(args: argparse.Namespace) -> int:
-    from adcs_toolbox.experiments.detumble_job import detumble_job, report_lines
+    from adcs_toolbox.experiments.detumble_job import detumble_job, output_files, report_lines
     from adcs_toolbox.experiments.detumble_scenario import DetumbleScenario
     from adcs_toolbox.experiments.scenario import check_output_path
 
-    check_output_path(args.out, "--out")
+    check_output_path(args.out, "--out", files=output_files(args.runs) if isinstance(args.runs, int) else ())
     scenario = DetumbleScenario.from_toml(args.scenario) if args.scenario else DetumbleScenario()
     try:
         report = detumble_job(args.out, scenario=scenario, runs=args.runs, seed=args.seed, progress=not args.quiet)

@@ -52,7 +52,7 @@ def fis_from_text(text: str, *, source: str = "<text>") -> ANFISRegressor:
     """
     if not isinstance(text, str):
         raise InputTypeError(f"Expected `text` to be the .fis file's text (str), got {type(text).__name__}.")
-    system = parse_fis(text, source)
+    system = parse_fis(text.removeprefix("\ufeff"), source)  # a byte-order mark (a text read as UTF-8) is skipped
     d, k = system.bounds.shape[0], system.consequents.shape[2]
     n_mfs = [max(n, 1) for n in system.n_mfs]
     params = ANFISRegressor(
@@ -94,7 +94,7 @@ def read_fis(path: str | os.PathLike) -> ANFISRegressor:
     Parameters
     ----------
     path : str or os.PathLike
-        The file (UTF-8 text).
+        The file (UTF-8 text; a byte-order mark is skipped).
 
     Returns
     -------
@@ -107,7 +107,7 @@ def read_fis(path: str | os.PathLike) -> ANFISRegressor:
         If the file cannot be read, or naming the line of what is malformed or not representable.
     """
     try:
-        with open(path, encoding="utf-8") as fh:
+        with open(path, encoding="utf-8-sig") as fh:  # a byte-order mark is skipped
             text = fh.read()
     except (OSError, UnicodeDecodeError) as exc:
         raise ValidationError(f"Cannot read FIS file {str(path)!r}: {exc}") from None

@@ -202,8 +202,9 @@ def _system(sections: dict[str, _Section], source: str) -> dict:
         "k": _count(system, "NumOutputs", source, 1),
         "r": _count(system, "NumRules", source, 1),
     }
-    expected = ["System"] + [f"Input{j + 1}" for j in range(info["d"])]
-    expected += [f"Output{o + 1}" for o in range(info["k"])] + ["Rules"]
+    n = len(sections) + 1  # the first missing section lies within the first len(sections) + 1 of each kind
+    expected = ["System"] + [f"Input{j + 1}" for j in range(min(info["d"], n))]  # NumInputs=10**9 is one line
+    expected += [f"Output{o + 1}" for o in range(min(info["k"], n))] + ["Rules"]
     for name in expected:
         if name not in sections:
             raise _fail(source, None, f"lacks the [{name}] section (NumInputs={info['d']}, NumOutputs={info['k']}).")
@@ -216,12 +217,12 @@ def _system(sections: dict[str, _Section], source: str) -> dict:
 def _mfs(section: _Section, source: str) -> list[tuple[int, str, str, list[float]]]:
     """``(line, name, type, parameters)`` of each ``MFi`` of a section, checked against ``NumMFs``."""
     n = _count(section, "NumMFs", source, 0)
-    allowed = {"Name", "Range", "NumMFs"} | {f"MF{i + 1}" for i in range(n)}
-    for key, (line, _) in section.entries.items():
-        if key not in allowed:
+    for key, (line, _) in section.entries.items():  # by pattern, not a listed set: NumMFs=10**9 is one line
+        index = re.fullmatch(r"MF([1-9]\d*)", key)
+        if key not in ("Name", "Range", "NumMFs") and not (index and int(index.group(1)) <= n):
             raise _fail(source, line, f"unexpected key `{key}` in [{section.name}] (NumMFs={n}).")
     out = []
-    for i in range(n):
+    for i in range(n):  # the first MF missing is named (at most as many as the section's keys are read)
         line, value = _get(section, f"MF{i + 1}", source)
         match = _MF.match(value)
         if not match:

@@ -25,6 +25,7 @@ import contextlib
 import hashlib
 import os
 import pickle
+import stat
 import uuid
 import warnings
 from collections.abc import Iterator
@@ -60,7 +61,7 @@ def cache_root() -> Path:
     """
     env = os.environ.get(ENV)
     if env:
-        return Path(env)
+        return Path(env).expanduser()  # "~/..." is the home folder, never a folder named "~"
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
     return Path(base) / "adcs_toolbox" / "engine"
 
@@ -80,6 +81,23 @@ def _unusable(path: str | os.PathLike, exc: BaseException, consequence: str, roo
 def _damaged(path: str, why: str, removed: bool, root: Path) -> None:
     done = "removed it" if removed else "could not remove it"
     _warn(f"Ignored the damaged cache file {path} ({why}) and {done}; compiling anew, the run is unaffected", root)
+
+
+def _read_regular(path: str | os.PathLike) -> bytes:
+    """A cache file's bytes; a FIFO, device or other non-regular file is refused without blocking on it.
+
+    Raises
+    ------
+    FileNotFoundError
+        If there is no such file.
+    _Damaged
+        If ``path`` is not a regular file (a FIFO would block the read forever, a device never end).
+    """
+    fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    with os.fdopen(fd, "rb") as handle:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            raise _Damaged(str(path), "not a regular file")
+        return handle.read()
 
 
 def write_source(path: Path, text: str) -> bool:
@@ -102,17 +120,18 @@ def write_source(path: Path, text: str) -> bool:
         written gives one :class:`CacheWarning` naming it.
     """
     try:
-        found: str | None = path.read_bytes().decode("utf-8")
+        found: str | None = _read_regular(path).decode("utf-8")
+        held = f" (it held {len(found)} characters, not the loop's {len(text)})"
     except FileNotFoundError:
-        found = None
-    except (OSError, UnicodeDecodeError) as exc:
-        found = f"<unreadable: {type(exc).__name__}: {exc}>"
+        found, held = None, ""
+    except (OSError, UnicodeDecodeError, _Damaged) as exc:
+        found, held = f"<unreadable: {exc}>", ""
     if found == text:
         return True
     try:
         write_text_atomic(path, text)
     except OSError as exc:
-        what = "" if found is None else f" (it held {len(found)} characters, not the loop's {len(text)})"
+        what = "" if found is None else held
         _unusable(path, exc, f"compiling the loop in memory{what}; the run is unaffected", path.parent)
         return False
     if found is not None:
@@ -148,8 +167,7 @@ class _CheckedFiles(IndexDataCacheFile):
 
     def _load_index(self) -> dict:
         try:
-            with open(self._index_path, "rb") as handle:
-                raw = handle.read()
+            raw = _read_regular(self._index_path)
         except FileNotFoundError:
             return {}
         version, stamp, overloads = pickle.loads(_checked(self._index_path, raw))
@@ -162,8 +180,7 @@ class _CheckedFiles(IndexDataCacheFile):
 
     def _load_data(self, name: str) -> object:
         path = self._data_path(name)
-        with open(path, "rb") as handle:  # a missing file (a save under way elsewhere) is numba's OSError: recompile
-            raw = handle.read()
+        raw = _read_regular(path)  # a missing file (a save under way elsewhere) is numba's OSError: recompile
         return pickle.loads(_checked(path, raw))
 
     def _save_data(self, name: str, data: object) -> None:
@@ -329,6 +346,13 @@ def entries() -> dict:
     return {"folder": str(root), "exists": root.exists(), "kinds": kinds}
 
 
+def _ours(name: str) -> bool:
+    """A top-level file the toolbox writes: a loop, or a loop's temporary file (never a user's dot file)."""
+    return (name.startswith("adcs_engine_") and name.endswith(".py")) or (
+        name.startswith(".adcs_engine_") and name.endswith(".tmp")
+    )
+
+
 def clear() -> tuple:
     """Remove what the toolbox wrote in the cache: the generated loops, ``__pycache__/``, ``kernels/``.
 
@@ -343,7 +367,7 @@ def clear() -> tuple:
     kept = []
     for path in _files(root):
         rel = path.relative_to(root).parts
-        if rel[0] in ("__pycache__", "kernels") or (len(rel) == 1 and path.name.startswith(("adcs_engine_", "."))):
+        if rel[0] in ("__pycache__", "kernels") or (len(rel) == 1 and _ours(path.name)):
             try:
                 length = path.stat().st_size
                 path.unlink()

@@ -14,7 +14,7 @@ from numpy.typing import ArrayLike
 
 from adcs_toolbox.core.validation import as_array
 from adcs_toolbox.environment.time import gmst
-from adcs_toolbox.errors import ShapeError
+from adcs_toolbox.errors import ShapeError, ValidationError
 
 __all__ = ["R_EARTH_KM", "eci_to_ecef", "ecef_to_eci", "ecef_to_geodetic", "geodetic_to_ecef"]
 
@@ -107,7 +107,10 @@ def geodetic_to_ecef(lat_deg: ArrayLike, lon_deg: ArrayLike, alt_km: ArrayLike) 
     numpy.ndarray, shape (..., 3)
         Earth-fixed positions, km.
     """
-    lat, lon = np.deg2rad(as_array(lat_deg, "lat_deg")), np.deg2rad(as_array(lon_deg, "lon_deg"))
+    lat_deg = as_array(lat_deg, "lat_deg")
+    if np.any(np.abs(lat_deg) > 90.0):  # a latitude of 100° is a typo, not 80° on the other side
+        raise ValidationError(f"Expected `lat_deg` in [-90, 90] degrees, got {float(lat_deg[np.abs(lat_deg) > 90.0][0])!r}.")
+    lat, lon = np.deg2rad(lat_deg), np.deg2rad(as_array(lon_deg, "lon_deg"))
     h = as_array(alt_km, "alt_km")
     n = R_EARTH_KM / np.sqrt(1.0 - _E2 * np.sin(lat) ** 2)
     return np.stack(
@@ -130,6 +133,8 @@ def ecef_to_geodetic(r_ecef) -> tuple:
         ``(lat_deg, lon_deg, alt_km)``; Bowring's iteration, converged to < 1 mm.
     """
     r = as_array(r_ecef, "r_ecef", tail=(3,))
+    if np.any(np.linalg.norm(r, axis=-1) < 1.0):  # within 1 km of the centre: no latitude (it was NaN)
+        raise ValidationError("Expected `r_ecef` at least 1 km from the Earth's centre (km), got a point within it.")
     x, y, z = r[..., 0], r[..., 1], r[..., 2]
     p = np.hypot(x, y)
     lat = np.arctan2(z, p * (1 - _E2))

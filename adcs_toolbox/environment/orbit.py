@@ -140,6 +140,8 @@ class KeplerOrbit:
             if not np.isfinite(value):
                 raise ValidationError(f"Expected `{f.name}` to be finite, got {value!r}.")
             object.__setattr__(self, f.name, float(value))
+        if not 0.0 <= self.inclination_deg <= 180.0:  # as the TLE's: 400 is a typo, not 40
+            raise ValidationError(f"Expected `inclination_deg` in [0, 180] degrees, got {self.inclination_deg!r}.")
         e = nonnegative_float(self.eccentricity, "eccentricity")
         if e >= 1.0:
             raise ValidationError(f"Expected `eccentricity` in [0, 1) (a closed orbit), got {e!r}.")

@@ -152,6 +152,11 @@ def _save(fig: Any, path: Path) -> None:
     plt.close(fig)
 
 
+def output_files(runs: int) -> tuple:
+    """The files :func:`detumble_job` writes for ``runs`` runs (``detumble_times.png`` only for more than one)."""
+    return ("detumble.json", "mission.png", *(("detumble_times.png",) if runs > 1 else ()))
+
+
 def detumble_job(
     out_dir: str | PathLike,
     *,
@@ -188,6 +193,8 @@ def detumble_job(
         raise InputTypeError(f"Expected `scenario` to be a DetumbleScenario, got {type(sc).__name__}.")
     runs = positive_int(runs, "runs")
     out = writable_path(out_dir, "out_dir")
+    for name in output_files(runs):  # an existing folder or a read-only file in its place is refused before the runs
+        writable_path(out / name, "out_dir", kind="file")
     result = run_mission(sc, runs, seed=seed, chunk_size=chunk_size, progress=progress)
     report = mission_report(sc, result, seed=seed)
     out.mkdir(parents=True, exist_ok=True)

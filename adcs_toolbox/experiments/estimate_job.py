@@ -132,6 +132,10 @@ def _summaries(estimates: dict, truth: np.ndarray, rate: np.ndarray, skip: int) 
     return report, errors
 
 
+#: The files :func:`estimate_job` writes into its folder (each checked before the run).
+OUTPUT_FILES = ("estimate.json", "estimate.png")
+
+
 def estimate_job(
     out_dir: str | PathLike,
     *,
@@ -180,6 +184,8 @@ def estimate_job(
     """
     runs = positive_int(runs, "runs")
     out = writable_path(out_dir, "out_dir")
+    for name in OUTPUT_FILES:  # an existing folder or a read-only file in its place is refused before the run
+        writable_path(out / name, "out_dir", kind="file")
     sc = Scenario() if scenario is None else scenario
     models = {"observer": _observer_model(sc, model_path, seed)}
     res = simulate(

@@ -376,6 +376,10 @@ def _summary(table: Any, spec: SystemSpec, runs: int) -> dict:
     }
 
 
+#: The files :func:`montecarlo_job` writes into its folder (each checked before the runs).
+OUTPUT_FILES = ("montecarlo.csv", "summary.json", "montecarlo.png")
+
+
 def montecarlo_job(
     out_dir: str | PathLike,
     *,
@@ -429,6 +433,8 @@ def montecarlo_job(
     runs = positive_int(runs, "runs")
     chunk_size = positive_int(chunk_size, "chunk_size")
     out = writable_path(out_dir, "out_dir")
+    for name in OUTPUT_FILES:  # an existing folder or a read-only file in its place is refused before the runs
+        writable_path(out / name, "out_dir", kind="file")
     sc = Scenario() if scenario is None else scenario
     spec = monte_carlo_spec(system, actuator=actuator)
     gains, models = _study_inputs(spec, sc, models_dir)

@@ -314,10 +314,13 @@ def read_csv(path: str | os.PathLike) -> pd.DataFrame:
         )
     values = _numbers(where, names, np.array(body, dtype=str), 2)
     run = values[:, names.index("run")]
-    wrong = ~(np.isfinite(run) & (run >= 0) & (run == np.round(run)))
+    wrong = ~(np.isfinite(run) & (run >= 0) & (run == np.round(run)) & (run <= 2**53))  # 1e20 is no int64
     if wrong.any():
         i = int(np.argmax(wrong))
-        raise ValidationError(f"{where!r}, line {i + 2}, column 'run': expected a run index >= 0, got {body[i][0]!r}.")
+        raise ValidationError(
+            f"{where!r}, line {i + 2}, column 'run': expected a run index, a whole number in [0, 2**53], "
+            f"got {body[i][0]!r}."
+        )
     time = values[:, names.index("time")]
     if not np.isfinite(time).all():
         i = int(np.argmax(~np.isfinite(time)))

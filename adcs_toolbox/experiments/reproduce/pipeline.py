@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from adcs_toolbox.core.io import write_text_atomic
+from adcs_toolbox.core.validation import writable_path
 from adcs_toolbox.errors import ADCSError
 from adcs_toolbox.experiments.reproduce import disturbed, learning, steps
 from adcs_toolbox.experiments.reproduce.config import ReproConfig
@@ -473,6 +474,9 @@ def reproduce(
     cfg = ReproConfig() if cfg is None else cfg
     out = Path(out_dir)
     marks = out / ".steps"
+    writable_path(marks, "out_dir")  # a file named .steps, or under a file: refused by name, before any step
+    for step in steps_for(cfg):  # a marker that is a folder would be refused only after its step ran
+        writable_path(marks / f"{step.name}.json", "out_dir", kind="file")
     marks.mkdir(parents=True, exist_ok=True)
     fingerprint = _fingerprint(cfg)
     manifest: dict[str, Any] = {
