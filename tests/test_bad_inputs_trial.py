@@ -238,9 +238,9 @@ def test_an_inclination_outside_0_180_is_refused_by_key(tmp_path):
 
 
 def test_an_sgp4_orbit_without_its_lines_is_refused_naming_them(tmp_path):
-    with pytest.raises(ValidationError, match="`line1` and `line2`"):
+    with pytest.raises(InputTypeError, match="`line1` and `line2`"):
         Scenario.from_toml(_toml(tmp_path, '[orbit]\nkind = "sgp4"\n'))
-    with pytest.raises(ValidationError, match="`line1` and `line2`"):
+    with pytest.raises(InputTypeError, match="`line1` and `line2`"):
         DetumbleScenario.from_toml(_toml(tmp_path, '[orbit]\nkind = "sgp4"\n'))
 
 

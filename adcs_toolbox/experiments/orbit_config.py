@@ -99,7 +99,7 @@ def orbit_from_table(table: Any) -> Any:
         )
     missing = [key for key in ("line1", "line2") if name == "sgp4" and key not in values]
     if missing:
-        raise ValidationError(f"[orbit] kind 'sgp4' needs its TLE, `line1` and `line2` (missing {missing}).")
+        raise InputTypeError(f"[orbit] kind 'sgp4' needs its TLE, `line1` and `line2` (missing {missing}).")
     try:
         return kind(**values)
     except TypeError as exc:  # a wrong type inside the dataclass constructor
