@@ -120,8 +120,9 @@ def write_source(path: Path, text: str) -> bool:
         written gives one :class:`CacheWarning` naming it.
     """
     try:
-        found: str | None = _read_regular(path).decode("utf-8")
-        held = f" (it held {len(found)} characters, not the loop's {len(text)})"
+        source = _read_regular(path).decode("utf-8")
+        found: str | None = source
+        held = f" (it held {len(source)} characters, not the loop's {len(text)})"
     except FileNotFoundError:
         found, held = None, ""
     except (OSError, UnicodeDecodeError, _Damaged) as exc:

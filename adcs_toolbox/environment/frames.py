@@ -109,7 +109,8 @@ def geodetic_to_ecef(lat_deg: ArrayLike, lon_deg: ArrayLike, alt_km: ArrayLike) 
     """
     lat_deg = as_array(lat_deg, "lat_deg")
     if np.any(np.abs(lat_deg) > 90.0):  # a latitude of 100° is a typo, not 80° on the other side
-        raise ValidationError(f"Expected `lat_deg` in [-90, 90] degrees, got {float(lat_deg[np.abs(lat_deg) > 90.0][0])!r}.")
+        bad = float(lat_deg[np.abs(lat_deg) > 90.0][0])
+        raise ValidationError(f"Expected `lat_deg` in [-90, 90] degrees, got {bad!r}.")
     lat, lon = np.deg2rad(lat_deg), np.deg2rad(as_array(lon_deg, "lon_deg"))
     h = as_array(alt_km, "alt_km")
     n = R_EARTH_KM / np.sqrt(1.0 - _E2 * np.sin(lat) ** 2)
