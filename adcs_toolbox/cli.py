@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import os
 import sys
@@ -64,12 +65,10 @@ def _check_grid(args: argparse.Namespace, scenario: Any) -> None:
     """``--t-final-s`` a whole multiple of ``--dt-s`` (each defaulting to the scenario's)."""
     t_final = args.t_final_s if args.t_final_s is not None else scenario.t_final_s
     dt = args.dt_s if args.dt_s is not None else scenario.dt_s
-    from adcs_toolbox.core.validation import time_grid
-
-    try:  # a whole multiple >= 1, a normal (not subnormal) --dt-s, fewer steps than a float counts exactly
-        time_grid(t_final, dt)
+    try:  # the scenario's own grid check: a whole multiple >= 1, a normal --dt-s, fewer steps than 2**53
+        dataclasses.replace(scenario, t_final_s=t_final, dt_s=dt)
     except ValidationError as exc:
-        raise _in_flags(exc, {"t_final": "--t-final-s", "dt": "--dt-s"}, "") from None
+        raise _in_flags(exc, {"t_final_s": "--t-final-s", "dt_s": "--dt-s"}, "") from None
 
 
 def _load_scenario(args: argparse.Namespace) -> Any:

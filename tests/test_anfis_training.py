@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from adcs_toolbox.anfis import ANFISRegressor, _core
+from adcs_toolbox.anfis import ANFISRegressor, _core, _lstsq
 from adcs_toolbox.anfis.membership import FAMILIES, get_family
 from adcs_toolbox.errors import InputTypeError, ValidationError
 
@@ -54,7 +54,7 @@ def test_solver_paths_cover_direct_refined_and_qr():
     for cond, ridge, defect in [(1.0, 0.0, None), (1e5, 1e-10, None), (1.0, 0.0, "duplicate")]:
         a = design(rng, 400, 30, cond, defect)
         ay = np.concatenate((a, a[:, :2]), axis=1)
-        chol = _core._cholesky(ay.T @ ay, 30, ridge)
+        chol = _lstsq._cholesky(ay.T @ ay, 30, ridge)
         rconds.append(np.inf if chol is None else chol[2])
     assert rconds[0] >= _core.RCOND_REFINE
     assert _core.RCOND_MIN < rconds[1] < _core.RCOND_REFINE

@@ -141,7 +141,8 @@ def _report(tmp_path, frame):
 def test_one_runs_outcome_changes_the_printed_count(tmp_path):
     inside = _report(tmp_path, _frame(0.05))
     outside = _report(tmp_path, _frame(2.0))
-    row = "| command (15, 0, 0)° [named] | command (every learned system) |"
+    beyond = "command (every learned system but the integrated ANFIS, trained over commands)"
+    row = f"| command (15, 0, 0)° [named] | {beyond} |"
     assert f"{row} 3/3 | 3/3 |" in inside  # three sunlit runs each, all within 1°
     assert f"{row} 3/3 | 2/3 |" in outside
     assert "| command (15, 0, 0)° [named] | ANFIS | 2/3 | 2/3 | 1/1 | 1/1 |" in outside
