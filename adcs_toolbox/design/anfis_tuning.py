@@ -40,12 +40,12 @@ from typing import Any
 import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike
-from tqdm.auto import tqdm
 
 from adcs_toolbox.anfis import ANFISRegressor
 from adcs_toolbox.anfis.membership import get_family
 from adcs_toolbox.controllers.anfis_controller import ANFISController, controller_features
 from adcs_toolbox.core.attitude import quat_error_matrix
+from adcs_toolbox.core.progress import tqdm
 from adcs_toolbox.core.validation import (
     as_vector_batch,
     nonnegative_float,

@@ -40,12 +40,12 @@ from typing import Any
 import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike
-from tqdm.auto import tqdm
 
 from adcs_toolbox.controllers.anfis_controller import controller_features
 from adcs_toolbox.controllers.gains import PIDGains
 from adcs_toolbox.controllers.pid import QuaternionPID
 from adcs_toolbox.core.attitude import quat_error, quat_error_matrix, quat_normalize
+from adcs_toolbox.core.progress import tqdm
 from adcs_toolbox.core.validation import nonnegative_float, positive_float, positive_int
 from adcs_toolbox.design.cost import eq11_cost
 from adcs_toolbox.design.optimal_control_types import OptimalActions, OptimalTrajectories, TrainingSamples

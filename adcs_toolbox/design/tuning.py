@@ -37,10 +37,10 @@ from typing import Any
 import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike
-from tqdm.auto import tqdm
 
 from adcs_toolbox.controllers.gains import PIDGains
 from adcs_toolbox.core.attitude import as_unit_quat, quat_error_matrix
+from adcs_toolbox.core.progress import tqdm
 from adcs_toolbox.core.validation import as_vector_batch, positive_float, positive_int, time_grid
 from adcs_toolbox.design.linear import pole_placement_gains
 from adcs_toolbox.design.tuning_types import TuningCost, TuningResult

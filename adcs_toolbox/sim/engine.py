@@ -33,9 +33,9 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from tqdm.auto import tqdm
 
 from adcs_toolbox.core._kernels import all_finite_rows
+from adcs_toolbox.core.progress import tqdm
 from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.core.validation import check_memory, memory_budget_bytes, positive_int, time_grid
 from adcs_toolbox.errors import (

@@ -25,9 +25,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
-from tqdm.auto import tqdm
 
 from adcs_toolbox.core.io import write_atomic
+from adcs_toolbox.core.progress import tqdm
 from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.core.validation import check_memory, positive_int, time_grid
 from adcs_toolbox.errors import BackendError, InputTypeError, ValidationError

@@ -1,0 +1,40 @@
+"""The ``verdict`` directive: the verdict on the paper, as sentences built at build time from a committed summary.
+
+``docs/_data/verdict.json`` is :func:`adcs_toolbox.experiments.reproduce.summary.verdict_summary` of a named
+run; the directive renders :func:`~adcs_toolbox.experiments.reproduce.summary.verdict_sentences` of it as a
+bullet list (rebuilt when the JSON changes). Regenerate the JSON from a run's folder with
+``python -m adcs_toolbox.experiments.reproduce.summary OUT_DIR docs/_data/verdict.json``.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from docutils import nodes
+from sphinx.application import Sphinx
+from sphinx.util.docutils import SphinxDirective
+
+from adcs_toolbox.experiments.reproduce.summary import verdict_sentences
+
+SUMMARY = Path("_data") / "verdict.json"  # relative to the docs' source folder
+
+
+class VerdictDirective(SphinxDirective):
+    """``.. verdict::``: one bullet per sentence of the committed summary."""
+
+    has_content = False
+
+    def run(self) -> list[nodes.Node]:
+        path = Path(self.env.srcdir) / SUMMARY
+        self.env.note_dependency(str(path))
+        sentences = verdict_sentences(json.loads(path.read_text(encoding="utf-8")))
+        items = nodes.bullet_list(classes=["verdict"])
+        for sentence in sentences:
+            items += nodes.list_item("", nodes.paragraph(text=sentence))
+        return [items]
+
+
+def setup(app: Sphinx) -> dict:
+    app.add_directive("verdict", VerdictDirective)
+    return {"version": "1", "parallel_read_safe": True, "parallel_write_safe": True}
