@@ -8,6 +8,8 @@ verdict from ``_data/verdict.json``.
 import sys
 from pathlib import Path
 
+import sphinx.ext.autosummary
+
 import adcs_toolbox
 
 sys.path.insert(0, str(Path(__file__).resolve().parent / "_ext"))
@@ -32,6 +34,8 @@ html_static_path = ["_static"]
 # every module has `from __future__ import annotations`, so autodoc sees the string and maps it here)
 autosummary_generate = True
 autosummary_ignore_module_all = False
+# the summary tables cut a docstring's first sentence at ". "; the docstrings cite the paper's "Eq. 9", "Fig. 3"
+sphinx.ext.autosummary.WELL_KNOWN_ABBREVIATIONS += (" Eq.", " Eqs.", " Fig.", " Figs.")
 autodoc_default_options = {"members": True, "show-inheritance": False, "imported-members": False}
 autodoc_member_order = "bysource"
 autodoc_type_aliases = {"ArrayLike": "numpy.typing.ArrayLike", "NDArray": "numpy.typing.NDArray"}
@@ -44,6 +48,7 @@ napoleon_use_rtype = False
 nb_execution_mode = "force"
 nb_execution_timeout = 300
 nb_execution_raise_on_error = True
+nb_render_markdown_format = "gfm"  # Markdown outputs (IPython.display.Markdown) as Jupyter renders them: tables too
 myst_enable_extensions = ["dollarmath"]
 exclude_patterns = ["_build", "api/generated/*.rst~"]
 suppress_warnings = ["myst.header", "mystnb.unknown_mime_type", "ref.python", "autosummary"]

@@ -19,7 +19,7 @@ def _progress_class() -> type[std.tqdm]:
     if "ipykernel.zmqshell" in sys.modules:  # a Jupyter kernel (notebook, lab, VS Code)
         from tqdm import notebook
 
-        if notebook.IProgress is not None:  # ipywidgets is installed: the widget can draw
+        if getattr(notebook, "IProgress", None) is not None:  # ipywidgets is installed: the widget can draw
             return notebook.tqdm
     return std.tqdm
 

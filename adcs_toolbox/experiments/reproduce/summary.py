@@ -34,8 +34,14 @@ __all__ = ["FORMAT", "VERSION", "MC_THRESHOLD_DEG", "verdict_summary", "verdict_
 FORMAT = "adcs_toolbox.verdict"
 VERSION = 1
 MC_THRESHOLD_DEG = 0.02  # §5.3: the paper's claim for the integrated ANFIS, all three final Euler errors below it
-_INPUTS = ("manifest.json", "evaluation.json", "evaluation_series.npz", "monte_carlo.csv", "observers.json")
-_INPUTS += ("tradeoff.csv",)
+_INPUTS = (
+    "manifest.json",
+    "evaluation.json",
+    "evaluation_series.npz",
+    "monte_carlo.csv",
+    "observers.json",
+    "tradeoff.csv",
+)
 _OBSERVERS = ("ANFIS observer", "TRIAD", "MEKF")
 _SETTINGS_TEXT = {
     "quick": "the README's quick settings (adcs-toolbox reproduce --quick), a smoke run, not the paper's scale",
@@ -91,8 +97,8 @@ def _tradeoff(frame: pd.DataFrame) -> dict:
     """The systems' least mean fuel and shortest mean settling, and how many a front design dominates."""
     systems = frame[frame["kind"] == "system"]
     settled = systems[np.isfinite(systems["settling_mean_s"].to_numpy(dtype=float))]
-    fuel = systems.loc[systems["fuel_mean_Nms"].idxmin()]
-    fast = settled.loc[settled["settling_mean_s"].idxmin()] if len(settled) else None
+    fuel = systems.sort_values("fuel_mean_Nms", kind="stable").iloc[0]
+    fast = settled.sort_values("settling_mean_s", kind="stable").iloc[0] if len(settled) else None
     return {
         "systems": len(systems),
         "designs": int((frame["kind"] == "design").sum()),

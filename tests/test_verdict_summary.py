@@ -1,0 +1,204 @@
+"""The verdict summary: its numbers are the run's files', its sentences say the summary's numbers."""
+
+import copy
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from adcs_toolbox.errors import ValidationError
+from adcs_toolbox.experiments import Scenario
+from adcs_toolbox.experiments.reproduce import ReproConfig, reproduce
+from adcs_toolbox.experiments.reproduce.summary import (
+    FORMAT,
+    VERSION,
+    main,
+    verdict_sentences,
+    verdict_summary,
+)
+
+DOCS_SUMMARY = Path(__file__).resolve().parents[1] / "docs" / "_data" / "verdict.json"
+
+
+def _summary() -> dict:
+    """A summary as verdict_summary writes it, with numbers chosen so that each comparison is clear."""
+    return {
+        "format": FORMAT,
+        "version": VERSION,
+        "run": {
+            "settings": "full",
+            "command": "adcs-toolbox reproduce",
+            "commit": "abc1234",
+            "date": "2026-12-24",
+            "fingerprint": "0123456789abcdef",
+            "seed": 7,
+            "epochs": 30,
+            "dagger_rounds": 3,
+            "teacher_runs": 200,
+            "mc_runs": 200,
+        },
+        "table3": {
+            "nominal": {"ANFIS": {"ours_Nms": 1.1, "paper_Nms": 1.2475}, "PID": {"ours_Nms": 1.4, "paper_Nms": 1.3054}},
+            "noise": {"ANFIS": {"ours_Nms": 1.6, "paper_Nms": 1.2774}, "PID": {"ours_Nms": 1.5, "paper_Nms": 1.4830}},
+            "uncertainty": {
+                "ANFIS": {"ours_Nms": 1.9, "paper_Nms": 1.5831},
+                "PID": {"ours_Nms": 1.7, "paper_Nms": 1.7383},
+            },
+        },
+        "table4": {"anfis_faster": 2, "ties": 1, "cells": 9, "paper_anfis_faster": 8},
+        "monte_carlo": {"runs": 200, "threshold_deg": 0.02, "below": {"PID": 183, "integrated ANFIS": 151}},
+        "observers": {"runs": 16, "sunlit_rms_deg": {"ANFIS observer": 1.25, "TRIAD": 0.5, "MEKF": 0.0812}},
+        "tradeoff": {
+            "systems": 9,
+            "designs": 54,
+            "least_fuel": {"name": "PD baseline", "fuel_mean_Nms": 1.234},
+            "fastest": {"name": "PID", "settling_mean_s": 6.78},
+            "settled_systems": 8,
+            "dominated_systems": 5,
+        },
+    }
+
+
+def test_sentences_say_the_summarys_numbers():
+    s = _summary()
+    text = " ".join(verdict_sentences(s))
+    # ANFIS lower than the PID only in the nominal case (1.1 < 1.4); the paper's totals are lower in all three
+    assert "less fuel than the PID in 1 of 3 conditions, the paper reports 3 of 3" in text
+    assert "nominal 1.100 / 1.400 (paper 1.2475 / 1.3054)" in text
+    assert "faster than the PID in 2 of 9" in text and "in 1);" in text and "the paper reports 8 of 9" in text
+    assert "PID 183/200, integrated ANFIS 151/200" in text
+    assert "integrated ANFIS ends below 0.02° in every run is not met" in text
+    assert "ANFIS observer 1.25°, TRIAD 0.5°, MEKF 0.0812°" in text
+    assert "PD baseline's (1.234 N·m·s)" in text and "PID's (6.78 s)" in text
+    assert "5 of the 8 systems" in text and "front of 54 designs" in text
+    assert "commit abc1234, 2026-12-24, seed 7, 200 teacher flights, 30 ANFIS epochs, 3 DAgger rounds" in text
+    assert "full settings" in text and "smoke run" not in text
+
+
+@pytest.mark.parametrize(
+    ("path", "value", "before", "after"),
+    [
+        (("table3", "noise", "ANFIS", "ours_Nms"), 1.4, "in 1 of 3 conditions", "in 2 of 3 conditions"),
+        (("table4", "anfis_faster"), 5, "faster than the PID in 2 of 9", "faster than the PID in 5 of 9"),
+        (("monte_carlo", "below", "integrated ANFIS"), 200, "is not met here", "is met here"),
+        (("observers", "sunlit_rms_deg", "MEKF"), 0.5, "MEKF 0.0812°", "MEKF 0.5°"),
+        (("tradeoff", "dominated_systems"), 0, "5 of the 8 systems", "0 of the 8 systems"),
+        (("run", "settings"), "quick", "full settings", "smoke run"),
+    ],
+)
+def test_changing_a_number_in_the_summary_changes_the_sentence(path, value, before, after):
+    s = _summary()
+    assert before in " ".join(verdict_sentences(s))
+    node = s
+    for key in path[:-1]:
+        node = node[key]
+    node[path[-1]] = value
+    text = " ".join(verdict_sentences(s))
+    assert after in text and before not in text
+
+
+@pytest.mark.parametrize(
+    ("change", "name"),
+    [
+        (lambda s: s.update(format="other"), "format"),
+        (lambda s: s.update(version=VERSION + 1), "version"),
+        (lambda s: s.pop("observers"), "observers"),
+    ],
+)
+def test_a_summary_of_another_format_is_refused_by_name(change, name):
+    s = copy.deepcopy(_summary())
+    change(s)
+    with pytest.raises(ValidationError, match=name):
+        verdict_sentences(s)
+
+
+def test_a_folder_without_a_finished_run_is_refused_naming_the_files(tmp_path):
+    (tmp_path / "manifest.json").write_text("{}")
+    with pytest.raises(ValidationError, match="evaluation.json.*tradeoff.csv"):
+        verdict_summary(tmp_path)
+    target = tmp_path / "verdict.json"
+    with pytest.raises(ValidationError):
+        main([str(tmp_path), str(target)])
+    assert not target.exists()
+
+
+def test_the_committed_docs_summary_renders_and_names_its_run():
+    summary = json.loads(DOCS_SUMMARY.read_text(encoding="utf-8"))
+    sentences = verdict_sentences(summary)
+    run = summary["run"]
+    assert run["settings"] in ("quick", "full", "custom")
+    assert re.fullmatch(r"[0-9a-f]{7,40}(\+dirty)?", run["commit"])
+    assert f"commit {run['commit']}, {run['date']}" in sentences[0]
+
+
+TINY = ReproConfig(  # the reproduction tests' tiny configuration (tests/test_reproduce.py)
+    scenario=Scenario(t_final_s=4.0),
+    n_training=3,
+    epochs=1,
+    controller_rules=3,
+    observer_rules=3,
+    integrated_rules=3,
+    observer_times=4,
+    observer_per_time=40,
+    observer_epochs=2,
+    teacher_runs=6,
+    dagger_rounds=1,
+    dagger_runs=3,
+    selection_runs=3,
+    anfis_tuning_runs=2,
+    optimal_runs=3,
+    optimal_labels=5,
+    mc_runs=4,
+    tradeoff_omega_ns=(0.5, 0.9),
+    tradeoff_zetas=(0.9,),
+    tradeoff_lqr_weights=((1.0, 1.0),),
+    tradeoff_fuel_weights=(1.0,),
+    tradeoff_tuned_pid=False,
+)
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("verdict")
+    reproduce(out, TINY, progress=False, log=lambda _: None)
+    return out
+
+
+@pytest.mark.slow
+def test_summary_numbers_are_the_run_files_numbers(tiny_run, tmp_path):
+    target = tmp_path / "verdict.json"
+    assert main([str(tiny_run), str(target), "--commit", "abc1234"]) == 0
+    s = json.loads(target.read_text(encoding="utf-8"))
+    assert s["run"]["settings"] == "custom" and s["run"]["commit"] == "abc1234"
+    assert s["run"]["mc_runs"] == 4 and s["run"]["epochs"] == 1
+    evaluation = json.loads((tiny_run / "evaluation.json").read_text())
+    for cond, rows in s["table3"].items():
+        for system, row in rows.items():
+            assert row["ours_Nms"] == pytest.approx(sum(evaluation[f"{cond}|{system}"]["fuel_Nms"][0]), rel=1e-12)
+    assert s["table3"]["noise"]["PID"]["paper_Nms"] == 1.4830  # the paper's printed total
+    mc = pd.read_csv(tiny_run / "monte_carlo.csv")
+    for system, k in s["monte_carlo"]["below"].items():
+        finals = mc.loc[mc["system"] == system, ["final_phi_deg", "final_theta_deg", "final_psi_deg"]].to_numpy()
+        assert k == sum(all(v < 0.02 for v in row) for row in finals)
+    assert s["monte_carlo"]["runs"] == 4
+    observers = json.loads((tiny_run / "observers.json").read_text())
+    assert s["observers"]["sunlit_rms_deg"]["TRIAD"] == observers["observers"]["TRIAD"]["sunlit"]["rms_deg"]
+    trade = pd.read_csv(tiny_run / "tradeoff.csv")
+    systems = trade[trade["kind"] == "system"]
+    assert s["tradeoff"]["least_fuel"]["fuel_mean_Nms"] == systems["fuel_mean_Nms"].min()
+    assert s["tradeoff"]["systems"] == len(systems)
+    settled = systems[np.isfinite(systems["settling_mean_s"])]
+    assert s["tradeoff"]["dominated_systems"] == int((settled["dominated_by"] > 0).sum())
+    assert len(verdict_sentences(s)) == 6
+
+
+def test_the_presets_are_named_by_their_configuration():
+    from adcs_toolbox.experiments.reproduce.summary import _settings
+
+    as_json = lambda cfg: json.loads(json.dumps(cfg.to_dict(), default=str))
+    assert _settings(as_json(ReproConfig.quick())) == "quick"
+    assert _settings(as_json(ReproConfig())) == "full"
+    assert _settings(as_json(ReproConfig.quick(mc_runs=3))) == "custom"
