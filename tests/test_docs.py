@@ -5,6 +5,7 @@ built HTML and check what a reader sees: tables rendered as tables, no machine p
 outputs, every tutorial's figures, the landing page's figure and verdict, the API's signatures and footer.
 """
 
+import importlib.util
 import json
 import re
 import subprocess
@@ -207,3 +208,30 @@ def test_the_api_is_one_page_per_package_with_readable_signatures(site):
     assert not expanded, f"ArrayLike expanded into its union in {expanded}"
     attitude = _flat(_read(out / "api" / "generated" / "adcs_toolbox.core.attitude.html").text)
     assert re.search(r"euler321_to_quat\s*\(\s*angles\s*:\s*ArrayLike", attitude)
+
+
+# a kernel's modules loaded, every warning recorded (not raised: tqdm.autonotebook catches what it raises)
+_IN_A_KERNEL = (
+    "import warnings; import ipykernel.zmqshell; w = warnings.catch_warnings(record=True); seen = w.__enter__(); "
+    "warnings.simplefilter('always'); "
+)
+
+
+@pytest.mark.parametrize(
+    ("module", "warns"),
+    [("tqdm.auto", True), ("adcs_toolbox.core.progress", False)],
+)
+def test_progress_bars_import_quietly_in_a_kernel_without_ipywidgets(module, warns):
+    """In a Jupyter kernel without ipywidgets, ``tqdm.auto`` warns at import (the docs showed it); ours does not."""
+    pytest.importorskip("ipykernel")
+    if importlib.util.find_spec("ipywidgets") is not None:
+        pytest.skip("ipywidgets is installed: the widget bar draws")
+    code = _IN_A_KERNEL + (
+        f"import {module} as m; import tqdm.std; "
+        "print(issubclass(m.tqdm, tqdm.std.tqdm), [str(x.message) for x in seen])"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=120)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    is_text_bar, messages = proc.stdout.strip().split(" ", 1)
+    assert is_text_bar == "True"
+    assert ("IProgress not found" in messages) is warns, messages
