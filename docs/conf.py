@@ -46,7 +46,7 @@ napoleon_google_docstring = False
 napoleon_use_rtype = False
 
 nb_execution_mode = "force"
-nb_execution_timeout = 300
+nb_execution_timeout = 900  # per cell, s: notebook 08's first cell took over 300 s on a loaded 2-core machine
 nb_execution_raise_on_error = True
 nb_render_markdown_format = "gfm"  # Markdown outputs (IPython.display.Markdown) as Jupyter renders them: tables too
 myst_enable_extensions = ["dollarmath"]

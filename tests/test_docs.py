@@ -77,7 +77,7 @@ def _flat(parts: list[str]) -> str:
 
 @pytest.fixture(scope="module")
 def site(tmp_path_factory):
-    """The built HTML folder (one Sphinx build for the module, notebooks executed)."""
+    """The built HTML folder (one Sphinx build for the module, notebooks executed, warnings as errors)."""
     pytest.importorskip("myst_nb")
     out = tmp_path_factory.mktemp("docs") / "html"
     proc = subprocess.run(
@@ -87,17 +87,19 @@ def site(tmp_path_factory):
         timeout=1800,
         cwd=ROOT,
     )
-    return out, proc
+    assert proc.returncode == 0, proc.stderr[-4000:]
+    return out
 
 
 def _pages(out: Path) -> list[Path]:
-    return sorted(p for p in out.rglob("*.html") if "_static" not in p.parts and "_sources" not in p.parts)
+    pages = sorted(p for p in out.rglob("*.html") if "_static" not in p.parts and "_sources" not in p.parts)
+    assert len(pages) > len(TUTORIALS), pages  # the tutorials, guides and API pages are all there
+    return pages
 
 
 @pytest.mark.slow
 def test_sphinx_build_has_no_warnings(site):
-    out, proc = site
-    assert proc.returncode == 0, proc.stderr[-4000:]
+    out = site  # built with -W: any warning fails the fixture
     assert (out / "api.html").exists()
     for name in TUTORIALS:
         assert (out / "tutorials" / f"{name}.html").exists(), name
@@ -105,7 +107,7 @@ def test_sphinx_build_has_no_warnings(site):
 
 @pytest.mark.slow
 def test_no_page_shows_a_raw_markdown_table(site):
-    out, _ = site
+    out = site
     raw = {}
     for p in _pages(out):
         if m := _PIPE_ROW.search("".join(_read(p).prose)):
@@ -115,7 +117,7 @@ def test_no_page_shows_a_raw_markdown_table(site):
 
 @pytest.mark.slow
 def test_no_page_shows_a_machine_path(site):
-    out, _ = site
+    out = site
     found = {}
     for p in _pages(out):
         text = "".join(_read(p).text)
@@ -126,7 +128,7 @@ def test_no_page_shows_a_machine_path(site):
 
 @pytest.mark.slow
 def test_no_cell_output_carries_a_warning(site):
-    out, _ = site
+    out = site
     found = {}
     for name in TUTORIALS:
         outputs = "".join(_read(out / "tutorials" / f"{name}.html").outputs)
@@ -143,7 +145,7 @@ def _png_outputs(notebook: Path) -> int:
 @pytest.mark.slow
 def test_every_tutorial_shows_its_figures(site):
     """Each executed notebook's PNG outputs are images of its page, and each image file is there."""
-    out, _ = site
+    out = site
     executed = out.parent / "jupyter_execute" / "tutorials"
     for name in TUTORIALS:
         page = _read(out / "tutorials" / f"{name}.html")
@@ -170,7 +172,7 @@ def test_the_landing_page_gives_the_readmes_two_commands():
 def test_the_landing_page_has_its_figure_commands_and_verdict(site):
     from adcs_toolbox.experiments.reproduce.summary import verdict_sentences
 
-    out, _ = site
+    out = site
     page = _read(out / "index.html")
     figures = [src for src in page.images if src.endswith("closed_loop.png")]
     assert figures and (out / figures[0]).is_file()
@@ -189,7 +191,7 @@ def test_the_landing_page_has_its_figure_commands_and_verdict(site):
 def test_the_footer_names_copyright_and_version(site):
     import adcs_toolbox
 
-    out, _ = site
+    out = site
     text = _flat(_read(out / "index.html").text)
     assert "© Copyright 2026, adcs_toolbox developers." in text
     assert "©. |" not in text
@@ -198,7 +200,7 @@ def test_the_footer_names_copyright_and_version(site):
 
 @pytest.mark.slow
 def test_the_api_is_one_page_per_package_with_readable_signatures(site):
-    out, _ = site
+    out = site
     for module in ("adcs_toolbox.core.attitude", "adcs_toolbox.sim", "adcs_toolbox.controllers", "adcs_toolbox.anfis"):
         assert (out / "api" / "generated" / f"{module}.html").is_file(), module
     api = _flat(_read(out / "api.html").text)

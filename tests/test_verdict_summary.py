@@ -72,8 +72,8 @@ def test_sentences_say_the_summarys_numbers():
     assert "PID 183/200, integrated ANFIS 151/200" in text
     assert "integrated ANFIS ends below 0.02° in every run is not met" in text
     assert "ANFIS observer 1.25°, TRIAD 0.5°, MEKF 0.0812°" in text
-    assert "PD baseline's (1.234 N·m·s)" in text and "PID's (6.78 s)" in text
-    assert "5 of the 8 systems" in text and "front of 54 designs" in text
+    assert "least mean fuel: PD baseline (1.234 N·m·s)" in text and "shortest mean settling: PID (6.78 s)" in text
+    assert "of the 8 systems that settled in every run, 5 are dominated" in text and "front of 54 designs" in text
     assert "commit abc1234, 2026-12-24, seed 7, 200 teacher flights, 30 ANFIS epochs, 3 DAgger rounds" in text
     assert "full settings" in text and "smoke run" not in text
 
@@ -85,7 +85,7 @@ def test_sentences_say_the_summarys_numbers():
         (("table4", "anfis_faster"), 5, "faster than the PID in 2 of 9", "faster than the PID in 5 of 9"),
         (("monte_carlo", "below", "integrated ANFIS"), 200, "is not met here", "is met here"),
         (("observers", "sunlit_rms_deg", "MEKF"), 0.5, "MEKF 0.0812°", "MEKF 0.5°"),
-        (("tradeoff", "dominated_systems"), 0, "5 of the 8 systems", "0 of the 8 systems"),
+        (("tradeoff", "dominated_systems"), 1, "run, 5 are dominated", "run, 1 is dominated"),
         (("run", "settings"), "quick", "full settings", "smoke run"),
     ],
 )

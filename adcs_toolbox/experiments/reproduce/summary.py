@@ -264,13 +264,14 @@ def _tradeoff_sentence(trade: dict) -> str:
     fastest = (
         "no system settled in every run"
         if fast is None
-        else f"the shortest mean settling is {fast['name']}'s ({fast['settling_mean_s']:.2f} s)"
+        else f"the shortest mean settling: {fast['name']} ({fast['settling_mean_s']:.2f} s)"
     )
+    k = trade["dominated_systems"]
     return (
-        f"Trade-off over the Monte Carlo starts: of the {trade['systems']} systems, the least mean fuel is "
-        f"{trade['least_fuel']['name']}'s ({trade['least_fuel']['fuel_mean_Nms']:.3f} N·m·s) and {fastest}; "
-        f"{trade['dominated_systems']} of the {trade['settled_systems']} systems that settled in every run are "
-        f"dominated (more fuel and slower) by a classical design on the front of {trade['designs']} designs."
+        f"Trade-off over the Monte Carlo starts, {trade['systems']} systems: the least mean fuel: "
+        f"{trade['least_fuel']['name']} ({trade['least_fuel']['fuel_mean_Nms']:.3f} N·m·s); {fastest}; of the "
+        f"{trade['settled_systems']} systems that settled in every run, {k} {'is' if k == 1 else 'are'} dominated "
+        f"(more fuel and slower) by a classical design on the front of {trade['designs']} designs."
     )
 
 
