@@ -7,6 +7,7 @@ outputs, every tutorial's figures, the landing page's figure and verdict, the AP
 
 import importlib.util
 import json
+import os
 import re
 import subprocess
 import sys
@@ -80,12 +81,15 @@ def site(tmp_path_factory):
     """The built HTML folder (one Sphinx build for the module, notebooks executed, warnings as errors)."""
     pytest.importorskip("myst_nb")
     out = tmp_path_factory.mktemp("docs") / "html"
+    # the notebooks' kernels import this checkout's package, as autodoc does (not another installed copy)
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, (str(ROOT), os.environ.get("PYTHONPATH"))))}
     proc = subprocess.run(
         [sys.executable, "-m", "sphinx", "-W", "--keep-going", "-b", "html", "-q", str(DOCS), str(out)],
         capture_output=True,
         text=True,
         timeout=1800,
         cwd=ROOT,
+        env=env,
     )
     assert proc.returncode == 0, proc.stderr[-4000:]
     return out
