@@ -73,7 +73,9 @@ def _read(path: Path) -> _Page:
 
 
 def _flat(parts: list[str]) -> str:
-    return re.sub(r"\s+", " ", "".join(parts))
+    """Text with whitespace runs as one space and typographic quotes (docutils' smartquotes) as ASCII."""
+    text = "".join(parts).translate(str.maketrans("‘’“”", "''\"\""))
+    return re.sub(r"\s+", " ", text)
 
 
 @pytest.fixture(scope="module")
@@ -187,7 +189,7 @@ def test_the_landing_page_has_its_figure_commands_and_verdict(site):
     sentences = verdict_sentences(summary)
     assert len(sentences) >= 5
     for sentence in sentences:
-        assert _flat([sentence]) in text, sentence
+        assert _flat([sentence.replace("`", "")]) in text, sentence  # backticks: code, not text
     assert f"commit {summary['run']['commit']}" in text
 
 

@@ -2,7 +2,8 @@
 
 ``docs/_data/verdict.json`` is :func:`adcs_toolbox.experiments.reproduce.summary.verdict_summary` of a named
 run; the directive renders :func:`~adcs_toolbox.experiments.reproduce.summary.verdict_sentences` of it as a
-bullet list (rebuilt when the JSON changes). Regenerate the JSON from a run's folder with
+bullet list (rebuilt when the JSON changes), the sentences' backticked commands as code. Regenerate the JSON
+from a run's folder with
 ``python -m adcs_toolbox.experiments.reproduce.summary OUT_DIR docs/_data/verdict.json``.
 """
 
@@ -31,7 +32,11 @@ class VerdictDirective(SphinxDirective):
         sentences = verdict_sentences(json.loads(path.read_text(encoding="utf-8")))
         items = nodes.bullet_list(classes=["verdict"])
         for sentence in sentences:
-            items += nodes.list_item("", nodes.paragraph(text=sentence))
+            paragraph = nodes.paragraph()
+            for i, part in enumerate(sentence.split("`")):  # `command` as code, kept from smart quotes and dashes
+                if part:
+                    paragraph += nodes.literal(part, part) if i % 2 else nodes.Text(part)
+            items += nodes.list_item("", paragraph)
         return [items]
 
 

@@ -44,8 +44,8 @@ _INPUTS = (
 )
 _OBSERVERS = ("ANFIS observer", "TRIAD", "MEKF")
 _SETTINGS_TEXT = {
-    "quick": "the README's quick settings (adcs-toolbox reproduce --quick), a smoke run, not the paper's scale",
-    "full": "the full settings (adcs-toolbox reproduce)",
+    "quick": "the README's quick settings (`adcs-toolbox reproduce --quick`), a smoke run, not the paper's scale",
+    "full": "the full settings (`adcs-toolbox reproduce`)",
     "custom": "custom settings (see the run's manifest.json)",
 }
 
@@ -288,6 +288,7 @@ def verdict_sentences(summary: dict) -> list[str]:
     list of str
         The run it comes from, then fuel (Table 3), settling (Table 4), the Monte Carlo,
         the observers and the fuel–settling trade-off; every number is one of the summary's.
+        Commands are in backticks (Markdown code).
 
     Raises
     ------
