@@ -41,6 +41,7 @@ autodoc_member_order = "bysource"
 autodoc_type_aliases = {"ArrayLike": "ArrayLike", "NDArray": "NDArray"}  # numpy.typing's, shown by their names
 autodoc_typehints_format = "short"
 python_use_unqualified_type_names = True
+add_module_names = False  # `quat_multiply(p, q)` under its module's title, not the dotted path again
 napoleon_numpy_docstring = True
 napoleon_google_docstring = False
 napoleon_use_rtype = False
