@@ -4,6 +4,7 @@ import json
 import re
 from dataclasses import replace
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -455,3 +456,34 @@ def test_the_ablation_step_writes_a_table_and_sentences_per_learned_model(tiny_r
     gap = record["observer"]["rows"]["ANFIS observer"]["sunlit_rms_deg"]
     assert f"sunlit attitude RMS {gap:.3g}°" in report
     assert all(row["parameters"] == 0 for name, row in record["controllers"]["rows"].items() if "no fitted" in name)
+
+
+def test_verdict_summary_numbers_are_the_run_files_numbers(tiny_run, tmp_path):
+    """The docs' verdict summary (reproduce.summary) of a finished run holds that run's own numbers."""
+    from adcs_toolbox.experiments.reproduce.summary import main, verdict_sentences
+
+    tiny_run = tiny_run[0]
+    target = tmp_path / "verdict.json"
+    assert main([str(tiny_run), str(target), "--commit", "abc1234"]) == 0
+    s = json.loads(target.read_text(encoding="utf-8"))
+    assert s["run"]["settings"] == "custom" and s["run"]["commit"] == "abc1234"
+    assert s["run"]["mc_runs"] == 4 and s["run"]["epochs"] == 1
+    evaluation = json.loads((tiny_run / "evaluation.json").read_text())
+    for cond, rows in s["table3"].items():
+        for system, row in rows.items():
+            assert row["ours_Nms"] == pytest.approx(sum(evaluation[f"{cond}|{system}"]["fuel_Nms"][0]), rel=1e-12)
+    assert s["table3"]["noise"]["PID"]["paper_Nms"] == 1.4830  # the paper's printed total
+    mc = pd.read_csv(tiny_run / "monte_carlo.csv")
+    for system, k in s["monte_carlo"]["below"].items():
+        finals = mc.loc[mc["system"] == system, ["final_phi_deg", "final_theta_deg", "final_psi_deg"]].to_numpy()
+        assert k == sum(all(v < 0.02 for v in row) for row in finals)
+    assert s["monte_carlo"]["runs"] == 4
+    observers = json.loads((tiny_run / "observers.json").read_text())
+    assert s["observers"]["sunlit_rms_deg"]["TRIAD"] == observers["observers"]["TRIAD"]["sunlit"]["rms_deg"]
+    trade = pd.read_csv(tiny_run / "tradeoff.csv")
+    systems = trade[trade["kind"] == "system"]
+    assert s["tradeoff"]["least_fuel"]["fuel_mean_Nms"] == systems["fuel_mean_Nms"].min()
+    assert s["tradeoff"]["systems"] == len(systems)
+    settled = systems[np.isfinite(systems["settling_mean_s"])]
+    assert s["tradeoff"]["dominated_systems"] == int((settled["dominated_by"] > 0).sum())
+    assert len(verdict_sentences(s)) == 6

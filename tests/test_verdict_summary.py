@@ -5,13 +5,10 @@ import json
 import re
 from pathlib import Path
 
-import numpy as np
-import pandas as pd
 import pytest
 
 from adcs_toolbox.errors import ValidationError
-from adcs_toolbox.experiments import Scenario
-from adcs_toolbox.experiments.reproduce import ReproConfig, reproduce
+from adcs_toolbox.experiments.reproduce import ReproConfig
 from adcs_toolbox.experiments.reproduce.summary import (
     FORMAT,
     VERSION,
@@ -132,67 +129,6 @@ def test_the_committed_docs_summary_renders_and_names_its_run():
     assert run["settings"] in ("quick", "full", "custom")
     assert re.fullmatch(r"[0-9a-f]{7,40}(\+dirty)?", run["commit"])
     assert f"commit {run['commit']}, {run['date']}" in sentences[0]
-
-
-TINY = ReproConfig(  # the reproduction tests' tiny configuration (tests/test_reproduce.py)
-    scenario=Scenario(t_final_s=4.0),
-    n_training=3,
-    epochs=1,
-    controller_rules=3,
-    observer_rules=3,
-    integrated_rules=3,
-    observer_times=4,
-    observer_per_time=40,
-    observer_epochs=2,
-    teacher_runs=6,
-    dagger_rounds=1,
-    dagger_runs=3,
-    selection_runs=3,
-    anfis_tuning_runs=2,
-    optimal_runs=3,
-    optimal_labels=5,
-    mc_runs=4,
-    tradeoff_omega_ns=(0.5, 0.9),
-    tradeoff_zetas=(0.9,),
-    tradeoff_lqr_weights=((1.0, 1.0),),
-    tradeoff_fuel_weights=(1.0,),
-    tradeoff_tuned_pid=False,
-)
-
-
-@pytest.fixture(scope="module")
-def tiny_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("verdict")
-    reproduce(out, TINY, progress=False, log=lambda _: None)
-    return out
-
-
-@pytest.mark.slow
-def test_summary_numbers_are_the_run_files_numbers(tiny_run, tmp_path):
-    target = tmp_path / "verdict.json"
-    assert main([str(tiny_run), str(target), "--commit", "abc1234"]) == 0
-    s = json.loads(target.read_text(encoding="utf-8"))
-    assert s["run"]["settings"] == "custom" and s["run"]["commit"] == "abc1234"
-    assert s["run"]["mc_runs"] == 4 and s["run"]["epochs"] == 1
-    evaluation = json.loads((tiny_run / "evaluation.json").read_text())
-    for cond, rows in s["table3"].items():
-        for system, row in rows.items():
-            assert row["ours_Nms"] == pytest.approx(sum(evaluation[f"{cond}|{system}"]["fuel_Nms"][0]), rel=1e-12)
-    assert s["table3"]["noise"]["PID"]["paper_Nms"] == 1.4830  # the paper's printed total
-    mc = pd.read_csv(tiny_run / "monte_carlo.csv")
-    for system, k in s["monte_carlo"]["below"].items():
-        finals = mc.loc[mc["system"] == system, ["final_phi_deg", "final_theta_deg", "final_psi_deg"]].to_numpy()
-        assert k == sum(all(v < 0.02 for v in row) for row in finals)
-    assert s["monte_carlo"]["runs"] == 4
-    observers = json.loads((tiny_run / "observers.json").read_text())
-    assert s["observers"]["sunlit_rms_deg"]["TRIAD"] == observers["observers"]["TRIAD"]["sunlit"]["rms_deg"]
-    trade = pd.read_csv(tiny_run / "tradeoff.csv")
-    systems = trade[trade["kind"] == "system"]
-    assert s["tradeoff"]["least_fuel"]["fuel_mean_Nms"] == systems["fuel_mean_Nms"].min()
-    assert s["tradeoff"]["systems"] == len(systems)
-    settled = systems[np.isfinite(systems["settling_mean_s"])]
-    assert s["tradeoff"]["dominated_systems"] == int((settled["dominated_by"] > 0).sum())
-    assert len(verdict_sentences(s)) == 6
 
 
 def test_the_presets_are_named_by_their_configuration():
