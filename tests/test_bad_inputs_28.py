@@ -439,8 +439,17 @@ def _relabelled(response, **changes):
         (lambda r: {"output_labels": [*r.output_labels[:-1], r.output_labels[0]]}, "distinct"),
         (lambda r: {"time": r.time[::-1]}, "increasing"),
         (lambda r: {"time": np.append(r.time[:-1], np.nan)}, "finite"),
+        (lambda r: {"outputs": np.where(np.arange(r.y.shape[-1]) >= 3, np.nan, r.y)}, "finite.*at t = 0.75 s"),
     ],
-    ids=["renamed states", "fewer states", "a foreign output", "a repeated output", "time reversed", "NaN time"],
+    ids=[
+        "renamed states",
+        "fewer states",
+        "a foreign output",
+        "a repeated output",
+        "time reversed",
+        "NaN time",
+        "NaN outputs (a diverged integration)",
+    ],
 )
 def test_from_control_refuses_a_response_of_another_shape(body_response, change, message):
     _, response = body_response

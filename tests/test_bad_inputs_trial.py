@@ -378,3 +378,20 @@ def test_new_inputs_are_refused_by_name(tmp_path, call, error, message):
 def test_the_trial_corpus_size():
     cases = len(REFUSED) + 10 + 3 + 1 + 1 + 3 + 2 + 2  # parametrized tables and the multi-case tests above
     assert cases >= 45
+
+
+@pytest.mark.parametrize(
+    ("r", "sun", "name"),
+    [
+        ([-1.0, 0.0, 0.0], [1.0, 0.0, 0.0], "r_eci_km"),  # a unit vector, not km: used to say "not in shadow"
+        ([[-7000.0, 0.0, 0.0], [0.0, 0.0, 0.0]], [1.0, 0.0, 0.0], "r_eci_km"),  # the Earth's centre
+        ([-7000.0, 0.0, 0.0], [2.0, 0.0, 0.0], "sun_unit"),  # not a unit vector
+    ],
+    ids=["unit vector as position", "Earth's centre", "sun not unit"],
+)
+def test_in_eclipse_refuses_positions_within_the_earth_and_a_sun_not_unit(r, sun, name):
+    from adcs_toolbox.environment import in_eclipse
+
+    with pytest.raises(ValidationError, match=name):
+        in_eclipse(r, sun)
+    assert in_eclipse([-7000.0, 0.0, 0.0], [1.0, 0.0, 0.0])  # behind the Earth, within its radius of the axis

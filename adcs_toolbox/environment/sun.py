@@ -7,6 +7,7 @@ import numpy as np
 from adcs_toolbox.core.validation import as_array
 from adcs_toolbox.environment.frames import R_EARTH_KM
 from adcs_toolbox.environment.time import DateLike, julian_centuries, julian_date
+from adcs_toolbox.errors import ValidationError
 
 __all__ = ["sun_direction", "sun_direction_jd", "sun_distance_au", "in_eclipse", "AU_KM"]
 
@@ -71,8 +72,28 @@ def in_eclipse(r_eci_km, sun_unit) -> np.ndarray:
     -------
     numpy.ndarray of bool, shape (...)
         True behind the Earth (``r·s < 0``) within one Earth radius of the shadow axis.
+
+    Raises
+    ------
+    ValidationError
+        A position within the Earth (``|r| < R_EARTH_KM``: the shadow test means nothing there; a unit
+        vector passed as ``r_eci_km`` is the usual cause), or a ``sun_unit`` not of unit length.
     """
-    return _in_eclipse(as_array(r_eci_km, "r_eci_km", tail=(3,)), as_array(sun_unit, "sun_unit", tail=(3,)))
+    r = as_array(r_eci_km, "r_eci_km", tail=(3,))
+    s = as_array(sun_unit, "sun_unit", tail=(3,))
+    inside = np.linalg.norm(r, axis=-1) < R_EARTH_KM
+    if np.any(inside):
+        first = r.reshape(-1, 3)[int(np.argmax(inside.reshape(-1)))]
+        raise ValidationError(
+            f"Expected `r_eci_km` outside the Earth (|r| >= {R_EARTH_KM} km), got {first.tolist()} "
+            f"(|r| = {np.linalg.norm(first):.6g} km): positions are in km, not unit vectors."
+        )
+    norms = np.linalg.norm(s, axis=-1)
+    if not np.all(np.abs(norms - 1.0) <= 1e-6):
+        raise ValidationError(
+            f"Expected `sun_unit` of unit length, got lengths from {norms.min():.6g} to {norms.max():.6g}."
+        )
+    return _in_eclipse(r, s)
 
 
 def _in_eclipse(r: np.ndarray, s: np.ndarray) -> np.ndarray:

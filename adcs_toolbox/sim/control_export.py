@@ -362,6 +362,14 @@ def from_control(response: control.TimeResponseData, diagram: Diagram) -> Simula
     time = _checked_time(response, y.shape[-1])
     index = {label: j for j, label in enumerate(response.output_labels or ())}
     _check_labels(response, diagram)
+    finite = np.isfinite(y).all(axis=1)  # (outputs, T)
+    if not finite.all():
+        j, k = np.argwhere(~finite)[0]
+        label = (response.output_labels or [f"y[{j}]"] * (j + 1))[j]
+        raise ValidationError(
+            f"Expected `response` outputs to be finite, got {y[j, :, k].tolist()} in {label!r} at t = {time[k]:g} s "
+            "(did the integration diverge?)."
+        )
     ports = diagram.output_ports()
     data = {}
     for key, port in ports.items():
