@@ -89,7 +89,7 @@ def in_eclipse(r_eci_km, sun_unit) -> np.ndarray:
             f"(|r| = {np.linalg.norm(first):.6g} km): positions are in km, not unit vectors."
         )
     norms = np.linalg.norm(s, axis=-1)
-    if not np.all(np.abs(norms - 1.0) <= 1e-6):
+    if not np.all(np.abs(norms - 1.0) <= 1e-3):  # unit to float32 rounding and interpolation, not a raw vector
         raise ValidationError(
             f"Expected `sun_unit` of unit length, got lengths from {norms.min():.6g} to {norms.max():.6g}."
         )
