@@ -38,7 +38,8 @@ def _controller_sentences(rec: dict) -> list:
             )
         out.append(
             f"* **{name}** ({r['parameters']} fitted parameters) {what}; one global linear map on the same inputs "
-            f"({linear['parameters']} parameters) is {linear['rmse_to_pd_Nm']:.2g} N·m RMSE from it."
+            f"({linear['parameters']} parameters, fitted on the teacher's data) is {linear['rmse_to_pd_Nm']:.2g} N·m "
+            "RMSE from the PD law."
         )
     return out
 
