@@ -37,10 +37,10 @@ from adcs_toolbox.estimation.anfis_observer import (
     PRODUCT_FEATURES,
     from_rotation_vector,
 )
-from adcs_toolbox.experiments.datasets import generate_observer_data
 from adcs_toolbox.experiments.imitation import PolicyTeacher
 from adcs_toolbox.experiments.models import load_models
 from adcs_toolbox.experiments.reproduce.config import ReproConfig
+from adcs_toolbox.experiments.reproduce.learning import observer_situations
 from adcs_toolbox.experiments.starts import along_the_orbit, draw_starts
 from adcs_toolbox.experiments.systems import mag_direction_noise_rad
 
@@ -197,28 +197,10 @@ def _noise_sigmas(cfg: ReproConfig) -> tuple:
     return np.deg2rad(n.sun_noise_deg), mag_direction_noise_rad(n.mag_noise_nT)
 
 
-def _observer_data(cfg: ReproConfig, use: str, per_time: int, n_epochs: int) -> tuple:
-    """The observer's situations from the seed of ``use`` (as its training step draws them)."""
-    sc = cfg.scenario
-    n = sc.sensors
-    return generate_observer_data(
-        sc.orbit,
-        sc.epoch,
-        sc.q_cmd,
-        n_times=cfg.observer_times,
-        per_time=per_time,
-        n_epochs=n_epochs,
-        mag_noise_nT=n.mag_noise_nT,
-        sun_noise_deg=n.sun_noise_deg,
-        gyro_noise_radps=n.gyro_noise_radps,
-        seed=cfg.seed_for(use),
-    )
-
-
 def _observer_ablation(cfg: ReproConfig, model: Any) -> dict:
     """The ANFIS observer against the small-angle q-method and a linear map on its features."""
-    x_fit, y_fit = _observer_data(cfg, "observer_training", cfg.observer_per_time, cfg.observer_epochs)
-    x, y = _observer_data(cfg, "observer_selection", max(cfg.observer_per_time // 4, 25), cfg.observer_epochs + 1)
+    x_fit, y_fit = observer_situations(cfg, "observer_training", cfg.observer_per_time, cfg.observer_epochs)
+    x, y = observer_situations(cfg, "observer_selection", max(cfg.observer_per_time // 4, 25), cfg.observer_epochs + 1)
     inputs = _consequent_inputs(model, ERROR_FEATURES)
     qm = small_angle_qmethod(x, *_noise_sigmas(cfg))
     outputs = {

@@ -49,6 +49,7 @@ from adcs_toolbox.sim.engine import simulate
 
 __all__ = [
     "teacher",
+    "observer_situations",
     "teacher_gains",
     "train_controller",
     "train_observer",
@@ -242,8 +243,25 @@ def train_integrated(cfg: ReproConfig, out: Path, progress: bool) -> dict:
     return _run_dagger(cfg, out, task, "integrated", progress)
 
 
-def _observer_situations(cfg: ReproConfig, use: str, per_time: int, n_epochs: int) -> tuple:
-    """The observer's situations (features, targets) from the seeds of ``use``."""
+def observer_situations(cfg: ReproConfig, use: str, per_time: int, n_epochs: int) -> tuple:
+    """The observer's situations (features, targets) from the seeds of ``use``, as its training step draws them.
+
+    Parameters
+    ----------
+    cfg : ReproConfig
+        The settings (scenario, observer sampling, seeds).
+    use : str
+        The seed use (a key of ``SEED_OFFSETS``), e.g. ``"observer_training"``.
+    per_time : int
+        Situations per orbit position.
+    n_epochs : int
+        Epochs over the year.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``(features, targets)``.
+    """
     sc = cfg.scenario
     n = sc.sensors
     return generate_observer_data(
@@ -271,8 +289,8 @@ def train_observer(cfg: ReproConfig, out: Path, progress: bool) -> dict:
     Parameters and returns as in :mod:`~adcs_toolbox.experiments.reproduce.steps`;
     writes ``anfis_observer.npz``.
     """
-    x, y = _observer_situations(cfg, "observer_training", cfg.observer_per_time, cfg.observer_epochs)
-    xs, ys = _observer_situations(
+    x, y = observer_situations(cfg, "observer_training", cfg.observer_per_time, cfg.observer_epochs)
+    xs, ys = observer_situations(
         cfg, "observer_selection", max(cfg.observer_per_time // 4, 25), cfg.observer_epochs + 1
     )
     scores, best = {}, None
