@@ -46,6 +46,7 @@ __all__ = [
     "non_dominated",
     "dominance_counts",
     "front_table",
+    "mark_front",
     "compare",
     "hold_metrics",
     "PERCENTILES",
@@ -573,6 +574,20 @@ def front_table(runs: pd.DataFrame) -> pd.DataFrame:
     table = summarize(runs)
     kinds = runs.groupby("design", sort=False)["kind"].first()
     frame = table.assign(kind=kinds.reindex(table.index).to_numpy()).rename_axis("name").reset_index()
+    mark_front(frame)
+    first = ["name", "kind", "on_front", "dominated_by", "dominates", "ties"]
+    return frame[first + [c for c in frame.columns if c not in first]]
+
+
+def mark_front(frame: pd.DataFrame) -> None:
+    """Mark, in place, the non-dominated designs and how every row stands against them.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        Rows with ``kind`` (``"design"`` rows make the front), ``fuel_mean_Nms`` (N·m·s), ``settling_mean_s``
+        (s); gains ``on_front``, and ``dominated_by``, ``dominates``, ``ties`` against the front.
+    """
     is_design = (frame["kind"] == "design").to_numpy()
     front = np.zeros(len(frame), dtype=bool)
     if is_design.any():
@@ -583,5 +598,3 @@ def front_table(runs: pd.DataFrame) -> pd.DataFrame:
     frame["dominated_by"] = [c[0] for c in counts]
     frame["dominates"] = [c[1] for c in counts]
     frame["ties"] = [c[2] for c in counts]
-    first = ["name", "kind", "on_front", "dominated_by", "dominates", "ties"]
-    return frame[first + [c for c in frame.columns if c not in first]]

@@ -15,6 +15,7 @@ import pandas as pd
 
 from adcs_toolbox.core.io import write_atomic
 from adcs_toolbox.experiments.reproduce.config import ReproConfig
+from adcs_toolbox.experiments.reproduce.report_learning import LEARNED_SYSTEMS
 from adcs_toolbox.experiments.reproduce.results import count_text
 from adcs_toolbox.experiments.starts import RATE_RANGE_RADPS
 
@@ -32,14 +33,6 @@ _ANGLES = ["final_phi_deg", "final_theta_deg", "final_psi_deg"]
 # and every learned system within this many points of the PD baseline's share within 1° in every case
 GENERALISATION_GOALS = {"integrated_within_0.1": 0.95, "integrated_within_1": 0.99, "points_of_baseline": 5.0}
 _BASELINE = "PD baseline"
-_LEARNED = (
-    "ANFIS",
-    "combined ANFIS",
-    "integrated ANFIS",
-    "ANFIS (closed-loop tuned)",
-    "ANFIS (optimal teacher)",
-    "PD + bounded ANFIS",
-)
 
 
 def _worst(frame: pd.DataFrame) -> np.ndarray:
@@ -248,7 +241,7 @@ def _goal_sentences(summary: pd.DataFrame) -> list:
             )
         )
     base = summary[summary["system"] == _BASELINE].set_index("case")
-    for system in _LEARNED:
+    for system in LEARNED_SYSTEMS:
         rows = summary[summary["system"] == system]
         if not len(rows) or base.empty:
             continue

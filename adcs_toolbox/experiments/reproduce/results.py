@@ -19,7 +19,7 @@ import pandas as pd
 
 from adcs_toolbox import metrics
 from adcs_toolbox.core.io import write_atomic, write_text_atomic
-from adcs_toolbox.design.tradeoff import dominance_counts, non_dominated, summarize
+from adcs_toolbox.design.tradeoff import mark_front, summarize
 from adcs_toolbox.sim.result import SimulationResult
 
 __all__ = [
@@ -429,14 +429,6 @@ def tradeoff_table(
         )
         rows.append(part)
     frame = pd.concat(rows).rename_axis("name").reset_index()
-    is_design = (frame["kind"] == "design").to_numpy()
-    front = np.zeros(len(frame), dtype=bool)
-    front[is_design] = non_dominated(frame.loc[is_design, "fuel_mean_Nms"], frame.loc[is_design, "settling_mean_s"])
-    frame["on_front"] = front
-    ff, fs = frame.loc[front, "fuel_mean_Nms"].to_numpy(), frame.loc[front, "settling_mean_s"].to_numpy()
-    counts = [dominance_counts(f, s, ff, fs) for f, s in zip(frame["fuel_mean_Nms"], frame["settling_mean_s"])]
-    frame["dominated_by"] = [c[0] for c in counts]
-    frame["dominates"] = [c[1] for c in counts]
-    frame["ties"] = [c[2] for c in counts]
+    mark_front(frame)
     first = ["name", "kind", "family", "on_front", "dominated_by", "dominates", "ties"]
     return frame[first + [c for c in frame.columns if c not in first]]
