@@ -14,10 +14,12 @@ import pytest
 import adcs_toolbox.sim.engine as sim_engine
 from adcs_toolbox.controllers import PIDGains, QuaternionPID
 from adcs_toolbox.core import cache
+from adcs_toolbox.core._tiered import compiling, ready_seconds
 from adcs_toolbox.core.attitude import euler321_to_quat
 from adcs_toolbox.dynamics import RigidBody
 from adcs_toolbox.sensors import RateGyro
 from adcs_toolbox.sim import Constant, Diagram, compiled, engine_choice, simulate
+from adcs_toolbox.sim.block import derived_kernels
 from adcs_toolbox.sim.codegen import kernels_of
 from adcs_toolbox.sim.engine_choice import EngineCosts, choose
 
@@ -204,3 +206,21 @@ def test_cold_python_kernels_are_interpreted_when_that_is_cheaper_than_compiling
     chosen, reason = choose(cold, 1, n_steps)
     assert chosen == "python" and "(kernels interpreted: compiling them is 2 s)" in reason
     assert "(kernels cold: compiles)" in choose(cold, 100, n_steps)[1]
+
+
+def test_the_python_loop_is_as_ready_as_the_batched_kernels_its_blocks_derive(fresh):
+    """Compiling the engine's loop (its adapters) leaves the Python loop's own batched kernels cold: its readiness is
+    theirs, in memory only once they have machine code (read from the dispatchers, not from the adapters)."""
+    diagram = Diagram([Constant("rate", "omega", np.array([0.0, 0.01, 0.0]), shape=(3,)), RateGyro()])
+    batched = [kern for block in diagram.blocks for _, kern in derived_kernels(block)]
+    assert batched and not any(len(kern.overloads) for kern in batched)  # the gyro's R_output and R_update
+    simulate(diagram, 0.05, 0.01, engine="compiled")
+    after_loop = _estimate(diagram)
+    assert after_loop.compiled_state == "in memory" and after_loop.python_state == "cold"
+    assert after_loop.python_ready_s == pytest.approx(sum(ready_seconds(kern) for kern in batched), rel=1e-12)
+    with compiling():  # the Python loop's kernels compiled at their first call
+        simulate(diagram, 0.05, 0.01, engine="python")
+    assert all(len(kern.overloads) for kern in batched)
+    engine_choice._PYTHON_RAN.clear()  # judged from the dispatchers alone
+    ready = _estimate(diagram)
+    assert ready.python_state == "in memory" and ready.python_ready_s == 0.0 and ready.python_interpreted_s == 0.0

@@ -542,12 +542,37 @@ def derived_methods(block: Block) -> dict:
     if decl is None:
         return {}
     methods = derive.python_methods(block, decl)._asdict()
+    return {name: methods[name] for name in _derived_names(block)}
+
+
+def derived_kernels(block: Block) -> tuple:
+    """The batched numba dispatchers the block's derived methods call (what the Python loop compiles for it).
+
+    Parameters
+    ----------
+    block : Block
+        Any block.
+
+    Returns
+    -------
+    tuple of ``(role, dispatcher)``
+        ``role`` one of ``output``, ``update``, ``step``, ``project``, ``rate``; empty for a block
+        without a declaration.
+    """
+    decl = block.declaration()
+    if decl is None:
+        return ()
+    return derive.batched_kernels(block, decl, _derived_names(block))
+
+
+def _derived_names(block: Block) -> list:
+    """The step methods the block does not override (or overrides only as a Python fallback), by name."""
     found = {name: getattr(type(block), name, None) for name in _BASE_METHODS}
-    return {
-        name: methods[name]
+    return [
+        name
         for name, base in _BASE_METHODS.items()
         if found[name] is base or getattr(found[name], "python_fallback", False)
-    }
+    ]
 
 
 def _with_inputs(derivative, u, t, x):

@@ -36,7 +36,7 @@ from adcs_toolbox.errors import ValidationError
 from adcs_toolbox.sim.compiled_step import CompiledStep
 from adcs_toolbox.sim.declaration import ROLES, Declaration
 
-__all__ = ["PythonMethods", "compiled_step", "python_methods"]
+__all__ = ["PythonMethods", "batched_kernels", "compiled_step", "python_methods"]
 
 _SPECIAL = {  # names a role's kernel may take besides fields, ports, parameters and draws
     "output": ("t", "x"),
@@ -473,6 +473,37 @@ def _table_check(block, decl: Declaration) -> tuple[Callable[[int], None], set]:
         fitted.add(batch)
 
     return fit_tables, fitted
+
+
+_METHOD_ROLES = {
+    "output": "output",
+    "update": "update",
+    "held_step": "step",
+    "project": "project",
+    "rotation_rate": "rate",
+}
+
+
+def batched_kernels(block, decl: Declaration, methods: list) -> tuple:
+    """The ``R_<role>`` dispatchers that the derived Python methods ``methods`` call.
+
+    Parameters
+    ----------
+    block : Block
+        The block.
+    decl : Declaration
+        Its declaration.
+    methods : list of str
+        Names of the derived methods the engine uses (``output``, ``update``, ``held_step``,
+        ``project``, ``rotation_rate``).
+
+    Returns
+    -------
+    tuple of ``(role, dispatcher)``
+    """
+    found = _derived(block, decl)[1]
+    roles = [_METHOD_ROLES[name] for name in methods]
+    return tuple((role, found[f"R_{role}"]) for role in roles if f"R_{role}" in found)
 
 
 def python_methods(block, decl: Declaration) -> PythonMethods:

@@ -8,7 +8,8 @@ A run of ``B`` runs and ``N`` steps costs, in seconds,
   inlines otherwise; ``c`` is the loop's cost per run and step (runs one at a time);
 * on the Python loop: ``N (a + B b)`` with its kernels compiled, ``a`` the loop's own cost per
   step (Python calls per block, whatever ``B``), ``b`` the batched cost per run and step. Its
-  kernels run interpreted until that has cost what compiling (or loading) them does
+  kernels (the batched loops derived from the blocks' declarations,
+  :func:`adcs_toolbox.sim.block.derived_kernels`) run interpreted until that has cost what compiling (or loading) them does
   (:mod:`adcs_toolbox.core._tiered`, ``ready`` s): a run is ``N (a + B (b + i))`` when that
   is at most ``ready`` (``i`` the interpreted kernels' cost per run and step), else
   ``ready + N (a + B b)``: ``auto`` then compiles them at their first call
@@ -30,9 +31,7 @@ runs compiled unless the batch is so large that batched numpy is cheaper.
 from __future__ import annotations
 
 import contextlib
-import functools
 import math
-import sys
 import time
 from collections.abc import Hashable, Iterator
 from dataclasses import dataclass, replace
@@ -41,6 +40,7 @@ from numba.core import event
 
 from adcs_toolbox.core import cache
 from adcs_toolbox.core._tiered import compiling, interpreted_seconds, ready_seconds
+from adcs_toolbox.sim.block import derived_kernels
 from adcs_toolbox.sim.codegen import kernels_of
 
 __all__ = ["EngineCosts", "choose", "estimate", "watch", "record"]
@@ -178,10 +178,11 @@ def estimate(diagram, specs: list, loop, key: Hashable, substeps: int) -> Engine
         "on disk": LOOP_LOAD_S,
         "cold": LOOP_COMPILE_S + LOOP_KERNEL_COMPILE_S * len(kernels),
     }[compiled_state]
-    python_state = "in memory" if key in _PYTHON_RAN else _python_kernel_state(kernels)
-    ready = 0.0 if python_state == "in memory" else sum(ready_seconds(kern) for kern in kernels)
-    calls = {id(spec.step): substeps for spec in specs if spec.step is not None}  # RK4 substeps per step
-    interpreted = sum(interpreted_seconds(kern) * calls.get(id(kern), 1) for kern in kernels)
+    batched = [(role, kern) for block in diagram.blocks for role, kern in derived_kernels(block) if _jitted(kern)]
+    python_state = "in memory" if key in _PYTHON_RAN else _python_kernel_state([kern for _, kern in batched])
+    ready = 0.0 if python_state == "in memory" else sum(ready_seconds(kern) for _, kern in batched)
+    # per run and step: the RK4 step's kernel runs once per substep
+    interpreted = sum(interpreted_seconds(kern) * (substeps if role == "step" else 1) for role, kern in batched)
     weight = sum(substeps if block.continuous else 1 for block in diagram.blocks)
     drawn = sum(_drawn_per_sample(spec) for spec in specs)  # a slower block counted as sampled every step
     costs = EngineCosts(
@@ -204,6 +205,11 @@ def estimate(diagram, specs: list, loop, key: Hashable, substeps: int) -> Engine
     )
 
 
+def _jitted(kern) -> bool:
+    """True for a numba dispatcher (with ``NUMBA_DISABLE_JIT=1`` the kernels are plain functions: nothing compiles)."""
+    return getattr(kern, "overloads", None) is not None
+
+
 def _drawn_per_sample(spec) -> int:
     """Random numbers a block draws per run and sample (its declared draws, not counting constants)."""
     return sum(math.prod(draw.tail) for draw in spec.draws if draw.kind != "constant")
@@ -217,33 +223,14 @@ def _loop_state(function) -> str:
     return "on disk" if cache.has_entry(function) else "cold"
 
 
-def _python_kernel_state(kernels: list) -> str:
-    """Where the batched kernels the blocks' Python methods call are (they live beside the per-run kernels the
-    compiled steps give): in memory when every kernel module has one compiled in this process, on disk when
-    every module has one in memory or in the checked cache, else cold."""
-    names = sorted({getattr(getattr(kern, "py_func", kern), "__module__", "") for kern in kernels})
-    states = []
-    for name in names:
-        found = _batched_kernels(name)
-        if not found or any(len(d.overloads) for d in found):
-            states.append("in memory")
-        else:
-            states.append("on disk" if any(cache.has_entry(d) for d in found) else "cold")
-    for state in ("cold", "on disk"):
-        if state in states:
-            return state
-    return "in memory"
-
-
-@functools.cache
-def _batched_kernels(module: str) -> tuple:
-    """The module's numba dispatchers that are not inlined into their callers (batched kernels, not per-run ones)."""
-    found = []
-    for value in vars(sys.modules[module]).values() if module in sys.modules else ():
-        options = getattr(value, "targetoptions", None)
-        if hasattr(value, "overloads") and isinstance(options, dict) and options.get("inline", "never") != "always":
-            found.append(value)
-    return tuple(found)
+def _python_kernel_state(batched: list) -> str:
+    """Where the batched kernels the blocks' derived Python methods call are: in memory when every one has machine
+    code in this process, on disk when every one has it in memory or in the checked cache, else cold."""
+    if all(len(kern.overloads) for kern in batched):
+        return "in memory"
+    if all(len(kern.overloads) or cache.has_entry(kern) for kern in batched):
+        return "on disk"
+    return "cold"
 
 
 @contextlib.contextmanager
