@@ -4,13 +4,12 @@ Knows nothing of spacecraft: numpy, scipy, scikit-learn and numba (its inference
 with the toolbox's core helpers, so it can be lifted out as a package of its own.
 
 >>> from adcs_toolbox.anfis import ANFISRegressor
+
+The names load on first use: the regressor brings scikit-learn (about a second and a half), which a block
+running a fitted model's inference kernel (``adcs_toolbox.anfis._kernels``) does not need.
 """
 
-from adcs_toolbox.anfis.clustering import fuzzy_cmeans, subtractive_clustering
-from adcs_toolbox.anfis.fis import fis_from_text, fis_text, read_fis, write_fis
-from adcs_toolbox.anfis.fis_layout import FisLayout
-from adcs_toolbox.anfis.membership import FAMILIES
-from adcs_toolbox.anfis.model import ANFISRegressor
+from typing import TYPE_CHECKING, Any
 
 __all__ = [
     "ANFISRegressor",
@@ -23,3 +22,34 @@ __all__ = [
     "subtractive_clustering",
     "write_fis",
 ]
+
+# public name -> the module of adcs_toolbox.anfis that defines it (imported when the name is first asked for)
+_LAZY = {
+    **dict.fromkeys(["fuzzy_cmeans", "subtractive_clustering"], "clustering"),
+    **dict.fromkeys(["fis_from_text", "fis_text", "read_fis", "write_fis"], "fis"),
+    "FisLayout": "fis_layout",
+    "FAMILIES": "membership",
+    "ANFISRegressor": "model",
+}
+
+if TYPE_CHECKING:
+    from adcs_toolbox.anfis.clustering import fuzzy_cmeans, subtractive_clustering
+    from adcs_toolbox.anfis.fis import fis_from_text, fis_text, read_fis, write_fis
+    from adcs_toolbox.anfis.fis_layout import FisLayout
+    from adcs_toolbox.anfis.membership import FAMILIES
+    from adcs_toolbox.anfis.model import ANFISRegressor
+
+
+def __getattr__(name: str) -> Any:
+    """A public name, imported from its module on first use (then kept in the package)."""
+    if name in _LAZY:
+        from importlib import import_module
+
+        value = getattr(import_module(f"{__name__}.{_LAZY[name]}"), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list:
+    return sorted(set(globals()) | set(__all__))

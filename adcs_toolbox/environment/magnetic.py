@@ -10,10 +10,10 @@ used IGRF-11; the default here is the current generation, IGRF-14 (valid 1900–
 from __future__ import annotations
 
 import datetime as _dt
+import importlib.util
+import os
 
 import numpy as np
-import ppigrf
-import ppigrf.ppigrf as _ppigrf_files
 
 from adcs_toolbox.core.validation import as_array
 from adcs_toolbox.environment.frames import ecef_to_eci, eci_to_ecef
@@ -22,9 +22,12 @@ from adcs_toolbox.errors import ValidationError
 
 __all__ = ["field_ecef", "field_eci", "coefficient_file", "MODELS"]
 
+# ppigrf (and the pandas it imports at its top) loads at the first field evaluation: its coefficient files are found
+# without importing it
+_PPIGRF_FILES = os.path.dirname(importlib.util.find_spec("ppigrf").origin or "")  # type: ignore[union-attr]
 MODELS = {
-    "IGRF14": (_ppigrf_files.shc_fn_igrf14, 1900.0, 2030.0),
-    "IGRF13": (_ppigrf_files.shc_fn_igrf13, 1900.0, 2025.0),
+    "IGRF14": (os.path.join(_PPIGRF_FILES, "IGRF14.shc"), 1900.0, 2030.0),
+    "IGRF13": (os.path.join(_PPIGRF_FILES, "IGRF13.shc"), 1900.0, 2025.0),
 }
 
 
@@ -84,6 +87,8 @@ def field_ecef(r_ecef_km, date, *, model: str = "IGRF14") -> np.ndarray:
         raise ValidationError("Expected `r_ecef_km` above the Earth's surface (|r| >= 6356 km).")
     colat = np.arccos(np.clip(r[:, 2] / radius, -1, 1))
     lon = np.arctan2(r[:, 1], r[:, 0])
+    import ppigrf
+
     b_r, b_t, b_p = ppigrf.igrf_gc(radius, np.rad2deg(colat), np.rad2deg(lon), date, coeff_fn=path)
     b_r, b_t, b_p = (np.asarray(b).reshape(-1) for b in (b_r, b_t, b_p))
     st, ct, sp, cp = np.sin(colat), np.cos(colat), np.sin(lon), np.cos(lon)

@@ -43,7 +43,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from adcs_toolbox.anfis import ANFISRegressor
 from adcs_toolbox.anfis._kernels import InferenceParameters, anfis_row
 from adcs_toolbox.core._kernels import cross, kernel, multiply, quat_exp_rows, rotate, row_kernel, unit_rows
 from adcs_toolbox.core.attitude import as_unit_quat, quat_error, quat_exp, quat_multiply
@@ -446,4 +445,6 @@ def anfis_inference(model: Any) -> InferenceParameters | None:
         ``model.kernel_parameters()``; None for any other regressor (it runs through its
         ``predict``, in the Python loop only).
     """
+    from adcs_toolbox.anfis.model import ANFISRegressor  # with scikit-learn: imported when an ANFIS block is built
+
     return model.kernel_parameters() if isinstance(model, ANFISRegressor) else None

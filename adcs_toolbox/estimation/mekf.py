@@ -26,7 +26,6 @@ tests hold the two implementations to 1e-9 of each other.
 from __future__ import annotations
 
 import numpy as np
-from filterpy.kalman import ExtendedKalmanFilter
 from numpy.typing import ArrayLike
 
 from adcs_toolbox.core._kernels import multiply_rows
@@ -143,6 +142,8 @@ class FilterpyMEKF:
     """
 
     def __init__(self, q0: ArrayLike, bias0: ArrayLike, p0: ArrayLike) -> None:
+        from filterpy.kalman import ExtendedKalmanFilter  # with scipy.stats: loaded here, not with the module
+
         self.q = np.asarray(q0, float).copy()
         self.bias = np.asarray(bias0, float).copy()
         self.kf = ExtendedKalmanFilter(dim_x=6, dim_z=3)

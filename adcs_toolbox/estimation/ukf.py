@@ -33,7 +33,6 @@ is the simulation block (one filterpy filter per run, Python engine only).
 from __future__ import annotations
 
 import numpy as np
-from filterpy.kalman import JulierSigmaPoints, UnscentedKalmanFilter
 from numpy.typing import ArrayLike
 
 from adcs_toolbox.estimation._ukf_kernels import compose, sigma_measure, sigma_propagate
@@ -99,6 +98,8 @@ class FilterpyUSQUE:
     def __init__(
         self, q0: ArrayLike, bias0: ArrayLike, p0: ArrayLike, dp0: ArrayLike = (0.0, 0.0, 0.0), kappa: float = 1.0
     ) -> None:
+        from filterpy.kalman import JulierSigmaPoints, UnscentedKalmanFilter  # with scipy.stats: loaded here
+
         self.q = np.array(q0, dtype=float)
         points = JulierSigmaPoints(STATE_DIM, kappa=kappa)
         self.kf = UnscentedKalmanFilter(dim_x=STATE_DIM, dim_z=3, dt=1.0, hx=_hx, fx=_fx, points=points)

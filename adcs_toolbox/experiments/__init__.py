@@ -9,34 +9,58 @@
 
 The names below are the experiments' public API. The modules' old paths (``experiments.scenario``,
 ``experiments.systems``, ...) are deprecated aliases of their new homes (:mod:`~adcs_toolbox.experiments._aliases`).
+
+The names load on first use (``from adcs_toolbox.experiments import Scenario`` imports the scenario module
+only): the learning methods bring python-control, scikit-learn and casadi with them (about two seconds), which
+the command line's ``simulate`` does not need.
 """
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from adcs_toolbox.experiments._aliases import MOVED as _MOVED
-from adcs_toolbox.experiments.catalogue.closed_loop import (
-    build_loop,
-    loop_spec,
-    pd_loop,
-    run_pd_loop,
-    sensor_blocks,
-    sensor_loop,
-)
-from adcs_toolbox.experiments.catalogue.replay import replay_observer
-from adcs_toolbox.experiments.catalogue.systems import (
-    PAPER_SYSTEMS,
-    SystemSpec,
-    build_system,
-    ekf_for_scenario,
-    paper_system,
-    ukf_for_scenario,
-)
-from adcs_toolbox.experiments.learning.datasets import generate_observer_data, held_out_seed
-from adcs_toolbox.experiments.learning.imitation import PolicyTeacher, dagger
-from adcs_toolbox.experiments.scenarios.disturbances import DisturbanceSettings
-from adcs_toolbox.experiments.scenarios.scenario import Scenario, SensorNoise
-from adcs_toolbox.experiments.scenarios.starts import Starts, along_the_orbit, draw_starts
-from adcs_toolbox.experiments.scenarios.wheels import WheelSizing
+
+# public name -> the module of adcs_toolbox.experiments that defines it (imported when the name is first asked for)
+_LAZY = {
+    **dict.fromkeys(
+        ["build_loop", "loop_spec", "pd_loop", "run_pd_loop", "sensor_blocks", "sensor_loop"], "catalogue.closed_loop"
+    ),
+    "replay_observer": "catalogue.replay",
+    **dict.fromkeys(
+        ["PAPER_SYSTEMS", "SystemSpec", "build_system", "ekf_for_scenario", "paper_system", "ukf_for_scenario"],
+        "catalogue.systems",
+    ),
+    **dict.fromkeys(["generate_observer_data", "held_out_seed"], "learning.datasets"),
+    **dict.fromkeys(["PolicyTeacher", "dagger"], "learning.imitation"),
+    "DisturbanceSettings": "scenarios.disturbances",
+    **dict.fromkeys(["Scenario", "SensorNoise"], "scenarios.scenario"),
+    **dict.fromkeys(["Starts", "along_the_orbit", "draw_starts"], "scenarios.starts"),
+    "WheelSizing": "scenarios.wheels",
+}
+
+if TYPE_CHECKING:
+    from adcs_toolbox.experiments.catalogue.closed_loop import (
+        build_loop,
+        loop_spec,
+        pd_loop,
+        run_pd_loop,
+        sensor_blocks,
+        sensor_loop,
+    )
+    from adcs_toolbox.experiments.catalogue.replay import replay_observer
+    from adcs_toolbox.experiments.catalogue.systems import (
+        PAPER_SYSTEMS,
+        SystemSpec,
+        build_system,
+        ekf_for_scenario,
+        paper_system,
+        ukf_for_scenario,
+    )
+    from adcs_toolbox.experiments.learning.datasets import generate_observer_data, held_out_seed
+    from adcs_toolbox.experiments.learning.imitation import PolicyTeacher, dagger
+    from adcs_toolbox.experiments.scenarios.disturbances import DisturbanceSettings
+    from adcs_toolbox.experiments.scenarios.scenario import Scenario, SensorNoise
+    from adcs_toolbox.experiments.scenarios.starts import Starts, along_the_orbit, draw_starts
+    from adcs_toolbox.experiments.scenarios.wheels import WheelSizing
 
 __all__ = [
     "Scenario",
@@ -67,9 +91,18 @@ __all__ = [
 
 
 def __getattr__(name: str) -> Any:
-    """An old module of the package as an attribute (``experiments.scenario``): its deprecated alias."""
-    if name in _MOVED:
-        import importlib
+    """A public name, imported from its module on first use (then kept in the package); or an old module of the
+    package (``experiments.scenario``): its deprecated alias."""
+    import importlib
 
+    if name in _LAZY:
+        value = getattr(importlib.import_module(f"{__name__}.{_LAZY[name]}"), name)
+        globals()[name] = value
+        return value
+    if name in _MOVED:
         return importlib.import_module(f"{__name__}.{name}")
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list:
+    return sorted(set(globals()) | set(__all__))

@@ -11,7 +11,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pandas as pd
 
 from adcs_toolbox import metrics
 from adcs_toolbox.controllers.gains import PIDGains
@@ -64,6 +63,8 @@ def _timeseries_text(result: SimulationResult, spec: SystemSpec) -> str:
     ``psi [deg]`` (:meth:`SimulationResult.euler_deg` of ``plant.q``), so
     :meth:`SimulationResult.read_csv` loads the file with its units.
     """
+    import pandas as pd
+
     names = ["plant.q", "plant.omega", "controller.torque"]
     names += ["thrusters.torque", "pwpf.thruster_cmd"] if spec.modulator == "pwpf" else []
     data, units, _ = columns(result, names, qualified=True)
