@@ -17,7 +17,11 @@ Cold: a new empty ``ADCS_TOOLBOX_ENGINE_CACHE`` (the toolbox's loops and kernels
 and ``NUMBA_CACHE_DIR`` for every repeat. Warm: the same folders after one run filled them.
 Medians of ``--repeat`` (default 5) per case, the cases interleaved repeat by repeat.
 
-Usage: ``python benchmarks/bench_cold_start.py [--repeat N] [--write]``.
+``--baseline PATH`` runs every toolbox case also on another checkout of the repository (its folder first on the
+child's path, its folder the child's working directory), this checkout and the baseline alternating case by case,
+and gives each row's ratio to the baseline's median.
+
+Usage: ``python benchmarks/bench_cold_start.py [--repeat N] [--baseline PATH] [--write]``.
 """
 
 from __future__ import annotations
@@ -110,20 +114,21 @@ print("ENGINE hand-written numba |", "final q4", float(logs[0][0, -1, 3]))
     )
 
 
-def run_case(case: str, scripts: dict, cache: Path, out: Path) -> tuple:
+def run_case(case: str, scripts: dict, cache: Path, out: Path, root: Path = ROOT) -> tuple:
     """Wall time (s) of one new process of ``case`` with its caches in ``cache``, and the engine it reported.
 
-    The script is a file (numba caches only functions defined in one), run with this checkout first on the path.
+    The script is a file (numba caches only functions defined in one), run with the checkout ``root`` first on
+    the path and as the working directory.
     """
     env = dict(os.environ, ADCS_TOOLBOX_ENGINE_CACHE=str(cache / "engine"), NUMBA_CACHE_DIR=str(cache / "numba"))
-    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT), env.get("PYTHONPATH", "")]))
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(root), env.get("PYTHONPATH", "")]))
     script = cache / "case.py"
     if not script.exists():
         cache.mkdir(parents=True, exist_ok=True)
         script.write_text(scripts[case], encoding="utf-8")
     args = [sys.executable, str(script)] + ([str(out)] if case.startswith("simulate") else [])
     start = time.perf_counter()
-    done = subprocess.run(args, cwd=ROOT, env=env, capture_output=True, text=True, check=False)
+    done = subprocess.run(args, cwd=root, env=env, capture_output=True, text=True, check=False)
     wall = time.perf_counter() - start
     if done.returncode:
         raise RuntimeError(f"{case} failed:\n{done.stderr[-2000:]}")
@@ -131,58 +136,74 @@ def run_case(case: str, scripts: dict, cache: Path, out: Path) -> tuple:
     return wall, said[-1][len("ENGINE ") :] if said else "?"
 
 
-def measure(repeat: int) -> dict:
-    """``{(case, "cold" or "warm"): (times, engines)}``, the cases interleaved repeat by repeat."""
+def measure(repeat: int, baseline: Path | None = None) -> dict:
+    """``{(checkout, case, "cold" or "warm"): (times, engines)}``, the cases interleaved repeat by repeat.
+
+    ``checkout`` is ``"this"``, or ``"baseline"`` for the toolbox cases run again on ``baseline`` right after
+    this checkout's (the hand-written loop imports no toolbox: it runs once per repeat).
+    """
     scripts = {
         "README ten lines": TEN_LINES,
         "README ten lines, engine='compiled'": TEN_LINES.replace("batch=1)", "batch=1, engine='compiled')"),
         "simulate --feedback sensors": SENSORS,
     }
     scripts["hand-written numba loop"] = hand_script()
-    times: dict = {(case, state): ([], []) for case in scripts for state in ("cold", "warm")}
+    roots = {"this": ROOT, **({"baseline": baseline.resolve()} if baseline is not None else {})}
+    runs = [(who, case) for case in scripts for who in roots if who == "this" or case != "hand-written numba loop"]
+    times: dict = {(who, case, state): ([], []) for who, case in runs for state in ("cold", "warm")}
     base = Path(tempfile.mkdtemp(prefix="adcs_cold_"))
-    warm = {case: base / f"warm_{i}" for i, case in enumerate(scripts)}
+    warm = {run: base / f"warm_{i}" for i, run in enumerate(runs)}
     try:
-        for case in scripts:  # fill each warm cache once (not timed)
-            run_case(case, scripts, warm[case], base / "out")
+        for who, case in runs:  # fill each warm cache once (not timed)
+            run_case(case, scripts, warm[(who, case)], base / "out", roots[who])
         for r in range(repeat):
-            for i, case in enumerate(scripts):
+            for i, (who, case) in enumerate(runs):
                 cold = base / f"cold_{r}_{i}"
-                for state, folder in (("cold", cold), ("warm", warm[case])):
-                    wall, engine = run_case(case, scripts, folder, base / "out")
-                    times[(case, state)][0].append(wall)
-                    times[(case, state)][1].append(engine)
-                    print(f"{case:30s} {state}: {wall:6.2f} s  {engine}", flush=True)
+                for state, folder in (("cold", cold), ("warm", warm[(who, case)])):
+                    wall, engine = run_case(case, scripts, folder, base / "out", roots[who])
+                    times[(who, case, state)][0].append(wall)
+                    times[(who, case, state)][1].append(engine)
+                    print(f"{who:8s} {case:35s} {state}: {wall:6.2f} s  {engine}", flush=True)
                 shutil.rmtree(cold, ignore_errors=True)
     finally:
         shutil.rmtree(base, ignore_errors=True)
     return times
 
 
-def table(times: dict, repeat: int, note: str) -> str:
-    """The markdown section."""
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True)
+def _commit(root: Path) -> str:
+    done = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root, capture_output=True, text=True)
+    return done.stdout.strip() or "?"
+
+
+def table(times: dict, repeat: int, note: str, baseline: Path | None = None) -> str:
+    """The markdown section (with a checkout column and the ratio to the baseline when there is one)."""
+    commits = f"commit {_commit(ROOT)}"
+    flag = f" --baseline {baseline}" if baseline is not None else ""
+    if baseline is not None:
+        commits += f", baseline {baseline} at commit {_commit(baseline)} (alternating with it case by case)"
     lines = [
         "## Cold start: a new process with empty caches (issue 31)",
         "",
-        f"Machine: {machine()}; commit {commit.stdout.strip()}. {note} Each row: medians of {repeat} new processes,"
+        f"Machine: {machine()}; {commits}. {note} Each row: medians of {repeat} new processes,"
         " wall time from outside (interpreter, imports, compilation or cache loads, the run); cold = empty"
         " `ADCS_TOOLBOX_ENGINE_CACHE` and `NUMBA_CACHE_DIR`, warm = the same folders after one run;"
-        " `python benchmarks/bench_cold_start.py`.",
+        f" `python benchmarks/bench_cold_start.py --repeat {repeat}{flag}`.",
         "",
-        "| case | caches | median wall [s] | min–max [s] | / hand-written numba loop | target [s] |"
-        " engine that ran | why |",
-        "|---|---|---|---|---|---|---|---|",
+        "| checkout | case | caches | median wall [s] | min–max [s] | / hand-written numba loop | / baseline |"
+        " target [s] | engine that ran | why |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for (case, state), (walls, engines) in times.items():
-        hand = statistics.median(times[("hand-written numba loop", state)][0])
+    for (who, case, state), (walls, engines) in times.items():
+        median = statistics.median(walls)
+        hand = statistics.median(times[("this", "hand-written numba loop", state)][0])
+        other = times.get(("baseline", case, state))
+        versus = f"{median / statistics.median(other[0]):.2f}x" if other and who == "this" else ""
         target = TARGETS[case]
         ran = "; ".join(sorted({said.split(" | ")[0] for said in engines}))
         why = "; ".join(sorted({said.split(" | ", 1)[-1] for said in engines if " | " in said}))
         lines.append(
-            f"| {case} | {state} | {statistics.median(walls):.2f} | {min(walls):.2f}–{max(walls):.2f} | "
-            f"{statistics.median(walls) / hand:.2f}x | {'' if target is None or state == 'warm' else f'≤ {target:g}'} "
-            f"| {ran} | {why} |"
+            f"| {who} | {case} | {state} | {median:.2f} | {min(walls):.2f}–{max(walls):.2f} | {median / hand:.2f}x | "
+            f"{versus} | {'' if target is None or state == 'warm' else f'≤ {target:g}'} | {ran} | {why} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -195,13 +216,20 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5, help="new processes per case and state (default 5)")
     parser.add_argument("--note", default="", help="a sentence on the machine's load, put in the section")
+    parser.add_argument(
+        "--baseline", type=Path, default=None, help="another checkout to run beside this one (e.g. /work/main)"
+    )
     parser.add_argument("--write", action="store_true", help="record the table in benchmarks/RESULTS.md")
     args = parser.parse_args()
+    if args.baseline is not None and not (args.baseline / "adcs_toolbox" / "__init__.py").is_file():
+        parser.error(
+            f"--baseline: expected a checkout of the repository (a folder with adcs_toolbox/), got {args.baseline}"
+        )
     before = os.getloadavg()
-    times = measure(args.repeat)
+    times = measure(args.repeat, args.baseline)
     after = os.getloadavg()
     load = f"Load average (1, 5, 15 min) {_loads(before)} at the start, {_loads(after)} at the end."
-    text = table(times, args.repeat, f"{args.note} {load}".strip())
+    text = table(times, args.repeat, f"{args.note} {load}".strip(), args.baseline)
     print(text)
     if args.write:
         write_section("cold_start", text)
