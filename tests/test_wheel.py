@@ -8,6 +8,7 @@ dependencies), and from a folder outside the checkout ``adcs-toolbox --help`` an
 run against the installed copy, not the checkout.
 """
 
+import os
 import re
 import site
 import subprocess
@@ -23,7 +24,9 @@ pytestmark = pytest.mark.slow
 
 
 def _run(args: list, cwd: Path, timeout: float = 600) -> subprocess.CompletedProcess:
-    result = subprocess.run(args, cwd=cwd, capture_output=True, text=True, timeout=timeout)
+    # without PYTHONPATH: a checkout on it (a clean clone's run sets it) would be imported instead of the wheel
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    result = subprocess.run(args, cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env)
     assert result.returncode == 0, f"{args} failed:\n{result.stdout[-3000:]}\n{result.stderr[-3000:]}"
     return result
 
