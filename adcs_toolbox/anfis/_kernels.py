@@ -283,9 +283,10 @@ def _evaluated(code: int, x: float, row: np.ndarray) -> float:
     return _log(_s_curve(x, row[1], row[2]) * _z_curve(x, row[3], row[4]))
 
 
-@row_kernel
+@kernel
 def _membership(code: int, x: float, row: np.ndarray) -> float:
-    """``log μ`` of one MF of a mixed system: ``row = [code, θ…]``, the family of ``code``'s formula."""
+    """``log μ`` of one MF of a mixed system (``row = [code, θ…]``); called, not inlined: only a mixed system
+    reaches it, and its 32 inlined call sites doubled every ANFIS block's compile time (86 s against 44 s)."""
     if code == GAUSS:
         return _gauss(x, row[1], row[2])
     if code == GBELL:
@@ -419,11 +420,12 @@ def _log_special(log_mu: np.ndarray, mfs: np.ndarray, op: int) -> float:
     return math.log(p)
 
 
-@row_kernel
+@kernel
 def log_firing(log_mu: np.ndarray, mfs: np.ndarray, op: int) -> float:
     """Layer 2 of a min-AND or an OR rule: ``log T(μ_{mfs[0]}, μ_{mfs[1]}, …)`` (module docstring, item 2).
 
-    The product (``prod``, a sum of logs) is summed inline by :func:`anfis_row`.
+    The product (``prod``, a sum of logs) is summed inline by :func:`anfis_row`; the other operators
+    call this kernel (compiled once, not inlined with its 15 call sites into every ANFIS block's kernels).
 
     Parameters
     ----------
