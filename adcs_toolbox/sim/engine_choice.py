@@ -9,10 +9,10 @@ A run of ``B`` runs and ``N`` steps costs, in seconds,
 * on the Python loop: ``N (a + B b)`` with its kernels compiled, ``a`` the loop's own cost per
   step (Python calls per block, whatever ``B``), ``b`` the batched cost per run and step. Its
   kernels (the batched loops derived from the blocks' declarations,
-  :func:`adcs_toolbox.sim.block.derived_kernels`) run interpreted until that has cost what compiling (or loading) them does
-  (:mod:`adcs_toolbox.core._tiered`, ``ready`` s): a run is ``N (a + B (b + i))`` when that
-  is at most ``ready`` (``i`` the interpreted kernels' cost per run and step), else
-  ``ready + N (a + B b)``: ``auto`` then compiles them at their first call
+  :func:`adcs_toolbox.sim.block.derived_kernels`) run interpreted until that has cost what
+  compiling (or loading) them does (:mod:`adcs_toolbox.core._tiered`, ``ready`` s): a run is
+  ``N (a + B (b + i))`` when that is at most ``ready`` (``i`` the interpreted kernels' cost per
+  run and step), else ``ready + N (a + B b)``: ``auto`` then compiles them at their first call
   (:func:`adcs_toolbox.core._tiered.compiling`) rather than interpret up to the budget first.
 
 The per-step terms are modelled from the blocks (a cost per block, per continuous block's
