@@ -19,7 +19,7 @@ from adcs_toolbox.core.attitude import euler321_to_quat
 from adcs_toolbox.dynamics import RigidBody
 from adcs_toolbox.sensors import RateGyro
 from adcs_toolbox.sim import Constant, Diagram, compiled, engine_choice, simulate
-from adcs_toolbox.sim.block import derived_kernels
+from adcs_toolbox.sim.block_methods import derived_kernels
 from adcs_toolbox.sim.codegen import kernels_of
 from adcs_toolbox.sim.engine_choice import EngineCosts, choose
 

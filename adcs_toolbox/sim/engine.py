@@ -47,8 +47,9 @@ from adcs_toolbox.errors import (
 )
 from adcs_toolbox.sim import compiled, engine_choice
 from adcs_toolbox.sim._legacy import output_function, update_function
-from adcs_toolbox.sim.block import ContinuousBlock, StepContext, derived_methods
+from adcs_toolbox.sim.block import ContinuousBlock, StepContext
 from adcs_toolbox.sim.block_checks import input_error, output_array, state_array
+from adcs_toolbox.sim.block_methods import derived_methods
 from adcs_toolbox.sim.diagram import Diagram
 from adcs_toolbox.sim.memory import draw_bytes, estimate_memory_bytes, logged_signals, sample_ticks
 from adcs_toolbox.sim.result import SignalMap, SimulationResult

@@ -9,7 +9,7 @@ A run of ``B`` runs and ``N`` steps costs, in seconds,
 * on the Python loop: ``N (a + B b)`` with its kernels compiled, ``a`` the loop's own cost per
   step (Python calls per block, whatever ``B``), ``b`` the batched cost per run and step. Its
   kernels (the batched loops derived from the blocks' declarations,
-  :func:`adcs_toolbox.sim.block.derived_kernels`) run interpreted until that has cost what
+  :func:`adcs_toolbox.sim.block_methods.derived_kernels`) run interpreted until that has cost what
   compiling (or loading) them does (:mod:`adcs_toolbox.core._tiered`, ``ready`` s): a run is
   ``N (a + B (b + i))`` when that is at most ``ready`` (``i`` the interpreted kernels' cost per
   run and step), else ``ready + N (a + B b)``: ``auto`` then compiles them at their first call
@@ -40,7 +40,7 @@ from numba.core import event
 
 from adcs_toolbox.core import cache
 from adcs_toolbox.core._tiered import compiling, interpreted_seconds, ready_seconds
-from adcs_toolbox.sim.block import derived_kernels
+from adcs_toolbox.sim.block_methods import derived_kernels
 from adcs_toolbox.sim.codegen import kernels_of
 
 __all__ = ["EngineCosts", "choose", "estimate", "watch", "record"]
