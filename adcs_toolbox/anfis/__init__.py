@@ -9,7 +9,9 @@ The names load on first use: the regressor brings scikit-learn (about a second a
 running a fitted model's inference kernel (``adcs_toolbox.anfis._kernels``) does not need.
 """
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from adcs_toolbox.core.lazy import lazy_exports
 
 __all__ = [
     "ANFISRegressor",
@@ -40,16 +42,4 @@ if TYPE_CHECKING:
     from adcs_toolbox.anfis.model import ANFISRegressor
 
 
-def __getattr__(name: str) -> Any:
-    """A public name, imported from its module on first use (then kept in the package)."""
-    if name in _LAZY:
-        from importlib import import_module
-
-        value = getattr(import_module(f"{__name__}.{_LAZY[name]}"), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__() -> list:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_exports(__name__, globals(), _LAZY)

@@ -15,8 +15,9 @@ only): the learning methods bring python-control, scikit-learn and casadi with t
 the command line's ``simulate`` does not need.
 """
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
+from adcs_toolbox.core.lazy import lazy_exports
 from adcs_toolbox.experiments._aliases import MOVED as _MOVED
 
 # public name -> the module of adcs_toolbox.experiments that defines it (imported when the name is first asked for)
@@ -90,19 +91,4 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str) -> Any:
-    """A public name, imported from its module on first use (then kept in the package); or an old module of the
-    package (``experiments.scenario``): its deprecated alias."""
-    import importlib
-
-    if name in _LAZY:
-        value = getattr(importlib.import_module(f"{__name__}.{_LAZY[name]}"), name)
-        globals()[name] = value
-        return value
-    if name in _MOVED:
-        return importlib.import_module(f"{__name__}.{name}")
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__() -> list:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_exports(__name__, globals(), _LAZY, _MOVED)  # old modules: deprecated aliases

@@ -6,8 +6,9 @@ The python-control bridges (``to_control``, ``from_control``, ``to_nlsys``) load
 brings scipy.signal and matplotlib with it (about a second), which a simulation does not need.
 """
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
+from adcs_toolbox.core.lazy import lazy_exports
 from adcs_toolbox.sim.block import (
     Block,
     CompiledStep,
@@ -59,16 +60,4 @@ if TYPE_CHECKING:
     from adcs_toolbox.sim.interop import to_nlsys
 
 
-def __getattr__(name: str) -> Any:
-    """The python-control bridges, imported when first asked for."""
-    if name in _LAZY:
-        from importlib import import_module
-
-        value = getattr(import_module(f"adcs_toolbox.sim.{_LAZY[name]}"), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__() -> list:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_exports(__name__, globals(), _LAZY)  # the python-control bridges
