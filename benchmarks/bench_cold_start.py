@@ -3,25 +3,35 @@
 Every case is a new Python process, timed from outside (wall time of the whole process:
 interpreter, imports, compilation or cache loads, the run, exit):
 
+* ``README imports`` — the import lines of the README's ten lines (taken from ``TEN_LINES``), nothing
+  else; the child also prints its in-process import time and which of python-control (``control``),
+  pandas, matplotlib, ``scipy.signal`` and casadi ended up in ``sys.modules`` (the target: none);
 * ``README ten lines`` — the README's closed loop (RigidBody + QuaternionPID, 20 s at 0.01 s,
   ``engine="auto"``); the child prints which engine ran and why (``result.engine_reason``);
 * ``README ten lines, engine='compiled'`` — the same, the compiled loop forced (what ``auto``
   chose before issue 31: a warm run then loads the loop from the disk cache);
 * ``simulate --feedback sensors`` — ``python -m adcs_toolbox.cli simulate --feedback sensors
   --out <tmp>`` (the child runs the CLI's ``main`` with ``simulate`` wrapped to print its engine);
+* ``reproduce --quick`` — the README's first command's job, ``python -m adcs_toolbox.cli reproduce
+  --quick --out <new tmp> --quiet`` (the child runs the CLI's ``main``, counting the engine of every
+  simulation it runs); minutes per run, so it has its own repeat count (``--reproduce-repeat``, default 1)
+  and ``--skip-reproduce`` leaves it out;
 * ``hand-written numba loop`` — the PD closed loop's arithmetic (rigid body RK4 + quaternion PD,
   ``bench_compiled_engine.hand_loop`` and its two helpers, copied into a script importing only
   numpy and numba, ``cache=True``), the same 20 s at 0.01 s.
 
 Cold: a new empty ``ADCS_TOOLBOX_ENGINE_CACHE`` (the toolbox's loops and kernels cache there)
-and ``NUMBA_CACHE_DIR`` for every repeat. Warm: the same folders after one run filled them.
-Medians of ``--repeat`` (default 5) per case, the cases interleaved repeat by repeat.
+and ``NUMBA_CACHE_DIR`` for every repeat. Warm: the same folders after one run filled them (for
+``reproduce --quick``: the folders its cold run of the same repeat just filled, which spares a third
+run of minutes). Every run writes into a new output folder, so ``reproduce`` reuses no step from its
+step cache. Medians of ``--repeat`` (default 5) per case, the cases interleaved repeat by repeat.
 
 ``--baseline PATH`` runs every toolbox case also on another checkout of the repository (its folder first on the
 child's path, its folder the child's working directory), this checkout and the baseline alternating case by case,
 and gives each row's ratio to the baseline's median.
 
-Usage: ``python benchmarks/bench_cold_start.py [--repeat N] [--baseline PATH] [--write]``.
+Usage: ``python benchmarks/bench_cold_start.py [--repeat N] [--reproduce-repeat N] [--skip-reproduce]
+[--baseline PATH] [--write]``.
 """
 
 from __future__ import annotations
@@ -41,11 +51,17 @@ from _common import machine, write_section
 
 ROOT = Path(__file__).resolve().parents[1]
 TARGETS = {
+    "README imports": 0.8,
     "README ten lines": 4.0,
     "README ten lines, engine='compiled'": None,
     "simulate --feedback sensors": 8.0,
+    "reproduce --quick": 300.0,
     "hand-written numba loop": None,
 }
+SIMULATE = "simulate --feedback sensors"
+HAND = "hand-written numba loop"
+HEAVY = ("control", "pandas", "matplotlib", "scipy.signal", "casadi")  # the README's imports must load none
+REPRODUCE = "reproduce --quick"
 
 TEN_LINES = """
 import numpy as np
@@ -77,6 +93,56 @@ def _simulate(*args, _inner=job.simulate, **kwargs):
 job.simulate = _simulate
 sys.exit(main(["simulate", "--feedback", "sensors", "--out", sys.argv[1]]))
 """
+
+REPRODUCE_SCRIPT = """
+import atexit
+import collections
+import sys
+
+import adcs_toolbox.sim.engine as engine
+from adcs_toolbox.cli import main
+
+counts = collections.Counter()  # (engine that ran, why: "auto's estimate" or the reason given)
+
+
+def _simulate_on(*args, _inner=engine._simulate_on, **kwargs):
+    result = _inner(*args, **kwargs)
+    reason = result.engine_reason
+    counts[result.engine.split(" ")[0], "auto's estimate" if reason.startswith("auto") else reason] += 1
+    return result
+
+
+def _say():
+    ran = collections.Counter()
+    why = collections.Counter()
+    for (name, reason), n in counts.items():
+        ran[name] += n
+        why[reason] += n
+    engines = ", ".join(f"{n} {name}" for name, n in sorted(ran.items()))
+    reasons = "; ".join(f"{reason}: {n}" for reason, n in sorted(why.items()))
+    print(f"ENGINE auto, per simulation ({engines} of {sum(ran.values())}) | {reasons}", flush=True)
+
+
+engine._simulate_on = _simulate_on
+atexit.register(_say)
+sys.exit(main(["reproduce", "--quick", "--out", sys.argv[1], "--quiet"]))
+"""
+
+
+def imports_script() -> str:
+    """The import lines of ``TEN_LINES`` (nothing else), timed in the child, and which of ``HEAVY`` they loaded."""
+    lines = [line for line in TEN_LINES.splitlines() if line.startswith(("import ", "from "))]
+    return (
+        "import sys\nimport time\n\nstart = time.perf_counter()\n"
+        + "\n".join(lines)
+        + "\nseconds = time.perf_counter() - start\n"
+        + f"heavy = {HEAVY!r}\n"
+        + """loaded = [name for name in heavy if name in sys.modules]
+print("INPROCESS", seconds)
+said = f"loaded: {', '.join(loaded)}" if loaded else f"none of {', '.join(heavy)} loaded"
+print("ENGINE none (imports only) |", said)
+"""
+    )
 
 
 def hand_script() -> str:
@@ -115,10 +181,11 @@ print("ENGINE hand-written numba |", "final q4", float(logs[0][0, -1, 3]))
 
 
 def run_case(case: str, scripts: dict, cache: Path, out: Path, root: Path = ROOT) -> tuple:
-    """Wall time (s) of one new process of ``case`` with its caches in ``cache``, and the engine it reported.
+    """Wall time (s) of one new process of ``case`` with its caches in ``cache``, the engine it reported, and
+    the in-process time it reported (s; ``README imports`` only, else None).
 
     The script is a file (numba caches only functions defined in one), run with the checkout ``root`` first on
-    the path and as the working directory.
+    the path and as the working directory; the CLI cases write into ``out``.
     """
     env = dict(os.environ, ADCS_TOOLBOX_ENGINE_CACHE=str(cache / "engine"), NUMBA_CACHE_DIR=str(cache / "numba"))
     env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(root), env.get("PYTHONPATH", "")]))
@@ -126,44 +193,58 @@ def run_case(case: str, scripts: dict, cache: Path, out: Path, root: Path = ROOT
     if not script.exists():
         cache.mkdir(parents=True, exist_ok=True)
         script.write_text(scripts[case], encoding="utf-8")
-    args = [sys.executable, str(script)] + ([str(out)] if case.startswith("simulate") else [])
+    args = [sys.executable, str(script)] + ([str(out)] if case in (SIMULATE, REPRODUCE) else [])
     start = time.perf_counter()
     done = subprocess.run(args, cwd=root, env=env, capture_output=True, text=True, check=False)
     wall = time.perf_counter() - start
     if done.returncode:
         raise RuntimeError(f"{case} failed:\n{done.stderr[-2000:]}")
-    said = [line for line in done.stdout.splitlines() if line.startswith("ENGINE ")]
-    return wall, said[-1][len("ENGINE ") :] if said else "?"
+    said = {}
+    for line in done.stdout.splitlines():
+        key, _, value = line.partition(" ")
+        if key in ("ENGINE", "INPROCESS"):
+            said[key] = value
+    inprocess = float(said["INPROCESS"]) if "INPROCESS" in said else None
+    return wall, said.get("ENGINE", "?"), inprocess
 
 
-def measure(repeat: int, baseline: Path | None = None) -> dict:
-    """``{(checkout, case, "cold" or "warm"): (times, engines)}``, the cases interleaved repeat by repeat.
+def measure(repeat: int, baseline: Path | None = None, reproduce_repeat: int = 1) -> dict:
+    """``{(checkout, case, "cold" or "warm"): (times, engines, in-process times)}``, the cases interleaved repeat
+    by repeat (``reproduce --quick`` in the first ``reproduce_repeat`` repeats only; 0: not at all).
 
     ``checkout`` is ``"this"``, or ``"baseline"`` for the toolbox cases run again on ``baseline`` right after
     this checkout's (the hand-written loop imports no toolbox: it runs once per repeat).
     """
     scripts = {
+        "README imports": imports_script(),
         "README ten lines": TEN_LINES,
         "README ten lines, engine='compiled'": TEN_LINES.replace("batch=1)", "batch=1, engine='compiled')"),
-        "simulate --feedback sensors": SENSORS,
+        SIMULATE: SENSORS,
+        **({REPRODUCE: REPRODUCE_SCRIPT} if reproduce_repeat else {}),
+        HAND: hand_script(),
     }
-    scripts["hand-written numba loop"] = hand_script()
     roots = {"this": ROOT, **({"baseline": baseline.resolve()} if baseline is not None else {})}
-    runs = [(who, case) for case in scripts for who in roots if who == "this" or case != "hand-written numba loop"]
-    times: dict = {(who, case, state): ([], []) for who, case in runs for state in ("cold", "warm")}
+    runs = [(who, case) for case in scripts for who in roots if who == "this" or case != HAND]
+    times: dict = {(who, case, state): ([], [], []) for who, case in runs for state in ("cold", "warm")}
     base = Path(tempfile.mkdtemp(prefix="adcs_cold_"))
     warm = {run: base / f"warm_{i}" for i, run in enumerate(runs)}
     try:
-        for who, case in runs:  # fill each warm cache once (not timed)
-            run_case(case, scripts, warm[(who, case)], base / "out", roots[who])
-        for r in range(repeat):
+        for who, case in runs:  # fill each warm cache once (not timed); reproduce's cold run fills its own
+            if case != REPRODUCE:
+                run_case(case, scripts, warm[(who, case)], base / "out_fill", roots[who])
+        for r in range(max(repeat, reproduce_repeat)):
             for i, (who, case) in enumerate(runs):
+                if r >= (reproduce_repeat if case == REPRODUCE else repeat):
+                    continue
                 cold = base / f"cold_{r}_{i}"
-                for state, folder in (("cold", cold), ("warm", warm[(who, case)])):
-                    wall, engine = run_case(case, scripts, folder, base / "out", roots[who])
-                    times[(who, case, state)][0].append(wall)
-                    times[(who, case, state)][1].append(engine)
-                    print(f"{who:8s} {case:35s} {state}: {wall:6.2f} s  {engine}", flush=True)
+                for state, folder in (("cold", cold), ("warm", cold if case == REPRODUCE else warm[(who, case)])):
+                    out = base / f"out_{r}_{i}_{state}"  # a new output folder: no step reused
+                    wall, engine, inprocess = run_case(case, scripts, folder, out, roots[who])
+                    shutil.rmtree(out, ignore_errors=True)
+                    for kept, value in zip(times[(who, case, state)], (wall, engine, inprocess)):
+                        kept.append(value)
+                    extra = "" if inprocess is None else f" (in-process {inprocess:.2f} s)"
+                    print(f"{who:8s} {case:35s} {state}: {wall:6.2f} s{extra}  {engine}", flush=True)
                 shutil.rmtree(cold, ignore_errors=True)
     finally:
         shutil.rmtree(base, ignore_errors=True)
@@ -175,16 +256,22 @@ def _commit(root: Path) -> str:
     return done.stdout.strip() or "?"
 
 
-def table(times: dict, repeat: int, note: str, baseline: Path | None = None) -> str:
+def table(times: dict, repeat: int, note: str, baseline: Path | None = None, reproduce_repeat: int = 1) -> str:
     """The markdown section (with a checkout column and the ratio to the baseline when there is one)."""
     commits = f"commit {_commit(ROOT)}"
     flag = f" --baseline {baseline}" if baseline is not None else ""
+    flag += f" --reproduce-repeat {reproduce_repeat}" if reproduce_repeat else " --skip-reproduce"
     if baseline is not None:
         commits += f", baseline {baseline} at commit {_commit(baseline)} (alternating with it case by case)"
+    reproduced = (
+        f" ({REPRODUCE}: medians of {reproduce_repeat}, warm = the folders its cold run filled, a new output folder)"
+        if reproduce_repeat
+        else f" ({REPRODUCE} not run)"
+    )
     lines = [
         "## Cold start: a new process with empty caches (issue 31)",
         "",
-        f"Machine: {machine()}; {commits}. {note} Each row: medians of {repeat} new processes,"
+        f"Machine: {machine()}; {commits}. {note} Each row: medians of {repeat} new processes{reproduced},"
         " wall time from outside (interpreter, imports, compilation or cache loads, the run); cold = empty"
         " `ADCS_TOOLBOX_ENGINE_CACHE` and `NUMBA_CACHE_DIR`, warm = the same folders after one run;"
         f" `python benchmarks/bench_cold_start.py --repeat {repeat}{flag}`.",
@@ -193,14 +280,17 @@ def table(times: dict, repeat: int, note: str, baseline: Path | None = None) -> 
         " target [s] | engine that ran | why |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for (who, case, state), (walls, engines) in times.items():
+    for (who, case, state), (walls, engines, inprocess) in times.items():
         median = statistics.median(walls)
-        hand = statistics.median(times[("this", "hand-written numba loop", state)][0])
+        hand = statistics.median(times[("this", HAND, state)][0])
         other = times.get(("baseline", case, state))
         versus = f"{median / statistics.median(other[0]):.2f}x" if other and who == "this" else ""
         target = TARGETS[case]
         ran = "; ".join(sorted({said.split(" | ")[0] for said in engines}))
         why = "; ".join(sorted({said.split(" | ", 1)[-1] for said in engines if " | " in said}))
+        if any(x is not None for x in inprocess):
+            seconds = [x for x in inprocess if x is not None]
+            why = f"in-process {statistics.median(seconds):.2f} s ({min(seconds):.2f}–{max(seconds):.2f}); {why}"
         lines.append(
             f"| {who} | {case} | {state} | {median:.2f} | {min(walls):.2f}–{max(walls):.2f} | {median / hand:.2f}x | "
             f"{versus} | {'' if target is None or state == 'warm' else f'≤ {target:g}'} | {ran} | {why} |"
@@ -215,21 +305,30 @@ def _loads(loads: tuple) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5, help="new processes per case and state (default 5)")
+    parser.add_argument(
+        "--reproduce-repeat", type=int, default=1, help=f"new processes of {REPRODUCE} per state (default 1)"
+    )
+    parser.add_argument("--skip-reproduce", action="store_true", help=f"leave out {REPRODUCE} (minutes per run)")
     parser.add_argument("--note", default="", help="a sentence on the machine's load, put in the section")
     parser.add_argument(
         "--baseline", type=Path, default=None, help="another checkout to run beside this one (e.g. /work/main)"
     )
     parser.add_argument("--write", action="store_true", help="record the table in benchmarks/RESULTS.md")
     args = parser.parse_args()
+    if args.repeat < 1 or args.reproduce_repeat < 1:
+        parser.error(
+            f"--repeat and --reproduce-repeat: expected integers >= 1, got {args.repeat}, {args.reproduce_repeat}"
+        )
     if args.baseline is not None and not (args.baseline / "adcs_toolbox" / "__init__.py").is_file():
         parser.error(
             f"--baseline: expected a checkout of the repository (a folder with adcs_toolbox/), got {args.baseline}"
         )
+    reproduce_repeat = 0 if args.skip_reproduce else args.reproduce_repeat
     before = os.getloadavg()
-    times = measure(args.repeat, args.baseline)
+    times = measure(args.repeat, args.baseline, reproduce_repeat)
     after = os.getloadavg()
     load = f"Load average (1, 5, 15 min) {_loads(before)} at the start, {_loads(after)} at the end."
-    text = table(times, args.repeat, f"{args.note} {load}".strip(), args.baseline)
+    text = table(times, args.repeat, f"{args.note} {load}".strip(), args.baseline, reproduce_repeat)
     print(text)
     if args.write:
         write_section("cold_start", text)
