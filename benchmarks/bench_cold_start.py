@@ -13,9 +13,10 @@ interpreter, imports, compilation or cache loads, the run, exit):
 * ``simulate --feedback sensors`` — ``python -m adcs_toolbox.cli simulate --feedback sensors
   --out <tmp>`` (the child runs the CLI's ``main`` with ``simulate`` wrapped to print its engine);
 * ``reproduce --quick`` — the README's first command's job, ``python -m adcs_toolbox.cli reproduce
-  --quick --out <new tmp> --quiet`` (the child runs the CLI's ``main``, counting the engine of every
-  simulation it runs); minutes per run, so it has its own repeat count (``--reproduce-repeat``, default 1)
-  and ``--skip-reproduce`` leaves it out;
+  --quick --out <new tmp> --quiet`` (the child runs the CLI's ``main`` with
+  ``adcs_toolbox.sim.engine._simulate_on``, which every ``simulate`` call runs through, wrapped to count
+  the engine of every simulation and why it ran); minutes per run, so it has its own repeat count
+  (``--reproduce-repeat``, default 1) and ``--skip-reproduce`` leaves it out;
 * ``hand-written numba loop`` — the PD closed loop's arithmetic (rigid body RK4 + quaternion PD,
   ``bench_compiled_engine.hand_loop`` and its two helpers, copied into a script importing only
   numpy and numba, ``cache=True``), the same 20 s at 0.01 s.
@@ -50,18 +51,18 @@ from pathlib import Path
 from _common import machine, write_section
 
 ROOT = Path(__file__).resolve().parents[1]
+SIMULATE = "simulate --feedback sensors"
+REPRODUCE = "reproduce --quick"
+HAND = "hand-written numba loop"
 TARGETS = {
     "README imports": 0.8,
     "README ten lines": 4.0,
     "README ten lines, engine='compiled'": None,
-    "simulate --feedback sensors": 8.0,
-    "reproduce --quick": 300.0,
-    "hand-written numba loop": None,
+    SIMULATE: 8.0,
+    REPRODUCE: 300.0,
+    HAND: None,
 }
-SIMULATE = "simulate --feedback sensors"
-HAND = "hand-written numba loop"
 HEAVY = ("control", "pandas", "matplotlib", "scipy.signal", "casadi")  # the README's imports must load none
-REPRODUCE = "reproduce --quick"
 
 TEN_LINES = """
 import numpy as np
@@ -103,16 +104,20 @@ import adcs_toolbox.sim.engine as engine
 from adcs_toolbox.cli import main
 
 counts = collections.Counter()  # (engine that ran, why: "auto's estimate" or the reason given)
+inner = getattr(engine, "_simulate_on", None)  # every simulate() call runs through it
 
 
-def _simulate_on(*args, _inner=engine._simulate_on, **kwargs):
-    result = _inner(*args, **kwargs)
+def _simulate_on(*args, **kwargs):
+    result = inner(*args, **kwargs)
     reason = result.engine_reason
     counts[result.engine.split(" ")[0], "auto's estimate" if reason.startswith("auto") else reason] += 1
     return result
 
 
 def _say():
+    if inner is None:
+        print("ENGINE auto, per simulation | not counted: adcs_toolbox.sim.engine._simulate_on not found", flush=True)
+        return
     ran = collections.Counter()
     why = collections.Counter()
     for (name, reason), n in counts.items():
@@ -123,7 +128,8 @@ def _say():
     print(f"ENGINE auto, per simulation ({engines} of {sum(ran.values())}) | {reasons}", flush=True)
 
 
-engine._simulate_on = _simulate_on
+if inner is not None:
+    engine._simulate_on = _simulate_on
 atexit.register(_say)
 sys.exit(main(["reproduce", "--quick", "--out", sys.argv[1], "--quiet"]))
 """
