@@ -262,13 +262,21 @@ def _commit(root: Path) -> str:
     return done.stdout.strip() or "?"
 
 
-def table(times: dict, repeat: int, note: str, baseline: Path | None = None, reproduce_repeat: int = 1) -> str:
-    """The markdown section (with a checkout column and the ratio to the baseline when there is one)."""
-    commits = f"commit {_commit(ROOT)}"
+def commits(baseline: Path | None = None) -> str:
+    """The checkouts' commits, read before the measurement starts (a long run may outlive a commit)."""
+    said = f"commit {_commit(ROOT)}"
+    if baseline is not None:
+        said += f", baseline {baseline} at commit {_commit(baseline)} (alternating with it case by case)"
+    return said
+
+
+def table(
+    times: dict, repeat: int, note: str, ran_at: str, baseline: Path | None = None, reproduce_repeat: int = 1
+) -> str:
+    """The markdown section (with a checkout column and the ratio to the baseline when there is one); ``ran_at``
+    is :func:`commits`' sentence."""
     flag = f" --baseline {baseline}" if baseline is not None else ""
     flag += f" --reproduce-repeat {reproduce_repeat}" if reproduce_repeat else " --skip-reproduce"
-    if baseline is not None:
-        commits += f", baseline {baseline} at commit {_commit(baseline)} (alternating with it case by case)"
     reproduced = (
         f" ({REPRODUCE}: medians of {reproduce_repeat}, warm = the folders its cold run filled, a new output folder)"
         if reproduce_repeat
@@ -277,7 +285,7 @@ def table(times: dict, repeat: int, note: str, baseline: Path | None = None, rep
     lines = [
         "## Cold start: a new process with empty caches (issue 31)",
         "",
-        f"Machine: {machine()}; {commits}. {note} Each row: medians of {repeat} new processes{reproduced},"
+        f"Machine: {machine()}; {ran_at}. {note} Each row: medians of {repeat} new processes{reproduced},"
         " wall time from outside (interpreter, imports, compilation or cache loads, the run); cold = empty"
         " `ADCS_TOOLBOX_ENGINE_CACHE` and `NUMBA_CACHE_DIR`, warm = the same folders after one run;"
         f" `python benchmarks/bench_cold_start.py --repeat {repeat}{flag}`.",
@@ -330,11 +338,12 @@ def main() -> None:
             f"--baseline: expected a checkout of the repository (a folder with adcs_toolbox/), got {args.baseline}"
         )
     reproduce_repeat = 0 if args.skip_reproduce else args.reproduce_repeat
+    ran_at = commits(args.baseline)
     before = os.getloadavg()
     times = measure(args.repeat, args.baseline, reproduce_repeat)
     after = os.getloadavg()
     load = f"Load average (1, 5, 15 min) {_loads(before)} at the start, {_loads(after)} at the end."
-    text = table(times, args.repeat, f"{args.note} {load}".strip(), args.baseline, reproduce_repeat)
+    text = table(times, args.repeat, f"{args.note} {load}".strip(), ran_at, args.baseline, reproduce_repeat)
     print(text)
     if args.write:
         write_section("cold_start", text)
