@@ -44,7 +44,8 @@ class Declaration:
     params : mapping of str to value
         Parameter name → value (a number, a bool or a numpy array), in the order the
         compiled loop takes them. Values are arguments of the compiled loop, not structure:
-        other values do not recompile it.
+        other values do not recompile it. An array that is read-only or not C-contiguous is
+        copied into one that is (both engines' kernels are compiled for that form only).
     tables : tuple of str
         The parameters that are per-run tables: arrays of leading axis 1 (shared by all
         runs) or B (one row per run), whose kernels see the run's row.
@@ -67,11 +68,12 @@ class Declaration:
         Continuous blocks: ``|ω|`` of the run's state, rad/s (the engine's step-size guard).
     state_outputs : mapping of str to str
         Output port → state field it shows: a copy, made at each sample, in a discrete block
-        (its outputs are held between samples); a view of the state in a continuous one.
+        (its outputs are held between samples); its columns of the state in a continuous one (in the Python
+        loop a C-contiguous view, or a copy where the columns are not contiguous).
     param_outputs : mapping of str to str
         Output port → per-run table it shows, with no state and no kernel (e.g. a constant
         source): the table is ``(1 or B, port size)``, each run's row copied into the port at
-        each sample (the Python loop returns a read-only broadcast view of it).
+        each sample (in both engines).
     work_shape : tuple of int
         Shape of ``step``'s work buffer, allocated once per call.
     """
@@ -111,6 +113,8 @@ class Declaration:
                     raise ValidationError(
                         f"`Declaration.params[{name!r}]` is a table but a 0-d array; tables have rows."
                     )
+                # one numba type per dtype and rank: a read-only or strided array would compile the loops again
+                self.params[name] = np.require(value, requirements=("C", "W"))
             elif name in self.tables or not isinstance(value, _NUMBERS):
                 kind = "a numpy array" if name in self.tables else "a numpy array or a number"
                 raise InputTypeError(

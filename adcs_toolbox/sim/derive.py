@@ -397,10 +397,12 @@ def _python_source(plan: _Plan) -> str:
     for port, name in decl.state_outputs.items():
         start, stop, _ = plan.columns(name)
         shape = plan.outputs[port].shape
-        views.append(f'"{port}": x[:, {start}:{stop}]' + (f".reshape(B, *{tuple(shape)})" if len(shape) > 1 else ""))
+        # C-contiguous (a copy when the columns are not, B > 1): the kernels downstream see one array layout
+        column = f"np.ascontiguousarray(x[:, {start}:{stop}])"
+        views.append(f'"{port}": {column}' + (f".reshape(B, *{tuple(shape)})" if len(shape) > 1 else ""))
     for port, name in decl.param_outputs.items():
         shape = tuple(plan.outputs[port].shape)
-        views.append(f'"{port}": np.broadcast_to(p_{name}.reshape(-1, *{shape}), (B, *{shape}))')
+        views.append(f'"{port}": np.array(np.broadcast_to(p_{name}.reshape(-1, *{shape}), (B, *{shape})), order="C")')
 
     def call(role: str) -> str:
         args = [_PY_SOURCES.get(s[:2], "{}").format(s[2:] if s[:2] in _PY_SOURCES else s) for s in _sources(plan, role)]

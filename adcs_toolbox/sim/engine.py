@@ -200,7 +200,8 @@ class _Run:
     def _default(self, port, wire):
         if wire.source_block is not None:
             return None
-        return np.broadcast_to(np.asarray(port.default, float), (self.batch, *port.shape))
+        # a writable C array, as every block output is: the kernels it feeds see one array type
+        return np.array(np.broadcast_to(np.asarray(port.default, float), (self.batch, *port.shape)), order="C")
 
     def gather(self, i: int) -> dict:
         """Inputs of block ``i`` from this step's outputs (or port defaults)."""
