@@ -36,6 +36,7 @@ def _own_measurements(monkeypatch):
     """Each test's runs refine only its own estimates (the injected costs are not the structure's)."""
     monkeypatch.setattr(engine_choice, "_MEASURED", {})
     monkeypatch.setattr(engine_choice, "_PYTHON_RAN", set())
+    monkeypatch.setattr(engine_choice, "_SHAPES", {})
 
 
 def _pd_loop(batch: int) -> Diagram:
@@ -224,3 +225,19 @@ def test_the_python_loop_is_as_ready_as_the_batched_kernels_its_blocks_derive(fr
     engine_choice._PYTHON_RAN.clear()  # judged from the dispatchers alone
     ready = _estimate(diagram)
     assert ready.python_state == "in memory" and ready.python_ready_s == 0.0 and ready.python_interpreted_s == 0.0
+
+
+def test_a_structure_s_kernels_are_walked_once(monkeypatch):
+    """What the model reads of a structure (its kernels, their code, its blocks) is kept after the first estimate:
+    walking every block's derived kernels at each call cost about a third of a warm B = 1 PD loop's 0.5 ms."""
+    diagram = _pd_loop(1)
+    simulate(diagram, 0.05, 0.01, engine="compiled")
+    first = simulate(diagram, 0.05, 0.01)  # estimated: the structure's kernels walked and kept
+
+    def walked(block):
+        raise AssertionError(f"the kernels of {block.name!r} were walked again")
+
+    monkeypatch.setattr(engine_choice, "derived_kernels", walked)
+    again = simulate(diagram, 0.05, 0.01)
+    assert again.engine_reason.startswith("auto:")
+    np.testing.assert_array_equal(again.signals["q"], first.signals["q"])

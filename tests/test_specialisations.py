@@ -1,10 +1,11 @@
 """One machine-code version per loop: numba compiles a loop again for every new combination of argument types
 (an array's layout and its read-only flag are part of its type), seconds each. Neither the batch size, nor a
-read-only or strided per-run table, nor an unconnected input may make either engine compile a structure twice.
+read-only per-run table, nor an unconnected input may make either engine compile a structure twice.
 
 A block of this module's own (its kernels are not shared with other tests) is fed by a rigid body's ``omega``
 (columns 4:7 of its state: a strided view when B > 1) and by an unconnected input (its port default); the body's
-torque is a ``Constant`` (a table shown on a port). The block has a per-run gain table, given writable and C-contiguous in one call, as a read-only broadcast view in the next.
+torque is a ``Constant`` (a table shown on a port). The block's per-run gain table is writable in the first call
+(B = 1), read-only in the second (B = 3).
 """
 
 from __future__ import annotations

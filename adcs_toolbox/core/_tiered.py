@@ -49,6 +49,7 @@ _FORCED = [False]  # inside interpreted(): interpret whatever the budget
 _DEPTH = [0]  # 1 inside an interpreted kernel (its callees run in its numpy error state)
 _BUYING = [False]  # inside compiling(): compile (or load) at the first call, the run is known to be long
 _STARTED = [False]  # numba compiled or loaded something in this process (START_S is paid)
+_TREES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # kernel -> its _call_tree
 
 
 class _Started(event.Listener):
@@ -110,7 +111,16 @@ def _interpret(function, args: tuple, kwargs: dict):
 
 
 def _call_tree(dispatcher) -> tuple:
-    """``(functions, bytecode instructions)`` of a kernel and the kernels it calls (found among its globals)."""
+    """``(functions, bytecode instructions)`` of a kernel and the kernels it calls (found among its globals);
+    kept per kernel (its code does not change)."""
+    tree = _TREES.get(dispatcher)
+    if tree is None:
+        tree = _TREES[dispatcher] = _walk(dispatcher)
+    return tree
+
+
+def _walk(dispatcher) -> tuple:
+    """:func:`_call_tree` computed: the kernel's code and that of the kernels its globals name, walked."""
     seen: set = set()
     todo = [dispatcher]
     ops = 0

@@ -58,6 +58,20 @@ _SCALE_LIMITS = (0.1, 10.0)  # a measurement rescales the model by at most this 
 
 _MEASURED: dict = {}  # (structure, engine) -> measured / modelled seconds of a run with nothing to compile
 _PYTHON_RAN: set = set()  # structures run on the Python loop in this process (its kernels are compiled)
+_SHAPES: dict = {}  # (structure, substeps) -> _Shape: what the model reads of the structure, fixed for it
+
+
+@dataclass(frozen=True)
+class _Shape:
+    """What the cost model reads of a structure, the same at every call (kept: walking the blocks' kernels
+    cost about a third of a warm B = 1 PD loop's call)."""
+
+    n_kernels: int  # the kernels the compiled loop inlines
+    batched: tuple  # (role, dispatcher) of the batched loops the Python loop calls
+    interpreted: float  # their interpreted cost per run and step, s
+    weight: int  # blocks, a continuous one counted once per RK4 substep
+    drawn: int  # random numbers drawn per run and sample
+    n_blocks: int
 
 
 @dataclass(frozen=True)
@@ -171,30 +185,28 @@ def estimate(diagram, specs: list, loop, key: Hashable, substeps: int) -> Engine
     -------
     EngineCosts
     """
-    kernels = [kern for spec in specs for kern in kernels_of(spec) if kern is not None]
+    shape = _SHAPES.get((key, substeps))
+    if shape is None:
+        shape = _SHAPES[(key, substeps)] = _shape(diagram, specs, substeps)
     compiled_state = _loop_state(loop.function)
     compiled_ready = {
         "in memory": 0.0,
         "on disk": LOOP_LOAD_S,
-        "cold": LOOP_COMPILE_S + LOOP_KERNEL_COMPILE_S * len(kernels),
+        "cold": LOOP_COMPILE_S + LOOP_KERNEL_COMPILE_S * shape.n_kernels,
     }[compiled_state]
-    batched = [(role, kern) for block in diagram.blocks for role, kern in derived_kernels(block) if _jitted(kern)]
-    python_state = "in memory" if key in _PYTHON_RAN else _python_kernel_state([kern for _, kern in batched])
-    ready = 0.0 if python_state == "in memory" else sum(ready_seconds(kern) for _, kern in batched)
-    # per run and step: the RK4 step's kernel runs once per substep
-    interpreted = sum(interpreted_seconds(kern) * (substeps if role == "step" else 1) for role, kern in batched)
-    weight = sum(substeps if block.continuous else 1 for block in diagram.blocks)
-    drawn = sum(_drawn_per_sample(spec) for spec in specs)  # a slower block counted as sampled every step
+    batched = [kern for _, kern in shape.batched]
+    python_state = "in memory" if key in _PYTHON_RAN else _python_kernel_state(batched)
+    ready = 0.0 if python_state == "in memory" else sum(ready_seconds(kern) for kern in batched)
     costs = EngineCosts(
         compiled_ready,
-        COMPILED_BLOCK_S * weight + COMPILED_DRAW_S * drawn,
+        COMPILED_BLOCK_S * shape.weight + COMPILED_DRAW_S * shape.drawn,
         ready,
-        PY_BLOCK_STEP_S * weight,
-        PY_BLOCK_RUN_S * weight,
-        COMPILED_BLOCK_CALL_S * len(diagram.blocks),
+        PY_BLOCK_STEP_S * shape.weight,
+        PY_BLOCK_RUN_S * shape.weight,
+        COMPILED_BLOCK_CALL_S * shape.n_blocks,
         compiled_state,
         python_state,
-        0.0 if python_state == "in memory" else interpreted,
+        0.0 if python_state == "in memory" else shape.interpreted,
     )
     fast, slow = _MEASURED.get((key, "compiled"), 1.0), _MEASURED.get((key, "python"), 1.0)
     return replace(
@@ -202,6 +214,20 @@ def estimate(diagram, specs: list, loop, key: Hashable, substeps: int) -> Engine
         compiled_run_step_s=costs.compiled_run_step_s * fast,
         python_step_s=costs.python_step_s * slow,
         python_run_step_s=costs.python_run_step_s * slow,
+    )
+
+
+def _shape(diagram, specs: list, substeps: int) -> _Shape:
+    """What the model reads of a structure (see :class:`_Shape`)."""
+    batched = tuple((role, kern) for block in diagram.blocks for role, kern in derived_kernels(block) if _jitted(kern))
+    return _Shape(
+        n_kernels=sum(1 for spec in specs for kern in kernels_of(spec) if kern is not None),
+        batched=batched,
+        # per run and step: the RK4 step's kernel runs once per substep
+        interpreted=sum(interpreted_seconds(kern) * (substeps if role == "step" else 1) for role, kern in batched),
+        weight=sum(substeps if block.continuous else 1 for block in diagram.blocks),
+        drawn=sum(_drawn_per_sample(spec) for spec in specs),  # a slower block counted as sampled every step
+        n_blocks=len(diagram.blocks),
     )
 
 
