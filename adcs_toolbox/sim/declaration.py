@@ -113,13 +113,14 @@ class Declaration:
                     raise ValidationError(
                         f"`Declaration.params[{name!r}]` is a table but a 0-d array; tables have rows."
                     )
-                # one numba type per dtype and rank: a read-only or strided array would compile the loops again
-                self.params[name] = np.require(value, requirements=("C", "W"))
             elif name in self.tables or not isinstance(value, _NUMBERS):
                 kind = "a numpy array" if name in self.tables else "a numpy array or a number"
                 raise InputTypeError(
                     f"Expected `Declaration.params[{name!r}]` to be {kind}, got {type(value).__name__}."
                 )
+        # one numba type per dtype and rank: a read-only or strided array would compile the loops again
+        arrays = {n: np.require(a, requirements="CW") for n, a in self.params.items() if isinstance(a, np.ndarray)}
+        object.__setattr__(self, "params", {**self.params, **arrays})
         for name, draw in self.draws.items():
             if not isinstance(draw, Draw):
                 raise InputTypeError(f"Expected `Declaration.draws[{name!r}]` to be a Draw, got {type(draw).__name__}.")
