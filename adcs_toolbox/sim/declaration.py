@@ -119,8 +119,9 @@ class Declaration:
                     f"Expected `Declaration.params[{name!r}]` to be {kind}, got {type(value).__name__}."
                 )
         # one numba type per dtype and rank: a read-only or strided array would compile the loops again
-        form = ("C", "W")
-        arrays = {n: np.require(a, requirements=form) for n, a in self.params.items() if isinstance(a, np.ndarray)}
+        arrays = {
+            n: np.require(a, requirements=("C", "W")) for n, a in self.params.items() if isinstance(a, np.ndarray)
+        }
         object.__setattr__(self, "params", {**self.params, **arrays})
         for name, draw in self.draws.items():
             if not isinstance(draw, Draw):
