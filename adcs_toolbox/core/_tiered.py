@@ -152,13 +152,15 @@ def compile_seconds(dispatcher) -> float:
     return COMPILE_S * functions + COMPILE_OP_S * ops
 
 
-def ready_seconds(dispatcher) -> float:
+def ready_seconds(dispatcher, on_disk: bool | None = None) -> float:
     """Estimated seconds before a kernel's machine code can run: 0 compiled, else a load or a compilation.
 
     Parameters
     ----------
     dispatcher : numba dispatcher
         A kernel.
+    on_disk : bool or None
+        Whether the checked disk cache holds it, when the caller has looked (None: look).
 
     Returns
     -------
@@ -168,7 +170,8 @@ def ready_seconds(dispatcher) -> float:
     """
     if getattr(dispatcher, "overloads", None) is None or len(dispatcher.overloads):
         return 0.0
-    return (LOAD_S if cache.has_entry(dispatcher) else compile_seconds(dispatcher)) + START_S * (not _STARTED[0])
+    hit = cache.has_entry(dispatcher) if on_disk is None else on_disk
+    return (LOAD_S if hit else compile_seconds(dispatcher)) + START_S * (not _STARTED[0])
 
 
 def interpreted_seconds(dispatcher) -> float:

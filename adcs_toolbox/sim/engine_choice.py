@@ -195,8 +195,7 @@ def estimate(diagram, specs: list, loop, key: Hashable, substeps: int) -> Engine
         "cold": LOOP_COMPILE_S + LOOP_KERNEL_COMPILE_S * shape.n_kernels,
     }[compiled_state]
     batched = [kern for _, kern in shape.batched]
-    python_state = "in memory" if key in _PYTHON_RAN else _python_kernel_state(batched)
-    ready = 0.0 if python_state == "in memory" else sum(ready_seconds(kern) for kern in batched)
+    python_state, ready = ("in memory", 0.0) if key in _PYTHON_RAN else _python_readiness(batched)
     costs = EngineCosts(
         compiled_ready,
         COMPILED_BLOCK_S * shape.weight + COMPILED_DRAW_S * shape.drawn,
@@ -249,14 +248,14 @@ def _loop_state(function) -> str:
     return "on disk" if cache.has_entry(function) else "cold"
 
 
-def _python_kernel_state(batched: list) -> str:
-    """Where the batched kernels the blocks' derived Python methods call are: in memory when every one has machine
-    code in this process, on disk when every one has it in memory or in the checked cache, else cold."""
-    if all(len(kern.overloads) for kern in batched):
-        return "in memory"
-    if all(len(kern.overloads) or cache.has_entry(kern) for kern in batched):
-        return "on disk"
-    return "cold"
+def _python_readiness(batched: list) -> tuple:
+    """``(state, seconds)`` of the batched kernels the blocks' derived Python methods call: in memory when every one
+    has machine code in this process, on disk when every other one is in the checked cache, else cold; and the
+    seconds to load or compile those not in memory (the disk cache looked up once per kernel)."""
+    missing = [kern for kern in batched if not len(kern.overloads)]
+    on_disk = [cache.has_entry(kern) for kern in missing]
+    state = "in memory" if not missing else "on disk" if all(on_disk) else "cold"
+    return state, sum(ready_seconds(kern, hit) for kern, hit in zip(missing, on_disk))
 
 
 @contextlib.contextmanager
