@@ -59,6 +59,25 @@ def test_a_kernel_is_interpreted_until_its_calls_cost_its_budget(monkeypatch):
         assert type(kernel) is _tiered._Tiered and kernel(np.float64(0.1), 3.0) == 0.1 * 3.0 + 1.0
 
 
+def test_numba_s_set_up_is_weighed_once_against_every_interpreted_call(monkeypatch):
+    """Before numba has compiled or loaded anything, a kernel past its own budget waits until all the interpreted
+    calls together have cost numba's set-up (START_S, paid once per process): it is not added to every kernel's."""
+    kernels = [_tiered.tiered(numba.njit(nogil=True)(lambda a, k=k: a + k), interpret=True) for k in range(3)]
+    monkeypatch.setattr(_tiered, "_STARTED", [False])
+    monkeypatch.setattr(_tiered, "_RENT", [0.0])
+    for kernel in kernels:
+        assert kernel(1.0) == kernel.py_func(1.0) and not kernel.overloads  # interpreted: it sets its budget
+        kernel._budget = kernel._spent  # each past its own load or compilation
+    assert _tiered.ready_seconds(kernels[0], start=False) + _tiered.START_S == _tiered.ready_seconds(kernels[0])
+    kernels[0](1.0)
+    assert not kernels[0].overloads  # numba's set-up not yet earned by the interpreted calls
+    _tiered._RENT[0] = _tiered.START_S  # now it is
+    kernels[0](1.0)
+    assert len(kernels[0].overloads) == 1 and _tiered._STARTED[0] and _tiered.start_seconds() == 0.0
+    kernels[1](1.0)  # the set-up is paid: the next kernel past its budget compiles at once
+    assert len(kernels[1].overloads) == 1
+
+
 def test_the_package_kernels_and_the_code_derived_from_them_are_tiered():
     from adcs_toolbox.controllers import PIDGains, QuaternionPID
     from adcs_toolbox.dynamics import RigidBody

@@ -4,9 +4,10 @@ A kernel called from Python (the Python loop's blocks, the engine's checks, the 
 :mod:`adcs_toolbox.core.attitude`) runs its own source, interpreted (``dispatcher.py_func``, the same
 equation and so the same IEEE operations: the kernels use no ``fastmath``), until the time spent in those
 interpreted calls reaches what getting the machine code ready costs: a load from the checked disk cache
-(:func:`adcs_toolbox.core.cache.has_entry`, :data:`LOAD_S`) or a compilation (:func:`compile_seconds`), and
-numba's set-up (:data:`START_S`) when nothing was compiled in the process yet. From then on it is the
-compiled dispatcher numba made, with nothing added to its calls. This is the rent-or-buy rule: a short
+(:func:`adcs_toolbox.core.cache.has_entry`, :data:`LOAD_S`) or a compilation (:func:`compile_seconds`). numba's
+set-up (:data:`START_S`), paid once per process by its first compilation or cache load, is weighed against the
+time all the interpreted calls took: no kernel compiles or loads before they add up to it. From then on it is
+the compiled dispatcher numba made, with nothing added to its calls. This is the rent-or-buy rule: a short
 run never waits for a compiler, a long one pays at most about twice what compiling at once would (once
 interpreting, once compiling); ``engine="auto"``, which knows a run's length, compiles at once when the
 run is estimated past the budget (:func:`compiling`). A kernel compiled in the meantime (the compiled
@@ -34,7 +35,16 @@ from numba.core.registry import CPUDispatcher
 
 from adcs_toolbox.core import cache
 
-__all__ = ["tiered", "proven", "interpreted", "compiling", "compile_seconds", "ready_seconds", "interpreted_seconds"]
+__all__ = [
+    "tiered",
+    "proven",
+    "interpreted",
+    "compiling",
+    "compile_seconds",
+    "ready_seconds",
+    "start_seconds",
+    "interpreted_seconds",
+]
 
 # s, fitted to the README loop's kernels on a quiet 2-core machine (0.08-1.9 s each, issue 31): compiling a
 # kernel costs about COMPILE_S per function it calls (itself included) and COMPILE_OP_S per bytecode instruction
@@ -49,11 +59,13 @@ _FORCED = [False]  # inside interpreted(): interpret whatever the budget
 _DEPTH = [0]  # 1 inside an interpreted kernel (its callees run in its numpy error state)
 _BUYING = [False]  # inside compiling(): compile (or load) at the first call, the run is known to be long
 _STARTED = [False]  # numba compiled or loaded something in this process (START_S is paid)
+_RENT = [0.0]  # s of the outermost interpreted calls so far, weighed against START_S
 _TREES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # kernel -> its _call_tree
 
 
 class _Started(event.Listener):
-    """Notes numba's first compilation or cache load in the process (its ``numba:compile`` event)."""
+    """Notes numba's first compilation in the process (its ``numba:compile`` event; a tiered kernel's cache load
+    is noted where it starts, :meth:`_Tiered._compiled`)."""
 
     def on_start(self, event) -> None:
         _STARTED[0] = True
@@ -73,7 +85,7 @@ class _Tiered(CPUDispatcher):
     """
 
     _spent = 0.0  # s in interpreted calls so far
-    _budget: float | None = None  # s of interpreted calls before compiling (set at the first call)
+    _budget: float | None = None  # s of interpreted calls before compiling, numba's set-up apart (first call)
 
     def __call__(self, *args, **kwargs):
         if _FORCED[0]:
@@ -83,17 +95,21 @@ class _Tiered(CPUDispatcher):
         if _BUYING[0]:
             return self._compiled(*args, **kwargs)
         if self._budget is None:
-            self._budget = ready_seconds(self)
-        if self._spent >= self._budget:
+            self._budget = ready_seconds(self, start=False)
+        if self._spent >= self._budget and (_STARTED[0] or _RENT[0] >= START_S):
             return self._compiled(*args, **kwargs)
+        outermost = not _DEPTH[0]  # a callee's time is in its caller's already
         start = time.perf_counter()
         try:
             return _interpret(self.py_func, args, kwargs)
         finally:
-            self._spent += time.perf_counter() - start
+            spent = time.perf_counter() - start
+            self._spent += spent
+            _RENT[0] += spent if outermost else 0.0
 
     def _compiled(self, *args, **kwargs):
         self.__class__ = CPUDispatcher  # plain numba from now on
+        _STARTED[0] = True  # its compilation or cache load (below) sets numba up
         return CPUDispatcher.__call__(self, *args, **kwargs)
 
 
@@ -152,7 +168,7 @@ def compile_seconds(dispatcher) -> float:
     return COMPILE_S * functions + COMPILE_OP_S * ops
 
 
-def ready_seconds(dispatcher, on_disk: bool | None = None) -> float:
+def ready_seconds(dispatcher, on_disk: bool | None = None, start: bool = True) -> float:
     """Estimated seconds before a kernel's machine code can run: 0 compiled, else a load or a compilation.
 
     Parameters
@@ -161,17 +177,31 @@ def ready_seconds(dispatcher, on_disk: bool | None = None) -> float:
         A kernel.
     on_disk : bool or None
         Whether the checked disk cache holds it, when the caller has looked (None: look).
+    start : bool
+        Whether to add numba's set-up (:func:`start_seconds`), paid once per process: False for one of
+        several kernels whose sum adds it once.
 
     Returns
     -------
     float
         0 when it is compiled in this process; :data:`LOAD_S` when the checked disk cache holds it, else
-        :func:`compile_seconds`; plus :data:`START_S` when numba compiled nothing in the process yet.
+        :func:`compile_seconds`; plus :func:`start_seconds` when ``start``.
     """
     if getattr(dispatcher, "overloads", None) is None or len(dispatcher.overloads):
         return 0.0
     hit = cache.has_entry(dispatcher) if on_disk is None else on_disk
-    return (LOAD_S if hit else compile_seconds(dispatcher)) + START_S * (not _STARTED[0])
+    return (LOAD_S if hit else compile_seconds(dispatcher)) + (start_seconds() if start else 0.0)
+
+
+def start_seconds() -> float:
+    """Estimated seconds numba's first compilation or cache load adds in this process.
+
+    Returns
+    -------
+    float
+        :data:`START_S` until numba has compiled or loaded something in the process, then 0.
+    """
+    return 0.0 if _STARTED[0] else START_S
 
 
 def interpreted_seconds(dispatcher) -> float:

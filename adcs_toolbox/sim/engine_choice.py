@@ -39,7 +39,7 @@ from dataclasses import dataclass, replace
 from numba.core import event
 
 from adcs_toolbox.core import cache
-from adcs_toolbox.core._tiered import compiling, interpreted_seconds, ready_seconds
+from adcs_toolbox.core._tiered import compiling, interpreted_seconds, ready_seconds, start_seconds
 from adcs_toolbox.sim.block_methods import derived_kernels
 from adcs_toolbox.sim.codegen import kernels_of
 
@@ -251,11 +251,13 @@ def _loop_state(function) -> str:
 def _python_readiness(batched: list) -> tuple:
     """``(state, seconds)`` of the batched kernels the blocks' derived Python methods call: in memory when every one
     has machine code in this process, on disk when every other one is in the checked cache, else cold; and the
-    seconds to load or compile those not in memory (the disk cache looked up once per kernel)."""
+    seconds to load or compile those not in memory (the disk cache looked up once per kernel), numba's set-up
+    counted once."""
     missing = [kern for kern in batched if not len(kern.overloads)]
     on_disk = [cache.has_entry(kern) for kern in missing]
     state = "in memory" if not missing else "on disk" if all(on_disk) else "cold"
-    return state, sum(ready_seconds(kern, hit) for kern, hit in zip(missing, on_disk))
+    seconds = sum(ready_seconds(kern, hit, start=False) for kern, hit in zip(missing, on_disk))
+    return state, seconds + (start_seconds() if missing else 0.0)
 
 
 @contextlib.contextmanager
