@@ -359,9 +359,32 @@ def _engines(name: str) -> list:
     return ["python"] if SYSTEMS.get(name, SystemSpec()).monitors == ("ukf",) else list(ENGINES)
 
 
+# the systems whose compiled loops the reproduction (test_reproduce) and the notebooks (test_docs, 08 and 11) build
+# too, with the same structure: their cases run in the group of those two modules, before them (conftest.py), so
+# that the reproduction and the notebooks find these loops compiled on disk instead of compiling them again
+REPRODUCTION_SYSTEMS = (
+    "pid_ekf_none_direct_noisy",
+    "pid_ekf_pwpf_direct_noisy",
+    "pid_triad_none_direct_noisy",
+    "pid_triad_pwpf_direct_noisy",
+    "safe_triad_pwpf_direct_noisy",
+    "anfis_anfis_none_direct_noisy",
+    "integrated_none_none_direct_noisy",
+    "pid_ekf_none_wheels_noisy",
+    "pid_triad_none_wheels_noisy",
+    "anfis_triad_none_direct_noisy",
+    "anfis_triad_pwpf_direct_noisy",
+    "anfis_triad_none_wheels_noisy",
+)
+
+
 def _case(name: str, *values: str):
-    """A case's parameters, on the xdist worker of every test that reads the simulation ``name`` (conftest.py)."""
-    return pytest.param(*values, id="-".join(values), marks=pytest.mark.xdist_group(f"bit_identity:{name}"))
+    """A case's parameters, on the xdist worker of every test that reads the simulation ``name`` and of its
+    noisy or noise-free twin (the same structure, the same compiled loop; conftest.py): the reproduction's for
+    :data:`REPRODUCTION_SYSTEMS`."""
+    structure = name.replace("_noise-free", "_noisy")
+    group = "reproduction" if structure in REPRODUCTION_SYSTEMS else f"bit_identity:{structure}"
+    return pytest.param(*values, id="-".join(values), marks=pytest.mark.xdist_group(group))
 
 
 BLOCK_CASES = [_case(name, block, engine) for block, (name, _) in BLOCKS.items() for engine in _engines(name)]
@@ -382,5 +405,6 @@ def test_system_gives_the_recorded_bits(name, engine):
 def test_the_references_cover_every_case():
     arrays, manifest = _references()
     assert set(manifest["cases"]) == set(DIAGRAMS) | set(SYSTEMS)
+    assert set(REPRODUCTION_SYSTEMS) <= set(SYSTEMS)  # a renamed system is not silently moved out of its group
     for name, case in manifest["cases"].items():
         assert {f"{name}/{key}" for key in case["signals"]} | {f"{name}/<failed>"} <= set(arrays), name
