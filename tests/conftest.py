@@ -18,8 +18,14 @@ import pytest
 # the modules whose work is longest (their durations with --durations), started first, in this order
 FIRST = ("test_reproduce", "test_docs", "test_bit_identity", "test_compiled_anfis", "test_compiled_mekf")
 # modules that compile the same structures, on one worker: the docs' notebook 08 runs the reproduction that
-# test_reproduce runs (other sizes, the same loops), and finds them compiled
-SHARED = {"test_reproduce": "reproduction", "test_docs": "reproduction"}
+# test_reproduce runs (other sizes, the same loops), and finds them compiled; test_hardening's stuck magnetometer
+# flies the loop of test_compiled_mekf's stuck-field case
+SHARED = {
+    "test_reproduce": "reproduction",
+    "test_docs": "reproduction",
+    "test_compiled_mekf": "mekf",
+    "test_hardening": "mekf",
+}
 
 
 def _module(item: pytest.Item) -> str:

@@ -378,13 +378,17 @@ REPRODUCTION_SYSTEMS = (
 )
 
 
-def _case(name: str, *values: str):
-    """A case's parameters, on the xdist worker of every test that reads the simulation ``name`` and of its
-    noisy or noise-free twin (the same structure, the same compiled loop; conftest.py): the reproduction's for
-    :data:`REPRODUCTION_SYSTEMS`."""
+def case_group(name: str) -> str:
+    """The xdist group of the case ``name`` (conftest.py): shared with its noisy or noise-free twin (the same
+    structure, the same compiled loop), and the reproduction's for :data:`REPRODUCTION_SYSTEMS`. Other modules
+    flying a case's loop put their tests in its group."""
     structure = name.replace("_noise-free", "_noisy")
-    group = "reproduction" if structure in REPRODUCTION_SYSTEMS else f"bit_identity:{structure}"
-    return pytest.param(*values, id="-".join(values), marks=pytest.mark.xdist_group(group))
+    return "reproduction" if structure in REPRODUCTION_SYSTEMS else f"bit_identity:{structure}"
+
+
+def _case(name: str, *values: str):
+    """A case's parameters, on the xdist worker of every test that reads the simulation ``name``."""
+    return pytest.param(*values, id="-".join(values), marks=pytest.mark.xdist_group(case_group(name)))
 
 
 BLOCK_CASES = [_case(name, block, engine) for block, (name, _) in BLOCKS.items() for engine in _engines(name)]

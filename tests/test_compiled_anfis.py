@@ -18,7 +18,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 from _small_models import INERTIA, OBSERVER_X, OBSERVER_Y, PD, Q_CMD, SCENARIO, controller_model, sensor_model
-from test_bit_identity import CATALOGUE_SCENARIO, system_name
+from test_bit_identity import CATALOGUE_SCENARIO, case_group, system_name
 
 from adcs_toolbox.anfis import ANFISRegressor, fis_from_text
 from adcs_toolbox.anfis._kernels import FAMILY_CODES, anfis_rows
@@ -327,7 +327,7 @@ def _sensor_system(spec: SystemSpec, noise: dict, batch: int) -> Diagram:
 
 def _sensor_case(case: str):
     """A case on the xdist worker of test_bit_identity's case of the same system (conftest.py): one compile."""
-    group = f"bit_identity:{system_name(SENSOR_CASES[case][0])}"
+    group = case_group(system_name(SENSOR_CASES[case][0]))
     return pytest.param(case, marks=pytest.mark.xdist_group(group))
 
 

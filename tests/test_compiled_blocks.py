@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
+from test_bit_identity import case_group
 
 from adcs_toolbox.actuators import PWPFModulator, PWPFParameters, Thrusters
 from adcs_toolbox.controllers import PIDGains, QuaternionPID
@@ -179,7 +180,7 @@ def test_a_run_past_the_environment_table_raises_alike(starts):
     assert messages[0] == messages[1]
 
 
-@pytest.mark.xdist_group("bit_identity:pid_triad_pwpf_direct_noisy")  # its loop is that case's (conftest.py)
+@pytest.mark.xdist_group(case_group("pid_triad_pwpf_direct_noisy"))  # its loop is that case's (conftest.py)
 def test_the_shipped_triad_pwpf_system_with_sensors_is_bit_identical():
     """The §5.3 loop of the catalogue (noisy sensors, TRIAD + gyro, PID, PWPF, thrusters), through eclipses."""
     from dataclasses import replace

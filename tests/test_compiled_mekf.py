@@ -21,6 +21,7 @@ import numpy as np
 import pytest
 from scipy import stats
 from scipy.spatial.transform import Rotation
+from test_bit_identity import case_group
 
 from adcs_toolbox.controllers import PIDGains, QuaternionPID
 from adcs_toolbox.core._kernels import kernel
@@ -128,7 +129,7 @@ def test_a_run_does_not_depend_on_its_batch():
             np.testing.assert_array_equal(whole.signals[key][r : r + 1], alone.signals[key], err_msg=key)
 
 
-@pytest.mark.xdist_group("bit_identity:pid_ekf_pwpf_direct_noisy")  # its loop is that case's (conftest.py)
+@pytest.mark.xdist_group(case_group("pid_ekf_pwpf_direct_noisy"))  # its loop is that case's (conftest.py)
 def test_the_shipped_ekf_pwpf_system_is_bit_identical():
     """The §5.3 EKF + PID loop of the catalogue with PWPF and thrusters, per-run starts through eclipses."""
     from adcs_toolbox.experiments.catalogue.systems import SystemSpec, build_system

@@ -16,7 +16,7 @@ import itertools
 import numpy as np
 import pytest
 from _small_models import SCENARIO, controller_model, sensor_model
-from test_bit_identity import system_name
+from test_bit_identity import case_group, system_name
 
 from adcs_toolbox.core.attitude import euler321_to_quat
 from adcs_toolbox.environment import OrbitStarts
@@ -76,7 +76,7 @@ def test_every_shipped_block_compiles():
 def _compared(spec: SystemSpec):
     """A compared system, on the xdist worker of test_bit_identity's case of it (conftest.py): one compiled loop."""
     name = spec.name + ("" if spec.sensor_noise else ", noise-free")
-    return pytest.param(spec, id=name, marks=pytest.mark.xdist_group(f"bit_identity:{system_name(spec)}"))
+    return pytest.param(spec, id=name, marks=pytest.mark.xdist_group(case_group(system_name(spec))))
 
 
 @pytest.mark.parametrize("spec", [_compared(spec) for spec in COMPARED])
