@@ -30,6 +30,7 @@ import bench_compiled_engine as pd_bench
 import bench_study53 as study_bench
 from _common import machine, write_section
 
+from adcs_toolbox.core._tiered import compiling
 from adcs_toolbox.experiments.jobs.montecarlo import paper_study
 from adcs_toolbox.sim import engine as sim_engine
 from adcs_toolbox.sim import simulate
@@ -103,11 +104,13 @@ def row(system: System, t_final: float, batch: int, repeat: int) -> dict:
 
 
 def warm_up(system: System) -> None:
-    """Compile (or load) every structure of the rows on both engines in this process."""
+    """Compile (or load) every structure of the rows on both engines in this process, and the Python loop's kernels
+    (which would otherwise run interpreted in the timed calls until compiling them pays)."""
     for batch in sorted({min(b, 2) for b in BATCHES}):  # B = 1 and B > 1 are two structures (per-run tables)
         diagram = system.diagram(batch)
         for engine in ENGINES:
-            simulate(diagram, 0.1, DT, engine=engine, **system.options(batch, 10))
+            with compiling():
+                simulate(diagram, 0.1, DT, engine=engine, **system.options(batch, 10))
 
 
 def measure(repeat: int, max_run_steps: float) -> list:

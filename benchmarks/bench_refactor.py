@@ -8,8 +8,10 @@ repository; every measurement is a fresh subprocess with its checkout first on `
 ``NUMBA_CACHE_DIR`` folders, the two checkouts alternating (earlier, this, earlier, this, ...).
 
 Warm rows: each subprocess runs its case once untimed (kernels and loops compiled or loaded,
-tables built), then times ``1``–``5`` calls (more, up to 200, until they add up to 1 s) and
-reports their median; a row gives the median
+tables built; inside ``core._tiered.compiling()`` where it exists, so that no package kernel runs
+interpreted in the timed calls: since issue 31 a kernel called from Python runs interpreted until
+compiling or loading it pays, which the cold rows and ``bench_cold_start.py`` measure), then times
+``1``–``5`` calls (more, up to 200, until they add up to 1 s) and reports their median; a row gives the median
 over the rounds per checkout, the ratio of those medians (this / earlier) and the per-round
 ratios (each within a pair of neighbouring processes). Cases:
 
@@ -109,7 +111,12 @@ else:
                 log=study.log, log_every=study.log_every, engine=engine,
             )
         warm = work
-first = warm()
+try:  # the kernels compiled (or loaded) at their first call: warm means machine code, not kernels run interpreted
+    from adcs_toolbox.core._tiered import compiling
+except ImportError:  # before issue 31: they compiled at their first call anyway
+    from contextlib import nullcontext as compiling
+with compiling():
+    first = warm()
 ran = first.engine if hasattr(first, "engine") else ",".join(sorted(set(first.engines)))
 times = []
 while len(times) < repeat or (sum(times) < 1.0 and len(times) < 200):  # at least 1 s of calls where they are short
@@ -309,7 +316,10 @@ def main() -> None:
         f"`python benchmarks/bench_refactor.py --ref {args.ref} --rounds {args.rounds} --big-rounds {args.big_rounds} "
         f"--cold-repeat {args.cold_repeat}`.",
         "",
-        f"Warm (caches filled, one untimed call first): per process the median of 1–5 calls (up to 200 while they "
+        "Warm (caches filled, one untimed call first, its package kernels compiled or loaded at their first call, "
+        "`core._tiered.compiling()`, where the checkout has it: the timed calls run machine code, not the interpreted "
+        "kernels of a new process's first calls, which `bench_cold_start.py` measures): "
+        f"per process the median of 1–5 calls (up to 200 while they "
         f"add up to less than 1 s), then the median of "
         f"{args.rounds} rounds per checkout ({args.big_rounds} at B = 10 000).",
         "",

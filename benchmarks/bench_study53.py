@@ -43,6 +43,7 @@ from adcs_toolbox.actuators._kernels import (
 from adcs_toolbox.controllers import PIDGains
 from adcs_toolbox.controllers._kernels import pid_output_row, pid_update_row
 from adcs_toolbox.core._kernels import normalize_quaternion
+from adcs_toolbox.core._tiered import compiling
 from adcs_toolbox.core.rng import BatchGenerator
 from adcs_toolbox.dynamics._kernels import rk4_row
 from adcs_toolbox.environment._kernels import environment_row, table_step
@@ -221,7 +222,8 @@ def pid_section(repeat: int) -> list:
     diagram = study_diagram(study, RUNS)
     q_hand, torque_hand = run_hand(diagram, study, RUNS)
     fast = run_simulate(diagram, study, RUNS, "compiled")
-    slow = run_simulate(diagram, study, RUNS, "python")
+    with compiling():  # the warm-up compiles (or loads) the Python loop's kernels: the timed calls run machine code
+        slow = run_simulate(diagram, study, RUNS, "python")
     for result in (fast, slow):
         np.testing.assert_array_equal(result.signals["plant.q"], q_hand)
         np.testing.assert_array_equal(result.signals["controller.torque"], torque_hand)
@@ -281,7 +283,8 @@ def integrated_section(repeat: int) -> list:
     study = paper_study("integrated ANFIS", SC, GAINS, {"integrated": model}, modulator=True)
     diagram = study_diagram(study, RUNS)
     fast = run_simulate(diagram, study, RUNS, "compiled")
-    slow = run_simulate(diagram, study, RUNS, "python")
+    with compiling():  # as in pid_section
+        slow = run_simulate(diagram, study, RUNS, "python")
     assert fast.engine == "compiled", fast.engine
     for key in fast.signals:
         np.testing.assert_array_equal(fast.signals[key], slow.signals[key])

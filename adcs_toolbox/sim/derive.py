@@ -531,4 +531,6 @@ def python_methods(block, decl: Declaration) -> PythonMethods:
     for n, d in decl.draws.items():
         namespace.update({f"T_{n}": tuple(d.tail), f"S_{n}": d.scale, f"C_{n}": np.full((1, *d.tail), float(d.value))})
     exec(code, namespace)
+    # its state outputs are copies of state columns (C arrays), checked when the state was: not again (engine)
+    namespace["output"].state_ports = frozenset(decl.state_outputs)
     return PythonMethods(*(namespace[n] for n in PythonMethods._fields))

@@ -96,13 +96,14 @@ def _finite(arr: np.ndarray) -> bool:
     return math.isfinite(np.asarray(arr, dtype=float).sum())
 
 
-def _check_outputs(y, x, block, k, t, failures):
-    """The block's outputs, checked for NaN and infinity (run-shared ones on their row 0)."""
+def _check_outputs(y, x, block, k, t, failures, state_ports=frozenset()):
+    """The block's outputs, checked for NaN and infinity (run-shared ones on their row 0); ``state_ports``: those
+    a derived output copies from the state."""
     if not isinstance(y, dict):
         raise InputTypeError(f"Block {block.name!r} output() must return a dict, got {type(y).__name__}.")
     for port in block.outputs:
         arr = output_array(y, block, port)
-        if arr is x or arr.base is x:  # the block's own state (or a view of it), checked when produced
+        if arr is x or arr.base is x or port.name in state_ports:  # the block's own state, checked when produced
             continue
         if not _finite(arr[:1] if port.name in block.shared_outputs else arr):
             y[port.name] = failures.scrub(arr, block.name, port.name, t, k)
@@ -168,12 +169,14 @@ class _Run:
         self.failures = failures
         self.ticks = [sample_ticks(block, dt) for block in self.blocks]
         self.states, self.contexts, self.output_fns, self.update_fns, self.wires = [], [], [], [], []
+        self.state_ports: list = []
         derived = [derived_methods(block) for block in self.blocks]  # of declared blocks, built once
         for i, block in enumerate(self.blocks):
             rng = BatchGenerator(seed, block.name, runs)
             self.states.append(self._initial_state(block, rng))
             self.contexts.append(StepContext(rng, diagram.shared_inputs(i)))
             self.output_fns.append(derived[i].get("output") or output_function(block))
+            self.state_ports.append(getattr(self.output_fns[i], "state_ports", frozenset()))
             self.update_fns.append(derived[i].get("update") or update_function(block))
             self.wires.append(
                 [
@@ -223,7 +226,7 @@ class _Run:
                 y = self.output_fns[i](t, x, u, ctx)
             except KeyError as exc:
                 raise input_error(block, exc, "output") from exc
-            self.outs[i] = _check_outputs(y, x, block, k, t, self.failures)
+            self.outs[i] = _check_outputs(y, x, block, k, t, self.failures, self.state_ports[i])
 
     def update(self, k: int, t: float, dt: float) -> None:
         """Discrete blocks sampled at step ``k`` update their states."""
