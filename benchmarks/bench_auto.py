@@ -32,8 +32,8 @@ from _common import machine, write_section
 
 from adcs_toolbox.core._tiered import compiling
 from adcs_toolbox.experiments.jobs.montecarlo import paper_study
-from adcs_toolbox.sim import engine as sim_engine
-from adcs_toolbox.sim import simulate
+from adcs_toolbox.sim import compiled, simulate
+from adcs_toolbox.sim.memory import draw_bytes as engine_draw_bytes
 
 BATCHES = (1, 10, 100, 1_000, 10_000)
 HORIZONS = (20.0, 200.0)
@@ -71,8 +71,8 @@ class System:
 
 def draw_bytes(diagram, batch: int, n_steps: int) -> int:
     """The compiled loop's pre-drawn noise, bytes (as the engine counts it)."""
-    loop = sim_engine.compiled.plan(diagram)
-    return sim_engine._draw_bytes(diagram, loop[1], batch, n_steps, DT)
+    loop = compiled.plan(diagram)
+    return engine_draw_bytes(diagram, loop[1], batch, n_steps, DT)
 
 
 def row(system: System, t_final: float, batch: int, repeat: int) -> dict:

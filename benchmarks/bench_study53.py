@@ -79,10 +79,10 @@ def hand_fused(n_steps, dt, plant, env, mag, sun, gyro, triad, pid, pwpf, thr, q
     xm0, mag_bias, p_drop_m, m_dropout, m_stuck, m_start, mag_noise, mag_draw = mag
     noisy_s, boresight, in_view, cos_fov, p_drop_s, s_dropout, s_start, sun_noise, sun_draw = sun
     xg0, g_noisy, jump, jump_s, jumps, walks, gyro_noise, gyro_walk = gyro
-    xq0, min_sine = triad
+    xq0, min_sine, _ = triad  # the third: the derived step's buffer of this sample's q_est, for its hold (unused here)
     xc0, q_cmd, gains, integral, torque_max = pid
-    xp0, level_p, u_on, u_off, t_m_s, k_m = pwpf
-    xt0, stuck_off, min_on_s, level_t = thr
+    xp0, level_p, u_on, u_off, t_m_s, k_m, _ = pwpf  # the last: the derived step's buffer of its output (unused)
+    xt0, stuck_off, min_on_s, level_t, _ = thr  # as pwpf
     x, work = np.zeros(7), np.zeros((5, 7))
     xm, xg, xg_next, xc, xc_next = np.zeros(4), np.zeros(3), np.zeros(3), np.zeros(6), np.zeros(6)
     xq, xp, xp_next, xt, xt_next = np.zeros(4), np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6)
