@@ -64,10 +64,16 @@ def cache_root() -> Path:
         ``$XDG_CACHE_HOME/adcs_toolbox/engine`` (``~/.cache/...`` without ``XDG_CACHE_HOME``)
         when the variable is unset or empty.
     """
-    env = os.environ.get(ENV)
+    environ = os.environ
+    return _root(environ.get(ENV) or "", environ.get("XDG_CACHE_HOME") or "", environ.get("HOME") or "")
+
+
+@functools.lru_cache(maxsize=8)
+def _root(env: str, xdg: str, home: str) -> Path:
+    """:func:`cache_root` of these variables' values (every simulate call asks: the paths built once)."""
     if env:
         return Path(env).expanduser()  # "~/..." is the home folder, never a folder named "~"
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    base = xdg or os.path.join(os.path.expanduser("~"), ".cache")
     return Path(base) / "adcs_toolbox" / "engine"
 
 

@@ -119,10 +119,13 @@ class Declaration:
                     f"Expected `Declaration.params[{name!r}]` to be {kind}, got {type(value).__name__}."
                 )
         # one numba type per dtype and rank: a read-only or strided array would compile the loops again
-        arrays = {
-            n: np.require(a, requirements=("C", "W")) for n, a in self.params.items() if isinstance(a, np.ndarray)
+        copies = {
+            n: np.array(a, order="C")
+            for n, a in self.params.items()
+            if isinstance(a, np.ndarray) and not (a.flags.c_contiguous and a.flags.writeable)
         }
-        object.__setattr__(self, "params", {**self.params, **arrays})
+        if copies:
+            object.__setattr__(self, "params", {**self.params, **copies})
         for name, draw in self.draws.items():
             if not isinstance(draw, Draw):
                 raise InputTypeError(f"Expected `Declaration.draws[{name!r}]` to be a Draw, got {type(draw).__name__}.")

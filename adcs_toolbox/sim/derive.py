@@ -378,6 +378,22 @@ def compiled_step(block, decl: Declaration) -> CompiledStep:
     )
 
 
+def _state_columns(x: np.ndarray, start: int, width: int) -> np.ndarray:
+    """A C-contiguous copy of the columns ``start : start + width`` of the ``(B, n)`` states ``x`` (B > 1).
+
+    The Python loop's state outputs of a continuous block are C arrays (the kernels downstream
+    see one array layout). numpy copies a ``(B, 4)`` column block of a ``(B, 7)`` array row by row
+    (about 7.7 ns a row); read as ``B`` items of ``width`` floats each (a void dtype over the rows)
+    it copies them in one strided pass of whole items, about 3x faster, the same bytes.
+    """
+    if not x.flags.c_contiguous:  # no buffer to read items from: numpy's copy
+        return np.ascontiguousarray(x[:, start : start + width])
+    items = np.ndarray(
+        shape=(x.shape[0],), dtype=f"V{width * x.itemsize}", buffer=x, offset=start * x.itemsize, strides=x.strides[:1]
+    )
+    return items.copy().view(x.dtype).reshape(x.shape[0], width)
+
+
 def _draw_line(name: str, draw) -> str:
     if draw.kind == "constant":
         return f"    d_{name} = C_{name}"
@@ -398,7 +414,8 @@ def _python_source(plan: _Plan) -> str:
         start, stop, _ = plan.columns(name)
         shape = plan.outputs[port].shape
         # C-contiguous (a copy when the columns are not, B > 1): the kernels downstream see one array layout
-        column = f"np.ascontiguousarray(x[:, {start}:{stop}])"
+        copy = f"state_columns(x, {start}, {stop - start})"
+        column = f"(np.ascontiguousarray(x[:, {start}:{stop}]) if B == 1 else {copy})"
         views.append(f'"{port}": {column}' + (f".reshape(B, *{tuple(shape)})" if len(shape) > 1 else ""))
     for port, name in decl.param_outputs.items():
         shape = tuple(plan.outputs[port].shape)
@@ -527,6 +544,7 @@ def python_methods(block, decl: Declaration) -> PythonMethods:
     plan, found, code = _derived(block, decl)
     fit_tables, fitted = _table_check(block, decl)
     namespace = {"np": np, "math": math, "fit_tables": fit_tables, "FITTED": fitted, **found}
+    namespace["state_columns"] = _state_columns
     namespace.update({f"p_{n}": v for n, v in decl.params.items()})
     for n, d in decl.draws.items():
         namespace.update({f"T_{n}": tuple(d.tail), f"S_{n}": d.scale, f"C_{n}": np.full((1, *d.tail), float(d.value))})
