@@ -9,8 +9,8 @@ auto's calls ran. Every row is warm: before the rows, one call of each engine co
 structure (or loads it from the disk cache) in this process — the cold case (a new process,
 empty caches) is ``bench_cold_start.py``'s. Logging: every signal at every step when the logs
 stay under 256 MB, else the first and last sample only (``log_every`` = all steps); the row says.
-A forced compiled run whose pre-drawn noise would pass 2 GiB is not run (auto keeps the
-Python loop above 512 MiB). ``--max-run-steps`` skips rows of more run-steps (B x N) than
+The compiled loop draws its noise ahead a chunk of runs at a time (at most 512 MiB
+of it), so every row runs both engines. ``--max-run-steps`` skips rows of more run-steps (B x N) than
 given, to fit a loaded machine; the table says which were skipped.
 
 Usage: ``python benchmarks/bench_auto.py [--repeat N] [--max-run-steps M] [--write]``.
@@ -32,14 +32,12 @@ from _common import machine, write_section
 
 from adcs_toolbox.core._tiered import compiling
 from adcs_toolbox.experiments.jobs.montecarlo import paper_study
-from adcs_toolbox.sim import compiled, simulate
-from adcs_toolbox.sim.memory import draw_bytes as engine_draw_bytes
+from adcs_toolbox.sim import simulate
 
 BATCHES = (1, 10, 100, 1_000, 10_000)
 HORIZONS = (20.0, 200.0)
 DT = 0.01
 LOG_LIMIT_BYTES = 256 * 2**20
-DRAW_LIMIT_BYTES = 2 * 2**30
 ENGINES = ("compiled", "python", "auto")
 
 
@@ -69,22 +67,13 @@ class System:
         return dict(batch=batch, seed=study.seed, on_nonfinite="mark", log=study.log, log_every=every)
 
 
-def draw_bytes(diagram, batch: int, n_steps: int) -> int:
-    """The compiled loop's pre-drawn noise, bytes (as the engine counts it)."""
-    loop = compiled.plan(diagram)
-    return engine_draw_bytes(diagram, loop[1], batch, n_steps, DT)
-
-
 def row(system: System, t_final: float, batch: int, repeat: int) -> dict:
     """Medians (s) of the three engines on one row, and the engines auto ran."""
     n_steps = int(round(t_final / DT))
     diagram = system.diagram(batch)
     options = system.options(batch, n_steps)
     engines = list(ENGINES)
-    skipped = {}
-    if draw_bytes(diagram, batch, n_steps) > DRAW_LIMIT_BYTES:
-        engines.remove("compiled")
-        skipped["compiled"] = f"not run: {draw_bytes(diagram, batch, n_steps) / 2**30:.1f} GiB of pre-drawn noise"
+    skipped: dict = {}
     times: dict = {engine: [] for engine in engines}
     ran = []
     for r in range(repeat):

@@ -209,6 +209,25 @@ def test_draw_rounds_are_the_calls_one_by_one(drawn_before):
         np.testing.assert_array_equal(bulk.normal((3,), 9.0), one.normal((3,), 9.0))
 
 
+@pytest.mark.parametrize("drawn_before", [0, 3])
+def test_a_subset_of_runs_draws_what_each_run_alone_would(drawn_before):
+    """``subset`` continues the runs' own streams (buffers part-used included): the rows of the whole batch's draws,
+    and the draws of a batch of those runs alone (a run's numbers do not depend on its batch)."""
+    calls, counts = [("normal", (3,), 0.5), ("uniform", (1,), 1.0)], [120, 77]
+    runs = [4, 9, 2, 7, 11]
+    whole, split = BatchGenerator(3, "x", runs), BatchGenerator(3, "x", runs)
+    alone = BatchGenerator(3, "x", runs[1:4])
+    for rng in (whole, split, alone) * drawn_before:
+        rng.normal((3,), 0.5)
+    expected = whole.draw_rounds(calls, counts)
+    for got, want in zip(split.subset(1, 4).draw_rounds(calls, counts), expected):
+        np.testing.assert_array_equal(got, want[:, 1:4])
+    for got, want in zip(alone.draw_rounds(calls, counts), expected):
+        np.testing.assert_array_equal(got, want[:, 1:4])
+    with pytest.raises(ValidationError, match="start < stop"):
+        split.subset(3, 3)
+
+
 @kernel
 def _double(t, x, u, gain, y):
     y[0] = 2.0 * u[0] * gain

@@ -11,14 +11,13 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-import adcs_toolbox.sim.engine as sim_engine
 from adcs_toolbox.controllers import PIDGains, QuaternionPID
 from adcs_toolbox.core import cache
 from adcs_toolbox.core._tiered import compiling, ready_seconds
 from adcs_toolbox.core.attitude import euler321_to_quat
 from adcs_toolbox.dynamics import RigidBody
 from adcs_toolbox.sensors import RateGyro
-from adcs_toolbox.sim import Constant, Diagram, compiled, engine_choice, simulate
+from adcs_toolbox.sim import Constant, Diagram, compiled, engine_choice, memory, simulate
 from adcs_toolbox.sim.block_methods import derived_kernels
 from adcs_toolbox.sim.codegen import kernels_of
 from adcs_toolbox.sim.engine_choice import EngineCosts, choose
@@ -111,15 +110,25 @@ def test_auto_follows_the_estimate_and_says_why(monkeypatch):
     assert forced.engine_reason == "engine='python'"
 
 
-def test_the_noise_memory_limit_still_keeps_the_python_loop(monkeypatch):
-    """Pre-drawn noise over the limit keeps the Python loop even when the compiled loop is estimated free."""
-    gyro_loop = Diagram([*_pd_loop(2).blocks, RateGyro()])
+def test_noise_over_the_limit_is_drawn_a_chunk_of_runs_at_a_time_with_the_same_bits(monkeypatch):
+    """Past the limit on pre-drawn noise the compiled loop runs the batch in chunks of runs (each run's own
+    streams: the numbers of an unchunked run), and ``auto`` still picks by the estimates."""
+    gyro_loop = Diagram([*_pd_loop(5).blocks, RateGyro(noise_std_radps=1e-3)])
+    whole = simulate(gyro_loop, 0.5, 0.01, batch=5, seed=4, engine="compiled")
+    python = simulate(gyro_loop, 0.5, 0.01, batch=5, seed=4, engine="python")
+    specs = compiled.plan(gyro_loop)[1]
+    per_run = memory.draw_bytes(gyro_loop, specs, 1, 50, 0.01)  # 51 samples x 3 normals x 8 B x 3
+    monkeypatch.setattr(memory, "COMPILED_DRAW_BYTES", 2 * per_run)  # two runs a chunk: 2, 2, 1
+    assert memory.draw_chunk(gyro_loop, specs, 5, 50, 0.01) == 2
+    chunked = simulate(gyro_loop, 0.5, 0.01, batch=5, seed=4, engine="compiled")
     free = replace(COLD, compiled_ready_s=0.0, python_ready_s=9.0)
     monkeypatch.setattr(engine_choice, "estimate", lambda *args: free)
-    assert simulate(gyro_loop, 0.5, 0.01, batch=2).engine == "compiled"
-    monkeypatch.setattr(sim_engine, "_COMPILED_DRAW_BYTES", 1024)  # 2 runs x 51 samples x 3 normals x 8 B x 3 > 1 KiB
-    result = simulate(gyro_loop, 0.5, 0.01, batch=2)
-    assert result.engine.startswith("python (the compiled loop would hold") and "pre-drawn" in result.engine_reason
+    picked = simulate(gyro_loop, 0.5, 0.01, batch=5, seed=4)
+    assert picked.engine == "compiled" and chunked.engine == "compiled"
+    for name in ("q", "omega", "omega_meas", "torque"):
+        for other in (chunked, picked, python):
+            np.testing.assert_array_equal(other.signals[name], whole.signals[name])
+    assert not np.array_equal(whole.signals["omega_meas"][0], whole.signals["omega_meas"][1])  # noisy runs differ
 
 
 def test_auto_gives_the_bits_of_both_engines(monkeypatch):

@@ -52,6 +52,7 @@ __all__ = ["ENV", "cache_root", "enable", "has_entry", "write_source", "entries"
 ENV = "ADCS_TOOLBOX_ENGINE_CACHE"
 _MAGIC = b"adcs_toolbox numba cache, sha256 of the rest follows\n"
 _DIGEST = 32  # bytes of a SHA-256 digest
+_INDEX_READ: dict = {}  # index file -> (its stat and source stamp, has_entry's answer), see has_entry
 _UNUSABLE: set[str] = set()  # cache folders already warned about in this process (one warning each)
 
 
@@ -383,10 +384,22 @@ def has_entry(dispatcher) -> bool:
     found = getattr(dispatcher, "_cache", None)
     if not isinstance(found, _CheckedCache):
         return False
+    index = found._cache_file
     try:
-        return bool(found._cache_file._load_index())
-    except Exception:  # noqa: BLE001 - a damaged or unreadable index: nothing usable there
+        status = os.stat(index._index_path)
+    except OSError:  # no index (yet), or none readable
         return False
+    # engine="auto" asks at every call: the index is read again only when it changed (or its source did)
+    signature = (status.st_mtime_ns, status.st_size, status.st_ino, index._source_stamp)
+    known = _INDEX_READ.get(index._index_path)
+    if known is not None and known[0] == signature:
+        return known[1]
+    try:
+        answer = bool(index._load_index())
+    except Exception:  # noqa: BLE001 - a damaged or unreadable index: nothing usable there
+        answer = False
+    _INDEX_READ[index._index_path] = (signature, answer)
+    return answer
 
 
 def _files(root: Path) -> Iterator[Path]:

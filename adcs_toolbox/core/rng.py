@@ -82,6 +82,32 @@ class BatchGenerator:
         """Number of runs B."""
         return len(self._runs)
 
+    def subset(self, start: int, stop: int) -> BatchGenerator:
+        """The streams of the runs ``start : stop`` of the batch, where they stand now.
+
+        The subset shares those runs' generators and their buffered draws, so that its draws are
+        the numbers the whole batch would give those runs (a run's stream is its own); the batch's
+        own draws of those runs are not to be used afterwards (they would continue the same
+        generators). The compiled engine draws a large batch's noise this way, a chunk of runs at
+        a time.
+
+        Parameters
+        ----------
+        start, stop : int
+            Rows of the batch, ``0 <= start < stop <= B``.
+
+        Returns
+        -------
+        BatchGenerator
+        """
+        if not 0 <= start < stop <= self.batch:
+            raise ValidationError(f"Expected 0 <= start < stop <= {self.batch}, got start={start}, stop={stop}.")
+        part = BatchGenerator.__new__(BatchGenerator)
+        part._seed, part._key, part._runs = self._seed, self._key, self._runs[start:stop]
+        part._gens = self._generators()[start:stop]
+        part._buffers = {key: [slot[0][:, start:stop], slot[1], slot[2]] for key, slot in self._buffers.items()}
+        return part
+
     def _generators(self) -> list:
         if self._gens is None:
             self._gens = [

@@ -209,7 +209,7 @@ def _per_run_start(src: LoopSource, depth: int) -> None:
             cut = f"P{i}_{j}[b if P{i}_{j}.shape[0] > 1 else 0]" if batched else f"P{i}_{j}"
             src.emit(depth, f"p{i}_{j} = {cut}")
         for j in range(len(spec.draws)):
-            src.emit(depth, f"r{i}_{j} = D{i}_{j}[:, b if D{i}_{j}.shape[1] > 1 else 0]")
+            src.emit(depth, f"r{i}_{j} = D{i}_{j}[:, b - d0 if D{i}_{j}.shape[1] > 1 else 0]")
 
 
 def _outputs(src: LoopSource, depth: int) -> None:
@@ -286,7 +286,8 @@ def generate(diagram: Diagram, specs: list) -> LoopSource:
     src = LoopSource(diagram, specs)
     _bind(src)
     src.emit(
-        0, "def engine_loop(b0, b1, n_steps, dt, substeps, log_every, raise_now, ticks, limit, guard_every, logged, "
+        0,
+        "def engine_loop(b0, b1, d0, n_steps, dt, substeps, log_every, raise_now, ticks, limit, guard_every, logged, ",
     )
     src.emit(1, ", ".join(src.args) + "):")
     src.emit(1, "h = dt / substeps")

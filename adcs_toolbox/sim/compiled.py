@@ -341,19 +341,20 @@ def plan(diagram: Diagram) -> tuple:
     return loop, specs, None
 
 
-def call(loop: CompiledLoop, batch: int, args: tuple, bar=None) -> float:
-    """Run the loop over the runs ``0 .. batch - 1``, timing its first call (compilation or numba's disk cache).
+def call(loop: CompiledLoop, runs: range, args: tuple, bar=None) -> float:
+    """Run the loop over the runs ``runs`` (consecutive), timing its first call (compilation or numba's disk cache).
 
     Parameters
     ----------
     loop : CompiledLoop
         The compiled loop.
-    batch : int
-        Runs B.
+    runs : range
+        The runs to simulate, ``range(start, stop)``; the draws in ``args`` hold these runs' rows
+        (row 0 is run ``start``).
     args : tuple
-        The loop's arguments after the run range.
+        The loop's arguments after the run range and the draws' first run.
     bar : tqdm, optional
-        A progress bar over the runs: the runs are then simulated in about 20 calls.
+        A progress bar over the runs: they are then simulated in about 20 calls.
 
     Returns
     -------
@@ -362,12 +363,12 @@ def call(loop: CompiledLoop, batch: int, args: tuple, bar=None) -> float:
         made here, else 0.
     """
     first = 0.0
-    step = batch if bar is None else max(1, -(-batch // 20))
-    for b0 in range(0, batch, step):
-        b1 = min(batch, b0 + step)
+    step = len(runs) if bar is None else max(1, -(-len(runs) // 20))
+    for b0 in range(runs.start, runs.stop, step):
+        b1 = min(runs.stop, b0 + step)
         known = len(getattr(loop.function, "overloads", ()))
         start = time.perf_counter()
-        loop.function(b0, b1, *args)  # type: ignore[operator]
+        loop.function(b0, b1, runs.start, *args)  # type: ignore[operator]
         if loop.compile_seconds is None or len(getattr(loop.function, "overloads", ())) > known:
             # a new structure, or new argument types (an int where a float was): numba compiled (or loaded)
             loop.compile_seconds = first = time.perf_counter() - start

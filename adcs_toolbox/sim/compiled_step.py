@@ -151,6 +151,16 @@ class CompiledStep:
         if not all(isinstance(d, Draw) for d in self.draws):
             raise InputTypeError("Expected `CompiledStep.draws` to hold Draw entries.")
 
+    @classmethod
+    def _derived(cls, **fields) -> CompiledStep:
+        """A step whose fields come from a checked :class:`~adcs_toolbox.sim.Declaration`
+        (:func:`adcs_toolbox.sim.derive.compiled_step`): not checked again (every ``simulate`` call derives
+        every block's step; the checks cost about a third of it)."""
+        step = object.__new__(cls)
+        for name in cls.__dataclass_fields__:
+            object.__setattr__(step, name, fields[name])
+        return step
+
     def phase_draws(self, phase: str) -> list:
         """Indices into :attr:`draws` of the draws of ``phase`` ("output" or "update"), in order."""
         return [j for j, d in enumerate(self.draws) if d.phase == phase]

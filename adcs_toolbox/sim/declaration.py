@@ -91,39 +91,38 @@ class Declaration:
     work_shape: tuple = (0,)
 
     def __post_init__(self) -> None:
+        # every simulate call declares every block again: the common types are checked first (dict, tuple)
         for name in ("params", "draws", "state_outputs", "param_outputs"):
             value = getattr(self, name)
-            if not isinstance(value, Mapping):
+            if type(value) is not dict and not isinstance(value, Mapping):
                 raise InputTypeError(f"Expected `Declaration.{name}` to be a mapping, got {type(value).__name__}.")
             object.__setattr__(self, name, dict(value))
         for name in ("tables", "work_shape"):
             value = getattr(self, name)
-            if not isinstance(value, (tuple, list)):
-                raise InputTypeError(f"Expected `Declaration.{name}` to be a tuple, got {type(value).__name__}.")
-            object.__setattr__(self, name, tuple(value))
+            if type(value) is not tuple:
+                if not isinstance(value, (tuple, list)):
+                    raise InputTypeError(f"Expected `Declaration.{name}` to be a tuple, got {type(value).__name__}.")
+                object.__setattr__(self, name, tuple(value))
         unknown = [n for n in self.tables if n not in self.params]
         if unknown:
             raise ValidationError(f"`Declaration.tables` names {unknown}, which are not in `params`.")
         unknown = [n for n in self.param_outputs.values() if n not in self.tables]
         if unknown:
             raise ValidationError(f"`Declaration.param_outputs` names {unknown}, which are not in `tables`.")
+        copies = {}  # one numba type per dtype and rank: a read-only or strided array would compile the loops again
         for name, value in self.params.items():
             if isinstance(value, np.ndarray):
                 if name in self.tables and value.ndim == 0:
                     raise ValidationError(
                         f"`Declaration.params[{name!r}]` is a table but a 0-d array; tables have rows."
                     )
+                if not (value.flags.c_contiguous and value.flags.writeable):
+                    copies[name] = np.array(value, order="C")
             elif name in self.tables or not isinstance(value, _NUMBERS):
                 kind = "a numpy array" if name in self.tables else "a numpy array or a number"
                 raise InputTypeError(
                     f"Expected `Declaration.params[{name!r}]` to be {kind}, got {type(value).__name__}."
                 )
-        # one numba type per dtype and rank: a read-only or strided array would compile the loops again
-        copies = {
-            n: np.array(a, order="C")
-            for n, a in self.params.items()
-            if isinstance(a, np.ndarray) and not (a.flags.c_contiguous and a.flags.writeable)
-        }
         if copies:
             object.__setattr__(self, "params", {**self.params, **copies})
         for name, draw in self.draws.items():

@@ -46,6 +46,9 @@ _SPECIAL = {  # names a role's kernel may take besides fields, ports, parameters
     "rate": ("x",),
 }
 _MODULES: dict = {}  # (numba module text, cache folder) -> its dispatchers by name
+# from about this many runs on, a state output's copy as row items beats numpy's 2-D copy (_state_columns)
+_STATE_COPY_ROWS = 1000
+_STEP_FIELDS: dict = {}  # (plan, dispatchers) -> the CompiledStep fields of that structure
 _DERIVED: dict = {}  # structure key -> (plan, numba module text, code object of the Python methods)
 
 
@@ -314,6 +317,8 @@ def _load(text: str, kernels: dict, batched: tuple, adapted: tuple) -> dict:
 
 def _check_param_outputs(block, decl: Declaration) -> None:
     """Refuse a ``param_outputs`` entry that is no output port (nor state output) shown by a table of its size."""
+    if not decl.param_outputs:
+        return
     outputs = {p.name: p for p in block.outputs}
     for port, name in decl.param_outputs.items():
         shape = decl.params[name].shape
@@ -355,17 +360,30 @@ def compiled_step(block, decl: Declaration) -> CompiledStep:
     CompiledStep
     """
     plan, found, _ = _derived(block, decl)
+    fixed = _STEP_FIELDS.get((id(plan), id(found)))
+    if fixed is None:  # what the structure fixes, once (both objects are kept for the process: ids stay theirs)
+        fixed = _STEP_FIELDS[(id(plan), id(found))] = _step_fields(block, decl, plan, found)
+    hidden = tuple(np.zeros(shape) for shape in fixed["hidden"])  # this sample's outputs, for update
+    return CompiledStep._derived(
+        params=tuple(decl.params.values()) + hidden,
+        draws=tuple(decl.draws.values()),
+        **{name: value for name, value in fixed.items() if name != "hidden"},
+    )
+
+
+def _step_fields(block, decl: Declaration, plan: _Plan, found: dict) -> dict:
+    """The fields of a block's :class:`CompiledStep` that its structure fixes, and the shapes of its hidden outputs."""
     kernels = dict(zip(ROLES, decl.kernels()))
 
     def pick(role):
         return found.get(f"A_{role}", kernels[role])
 
-    hidden = tuple(np.zeros(plan.outputs[n].shape or (1,)) for n in plan.read)  # this sample's outputs, for update
+    hidden = tuple(plan.outputs[n].shape or (1,) for n in plan.read)
     views: tuple = ()
     if block.continuous:
         views = tuple((port, *plan.columns(name)[:2]) for port, name in decl.state_outputs.items())
-    return CompiledStep(
-        params=tuple(decl.params.values()) + hidden,
+    return dict(
+        hidden=hidden,
         batched=tuple(n in decl.tables for n in decl.params) + (False,) * len(hidden),
         output=found.get("A_output"),
         update=pick("update"),
@@ -374,17 +392,17 @@ def compiled_step(block, decl: Declaration) -> CompiledStep:
         rate=pick("rate"),
         state_outputs=views,
         work_shape=decl.work_shape,
-        draws=tuple(decl.draws.values()),
     )
 
 
 def _state_columns(x: np.ndarray, start: int, width: int) -> np.ndarray:
-    """A C-contiguous copy of the columns ``start : start + width`` of the ``(B, n)`` states ``x`` (B > 1).
+    """A C-contiguous copy of the columns ``start : start + width`` of the ``(B, n)`` states ``x``.
 
     The Python loop's state outputs of a continuous block are C arrays (the kernels downstream
     see one array layout). numpy copies a ``(B, 4)`` column block of a ``(B, 7)`` array row by row
     (about 7.7 ns a row); read as ``B`` items of ``width`` floats each (a void dtype over the rows)
-    it copies them in one strided pass of whole items, about 3x faster, the same bytes.
+    it copies them in one strided pass of whole items, about 2x faster from B = 10 000 on (the same
+    bytes); below about 1 000 runs its fixed cost (a few µs) makes it slower than numpy's copy.
     """
     if not x.flags.c_contiguous:  # no buffer to read items from: numpy's copy
         return np.ascontiguousarray(x[:, start : start + width])
@@ -415,7 +433,7 @@ def _python_source(plan: _Plan) -> str:
         shape = plan.outputs[port].shape
         # C-contiguous (a copy when the columns are not, B > 1): the kernels downstream see one array layout
         copy = f"state_columns(x, {start}, {stop - start})"
-        column = f"(np.ascontiguousarray(x[:, {start}:{stop}]) if B == 1 else {copy})"
+        column = f"({copy} if B >= STATE_COPY_ROWS else np.ascontiguousarray(x[:, {start}:{stop}]))"
         views.append(f'"{port}": {column}' + (f".reshape(B, *{tuple(shape)})" if len(shape) > 1 else ""))
     for port, name in decl.param_outputs.items():
         shape = tuple(plan.outputs[port].shape)
@@ -544,7 +562,7 @@ def python_methods(block, decl: Declaration) -> PythonMethods:
     plan, found, code = _derived(block, decl)
     fit_tables, fitted = _table_check(block, decl)
     namespace = {"np": np, "math": math, "fit_tables": fit_tables, "FITTED": fitted, **found}
-    namespace["state_columns"] = _state_columns
+    namespace.update(state_columns=_state_columns, STATE_COPY_ROWS=_STATE_COPY_ROWS)
     namespace.update({f"p_{n}": v for n, v in decl.params.items()})
     for n, d in decl.draws.items():
         namespace.update({f"T_{n}": tuple(d.tail), f"S_{n}": d.scale, f"C_{n}": np.full((1, *d.tail), float(d.value))})

@@ -37,7 +37,7 @@ import numpy as np
 from adcs_toolbox.core._kernels import all_finite_rows
 from adcs_toolbox.core.progress import tqdm
 from adcs_toolbox.core.rng import BatchGenerator
-from adcs_toolbox.core.validation import check_memory, memory_budget_bytes, positive_int, time_grid
+from adcs_toolbox.core.validation import check_memory, positive_int, time_grid
 from adcs_toolbox.errors import (
     InputTypeError,
     NonFiniteSignalError,
@@ -51,7 +51,7 @@ from adcs_toolbox.sim.block import ContinuousBlock, StepContext
 from adcs_toolbox.sim.block_checks import input_error, output_array, state_array
 from adcs_toolbox.sim.block_methods import derived_methods
 from adcs_toolbox.sim.diagram import Diagram
-from adcs_toolbox.sim.memory import draw_bytes, estimate_memory_bytes, logged_signals, sample_ticks
+from adcs_toolbox.sim.memory import draw_bytes, draw_chunk, estimate_memory_bytes, logged_signals, sample_ticks
 from adcs_toolbox.sim.result import SignalMap, SimulationResult
 
 __all__ = ["simulate", "estimate_memory_bytes", "STEP_ANGLE_LIMIT_RAD", "ENGINES"]
@@ -61,9 +61,6 @@ STEP_ANGLE_LIMIT_RAD = 0.1
 """Largest rotation per RK4 step, ``|ω| h`` in rad, before the engine warns (see the module docs)."""
 _GUARD_EVERY = 50  # steps between two step-size checks
 ENGINES = ("auto", "compiled", "python")  # simulate(engine=...)
-# "auto" keeps a diagram in the Python loop when the compiled loop's pre-drawn random numbers (sim.block.Draw)
-# would take more than this many bytes (simulate fewer runs at once, or a Monte Carlo in chunks, to compile it)
-_COMPILED_DRAW_BYTES = 512 * 2**20
 
 
 class _Failures:
@@ -367,7 +364,8 @@ def simulate(
         ``"auto"`` (default): of the compiled loop (:mod:`adcs_toolbox.sim.compiled`) and the Python loop,
         the one whose estimated wall time for this run is smaller — compiling (or loading from the disk
         cache) and the run's steps (:mod:`adcs_toolbox.sim.engine_choice`); the Python loop when a block
-        has no compiled step or the compiled loop's pre-drawn noise would pass 512 MiB.
+        has no compiled step. The compiled loop draws its noise ahead for at most 512 MiB of it at a
+        time (a large batch in chunks of runs: the same numbers).
         ``result.engine`` says which ran, ``result.engine_reason`` why.
 
     Returns
@@ -390,7 +388,7 @@ def _simulate_on(diagram: Diagram, grid: tuple, batch: int, seed: int, runs, opt
     on_nonfinite, log, progress, memory_budget = (
         options[k] for k in ("on_nonfinite", "log", "progress", "memory_budget")
     )
-    loop, reason, costs = _engine_choice(diagram, engine, log, batch, grid, memory_budget)
+    loop, reason, costs = _engine_choice(diagram, engine, batch, grid)
     ran = "compiled" if loop[0] is not None else "python"
     with engine_choice.watch() as watched, engine_choice.kernel_mode(ran, costs, batch, n_steps):
         buffers, fails, notes, first_call = _run_checked(
@@ -407,10 +405,10 @@ def _simulate_on(diagram: Diagram, grid: tuple, batch: int, seed: int, runs, opt
     )
 
 
-def _engine_choice(diagram: Diagram, engine: str, log, batch: int, grid: tuple, memory_budget) -> tuple:
+def _engine_choice(diagram: Diagram, engine: str, batch: int, grid: tuple) -> tuple:
     """``(loop, reason, costs)``: ``loop`` as :func:`compiled.plan` gives it (``(None, None, why)`` for the Python
     loop), why that engine, and ``(structure, EngineCosts)`` when ``"auto"`` estimated them (else None)."""
-    n_steps, dt, _, substeps = grid
+    n_steps, _, _, substeps = grid
     if engine not in ENGINES:
         raise ValidationError(f"Expected `engine` to be 'auto', 'compiled' or 'python', got {engine!r}.")
     if engine == "python":
@@ -422,15 +420,6 @@ def _engine_choice(diagram: Diagram, engine: str, log, batch: int, grid: tuple, 
         return loop, loop[2], None
     if engine == "compiled":
         return loop, "engine='compiled'", None
-    drawn = draw_bytes(diagram, loop[1], batch, n_steps, dt)
-    budget = memory_budget_bytes(memory_budget) if drawn else None
-    room = _COMPILED_DRAW_BYTES if budget is None else min(_COMPILED_DRAW_BYTES, budget / 2)
-    if drawn > room:
-        reason = (
-            f"the compiled loop would hold {drawn / 2**20:.0f} MiB of pre-drawn random numbers (over "
-            f"{room / 2**20:.0f} MiB): simulate fewer runs at once to compile"
-        )
-        return (None, None, reason), reason, None
     key = loop[0].source  # the generated source: one per structure
     costs = engine_choice.estimate(diagram, loop[1], loop[0], key, substeps)
     chosen, reason = engine_choice.choose(costs, batch, n_steps)
@@ -441,7 +430,8 @@ def _run_checked(diagram, grid, batch, seed, runs, on_nonfinite, log, progress, 
     """The memory check, then the run: ``(buffers, failures, notes, first-call s)``; out of memory said in a line."""
     n_steps, dt, log_every, substeps = grid
     n_samples = n_steps // log_every + 1
-    drawn = 0 if loop[0] is None else draw_bytes(diagram, loop[1], batch, n_steps, dt)
+    chunk = batch if loop[0] is None else draw_chunk(diagram, loop[1], batch, n_steps, dt, memory_budget)
+    drawn = 0 if loop[0] is None else draw_bytes(diagram, loop[1], chunk, n_steps, dt)
     check_memory(
         estimate_memory_bytes(diagram, n_samples, batch, log) + drawn,
         f"The simulation's logs ({batch} run(s) x {n_samples} samples)" + (" and random numbers" if drawn else ""),
@@ -453,7 +443,7 @@ def _run_checked(diagram, grid, batch, seed, runs, on_nonfinite, log, progress, 
     try:
         if loop[0] is not None:
             out = _compiled_run(
-                loop, diagram, grid, batch, seed, runs, failures, logged_signals(diagram, log), progress
+                loop, diagram, grid, (batch, chunk), seed, runs, failures, logged_signals(diagram, log), progress
             )
             return out[0], failures, out[1], out[2]
         run = _Run(diagram, dt, batch, seed, runs, failures)
@@ -469,10 +459,12 @@ def _run_checked(diagram, grid, batch, seed, runs, on_nonfinite, log, progress, 
         ) from None
 
 
-def _compiled_args(diagram: Diagram, specs: list, states: list, draws: list, wanted: set, n_samples: int) -> tuple:
-    """The compiled loop's per-block arguments (states, parameters, input defaults, draws, log buffers), the logs
-    and the flags of the logged ports (every port has a buffer: unlogged ones a dummy the loop never writes)."""
+def _compiled_args(diagram: Diagram, specs: list, states: list, wanted: set, n_samples: int) -> tuple:
+    """The compiled loop's per-block arguments (states, parameters, input defaults, draws, log buffers), the logs,
+    the flags of the logged ports (every port has a buffer: unlogged ones a dummy the loop never writes) and where
+    each block's draws go in the arguments (None there: :func:`_with_draws` puts a chunk's draws in)."""
     args: list = []
+    draw_at: list = []
     buffers: dict = {}
     flags: list = []
     batch = states[0].shape[0]
@@ -488,7 +480,8 @@ def _compiled_args(diagram: Diagram, specs: list, states: list, draws: list, wan
         for port in block.inputs:
             if diagram.wiring[i][port.name].source_block is None:
                 args.append(np.array(port.default, dtype=float).reshape(1, *(port.shape or (1,))))
-        args += draws[i]
+        draw_at.append(len(args))
+        args += [None] * len(spec.draws)
         for port in block.outputs:
             key = f"{block.name}.{port.name}"
             if key in wanted:
@@ -498,30 +491,49 @@ def _compiled_args(diagram: Diagram, specs: list, states: list, draws: list, wan
             else:
                 args.append(np.empty((1, 1, *port.shape)))  # never written: its flag is off
             flags.append(key in wanted)
-    return args, buffers, np.array(flags, dtype=np.bool_)
+    return args, buffers, np.array(flags, dtype=np.bool_), draw_at
 
 
-def _compiled_run(loop, diagram, grid, batch, seed, runs, failures, wanted, progress) -> tuple:
-    """Run the compiled loop of the diagram: ``(buffers, notes, seconds of a first call)`` (:mod:`.compiled`)."""
+def _with_draws(args: list, draw_at: list, draws: list) -> list:
+    """The loop's arguments with each block's draws (a chunk's rows) at their places."""
+    out = list(args)
+    for at, rows in zip(draw_at, draws):
+        out[at : at + len(rows)] = rows
+    return out
+
+
+def _compiled_run(loop, diagram, grid, sizes, seed, runs, failures, wanted, progress) -> tuple:
+    """Run the compiled loop of the diagram: ``(buffers, notes, seconds of a first call)`` (:mod:`.compiled`).
+
+    ``sizes`` is ``(B, chunk)``: the random numbers are drawn ahead for ``chunk`` runs at a time
+    (each run's own streams: the numbers of an unchunked run), the loop run over each chunk in turn.
+    """
     program, specs, _ = loop
     n_steps, dt, log_every, substeps = grid
+    batch, chunk = sizes
     blocks = diagram.blocks
     rngs = [BatchGenerator(seed, b.name, runs) for b in blocks]
     states = [_initial_state(b, batch, rng, failures) for b, rng in zip(blocks, rngs)]
     ticks = np.array([sample_ticks(b, dt) for b in blocks], dtype=np.int64)
-    draws = [
-        compiled.draw_rows(spec, rng, n_steps // n + 1, (n_steps - 1) // n + 1, n * dt)
-        for spec, rng, n in zip(specs, rngs, ticks.tolist())
-    ]
-    args, buffers, logged = _compiled_args(diagram, specs, states, draws, wanted, n_steps // log_every + 1)
+    args, buffers, logged, draw_at = _compiled_args(diagram, specs, states, wanted, n_steps // log_every + 1)
     n_cont = max(1, sum(b.continuous for b in blocks))
     seq, check, when = np.full(batch, -1, np.int64), np.full(batch, -1, np.int64), np.zeros(batch)
     guard_k, guard_rate = np.full((batch, n_cont), -1, np.int64), np.zeros((batch, n_cont))
     options = (n_steps, dt, substeps, log_every, failures.raise_now, ticks, STEP_ANGLE_LIMIT_RAD, _GUARD_EVERY, logged)
     bar = tqdm(total=batch, desc="simulate (compiled)", unit="run", leave=False) if progress else None
-    first_call = compiled.call(
-        program, batch, (*options, *args, failures.step, seq, check, when, guard_k, guard_rate), bar
-    )
+    first_call = 0.0
+    for c0 in range(0, batch, chunk):
+        c1 = min(batch, c0 + chunk)
+        draws = [
+            compiled.draw_rows(
+                spec, rng if chunk == batch else rng.subset(c0, c1), n_steps // n + 1, (n_steps - 1) // n + 1, n * dt
+            )
+            for spec, rng, n in zip(specs, rngs, ticks.tolist())
+        ]
+        chunk_args = _with_draws(args, draw_at, draws)
+        tail = (failures.step, seq, check, when, guard_k, guard_rate)
+        first_call += compiled.call(program, range(c0, c1), (*options, *chunk_args, *tail), bar)
+        del draws, chunk_args  # the next chunk's numbers replace these
     if bar is not None:
         bar.close()
     new = np.flatnonzero(seq >= 0)

@@ -5,10 +5,16 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+from adcs_toolbox.core.validation import memory_budget_bytes
 from adcs_toolbox.errors import ValidationError
 from adcs_toolbox.sim.diagram import Diagram
 
-__all__ = ["estimate_memory_bytes", "logged_signals"]
+__all__ = ["estimate_memory_bytes", "logged_signals", "draw_bytes", "draw_chunk", "COMPILED_DRAW_BYTES"]
+
+COMPILED_DRAW_BYTES = 512 * 2**20
+"""The compiled loop draws its random numbers (:class:`~adcs_toolbox.sim.Draw`) ahead for as many runs at a time
+as keep them under this many bytes (and half the memory budget): a larger batch runs in chunks of runs, the same
+numbers (each run's own streams)."""
 
 
 def _port_floats(port) -> int:
@@ -103,6 +109,36 @@ def draw_bytes(diagram: Diagram, specs: list, batch: int, n_steps: int, dt: floa
         samples = n_steps // sample_ticks(block, dt) + 1
         total += sum(8 * batch * samples * math.prod(d.tail) for d in spec.draws if d.kind != "constant")
     return 3 * total
+
+
+def draw_chunk(diagram: Diagram, specs: list, batch: int, n_steps: int, dt: float, memory_budget=None) -> int:
+    """Runs whose random numbers the compiled loop draws ahead at once.
+
+    Parameters
+    ----------
+    diagram : Diagram
+        The diagram.
+    specs : list
+        Each block's compiled specification (its ``draws``), in the diagram's order.
+    batch, n_steps : int
+        Runs and steps of ``dt``.
+    dt : float
+        Step, s.
+    memory_budget : float, optional
+        The simulation's memory budget, bytes (default as :func:`~adcs_toolbox.sim.simulate`'s).
+
+    Returns
+    -------
+    int
+        ``batch``, or as many runs (at least one) as keep :func:`draw_bytes` under
+        :data:`COMPILED_DRAW_BYTES` and half the memory budget.
+    """
+    per_run = draw_bytes(diagram, specs, 1, n_steps, dt)
+    if per_run * batch <= COMPILED_DRAW_BYTES / 2:  # far under the limit: the budget need not be read
+        return batch
+    budget = memory_budget_bytes(memory_budget)
+    room = COMPILED_DRAW_BYTES if budget is None else min(COMPILED_DRAW_BYTES, budget / 2)
+    return max(1, min(batch, int(room // per_run)))
 
 
 def sample_ticks(block, dt: float) -> int:

@@ -169,9 +169,11 @@ def _summarize(
     fuel = np.full(q.shape[0], np.nan)
     band = np.full(q.shape[0], np.inf)
     if ok.any():
-        err = metrics.euler_error(q[ok], scenario.q_cmd)
+        if not ok.all():  # the runs that finished (a copy: only when some failed)
+            q, torque = q[ok], torque[ok]
+        err = metrics.euler_error(q, scenario.q_cmd)
         final[ok] = np.rad2deg(metrics.final_error(err))
-        fuel[ok] = metrics.fuel(torque[ok], scenario.dt_s).sum(axis=1)
+        fuel[ok] = metrics.fuel(torque, scenario.dt_s).sum(axis=1)
         band[ok] = metrics.settling_time(err, result.time, band=np.deg2rad(band_deg)).max(axis=1)
     return {
         "final_phi_deg": final[:, 0],
