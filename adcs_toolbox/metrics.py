@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from adcs_toolbox.core.attitude import _euler321, as_unit_quat, attitude_angle
+from adcs_toolbox.core.attitude import as_unit_quat, attitude_angle, quat_to_euler321
 from adcs_toolbox.core.validation import as_array, positive_float
 from adcs_toolbox.errors import ShapeError, ValidationError
 
@@ -276,7 +276,7 @@ def euler_error(q: ArrayLike, q_cmd: ArrayLike) -> np.ndarray:
         ``(φ - φ_c, θ - θ_c, ψ - ψ_c)`` wrapped, rad: a difference already in (-π, π] is
         returned exactly, one outside it shifted by 2π.
     """
-    q = as_unit_quat(q, "q")
+    q = as_array(q, "q", tail=(4,))  # its norms are checked once, by quat_to_euler321
     if q.ndim != 3:
         raise ShapeError(f"Expected `q` to have shape (B, T, 4), got {q.shape}.")
     qc = as_unit_quat(q_cmd, "q_cmd")
@@ -284,7 +284,7 @@ def euler_error(q: ArrayLike, q_cmd: ArrayLike) -> np.ndarray:
         qc = qc[None]
     if qc.ndim != 2 or qc.shape[0] not in (1, q.shape[0]):
         raise ValidationError(f"Expected `q_cmd` to have shape (4,) or ({q.shape[0]}, 4), got {qc.shape}.")
-    diff = _euler321(q) - _euler321(qc)[:, None, :]  # both checked above (quat_to_euler321 would check again)
+    diff = quat_to_euler321(q) - quat_to_euler321(qc)[:, None, :]
     # the angles lie in (-π, π] (θ in [-π/2, π/2]): their difference in (-2π, 2π) is at most one turn away
     turns = np.ceil((diff - np.pi) / (2.0 * np.pi))  # 0 inside (-π, π], 1 above π, -1 at -π and below
     return diff - (2.0 * np.pi) * turns

@@ -116,14 +116,8 @@ def draw_chunk(diagram: Diagram, specs: list, batch: int, n_steps: int, dt: floa
 
     Parameters
     ----------
-    diagram : Diagram
-        The diagram.
-    specs : list
-        Each block's compiled specification (its ``draws``), in the diagram's order.
-    batch, n_steps : int
-        Runs and steps of ``dt``.
-    dt : float
-        Step, s.
+    diagram, specs, batch, n_steps, dt
+        As :func:`draw_bytes`.
     memory_budget : float, optional
         The simulation's memory budget, bytes (default as :func:`~adcs_toolbox.sim.simulate`'s).
 
