@@ -363,16 +363,14 @@ def compiled_step(block, decl: Declaration) -> CompiledStep:
     fixed = _STEP_FIELDS.get((id(plan), id(found)))
     if fixed is None:  # what the structure fixes, once (both objects are kept for the process: ids stay theirs)
         fixed = _STEP_FIELDS[(id(plan), id(found))] = _step_fields(block, decl, plan, found)
-    hidden = tuple(np.zeros(shape) for shape in fixed["hidden"])  # this sample's outputs, for update
-    return CompiledStep._derived(
-        params=tuple(decl.params.values()) + hidden,
-        draws=tuple(decl.draws.values()),
-        **{name: value for name, value in fixed.items() if name != "hidden"},
-    )
+    shapes, fields = fixed
+    hidden = tuple(np.zeros(shape) for shape in shapes)  # this sample's outputs, for update
+    params = tuple(decl.params.values()) + hidden
+    return CompiledStep._derived(params=params, draws=tuple(decl.draws.values()), **fields)
 
 
-def _step_fields(block, decl: Declaration, plan: _Plan, found: dict) -> dict:
-    """The fields of a block's :class:`CompiledStep` that its structure fixes, and the shapes of its hidden outputs."""
+def _step_fields(block, decl: Declaration, plan: _Plan, found: dict) -> tuple:
+    """``(shapes of the hidden outputs, the fields of the block's CompiledStep that its structure fixes)``."""
     kernels = dict(zip(ROLES, decl.kernels()))
 
     def pick(role):
@@ -382,8 +380,7 @@ def _step_fields(block, decl: Declaration, plan: _Plan, found: dict) -> dict:
     views: tuple = ()
     if block.continuous:
         views = tuple((port, *plan.columns(name)[:2]) for port, name in decl.state_outputs.items())
-    return dict(
-        hidden=hidden,
+    return hidden, dict(
         batched=tuple(n in decl.tables for n in decl.params) + (False,) * len(hidden),
         output=found.get("A_output"),
         update=pick("update"),
