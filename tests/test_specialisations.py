@@ -13,9 +13,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from numba.core import ir, types
+
 from adcs_toolbox.core._tiered import compiling
+from adcs_toolbox.core.cache import ENV
 from adcs_toolbox.dynamics import RigidBody
-from adcs_toolbox.sim import Block, Constant, Declaration, Diagram, Port, row_kernel, simulate
+from adcs_toolbox.sim import Block, Constant, Declaration, Diagram, Port, compiled, row_kernel, simulate
+from adcs_toolbox.sim.codegen import kernels_of
 from adcs_toolbox.sim.engine_choice import watch
 
 INERTIA = [1.5, 2.6, 3.0]
@@ -63,3 +67,32 @@ def test_a_new_batch_size_or_a_read_only_table_compiles_nothing_again(engine):
     assert watched["compiles"] == 0, f"{engine}: the second call compiled (or loaded) {watched['compiles']} times"
     np.testing.assert_allclose(again.signals["scaled"], _expected(again, read_only), rtol=1e-15, atol=0.0)
     assert again.engine.startswith(engine)
+
+
+def _array_assignments(dispatcher) -> list:
+    """Where the machine code compiled in this process assigns an array to an array slice (or row), by source line."""
+    found = []
+    for result in dispatcher.overloads.values():
+        for inst, signature in result.type_annotation.calltypes.items():
+            if isinstance(inst, (ir.SetItem, ir.StaticSetItem)) and all(
+                isinstance(signature.args[j], types.Array) for j in (0, 2)
+            ):
+                found.append(str(inst.loc))
+    return found
+
+
+def test_the_generated_loop_and_adapters_copy_arrays_element_by_element(tmp_path, monkeypatch):
+    """numba compiles an array-to-array slice assignment with a shape check whose formatted error costs about 3 s,
+    once per process: the generated loop and the adapters derived from declarations copy element by element."""
+    monkeypatch.setenv(ENV, str(tmp_path / "engine"))  # compiled here, not loaded: numba keeps the typed code
+    monkeypatch.setattr(compiled, "_LOOPS", {})
+    gain = np.array([[1.0, 2.0, 3.0]])
+    diagram = Diagram([Constant("torque", "torque", [1e-4, 0.0, -1e-4]), RigidBody(INERTIA), _ScaledRate(gain)])
+    with compiling():
+        result = simulate(diagram, 0.5, 0.01, engine="compiled")
+    np.testing.assert_allclose(result.signals["scaled"], _expected(result, gain), rtol=1e-15, atol=0.0)
+    loop, specs, _ = compiled.plan(diagram)
+    derived = [kern for spec in specs for kern in kernels_of(spec) if kern is not None and "adcs_block_" in kern.__module__]
+    assert len(loop.function.overloads) == 1 and len(derived) >= 3, derived  # the body's step, the block's and the table's output
+    for function in [loop.function, *derived]:
+        assert _array_assignments(function) == [], function

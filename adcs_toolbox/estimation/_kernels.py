@@ -53,9 +53,11 @@ def triad_frame(a1, a2, a3, b1, b2, b3):
     return t1, t2, t3, sine
 
 
-@kernel
+@row_kernel
 def _entry(body, ref, i, j):
-    """``C[i, j] = Σ_k t_k^B[i] t_k^I[j]`` of the frames ``body = (t1, t2, t3)_B`` and ``ref``."""
+    """``C[i, j] = Σ_k t_k^B[i] t_k^I[j]`` of the frames ``body = (t1, t2, t3)_B`` and ``ref``.
+
+    Inlined: called with literal indices, a compiled function would be compiled once per index pair."""
     return body[0][i] * ref[0][j] + body[1][i] * ref[1][j] + body[2][i] * ref[2][j]
 
 

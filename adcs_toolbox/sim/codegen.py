@@ -51,6 +51,18 @@ class LoopSource:
     def emit(self, depth: int, line: str) -> None:
         self.lines.append("    " * depth + line)
 
+    def copy(self, depth: int, target: str, source: str, shape: tuple) -> None:
+        """``target = source`` for an array of ``shape``, element by element (``{}`` in each is the element's index):
+        numba lowers an array-to-array assignment with a shape check whose formatted error costs about 3 s to
+        compile, once per process."""
+        if not all(shape):
+            return  # nothing to copy
+        names = [f"e{d}_" for d in range(len(shape))]
+        for d, (name, n) in enumerate(zip(names, shape)):
+            self.emit(depth + d, f"for {name} in range({n}):")
+        index = ", ".join(names)
+        self.emit(depth + len(shape), f"{target.format(index)} = {source.format(index)}")
+
     def out_var(self, i: int, port: str) -> str:
         return f"y{i}_{port}"
 
@@ -83,7 +95,11 @@ class LoopSource:
         ]
 
     def check_ports(self, depth: int, i: int, ports: list, buffer: str) -> None:
-        """One finiteness check of a block's output buffer; on failure :func:`_scrub` finds the ports."""
+        """One finiteness check of a block's output buffer; on failure :func:`_scrub` finds the ports.
+
+        The constants passed to :func:`_scrub` and :func:`_fail` are ``np.int64`` values and arrays, not literals:
+        numba compiles a function called with literal arguments again for every distinct value (a fraction of a
+        second each, for every block of every new structure)."""
         c = len(self.checks)
         bounds, start = [0], 0
         for port in ports:
@@ -93,8 +109,8 @@ class LoopSource:
         self.emit(depth, f"if not _finite({buffer}):")
         self.emit(
             depth + 1,
-            f"if _scrub({buffer}, {tuple(bounds)}, {c}, NCHECK, fail_step, fail_seq, fail_check, fail_time, "
-            "b, k, t, raise_now):",
+            f"if _scrub({buffer}, np.array({tuple(bounds)}, dtype=np.int64), np.int64({c}), np.int64(NCHECK), "
+            "fail_step, fail_seq, fail_check, fail_time, b, k, t, raise_now):",
         )
         self.emit(depth + 2, "break")
 
@@ -104,7 +120,8 @@ class LoopSource:
         self.checks.append((i, signal))
         self.emit(depth, f"if not _finite({var}):")
         self.emit(
-            depth + 1, f"_fail(fail_step, fail_seq, fail_check, fail_time, b, {step}, k * NCHECK + {c}, {c}, {t})"
+            depth + 1,
+            f"_fail(fail_step, fail_seq, fail_check, fail_time, b, {step}, k * NCHECK + {c}, np.int64({c}), {t})",
         )
         self.emit(depth + 1, "if raise_now:")
         self.emit(depth + 2, "break")
@@ -204,7 +221,7 @@ def _size(port) -> int:
 
 def _per_run_start(src: LoopSource, depth: int) -> None:
     for i, spec in enumerate(src.specs):
-        src.emit(depth, f"xs{i}[:] = X{i}[b]")
+        src.copy(depth, f"xs{i}[{{}}]", f"X{i}[b, {{}}]", (src.diagram.blocks[i].n_states,))
         for j, batched in enumerate(spec.batched):
             cut = f"P{i}_{j}[b if P{i}_{j}.shape[0] > 1 else 0]" if batched else f"P{i}_{j}"
             src.emit(depth, f"p{i}_{j} = {cut}")
@@ -238,7 +255,7 @@ def _updates(src: LoopSource, depth: int) -> None:
         rows = src.draws(i, "update")
         src.emit(depth + 1, f"K{i}_update(t, xs{i}, {src.inputs(i)}{src.params(i)}{rows}ticks[{i}] * dt, xn{i})")
         src.check(depth + 1, i, "<state>", f"xn{i}", "k", "t")
-        src.emit(depth + 1, f"xs{i}[:] = xn{i}")
+        src.copy(depth + 1, f"xs{i}[{{}}]", f"xn{i}[{{}}]", (block.n_states,))
 
 
 def _integrate(src: LoopSource, depth: int) -> None:
@@ -257,7 +274,7 @@ def _integrate(src: LoopSource, depth: int) -> None:
             src.emit(depth + 2, f"guard_rate[b, {c}] = rate")
     for i in cont:  # every block steps from the states of t_k (the outputs it reads stay those of t_k)
         if i not in in_place:
-            src.emit(depth, f"xw{i}[:] = xs{i}")
+            src.copy(depth, f"xw{i}[{{}}]", f"xs{i}[{{}}]", (d.blocks[i].n_states,))
         src.emit(depth, "for sub in range(substeps):")
         src.emit(depth + 1, f"K{i}_step(t + sub * h, xw{i}, {src.inputs(i)}{src.params(i)}h, wk{i}, xw{i})")
         if src.specs[i].project is not None:
@@ -265,7 +282,7 @@ def _integrate(src: LoopSource, depth: int) -> None:
         src.check(depth, i, "<state>", f"xw{i}", "k + 1", "t + dt")
     for i in cont:
         if i not in in_place:
-            src.emit(depth, f"xs{i}[:] = xw{i}")
+            src.copy(depth, f"xs{i}[{{}}]", f"xw{i}[{{}}]", (d.blocks[i].n_states,))
 
 
 def generate(diagram: Diagram, specs: list) -> LoopSource:
@@ -306,7 +323,10 @@ def generate(diagram: Diagram, specs: list) -> LoopSource:
     src.emit(3, "if k == nlog:")  # counters, not modulos: one comparison per block and step
     for j, (i, port, var) in enumerate(src.logs):
         src.emit(4, f"if logged[{j}]:")
-        src.emit(5, f"{var}[b, row] = {src.out_var(i, port.name)}" + ("[0]" if not port.shape else ""))
+        if port.shape:
+            src.copy(5, f"{var}[b, row, {{}}]", f"{src.out_var(i, port.name)}[{{}}]", port.shape)
+        else:
+            src.emit(5, f"{var}[b, row] = {src.out_var(i, port.name)}[0]")
     src.emit(4, "nlog += log_every")
     src.emit(4, "row += 1")
     src.emit(3, "if k == n_steps:")
@@ -318,7 +338,7 @@ def generate(diagram: Diagram, specs: list) -> LoopSource:
         src.emit(4, f"nx{i} += ticks[{i}]")
         src.emit(4, f"sm{i} += 1")
     for i in range(len(diagram.blocks)):
-        src.emit(2, f"X{i}[b] = xs{i}")
+        src.copy(2, f"X{i}[b, {{}}]", f"xs{i}[{{}}]", (diagram.blocks[i].n_states,))
     src.lines.insert(0, f"NCHECK = {max(1, len(src.checks))}\n")
     src.lines[:0] = [*src.identities, ""]
     return src

@@ -222,6 +222,23 @@ def _run_arg(plan: _Plan, kind: str, what: str) -> str:
     return {"special": what, "read": f"q_{what}"}.get(kind, _source(kind, what))
 
 
+def _copy(target: str, shape: tuple, source) -> list:
+    """Lines assigning ``target`` (of ``shape``) element by element from ``source(index, flat)`` (the element's index
+    and its position in C order, as source text): numba lowers an array-to-array slice assignment with a shape check
+    whose formatted error costs about 3 s to compile, once per process."""
+    dims = tuple(shape) or (1,)
+    if not all(dims):
+        return []  # nothing to copy
+    names = [f"e{d}_" for d in range(len(dims))]
+    lines = [f"    {'    ' * d}for {name} in range({n}):" for d, (name, n) in enumerate(zip(names, dims))]
+    flat = names[0]
+    for name, n in zip(names[1:], dims[1:]):
+        flat = f"({flat}) * {n} + {name}"
+    index = ", ".join(names)
+    lines.append(f"    {'    ' * len(dims)}{target}[{index}] = {source(index, flat)}")
+    return lines
+
+
 def _adapter(plan: _Plan, role: str) -> list:
     """``A_<role>``: the kernel in the compiled engine's convention, with the state outputs' copies."""
     lines = [f"def A_{role}({', '.join(_convention(plan, role))}):"]
@@ -230,7 +247,7 @@ def _adapter(plan: _Plan, role: str) -> list:
         for name in plan.fields:  # the fields the kernel does not write keep their value
             if name not in names:
                 start, stop, _ = plan.columns(name)
-                lines.append(f"    x_next[{start}:{stop}] = x[{start}:{stop}]")
+                lines += _copy("x_next", (stop - start,), lambda _, e: f"x[{start} + {e}]")
     if role in plan.args:
         call = f"K_{role}({', '.join(_run_arg(plan, kind, what) for _, kind, what in plan.args[role])})"
         lines.append(f"    return {call}" if role == "rate" else f"    {call}")
@@ -239,14 +256,12 @@ def _adapter(plan: _Plan, role: str) -> list:
         for port, name in plan.decl.state_outputs.items():
             if port not in copied:
                 continue
-            start, stop, _ = plan.columns(name)
-            shape = plan.outputs[port].shape
-            source = f"x[{start}:{stop}]" + (f".reshape({tuple(shape)})" if len(shape) > 1 else "")
-            lines.append(f"    y_{port}[:] = {source}")
+            start = plan.columns(name)[0]
+            lines += _copy(f"y_{port}", plan.outputs[port].shape, lambda _, e: f"x[{start} + {e}]")
         for port, name in plan.decl.param_outputs.items():
-            shape = plan.outputs[port].shape
-            lines.append(f"    y_{port}[:] = p_{name}" + (f".reshape({tuple(shape)})" if len(shape) > 1 else ""))
-        lines += [f"    q_{n}[:] = y_{n}" for n in plan.read]
+            lines += _copy(f"y_{port}", plan.outputs[port].shape, lambda _, e: f"p_{name}[{e}]")
+        for n in plan.read:
+            lines += _copy(f"q_{n}", plan.outputs[n].shape, lambda index, _: f"y_{n}[{index}]")
     if len(lines) == 1:
         lines.append("    return")
     return lines
