@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from numba.core import ir, types
 
 from adcs_toolbox.core._tiered import compiling
@@ -92,7 +91,8 @@ def test_the_generated_loop_and_adapters_copy_arrays_element_by_element(tmp_path
         result = simulate(diagram, 0.5, 0.01, engine="compiled")
     np.testing.assert_allclose(result.signals["scaled"], _expected(result, gain), rtol=1e-15, atol=0.0)
     loop, specs, _ = compiled.plan(diagram)
-    derived = [kern for spec in specs for kern in kernels_of(spec) if kern is not None and "adcs_block_" in kern.__module__]
-    assert len(loop.function.overloads) == 1 and len(derived) >= 3, derived  # the body's step, the block's and the table's output
+    kernels = [kern for spec in specs for kern in kernels_of(spec) if kern is not None]
+    derived = [kern for kern in kernels if "adcs_block_" in kern.__module__]
+    assert len(loop.function.overloads) == 1 and len(derived) >= 3, derived  # the body's step, two blocks' outputs
     for function in [loop.function, *derived]:
         assert _array_assignments(function) == [], function

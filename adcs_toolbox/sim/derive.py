@@ -222,10 +222,10 @@ def _run_arg(plan: _Plan, kind: str, what: str) -> str:
     return {"special": what, "read": f"q_{what}"}.get(kind, _source(kind, what))
 
 
-def _copy(target: str, shape: tuple, source) -> list:
-    """Lines assigning ``target`` (of ``shape``) element by element from ``source(index, flat)`` (the element's index
-    and its position in C order, as source text): numba lowers an array-to-array slice assignment with a shape check
-    whose formatted error costs about 3 s to compile, once per process."""
+def _copy(target: str, shape: tuple, source: str) -> list:
+    """Lines assigning ``target`` (of ``shape``) element by element from ``source``, in which ``{index}`` is the
+    element's index and ``{flat}`` its position in C order: numba lowers an array-to-array slice assignment with a
+    shape check whose formatted error costs about 3 s to compile, once per process."""
     dims = tuple(shape) or (1,)
     if not all(dims):
         return []  # nothing to copy
@@ -235,7 +235,7 @@ def _copy(target: str, shape: tuple, source) -> list:
     for name, n in zip(names[1:], dims[1:]):
         flat = f"({flat}) * {n} + {name}"
     index = ", ".join(names)
-    lines.append(f"    {'    ' * len(dims)}{target}[{index}] = {source(index, flat)}")
+    lines.append(f"    {'    ' * len(dims)}{target}[{index}] = {source.format(index=index, flat=flat)}")
     return lines
 
 
@@ -247,7 +247,7 @@ def _adapter(plan: _Plan, role: str) -> list:
         for name in plan.fields:  # the fields the kernel does not write keep their value
             if name not in names:
                 start, stop, _ = plan.columns(name)
-                lines += _copy("x_next", (stop - start,), lambda _, e: f"x[{start} + {e}]")
+                lines += _copy("x_next", (stop - start,), f"x[{start} + {{flat}}]")
     if role in plan.args:
         call = f"K_{role}({', '.join(_run_arg(plan, kind, what) for _, kind, what in plan.args[role])})"
         lines.append(f"    return {call}" if role == "rate" else f"    {call}")
@@ -257,11 +257,11 @@ def _adapter(plan: _Plan, role: str) -> list:
             if port not in copied:
                 continue
             start = plan.columns(name)[0]
-            lines += _copy(f"y_{port}", plan.outputs[port].shape, lambda _, e: f"x[{start} + {e}]")
+            lines += _copy(f"y_{port}", plan.outputs[port].shape, f"x[{start} + {{flat}}]")
         for port, name in plan.decl.param_outputs.items():
-            lines += _copy(f"y_{port}", plan.outputs[port].shape, lambda _, e: f"p_{name}[{e}]")
+            lines += _copy(f"y_{port}", plan.outputs[port].shape, f"p_{name}[{{flat}}]")
         for n in plan.read:
-            lines += _copy(f"q_{n}", plan.outputs[n].shape, lambda index, _: f"y_{n}[{index}]")
+            lines += _copy(f"q_{n}", plan.outputs[n].shape, f"y_{n}[{{index}}]")
     if len(lines) == 1:
         lines.append("    return")
     return lines
