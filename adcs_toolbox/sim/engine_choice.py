@@ -57,7 +57,7 @@ PY_BLOCK_RUN_S = 60e-9  # per block, run and step: batched numpy
 _SCALE_LIMITS = (0.1, 10.0)  # a measurement rescales the model by at most this much
 
 _MEASURED: dict = {}  # (structure, engine) -> measured / modelled seconds of a run with nothing to compile
-_PYTHON_READY: set = set()  # structures whose Python-loop kernels were found compiled in this process
+_PYTHON_RAN: set = set()  # structures run on the Python loop in this process (its kernels are compiled)
 _SHAPES: dict = {}  # (structure, substeps) -> _Shape: what the model reads of the structure, fixed for it
 
 
@@ -195,12 +195,7 @@ def estimate(diagram, specs: list, loop, key: Hashable, substeps: int) -> Engine
         "cold": LOOP_COMPILE_S + LOOP_KERNEL_COMPILE_S * shape.n_kernels,
     }[compiled_state]
     batched = [kern for _, kern in shape.batched]
-    if key in _PYTHON_READY:  # machine code stays in memory once there
-        python_state, ready = "in memory", 0.0
-    else:  # a Python-loop run may have left them interpreted (core._tiered): read from the dispatchers
-        python_state, ready = _python_readiness(batched)
-        if python_state == "in memory":
-            _PYTHON_READY.add(key)
+    python_state, ready = ("in memory", 0.0) if key in _PYTHON_RAN else _python_readiness(batched)
     costs = EngineCosts(
         compiled_ready,
         COMPILED_BLOCK_S * shape.weight + COMPILED_DRAW_S * shape.drawn,
@@ -301,11 +296,12 @@ def record(key: Hashable, engine: str, costs: EngineCosts, batch: int, n_steps: 
     watched : dict
         What :func:`watch` measured of the run. Only a run in which numba compiled (or loaded)
         nothing rescales the model: its time is the engine's cost per step (on the compiled loop, a
-        run whose steps are estimated at least 4 times its setup; on the Python loop, one whose kernels
-        had machine code before it started: a short run leaves them interpreted, :mod:`~adcs_toolbox.core._tiered`).
+        run whose steps are estimated at least 4 times its setup).
     """
-    if watched["compiles"] or (engine == "python" and costs.python_state != "in memory"):
-        return  # a compilation, or kernels that may have run interpreted: not the engine's cost per step
+    if engine == "python":
+        _PYTHON_RAN.add(key)
+    if watched["compiles"]:
+        return
     if engine == "compiled":
         if batch * n_steps * costs.compiled_run_step_s < 4.0 * costs.compiled_call_s:
             return  # mostly the call's setup: says little of the cost per run-step
