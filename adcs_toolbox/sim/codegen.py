@@ -15,6 +15,7 @@ import numpy as np
 from adcs_toolbox.core import cache
 from adcs_toolbox.core._kernels import all_finite, kernel
 from adcs_toolbox.sim.block import CompiledStep
+from adcs_toolbox.sim.derive import element_copy
 from adcs_toolbox.sim.diagram import Diagram
 
 __all__ = ["LoopSource", "generate", "kernels_of"]
@@ -52,16 +53,8 @@ class LoopSource:
         self.lines.append("    " * depth + line)
 
     def copy(self, depth: int, target: str, source: str, shape: tuple) -> None:
-        """``target = source`` for an array of ``shape``, element by element (``{}`` in each is the element's index):
-        numba lowers an array-to-array assignment with a shape check whose formatted error costs about 3 s to
-        compile, once per process."""
-        if not all(shape):
-            return  # nothing to copy
-        names = [f"e{d}_" for d in range(len(shape))]
-        for d, (name, n) in enumerate(zip(names, shape)):
-            self.emit(depth + d, f"for {name} in range({n}):")
-        index = ", ".join(names)
-        self.emit(depth + len(shape), f"{target.format(index)} = {source.format(index)}")
+        """``target = source`` element by element (:func:`~adcs_toolbox.sim.derive.element_copy`)."""
+        self.lines += element_copy(target, source, shape, depth)
 
     def out_var(self, i: int, port: str) -> str:
         return f"y{i}_{port}"
@@ -221,7 +214,7 @@ def _size(port) -> int:
 
 def _per_run_start(src: LoopSource, depth: int) -> None:
     for i, spec in enumerate(src.specs):
-        src.copy(depth, f"xs{i}[{{}}]", f"X{i}[b, {{}}]", (src.diagram.blocks[i].n_states,))
+        src.copy(depth, f"xs{i}[{{index}}]", f"X{i}[b, {{index}}]", (src.diagram.blocks[i].n_states,))
         for j, batched in enumerate(spec.batched):
             cut = f"P{i}_{j}[b if P{i}_{j}.shape[0] > 1 else 0]" if batched else f"P{i}_{j}"
             src.emit(depth, f"p{i}_{j} = {cut}")
@@ -255,7 +248,7 @@ def _updates(src: LoopSource, depth: int) -> None:
         rows = src.draws(i, "update")
         src.emit(depth + 1, f"K{i}_update(t, xs{i}, {src.inputs(i)}{src.params(i)}{rows}ticks[{i}] * dt, xn{i})")
         src.check(depth + 1, i, "<state>", f"xn{i}", "k", "t")
-        src.copy(depth + 1, f"xs{i}[{{}}]", f"xn{i}[{{}}]", (block.n_states,))
+        src.copy(depth + 1, f"xs{i}[{{index}}]", f"xn{i}[{{index}}]", (block.n_states,))
 
 
 def _integrate(src: LoopSource, depth: int) -> None:
@@ -274,7 +267,7 @@ def _integrate(src: LoopSource, depth: int) -> None:
             src.emit(depth + 2, f"guard_rate[b, {c}] = rate")
     for i in cont:  # every block steps from the states of t_k (the outputs it reads stay those of t_k)
         if i not in in_place:
-            src.copy(depth, f"xw{i}[{{}}]", f"xs{i}[{{}}]", (d.blocks[i].n_states,))
+            src.copy(depth, f"xw{i}[{{index}}]", f"xs{i}[{{index}}]", (d.blocks[i].n_states,))
         src.emit(depth, "for sub in range(substeps):")
         src.emit(depth + 1, f"K{i}_step(t + sub * h, xw{i}, {src.inputs(i)}{src.params(i)}h, wk{i}, xw{i})")
         if src.specs[i].project is not None:
@@ -282,7 +275,7 @@ def _integrate(src: LoopSource, depth: int) -> None:
         src.check(depth, i, "<state>", f"xw{i}", "k + 1", "t + dt")
     for i in cont:
         if i not in in_place:
-            src.copy(depth, f"xs{i}[{{}}]", f"xw{i}[{{}}]", (d.blocks[i].n_states,))
+            src.copy(depth, f"xs{i}[{{index}}]", f"xw{i}[{{index}}]", (d.blocks[i].n_states,))
 
 
 def generate(diagram: Diagram, specs: list) -> LoopSource:
@@ -324,7 +317,7 @@ def generate(diagram: Diagram, specs: list) -> LoopSource:
     for j, (i, port, var) in enumerate(src.logs):
         src.emit(4, f"if logged[{j}]:")
         if port.shape:
-            src.copy(5, f"{var}[b, row, {{}}]", f"{src.out_var(i, port.name)}[{{}}]", port.shape)
+            src.copy(5, f"{var}[b, row, {{index}}]", f"{src.out_var(i, port.name)}[{{index}}]", port.shape)
         else:
             src.emit(5, f"{var}[b, row] = {src.out_var(i, port.name)}[0]")
     src.emit(4, "nlog += log_every")
@@ -338,7 +331,7 @@ def generate(diagram: Diagram, specs: list) -> LoopSource:
         src.emit(4, f"nx{i} += ticks[{i}]")
         src.emit(4, f"sm{i} += 1")
     for i in range(len(diagram.blocks)):
-        src.copy(2, f"X{i}[b, {{}}]", f"xs{i}[{{}}]", (diagram.blocks[i].n_states,))
+        src.copy(2, f"X{i}[b, {{index}}]", f"xs{i}[{{index}}]", (diagram.blocks[i].n_states,))
     src.lines.insert(0, f"NCHECK = {max(1, len(src.checks))}\n")
     src.lines[:0] = [*src.identities, ""]
     return src

@@ -222,20 +222,24 @@ def _run_arg(plan: _Plan, kind: str, what: str) -> str:
     return {"special": what, "read": f"q_{what}"}.get(kind, _source(kind, what))
 
 
-def _copy(target: str, shape: tuple, source: str) -> list:
-    """Lines assigning ``target`` (of ``shape``) element by element from ``source``, in which ``{index}`` is the
-    element's index and ``{flat}`` its position in C order: numba lowers an array-to-array slice assignment with a
-    shape check whose formatted error costs about 3 s to compile, once per process."""
+def element_copy(target: str, source: str, shape: tuple, depth: int) -> list:
+    """Source lines, ``depth`` levels deep, that assign ``target`` of ``shape`` element by element from ``source``.
+
+    In both, ``{index}`` stands for the element's index and ``{flat}`` for its position in C order; a scalar
+    (``shape == ()``) is one element. numba lowers an array-to-array slice assignment (``y[:] = x[a:b]``) with a
+    shape check whose formatted error costs about 3 s to compile the first time in a process, and some 90 ms each
+    further time; the generated loop (:mod:`adcs_toolbox.sim.codegen`) and the adapters copy with these lines.
+    """
     dims = tuple(shape) or (1,)
     if not all(dims):
         return []  # nothing to copy
     names = [f"e{d}_" for d in range(len(dims))]
-    lines = [f"    {'    ' * d}for {name} in range({n}):" for d, (name, n) in enumerate(zip(names, dims))]
+    lines = [f"{'    ' * (depth + d)}for {name} in range({n}):" for d, (name, n) in enumerate(zip(names, dims))]
     flat = names[0]
     for name, n in zip(names[1:], dims[1:]):
         flat = f"({flat}) * {n} + {name}"
-    index = ", ".join(names)
-    lines.append(f"    {'    ' * len(dims)}{target}[{index}] = {source.format(index=index, flat=flat)}")
+    where = {"index": ", ".join(names), "flat": flat}
+    lines.append(f"{'    ' * (depth + len(dims))}{target.format(**where)} = {source.format(**where)}")
     return lines
 
 
@@ -247,7 +251,7 @@ def _adapter(plan: _Plan, role: str) -> list:
         for name in plan.fields:  # the fields the kernel does not write keep their value
             if name not in names:
                 start, stop, _ = plan.columns(name)
-                lines += _copy("x_next", (stop - start,), f"x[{start} + {{flat}}]")
+                lines += element_copy("x_next[{index}]", f"x[{start} + {{flat}}]", (stop - start,), 1)
     if role in plan.args:
         call = f"K_{role}({', '.join(_run_arg(plan, kind, what) for _, kind, what in plan.args[role])})"
         lines.append(f"    return {call}" if role == "rate" else f"    {call}")
@@ -257,11 +261,11 @@ def _adapter(plan: _Plan, role: str) -> list:
             if port not in copied:
                 continue
             start = plan.columns(name)[0]
-            lines += _copy(f"y_{port}", plan.outputs[port].shape, f"x[{start} + {{flat}}]")
+            lines += element_copy(f"y_{port}[{{index}}]", f"x[{start} + {{flat}}]", plan.outputs[port].shape, 1)
         for port, name in plan.decl.param_outputs.items():
-            lines += _copy(f"y_{port}", plan.outputs[port].shape, f"p_{name}[{{flat}}]")
+            lines += element_copy(f"y_{port}[{{index}}]", f"p_{name}[{{flat}}]", plan.outputs[port].shape, 1)
         for n in plan.read:
-            lines += _copy(f"q_{n}", plan.outputs[n].shape, f"y_{n}[{{index}}]")
+            lines += element_copy(f"q_{n}[{{index}}]", f"y_{n}[{{index}}]", plan.outputs[n].shape, 1)
     if len(lines) == 1:
         lines.append("    return")
     return lines
