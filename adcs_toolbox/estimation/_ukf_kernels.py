@@ -89,7 +89,7 @@ def sigma_propagate(
     norm = math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2] + e[3] * e[3])
     dq = np.array([e[0] / norm, e[1] / norm, e[2] / norm, e[3] / norm])
     quat_to_grp(dq, out[:3])
-    for i in range(3, out.shape[0]):  # element by element (see adcs_toolbox.sim.derive.element_copy)
+    for i in range(3, out.shape[0]):  # element by element (see adcs_toolbox.sim.copy_source)
         out[i] = chi[i]
 
 

@@ -15,7 +15,7 @@ import numpy as np
 from adcs_toolbox.core import cache
 from adcs_toolbox.core._kernels import all_finite, kernel
 from adcs_toolbox.sim.block import CompiledStep
-from adcs_toolbox.sim.derive import element_copy
+from adcs_toolbox.sim.copy_source import element_copy
 from adcs_toolbox.sim.diagram import Diagram
 
 __all__ = ["LoopSource", "generate", "kernels_of"]
@@ -53,7 +53,7 @@ class LoopSource:
         self.lines.append("    " * depth + line)
 
     def copy(self, depth: int, target: str, source: str, shape: tuple) -> None:
-        """``target = source`` element by element (:func:`~adcs_toolbox.sim.derive.element_copy`)."""
+        """``target = source`` element by element (:func:`~adcs_toolbox.sim.copy_source.element_copy`)."""
         self.lines += element_copy(target, source, shape, depth)
 
     def out_var(self, i: int, port: str) -> str:

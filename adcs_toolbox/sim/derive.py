@@ -34,6 +34,7 @@ from adcs_toolbox.core import cache
 from adcs_toolbox.core._tiered import proven, tiered
 from adcs_toolbox.errors import ValidationError
 from adcs_toolbox.sim.compiled_step import CompiledStep
+from adcs_toolbox.sim.copy_source import element_copy
 from adcs_toolbox.sim.declaration import ROLES, Declaration
 
 __all__ = ["PythonMethods", "batched_kernels", "compiled_step", "python_methods"]
@@ -220,27 +221,6 @@ def _run_arg(plan: _Plan, kind: str, what: str) -> str:
     if kind in ("field", "field_next"):
         return _field("x" if kind == "field" else "x_next", "", plan.columns(what))
     return {"special": what, "read": f"q_{what}"}.get(kind, _source(kind, what))
-
-
-def element_copy(target: str, source: str, shape: tuple, depth: int) -> list:
-    """Source lines, ``depth`` levels deep, that assign ``target`` of ``shape`` element by element from ``source``.
-
-    In both, ``{index}`` stands for the element's index and ``{flat}`` for its position in C order; a scalar
-    (``shape == ()``) is one element. numba lowers an array-to-array slice assignment (``y[:] = x[a:b]``) with a
-    shape check whose formatted error costs about 3 s to compile the first time in a process, and some 90 ms each
-    further time; the generated loop (:mod:`adcs_toolbox.sim.codegen`) and the adapters copy with these lines.
-    """
-    dims = tuple(shape) or (1,)
-    if not all(dims):
-        return []  # nothing to copy
-    names = [f"e{d}_" for d in range(len(dims))]
-    lines = [f"{'    ' * (depth + d)}for {name} in range({n}):" for d, (name, n) in enumerate(zip(names, dims))]
-    flat = names[0]
-    for name, n in zip(names[1:], dims[1:]):
-        flat = f"({flat}) * {n} + {name}"
-    where = {"index": ", ".join(names), "flat": flat}
-    lines.append(f"{'    ' * (depth + len(dims))}{target.format(**where)} = {source.format(**where)}")
-    return lines
 
 
 def _adapter(plan: _Plan, role: str) -> list:
