@@ -52,9 +52,11 @@ class LoopSource:
     def emit(self, depth: int, line: str) -> None:
         self.lines.append("    " * depth + line)
 
-    def copy(self, depth: int, target: str, source: str, shape: tuple) -> None:
-        """``target = source`` element by element (:func:`~adcs_toolbox.sim.copy_source.element_copy`)."""
-        self.lines += element_copy(target, source, shape, depth)
+    def copy(self, depth: int, target: str, source: str, shape: tuple, array: str, axis: int = 0) -> None:
+        """``target = source`` element by element (:func:`~adcs_toolbox.sim.copy_source.element_copy`), each loop
+        running to the length of ``array``'s axes from ``axis`` on, read at run time."""
+        extents = tuple(f"{array}.shape[{axis + d}]" for d in range(len(shape)))
+        self.lines += element_copy(target, source, shape, depth, extents)
 
     def out_var(self, i: int, port: str) -> str:
         return f"y{i}_{port}"
@@ -214,7 +216,7 @@ def _size(port) -> int:
 
 def _per_run_start(src: LoopSource, depth: int) -> None:
     for i, spec in enumerate(src.specs):
-        src.copy(depth, f"xs{i}[{{index}}]", f"X{i}[b, {{index}}]", (src.diagram.blocks[i].n_states,))
+        src.copy(depth, f"xs{i}[{{index}}]", f"X{i}[b, {{index}}]", (src.diagram.blocks[i].n_states,), f"xs{i}")
         for j, batched in enumerate(spec.batched):
             cut = f"P{i}_{j}[b if P{i}_{j}.shape[0] > 1 else 0]" if batched else f"P{i}_{j}"
             src.emit(depth, f"p{i}_{j} = {cut}")
@@ -248,7 +250,7 @@ def _updates(src: LoopSource, depth: int) -> None:
         rows = src.draws(i, "update")
         src.emit(depth + 1, f"K{i}_update(t, xs{i}, {src.inputs(i)}{src.params(i)}{rows}ticks[{i}] * dt, xn{i})")
         src.check(depth + 1, i, "<state>", f"xn{i}", "k", "t")
-        src.copy(depth + 1, f"xs{i}[{{index}}]", f"xn{i}[{{index}}]", (block.n_states,))
+        src.copy(depth + 1, f"xs{i}[{{index}}]", f"xn{i}[{{index}}]", (block.n_states,), f"xs{i}")
 
 
 def _integrate(src: LoopSource, depth: int) -> None:
@@ -267,7 +269,7 @@ def _integrate(src: LoopSource, depth: int) -> None:
             src.emit(depth + 2, f"guard_rate[b, {c}] = rate")
     for i in cont:  # every block steps from the states of t_k (the outputs it reads stay those of t_k)
         if i not in in_place:
-            src.copy(depth, f"xw{i}[{{index}}]", f"xs{i}[{{index}}]", (d.blocks[i].n_states,))
+            src.copy(depth, f"xw{i}[{{index}}]", f"xs{i}[{{index}}]", (d.blocks[i].n_states,), f"xs{i}")
         src.emit(depth, "for sub in range(substeps):")
         src.emit(depth + 1, f"K{i}_step(t + sub * h, xw{i}, {src.inputs(i)}{src.params(i)}h, wk{i}, xw{i})")
         if src.specs[i].project is not None:
@@ -275,7 +277,7 @@ def _integrate(src: LoopSource, depth: int) -> None:
         src.check(depth, i, "<state>", f"xw{i}", "k + 1", "t + dt")
     for i in cont:
         if i not in in_place:
-            src.copy(depth, f"xs{i}[{{index}}]", f"xw{i}[{{index}}]", (d.blocks[i].n_states,))
+            src.copy(depth, f"xs{i}[{{index}}]", f"xw{i}[{{index}}]", (d.blocks[i].n_states,), f"xs{i}")
 
 
 def generate(diagram: Diagram, specs: list) -> LoopSource:
@@ -317,7 +319,7 @@ def generate(diagram: Diagram, specs: list) -> LoopSource:
     for j, (i, port, var) in enumerate(src.logs):
         src.emit(4, f"if logged[{j}]:")
         if port.shape:
-            src.copy(5, f"{var}[b, row, {{index}}]", f"{src.out_var(i, port.name)}[{{index}}]", port.shape)
+            src.copy(5, f"{var}[b, row, {{index}}]", f"{src.out_var(i, port.name)}[{{index}}]", port.shape, var, 2)
         else:
             src.emit(5, f"{var}[b, row] = {src.out_var(i, port.name)}[0]")
     src.emit(4, "nlog += log_every")
@@ -331,7 +333,7 @@ def generate(diagram: Diagram, specs: list) -> LoopSource:
         src.emit(4, f"nx{i} += ticks[{i}]")
         src.emit(4, f"sm{i} += 1")
     for i in range(len(diagram.blocks)):
-        src.copy(2, f"X{i}[b, {{index}}]", f"xs{i}[{{index}}]", (diagram.blocks[i].n_states,))
+        src.copy(2, f"X{i}[b, {{index}}]", f"xs{i}[{{index}}]", (diagram.blocks[i].n_states,), f"xs{i}")
     src.lines.insert(0, f"NCHECK = {max(1, len(src.checks))}\n")
     src.lines[:0] = [*src.identities, ""]
     return src

@@ -11,7 +11,7 @@ from __future__ import annotations
 __all__ = ["element_copy"]
 
 
-def element_copy(target: str, source: str, shape: tuple, depth: int) -> list:
+def element_copy(target: str, source: str, shape: tuple, depth: int, extents: tuple | None = None) -> list:
     """Source lines, ``depth`` levels deep, that assign ``target`` of ``shape`` element by element from ``source``.
 
     Parameters
@@ -23,6 +23,12 @@ def element_copy(target: str, source: str, shape: tuple, depth: int) -> list:
         The target's shape; a scalar (``()``) is one element.
     depth : int
         Indentation levels of the outermost loop.
+    extents : tuple of str, optional
+        The loops' trip counts as source text read at run time (``"xs0.shape[0]"``), one per axis of ``shape``;
+        by default the numbers of ``shape``. In the generated loop's step loop the copies run to an array's
+        length: LLVM unrolls a constant trip count into stores whose addresses it hoists out of the step
+        loop, and the values kept live then slowed the calls of the step loop by some 20 %
+        (``benchmarks/bench_refactor.py``, the Table 2 PD loop; CHANGELOG).
 
     Returns
     -------
@@ -33,7 +39,8 @@ def element_copy(target: str, source: str, shape: tuple, depth: int) -> list:
     if not all(dims):
         return []  # nothing to copy
     names = [f"e{d}_" for d in range(len(dims))]
-    lines = [f"{'    ' * (depth + d)}for {name} in range({n}):" for d, (name, n) in enumerate(zip(names, dims))]
+    counts = extents if extents is not None else dims
+    lines = [f"{'    ' * (depth + d)}for {name} in range({n}):" for d, (name, n) in enumerate(zip(names, counts))]
     flat = names[0]
     for name, n in zip(names[1:], dims[1:]):
         flat = f"({flat}) * {n} + {name}"
