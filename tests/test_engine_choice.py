@@ -168,9 +168,14 @@ def _estimate(diagram: Diagram) -> EngineCosts:
 def test_the_loop_is_cold_then_in_memory_then_on_disk(fresh, monkeypatch):
     diagram = _source()
     cold = _estimate(diagram)
-    n_kernels = sum(k is not None for k in kernels_of(diagram.blocks[0].compiled()))
+    kernels = [k for k in kernels_of(diagram.blocks[0].compiled()) if k is not None]
     assert cold.compiled_state == "cold"
-    expected = engine_choice.LOOP_COMPILE_S + n_kernels * engine_choice.LOOP_KERNEL_COMPILE_S
+    cold_kernels = [k for k in kernels if not len(k.overloads) and not cache.has_entry(k)]
+    expected = (
+        engine_choice.LOOP_COMPILE_S
+        + engine_choice.KERNEL_COMPILE_S_PER_OP * sum(engine_choice.compile_weight(k) for k in cold_kernels)
+        + engine_choice.LOOP_LOAD_S * sum(1 for k in kernels if not len(k.overloads) and cache.has_entry(k))
+    )
     assert cold.compiled_ready_s == pytest.approx(expected, rel=1e-12)
     short = simulate(diagram, 0.5, 0.01)  # cold and short: no wait for the compiler
     assert short.engine.startswith("python (auto: ") and short.compile_seconds == 0.0
@@ -250,3 +255,24 @@ def test_a_structure_s_kernels_are_walked_once(monkeypatch):
     again = simulate(diagram, 0.05, 0.01)
     assert again.engine_reason.startswith("auto:")
     np.testing.assert_array_equal(again.signals["q"], first.signals["q"])
+
+
+def test_a_kernel_s_compile_weight_counts_the_kernels_it_inlines_once():
+    """The compile estimate's measure of a kernel: its bytecode and its inlined kernels' (``dis``), each once."""
+    import dis
+
+    import numba
+
+    def inner(x):
+        return 2.0 * x + 1.0
+
+    inlined = numba.njit(inline="always")(inner)
+
+    def caller(x):
+        return inlined(x) + inlined(x * x)
+
+    called = numba.njit(caller)
+    count = {f: sum(1 for _ in dis.get_instructions(f)) for f in (inner, caller)}
+    assert engine_choice.compile_weight(called) == count[caller] + count[inner]
+    assert engine_choice.compile_weight(inlined) == count[inner]
+    assert engine_choice.compile_weight(numba.njit(inner)) == count[inner]

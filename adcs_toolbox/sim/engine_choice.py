@@ -4,8 +4,10 @@ A run of ``B`` runs and ``N`` steps costs, in seconds,
 
 * on the compiled loop: ``ready + B N c`` — ``ready`` is 0 when the structure's loop is
   compiled in this process, a load when the checked disk cache holds its machine code
-  (:func:`adcs_toolbox.core.cache.has_entry`), a compilation of the loop and the kernels it
-  inlines otherwise; ``c`` is the loop's cost per run and step (runs one at a time);
+  (:func:`adcs_toolbox.core.cache.has_entry`), otherwise a compilation of the loop and of each
+  kernel it calls that is neither in memory nor on disk, in proportion to the kernel's bytecode
+  and that of the per-run kernels it inlines (:func:`compile_weight`); ``c`` is the loop's cost
+  per run and step (runs one at a time);
 * on the Python loop: ``N (a + B b)`` with its kernels compiled, ``a`` the loop's own cost per
   step (Python calls per block, whatever ``B``), ``b`` the batched cost per run and step. Its
   kernels (the batched loops derived from the blocks' declarations,
@@ -19,8 +21,11 @@ The per-step terms are modelled from the blocks (a cost per block, per continuou
 RK4 substep and per drawn random number), and rescaled by what the runs of the same
 structure measured in this process: after one run on an engine with nothing to compile the
 model of that structure and engine is scaled to match it. The readiness terms are modelled
-from the kernels to compile. The constants below were fitted to the PD loop and the §5.3
-study on a quiet 2-core machine (``benchmarks/RESULTS.md``, the issue-31 figures);
+from the kernels to compile. The per-step constants below were fitted to the PD loop and the
+§5.3 study on a quiet 2-core machine (``benchmarks/RESULTS.md``, the issue-31 figures), the
+compile constants to eight catalogue systems compiled in new processes with empty caches (from
+the PD loop's 5.3 s to the safe controller on the MEKF with PWPF's 61.7 s; the fit within
+0.72-1.17 of each);
 ``benchmarks/bench_auto.py`` shows the choice against both forced engines.
 
 ``auto`` runs the engine with the smaller estimate: a short run of a structure not compiled
@@ -31,6 +36,7 @@ runs compiled unless the batch is so large that batched numpy is cheaper.
 from __future__ import annotations
 
 import contextlib
+import dis
 import math
 import time
 from collections.abc import Hashable, Iterator
@@ -46,9 +52,9 @@ from adcs_toolbox.sim.codegen import kernels_of
 __all__ = ["EngineCosts", "choose", "estimate", "watch", "record"]
 
 # seconds, fitted on a quiet 2-core Xeon (see the module docs)
-LOOP_COMPILE_S = 1.5  # compiling a generated loop: its own part
-LOOP_KERNEL_COMPILE_S = 0.6  # and per kernel it inlines
-LOOP_LOAD_S = 0.03  # loading a loop's machine code from the disk cache
+LOOP_COMPILE_S = 1.3  # compiling a generated loop: its own part (numba's set-up in a new process included)
+KERNEL_COMPILE_S_PER_OP = 0.0112  # compiling a kernel it calls: per bytecode instruction, inlined kernels included
+LOOP_LOAD_S = 0.03  # loading a loop's (or a kernel's) machine code from the disk cache
 COMPILED_BLOCK_CALL_S = 2e-4  # the compiled loop's setup per call and block (streams, pre-drawn noise, buffers)
 COMPILED_BLOCK_S = 55e-9  # per block, run and step
 COMPILED_DRAW_S = 50e-9  # per pre-drawn random number (a draw's numbers per run and sample)
@@ -66,7 +72,7 @@ class _Shape:
     """What the cost model reads of a structure, the same at every call (kept: walking the blocks' kernels
     cost about a third of a warm B = 1 PD loop's call)."""
 
-    n_kernels: int  # the kernels the compiled loop inlines
+    kernels: tuple  # (dispatcher, compile weight) of the kernels the compiled loop calls
     batched: tuple  # (role, dispatcher) of the batched loops the Python loop calls
     interpreted: float  # their interpreted cost per run and step, s
     weight: int  # blocks, a continuous one counted once per RK4 substep
@@ -192,7 +198,7 @@ def estimate(diagram, specs: list, loop, key: Hashable, substeps: int) -> Engine
     compiled_ready = {
         "in memory": 0.0,
         "on disk": LOOP_LOAD_S,
-        "cold": LOOP_COMPILE_S + LOOP_KERNEL_COMPILE_S * shape.n_kernels,
+        "cold": LOOP_COMPILE_S + sum(_kernel_ready_s(kern, weight) for kern, weight in shape.kernels),
     }[compiled_state]
     batched = [kern for _, kern in shape.batched]
     python_state, ready = ("in memory", 0.0) if key in _PYTHON_RAN else _python_readiness(batched)
@@ -220,7 +226,7 @@ def _shape(diagram, specs: list, substeps: int) -> _Shape:
     """What the model reads of a structure (see :class:`_Shape`)."""
     batched = tuple((role, kern) for block in diagram.blocks for role, kern in derived_kernels(block) if _jitted(kern))
     return _Shape(
-        n_kernels=sum(1 for spec in specs for kern in kernels_of(spec) if kern is not None),
+        kernels=tuple((kern, compile_weight(kern)) for spec in specs for kern in kernels_of(spec) if kern is not None),
         batched=batched,
         # per run and step: the RK4 step's kernel runs once per substep
         interpreted=sum(interpreted_seconds(kern) * (substeps if role == "step" else 1) for role, kern in batched),
@@ -228,6 +234,49 @@ def _shape(diagram, specs: list, substeps: int) -> _Shape:
         drawn=sum(_drawn_per_sample(spec) for spec in specs),  # a slower block counted as sampled every step
         n_blocks=len(diagram.blocks),
     )
+
+
+def compile_weight(kern, _seen: set | None = None) -> int:
+    """Bytecode instructions of a kernel and of the per-run kernels it inlines (numba ``inline="always"``), each
+    counted once: what compiling it costs in proportion (:data:`KERNEL_COMPILE_S_PER_OP`).
+
+    Parameters
+    ----------
+    kern : numba dispatcher or function
+        A kernel (with ``NUMBA_DISABLE_JIT=1``, the plain function).
+
+    Returns
+    -------
+    int
+        The instructions (``dis``) of its Python function and, recursively, of the inlined kernels it names
+        (globals or closure variables).
+    """
+    function = getattr(kern, "py_func", kern)
+    seen = set() if _seen is None else _seen
+    if function in seen or not hasattr(function, "__code__"):
+        return 0
+    seen.add(function)
+    total = sum(1 for _ in dis.get_instructions(function))
+    names = [function.__globals__.get(name) for name in function.__code__.co_names]
+    for called in names + [_cell(cell) for cell in function.__closure__ or ()]:
+        if getattr(called, "targetoptions", {}).get("inline") == "always":
+            total += compile_weight(called, seen)
+    return total
+
+
+def _cell(cell) -> object:
+    """A closure cell's value (None while it is empty)."""
+    try:
+        return cell.cell_contents
+    except ValueError:
+        return None
+
+
+def _kernel_ready_s(kern, weight: int) -> float:
+    """Seconds before a kernel the compiled loop calls can run: 0 in memory, a load on disk, else a compilation."""
+    if not _jitted(kern) or len(kern.overloads):
+        return 0.0
+    return LOOP_LOAD_S if cache.has_entry(kern) else KERNEL_COMPILE_S_PER_OP * weight
 
 
 def _jitted(kern) -> bool:
